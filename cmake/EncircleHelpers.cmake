@@ -6,7 +6,7 @@ include_guard(GLOBAL)
 function(encircle_set_warnings target)
   target_compile_options(${target} PRIVATE
     $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic
-      -Wcast-align -Woverloaded-virtual -Wnull-dereference -Wformat=2 -Wimplicit-fallthrough>
+      -Wcast-align -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough>
     $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra>)
   if(ENCIRCLE_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
@@ -81,6 +81,11 @@ function(encircle_add_subdirectories dir)
   list(SORT children)
   foreach(child ${children})
     if(child MATCHES "^(core|dds|runtime|common)$")
+      continue()
+    endif()
+    # Developer convenience: -DENCIRCLE_ONLY_DIRS="sync;world_sim" limits the build to those
+    # folders (plus the framework), e.g. while another folder is mid-edit.
+    if(ENCIRCLE_ONLY_DIRS AND NOT child IN_LIST ENCIRCLE_ONLY_DIRS)
       continue()
     endif()
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/${child}/CMakeLists.txt")

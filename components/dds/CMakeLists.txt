@@ -1,0 +1,10 @@
+# encircle::dds — the typed C++ RAII layer over Cyclone DDS's C API, QoS profiles and their
+# compatibility check. Domain code uses this, never raw dds_* calls.
+encircle_add_library(NAME dds EXPORTED
+  SOURCES src/error.cpp src/qos.cpp src/qos_profiles.cpp src/participant.cpp src/endpoint.cpp
+          src/status.cpp src/waitset.cpp src/serialized.cpp src/msg.cpp
+  PUBLIC_DEPS encircle::core encircle::msgs CycloneDDS::ddsc
+  PRIVATE_DEPS yaml-cpp)
+target_compile_definitions(encircle_dds PRIVATE
+  ENCIRCLE_SOURCE_QOS_DIR="${PROJECT_SOURCE_DIR}/qos"
+  ENCIRCLE_INSTALLED_QOS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/encircle/qos")

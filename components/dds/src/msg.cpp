@@ -1,0 +1,39 @@
+#include "encircle/dds/msg.hpp"
+
+#include <array>
+
+namespace encircle::dds {
+namespace {
+const std::array<const dds_topic_descriptor_t*, 38> kAll = {
+    &builtin_interfaces_msg_dds__Time__desc, &builtin_interfaces_msg_dds__Duration__desc,
+    &std_msgs_msg_dds__Header__desc, &geometry_msgs_msg_dds__Point__desc,
+    &geometry_msgs_msg_dds__Vector3__desc, &geometry_msgs_msg_dds__Quaternion__desc,
+    &geometry_msgs_msg_dds__Pose__desc, &geometry_msgs_msg_dds__PoseStamped__desc,
+    &geometry_msgs_msg_dds__PoseWithCovariance__desc, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc,
+    &geometry_msgs_msg_dds__Twist__desc, &geometry_msgs_msg_dds__TwistStamped__desc,
+    &geometry_msgs_msg_dds__TwistWithCovariance__desc, &nav_msgs_msg_dds__Odometry__desc,
+    &sensor_msgs_msg_dds__CompressedImage__desc, &sensor_msgs_msg_dds__CameraInfo__desc,
+    &sensor_msgs_msg_dds__RegionOfInterest__desc, &rosgraph_msgs_msg_dds__Clock__desc,
+    &encircle_msg_Header_desc, &encircle_msg_CameraFrame_desc, &encircle_msg_FrameSet_desc,
+    &encircle_msg_Feature_desc, &encircle_msg_FeatureTracks_desc, &encircle_msg_MapPoint_desc,
+    &encircle_msg_MapPoints_desc, &encircle_msg_DynamicPoints_desc, &encircle_msg_TargetEstimate_desc,
+    &encircle_msg_CameraSlamState_desc, &encircle_msg_SlamStatus_desc, &encircle_msg_StereoTarget_desc,
+    &encircle_msg_PanCommand_desc, &encircle_msg_PanState_desc, &encircle_msg_Counter_desc,
+    &encircle_msg_ComponentStatus_desc, &encircle_msg_RobotTruth_desc, &encircle_msg_GroundTruth_desc,
+    &encircle_msg_FrameTruth_desc, &encircle_msg_ClockAck_desc};
+}  // namespace
+
+const dds_topic_descriptor_t* descriptor_by_type_name(std::string_view type_name) {
+  for (const auto* d : kAll) {
+    if (type_name == d->m_typename) return d;
+  }
+  return nullptr;
+}
+
+std::vector<std::string> all_type_names() {
+  std::vector<std::string> out;
+  for (const auto* d : kAll) out.emplace_back(d->m_typename);
+  return out;
+}
+
+}  // namespace encircle::dds
