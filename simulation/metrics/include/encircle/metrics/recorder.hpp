@@ -1,0 +1,52 @@
+#pragma once
+/// @file
+/// MetricsRecorder: the object the runtime binds to topics. Feed it one Snapshot per ground-truth
+/// sample (with the latest estimates received); at the end of the run it writes metrics.csv and
+/// summary.json into the run directory.
+///
+/// Threading: not thread-safe; call from one thread (the component's executor).
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "encircle/metrics/instant.hpp"
+#include "encircle/metrics/summary.hpp"
+#include "encircle/metrics/table.hpp"
+
+namespace encircle::metrics {
+
+/// Records a run's metrics and writes its outputs.
+class MetricsRecorder {
+ public:
+  /// Validates both options (throws InvalidArgument naming the field).
+  explicit MetricsRecorder(MetricsOptions metrics = {}, SummaryOptions summary = {});
+
+  /// Computes and stores the metrics of one instant. A stamp not after the previous one is a
+  /// duplicate or late sample: it is dropped (counted in dropped_samples()) and false returned.
+  /// Throws InvalidArgument on a malformed snapshot, or when the robot set differs from the first
+  /// sample's.
+  bool add(const Snapshot& snapshot);
+
+  /// The most recent metrics; throws std::logic_error before the first add().
+  const InstantMetrics& last() const;
+  const std::vector<InstantMetrics>& samples() const { return samples_; }
+  std::size_t dropped_samples() const { return dropped_; }
+  const MetricsOptions& metrics_options() const { return metrics_; }
+
+  /// The time series so far.
+  MetricsTable table() const;
+  /// Summary of the run so far; `realtime_factor` is simulated time / wall time of the run.
+  Summary summary(double realtime_factor) const;
+  /// Writes run_dir/metrics.csv and run_dir/summary.json (run_dir must exist) and returns the
+  /// summary. Throws std::runtime_error naming the file when it cannot be written.
+  Summary write(const std::string& run_dir, double realtime_factor) const;
+
+ private:
+  MetricsOptions metrics_;
+  SummaryOptions summary_options_;
+  std::vector<InstantMetrics> samples_;
+  std::vector<std::string> robots_;
+  std::size_t dropped_ = 0;
+};
+
+}  // namespace encircle::metrics

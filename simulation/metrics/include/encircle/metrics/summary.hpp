@@ -1,0 +1,141 @@
+#pragma once
+/// @file
+/// The summary of a run (summary.json) computed from its metrics table, and its JSON form.
+///
+/// Definitions (also written into summary.json as "surround_rule" and "settle_rule"):
+/// - surround: the first sample at which at least 2 cameras see the whole target (the robots have
+///   found and encircled it; seed 000 §IV-B "once detected ... began their encirclement").
+///   surround_time_s is NaN (JSON null) when that never happens.
+/// - settle_time_s = surround_time_s + SummaryOptions::settle_delay_s (the first sample's time when
+///   the target was never surrounded). Error statistics (mean / max of |yaw|, |ratio|, |neighbour|
+///   errors, truth and estimate, and the position errors) use the samples with
+///   time_s >= settle_time_s, over every robot; a NaN sample (no estimate, no neighbour) is skipped.
+/// - frac_time_target_seen_by_2plus: fraction of samples from surround_time_s on at which >= 2
+///   cameras see the whole target (0 when never surrounded). Samples are taken at a fixed rate of
+///   simulation time, so a fraction of samples is a fraction of time.
+/// - minimum distances use the whole run.
+/// - neighbour_error_settle_time_s: the first time after which |neighbour error| of every robot
+///   stays within SummaryOptions::neighbour_band_rad until the end; NaN when the last sample is
+///   outside the band.
+/// NaN statistics (nothing to average) are written as JSON null and read back as NaN.
+#include <cstddef>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "encircle/metrics/instant.hpp"
+#include "encircle/metrics/table.hpp"
+
+namespace encircle::metrics {
+
+/// How a run is summarized.
+struct SummaryOptions {
+  double settle_delay_s = 10.0;  ///< s after the surround before errors are averaged
+  double neighbour_band_rad = deg_to_rad(10.0);  ///< band for neighbour_error_settle_time_s
+  /// Throws InvalidArgument naming every broken field.
+  void validate() const;
+};
+
+/// Summary statistics of one robot.
+struct RobotSummary {
+  std::string name;
+  std::string neighbour;  ///< a priori neighbour, "closest" or "" (none)
+  double frac_time_sees_target = kNaN;  ///< after the surround
+  double min_target_distance_m = kNaN;
+  double min_wall_distance_m = kNaN;
+  double mean_abs_yaw_error_rad = kNaN;
+  double max_abs_yaw_error_rad = kNaN;
+  double est_mean_abs_yaw_error_rad = kNaN;
+  double est_max_abs_yaw_error_rad = kNaN;
+  double mean_abs_ratio_error = kNaN;
+  double max_abs_ratio_error = kNaN;
+  double est_mean_abs_ratio_error = kNaN;
+  double est_max_abs_ratio_error = kNaN;
+  double mean_abs_neighbour_error_rad = kNaN;
+  double max_abs_neighbour_error_rad = kNaN;
+  double est_mean_abs_neighbour_error_rad = kNaN;
+  double est_max_abs_neighbour_error_rad = kNaN;
+  double mean_abs_yaw_error_discrepancy_rad = kNaN;   ///< mean |est − truth| yaw error
+  double mean_abs_ratio_error_discrepancy = kNaN;     ///< mean |est − truth| ratio error
+  double mean_abs_neighbour_error_discrepancy_rad = kNaN;
+  double mean_position_error_m = kNaN;  ///< estimated vs true base position
+  double max_position_error_m = kNaN;
+};
+
+/// The settings a run was measured with (echoed into summary.json for the report).
+struct RunConfig {
+  double desired_ratio = kNaN;
+  double desired_target_distance_m = kNaN;  ///< d̂_T (seed 000 eq. 3)
+  double desired_neighbour_angle_rad = kNaN;
+  double desired_neighbour_distance_m = kNaN;  ///< d̂_N (seed 000 eq. 4)
+  double horizontal_fov_rad = kNaN;
+  double camera_yaw_offset_rad = kNaN;  ///< optical axis relative to the robot heading
+  double focal_px = kNaN;
+  double image_height_px = kNaN;
+  double target_height_m = kNaN;
+  double target_radius_m = kNaN;
+  double settle_delay_s = kNaN;
+  double neighbour_band_rad = kNaN;
+  bool has_room = false;
+  RoomBounds room;
+  std::map<std::string, std::string> neighbour_of;
+  bool closest_neighbour_fallback = true;
+};
+
+/// summary.json.
+struct Summary {
+  std::vector<std::string> robots;
+  std::size_t num_samples = 0;
+  double start_time_s = kNaN;
+  double end_time_s = kNaN;
+  double duration_s = kNaN;
+  bool target_path_completed = false;
+  double target_path_progress = kNaN;  ///< max over the run
+  double surround_time_s = kNaN;
+  double settle_time_s = kNaN;
+  double frac_time_target_seen_by_2plus = kNaN;
+  double min_cameras_seeing_target_after_surround = kNaN;
+  double min_robot_robot_distance_m = kNaN;
+  double min_robot_target_distance_m = kNaN;
+  double min_robot_wall_distance_m = kNaN;
+  double mean_abs_yaw_error_rad = kNaN;
+  double max_abs_yaw_error_rad = kNaN;
+  double est_mean_abs_yaw_error_rad = kNaN;
+  double est_max_abs_yaw_error_rad = kNaN;
+  double mean_abs_ratio_error = kNaN;
+  double max_abs_ratio_error = kNaN;
+  double est_mean_abs_ratio_error = kNaN;
+  double est_max_abs_ratio_error = kNaN;
+  double mean_abs_neighbour_error_rad = kNaN;
+  double max_abs_neighbour_error_rad = kNaN;
+  double est_mean_abs_neighbour_error_rad = kNaN;
+  double est_max_abs_neighbour_error_rad = kNaN;
+  double neighbour_error_settle_time_s = kNaN;
+  double mean_abs_yaw_error_discrepancy_rad = kNaN;
+  double mean_abs_ratio_error_discrepancy = kNaN;
+  double mean_abs_neighbour_error_discrepancy_rad = kNaN;
+  double mean_robot_position_error_m = kNaN;
+  double max_robot_position_error_m = kNaN;
+  double mean_target_position_error_m = kNaN;
+  double max_target_position_error_m = kNaN;
+  double realtime_factor = kNaN;  ///< simulated time / wall time, given by the caller
+  RunConfig config;
+  std::vector<RobotSummary> per_robot;  ///< in `robots` order
+};
+
+/// Summarizes a metrics table. Throws InvalidArgument when the table has no rows or lacks a
+/// column, or realtime_factor is negative or infinite (NaN: unknown).
+Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
+                  const SummaryOptions& options, double realtime_factor);
+
+/// summary.json text (UTF-8, two-space indented).
+std::string summary_to_json(const Summary& summary);
+/// Writes summary.json. Throws std::runtime_error naming the path when it cannot be written.
+void write_summary_json(const std::string& path, const Summary& summary);
+/// Parses summary.json text; `source` names it in errors. Throws FormatError "source:line:col: ..."
+/// on malformed JSON, a missing required key or a value of the wrong type. Unknown keys are ignored.
+Summary parse_summary_json(std::string_view text, const std::string& source);
+/// Reads summary.json (see parse_summary_json).
+Summary read_summary_json(const std::string& path);
+
+}  // namespace encircle::metrics

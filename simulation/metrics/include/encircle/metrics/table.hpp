@@ -1,0 +1,70 @@
+#pragma once
+/// @file
+/// The metrics time series as a table of named numeric columns (one row per sample), and its CSV
+/// form, metrics.csv: a header row of column names, then one row per sample; numbers in shortest
+/// round-trip form, "nan" (or an empty field) for "not available", booleans as 0 / 1.
+///
+/// Column names carry units (`time_s`, `yaw_error_rad_r1`); per-robot columns end in `_<robot>`.
+/// Global columns: time_s, target_x_m, target_y_m, target_yaw_rad, target_path_progress,
+/// target_path_completed, est_target_x_m, est_target_y_m, est_target_z_m, est_target_state,
+/// target_position_error_m, cameras_seeing_target, min_robot_robot_distance_m,
+/// min_robot_target_distance_m, min_robot_wall_distance_m. Per robot (suffix `_<robot>`): see
+/// robot_column_stems().
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "encircle/metrics/instant.hpp"
+
+namespace encircle::metrics {
+
+/// Thrown when a metrics.csv or summary.json cannot be read; what() names the file and line.
+class FormatError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Named numeric columns of equal length (column-major).
+class MetricsTable {
+ public:
+  MetricsTable() = default;
+  /// Columns with these names (unique, non-empty, CSV-safe) and no rows.
+  explicit MetricsTable(std::vector<std::string> columns);
+
+  const std::vector<std::string>& columns() const { return names_; }
+  std::size_t num_rows() const { return data_.empty() ? 0 : data_.front().size(); }
+  bool has(std::string_view name) const { return index_of(name) != kNoColumn; }
+  /// The column's values; throws InvalidArgument naming the column when there is none.
+  const std::vector<double>& column(std::string_view name) const;
+  /// Appends a row (one value per column, in column order).
+  void add_row(const std::vector<double>& values);
+  /// Robot names, in column order, from the `x_m_<robot>` columns.
+  std::vector<std::string> robot_names() const;
+
+ private:
+  static constexpr std::size_t kNoColumn = static_cast<std::size_t>(-1);
+  std::size_t index_of(std::string_view name) const;
+  std::vector<std::string> names_;
+  std::vector<std::vector<double>> data_;
+};
+
+/// Stems of the per-robot columns, in file order (column = stem + "_" + robot).
+const std::vector<std::string>& robot_column_stems();
+/// The global columns, in file order.
+const std::vector<std::string>& global_columns();
+
+/// The table of a run: one row per InstantMetrics, robots named as in the first sample.
+/// Throws InvalidArgument when a later sample has a different robot set.
+MetricsTable make_table(const std::vector<InstantMetrics>& samples);
+
+/// Writes the table as CSV. Throws std::runtime_error naming the path when it cannot be written.
+void write_metrics_csv(const std::string& path, const MetricsTable& table);
+/// Reads a metrics.csv. Throws FormatError "path:line: ..." on a malformed file (unequal field
+/// counts, a non-number, duplicate or missing columns, time_s not increasing).
+MetricsTable read_metrics_csv(const std::string& path);
+/// Parses CSV text; `source` names it in errors.
+MetricsTable parse_metrics_csv(std::string_view text, const std::string& source);
+
+}  // namespace encircle::metrics

@@ -1,0 +1,254 @@
+#include "encircle/metrics/table.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <limits>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "encircle/core/check.hpp"
+
+namespace encircle::metrics {
+namespace {
+
+bool csv_safe(const std::string& s) {
+  if (s.empty()) return false;
+  for (char c : s) {
+    if (c == ',' || c == '"' || c == '\n' || c == '\r' || c == ' ') return false;
+  }
+  return true;
+}
+
+void append_number(std::string& out, double v) {
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, res.ptr);
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    if (comma == std::string_view::npos) {
+      out.push_back(trim(line.substr(start)));
+      return out;
+    }
+    out.push_back(trim(line.substr(start, comma - start)));
+    start = comma + 1;
+  }
+}
+
+[[noreturn]] void fail(const std::string& source, std::size_t line, const std::string& what) {
+  throw FormatError(source + ":" + std::to_string(line) + ": " + what);
+}
+
+}  // namespace
+
+MetricsTable::MetricsTable(std::vector<std::string> columns) : names_(std::move(columns)) {
+  std::set<std::string> seen;
+  for (const auto& n : names_) {
+    if (!csv_safe(n)) throw InvalidArgument("metrics table: column name '" + n + "' is empty or has , \" space or newline");
+    if (!seen.insert(n).second) throw InvalidArgument("metrics table: duplicate column '" + n + "'");
+  }
+  data_.resize(names_.size());
+}
+
+std::size_t MetricsTable::index_of(std::string_view name) const {
+  for (std::size_t i = 0; i < names_.size(); ++i) {
+    if (names_[i] == name) return i;
+  }
+  return kNoColumn;
+}
+
+const std::vector<double>& MetricsTable::column(std::string_view name) const {
+  const std::size_t i = index_of(name);
+  if (i == kNoColumn) throw InvalidArgument("metrics table: no column '" + std::string(name) + "'");
+  return data_[i];
+}
+
+void MetricsTable::add_row(const std::vector<double>& values) {
+  if (values.size() != names_.size()) {
+    throw InvalidArgument("metrics table: row has " + std::to_string(values.size()) +
+                          " values, table has " + std::to_string(names_.size()) + " columns");
+  }
+  for (std::size_t i = 0; i < values.size(); ++i) data_[i].push_back(values[i]);
+}
+
+std::vector<std::string> MetricsTable::robot_names() const {
+  static constexpr std::string_view kPrefix = "x_m_";
+  std::vector<std::string> out;
+  for (const auto& n : names_) {
+    if (n.size() > kPrefix.size() && n.compare(0, kPrefix.size(), kPrefix) == 0) {
+      out.push_back(n.substr(kPrefix.size()));
+    }
+  }
+  return out;
+}
+
+const std::vector<std::string>& robot_column_stems() {
+  static const std::vector<std::string> kStems = {
+      "x_m", "y_m", "yaw_rad", "est_x_m", "est_y_m", "est_yaw_rad", "position_error_m",
+      "sees_target", "target_distance_m", "wall_distance_m",
+      "yaw_error_rad", "est_yaw_error_rad", "ctrl_yaw_error_rad",
+      "ratio", "est_ratio", "ratio_error", "est_ratio_error", "ctrl_ratio_error",
+      "neighbour_angle_rad", "est_neighbour_angle_rad", "neighbour_error_rad",
+      "est_neighbour_error_rad", "ctrl_neighbour_error_rad"};
+  return kStems;
+}
+
+const std::vector<std::string>& global_columns() {
+  static const std::vector<std::string> kColumns = {
+      "time_s", "target_x_m", "target_y_m", "target_yaw_rad", "target_path_progress",
+      "target_path_completed", "est_target_x_m", "est_target_y_m", "est_target_z_m",
+      "est_target_state", "target_position_error_m", "cameras_seeing_target",
+      "min_robot_robot_distance_m", "min_robot_target_distance_m", "min_robot_wall_distance_m"};
+  return kColumns;
+}
+
+MetricsTable make_table(const std::vector<InstantMetrics>& samples) {
+  std::vector<std::string> names = global_columns();
+  std::vector<std::string> robots;
+  if (!samples.empty()) {
+    for (const auto& r : samples.front().robots) robots.push_back(r.name);
+  }
+  for (const auto& r : robots) {
+    for (const auto& stem : robot_column_stems()) names.push_back(stem + "_" + r);
+  }
+  MetricsTable table(std::move(names));
+  std::vector<double> row;
+  for (const auto& s : samples) {
+    row.clear();
+    row.insert(row.end(),
+               {s.stamp.seconds(), s.target_truth.x_m, s.target_truth.y_m, s.target_truth.yaw_rad,
+                s.target_path_progress, s.target_path_completed ? 1.0 : 0.0,
+                s.est_target_in_world.x(), s.est_target_in_world.y(), s.est_target_in_world.z(),
+                static_cast<double>(s.est_target_state), s.target_position_error_m,
+                static_cast<double>(s.cameras_seeing_target), s.min_robot_robot_distance_m,
+                s.min_robot_target_distance_m, s.min_robot_wall_distance_m});
+    for (const auto& name : robots) {
+      const RobotMetrics* m = nullptr;
+      for (const auto& r : s.robots) {
+        if (r.name == name) m = &r;
+      }
+      if (m == nullptr || s.robots.size() != robots.size()) {
+        throw InvalidArgument("metrics table: sample at t = " + std::to_string(s.stamp.seconds()) +
+                              " s has a different robot set than the first sample (robot '" +
+                              name + "')");
+      }
+      row.insert(row.end(),
+                 {m->base_truth.x_m, m->base_truth.y_m, m->base_truth.yaw_rad, m->base_estimate.x_m,
+                  m->base_estimate.y_m, m->base_estimate.yaw_rad, m->position_error_m,
+                  m->sees_whole_target ? 1.0 : 0.0, m->target_distance_m, m->wall_distance_m,
+                  m->yaw_error_rad, m->est_yaw_error_rad, m->controller.yaw_error_rad, m->ratio,
+                  m->est_ratio, m->ratio_error, m->est_ratio_error, m->controller.ratio_error,
+                  m->neighbour_angle_rad, m->est_neighbour_angle_rad, m->neighbour_error_rad,
+                  m->est_neighbour_error_rad, m->controller.neighbour_error_rad});
+    }
+    table.add_row(row);
+  }
+  return table;
+}
+
+void write_metrics_csv(const std::string& path, const MetricsTable& table) {
+  std::string out;
+  const auto& cols = table.columns();
+  for (std::size_t c = 0; c < cols.size(); ++c) out += (c ? "," : "") + cols[c];
+  out += '\n';
+  std::vector<const std::vector<double>*> data;
+  for (const auto& c : cols) data.push_back(&table.column(c));
+  for (std::size_t r = 0; r < table.num_rows(); ++r) {
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      if (c) out += ',';
+      append_number(out, (*data[c])[r]);
+    }
+    out += '\n';
+  }
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (!f) throw std::runtime_error("metrics: cannot open '" + path + "' for writing");
+  f << out;
+  f.close();
+  if (!f) throw std::runtime_error("metrics: failed writing '" + path + "'");
+}
+
+MetricsTable parse_metrics_csv(std::string_view text, const std::string& source) {
+  std::vector<std::string_view> lines;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t nl = text.find('\n', start);
+    if (nl == std::string_view::npos) nl = text.size();
+    lines.push_back(text.substr(start, nl - start));
+    start = nl + 1;
+  }
+  while (!lines.empty() && trim(lines.back()).empty()) lines.pop_back();  // trailing newlines
+  if (lines.empty()) fail(source, 1, "empty file: expected a header row");
+
+  std::vector<std::string> names;
+  std::set<std::string> seen;
+  for (const auto f : split_fields(lines[0])) {
+    const std::string n(f);
+    if (!csv_safe(n)) fail(source, 1, "header has an empty or malformed column name");
+    if (!seen.insert(n).second) fail(source, 1, "duplicate column '" + n + "'");
+    names.push_back(n);
+  }
+  if (seen.count("time_s") == 0) fail(source, 1, "no 'time_s' column");
+  const std::size_t time_col =
+      static_cast<std::size_t>(std::find(names.begin(), names.end(), "time_s") - names.begin());
+  MetricsTable table(names);
+
+  std::vector<double> row(names.size());
+  double last_time = -std::numeric_limits<double>::infinity();
+  for (std::size_t li = 1; li < lines.size(); ++li) {
+    const std::size_t line_no = li + 1;
+    const auto fields = split_fields(lines[li]);
+    if (fields.size() != names.size()) {
+      fail(source, line_no, "expected " + std::to_string(names.size()) + " fields, got " +
+                                std::to_string(fields.size()));
+    }
+    for (std::size_t c = 0; c < fields.size(); ++c) {
+      const std::string_view f = fields[c];
+      if (f.empty()) {
+        row[c] = kNaN;
+        continue;
+      }
+      double v = 0.0;
+      const auto res = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (res.ec != std::errc() || res.ptr != f.data() + f.size()) {
+        fail(source, line_no, "column '" + names[c] + "': '" + std::string(f) + "' is not a number");
+      }
+      row[c] = v;
+    }
+    const double t = row[time_col];
+    if (!std::isfinite(t)) fail(source, line_no, "time_s must be finite");
+    if (!(t > last_time)) {
+      std::ostringstream os;
+      os << "time_s = " << t << " does not increase (previous " << last_time << ")";
+      fail(source, line_no, os.str());
+    }
+    last_time = t;
+    table.add_row(row);
+  }
+  return table;
+}
+
+MetricsTable read_metrics_csv(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw FormatError(path + ": cannot open for reading");
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return parse_metrics_csv(ss.str(), path);
+}
+
+}  // namespace encircle::metrics
