@@ -1,0 +1,173 @@
+#pragma once
+/// @file
+/// Target (moving object) position from CoSLAM's dynamic points: seed 000 §III-A.3 — discard the
+/// points farther than the expected travel from the last estimate, take the geometric median of the
+/// rest, smooth with a low-pass filter. Plain C++ on Eigen; the DDS binding converts
+/// rt/slam/dynamic_points into update() calls and the returned TargetEstimate into
+/// encircle::msg::TargetEstimate (rt/target/estimate).
+///
+/// Per accepted batch (all positions in world, m; z up, the target stands on the floor z = floor_z_m):
+///  1. Non-finite points are dropped and counted.
+///  2. Gate. TRACKING: keep points within max_target_speed_mps·(stamp − last_observed) +
+///     gate_margin_m of the last estimate (the "expected distance travelled", seed 000 §III-A.3;
+///     the margin covers the target's own extent: points lie on its surface, up to ≈ 0.5 m from its
+///     centre for the 0.86 m × 0.2 m target). NEVER_SEEN or LOST (no trustworthy last estimate):
+///     keep points within initial_gate_radius_m of the geometric median of the whole batch — robust
+///     while fewer than half of the points are outliers.
+///  3. At least min_points must survive (the SFU code required more than 10 "certain dynamic"
+///     points), else the batch is rejected and the estimate is not changed.
+///  4. Geometric median of the survivors (Weiszfeld / Vardi–Zhang, geometric_median.hpp).
+///  5. Height: the height_percentile quantile of the survivors' z (linear interpolation between
+///     order statistics) minus floor_z_m. Robust to a few stray high points; it reads low by
+///     (1 − q)·H for points spread evenly up the target's side (q = 0.95: 5 %).
+///  6. Low-pass, exponential with time constants (independent of the batch rate):
+///        α = 1 − exp(−Δt/τ),  x ← x + α·(x_measured − x),  Δt = stamp − last_observed.
+///     Horizontal position uses position_time_constant_s, height height_time_constant_s. The SFU code
+///     weighted the previous estimate by 0.9 per frame: at 10 Hz that is τ = −0.1 s / ln 0.9 ≈ 0.95 s.
+///     The first accepted batch (and the first after LOST) initialises the filter directly.
+///  7. Output position = the target's centre: (filtered x, filtered y, floor_z_m + height/2).
+///  8. Velocity: least-squares slope of the output positions over the last velocity_window_s
+///     (valid with ≥ 3 samples spanning ≥ half the window); it lags the position filter by nothing
+///     extra for a constant-velocity target (an exponential filter delays a ramp, it keeps its slope).
+///  9. Covariance (3×3, m²):
+///        Σ_meas = S/n + σ_min²·I, S = sample scatter of the n used points about their median
+///        (the covariance of their mean: a close lower bound for the median's);
+///        Σ_f ← (1 − α)²·(Σ_f + Q) + α²·Σ_meas, Q = (process_speed_sigma_mps·Δt)² on x, y
+///        (the fixed-gain filter's own error propagation);
+///        reported Σ = Σ_f + (max_target_speed_mps·age)² on x, y, age = time since last observed:
+///        a LOST target could be anywhere within max-speed travel of its last estimate.
+/// State: NEVER_SEEN → TRACKING on the first accepted batch; TRACKING → LOST when no batch has been
+/// accepted for lost_timeout_s (checked on update() and tick()); LOST → TRACKING on an accepted
+/// batch. A LOST estimate keeps the last position, is marked stale and its covariance keeps growing.
+#include <Eigen/Core>
+#include <cstddef>
+#include <deque>
+#include <limits>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "encircle/core/time.hpp"
+#include "encircle/target_estimator/geometric_median.hpp"
+
+namespace encircle::target_estimator {
+
+/// Track state, as in encircle::msg::TARGET_* (same numeric values).
+enum class TargetState : unsigned char {
+  kNeverSeen = 0,  ///< no batch has passed the gates yet: there is no estimate
+  kTracking = 1,   ///< observed within lost_timeout_s
+  kLost = 2,       ///< not re-observed within lost_timeout_s: the estimate is the last one, stale
+};
+/// "NEVER_SEEN", "TRACKING", "LOST".
+const char* to_string(TargetState s);
+
+/// What happened to the last update() (or kTick when the estimate comes from tick()).
+enum class BatchOutcome : unsigned char {
+  kTick,                  ///< produced by tick(): no batch
+  kAccepted,              ///< the batch updated the estimate
+  kOutOfOrder,            ///< the batch stamp is not newer than the previous batch's: ignored
+  kTooFewFinitePoints,    ///< fewer than min_points finite points
+  kTooFewAfterGate,       ///< fewer than min_points points passed the gate
+};
+/// "tick", "accepted", "out_of_order", "too_few_finite_points", "too_few_after_gate".
+const char* to_string(BatchOutcome o);
+
+/// Options of TargetEstimator; units in the names. Defaults fit the SFU setup (target ≈ 0.86 m tall,
+/// moving ≤ 0.06 m/s, CoSLAM at ≈ 10 Hz).
+struct TargetEstimatorOptions {
+  double max_target_speed_mps = 1.0;      ///< travel gate: fastest the target is expected to move
+  double gate_margin_m = 0.6;             ///< travel gate slack (target extent + point noise)
+  double initial_gate_radius_m = 0.75;    ///< gate around the batch median with no trustworthy estimate
+  std::size_t min_points = 11;            ///< points needed after the gate (SFU: more than 10)
+  double position_time_constant_s = 0.5;  ///< low-pass τ of the horizontal position
+  double height_time_constant_s = 2.0;    ///< low-pass τ of the height
+  double height_percentile = 0.95;        ///< quantile of the points' z taken as the target's top
+  double floor_z_m = 0.0;                 ///< floor height in world (the target stands on it)
+  double lost_timeout_s = 2.0;            ///< TRACKING → LOST after this long without an accepted batch
+  double velocity_window_s = 1.0;         ///< window of the velocity fit
+  double min_position_sigma_m = 0.01;     ///< floor of the measurement standard deviation
+  double process_speed_sigma_mps = 0.2;   ///< random-walk speed of the covariance propagation
+  GeometricMedianOptions median;          ///< Weiszfeld settings
+
+  /// Throws InvalidArgument listing every broken rule ("target_estimator.min_points = 0: ...").
+  void validate() const;
+};
+
+/// One estimate of the target (world frame, m). Position etc. are NaN while NEVER_SEEN.
+struct TargetEstimate {
+  TargetState state = TargetState::kNeverSeen;
+  bool stale = true;                   ///< true unless TRACKING (LOST or NEVER_SEEN: do not trust as current)
+  Time stamp;                          ///< time the estimate refers to: the batch stamp, or tick()'s now
+  Time last_observed;                  ///< stamp of the last accepted batch (0 while NEVER_SEEN)
+  double age_s = 0.0;                  ///< stamp − last_observed, s
+  Eigen::Vector3d position_world_m = Eigen::Vector3d::Constant(kNaN);     ///< target centre (filtered)
+  Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();           ///< from the output positions
+  bool velocity_valid = false;         ///< false until the velocity window is filled, and when not TRACKING
+  Eigen::Matrix3d position_covariance_m2 = Eigen::Matrix3d::Constant(kNaN);  ///< see file brief, step 9
+  double height_m = kNaN;              ///< filtered target height above the floor
+  // ---- diagnostics of the last batch ----
+  BatchOutcome outcome = BatchOutcome::kTick;
+  std::string reason;                  ///< human-readable outcome, with the numbers
+  std::size_t num_points_received = 0; ///< points in the batch
+  std::size_t num_points_nonfinite = 0;///< NaN/inf points dropped
+  std::size_t num_points_gated_out = 0;///< finite points outside the gate
+  std::size_t num_points_used = 0;     ///< points that went into the median
+  double gate_radius_m = kNaN;         ///< radius of the gate applied
+  bool initial_gate = false;           ///< the gate was the initial (batch-median) one
+  Eigen::Vector3d median_world_m = Eigen::Vector3d::Constant(kNaN);  ///< unfiltered median of the used points
+  double measured_height_m = kNaN;     ///< unfiltered height of this batch
+  int median_iterations = 0;           ///< Weiszfeld iterations
+
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Stateful estimator of one target (seed 000 §III-A.3). Not thread-safe; one instance per target.
+class TargetEstimator {
+ public:
+  /// Validates the options (throws InvalidArgument).
+  explicit TargetEstimator(TargetEstimatorOptions options = {});
+
+  /// Feeds one batch of dynamic points (world, m) observed at `stamp` and returns the estimate at
+  /// `stamp`. A batch not newer than the previous one is ignored (outcome kOutOfOrder, the estimate
+  /// is returned unchanged). A rejected batch leaves position/velocity unchanged but still advances
+  /// the LOST timeout.
+  const TargetEstimate& update(std::span<const Eigen::Vector3d> points_world_m, Time stamp);
+
+  /// Time passes without points: applies the LOST timeout at `now` and returns the estimate at `now`
+  /// (covariance grown by the age). `now` before the last batch changes nothing but the stamp.
+  const TargetEstimate& tick(Time now);
+
+  /// The last estimate returned.
+  const TargetEstimate& latest() const { return estimate_; }
+  TargetState state() const { return estimate_.state; }
+  const TargetEstimatorOptions& options() const { return options_; }
+  /// Back to NEVER_SEEN.
+  void reset();
+
+ private:
+  struct Sample {
+    Time stamp;
+    Eigen::Vector3d position;
+  };
+  void apply_timeout(Time now);
+  void refresh_outputs(Time now);
+  void update_velocity();
+
+  TargetEstimatorOptions options_;
+  TargetEstimate estimate_;
+  std::optional<Time> last_batch_stamp_;
+  Eigen::Vector2d filtered_xy_ = Eigen::Vector2d::Zero();
+  double filtered_height_m_ = 0.0;
+  Eigen::Matrix3d filter_covariance_ = Eigen::Matrix3d::Zero();
+  std::deque<Sample> window_;
+  std::vector<Eigen::Vector3d> finite_;  // scratch
+  std::vector<Eigen::Vector3d> used_;    // scratch
+  std::vector<double> z_;                // scratch
+};
+
+/// q-quantile of `values` by linear interpolation between order statistics (index q·(n − 1));
+/// reorders `values`. Throws InvalidArgument if empty or q is outside [0, 1].
+double quantile(std::vector<double>& values, double q);
+
+}  // namespace encircle::target_estimator
