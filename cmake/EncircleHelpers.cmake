@@ -6,7 +6,8 @@ include_guard(GLOBAL)
 function(encircle_set_warnings target)
   target_compile_options(${target} PRIVATE
     $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic
-      -Wcast-align -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough>
+      -Wcast-align -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough
+      -Wno-restrict>  # GCC 12 false positives on std::string concatenation at -O3 (GCC PR 105329)
     $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra>)
   if(ENCIRCLE_WERROR)
     target_compile_options(${target} PRIVATE -Werror)

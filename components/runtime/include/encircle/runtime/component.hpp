@@ -1,0 +1,156 @@
+#pragma once
+/// @file
+/// The component model. A component is one class with lifecycle hooks, constructed from one
+/// Context (validated options, DDS participant, clock, logger, its ports), registered with one
+/// line (registry.hpp). The framework runs the lifecycle the same way in one process or many:
+/// configure -> activate -> (callbacks and timers) -> deactivate -> cleanup; an exception in a
+/// hook or callback puts the component in ERROR (on_error runs, e.g. to stop a robot) without
+/// taking the container down.
+#include <any>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "encircle/core/time.hpp"
+#include "encircle/dds/endpoint.hpp"
+#include "encircle/dds/type_support.hpp"
+#include "encircle/runtime/clock.hpp"
+#include "encircle/runtime/log.hpp"
+#include "encircle/runtime/ports.hpp"
+
+namespace encircle::runtime {
+
+class Component {
+ public:
+  virtual ~Component() = default;
+  /// Allocate resources, open devices. Ports already exist.
+  virtual void on_configure() {}
+  /// Start producing (callbacks and timers run only while active).
+  virtual void on_activate() {}
+  /// Stop producing; hardware adapters stop the robot here.
+  virtual void on_deactivate() {}
+  virtual void on_cleanup() {}
+  /// Called after a hook or callback threw; the component is in ERROR afterwards.
+  virtual void on_error(const std::string& /*what*/) {}
+};
+
+/// What a callback learns about a sample besides its data.
+struct SampleMeta {
+  Time source_timestamp;  ///< the writer's time (simulation time in lockstep runs)
+  Time received;          ///< this host's clock when delivered
+};
+
+struct PortRuntime;  // defined by the runtime (context.cpp)
+class Context;
+
+/// Typed publisher on a declared write port. In lockstep runs samples carry the simulation time
+/// as their DDS source timestamp (the executor's visibility rule depends on it).
+template <dds::DdsType T>
+class Publisher {
+ public:
+  Publisher(dds::WriterCore& w, const Clock& c) : w_(&w), clock_(&c) {}
+  void publish(const T& sample) {
+    if (clock_->simulated()) w_->write_raw(&sample, clock_->now());
+    else w_->write_raw(&sample);
+  }
+  /// Next value for header.seq (0, 1, 2, ...): gaps seen by a reader are losses.
+  std::uint32_t next_seq() { return seq_++; }
+  const std::string& topic() const { return w_->topic(); }
+  dds::WriterCore& writer() { return *w_; }
+
+ private:
+  dds::WriterCore* w_;
+  const Clock* clock_;
+  std::uint32_t seq_ = 0;
+};
+
+using UntypedCallback = std::function<void(const void* sample, const SampleMeta& meta)>;
+
+/// Everything a component is constructed from. Owned by the container.
+class Context {
+ public:
+  Context(std::string host, std::string name, std::string type, std::any options, Clock& clock,
+          dds::Participant& participant, std::string run_dir);
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  const std::string& host() const { return host_; }
+  const std::string& name() const { return name_; }
+  const std::string& type() const { return type_; }
+  /// Where the component writes its outputs (the run directory).
+  const std::string& run_dir() const { return run_dir_; }
+  const Clock& clock() const { return clock_; }
+  const Logger& log() const { return log_; }
+  dds::Participant& participant() { return participant_; }
+
+  /// The validated options struct of this component.
+  template <class O>
+  const O& options() const {
+    return std::any_cast<const O&>(options_);
+  }
+
+  /// Publisher for a declared write port; throws std::logic_error on an undeclared port or a
+  /// type mismatch.
+  template <dds::DdsType T>
+  Publisher<T>& publisher(const std::string& port) {
+    auto& w = writer_core(port, dds::TypeSupport<T>::descriptor());
+    auto it = publishers_.find(port);
+    if (it == publishers_.end()) {
+      it = publishers_.emplace(port, std::make_shared<Publisher<T>>(w, clock_)).first;
+    }
+    return *std::static_pointer_cast<Publisher<T>>(it->second);
+  }
+
+  /// Calls cb for every sample on a declared read port, on the container's executor thread.
+  template <dds::DdsType T>
+  void subscribe(const std::string& port, std::function<void(const T&, const SampleMeta&)> cb) {
+    add_callback(port, dds::TypeSupport<T>::descriptor(),
+                 [cb = std::move(cb)](const void* s, const SampleMeta& m) { cb(*static_cast<const T*>(s), m); });
+  }
+
+  /// Runs cb every period of system time (simulation time in lockstep runs) while active.
+  void every(Duration period, std::function<void()> cb, std::string what = "timer");
+
+  /// A named counter reported in the component's status (frames, drops, ...).
+  double& counter(const std::string& name) { return counters_[name]; }
+  const std::map<std::string, double>& counters() const { return counters_; }
+
+  /// Asks the container to end the run (e.g. the target path is complete).
+  void request_stop(const std::string& reason);
+
+  // ---- used by the runtime ----
+  void add_port(const PortDecl& decl, const std::string& topic, const dds::QosProfile& qos);
+  std::vector<std::unique_ptr<PortRuntime>>& ports() { return ports_; }
+  struct Timer {
+    Duration period;
+    Time next_due;
+    std::function<void()> cb;
+    std::string what;
+  };
+  std::vector<Timer>& timers() { return timers_; }
+  const std::string& stop_reason() const { return stop_reason_; }
+  bool stop_requested() const { return !stop_reason_.empty(); }
+
+ private:
+  dds::WriterCore& writer_core(const std::string& port, const dds_topic_descriptor_t* desc);
+  void add_callback(const std::string& port, const dds_topic_descriptor_t* desc, UntypedCallback cb);
+
+  std::string host_, name_, type_;
+  std::any options_;
+  Clock& clock_;
+  dds::Participant& participant_;
+  std::string run_dir_;
+  Logger log_;
+  std::vector<std::unique_ptr<PortRuntime>> ports_;
+  std::map<std::string, std::shared_ptr<void>> publishers_;
+  std::vector<Timer> timers_;
+  std::map<std::string, double> counters_;
+  std::string stop_reason_;
+};
+
+}  // namespace encircle::runtime

@@ -1,0 +1,269 @@
+#pragma once
+/// @file
+/// Component parameters: each component declares its options struct once (name, member, unit,
+/// doc, range); the same declaration parses and validates YAML (rejecting unknown keys, wrong
+/// types and out-of-range values with file:line), and documents the component
+/// (`encircle components`). No YAML types appear here: the manifest loader hands over ParamNode.
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "encircle/runtime/diagnostic.hpp"
+
+namespace encircle::runtime {
+
+/// A YAML value with its location, independent of the YAML library.
+struct ParamNode {
+  enum class Kind { kNull, kScalar, kSequence, kMap };
+  Kind kind = Kind::kNull;
+  std::string scalar;
+  std::vector<ParamNode> items;                            ///< kSequence
+  std::vector<std::pair<std::string, ParamNode>> entries;  ///< kMap, in file order
+  std::vector<int> key_lines;                              ///< kMap: line of each key
+  std::string file;
+  int line = 0;
+
+  const ParamNode* find(const std::string& key) const {
+    for (const auto& [k, v] : entries) {
+      if (k == key) return &v;
+    }
+    return nullptr;
+  }
+  Diagnostic error(const std::string& msg) const { return {file, line, msg}; }
+};
+
+/// How one parameter is documented.
+struct ParamSpec {
+  std::string name;
+  std::string type;  ///< "double", "int", "bool", "string", "list<double>", "list<string>", ...
+  std::string unit;  ///< "m", "s", "rad", "1" (dimensionless), "" (n/a)
+  std::string doc;
+  std::string default_text;
+  std::string rule;  ///< "in (0, 1]", ">= 0", "one of a, b", "" when any value is fine
+  bool required = false;
+};
+
+namespace detail {
+
+// Scalar conversions with exact error messages.
+bool parse_scalar(const std::string& s, double& out);
+bool parse_scalar(const std::string& s, std::int64_t& out);
+bool parse_scalar(const std::string& s, bool& out);
+
+template <class T>
+std::string type_name() {
+  if constexpr (std::is_same_v<T, bool>) return "bool";
+  else if constexpr (std::is_integral_v<T>) return "int";
+  else if constexpr (std::is_floating_point_v<T>) return "double";
+  else if constexpr (std::is_same_v<T, std::string>) return "string";
+  else if constexpr (std::is_same_v<T, std::vector<double>>) return "list<double>";
+  else if constexpr (std::is_same_v<T, std::vector<std::string>>) return "list<string>";
+  else if constexpr (std::is_same_v<T, std::vector<std::vector<double>>>) return "list<list<double>>";
+  else return "custom";
+}
+
+template <class T>
+std::string to_text(const T& v) {
+  std::ostringstream os;
+  if constexpr (std::is_same_v<T, bool>) {
+    os << (v ? "true" : "false");
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    os << '"' << v << '"';
+  } else if constexpr (std::is_arithmetic_v<T>) {
+    os << v;
+  } else if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<std::string>> ||
+                       std::is_same_v<T, std::vector<std::vector<double>>>) {
+    os << '[';
+    for (std::size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << to_text(v[i]);
+    os << ']';
+  }
+  return os.str();
+}
+
+// Parses a node into T; returns a message on failure.
+template <class T>
+std::optional<std::string> parse_value(const ParamNode& n, T& out) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (n.kind != ParamNode::Kind::kScalar) return "expected a string";
+    out = n.scalar;
+    return std::nullopt;
+  } else if constexpr (std::is_same_v<T, bool>) {
+    if (n.kind != ParamNode::Kind::kScalar || !parse_scalar(n.scalar, out)) return "expected true or false";
+    return std::nullopt;
+  } else if constexpr (std::is_integral_v<T>) {
+    std::int64_t v = 0;
+    if (n.kind != ParamNode::Kind::kScalar || !parse_scalar(n.scalar, v)) return "expected an integer";
+    if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+        v > static_cast<std::int64_t>(std::numeric_limits<T>::max())) {
+      return "integer out of range for this parameter";
+    }
+    out = static_cast<T>(v);
+    return std::nullopt;
+  } else if constexpr (std::is_floating_point_v<T>) {
+    double v = 0;
+    if (n.kind != ParamNode::Kind::kScalar || !parse_scalar(n.scalar, v)) return "expected a number";
+    if (!std::isfinite(v)) return "must be finite";
+    out = static_cast<T>(v);
+    return std::nullopt;
+  } else if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<std::string>> ||
+                       std::is_same_v<T, std::vector<std::vector<double>>>) {
+    if (n.kind != ParamNode::Kind::kSequence) return "expected a list";
+    T v;
+    for (std::size_t i = 0; i < n.items.size(); ++i) {
+      typename T::value_type e{};
+      if (auto err = parse_value(n.items[i], e)) return "element " + std::to_string(i) + ": " + *err;
+      v.push_back(std::move(e));
+    }
+    out = std::move(v);
+    return std::nullopt;
+  } else {
+    static_assert(sizeof(T) == 0, "unsupported parameter type: use custom()");
+  }
+}
+
+}  // namespace detail
+
+/// Type-erased parameter field: parse into / format from an options object.
+struct FieldInfo {
+  ParamSpec spec;
+  std::function<void(void* options, const ParamNode& value, std::vector<Diagnostic>& errors)> parse;
+  std::function<std::string(const void* options)> format;
+};
+
+/// Fluent declaration of one field: ranges, choices, required.
+template <class O, class T>
+class FieldDecl {
+ public:
+  FieldDecl(FieldInfo& info, T O::*member) : info_(&info), member_(member) { rebuild(); }
+
+  /// lo <= v <= hi
+  FieldDecl& range(double lo, double hi) { return bound(lo, false, hi, false); }
+  /// lo < v <= hi
+  FieldDecl& range_open_closed(double lo, double hi) { return bound(lo, true, hi, false); }
+  /// lo < v < hi
+  FieldDecl& range_open(double lo, double hi) { return bound(lo, true, hi, true); }
+  FieldDecl& min(double lo) { return bound(lo, false, kInf, false); }
+  FieldDecl& gt(double lo) { return bound(lo, true, kInf, false); }
+  FieldDecl& max(double hi) { return bound(-kInf, false, hi, false); }
+  FieldDecl& choices(std::vector<std::string> c) {
+    choices_ = std::move(c);
+    std::string r = "one of ";
+    for (std::size_t i = 0; i < choices_.size(); ++i) r += (i ? ", " : "") + choices_[i];
+    info_->spec.rule = r;
+    rebuild();
+    return *this;
+  }
+  /// The manifest must give this parameter (no usable default).
+  FieldDecl& required() {
+    info_->spec.required = true;
+    return *this;
+  }
+
+ private:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+
+  FieldDecl& bound(double lo, bool lo_open, double hi, bool hi_open) {
+    lo_ = lo, lo_open_ = lo_open, hi_ = hi, hi_open_ = hi_open;
+    std::ostringstream r;
+    if (std::isinf(hi)) r << (lo_open ? "> " : ">= ") << lo;
+    else if (std::isinf(lo)) r << "<= " << hi;
+    else r << "in " << (lo_open ? "(" : "[") << lo << ", " << hi << (hi_open ? ")" : "]");
+    info_->spec.rule = r.str();
+    rebuild();
+    return *this;
+  }
+
+  bool in_range(double v) const {
+    if (lo_open_ ? !(v > lo_) : !(v >= lo_)) return false;
+    if (hi_open_ ? !(v < hi_) : !(v <= hi_)) return false;
+    return true;
+  }
+
+  void rebuild() {
+    auto member = member_;
+    auto self = *this;  // captured copy of the rules
+    info_->parse = [member, self](void* o, const ParamNode& n, std::vector<Diagnostic>& errors) {
+      T v{};
+      const std::string& name = self.info_->spec.name;
+      if (auto err = detail::parse_value(n, v)) {
+        errors.push_back(n.error("parameter '" + name + "': " + *err));
+        return;
+      }
+      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+        if (!self.in_range(static_cast<double>(v))) {
+          errors.push_back(n.error("parameter '" + name + "' = " + n.scalar + ": must be " + self.info_->spec.rule));
+          return;
+        }
+      }
+      if constexpr (std::is_same_v<T, std::vector<double>>) {
+        for (double x : v) {
+          if (!self.in_range(x)) {
+            errors.push_back(n.error("parameter '" + name + "': element " + detail::to_text(x) +
+                                     " must be " + self.info_->spec.rule));
+            return;
+          }
+        }
+      }
+      if constexpr (std::is_same_v<T, std::string>) {
+        if (!self.choices_.empty()) {
+          bool ok = false;
+          for (const auto& c : self.choices_) ok = ok || c == v;
+          if (!ok) {
+            errors.push_back(n.error("parameter '" + name + "' = '" + v + "': must be " + self.info_->spec.rule));
+            return;
+          }
+        }
+      }
+      static_cast<O*>(o)->*member = std::move(v);
+    };
+    info_->format = [member](const void* o) { return detail::to_text(static_cast<const O*>(o)->*member); };
+  }
+
+  FieldInfo* info_;
+  T O::*member_;
+  double lo_ = -kInf, hi_ = kInf;
+  bool lo_open_ = false, hi_open_ = false;
+  std::vector<std::string> choices_;
+};
+
+/// The parameter declarations of one options struct.
+template <class O>
+class ParamDecl {
+ public:
+  template <class T>
+  FieldDecl<O, T> param(std::string name, T O::*member, std::string unit, std::string doc) {
+    fields_.push_back(FieldInfo{});
+    FieldInfo& f = fields_.back();
+    f.spec.name = std::move(name);
+    f.spec.type = detail::type_name<T>();
+    f.spec.unit = std::move(unit);
+    f.spec.doc = std::move(doc);
+    return FieldDecl<O, T>(f, member);
+  }
+  /// A parameter with its own parser (lists of maps and other structures).
+  void custom(std::string name, std::string type, std::string doc,
+              std::function<void(O&, const ParamNode&, std::vector<Diagnostic>&)> parse,
+              std::function<std::string(const O&)> format) {
+    FieldInfo f;
+    f.spec.name = std::move(name);
+    f.spec.type = std::move(type);
+    f.spec.doc = std::move(doc);
+    f.parse = [parse](void* o, const ParamNode& n, std::vector<Diagnostic>& e) { parse(*static_cast<O*>(o), n, e); };
+    f.format = [format](const void* o) { return format(*static_cast<const O*>(o)); };
+    fields_.push_back(std::move(f));
+  }
+  std::deque<FieldInfo>& fields() { return fields_; }
+
+ private:
+  std::deque<FieldInfo> fields_;  // deque: FieldDecl keeps a pointer to its FieldInfo
+};
+
+}  // namespace encircle::runtime

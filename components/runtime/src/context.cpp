@@ -1,0 +1,71 @@
+#include <stdexcept>
+
+#include "encircle/runtime/component.hpp"
+#include "port_runtime.hpp"
+
+namespace encircle::runtime {
+
+Context::Context(std::string host, std::string name, std::string type, std::any options, Clock& clock,
+                 dds::Participant& participant, std::string run_dir)
+    : host_(std::move(host)),
+      name_(std::move(name)),
+      type_(std::move(type)),
+      options_(std::move(options)),
+      clock_(clock),
+      participant_(participant),
+      run_dir_(std::move(run_dir)),
+      log_(host_ + "/" + name_) {}
+
+Context::~Context() = default;
+
+void Context::add_port(const PortDecl& decl, const std::string& topic, const dds::QosProfile& qos) {
+  auto p = std::make_unique<PortRuntime>();
+  p->decl = decl;
+  p->topic = topic;
+  p->declared_qos = qos;
+  p->wire_qos = qos;
+  ports_.push_back(std::move(p));
+}
+
+dds::WriterCore& Context::writer_core(const std::string& port, const dds_topic_descriptor_t* desc) {
+  for (auto& p : ports_) {
+    if (p->decl.port != port) continue;
+    if (p->decl.direction != PortDirection::kWrite) {
+      throw std::logic_error(name_ + ": port '" + port + "' is declared as a read port, not a write port");
+    }
+    if (p->decl.descriptor != desc) {
+      throw std::logic_error(name_ + ": port '" + port + "' is declared with type " + p->decl.type_name() +
+                             ", not " + desc->m_typename);
+    }
+    if (!p->writer) throw std::logic_error(name_ + ": port '" + port + "' has no writer (not created)");
+    return *p->writer;
+  }
+  throw std::logic_error(name_ + ": no declared port '" + port + "'");
+}
+
+void Context::add_callback(const std::string& port, const dds_topic_descriptor_t* desc, UntypedCallback cb) {
+  for (auto& p : ports_) {
+    if (p->decl.port != port) continue;
+    if (p->decl.direction != PortDirection::kRead) {
+      throw std::logic_error(name_ + ": port '" + port + "' is declared as a write port, not a read port");
+    }
+    if (p->decl.descriptor != desc) {
+      throw std::logic_error(name_ + ": port '" + port + "' is declared with type " + p->decl.type_name() +
+                             ", not " + desc->m_typename);
+    }
+    p->callbacks.push_back(std::move(cb));
+    return;
+  }
+  throw std::logic_error(name_ + ": no declared port '" + port + "'");
+}
+
+void Context::every(Duration period, std::function<void()> cb, std::string what) {
+  if (period.count() <= 0) throw std::invalid_argument(name_ + ": timer '" + what + "' needs a period > 0");
+  timers_.push_back(Timer{period, Time{0}, std::move(cb), std::move(what)});
+}
+
+void Context::request_stop(const std::string& reason) {
+  if (stop_reason_.empty()) stop_reason_ = reason.empty() ? name_ + " requested stop" : reason;
+}
+
+}  // namespace encircle::runtime
