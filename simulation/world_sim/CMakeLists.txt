@@ -1,0 +1,12 @@
+# world_sim — the simulated world of seed 000 §IV: unicycle robots with iRobot Create 1 limits, the
+# moving target, the room, ground truth, and a CoSLAM stand-in (noisy poses, dynamic points).
+# The core knows nothing of DDS.
+encircle_add_library(NAME world_sim_core
+  SOURCES
+    src/unicycle.cpp
+    src/target_path.cpp
+    src/world.cpp
+    src/reference_source.cpp
+  PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen)
+
+# Component binding (DDS) is added below by the runtime integration.

@@ -1,0 +1,227 @@
+#include "encircle/world_sim/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+
+#include "encircle/core/check.hpp"
+
+namespace encircle::world_sim {
+
+void PlacementOptions::validate() const {
+  OptionChecker c("world_sim.placement");
+  for (const auto& p : explicit_poses) {
+    c.require(std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad), "explicit_poses",
+              "every pose must be finite");
+  }
+  if (look_at) c.finite("look_at.x", look_at->x()).finite("look_at.y", look_at->y());
+  c.gt("desired_ratio", desired_ratio, 0.0).le("desired_ratio", desired_ratio, 1.0);
+  c.gt("neighbour_angle_rad", neighbour_angle_rad, 0.0).lt("neighbour_angle_rad", neighbour_angle_rad, kPi);
+  if (standoff_m) c.gt("standoff_m", *standoff_m, 0.0).finite("standoff_m", *standoff_m);
+  if (spacing_m) c.gt("spacing_m", *spacing_m, 0.0).finite("spacing_m", *spacing_m);
+  c.finite("line_heading_rad", line_heading_rad);
+  c.throw_if_any();
+}
+
+void WorldOptions::validate() const {
+  OptionChecker c("world_sim");
+  c.require(!robot_names.empty(), "robot_names", "must name at least one robot");
+  std::set<std::string> seen;
+  for (const auto& n : robot_names) {
+    c.require(!n.empty(), "robot_names", "names must not be empty");
+    c.require(seen.insert(n).second, "robot_names", "duplicate name '" + n + "'");
+  }
+  c.gt("step_s", step_s, 0.0).le("step_s", step_s, 1.0);
+  c.gt("command_timeout_s", command_timeout_s, 0.0).finite("command_timeout_s", command_timeout_s);
+  c.ge("robot_radius_m", robot_radius_m, 0.0).finite("robot_radius_m", robot_radius_m);
+  c.finite("room.x_min_m", room.x_min_m).finite("room.x_max_m", room.x_max_m);
+  c.finite("room.y_min_m", room.y_min_m).finite("room.y_max_m", room.y_max_m);
+  c.require(room.x_min_m < room.x_max_m, "room", "x_min_m must be < x_max_m");
+  c.require(room.y_min_m < room.y_max_m, "room", "y_min_m must be < y_max_m");
+  c.gt("room.wall_height_m", room.wall_height_m, 0.0).finite("room.wall_height_m", room.wall_height_m);
+  c.gt("camera.width_px", camera.width_px, 0).gt("camera.height_px", camera.height_px, 0);
+  c.gt("camera.fx_px", camera.fx_px, 0.0).gt("camera.fy_px", camera.fy_px, 0.0);
+  c.finite("camera.fx_px", camera.fx_px).finite("camera.fy_px", camera.fy_px);
+  c.finite("camera.cx_px", camera.cx_px).finite("camera.cy_px", camera.cy_px);
+  c.finite("mount.yaw_offset_rad", mount.yaw_offset_rad).finite("mount.height_m", mount.height_m);
+  c.finite("mount.forward_m", mount.forward_m).finite("mount.left_m", mount.left_m);
+  c.finite("mount.pitch_up_rad", mount.pitch_up_rad);
+  c.gt("target_model.height_m", target_model.height_m, 0.0).finite("target_model.height_m", target_model.height_m);
+  c.gt("target_model.radius_m", target_model.radius_m, 0.0).finite("target_model.radius_m", target_model.radius_m);
+  c.ge("target_model.faces", target_model.faces, 3);
+  c.require(placement.explicit_poses.empty() || placement.explicit_poses.size() == robot_names.size(),
+            "placement.explicit_poses",
+            "has " + std::to_string(placement.explicit_poses.size()) + " poses for " +
+                std::to_string(robot_names.size()) + " robots");
+  c.throw_if_any();
+  limits.validate();
+  target.validate();
+  placement.validate();
+}
+
+std::vector<sim::Pose2D> initial_robot_poses(const WorldOptions& o, const sim::Pose2D& target_start) {
+  const std::size_t n = o.robot_names.size();
+  std::vector<sim::Pose2D> poses;
+  if (!o.placement.explicit_poses.empty()) {
+    poses = o.placement.explicit_poses;
+  } else {
+    const PlacementOptions& p = o.placement;
+    // seed 000 eq. 3 (d̂_T = f·H_T/h_D) and eq. 4 (d̂_N = 2·d̂_T·sin(θ_N/2)).
+    const double standoff =
+        p.standoff_m.value_or(sim::desired_target_distance_m(o.camera, o.target_model.height_m, p.desired_ratio));
+    const double spacing = p.spacing_m.value_or(2.0 * standoff * std::sin(0.5 * p.neighbour_angle_rad));
+    const Eigen::Vector2d look = p.look_at.value_or(Eigen::Vector2d(target_start.x_m, target_start.y_m));
+    const Eigen::Vector2d along(std::cos(p.line_heading_rad), std::sin(p.line_heading_rad));
+    const Eigen::Vector2d right(along.y(), -along.x());
+    const Eigen::Vector2d centre = look + standoff * right;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double offset = (static_cast<double>(i) - 0.5 * static_cast<double>(n - 1)) * spacing;
+      const Eigen::Vector2d q = centre + offset * along;
+      double yaw = p.line_heading_rad;
+      if (p.aim_cameras) yaw = std::atan2(look.y() - q.y(), look.x() - q.x()) - o.mount.yaw_offset_rad;
+      poses.push_back({q.x(), q.y(), wrap_angle(yaw)});
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double clearance = o.room.distance_to_walls_m(poses[i].x_m, poses[i].y_m) - o.robot_radius_m;
+    if (clearance < 0.0) {
+      throw InvalidArgument("world_sim.placement: robot '" + o.robot_names[i] + "' would start at (" +
+                            std::to_string(poses[i].x_m) + ", " + std::to_string(poses[i].y_m) +
+                            "), outside the room or in a wall");
+    }
+  }
+  return poses;
+}
+
+namespace {
+const WorldOptions& validated(const WorldOptions& o) {
+  o.validate();
+  return o;
+}
+}  // namespace
+
+World::World(WorldOptions options)
+    : options_(std::move(options)),
+      path_(validated(options_).target, options_.room),
+      step_(seconds_to_duration(options_.step_s)),
+      now_(options_.start_time) {
+  if (step_.count() <= 0) throw InvalidArgument("world_sim.step_s: rounds to 0 ns");
+  const auto poses = initial_robot_poses(options_, path_.start_pose());
+  for (const auto& p : poses) robots_.push_back(Robot{p, {}, {}, std::nullopt, std::nullopt, false});
+  diagnostics_.robots.resize(robots_.size());
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    diagnostics_.robots[i].min_wall_clearance_m =
+        options_.room.distance_to_walls_m(robots_[i].pose.x_m, robots_[i].pose.y_m) - options_.robot_radius_m;
+  }
+}
+
+int World::robot_index(std::string_view name) const {
+  for (std::size_t i = 0; i < options_.robot_names.size(); ++i) {
+    if (options_.robot_names[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+CommandStatus World::set_command(std::string_view robot, double v_mps, double omega_rad_s, Time stamp) {
+  const int idx = robot_index(robot);
+  if (idx < 0) throw InvalidArgument("world_sim.set_command: unknown robot '" + std::string(robot) + "'");
+  Robot& r = robots_[static_cast<std::size_t>(idx)];
+  RobotCounters& k = diagnostics_.robots[static_cast<std::size_t>(idx)];
+  if (r.last_command_stamp && stamp < *r.last_command_stamp) {
+    ++k.commands_out_of_order;
+    return CommandStatus::kOutOfOrder;
+  }
+  r.last_command_stamp = stamp;
+  if (!std::isfinite(v_mps) || !std::isfinite(omega_rad_s)) {
+    // Garbage in: never drive on it, and do not keep driving on the previous command either.
+    r.command = {};
+    r.command_stamp.reset();
+    ++k.commands_rejected_nonfinite;
+    return CommandStatus::kRejectedNonFinite;
+  }
+  const Twist2D asked{v_mps, omega_rad_s};
+  r.command = saturate_twist(asked, options_.limits);
+  r.command_stamp = stamp;
+  ++k.commands_accepted;
+  if (r.command.v_mps != asked.v_mps || r.command.omega_rad_s != asked.omega_rad_s) {
+    ++k.commands_saturated;
+    return CommandStatus::kSaturated;
+  }
+  return CommandStatus::kAccepted;
+}
+
+void World::step() {
+  const double dt = to_seconds(step_);
+  const double timeout = options_.command_timeout_s;
+  const double r_body = options_.robot_radius_m;
+  const sim::Room& room = options_.room;
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    Robot& r = robots_[i];
+    RobotCounters& k = diagnostics_.robots[i];
+    // A stale command is never executed (the base adapter does the same): decelerate to a stop.
+    r.command_fresh = r.command_stamp && to_seconds(now_ - *r.command_stamp) <= timeout;
+    if (!r.command_fresh) ++k.stale_steps;
+    const Twist2D target = r.command_fresh ? r.command : Twist2D{};
+    r.velocity = accelerate_towards(r.velocity, target, options_.limits, dt);
+    r.pose = integrate_unicycle(r.pose, r.velocity, dt);
+    if (options_.walls_block_robots) {
+      // The body cannot pass a wall: hold it at the wall (its wheels keep turning).
+      r.pose.x_m = std::clamp(r.pose.x_m, std::min(room.x_min_m + r_body, 0.5 * (room.x_min_m + room.x_max_m)),
+                              std::max(room.x_max_m - r_body, 0.5 * (room.x_min_m + room.x_max_m)));
+      r.pose.y_m = std::clamp(r.pose.y_m, std::min(room.y_min_m + r_body, 0.5 * (room.y_min_m + room.y_max_m)),
+                              std::max(room.y_max_m - r_body, 0.5 * (room.y_min_m + room.y_max_m)));
+    }
+    const double clearance = room.distance_to_walls_m(r.pose.x_m, r.pose.y_m) - r_body;
+    if (clearance <= 1e-12) ++k.wall_contact_steps;
+    k.min_wall_clearance_m = std::min(k.min_wall_clearance_m, clearance);
+  }
+  now_ += step_;
+  ++diagnostics_.steps;
+}
+
+int World::step_to(Time t) {
+  int n = 0;
+  while (now_ + step_ <= t) {
+    step();
+    ++n;
+  }
+  return n;
+}
+
+GroundTruth World::truth() const {
+  GroundTruth g;
+  g.stamp = now_;
+  g.target_model = options_.target_model;
+  g.room = options_.room;
+  g.camera = options_.camera;
+  g.mount = options_.mount;
+  const TargetState ts = path_.at(to_seconds(now_ - options_.start_time));
+  g.target = {ts.pose, ts.velocity_mps, ts.progress, ts.completed, ts.moving};
+  g.robots.reserve(robots_.size());
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    const Robot& r = robots_[i];
+    RobotTruth rt;
+    rt.name = options_.robot_names[i];
+    rt.pose = r.pose;
+    rt.T_world_camera = sim::camera_pose_in_world(r.pose, options_.mount);
+    rt.velocity = r.velocity;
+    rt.command_fresh = r.command_fresh;
+    rt.wall_clearance_m = options_.room.distance_to_walls_m(r.pose.x_m, r.pose.y_m) - options_.robot_radius_m;
+    rt.distance_to_target_m = std::hypot(r.pose.x_m - ts.pose.x_m, r.pose.y_m - ts.pose.y_m);
+    rt.nearest_robot_distance_m = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < robots_.size(); ++j) {
+      if (j == i) continue;
+      rt.nearest_robot_distance_m = std::min(
+          rt.nearest_robot_distance_m, std::hypot(r.pose.x_m - robots_[j].pose.x_m, r.pose.y_m - robots_[j].pose.y_m));
+    }
+    rt.sees_whole_target = sim::sees_whole_target(options_.camera, rt.T_world_camera, ts.pose, options_.target_model);
+    rt.target_image_height_px =
+        sim::target_image_height_px(options_.camera, rt.T_world_camera, ts.pose, options_.target_model);
+    if (rt.sees_whole_target) ++g.num_cameras_seeing_whole_target;
+    g.robots.push_back(std::move(rt));
+  }
+  return g;
+}
+
+}  // namespace encircle::world_sim
