@@ -113,7 +113,16 @@ function(encircle_generate_component_registry out_var)
 ${decls}
 namespace encircle::runtime {
 void register_all_components(Registry& r) {
+  (void)r;
 ${calls}}
+const Registry& component_registry() {
+  static const Registry registry = [] {
+    Registry r;
+    register_all_components(r);
+    return r;
+  }();
+  return registry;
+}
 }  // namespace encircle::runtime
 ")
   set(${out_var} "${file}" PARENT_SCOPE)

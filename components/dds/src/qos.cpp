@@ -3,6 +3,7 @@
 #include <sstream>
 #include <utility>
 
+#include "encircle/dds/discovery.hpp"
 #include "encircle/dds/error.hpp"
 
 namespace encircle::dds {
@@ -182,6 +183,14 @@ std::string describe(const QosProfile& p) {
 QosProfile read_back(dds_entity_t entity) {
   Qos q;
   check(dds_get_qos(entity, q.get()), "dds_get_qos", "entity " + std::to_string(entity));
+  return profile_from_qos(q.get());
+}
+
+QosProfile profile_from_qos(const dds_qos_t* qp) {
+  struct View {
+    const dds_qos_t* q;
+    const dds_qos_t* get() const { return q; }
+  } q{qp};
   QosProfile p;
   dds_reliability_kind_t rk;
   dds_duration_t mbt;

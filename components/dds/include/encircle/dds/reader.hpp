@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "encircle/dds/endpoint.hpp"
+#include "encircle/dds/error.hpp"
 #include "encircle/dds/type_support.hpp"
 
 namespace encircle::dds {

@@ -1,0 +1,16 @@
+# The `encircle` executable: every component linked in, one CLI.
+encircle_generate_component_registry(ENCIRCLE_REGISTRY_SRC)
+add_library(encircle_components STATIC ${ENCIRCLE_REGISTRY_SRC})
+add_library(encircle::components ALIAS encircle_components)
+target_link_libraries(encircle_components PUBLIC encircle::runtime ${ENCIRCLE_COMPONENT_LIBS})
+encircle_set_warnings(encircle_components)
+
+file(GLOB ENCIRCLE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/encircle/*.cpp)
+add_executable(encircle ${ENCIRCLE_CLI_SOURCES})
+target_link_libraries(encircle PRIVATE encircle::components CLI11::CLI11 yaml-cpp)
+if(TARGET encircle::introspection)
+  target_link_libraries(encircle PRIVATE encircle::introspection)
+  target_compile_definitions(encircle PRIVATE ENCIRCLE_HAVE_INTROSPECTION=1)
+endif()
+encircle_set_warnings(encircle)
+install(TARGETS encircle RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,37 @@
+#pragma once
+// The encircle CLI: each cmd_*.cpp registers its subcommand with ENCIRCLE_CLI_COMMAND.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "encircle/dds/participant.hpp"
+#include "encircle/runtime/manifest.hpp"
+
+namespace encircle::cli {
+
+using CommandSetup = std::function<void(CLI::App& root, int& exit_code)>;
+bool add_command(CommandSetup setup);
+
+/// Loads and validates a manifest with the linked-in components; prints every diagnostic to
+/// stderr and returns nullopt when it is invalid.
+std::optional<runtime::Deployment> load_deployment(const std::string& path, bool print_warnings = true);
+
+/// Participant options for tools: from a manifest when given, else the domain on the default
+/// loopback config.
+dds::ParticipantOptions tool_participant(const std::string& manifest, int domain);
+
+/// Adds --manifest/--domain options to a tool subcommand.
+struct DomainArgs {
+  std::string manifest;
+  int domain = 0;
+  void add(CLI::App* app);
+};
+
+}  // namespace encircle::cli
+
+#define ENCIRCLE_CLI_CONCAT2(a, b) a##b
+#define ENCIRCLE_CLI_CONCAT(a, b) ENCIRCLE_CLI_CONCAT2(a, b)
+#define ENCIRCLE_CLI_COMMAND(fn) \
+  static const bool ENCIRCLE_CLI_CONCAT(encircle_cli_registered_, __LINE__) = ::encircle::cli::add_command(fn);

@@ -1,0 +1,74 @@
+// encircle — one executable for launching deployments and for the tools around them.
+#include <iostream>
+#include <vector>
+
+#include "cli.hpp"
+#include "encircle/runtime/log.hpp"
+
+namespace encircle::cli {
+namespace {
+std::vector<CommandSetup>& commands() {
+  static std::vector<CommandSetup> c;
+  return c;
+}
+}  // namespace
+
+bool add_command(CommandSetup setup) {
+  commands().push_back(std::move(setup));
+  return true;
+}
+
+std::optional<runtime::Deployment> load_deployment(const std::string& path, bool print_warnings) {
+  try {
+    auto m = runtime::load_manifest(path);
+    auto d = runtime::validate(std::move(m), runtime::component_registry());
+    if (print_warnings) {
+      for (const auto& w : d.warnings) std::cerr << w.str() << " (warning)\n";
+    }
+    return d;
+  } catch (const runtime::ConfigurationError& e) {
+    for (const auto& x : e.diagnostics()) std::cerr << x.str() << "\n";
+    std::cerr << path << ": " << e.diagnostics().size() << " error(s)\n";
+  } catch (const std::exception& e) {
+    std::cerr << path << ": " << e.what() << "\n";
+  }
+  return std::nullopt;
+}
+
+dds::ParticipantOptions tool_participant(const std::string& manifest, int domain) {
+  dds::ParticipantOptions o;
+  o.domain_id = static_cast<dds_domainid_t>(domain);
+  if (!manifest.empty()) {
+    auto m = runtime::load_manifest(manifest);
+    o.domain_id = static_cast<dds_domainid_t>(m.domain);
+    o.cyclone_config = m.dds_config;
+    o.extra_config = m.extra_dds_config;
+  }
+  return o;
+}
+
+void DomainArgs::add(CLI::App* app) {
+  app->add_option("--manifest,-m", manifest, "take the domain and Cyclone config from this manifest");
+  app->add_option("--domain,-d", domain, "DDS domain id (default config: loopback)")->check(CLI::Range(0, 230));
+}
+
+}  // namespace encircle::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"encircle — multi-robot CoSLAM target orbiting on Cyclone DDS"};
+  app.require_subcommand(1);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "debug, info, warn, error")->check(CLI::IsMember({"debug", "info", "warn", "error"}));
+  int exit_code = 0;
+  for (auto& setup : encircle::cli::commands()) setup(app, exit_code);
+  app.parse_complete_callback([&] { encircle::runtime::configure_logging(encircle::runtime::parse_log_level(log_level)); });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "encircle: " << e.what() << "\n";
+    return 2;
+  }
+  return exit_code;
+}
