@@ -1,0 +1,10 @@
+# encircle::introspection — the topic types at run time: a parser for the IDL subset of idl/
+# (TypeRegistry), a bounds-checked CDR (XCDR1) walker that prints, validates and extracts fields
+# (CdrDecoder), and the self-contained IDL a recording embeds. Plain C++: no DDS.
+encircle_add_library(NAME introspection EXPORTED
+  SOURCES
+    src/types.cpp
+    src/idl_parser.cpp
+    src/schema_idl.cpp
+    src/cdr.cpp
+  PUBLIC_DEPS encircle::core)
