@@ -1,0 +1,10 @@
+encircle_add_test(NAME test_feature_tracker
+  SOURCES
+    test_options.cpp
+    test_brief.cpp
+    test_detection.cpp
+    test_tracker.cpp
+    test_evaluation.cpp
+    test_occlusion.cpp
+    test_offline.cpp
+  DEPS encircle::feature_tracker_core opencv_imgproc opencv_imgcodecs opencv_video)
