@@ -1,0 +1,3 @@
+add_executable(bench_sim_camera bench_sim_camera.cpp)
+target_link_libraries(bench_sim_camera PRIVATE encircle::sim_camera_core opencv_imgcodecs opencv_features2d)
+encircle_set_warnings(bench_sim_camera)

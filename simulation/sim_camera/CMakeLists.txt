@@ -1,0 +1,12 @@
+# encircle::sim_camera_core — the simulated camera without DDS: textured room, target, ArUco
+# markers and robot boxes rendered by per-plane homography warps, with per-pixel ground truth and
+# realism knobs (seed 000 §III-A, §IV).
+encircle_add_library(NAME sim_camera_core
+  SOURCES
+    src/scene.cpp
+    src/texture.cpp
+    src/renderer.cpp
+    src/encoding.cpp
+  PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen opencv_core
+  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_aruco)
+# Component binding (DDS) is added below by the runtime integration.
