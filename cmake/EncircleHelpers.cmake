@@ -77,16 +77,18 @@ function(encircle_add_test)
 endfunction()
 
 # Adds every immediate subfolder of DIR that has a CMakeLists.txt (sorted, deterministic).
+# encircle_add_subdirectories(dir [SKIP regex]): folders matching the regex are added elsewhere.
 function(encircle_add_subdirectories dir)
+  cmake_parse_arguments(A "" "SKIP" "" ${ARGN})
   file(GLOB children RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/${dir}" "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*")
   list(SORT children)
   foreach(child ${children})
-    if(child MATCHES "^(core|dds|runtime|common)$")
+    if(A_SKIP AND child MATCHES "${A_SKIP}")
       continue()
     endif()
     # Developer convenience: -DENCIRCLE_ONLY_DIRS="sync;world_sim" limits the build to those
     # folders (plus the framework), e.g. while another folder is mid-edit.
-    if(ENCIRCLE_ONLY_DIRS AND NOT child IN_LIST ENCIRCLE_ONLY_DIRS)
+    if(ENCIRCLE_ONLY_DIRS AND NOT child IN_LIST ENCIRCLE_ONLY_DIRS AND NOT child STREQUAL "support")
       continue()
     endif()
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/${child}/CMakeLists.txt")
