@@ -3,7 +3,7 @@
 encircle_add_library(NAME dds EXPORTED
   SOURCES src/error.cpp src/qos.cpp src/qos_profiles.cpp src/participant.cpp src/endpoint.cpp
           src/status.cpp src/waitset.cpp src/serialized.cpp src/msg.cpp src/discovery.cpp
-  PUBLIC_DEPS encircle::core encircle::msgs CycloneDDS::ddsc
+  PUBLIC_DEPS encircle::core encircle::msgs CycloneDDS::ddsc Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
 target_compile_definitions(encircle_dds PRIVATE
   ENCIRCLE_SOURCE_QOS_DIR="${PROJECT_SOURCE_DIR}/qos"

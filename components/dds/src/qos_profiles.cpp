@@ -196,14 +196,14 @@ QosProfileSet QosProfileSet::load_string(const std::string& text, const std::str
     apply(c, name, body, p);
     p.name = name;
     if (p.history == HistoryKind::kKeepAll && !p.max_samples) {
-      c.fail(body, name + ": keep_all must be bounded: set max_samples");
+      throw ConfigError(origin, set.lines_[name], name + ": keep_all must be bounded: set max_samples");
     }
     if (p.max_samples && p.history == HistoryKind::kKeepLast && *p.max_samples < p.depth) {
-      c.fail(body, name + ": max_samples (" + std::to_string(*p.max_samples) + ") < depth (" +
-                       std::to_string(p.depth) + ")");
+      throw ConfigError(origin, set.lines_[name], name + ": max_samples (" + std::to_string(*p.max_samples) +
+                                                      ") < depth (" + std::to_string(p.depth) + ")");
     }
     if (p.ownership == OwnershipKind::kShared && p.ownership_strength != 0) {
-      c.fail(body, name + ": ownership_strength needs ownership: exclusive");
+      throw ConfigError(origin, set.lines_[name], name + ": ownership_strength needs ownership: exclusive");
     }
     set.profiles_[name] = p;
     return p;

@@ -1,0 +1,4 @@
+# expect: 4: must be one of best_effort, reliable
+profiles:
+  sensor:
+    reliability: sometimes

@@ -1,0 +1,5 @@
+# expect: 5: expected an integer
+profiles:
+  sensor:
+    history: keep_last
+    depth: two

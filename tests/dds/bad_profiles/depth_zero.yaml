@@ -1,0 +1,4 @@
+# expect: 4: must be >= 1
+profiles:
+  s:
+    depth: 0

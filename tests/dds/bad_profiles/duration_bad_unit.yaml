@@ -1,0 +1,4 @@
+# expect: 4: unknown duration unit
+profiles:
+  s:
+    lifespan: 3 fortnights

@@ -1,0 +1,3 @@
+# expect: 3: must be a map of policies
+profiles:
+  s: reliable

@@ -1,0 +1,3 @@
+# expect: 4: YAML syntax
+profiles:
+  s: {reliability: reliable

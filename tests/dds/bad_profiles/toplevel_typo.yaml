@@ -1,0 +1,3 @@
+# expect: 2: unknown top-level key 'profile'
+profile:
+  s: {}

@@ -1,0 +1,4 @@
+# expect: 4: unknown profile 'nope'
+profiles:
+  s:
+    base: nope

@@ -1,0 +1,4 @@
+# expect: 4: unknown key 'sensor.reliabilty'
+profiles:
+  sensor:
+    reliabilty: best_effort

@@ -1,0 +1,4 @@
+# expect: 4: expected a scalar value
+profiles:
+  s:
+    reliability: [reliable]

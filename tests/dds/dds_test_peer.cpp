@@ -1,0 +1,58 @@
+// The other process of the cross-process DDS tests.
+//   dds_test_peer echo DOMAIN CONFIG TYPE IN_TOPIC OUT_TOPIC COUNT
+//     echoes COUNT serialized samples of TYPE from IN_TOPIC to OUT_TOPIC (reliable), then exits.
+//   dds_test_peer offer DOMAIN CONFIG TYPE TOPIC PROFILE SECONDS
+//     offers a writer with PROFILE ("best_effort" or "reliable") for SECONDS.
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "encircle/dds/msg.hpp"
+#include "encircle/dds/serialized.hpp"
+
+using namespace encircle;
+
+static dds::QosProfile reliable() {
+  dds::QosProfile q;
+  q.reliability = dds::Reliability::kReliable;
+  q.max_blocking_time = std::chrono::seconds(5);
+  q.history = dds::HistoryKind::kKeepAll;
+  return q;
+}
+
+int main(int argc, char** argv) {
+  if (argc < 2) return 2;
+  const std::string mode = argv[1];
+  try {
+    if (mode == "echo" && argc == 8) {
+      dds::Participant p({static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3], ""});
+      dds::SerializedReader in(p, argv[5], argv[4], reliable());
+      dds::SerializedWriter out(p, argv[6], argv[4], reliable());
+      const int count = std::stoi(argv[7]);
+      int n = 0;
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (n < count && std::chrono::steady_clock::now() < deadline) {
+        in.core().wait_for_data(std::chrono::milliseconds(100));
+        for (const auto& s : in.take()) {
+          out.write(s.bytes, s.source_timestamp);
+          ++n;
+        }
+      }
+      out.core().wait_for_acks(std::chrono::seconds(5));
+      return n == count ? 0 : 1;
+    }
+    if (mode == "offer" && argc == 8) {
+      dds::Participant p({static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3], ""});
+      dds::QosProfile q;
+      q.reliability = std::string(argv[6]) == "reliable" ? dds::Reliability::kReliable : dds::Reliability::kBestEffort;
+      dds::WriterCore w(p, dds::descriptor_by_type_name(argv[4]), argv[5], q);
+      std::this_thread::sleep_for(std::chrono::duration<double>(std::stod(argv[7])));
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dds_test_peer: %s\n", e.what());
+    return 3;
+  }
+  return 2;
+}
