@@ -1,0 +1,248 @@
+#pragma once
+/// @file
+/// Orbit controller of one robot (seed 000 §III-B): keep the target in the side camera's view at the
+/// distance that gives the desired image height, orbiting it counter-clockwise, and keep the spacing
+/// to a neighbour. Plain C++; the DDS binding feeds step() from rt/<r>/pose, rt/target/estimate and
+/// the neighbours' poses, and writes OrbitCommand::{v_mps, omega_rad_s} to rt/<r>/cmd_vel.
+///
+/// One step (all angles world polar angles, CCW from +x):
+///  - camera centre c = robot position + the mount offsets; θ_T = polar angle of target − c.
+///  - θ_O = θ_T − mount.yaw_offset_rad: the heading that puts the target on the optical axis. With the
+///    camera 90° CCW from the heading (default) the target is on the robot's left and the robot
+///    circles it counter-clockwise.
+///  - d_T = distance from the camera to the target along the optical axis (the image depth Z, which
+///    is what sets the image height: h = f·H_T/Z); if the target is behind the image plane
+///    (Z < min_depth_m) the planar distance is used instead (flagged depth_fallback).
+///  - d̂_T = f·H_T/h_D with h_D = desired_ratio · image height (eq. 3); f = camera.fy_px; H_T a priori
+///    or from the estimate (use_estimated_height).
+///  - ρ (eq. 2, with rho_gain and lower clamp rho_min), θ_D = ρ·θ_T + (1 − ρ)·θ_O (eq. 1), then the FOV clamp
+///    θ_O ± (θ_FOV/2 − fov_margin_rad) (§III-B.2), θ_FOV = camera.horizontal_fov_rad().
+///  - ω = yaw PID on wrap(θ_D − yaw), clamped to ±max_omega_rad_s (and the angular acceleration limit).
+///  - v: ORBITING: Table I with the neighbour (orbit_law.hpp), nominal without one; RECOVERING:
+///    recovery_speed_mps. Scaled by max(0, cos(yaw error)) (slow_down_with_yaw_error) so a robot that
+///    faces the wrong way turns before it drives. The velocity PID then moves the commanded speed
+///    toward it: v ← v + Δt·PID(v_desired − v) (the PID's output is an acceleration, clamped to
+///    max_accel_mps2), so Table I changes are smoothed (seed 000 §III-B.3); v ∈ [min, max].
+/// Modes:
+///  - ORBITING: target TRACKING and fresh.
+///  - RECOVERING: target LOST (the estimator stopped seeing it; seed 000 §III-B.2 "use the target's
+///    last known position"): the same law about the last known position, at recovery_speed_mps and
+///    without the neighbour rule. It turns the camera onto that position (the FOV clamp keeps it
+///    within the view), approaches it while farther than d̂_T, and circles it at d̂_T: the camera keeps
+///    looking where the target was last seen.
+///  - STOPPED (v = ω = 0, PIDs reset) when the own pose or the target estimate is missing, non-finite,
+///    older than its deadline or stamped in the future beyond future_tolerance_s, or the target was
+///    never seen. `reason` and `detail` say which.
+/// Time: Δt = now − previous step's now. Δt ≤ 0 integrates nothing; a step back in time or a gap
+/// longer than the PIDs' max_dt_s resets their memory.
+#include <Eigen/Core>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "encircle/core/angles.hpp"
+#include "encircle/core/time.hpp"
+#include "encircle/orbit_controller/orbit_law.hpp"
+#include "encircle/orbit_controller/pid.hpp"
+#include "encircle/sim/geometry.hpp"
+
+namespace encircle::orbit_controller {
+
+/// A planar pose in world and the time it refers to.
+struct StampedPose2D {
+  sim::Pose2D pose;
+  Time stamp;
+};
+
+/// Target track state as published by the target estimator (encircle::msg::TARGET_*, same values).
+enum class TargetTrack : std::uint8_t { kNeverSeen = 0, kTracking = 1, kLost = 2 };
+
+/// The target estimate as the controller needs it.
+struct TargetObservation {
+  Eigen::Vector2d position_world_m = Eigen::Vector2d::Zero();  ///< target centre on the floor plane
+  double height_m = std::numeric_limits<double>::quiet_NaN();  ///< estimated height (NaN: unknown)
+  TargetTrack state = TargetTrack::kNeverSeen;
+  Time stamp;  ///< when the estimate was produced (its header stamp), not when the target was last seen
+};
+
+/// Everything one step() reads.
+struct OrbitInputs {
+  std::optional<StampedPose2D> own;                  ///< this robot's pose (nullopt: none received yet)
+  std::optional<TargetObservation> target;           ///< latest target estimate (nullopt: none received)
+  std::map<std::string, StampedPose2D> neighbours;   ///< other robots by name (self is skipped by self_name)
+};
+
+/// Options of OrbitController; units in the names. Defaults reproduce the SFU experiment (seed 000
+/// §IV-B: 0.3 m/s, H_T = 0.86 m a priori, ratio 0.6, neighbours 30° apart) on the simulated camera.
+struct OrbitOptions {
+  // ---- geometry ----
+  sim::PinholeCamera camera;                      ///< f = fy_px, image height, horizontal FOV
+  sim::CameraMount mount;                         ///< yaw offset (+π/2: left, CCW orbit) and position
+  double desired_ratio = 0.6;                     ///< h_D / image height (seed 000 §IV-B)
+  double target_height_m = 0.86;                  ///< H_T a priori (seed 000 §IV-B)
+  bool use_estimated_height = false;              ///< use TargetObservation::height_m when plausible
+  double min_estimated_height_m = 0.2;            ///< estimated heights outside [min, max] fall back
+  double max_estimated_height_m = 3.0;            ///<   to target_height_m (flagged in diagnostics)
+  /// Lower clamp of ρ (eq. 2). The paper clamps at 0; the SFU code left ρ unclamped. With 0, a
+  /// robot inside d̂_T drives the tangent (a circle of its current radius), nothing brings it back
+  /// out, and the target's motion ratchets it inward: in the closed-loop test
+  /// (PaperLowerClampRatchetsInward) the robots end up 0.7–1.0 m from the target, ratio error
+  /// 0.13–0.3, target out of view. With −1 a robot inside d̂_T heads outward, bounded by the FOV
+  /// clamp's lower bound θ_LB — which only a negative ρ can reach, so the paper's clamp implies it.
+  double rho_min = -1.0;
+  /// Gain of eq. 2: ρ = clamp(rho_gain·(1 − d̂_T/d_T)); the paper's is 1. The radial loop is
+  /// ḋ ≈ −v·sin(ρ·π/2) ≈ −rho_gain·(v·π/2/d̂_T)·(d − d̂_T): with gain 1 its time constant is
+  /// d̂_T/(v·π/2) ≈ 4 s, and the target's own 0.06 m/s, seen from a robot orbiting every
+  /// 2π·d̂_T/v ≈ 40 s, makes the radius swing ±0.2 m (mean ratio error 0.034–0.046 in the closed-loop
+  /// tests); gain 2 halves that (0.019–0.025) and still keeps the whole target in view. Gain 3
+  /// starts to lose the target's edge at the clamp.
+  double rho_gain = 2.0;
+  /// FOV clamp at θ_O ± (θ_FOV/2 − margin), θ_FOV/2 = 26.5°: the target's half-width (≈ 6° at
+  /// 1.9 m) plus yaw-tracking error must fit; 8° lost the edge of the target in 3-robot runs.
+  double fov_margin_rad = deg_to_rad(10.0);
+  double min_depth_m = 0.05;                      ///< d_T below this uses the planar distance
+  // ---- speeds and limits ----
+  double nominal_speed_mps = 0.3;                 ///< seed 000 §IV-B
+  double speed_adjust_mps = 0.1;                  ///< Table I change (SFU code: VEL ± 0.1)
+  double recovery_speed_mps = 0.15;               ///< speed while RECOVERING
+  double min_speed_mps = 0.0;                     ///< never reverse
+  double max_speed_mps = 0.5;
+  double max_omega_rad_s = 1.0;
+  double max_accel_mps2 = 0.5;                    ///< |dv/dt| (the velocity PID's output clamp)
+  double max_angular_accel_rad_s2 = 0.0;          ///< |dω/dt| limit; 0 = none
+  bool slow_down_with_yaw_error = true;           ///< v_desired ·= max(0, cos(yaw error))
+  // ---- neighbours (seed 000 §III-B.3) ----
+  std::string self_name;                          ///< this robot's name, skipped in OrbitInputs::neighbours
+  std::string neighbour_name;                     ///< a priori neighbour; empty: the closest robot
+  double neighbour_angle_rad = deg_to_rad(30.0);  ///< θ̂_N (seed 000 §IV-B: 30°)
+  /// |d_N − d̂_N| within this: nominal speed (±1.5° of θ_N at 1.92 m). With the ramp the command is
+  /// continuous, so a narrow deadband does not chatter; 0.1 m / 0.3 m let θ_N wander 9–12° (3 robots).
+  double neighbour_deadband_m = 0.05;
+  double neighbour_ramp_m = 0.15;                 ///< full ±speed_adjust this far beyond the deadband
+  double neighbour_switch_hysteresis_m = 0.1;     ///< closest mode: switch only to a robot closer by this
+  // ---- freshness ----
+  double pose_deadline_s = 0.5;                   ///< own pose older than this: STOP
+  double target_deadline_s = 1.0;                 ///< target estimate older than this: STOP
+  double neighbour_deadline_s = 1.0;              ///< neighbour pose older than this: not used
+  double future_tolerance_s = 0.2;                ///< stamps ahead of now by more than this are rejected
+  // ---- PIDs (tuned in tests/orbit_controller/test_orbit_closed_loop.cpp) ----
+  /// Yaw: ω = PID(wrap(θ_D − yaw)). Plant: yaw integrates ω. PI part: s² + kp·s + ki, kp = 2, ki = 1
+  /// → ω_n = 1 rad/s, ζ = 1 (critically damped, no overshoot that would swing the target out of
+  /// view). The integral removes the steady lag behind θ_D, which turns at ≈ v/d̂_T ≈ 0.16 rad/s while
+  /// orbiting (P only would lag 0.08 rad and settle the orbit ≈ 3 % wide); kd = 0.1 s, filtered,
+  /// damps the 20 Hz sampling. The yaw loop is ≈ 4× faster than the radial loop, so the closed-loop
+  /// metrics hardly change between (1.5, 0.5) and (3, 2.25): the tracking error stays < 1°.
+  /// output_limit is replaced by max_omega_rad_s. (SFU: (1, 3, 2) in a per-update difference form
+  /// whose "I" term is really a second difference, for their robot and rate: not transferable.)
+  PidGains yaw_pid{.kp = 2.0, .ki = 1.0, .kd = 0.1, .integral_limit = 0.6, .output_limit = 1.0,
+                   .derivative_time_constant_s = 0.1, .max_dt_s = 0.5, .angular = true};
+  /// Speed smoothing: dv/dt = PID(v_desired − v); P only: a first-order lag with τ = 1/kp = 0.5 s.
+  /// output_limit is replaced by max_accel_mps2. (SFU: (0.5, 0.25, 0.25) per update.)
+  PidGains speed_pid{.kp = 2.0, .ki = 0.0, .kd = 0.0, .integral_limit = 0.0, .output_limit = 0.5,
+                     .derivative_time_constant_s = 0.0, .max_dt_s = 0.5, .angular = false};
+
+  /// Throws InvalidArgument listing every broken rule ("orbit_controller.desired_ratio = 1.4: ...").
+  void validate() const;
+  /// d̂_T for target height `height_m` (eq. 3).
+  double desired_distance_m(double height_m) const;
+};
+
+/// Controller mode.
+enum class OrbitMode : std::uint8_t { kOrbiting, kRecovering, kStopped };
+/// "ORBITING", "RECOVERING", "STOPPED".
+const char* to_string(OrbitMode m);
+
+/// Why the controller is in its mode.
+enum class OrbitReason : std::uint8_t {
+  kOrbiting,            ///< target tracked, inputs fresh
+  kTargetLost,          ///< RECOVERING toward the last known position
+  kNoOwnPose,           ///< STOPPED: no own pose received
+  kOwnPoseNotFinite,    ///< STOPPED: own pose has NaN/inf
+  kOwnPoseStale,        ///< STOPPED: own pose older than pose_deadline_s
+  kOwnPoseFromFuture,   ///< STOPPED: own pose stamped ahead of now
+  kNoTarget,            ///< STOPPED: no target estimate received
+  kTargetNeverSeen,     ///< STOPPED: the estimator has not seen the target yet
+  kTargetNotFinite,     ///< STOPPED: target position NaN/inf
+  kTargetStale,         ///< STOPPED: target estimate older than target_deadline_s
+  kTargetFromFuture,    ///< STOPPED: target estimate stamped ahead of now
+};
+/// "orbiting", "target_lost", "no_own_pose", ...
+const char* to_string(OrbitReason r);
+
+/// The neighbour part of the diagnostics (NaN / empty when none is used).
+struct NeighbourDiagnostics {
+  std::string name;                ///< neighbour used ("" if none)
+  std::string note;                ///< why none is used, or "a priori" / "closest"
+  double distance_m = kNaN;        ///< d_N, robot centre to robot centre
+  double bearing_rad = kNaN;       ///< bearing from our heading, (−π, π], CCW positive
+  bool ahead = false;              ///< |bearing| < 90°
+  double desired_distance_m = kNaN;///< d̂_N (eq. 4)
+  double angle_about_target_rad = kNaN;  ///< angle robot–target–neighbour (θ_N, seed 000 §IV-C)
+  double angle_error_rad = kNaN;         ///< θ_N − θ̂_N ("neighbour error", seed 000 Fig. 9)
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Everything step() computed (NaN where not computed, e.g. when STOPPED early).
+struct OrbitDiagnostics {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double dt_s = kNaN;                        ///< time since the previous step (NaN on the first)
+  Eigen::Vector2d target_world_m = Eigen::Vector2d::Constant(kNaN);  ///< target position used
+  double theta_target_rad = kNaN;            ///< θ_T
+  double theta_orbit_rad = kNaN;             ///< θ_O
+  double theta_desired_unclamped_rad = kNaN; ///< θ_D from eq. 1, before the FOV clamp
+  double theta_desired_rad = kNaN;           ///< θ_D after the clamp
+  FovClamp clamp = FovClamp::kNone;
+  double rho = kNaN;                         ///< eq. 2
+  double distance_planar_m = kNaN;           ///< camera to target on the floor plane
+  double distance_optical_m = kNaN;          ///< d_T used in eq. 2 (depth along the optical axis)
+  bool depth_fallback = false;               ///< target behind the image plane: d_T = planar distance
+  double desired_distance_m = kNaN;          ///< d̂_T (eq. 3)
+  double target_height_used_m = kNaN;        ///< H_T used
+  bool height_from_estimate = false;         ///< H_T came from the estimate
+  double predicted_ratio = kNaN;             ///< f·H_T/(d_T·image height): the image-height ratio
+  double yaw_error_rad = kNaN;               ///< wrap(θ_D − yaw)
+  double target_bearing_in_camera_rad = kNaN;///< target angle off the optical axis (+ = image left)
+  double speed_desired_mps = kNaN;           ///< before smoothing
+  TableIRule rule = TableIRule::kNoNeighbour;
+  NeighbourDiagnostics neighbour;
+  PidOutput yaw_pid;
+  PidOutput speed_pid;
+};
+
+/// One velocity command with its reasons.
+struct OrbitCommand {
+  double v_mps = 0.0;        ///< forward speed command
+  double omega_rad_s = 0.0;  ///< yaw rate command, CCW positive
+  OrbitMode mode = OrbitMode::kStopped;
+  OrbitReason reason = OrbitReason::kNoOwnPose;
+  std::string detail;        ///< human-readable reason with the numbers
+  OrbitDiagnostics diag;
+};
+
+/// Stateful orbit controller of one robot (seed 000 eqs. 1–4, Table I). Not thread-safe.
+class OrbitController {
+ public:
+  /// Validates the options (throws InvalidArgument).
+  explicit OrbitController(OrbitOptions options = {});
+
+  /// One control step at time `now` (the same clock as the input stamps).
+  OrbitCommand step(const OrbitInputs& inputs, Time now);
+  /// Forgets the PIDs, the commanded speed and the chosen neighbour.
+  void reset();
+  const OrbitOptions& options() const { return options_; }
+
+ private:
+  OrbitCommand stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag);
+  void choose_neighbour(const OrbitInputs& inputs, const sim::Pose2D& own, Time now, OrbitDiagnostics& diag);
+
+  OrbitOptions options_;
+  Pid yaw_pid_;
+  Pid speed_pid_;
+  std::optional<Time> previous_now_;
+  double v_command_mps_ = 0.0;
+  double omega_command_rad_s_ = 0.0;
+  std::string current_neighbour_;
+};
+
+}  // namespace encircle::orbit_controller

@@ -1,0 +1,346 @@
+#include "encircle/orbit_controller/orbit_controller.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "encircle/core/check.hpp"
+
+namespace encircle::orbit_controller {
+
+const char* to_string(OrbitMode m) {
+  switch (m) {
+    case OrbitMode::kOrbiting: return "ORBITING";
+    case OrbitMode::kRecovering: return "RECOVERING";
+    case OrbitMode::kStopped: return "STOPPED";
+  }
+  return "?";
+}
+
+const char* to_string(OrbitReason r) {
+  switch (r) {
+    case OrbitReason::kOrbiting: return "orbiting";
+    case OrbitReason::kTargetLost: return "target_lost";
+    case OrbitReason::kNoOwnPose: return "no_own_pose";
+    case OrbitReason::kOwnPoseNotFinite: return "own_pose_not_finite";
+    case OrbitReason::kOwnPoseStale: return "own_pose_stale";
+    case OrbitReason::kOwnPoseFromFuture: return "own_pose_from_future";
+    case OrbitReason::kNoTarget: return "no_target";
+    case OrbitReason::kTargetNeverSeen: return "target_never_seen";
+    case OrbitReason::kTargetNotFinite: return "target_not_finite";
+    case OrbitReason::kTargetStale: return "target_stale";
+    case OrbitReason::kTargetFromFuture: return "target_from_future";
+  }
+  return "?";
+}
+
+void OrbitOptions::validate() const {
+  OptionChecker c("orbit_controller");
+  c.gt("camera.fy_px", camera.fy_px, 0.0).finite("camera.fy_px", camera.fy_px);
+  c.gt("camera.fx_px", camera.fx_px, 0.0).finite("camera.fx_px", camera.fx_px);
+  c.gt("camera.width_px", camera.width_px, 0);
+  c.gt("camera.height_px", camera.height_px, 0);
+  c.finite("mount.yaw_offset_rad", mount.yaw_offset_rad)
+      .require(std::abs(mount.yaw_offset_rad) > 0.0 && std::abs(mount.yaw_offset_rad) < kPi,
+               "mount.yaw_offset_rad", "must be in (-pi, 0) or (0, pi): the camera must look sideways");
+  c.finite("mount.forward_m", mount.forward_m).finite("mount.left_m", mount.left_m);
+  c.gt("desired_ratio", desired_ratio, 0.0).le("desired_ratio", desired_ratio, 1.0);
+  c.gt("target_height_m", target_height_m, 0.0).finite("target_height_m", target_height_m);
+  c.gt("min_estimated_height_m", min_estimated_height_m, 0.0);
+  c.ge("max_estimated_height_m", max_estimated_height_m, min_estimated_height_m)
+      .finite("max_estimated_height_m", max_estimated_height_m);
+  c.in("rho_min", rho_min, -1.0, 0.0);
+  c.gt("rho_gain", rho_gain, 0.0).finite("rho_gain", rho_gain);
+  const double half_fov = 0.5 * camera.horizontal_fov_rad();
+  c.ge("fov_margin_rad", fov_margin_rad, 0.0).lt("fov_margin_rad", fov_margin_rad, half_fov);
+  c.gt("min_depth_m", min_depth_m, 0.0).finite("min_depth_m", min_depth_m);
+  c.gt("nominal_speed_mps", nominal_speed_mps, 0.0).finite("nominal_speed_mps", nominal_speed_mps);
+  c.ge("speed_adjust_mps", speed_adjust_mps, 0.0);
+  c.ge("recovery_speed_mps", recovery_speed_mps, 0.0);
+  c.ge("min_speed_mps", min_speed_mps, 0.0);
+  c.ge("max_speed_mps", max_speed_mps, min_speed_mps).finite("max_speed_mps", max_speed_mps);
+  c.require(nominal_speed_mps + speed_adjust_mps <= max_speed_mps, "nominal_speed_mps + speed_adjust_mps",
+            fmt::format("= {}: must be <= max_speed_mps = {}", nominal_speed_mps + speed_adjust_mps, max_speed_mps));
+  c.require(nominal_speed_mps - speed_adjust_mps >= min_speed_mps, "nominal_speed_mps - speed_adjust_mps",
+            fmt::format("= {}: must be >= min_speed_mps = {}", nominal_speed_mps - speed_adjust_mps, min_speed_mps));
+  c.le("recovery_speed_mps", recovery_speed_mps, max_speed_mps);
+  c.gt("max_omega_rad_s", max_omega_rad_s, 0.0).finite("max_omega_rad_s", max_omega_rad_s);
+  c.gt("max_accel_mps2", max_accel_mps2, 0.0).finite("max_accel_mps2", max_accel_mps2);
+  c.ge("max_angular_accel_rad_s2", max_angular_accel_rad_s2, 0.0)
+      .finite("max_angular_accel_rad_s2", max_angular_accel_rad_s2);
+  c.gt("neighbour_angle_rad", neighbour_angle_rad, 0.0).lt("neighbour_angle_rad", neighbour_angle_rad, kPi);
+  c.ge("neighbour_deadband_m", neighbour_deadband_m, 0.0).finite("neighbour_deadband_m", neighbour_deadband_m);
+  c.ge("neighbour_ramp_m", neighbour_ramp_m, 0.0).finite("neighbour_ramp_m", neighbour_ramp_m);
+  c.ge("neighbour_switch_hysteresis_m", neighbour_switch_hysteresis_m, 0.0);
+  c.gt("pose_deadline_s", pose_deadline_s, 0.0).finite("pose_deadline_s", pose_deadline_s);
+  c.gt("target_deadline_s", target_deadline_s, 0.0).finite("target_deadline_s", target_deadline_s);
+  c.gt("neighbour_deadline_s", neighbour_deadline_s, 0.0).finite("neighbour_deadline_s", neighbour_deadline_s);
+  c.ge("future_tolerance_s", future_tolerance_s, 0.0).finite("future_tolerance_s", future_tolerance_s);
+  c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name",
+            "= \"" + neighbour_name + "\": must not be self_name");
+  c.throw_if_any();
+  yaw_pid.validate("orbit_controller.yaw_pid");
+  speed_pid.validate("orbit_controller.speed_pid");
+}
+
+double OrbitOptions::desired_distance_m(double height_m) const {
+  return orbit_controller::desired_target_distance_m(camera.fy_px, height_m, desired_ratio * camera.height_px);
+}
+
+namespace {
+
+PidGains with_output_limit(PidGains g, double limit) {
+  g.output_limit = limit;
+  return g;
+}
+
+bool finite_pose(const sim::Pose2D& p) {
+  return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad);
+}
+
+}  // namespace
+
+OrbitController::OrbitController(OrbitOptions options)
+    : options_((options.validate(), std::move(options))),
+      yaw_pid_(with_output_limit(options_.yaw_pid, options_.max_omega_rad_s), "orbit_controller.yaw_pid"),
+      speed_pid_(with_output_limit(options_.speed_pid, options_.max_accel_mps2), "orbit_controller.speed_pid") {}
+
+void OrbitController::reset() {
+  yaw_pid_.reset();
+  speed_pid_.reset();
+  previous_now_.reset();
+  v_command_mps_ = 0.0;
+  omega_command_rad_s_ = 0.0;
+  current_neighbour_.clear();
+}
+
+OrbitCommand OrbitController::stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag) {
+  yaw_pid_.reset();
+  speed_pid_.reset();
+  v_command_mps_ = 0.0;
+  omega_command_rad_s_ = 0.0;
+  OrbitCommand cmd;
+  cmd.mode = OrbitMode::kStopped;
+  cmd.reason = reason;
+  cmd.detail = std::move(detail);
+  cmd.diag = std::move(diag);
+  return cmd;
+}
+
+void OrbitController::choose_neighbour(const OrbitInputs& inputs, const sim::Pose2D& own, Time now,
+                                       OrbitDiagnostics& diag) {
+  NeighbourDiagnostics& nd = diag.neighbour;
+  const Eigen::Vector2d p_own(own.x_m, own.y_m);
+  auto usable = [&](const StampedPose2D& sp, std::string& why) {
+    if (!finite_pose(sp.pose)) {
+      why = "pose not finite";
+      return false;
+    }
+    const double age_s = to_seconds(now - sp.stamp);
+    if (age_s > options_.neighbour_deadline_s) {
+      why = fmt::format("pose {:.3f} s old (deadline {:.3f} s)", age_s, options_.neighbour_deadline_s);
+      return false;
+    }
+    if (age_s < -options_.future_tolerance_s) {
+      why = fmt::format("pose stamped {:.3f} s in the future", -age_s);
+      return false;
+    }
+    return true;
+  };
+  auto distance = [&](const StampedPose2D& sp) {
+    return (Eigen::Vector2d(sp.pose.x_m, sp.pose.y_m) - p_own).norm();
+  };
+
+  const StampedPose2D* chosen = nullptr;
+  std::string why;
+  if (!options_.neighbour_name.empty()) {
+    const auto it = inputs.neighbours.find(options_.neighbour_name);
+    if (it == inputs.neighbours.end()) {
+      nd.note = "a priori neighbour \"" + options_.neighbour_name + "\" not received";
+    } else if (!usable(it->second, why)) {
+      nd.note = "a priori neighbour \"" + options_.neighbour_name + "\": " + why;
+    } else {
+      chosen = &it->second;
+      current_neighbour_ = it->first;
+      nd.note = "a priori";
+    }
+  } else {
+    const StampedPose2D* closest = nullptr;
+    std::string closest_name;
+    double closest_m = std::numeric_limits<double>::infinity();
+    const StampedPose2D* current = nullptr;
+    for (const auto& [name, sp] : inputs.neighbours) {
+      if (name == options_.self_name || !usable(sp, why)) continue;
+      const double d = distance(sp);
+      if (d < closest_m) {
+        closest_m = d;
+        closest = &sp;
+        closest_name = name;
+      }
+      if (name == current_neighbour_) current = &sp;
+    }
+    if (closest == nullptr) {
+      nd.note = "no usable neighbour";
+      current_neighbour_.clear();
+    } else if (current != nullptr && distance(*current) <= closest_m + options_.neighbour_switch_hysteresis_m) {
+      chosen = current;  // hysteresis: keep the current one unless another is clearly closer
+      nd.note = "closest (kept)";
+    } else {
+      chosen = closest;
+      current_neighbour_ = closest_name;
+      nd.note = "closest";
+    }
+  }
+  if (chosen == nullptr) return;
+
+  nd.name = current_neighbour_;
+  const Eigen::Vector2d p_n(chosen->pose.x_m, chosen->pose.y_m);
+  const Eigen::Vector2d to_n = p_n - p_own;
+  nd.distance_m = to_n.norm();
+  nd.bearing_rad = angle_diff(std::atan2(to_n.y(), to_n.x()), own.yaw_rad);
+  nd.ahead = std::abs(nd.bearing_rad) < 0.5 * kPi;
+  nd.desired_distance_m = desired_neighbour_distance_m(diag.desired_distance_m, options_.neighbour_angle_rad);
+  const Eigen::Vector2d a = p_own - diag.target_world_m;
+  const Eigen::Vector2d b = p_n - diag.target_world_m;
+  nd.angle_about_target_rad = std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b));
+  nd.angle_error_rad = nd.angle_about_target_rad - options_.neighbour_angle_rad;
+}
+
+OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
+  OrbitDiagnostics diag;
+  double dt_s = 0.0;
+  if (previous_now_) {
+    dt_s = to_seconds(now - *previous_now_);
+    diag.dt_s = dt_s;
+    if (dt_s < 0.0) {  // the clock stepped back: the PIDs' memory means nothing
+      yaw_pid_.reset();
+      speed_pid_.reset();
+      dt_s = 0.0;
+    }
+  }
+  previous_now_ = now;
+
+  // ---- freshness: STOP on anything missing, non-finite or stale ----
+  if (!inputs.own) return stop(OrbitReason::kNoOwnPose, "no own pose received", diag);
+  const sim::Pose2D& own = inputs.own->pose;
+  if (!finite_pose(own)) {
+    return stop(OrbitReason::kOwnPoseNotFinite,
+                fmt::format("own pose ({}, {}, {}) is not finite", own.x_m, own.y_m, own.yaw_rad), diag);
+  }
+  const double pose_age_s = to_seconds(now - inputs.own->stamp);
+  if (pose_age_s > options_.pose_deadline_s) {
+    return stop(OrbitReason::kOwnPoseStale,
+                fmt::format("own pose is {:.3f} s old (deadline {:.3f} s)", pose_age_s, options_.pose_deadline_s),
+                diag);
+  }
+  if (pose_age_s < -options_.future_tolerance_s) {
+    return stop(OrbitReason::kOwnPoseFromFuture,
+                fmt::format("own pose is stamped {:.3f} s in the future (tolerance {:.3f} s)", -pose_age_s,
+                            options_.future_tolerance_s),
+                diag);
+  }
+  if (!inputs.target) return stop(OrbitReason::kNoTarget, "no target estimate received", diag);
+  const TargetObservation& target = *inputs.target;
+  if (target.state == TargetTrack::kNeverSeen) {
+    return stop(OrbitReason::kTargetNeverSeen, "the target estimator has not seen the target yet", diag);
+  }
+  if (!target.position_world_m.allFinite()) {
+    return stop(OrbitReason::kTargetNotFinite,
+                fmt::format("target position ({}, {}) is not finite", target.position_world_m.x(),
+                            target.position_world_m.y()),
+                diag);
+  }
+  const double target_age_s = to_seconds(now - target.stamp);
+  if (target_age_s > options_.target_deadline_s) {
+    return stop(OrbitReason::kTargetStale,
+                fmt::format("target estimate is {:.3f} s old (deadline {:.3f} s)", target_age_s,
+                            options_.target_deadline_s),
+                diag);
+  }
+  if (target_age_s < -options_.future_tolerance_s) {
+    return stop(OrbitReason::kTargetFromFuture,
+                fmt::format("target estimate is stamped {:.3f} s in the future (tolerance {:.3f} s)", -target_age_s,
+                            options_.future_tolerance_s),
+                diag);
+  }
+  const bool recovering = target.state == TargetTrack::kLost;
+
+  // ---- seed 000 §III-B.1-2: desired yaw ----
+  const double c = std::cos(own.yaw_rad), s = std::sin(own.yaw_rad);
+  const Eigen::Vector2d camera_m(own.x_m + c * options_.mount.forward_m - s * options_.mount.left_m,
+                                 own.y_m + s * options_.mount.forward_m + c * options_.mount.left_m);
+  diag.target_world_m = target.position_world_m;
+  const Eigen::Vector2d to_target = target.position_world_m - camera_m;
+  diag.distance_planar_m = to_target.norm();
+  diag.theta_target_rad = std::atan2(to_target.y(), to_target.x());
+  diag.theta_orbit_rad = wrap_angle(diag.theta_target_rad - options_.mount.yaw_offset_rad);
+  const double axis_rad = own.yaw_rad + options_.mount.yaw_offset_rad;
+  const double depth_m = to_target.dot(Eigen::Vector2d(std::cos(axis_rad), std::sin(axis_rad)));
+  diag.target_bearing_in_camera_rad = angle_diff(diag.theta_target_rad, axis_rad);
+  diag.depth_fallback = !(depth_m >= options_.min_depth_m);
+  diag.distance_optical_m = diag.depth_fallback ? std::max(diag.distance_planar_m, options_.min_depth_m) : depth_m;
+
+  diag.target_height_used_m = options_.target_height_m;
+  if (options_.use_estimated_height && std::isfinite(target.height_m) &&
+      target.height_m >= options_.min_estimated_height_m && target.height_m <= options_.max_estimated_height_m) {
+    diag.target_height_used_m = target.height_m;
+    diag.height_from_estimate = true;
+  }
+  diag.desired_distance_m = options_.desired_distance_m(diag.target_height_used_m);            // eq. 3
+  diag.predicted_ratio = options_.camera.fy_px * diag.target_height_used_m /
+                         (diag.distance_optical_m * options_.camera.height_px);
+  diag.rho = blend_weight(diag.desired_distance_m, diag.distance_optical_m, options_.rho_min, options_.rho_gain);  // eq. 2
+  diag.theta_desired_unclamped_rad = desired_yaw_rad(diag.theta_target_rad, diag.theta_orbit_rad, diag.rho);  // eq. 1
+  const double half_width = 0.5 * options_.camera.horizontal_fov_rad() - options_.fov_margin_rad;
+  const FovClampResult clamped = clamp_to_fov(diag.theta_desired_unclamped_rad, diag.theta_orbit_rad, half_width);
+  diag.theta_desired_rad = clamped.yaw_rad;
+  diag.clamp = clamped.side;
+  diag.yaw_error_rad = angle_diff(diag.theta_desired_rad, own.yaw_rad);
+
+  // ---- yaw rate: PID toward θ_D ----
+  diag.yaw_pid = yaw_pid_.update(diag.yaw_error_rad, dt_s);
+  double omega = diag.yaw_pid.output;
+  if (options_.max_angular_accel_rad_s2 > 0.0 && dt_s > 0.0) {
+    const double step_rad_s = options_.max_angular_accel_rad_s2 * dt_s;
+    omega = std::clamp(omega, omega_command_rad_s_ - step_rad_s, omega_command_rad_s_ + step_rad_s);
+  }
+  omega = std::clamp(omega, -options_.max_omega_rad_s, options_.max_omega_rad_s);
+
+  // ---- forward speed: Table I (seed 000 §III-B.3), smoothed ----
+  double v_desired = options_.recovery_speed_mps;
+  if (!recovering) {
+    choose_neighbour(inputs, own, now, diag);
+    TableISpeed rule{TableIRule::kNoNeighbour, options_.nominal_speed_mps};
+    if (!diag.neighbour.name.empty()) {
+      rule = table_one_speed(diag.neighbour.distance_m, diag.neighbour.desired_distance_m, diag.neighbour.ahead,
+                             options_.nominal_speed_mps, options_.speed_adjust_mps, options_.neighbour_deadband_m,
+                             options_.neighbour_ramp_m);
+    }
+    diag.rule = rule.rule;
+    v_desired = rule.speed_mps;
+  } else {
+    diag.neighbour.note = "not used while recovering";
+  }
+  if (options_.slow_down_with_yaw_error) v_desired *= std::max(0.0, std::cos(diag.yaw_error_rad));
+  v_desired = std::clamp(v_desired, options_.min_speed_mps, options_.max_speed_mps);
+  diag.speed_desired_mps = v_desired;
+  diag.speed_pid = speed_pid_.update(v_desired - v_command_mps_, dt_s);
+  if (!diag.speed_pid.reset && dt_s > 0.0) v_command_mps_ += diag.speed_pid.output * dt_s;
+  v_command_mps_ = std::clamp(v_command_mps_, options_.min_speed_mps, options_.max_speed_mps);
+  omega_command_rad_s_ = omega;
+
+  OrbitCommand cmd;
+  cmd.v_mps = v_command_mps_;
+  cmd.omega_rad_s = omega;
+  cmd.mode = recovering ? OrbitMode::kRecovering : OrbitMode::kOrbiting;
+  cmd.reason = recovering ? OrbitReason::kTargetLost : OrbitReason::kOrbiting;
+  cmd.detail = recovering ? fmt::format("target lost: recovering toward its last known position ({:.2f}, {:.2f})",
+                                        target.position_world_m.x(), target.position_world_m.y())
+                          : fmt::format("orbiting: d_T {:.2f} m (desired {:.2f} m), rule {}", diag.distance_optical_m,
+                                        diag.desired_distance_m, to_string(diag.rule));
+  cmd.diag = std::move(diag);
+  return cmd;
+}
+
+}  // namespace encircle::orbit_controller

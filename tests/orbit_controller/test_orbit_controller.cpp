@@ -1,0 +1,425 @@
+// OrbitController, one step at a time: geometry of the desired yaw, modes and STOP reasons,
+// neighbour choice and Table I through the controller, time handling, limits, options.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "encircle/core/angles.hpp"
+#include "encircle/core/check.hpp"
+#include "encircle/orbit_controller/orbit_controller.hpp"
+
+namespace encircle::orbit_controller {
+namespace {
+
+using sim::Pose2D;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kTol = 1e-9;
+
+Time at(double s) { return Time::from_seconds(s); }
+
+// Default camera: half FOV = atan(320/643) = 26.46°; clamp half width = 26.46° − 10° = 16.46°.
+double clamp_half_width() { return std::atan(320.0 / 643.0) - deg_to_rad(10.0); }
+double d_hat() { return 643.0 * 0.86 / (0.6 * 480.0); }  // 1.920069 m (eq. 3)
+
+// The target at the origin; the robot at (0, −d) heading +x: the target is 90° to its left, on the
+// camera's optical axis (θ_T = 90°, θ_O = 0°). That is a counter-clockwise orbit position.
+OrbitInputs on_axis(double d, Time stamp, TargetTrack state = TargetTrack::kTracking) {
+  OrbitInputs in;
+  in.own = StampedPose2D{Pose2D{0.0, -d, 0.0}, stamp};
+  in.target = TargetObservation{Eigen::Vector2d::Zero(), 0.86, state, stamp};
+  return in;
+}
+
+TEST(OrbitController, TwiceTheDesiredDistanceBlendsHalfwayThenClamps) {
+  // The paper's eq. 2 (rho_gain = 1): d_T = 2·d̂_T on the optical axis → ρ = 0.5 → θ_D = 0.5·90° +
+  // 0.5·0° = 45° (eq. 1), then clamped to θ_O + 16.46° (§III-B.2): the robot turns toward the target
+  // only as far as keeps it in view.
+  OrbitOptions paper;
+  paper.rho_gain = 1.0;
+  OrbitController c(paper);
+  const auto cmd = c.step(on_axis(2.0 * d_hat(), at(1.0)), at(1.0));
+  EXPECT_EQ(cmd.mode, OrbitMode::kOrbiting);
+  EXPECT_NEAR(cmd.diag.distance_optical_m, 2.0 * d_hat(), kTol);
+  EXPECT_NEAR(cmd.diag.desired_distance_m, d_hat(), kTol);
+  EXPECT_NEAR(cmd.diag.rho, 0.5, kTol);
+  EXPECT_NEAR(cmd.diag.theta_target_rad, kPi / 2, kTol);
+  EXPECT_NEAR(cmd.diag.theta_orbit_rad, 0.0, kTol);
+  EXPECT_NEAR(cmd.diag.theta_desired_unclamped_rad, kPi / 4, kTol);
+  EXPECT_EQ(cmd.diag.clamp, FovClamp::kUpper);
+  EXPECT_NEAR(cmd.diag.theta_desired_rad, clamp_half_width(), kTol);
+  // First step: yaw PID is P only: ω = 2 · 16.46° = 0.575 rad/s (< max 1.0). v starts at 0.
+  EXPECT_NEAR(cmd.omega_rad_s, 2.0 * clamp_half_width(), kTol);
+  EXPECT_NEAR(cmd.v_mps, 0.0, kTol);
+}
+
+TEST(OrbitController, DefaultRhoGainDoublesEq2) {
+  // rho_gain = 2: d_T = 1.5·d̂_T → ρ = 2·(1 − 1/1.5) = 0.667 (the paper's would be 0.333);
+  // d_T = 2·d̂_T → 2·0.5 = 1, the upper clamp of eq. 2.
+  OrbitController c;
+  EXPECT_NEAR(c.step(on_axis(1.5 * d_hat(), at(1.0)), at(1.0)).diag.rho, 2.0 / 3.0, kTol);
+  EXPECT_NEAR(c.step(on_axis(2.0 * d_hat(), at(1.0)), at(1.0)).diag.rho, 1.0, kTol);
+}
+
+TEST(OrbitController, AtTheDesiredDistanceDrivesTheTangent) {
+  // d_T = d̂_T: ρ = 0, θ_D = θ_O = 0 = yaw: no turn. v ramps: after the first step, 0.05 s later,
+  // v = 0 + 0.05 · clamp(2 · (0.3 − 0), ±0.5 m/s²) = 0.025 m/s.
+  OrbitController c;
+  const auto a = c.step(on_axis(d_hat(), at(1.0)), at(1.0));
+  EXPECT_NEAR(a.diag.rho, 0.0, kTol);
+  EXPECT_NEAR(a.diag.theta_desired_rad, 0.0, kTol);
+  EXPECT_NEAR(a.omega_rad_s, 0.0, kTol);
+  EXPECT_NEAR(a.diag.predicted_ratio, 0.6, kTol);
+  const auto b = c.step(on_axis(d_hat(), at(1.05)), at(1.05));
+  EXPECT_NEAR(b.diag.speed_desired_mps, 0.3, kTol);
+  EXPECT_NEAR(b.v_mps, 0.025, kTol);
+  EXPECT_EQ(b.diag.rule, TableIRule::kNoNeighbour);
+}
+
+TEST(OrbitController, InsideTheDesiredDistanceHeadsOutward) {
+  // d_T = d̂_T/1.05: ρ = 2·(1 − 1.05) = −0.1 (rho_min = −1) → θ_D = −0.1·90° = −9°, inside the clamp:
+  // the robot turns right, away from the target on its left.
+  OrbitController c;
+  const auto cmd = c.step(on_axis(d_hat() / 1.05, at(1.0)), at(1.0));
+  EXPECT_NEAR(cmd.diag.rho, -0.1, kTol);
+  EXPECT_NEAR(cmd.diag.theta_desired_rad, deg_to_rad(-9.0), kTol);
+  EXPECT_EQ(cmd.diag.clamp, FovClamp::kNone);
+  EXPECT_LT(cmd.omega_rad_s, 0.0);
+}
+
+TEST(OrbitController, FarInsideTheDesiredDistanceReachesTheLowerBound) {
+  // d_T = d̂_T/1.1: ρ = 2·(1 − 1.1) = −0.2 → θ_D = −18°, right of θ_LB = −16.46°: clamped to it.
+  OrbitController c;
+  const auto cmd = c.step(on_axis(d_hat() / 1.1, at(1.0)), at(1.0));
+  EXPECT_NEAR(cmd.diag.theta_desired_unclamped_rad, deg_to_rad(-18.0), kTol);
+  EXPECT_EQ(cmd.diag.clamp, FovClamp::kLower);
+  EXPECT_NEAR(cmd.diag.theta_desired_rad, -clamp_half_width(), kTol);
+}
+
+TEST(OrbitController, PaperClampRhoMinZeroDrivesTheTangentInside) {
+  OrbitOptions o;
+  o.rho_min = 0.0;
+  OrbitController c(o);
+  const auto cmd = c.step(on_axis(d_hat() / 1.2, at(1.0)), at(1.0));
+  EXPECT_NEAR(cmd.diag.rho, 0.0, kTol);
+  EXPECT_NEAR(cmd.diag.theta_desired_rad, 0.0, kTol);
+}
+
+TEST(OrbitController, DistanceIsMeasuredAlongTheOpticalAxis) {
+  // Robot at (0, −3) with yaw 20°: the optical axis points at 110°, the target (at 90°) is 20° off
+  // it, so its depth is 3·cos 20° = 2.819 m, not the planar 3 m.
+  OrbitController c;
+  OrbitInputs in = on_axis(3.0, at(1.0));
+  in.own->pose.yaw_rad = deg_to_rad(20.0);
+  const auto cmd = c.step(in, at(1.0));
+  EXPECT_NEAR(cmd.diag.distance_planar_m, 3.0, kTol);
+  EXPECT_NEAR(cmd.diag.distance_optical_m, 3.0 * std::cos(deg_to_rad(20.0)), kTol);
+  EXPECT_NEAR(cmd.diag.target_bearing_in_camera_rad, deg_to_rad(-20.0), kTol);
+  EXPECT_FALSE(cmd.diag.depth_fallback);
+}
+
+TEST(OrbitController, TargetBehindTheImagePlaneFallsBackToThePlanarDistance) {
+  // Yaw 180°: the camera looks at −90°, the target is at +90°: depth −d; use the planar distance.
+  OrbitController c;
+  OrbitInputs in = on_axis(3.0, at(1.0));
+  in.own->pose.yaw_rad = kPi;
+  const auto cmd = c.step(in, at(1.0));
+  EXPECT_TRUE(cmd.diag.depth_fallback);
+  EXPECT_NEAR(cmd.diag.distance_optical_m, 3.0, kTol);
+  EXPECT_TRUE(std::isfinite(cmd.omega_rad_s));
+  // Facing away from θ_D: the speed is scaled by max(0, cos(yaw error)) = 0.
+  EXPECT_NEAR(cmd.diag.speed_desired_mps, 0.0, kTol);
+}
+
+TEST(OrbitController, OmegaIsLimited) {
+  OrbitOptions o;
+  o.max_omega_rad_s = 0.3;
+  OrbitController c(o);
+  OrbitInputs in = on_axis(3.0, at(1.0));
+  in.own->pose.yaw_rad = deg_to_rad(120.0);
+  const auto cmd = c.step(in, at(1.0));
+  EXPECT_NEAR(std::abs(cmd.omega_rad_s), 0.3, kTol);
+}
+
+TEST(OrbitController, UsesTheEstimatedHeightWhenAskedAndPlausible) {
+  // H_T = 1.2 m from the estimate: d̂_T = 643 · 1.2 / 288 = 2.679 m. An implausible 5 m (> max 3 m)
+  // falls back to the a-priori 0.86 m.
+  OrbitOptions o;
+  o.use_estimated_height = true;
+  OrbitController c(o);
+  OrbitInputs in = on_axis(3.0, at(1.0));
+  in.target->height_m = 1.2;
+  auto cmd = c.step(in, at(1.0));
+  EXPECT_TRUE(cmd.diag.height_from_estimate);
+  EXPECT_NEAR(cmd.diag.desired_distance_m, 643.0 * 1.2 / 288.0, kTol);
+  in.target->height_m = 5.0;
+  cmd = c.step(in, at(1.0));
+  EXPECT_FALSE(cmd.diag.height_from_estimate);
+  EXPECT_NEAR(cmd.diag.desired_distance_m, d_hat(), kTol);
+  OrbitController prior;  // default: a priori height even when the estimate has one
+  in.target->height_m = 1.2;
+  EXPECT_NEAR(prior.step(in, at(1.0)).diag.desired_distance_m, d_hat(), kTol);
+}
+
+// ---- STOP reasons ----
+void expect_stopped(const OrbitCommand& cmd, OrbitReason reason) {
+  EXPECT_EQ(cmd.mode, OrbitMode::kStopped);
+  EXPECT_EQ(cmd.reason, reason) << to_string(cmd.reason) << ": " << cmd.detail;
+  EXPECT_EQ(cmd.v_mps, 0.0);
+  EXPECT_EQ(cmd.omega_rad_s, 0.0);
+  EXPECT_FALSE(cmd.detail.empty());
+}
+
+// Drives for 2 s so that v, ω and the integrals are non-zero, then applies `breakage` at t = 2.05.
+OrbitCommand after_driving(const std::function<void(OrbitInputs&, Time&)>& breakage) {
+  OrbitController c;
+  for (int i = 0; i < 40; ++i) {
+    const Time t = at(0.05 * i);
+    OrbitInputs in = on_axis(2.5, t);
+    const auto cmd = c.step(in, t);
+    EXPECT_EQ(cmd.mode, OrbitMode::kOrbiting);
+  }
+  Time now = at(2.05);
+  OrbitInputs in = on_axis(2.5, now);
+  breakage(in, now);
+  return c.step(in, now);
+}
+
+TEST(OrbitControllerStop, StalePoseStops) {
+  // Pose stamped 0.6 s before now; deadline 0.5 s.
+  const auto cmd = after_driving([](OrbitInputs& in, Time& now) { in.own->stamp = now - seconds_to_duration(0.6); });
+  expect_stopped(cmd, OrbitReason::kOwnPoseStale);
+  EXPECT_NE(cmd.detail.find("0.600 s old"), std::string::npos) << cmd.detail;
+}
+
+TEST(OrbitControllerStop, NaNPoseStops) {
+  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.own->pose.yaw_rad = kNaN; }),
+                 OrbitReason::kOwnPoseNotFinite);
+  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.own->pose.x_m = kNaN; }),
+                 OrbitReason::kOwnPoseNotFinite);
+}
+
+TEST(OrbitControllerStop, MissingPoseStops) {
+  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.own.reset(); }), OrbitReason::kNoOwnPose);
+}
+
+TEST(OrbitControllerStop, PoseFromTheFutureStops) {
+  expect_stopped(after_driving([](OrbitInputs& in, Time& now) { in.own->stamp = now + seconds_to_duration(0.5); }),
+                 OrbitReason::kOwnPoseFromFuture);
+}
+
+TEST(OrbitControllerStop, StaleTargetEstimateStops) {
+  expect_stopped(
+      after_driving([](OrbitInputs& in, Time& now) { in.target->stamp = now - seconds_to_duration(1.5); }),
+      OrbitReason::kTargetStale);
+}
+
+TEST(OrbitControllerStop, NaNTargetStops) {
+  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.target->position_world_m.y() = kNaN; }),
+                 OrbitReason::kTargetNotFinite);
+}
+
+TEST(OrbitControllerStop, NeverSeenOrMissingTargetStops) {
+  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.target->state = TargetTrack::kNeverSeen; }),
+                 OrbitReason::kTargetNeverSeen);
+  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.target.reset(); }), OrbitReason::kNoTarget);
+}
+
+TEST(OrbitControllerStop, ResumesFromRestAfterAStop) {
+  // After a stop the PIDs and the speed are reset: the next good step starts from v = 0 again.
+  OrbitController c;
+  for (int i = 0; i < 40; ++i) c.step(on_axis(2.5, at(0.05 * i)), at(0.05 * i));
+  OrbitInputs stale = on_axis(2.5, at(0.0));
+  expect_stopped(c.step(stale, at(2.05)), OrbitReason::kOwnPoseStale);
+  const auto cmd = c.step(on_axis(2.5, at(2.1)), at(2.1));
+  EXPECT_EQ(cmd.mode, OrbitMode::kOrbiting);
+  EXPECT_NEAR(cmd.v_mps, 0.0, kTol);
+  EXPECT_TRUE(cmd.diag.yaw_pid.reset);
+}
+
+// ---- recovery (seed 000 §III-B.2) ----
+TEST(OrbitControllerRecovery, LostTargetHeadsToTheLastKnownPosition) {
+  // The target was lost at (0, 0); the robot is 5 m away at (0, −5), heading +x (the last known
+  // position on the camera axis). Unicycle-integrate 120 s: the robot turns toward it as far as the
+  // FOV clamp allows, at the recovery speed (closing at ≈ 0.15 · sin 18.5° ≈ 0.05 m/s), and ends
+  // circling it near d̂_T with the position in view.
+  OrbitController c;
+  Pose2D pose{0.0, -5.0, 0.0};
+  double closest_m = 5.0;
+  for (int i = 0; i < 2400; ++i) {
+    const Time t = at(0.05 * i);
+    OrbitInputs in;
+    in.own = StampedPose2D{pose, t};
+    in.target = TargetObservation{Eigen::Vector2d::Zero(), kNaN, TargetTrack::kLost, t};
+    const auto cmd = c.step(in, t);
+    ASSERT_EQ(cmd.mode, OrbitMode::kRecovering);
+    EXPECT_EQ(cmd.reason, OrbitReason::kTargetLost);
+    EXPECT_LE(cmd.v_mps, 0.15 + kTol);
+    // The last known position stays inside the camera's view (clamp half width + a little lag).
+    EXPECT_LT(std::abs(cmd.diag.target_bearing_in_camera_rad), clamp_half_width() + deg_to_rad(3.0)) << "t " << t.seconds();
+    if (i == 0) {
+      EXPECT_EQ(cmd.diag.clamp, FovClamp::kUpper);  // ρ = min(1, 2·(1 − 1.92/5)): turn toward it, clamped
+      EXPECT_NEAR(cmd.diag.theta_desired_rad, clamp_half_width(), kTol);
+    }
+    for (int k = 0; k < 5; ++k) {  // 100 Hz exact-enough Euler for 0.05 s
+      pose.x_m += 0.01 * cmd.v_mps * std::cos(pose.yaw_rad);
+      pose.y_m += 0.01 * cmd.v_mps * std::sin(pose.yaw_rad);
+      pose.yaw_rad = wrap_angle(pose.yaw_rad + 0.01 * cmd.omega_rad_s);
+    }
+    closest_m = std::min(closest_m, std::hypot(pose.x_m, pose.y_m));
+  }
+  EXPECT_LT(std::abs(std::hypot(pose.x_m, pose.y_m) - d_hat()), 0.25);
+  EXPECT_GT(closest_m, 0.5 * d_hat());
+}
+
+// ---- neighbours and Table I through the controller ----
+OrbitInputs with_neighbour(const std::string& name, Pose2D p, Time stamp) {
+  OrbitInputs in = on_axis(d_hat(), stamp);
+  in.neighbours[name] = StampedPose2D{p, stamp};
+  return in;
+}
+
+TEST(OrbitControllerNeighbour, TooCloseNeighbourAheadSlowsDown) {
+  // We are at (0, −1.92) heading +x; the neighbour 0.5 m ahead at (0.5, −1.92): bearing 0°, ahead,
+  // d_N = 0.5 m vs d̂_N = 2·1.92·sin 15° = 0.994 m: 0.44 m beyond the 0.05 m deadband (ramp 0.15 m):
+  // Table I row 1, the full −0.1 m/s.
+  OrbitController c;
+  const auto cmd = c.step(with_neighbour("r2", {0.5, -d_hat(), 0.0}, at(1.0)), at(1.0));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r2");
+  EXPECT_NEAR(cmd.diag.neighbour.distance_m, 0.5, kTol);
+  EXPECT_NEAR(cmd.diag.neighbour.bearing_rad, 0.0, kTol);
+  EXPECT_TRUE(cmd.diag.neighbour.ahead);
+  EXPECT_NEAR(cmd.diag.neighbour.desired_distance_m, 2.0 * d_hat() * std::sin(deg_to_rad(15.0)), kTol);
+  EXPECT_EQ(cmd.diag.rule, TableIRule::kTooCloseBehindNeighbour);
+  EXPECT_NEAR(cmd.diag.speed_desired_mps, 0.2, kTol);
+}
+
+TEST(OrbitControllerNeighbour, TooFarNeighbourBehindSlowsDown) {
+  // Neighbour 2 m behind: bearing 180°, too far: Table I row 4, 0.2 m/s.
+  OrbitController c;
+  const auto cmd = c.step(with_neighbour("r2", {-2.0, -d_hat(), 0.0}, at(1.0)), at(1.0));
+  EXPECT_FALSE(cmd.diag.neighbour.ahead);
+  EXPECT_EQ(cmd.diag.rule, TableIRule::kTooFarInFrontOfNeighbour);
+  EXPECT_NEAR(cmd.diag.speed_desired_mps, 0.2, kTol);
+}
+
+TEST(OrbitControllerNeighbour, AngleAboutTheTargetIsReported) {
+  // The neighbour on the orbit circle 30° ahead (CCW) of us: angle robot–target–neighbour = 30°,
+  // neighbour error 0, and the chord is exactly d̂_N: in the deadband.
+  OrbitController c;
+  const double a = deg_to_rad(-90.0 + 30.0);
+  const auto cmd = c.step(with_neighbour("r2", {d_hat() * std::cos(a), d_hat() * std::sin(a), a + kPi / 2}, at(1.0)),
+                          at(1.0));
+  EXPECT_NEAR(cmd.diag.neighbour.angle_about_target_rad, deg_to_rad(30.0), 1e-9);
+  EXPECT_NEAR(cmd.diag.neighbour.angle_error_rad, 0.0, 1e-9);
+  EXPECT_NEAR(cmd.diag.neighbour.bearing_rad, deg_to_rad(15.0), 1e-9);  // chord leaves at half the arc
+  EXPECT_EQ(cmd.diag.rule, TableIRule::kInDeadband);
+}
+
+TEST(OrbitControllerNeighbour, ClosestIsChosenAndSelfAndStaleOnesAreSkipped) {
+  OrbitOptions o;
+  o.self_name = "r1";
+  OrbitController c(o);
+  OrbitInputs in = on_axis(d_hat(), at(1.0));
+  in.neighbours["r1"] = StampedPose2D{{0.0, -d_hat(), 0.0}, at(1.0)};       // self: distance 0
+  in.neighbours["r2"] = StampedPose2D{{0.3, -d_hat(), 0.0}, at(1.0) - seconds_to_duration(2.0)};  // stale
+  in.neighbours["r3"] = StampedPose2D{{kNaN, 0.0, 0.0}, at(1.0)};           // not finite
+  in.neighbours["r4"] = StampedPose2D{{1.5, -d_hat(), 0.0}, at(1.0)};
+  in.neighbours["r5"] = StampedPose2D{{-1.0, -d_hat(), 0.0}, at(1.0)};
+  const auto cmd = c.step(in, at(1.0));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r5");
+  EXPECT_NEAR(cmd.diag.neighbour.distance_m, 1.0, kTol);
+}
+
+TEST(OrbitControllerNeighbour, ClosestSwitchesOnlyBeyondTheHysteresis) {
+  // r4 at 1.0 m is chosen; then r5 comes to 0.95 m (closer by 0.05 < 0.1 m hysteresis): keep r4;
+  // then to 0.85 m (closer by 0.15): switch.
+  OrbitController c;
+  OrbitInputs in = on_axis(d_hat(), at(1.0));
+  in.neighbours["r4"] = StampedPose2D{{1.0, -d_hat(), 0.0}, at(1.0)};
+  in.neighbours["r5"] = StampedPose2D{{-1.2, -d_hat(), 0.0}, at(1.0)};
+  EXPECT_EQ(c.step(in, at(1.0)).diag.neighbour.name, "r4");
+  in.neighbours["r5"].pose.x_m = -0.95;
+  EXPECT_EQ(c.step(in, at(1.0)).diag.neighbour.name, "r4");
+  in.neighbours["r5"].pose.x_m = -0.85;
+  EXPECT_EQ(c.step(in, at(1.0)).diag.neighbour.name, "r5");
+}
+
+TEST(OrbitControllerNeighbour, APrioriNeighbourIsUsedEvenIfAnotherIsCloser) {
+  OrbitOptions o;
+  o.neighbour_name = "r3";
+  OrbitController c(o);
+  OrbitInputs in = on_axis(d_hat(), at(1.0));
+  in.neighbours["r2"] = StampedPose2D{{0.5, -d_hat(), 0.0}, at(1.0)};
+  in.neighbours["r3"] = StampedPose2D{{-1.5, -d_hat(), 0.0}, at(1.0)};
+  EXPECT_EQ(c.step(in, at(1.0)).diag.neighbour.name, "r3");
+  in.neighbours.erase("r3");  // missing: no neighbour (nominal speed), said in the note
+  const auto cmd = c.step(in, at(1.0));
+  EXPECT_EQ(cmd.diag.neighbour.name, "");
+  EXPECT_EQ(cmd.diag.rule, TableIRule::kNoNeighbour);
+  EXPECT_NE(cmd.diag.neighbour.note.find("not received"), std::string::npos) << cmd.diag.neighbour.note;
+}
+
+// ---- time ----
+TEST(OrbitControllerTime, DtComesFromTheStampsAndClockStepsBackReset) {
+  OrbitController c;
+  const auto a = c.step(on_axis(2.5, at(1.0)), at(1.0));
+  EXPECT_TRUE(std::isnan(a.diag.dt_s));
+  const auto b = c.step(on_axis(2.5, at(1.07)), at(1.07));
+  EXPECT_NEAR(b.diag.dt_s, 0.07, 1e-9);
+  EXPECT_FALSE(b.diag.yaw_pid.reset);
+  const auto back = c.step(on_axis(2.5, at(0.5)), at(0.5));
+  EXPECT_TRUE(back.diag.yaw_pid.reset);
+  EXPECT_EQ(back.mode, OrbitMode::kOrbiting);
+  const auto gap = c.step(on_axis(2.5, at(5.0)), at(5.0));  // 4.5 s > max_dt 0.5 s
+  EXPECT_TRUE(gap.diag.yaw_pid.reset);
+  EXPECT_TRUE(std::isfinite(gap.v_mps));
+  EXPECT_LE(gap.v_mps, 0.5);
+}
+
+TEST(OrbitControllerTime, RepeatedStampIntegratesNothing) {
+  OrbitController c;
+  c.step(on_axis(2.5, at(1.0)), at(1.0));
+  const auto a = c.step(on_axis(2.5, at(1.05)), at(1.05));
+  const auto b = c.step(on_axis(2.5, at(1.05)), at(1.05));
+  EXPECT_NEAR(a.diag.yaw_pid.i, b.diag.yaw_pid.i, 1e-15);
+  EXPECT_NEAR(a.v_mps, b.v_mps, 1e-15);
+}
+
+// ---- options ----
+TEST(OrbitOptions, ValidateNamesTheFieldAndTheRule) {
+  OrbitOptions o;
+  o.desired_ratio = 1.4;
+  o.max_speed_mps = 0.35;  // < nominal + adjust = 0.4
+  try {
+    o.validate();
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("orbit_controller.desired_ratio = 1.4: must be <= 1"), std::string::npos) << what;
+    EXPECT_NE(what.find("orbit_controller.nominal_speed_mps + speed_adjust_mps"), std::string::npos) << what;
+  }
+  OrbitOptions p;
+  p.yaw_pid.kp = -1.0;
+  EXPECT_THROW(OrbitController{p}, InvalidArgument);
+  OrbitOptions q;
+  q.mount.yaw_offset_rad = 0.0;
+  EXPECT_THROW(q.validate(), InvalidArgument);
+}
+
+TEST(OrbitController, CameraOnTheRightOrbitsClockwise) {
+  // Mount yaw offset −90°: the target must be on the right; robot at (0, +d) heading +x sees the
+  // target at the origin on its axis: θ_T = −90°, θ_O = θ_T + 90° = 0 (clockwise orbit).
+  OrbitOptions o;
+  o.mount.yaw_offset_rad = -kPi / 2;
+  OrbitController c(o);
+  OrbitInputs in = on_axis(d_hat(), at(1.0));
+  in.own->pose.y_m = d_hat();
+  const auto cmd = c.step(in, at(1.0));
+  EXPECT_NEAR(cmd.diag.theta_orbit_rad, 0.0, kTol);
+  EXPECT_NEAR(cmd.diag.distance_optical_m, d_hat(), kTol);
+  EXPECT_NEAR(cmd.omega_rad_s, 0.0, kTol);
+}
+
+}  // namespace
+}  // namespace encircle::orbit_controller
