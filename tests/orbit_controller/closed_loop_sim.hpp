@@ -15,6 +15,7 @@
 #include "encircle/core/angles.hpp"
 #include "encircle/orbit_controller/orbit_controller.hpp"
 #include "encircle/sim/geometry.hpp"
+#include "encircle/target_estimator/target_estimator.hpp"
 
 namespace encircle::orbit_controller::testing {
 
@@ -45,6 +46,20 @@ inline TargetPath figure_eight_path(double period_s = 140.0) {
   };
 }
 
+/// Optional target estimator in the loop: instead of the true target position the controllers get
+/// the TargetEstimator's output, fed at rate_hz with CoSLAM-like dynamic points: points on the
+/// target's side surface that face a camera and project into its image (so they lie on the
+/// visible side: their median sits ≈ r·2/π toward the cameras), with noise, plus outliers.
+struct EstimatorInLoop {
+  bool enabled = false;
+  double rate_hz = 10.0;
+  int points_per_camera = 30;
+  double noise_m = 0.02;
+  double outlier_fraction = 0.2;   ///< of the batch, uniform within outlier_radius_m of the target
+  double outlier_radius_m = 5.0;
+  target_estimator::TargetEstimatorOptions options;
+};
+
 struct RobotSetup {
   std::string name;
   std::string neighbour;  ///< a priori neighbour, "" = closest
@@ -65,6 +80,7 @@ struct SimConfig {
   double yaw_noise_rad = 0.0;
   double pose_latency_s = 0.0;     ///< the controllers see poses this old (stamped accordingly)
   unsigned seed = 1;
+  EstimatorInLoop estimator;
 };
 
 struct SimResult {
@@ -78,6 +94,7 @@ struct SimResult {
   double max_neighbour_error_deg = 0.0;  ///< |θ_N − θ̂_N| of each robot's neighbour after settling
   double mean_neighbour_error_deg = 0.0;
   int stops = 0;                      ///< STOPPED commands
+  double mean_estimate_error_m = 0.0; ///< |estimate − true centre| on the floor (estimator in the loop)
   std::vector<sim::Pose2D> final_poses;
 };
 
@@ -118,6 +135,12 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
   const int latency_steps = static_cast<int>(std::lround(cfg.pose_latency_s * cfg.physics_hz));
   std::vector<std::vector<sim::Pose2D>> history;
 
+  target_estimator::TargetEstimator estimator(cfg.estimator.options);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const int per_batch = cfg.estimator.enabled ? static_cast<int>(std::lround(cfg.physics_hz / cfg.estimator.rate_hz)) : 1;
+  double estimate_error_sum = 0.0;
+  long estimate_count = 0;
+
   SimResult r;
   double ratio_sum = 0.0, nerr_sum = 0.0;
   long ratio_count = 0, nerr_count = 0;
@@ -127,6 +150,38 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
   for (int k = 0; k <= steps; ++k) {
     const double t = k * dt;
     history.push_back(pose);
+    if (cfg.estimator.enabled && k % per_batch == 0) {
+      // One batch of dynamic points from every camera (true poses: the points are in world).
+      const Eigen::Vector2d c = cfg.target_path(t);
+      std::vector<Eigen::Vector3d> points;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(pose[i], mount);
+        const Eigen::Isometry3d T_camera_world = T_world_camera.inverse();
+        int made = 0;
+        for (int attempt = 0; attempt < 50 * cfg.estimator.points_per_camera && made < cfg.estimator.points_per_camera;
+             ++attempt) {
+          const double a = 2.0 * kPi * uniform(rng);
+          const Eigen::Vector3d normal(std::cos(a), std::sin(a), 0.0);
+          const Eigen::Vector3d p(c.x() + model.radius_m * normal.x(), c.y() + model.radius_m * normal.y(),
+                                  model.height_m * uniform(rng));
+          if (normal.dot(T_world_camera.translation() - p) <= 0.0) continue;  // faces away
+          if (!cam.sees(T_camera_world * p)) continue;
+          points.push_back(p + cfg.estimator.noise_m * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+          ++made;
+        }
+      }
+      const auto outliers = static_cast<int>(std::lround(cfg.estimator.outlier_fraction * static_cast<double>(points.size()) /
+                                                         (1.0 - cfg.estimator.outlier_fraction)));
+      for (int o = 0; o < outliers; ++o) {
+        const double rr = cfg.estimator.outlier_radius_m * std::sqrt(uniform(rng)), aa = 2.0 * kPi * uniform(rng);
+        points.emplace_back(c.x() + rr * std::cos(aa), c.y() + rr * std::sin(aa), 2.0 * uniform(rng));
+      }
+      const auto& e = estimator.update(points, Time::from_seconds(t));
+      if (e.state == target_estimator::TargetState::kTracking) {
+        estimate_error_sum += (e.position_world_m.head<2>() - c).norm();
+        ++estimate_count;
+      }
+    }
     if (k % per_control == 0) {
       const Eigen::Vector2d target = cfg.target_path(t);
       const Eigen::Vector2d target_next = cfg.target_path(t + 0.1);
@@ -145,7 +200,13 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
       for (std::size_t i = 0; i < n; ++i) {
         OrbitInputs in;
         in.own = StampedPose2D{seen[i], pose_stamp};
-        in.target = TargetObservation{target, model.height_m, TargetTrack::kTracking, now};
+        if (cfg.estimator.enabled) {
+          const auto& e = estimator.latest();
+          in.target = TargetObservation{e.position_world_m.head<2>(), e.height_m,
+                                        static_cast<TargetTrack>(static_cast<std::uint8_t>(e.state)), e.stamp};
+        } else {
+          in.target = TargetObservation{target, model.height_m, TargetTrack::kTracking, now};
+        }
         for (std::size_t j = 0; j < n; ++j) {
           if (j != i) in.neighbours[cfg.robots[j].name] = StampedPose2D{seen[j], pose_stamp};
         }
@@ -196,6 +257,7 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
   r.mean_ratio_error = ratio_count > 0 ? ratio_sum / static_cast<double>(ratio_count) : 0.0;
   r.mean_neighbour_error_deg = nerr_count > 0 ? nerr_sum / static_cast<double>(nerr_count) : 0.0;
   r.final_poses = pose;
+  r.mean_estimate_error_m = estimate_count > 0 ? estimate_error_sum / static_cast<double>(estimate_count) : 0.0;
   return r;
 }
 

@@ -116,6 +116,28 @@ TEST(OrbitClosedLoop, StartingFarAwayKeepsTheTargetInView) {
   expect_meets_criteria(r, true);
 }
 
+TEST(OrbitClosedLoop, TwoRobotsWithTheTargetEstimatorInTheLoop) {
+  // The controllers orbit the TargetEstimator's output, fed at 10 Hz with 30 points per camera on
+  // the target's visible side (2 cm noise) plus 20 % outliers within 5 m. The median of the visible
+  // side sits ≈ r·2/π = 0.13 m toward the cameras, so the robots orbit that far outside the true
+  // axis (ratio ≈ 0.6·1.92/2.05 = 0.56): the ratio criterion is checked with that bias allowed for.
+  constexpr double kMaxMeanRatioErrorWithMedianBias = 0.06;
+  constexpr double kMaxEstimateErrorM = 0.2;
+  SimConfig cfg;
+  cfg.robots = {{"r1", "r2"}, {"r2", "r1"}};
+  cfg.estimator.enabled = true;
+  const SimResult r = run_closed_loop(cfg);
+  print("2 robots, rectangle, estimator in the loop", r);
+  std::printf("  mean |estimate - true centre| %.3f m\n", r.mean_estimate_error_m);
+  EXPECT_LT(r.mean_ratio_error, kMaxMeanRatioErrorWithMedianBias);
+  EXPECT_LT(r.mean_estimate_error_m, kMaxEstimateErrorM);
+  EXPECT_EQ(r.frames_target_not_whole, 0);
+  EXPECT_GT(r.min_robot_target_m, kMinDistanceM);
+  EXPECT_GT(r.min_robot_robot_m, kMinDistanceM);
+  EXPECT_LT(r.max_neighbour_error_deg, kMaxNeighbourErrorDeg);
+  EXPECT_EQ(r.stops, 0);
+}
+
 TEST(OrbitClosedLoop, PaperGainAlsoConverges) {
   // rho_gain = 1 (eq. 2 as printed, with the outward-heading rho_min): meets the criteria with less
   // margin (mean ratio error ≈ 0.04 against 0.02 for the default gain 2).
