@@ -1,0 +1,8 @@
+# expect: 8: parameter 'count' = 12: must be in [0, 10]
+system: t
+domain: 3
+hosts:
+  a:
+    components:
+      - type: ticker
+        params: {count: 12}

@@ -1,0 +1,6 @@
+# expect: 4: unknown key 'host' in manifest
+system: t
+domain: 3
+host:
+  a:
+    components: []

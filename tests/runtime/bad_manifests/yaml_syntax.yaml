@@ -1,0 +1,6 @@
+# expect: 7: YAML syntax
+system: t
+domain: 3
+hosts:
+  a:
+    components: [ {type: ticker

@@ -1,0 +1,144 @@
+#pragma once
+// Small components for runtime tests: a periodic writer, a relay, and one that fails on demand.
+#include <atomic>
+#include <stdexcept>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+
+namespace encircle::test {
+
+struct TickerOptions {
+  double period_s = 0.01;
+  std::string topic = "rt/test/ticks";
+  int count = 3;
+  std::string label;
+  int stop_after = 0;  // request the end of the run after this many ticks (0 = never)
+  void validate() const {
+    OptionChecker c("ticker");
+    c.gt("period_s", period_s, 0.0);
+    c.require(label != "invalid", "label", "must not be 'invalid'");
+    c.throw_if_any();
+  }
+};
+
+/// Writes a Header with seq = 0, 1, 2, ... every period.
+class Ticker : public runtime::Component {
+ public:
+  using Options = TickerOptions;
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("writes a numbered header every period");
+    d.param("period_s", &Options::period_s, "s", "period").gt(0);
+    d.param("topic", &Options::topic, "", "output topic");
+    d.param("count", &Options::count, "1", "a bounded integer").range(0, 10);
+    d.param("label", &Options::label, "", "free text");
+    d.param("stop_after", &Options::stop_after, "1", "ticks before requesting stop").min(0);
+    d.ports([](const Options& o, runtime::PortSet& p) { p.writes<msg::Header>("out", o.topic, "state"); });
+  }
+  explicit Ticker(runtime::Context& ctx) : ctx_(ctx), pub_(ctx.publisher<msg::Header>("out")) {
+    const auto& o = ctx.options<Options>();
+    ctx.every(seconds_to_duration(o.period_s), [this] {
+      dds::Sample<msg::Header> h;
+      dds::fill_header(*h, ctx_.clock().now(), pub_.next_seq(), "world");
+      pub_.publish(*h);
+      const int n = static_cast<int>(++ctx_.counter("ticks"));
+      if (ctx_.options<Options>().stop_after > 0 && n >= ctx_.options<Options>().stop_after) {
+        ctx_.request_stop("ticked enough");
+      }
+    });
+  }
+
+ private:
+  runtime::Context& ctx_;
+  runtime::Publisher<msg::Header>& pub_;
+};
+
+struct RelayOptions {
+  std::string in = "rt/test/ticks";
+  std::string out = "rt/test/relayed";
+};
+
+/// Re-publishes every input header (same seq, its stamp) on another topic.
+class Relay : public runtime::Component {
+ public:
+  using Options = RelayOptions;
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("relays headers");
+    d.param("in", &Options::in, "", "input topic");
+    d.param("out", &Options::out, "", "output topic");
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<msg::Header>("in", o.in, "state");
+      p.writes<msg::Header>("out", o.out, "state");
+    });
+  }
+  explicit Relay(runtime::Context& ctx) : pub_(ctx.publisher<msg::Header>("out")) {
+    ctx.subscribe<msg::Header>("in", [this](const msg::Header& h, const runtime::SampleMeta&) { pub_.publish(h); });
+  }
+
+ private:
+  runtime::Publisher<msg::Header>& pub_;
+};
+
+struct FaultyOptions {
+  std::string fail_in = "none";
+};
+
+inline std::atomic<int> g_faulty_on_error{0};
+
+/// Throws in the named hook.
+class Faulty : public runtime::Component {
+ public:
+  using Options = FaultyOptions;
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("fails where told");
+    d.param("fail_in", &Options::fail_in, "", "where to throw")
+        .choices({"none", "construct", "configure", "activate", "timer"});
+    d.ports([](const Options&, runtime::PortSet&) {});
+  }
+  explicit Faulty(runtime::Context& ctx) : where_(ctx.options<Options>().fail_in) {
+    if (where_ == "construct") throw std::runtime_error("injected construct failure");
+    ctx.every(std::chrono::milliseconds(10), [this] {
+      if (where_ == "timer") throw std::runtime_error("injected timer failure");
+    });
+  }
+  void on_configure() override {
+    if (where_ == "configure") throw std::runtime_error("injected configure failure");
+  }
+  void on_activate() override {
+    if (where_ == "activate") throw std::runtime_error("injected activate failure");
+  }
+  void on_error(const std::string&) override { ++g_faulty_on_error; }
+
+ private:
+  std::string where_;
+};
+
+struct ImageSinkOptions {
+  std::string topic = "rt/test/image";
+};
+
+/// Reads images (a second type, for type-consistency checks).
+class ImageSink : public runtime::Component {
+ public:
+  using Options = ImageSinkOptions;
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("reads images");
+    d.param("topic", &Options::topic, "", "input topic");
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<ros_msg::CompressedImage>("image", o.topic, "sensor_stream");
+    });
+  }
+  explicit ImageSink(runtime::Context&) {}
+};
+
+inline runtime::Registry test_registry() {
+  runtime::Registry r;
+  r.add<Ticker>("ticker");
+  r.add<Relay>("relay");
+  r.add<Faulty>("faulty");
+  r.add<ImageSink>("image_sink");
+  return r;
+}
+
+}  // namespace encircle::test

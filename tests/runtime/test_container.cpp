@@ -1,0 +1,137 @@
+// Containers: lifecycle with error injection (a failing component does not take the others
+// down), stop requests, and lockstep simulation time: deterministic one-tick visibility across
+// containers.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "encircle/dds/reader.hpp"
+#include "encircle/runtime/container.hpp"
+#include "encircle/test/dds_test.hpp"
+#include "test_components.hpp"
+
+using namespace encircle;
+using namespace encircle::runtime;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::string header(int domain) {
+  return "system: t\ndomain: " + std::to_string(domain) + "\ndds_config: " + std::string(ENCIRCLE_SOURCE_DIR) +
+         "/qos/cyclonedds-loopback.xml\n";
+}
+
+Deployment deploy(const std::string& text) {
+  static const auto reg = test::test_registry();
+  return validate(load_manifest_string(text, "inline.yaml"), reg);
+}
+
+RunOptions quiet(double seconds) {
+  RunOptions o;
+  o.run_dir = ::testing::TempDir();
+  o.duration = seconds_to_duration(seconds);
+  o.install_signal_handlers = false;
+  return o;
+}
+
+dds::QosProfile observer_qos() {
+  dds::QosProfile q;
+  q.reliability = dds::Reliability::kReliable;
+  q.history = dds::HistoryKind::kKeepAll;
+  return q;
+}
+
+struct Seen {
+  std::uint32_t seq;
+  std::int64_t source_ns;
+  std::int64_t stamp_ns;
+  bool operator==(const Seen&) const = default;
+};
+
+std::vector<Seen> drain(dds::Reader<msg::Header>& r) {
+  std::vector<Seen> out;
+  for (int i = 0; i < 100; ++i) {
+    auto s = r.take();
+    if (s.raw_count() == 0) break;
+    for (const auto& x : s) out.push_back({x.data.seq, x.info.source_timestamp.ns, dds::from_msg_time(x.data.stamp).ns});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Lifecycle, FailingComponentIsReportedAndOthersKeepRunning) {
+  for (const std::string where : {"construct", "configure", "activate", "timer"}) {
+    SCOPED_TRACE(where);
+    const int domain = test::unique_domain();
+    const auto topic = test::unique_topic("ticks_" + where);
+    auto d = deploy(header(domain) + "hosts:\n  a:\n    components:\n      - {type: faulty, params: {fail_in: " + where +
+                    "}}\n      - {type: ticker, params: {topic: " + topic + "}}\n");
+    dds::Participant obs(test::loopback(domain));
+    dds::QosProfile be;  // the ticker's "state" profile is best effort
+    be.history = dds::HistoryKind::kKeepAll;
+    dds::Reader<msg::Header> r(obs, topic, be);
+    test::g_faulty_on_error = 0;
+    Container c(d, "a", quiet(0.4));
+    const auto res = c.run();
+    EXPECT_EQ(res.exit_code, 1) << res.reason;  // a component ended in ERROR
+    const auto seen = drain(r);
+    EXPECT_GT(seen.size(), 10u) << "the healthy ticker kept running";
+    if (where != "construct") {
+      EXPECT_EQ(test::g_faulty_on_error.load(), 1);  // on_error ran once
+    }
+  }
+}
+
+TEST(Lifecycle, HealthyRunExitsZeroAtDuration) {
+  const int domain = test::unique_domain();
+  auto d = deploy(header(domain) + "hosts:\n  a:\n    components:\n      - {type: ticker}\n");
+  Container c(d, "a", quiet(0.2));
+  const auto res = c.run();
+  EXPECT_EQ(res.exit_code, 0);
+  EXPECT_EQ(res.reason, "duration reached");
+}
+
+TEST(Lifecycle, ComponentStopRequestEndsTheRun) {
+  const int domain = test::unique_domain();
+  auto d = deploy(header(domain) + "hosts:\n  a:\n    components:\n      - {type: ticker, params: {stop_after: 5}}\n");
+  Container c(d, "a", quiet(30));
+  const auto res = c.run();
+  EXPECT_EQ(res.exit_code, 0);
+  EXPECT_NE(res.reason.find("ticked enough"), std::string::npos) << res.reason;
+  EXPECT_LT(res.wall_seconds, 10.0);
+}
+
+// Two containers (as two hosts) in lockstep: the ticker on the master writes at t = k·10 ms; the
+// relay on the other host sees each sample exactly one tick later and re-publishes it then, so
+// the relayed source timestamps are stamp + 10 ms, every time, with nothing lost.
+TEST(Lockstep, OneTickVisibilityAcrossContainersIsDeterministic) {
+  auto run_once = [](int domain) {
+    const auto in = test::unique_topic("in");
+    const auto out = test::unique_topic("out");
+    auto d = deploy(header(domain) + "clock: {mode: lockstep, step: 10ms, master: sim, join_timeout: 20s}\n" +
+                    "hosts:\n  sim:\n    components:\n      - {type: ticker, params: {period_s: 0.01, topic: " + in +
+                    "}}\n  b:\n    components:\n      - {type: relay, params: {in: " + in + ", out: " + out + "}}\n");
+    dds::Participant obs(test::loopback(domain));
+    dds::Reader<msg::Header> r(obs, out, observer_qos());
+    Container master(d, "sim", quiet(0.5));
+    Container client(d, "b", quiet(0.5));
+    RunResult rm, rc;
+    std::thread tc([&] { rc = client.run(); });
+    rm = master.run();
+    tc.join();
+    EXPECT_EQ(rm.exit_code, 0) << rm.reason;
+    EXPECT_EQ(rc.exit_code, 0) << rc.reason;
+    std::this_thread::sleep_for(100ms);
+    return drain(r);
+  };
+  const auto a = run_once(test::unique_domain());
+  ASSERT_GE(a.size(), 45u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].seq, i);
+    EXPECT_EQ(a[i].stamp_ns, static_cast<std::int64_t>(i) * 10'000'000);
+    EXPECT_EQ(a[i].source_ns, a[i].stamp_ns + 10'000'000) << "sample " << i;
+  }
+  const auto b = run_once(test::unique_domain() + 1);
+  EXPECT_EQ(a, b);
+}
