@@ -10,3 +10,4 @@ encircle_add_library(NAME world_sim_core
   PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen)
 
 # Component binding (DDS) is added below by the runtime integration.
+encircle_add_component(NAME world_sim SOURCES src/world_sim_component.cpp DEPS encircle::world_sim_core)

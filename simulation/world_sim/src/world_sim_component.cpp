@@ -1,0 +1,304 @@
+// world_sim component: binds the world simulator core (world.hpp, reference_source.hpp) to topics.
+//   reads  rt/<r>/cmd_vel             geometry_msgs/Twist     (command)  — one per robot
+//   writes rt/sim/ground_truth        encircle::msg::GroundTruth (truth)
+//   writes rt/<r>/pose                PoseWithCovarianceStamped  (state) — reference pose source
+//   writes rt/slam/dynamic_points     encircle::msg::DynamicPoints (state) — reference pose source
+// The reference pose source stands in for CoSLAM (seed 000 §III-A) until it runs: disable it with
+// reference: false when a real SLAM publishes those topics.
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+#include "encircle/world_sim/reference_source.hpp"
+#include "encircle/world_sim/world.hpp"
+
+namespace encircle::world_sim {
+namespace {
+
+struct WorldSimParams {
+  std::vector<std::string> robots{"r1", "r2"};
+  double step_s = 0.01;
+  double truth_period_s = 0.05;
+  double command_timeout_s = 0.5;
+  // Create 1 limits
+  double max_speed_mps = 0.5;
+  double max_wheel_speed_mps = 0.5;
+  double wheel_base_m = 0.26;
+  double max_omega_rad_s = 2.0;
+  double max_linear_accel_mps2 = 0.5;
+  double max_angular_accel_rad_s2 = 2.0;
+  // target
+  std::string target_path = "rectangle";
+  double target_speed_mps = 0.06;
+  double target_start_delay_s = 0.0;
+  int target_laps = 1;
+  double rectangle_length_m = 3.0;
+  double rectangle_width_m = 1.0;
+  std::int64_t random_walk_seed = 1;
+  double target_height_m = 0.86;
+  double target_radius_m = 0.2;
+  // camera and placement
+  double fx_px = 643.0;
+  double camera_height_m = 0.45;
+  double desired_ratio = 0.6;
+  double neighbour_angle_deg = 30.0;
+  std::vector<std::vector<double>> initial_poses;  // [x_m, y_m, yaw_deg] per robot
+  // run end
+  bool stop_when_path_completed = true;
+  double end_delay_s = 2.0;
+  // reference pose source (CoSLAM stand-in)
+  bool reference = true;
+  std::int64_t seed = 1;
+  double frame_period_s = 1.0 / 30.0;
+  double latency_s = 0.1;
+  double pose_position_sigma_m = 0.01;
+  double pose_yaw_sigma_deg = 0.5;
+  int num_points = 60;
+  double point_sigma_m = 0.02;
+  double outlier_fraction = 0.05;
+  double dropout_probability = 0.0;
+  double scale_drift_per_s = 0.0;
+
+  /// Checks this struct, then the core's own option rules (so a manifest is rejected before
+  /// anything runs).
+  void validate() const;
+};
+
+WorldOptions world_options(const WorldSimParams& p, Time start) {
+  WorldOptions o;
+  o.robot_names = p.robots;
+  o.step_s = p.step_s;
+  o.command_timeout_s = p.command_timeout_s;
+  o.limits.max_speed_mps = p.max_speed_mps;
+  o.limits.max_wheel_speed_mps = p.max_wheel_speed_mps;
+  o.limits.wheel_base_m = p.wheel_base_m;
+  o.limits.max_omega_rad_s = p.max_omega_rad_s;
+  o.limits.max_linear_accel_mps2 = p.max_linear_accel_mps2;
+  o.limits.max_angular_accel_rad_s2 = p.max_angular_accel_rad_s2;
+  if (p.target_path == "rectangle") o.target.kind = TargetPathKind::kRectangle;
+  else if (p.target_path == "figure_eight") o.target.kind = TargetPathKind::kFigureEight;
+  else if (p.target_path == "random_walk") o.target.kind = TargetPathKind::kRandomWalk;
+  else o.target.kind = TargetPathKind::kStationary;
+  o.target.speed_mps = p.target_speed_mps;
+  o.target.start_delay_s = p.target_start_delay_s;
+  o.target.laps = p.target_laps;
+  o.target.rectangle_length_m = p.rectangle_length_m;
+  o.target.rectangle_width_m = p.rectangle_width_m;
+  o.target.random_walk_seed = static_cast<std::uint64_t>(p.random_walk_seed);
+  o.target_model.height_m = p.target_height_m;
+  o.target_model.radius_m = p.target_radius_m;
+  o.camera.fx_px = o.camera.fy_px = p.fx_px;
+  o.mount.height_m = p.camera_height_m;
+  o.placement.desired_ratio = p.desired_ratio;
+  o.placement.neighbour_angle_rad = deg_to_rad(p.neighbour_angle_deg);
+  for (const auto& ip : p.initial_poses) o.placement.explicit_poses.push_back({ip[0], ip[1], deg_to_rad(ip[2])});
+  o.start_time = start;
+  return o;
+}
+
+ReferenceOptions reference_options(const WorldSimParams& p) {
+  ReferenceOptions r;
+  r.frame_period_s = p.frame_period_s;
+  r.latency_s = p.latency_s;
+  r.pose_position_sigma_m = p.pose_position_sigma_m;
+  r.pose_yaw_sigma_rad = deg_to_rad(p.pose_yaw_sigma_deg);
+  r.num_points = p.num_points;
+  r.point_sigma_m = p.point_sigma_m;
+  r.outlier_fraction = p.outlier_fraction;
+  r.dropout_probability = p.dropout_probability;
+  r.scale_drift_per_s = p.scale_drift_per_s;
+  return r;
+}
+
+void WorldSimParams::validate() const {
+  OptionChecker c("world_sim");
+  c.require(!robots.empty(), "robots", "needs at least one robot");
+  c.require(initial_poses.empty() || initial_poses.size() == robots.size(), "initial_poses",
+            "needs one [x_m, y_m, yaw_deg] per robot");
+  for (const auto& p : initial_poses) c.require(p.size() == 3, "initial_poses", "each entry is [x_m, y_m, yaw_deg]");
+  c.require(truth_period_s >= step_s, "truth_period_s", "must be >= step_s");
+  c.throw_if_any();
+  const WorldOptions w = world_options(*this, Time{0});
+  w.validate();
+  TargetPath(w.target, w.room);  // the path must fit in the room
+  reference_options(*this).validate();
+}
+
+class WorldSimComponent : public runtime::Component {
+ public:
+  using Options = WorldSimParams;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("simulated world (seed 000 §IV): unicycle robots with iRobot Create limits, the moving target, "
+          "ground truth, and a CoSLAM stand-in publishing noisy poses and dynamic points");
+    d.param("robots", &Options::robots, "", "robot names (topics rt/<name>/...)");
+    d.param("step_s", &Options::step_s, "s", "integration step (fixed)").range_open_closed(0, 0.1);
+    d.param("truth_period_s", &Options::truth_period_s, "s", "ground truth publication period").gt(0);
+    d.param("command_timeout_s", &Options::command_timeout_s, "s", "older commands are not executed: the robot stops").gt(0);
+    d.param("max_speed_mps", &Options::max_speed_mps, "m/s", "|v| limit (Create 1: 0.5)").gt(0);
+    d.param("max_wheel_speed_mps", &Options::max_wheel_speed_mps, "m/s", "per-wheel speed limit").gt(0);
+    d.param("wheel_base_m", &Options::wheel_base_m, "m", "distance between the wheels").gt(0);
+    d.param("max_omega_rad_s", &Options::max_omega_rad_s, "rad/s", "|ω| limit").gt(0);
+    d.param("max_linear_accel_mps2", &Options::max_linear_accel_mps2, "m/s^2", "|dv/dt| limit").gt(0);
+    d.param("max_angular_accel_rad_s2", &Options::max_angular_accel_rad_s2, "rad/s^2", "|dω/dt| limit").gt(0);
+    d.param("target_path", &Options::target_path, "", "target path")
+        .choices({"rectangle", "figure_eight", "random_walk", "stationary"});
+    d.param("target_speed_mps", &Options::target_speed_mps, "m/s", "target speed along its path (paper: 0.06)").gt(0);
+    d.param("target_start_delay_s", &Options::target_start_delay_s, "s", "target waits this long before driving").min(0);
+    d.param("target_laps", &Options::target_laps, "1", "times around a closed path").range(1, 100);
+    d.param("rectangle_length_m", &Options::rectangle_length_m, "m", "rectangle side along +x").gt(0);
+    d.param("rectangle_width_m", &Options::rectangle_width_m, "m", "rectangle side along +y").gt(0);
+    d.param("random_walk_seed", &Options::random_walk_seed, "1", "seed of the random-walk path").min(0);
+    d.param("target_height_m", &Options::target_height_m, "m", "target height (paper: 0.86)").gt(0);
+    d.param("target_radius_m", &Options::target_radius_m, "m", "target prism circumradius").gt(0);
+    d.param("fx_px", &Options::fx_px, "px", "camera focal length (640x480)").gt(0);
+    d.param("camera_height_m", &Options::camera_height_m, "m", "optical centre above the floor").gt(0);
+    d.param("desired_ratio", &Options::desired_ratio, "1", "sets the initial stand-off d̂_T (eq. 3)").range_open_closed(0, 1);
+    d.param("neighbour_angle_deg", &Options::neighbour_angle_deg, "deg", "sets the initial spacing d̂_N (eq. 4)").range_open(0, 180);
+    d.param("initial_poses", &Options::initial_poses, "m, m, deg", "explicit [x, y, yaw] per robot (default: side by side)");
+    d.param("stop_when_path_completed", &Options::stop_when_path_completed, "", "end the run when the target path is done");
+    d.param("end_delay_s", &Options::end_delay_s, "s", "keep running this long after the path is done").min(0);
+    d.param("reference", &Options::reference, "", "publish CoSLAM-like poses and dynamic points from ground truth");
+    d.param("seed", &Options::seed, "1", "seed of the reference source noise").min(0);
+    d.param("frame_period_s", &Options::frame_period_s, "s", "reference source frame period (camera rate)").gt(0);
+    d.param("latency_s", &Options::latency_s, "s", "reference outputs delayed by this (SLAM latency)").min(0);
+    d.param("pose_position_sigma_m", &Options::pose_position_sigma_m, "m", "pose noise per axis").min(0);
+    d.param("pose_yaw_sigma_deg", &Options::pose_yaw_sigma_deg, "deg", "pose yaw noise").min(0);
+    d.param("num_points", &Options::num_points, "1", "dynamic points per frame").range(1, 10000);
+    d.param("point_sigma_m", &Options::point_sigma_m, "m", "dynamic point noise per axis").min(0);
+    d.param("outlier_fraction", &Options::outlier_fraction, "1", "fraction of points that are outliers").range(0, 1);
+    d.param("dropout_probability", &Options::dropout_probability, "1", "probability of a frame without points").range(0, 1);
+    d.param("scale_drift_per_s", &Options::scale_drift_per_s, "1/s", "SLAM scale drift rate (s(t) = 1 + rate·t)").range(-0.1, 0.1);
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      for (const auto& r : o.robots) {
+        p.reads<ros_msg::Twist>("cmd_vel_" + r, "rt/" + r + "/cmd_vel", "command", "velocity command of " + r);
+      }
+      p.writes<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth");
+      if (o.reference) {
+        for (const auto& r : o.robots) {
+          p.writes<ros_msg::PoseWithCovarianceStamped>("pose_" + r, "rt/" + r + "/pose", "state",
+                                                       "reference pose of " + r + " (world frame)");
+        }
+        p.writes<msg::DynamicPoints>("dynamic_points", "rt/slam/dynamic_points", "state");
+      }
+    });
+  }
+
+  explicit WorldSimComponent(runtime::Context& ctx)
+      : ctx_(ctx),
+        p_(ctx.options<Options>()),
+        world_(world_options(p_, ctx.clock().now())),
+        truth_pub_(ctx.publisher<msg::GroundTruth>("ground_truth")) {
+    for (const auto& r : p_.robots) {
+      ctx.subscribe<ros_msg::Twist>("cmd_vel_" + r, [this, r](const ros_msg::Twist& t, const runtime::SampleMeta& m) {
+        on_command(r, t, m);
+      });
+    }
+    if (p_.reference) {
+      reference_ = std::make_unique<ReferenceSource>(reference_options(p_), static_cast<std::uint64_t>(p_.seed));
+      for (const auto& r : p_.robots) pose_pubs_[r] = &ctx.publisher<ros_msg::PoseWithCovarianceStamped>("pose_" + r);
+      points_pub_ = &ctx.publisher<msg::DynamicPoints>("dynamic_points");
+    }
+    ctx.every(seconds_to_duration(p_.step_s), [this] { step(); }, "world step");
+  }
+
+ private:
+  void on_command(const std::string& robot, const ros_msg::Twist& t, const runtime::SampleMeta& m) {
+    const auto status = world_.set_command(robot, t.linear.x, t.angular.z, m.source_timestamp);
+    ++ctx_.counter("commands");
+    if (status == CommandStatus::kRejectedNonFinite) {
+      ++ctx_.counter("commands_rejected");
+      ctx_.log().warn("{}: non-finite command (v = {}, ω = {}) rejected: robot stops", robot, t.linear.x, t.angular.z);
+    }
+  }
+
+  void step() {
+    const Time now = ctx_.clock().now();
+    world_.step_to(now);
+    const GroundTruth gt = world_.truth();
+    if (now >= next_truth_) {
+      publish_truth(gt);
+      next_truth_ = now + seconds_to_duration(p_.truth_period_s);
+    }
+    if (reference_) publish_reference(reference_->sample(gt, now));
+    if (gt.target.path_completed && p_.stop_when_path_completed) {
+      if (!completed_at_) {
+        completed_at_ = now;
+        ctx_.log().info("target path completed at t = {:.2f} s", now.seconds());
+      }
+      if (now - *completed_at_ >= seconds_to_duration(p_.end_delay_s)) ctx_.request_stop("target path completed");
+    }
+    ctx_.counter("sim_time_s") = now.seconds();
+    ctx_.counter("cameras_seeing_target") = gt.num_cameras_seeing_whole_target;
+  }
+
+  void publish_truth(const GroundTruth& gt) {
+    dds::Sample<msg::GroundTruth> s;
+    dds::fill_header(s->header, gt.stamp, truth_pub_.next_seq(), "world");
+    auto* robots = dds::resize_sequence(s->robots, static_cast<std::uint32_t>(gt.robots.size()));
+    for (std::size_t i = 0; i < gt.robots.size(); ++i) {
+      const auto& r = gt.robots[i];
+      dds::set_string(robots[i].name, r.name);
+      robots[i].pose = dds::planar_pose(r.pose.x_m, r.pose.y_m, r.pose.yaw_rad);
+      robots[i].camera_pose = dds::to_pose(r.T_world_camera);
+      robots[i].velocity.linear.x = r.velocity.v_mps;
+      robots[i].velocity.angular.z = r.velocity.omega_rad_s;
+    }
+    s->target_pose = dds::planar_pose(gt.target.pose.x_m, gt.target.pose.y_m, gt.target.pose.yaw_rad);
+    s->target_velocity = {gt.target.velocity_mps.x(), gt.target.velocity_mps.y(), 0.0};
+    s->target_height_m = gt.target_model.height_m;
+    s->target_radius_m = gt.target_model.radius_m;
+    s->target_path_progress = gt.target.path_progress;
+    s->target_path_completed = gt.target.path_completed;
+    truth_pub_.publish(*s);
+  }
+
+  void publish_reference(const ReferenceOutput& out) {
+    const double pos_var = p_.pose_position_sigma_m * p_.pose_position_sigma_m;
+    const double yaw_var = std::pow(deg_to_rad(p_.pose_yaw_sigma_deg), 2);
+    for (const auto& rp : out.poses) {
+      dds::Sample<ros_msg::PoseWithCovarianceStamped> s;
+      dds::fill_header(s->header, rp.stamp, "world");
+      s->pose.pose = dds::planar_pose(rp.pose.x_m, rp.pose.y_m, rp.pose.yaw_rad);
+      s->pose.covariance[0] = s->pose.covariance[7] = pos_var;
+      s->pose.covariance[14] = s->pose.covariance[21] = s->pose.covariance[28] = 1e-6;  // planar robot
+      s->pose.covariance[35] = yaw_var;
+      pose_pubs_.at(rp.robot)->publish(*s);
+    }
+    for (const auto& b : out.point_batches) {
+      dds::Sample<msg::DynamicPoints> s;
+      dds::fill_header(s->header, b.stamp, points_pub_->next_seq(), "world");
+      auto* pts = dds::resize_sequence(s->points, static_cast<std::uint32_t>(b.points.size()));
+      const float var = static_cast<float>(b.point_sigma_m * b.point_sigma_m);
+      for (std::size_t i = 0; i < b.points.size(); ++i) {
+        const auto& dp = b.points[i];
+        pts[i].id = dp.id;
+        pts[i].position = dds::to_point(dp.p_in_world);
+        pts[i].covariance[0] = pts[i].covariance[3] = pts[i].covariance[5] = var;
+        pts[i].point_class = encircle_msg_POINT_DYNAMIC;
+        pts[i].num_views = static_cast<std::uint16_t>(dp.num_views);
+      }
+      points_pub_->publish(*s);
+      ctx_.counter("point_frames") += 1;
+    }
+  }
+
+  runtime::Context& ctx_;
+  const Options& p_;
+  World world_;
+  runtime::Publisher<msg::GroundTruth>& truth_pub_;
+  std::unique_ptr<ReferenceSource> reference_;
+  std::map<std::string, runtime::Publisher<ros_msg::PoseWithCovarianceStamped>*> pose_pubs_;
+  runtime::Publisher<msg::DynamicPoints>* points_pub_ = nullptr;
+  Time next_truth_{INT64_MIN};
+  std::optional<Time> completed_at_;
+};
+
+}  // namespace
+}  // namespace encircle::world_sim
+
+ENCIRCLE_REGISTER_COMPONENT(world_sim, encircle::world_sim::WorldSimComponent)
