@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <string>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"

@@ -12,7 +12,8 @@
 ///    circles it counter-clockwise.
 ///  - d_T = distance from the camera to the target along the optical axis (the image depth Z, which
 ///    is what sets the image height: h = f·H_T/Z); if the target is behind the image plane
-///    (Z < min_depth_m) the planar distance is used instead (flagged depth_fallback).
+///    (Z < min_depth_m) the planar distance is used instead (flagged depth_fallback). The camera is
+///    taken as level: mount.pitch_up_rad and height_m do not enter (Z is the horizontal depth).
 ///  - d̂_T = f·H_T/h_D with h_D = desired_ratio · image height (eq. 3); f = camera.fy_px; H_T a priori
 ///    or from the estimate (use_estimated_height).
 ///  - ρ (eq. 2, with rho_gain and lower clamp rho_min), θ_D = ρ·θ_T + (1 − ρ)·θ_O (eq. 1), then the FOV clamp
@@ -36,6 +37,7 @@
 /// Time: Δt = now − previous step's now. Δt ≤ 0 integrates nothing; a step back in time or a gap
 /// longer than the PIDs' max_dt_s resets their memory.
 #include <Eigen/Core>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <optional>
