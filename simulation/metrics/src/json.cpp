@@ -70,9 +70,13 @@ class Parser {
       while (true) {
         skip_ws();
         if (peek() != '"') fail("expected a string key");
+        const int key_line = line_, key_col = col_;
         std::string k = string_literal();
         for (const auto& m : v.object) {
-          if (m.first == k) fail("duplicate key '" + k + "'");
+          if (m.first == k) {
+            line_ = key_line, col_ = key_col;  // point at the repeated key
+            fail("duplicate key '" + k + "'");
+          }
         }
         skip_ws();
         expect(':', "':' after a key");
@@ -222,7 +226,9 @@ class Parser {
         case 'u': {
           std::uint32_t cp = hex4();
           if (cp >= 0xD800 && cp <= 0xDBFF) {
-            if (at_end() || get() != '\\' || at_end() || get() != 'u') fail("lone high surrogate");
+            if (peek() != '\\' || pos_ + 1 >= s_.size() || s_[pos_ + 1] != 'u') fail("lone high surrogate");
+            get();
+            get();
             const unsigned lo = hex4();
             if (lo < 0xDC00 || lo > 0xDFFF) fail("bad low surrogate");
             cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);

@@ -21,12 +21,17 @@ constexpr const char* kOrbitColor = "#7f7f7f";
 const char* const kRobotColors[] = {"#1f77b4", "#ff7f0e", "#9467bd", "#8c564b",
                                     "#e377c2", "#17becf", "#bcbd22", "#7f7f7f"};
 constexpr int kWidePlotPx = 1330;
-constexpr int kHalfPlotPx = 655;
+constexpr int kHalfPlotPx = 640;
 constexpr int kErrorPlotHeightPx = 270;
 
 const char* robot_color(std::size_t i) { return kRobotColors[i % std::size(kRobotColors)]; }
 
 std::string deg(double rad) { return fixed(rad_to_deg(rad), 2); }
+/// Degrees for labels: whole degrees unless that loses a fraction (10 → "10", 7.5 → "7.5").
+std::string deg_label(double rad) {
+  const double d = rad_to_deg(rad);
+  return fixed(d, std::abs(d - std::round(d)) < 0.05 ? 0 : 1);
+}
 
 std::vector<double> scaled(const std::vector<double>& v, double k) {
   std::vector<double> out(v.size());
@@ -121,9 +126,10 @@ std::string trajectory_plot(const MetricsTable& table, const Columns& c, const S
                                                                       : kPi / 2.0;
   bool labelled = false;
   for (int j = 0; j < k; ++j) {
-    const std::size_t i =
-        k == 1 ? n - 1 : first + static_cast<std::size_t>(std::llround(
-                                     static_cast<double>(n - 1 - first) * j / (k - 1)));
+    // Midpoints of k equal slices of [surround, end]: never both the start and the end, which
+    // coincide on a closed target path.
+    const std::size_t i = first + static_cast<std::size_t>(std::llround(
+                                      static_cast<double>(n - 1 - first) * (j + 0.5) / k));
     const double tx = c("target_x_m")[i], ty = c("target_y_m")[i];
     if (std::isfinite(radius) && std::isfinite(tx)) {
       p.circle(tx, ty, radius, style(kOrbitColor, 1.0, true),
@@ -209,8 +215,9 @@ p.note { margin: 2px 0 8px 0; color: #555; font-size: 13px; }
            margin: 10px 0 12px 0; }
 .verdict.pass { background: #e3f4e1; color: #1d6b1a; border: 1px solid #9fd19a; }
 .verdict.fail { background: #fbe4e4; color: #9b1c1c; border: 1px solid #eba3a3; }
-.row { display: flex; flex-wrap: wrap; gap: 16px; align-items: flex-start; }
+.row { display: flex; flex-wrap: wrap; gap: 10px; align-items: flex-start; }
 .col { flex: 1 1 640px; min-width: 0; }
+.stack { display: flex; flex-direction: column; }
 .fig { display: inline-block; background: #fff; border: 1px solid #ddd; margin: 4px 6px 6px 0; }
 table { border-collapse: collapse; background: #fff; font-size: 14px; }
 td, th { border: 1px solid #ccc; padding: 4px 9px; text-align: left; }
@@ -279,10 +286,10 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
       {"mean / max |neighbour error| truth (estimate)",
        deg(s.mean_abs_neighbour_error_rad) + " / " + deg(s.max_abs_neighbour_error_rad) + " deg (" +
            deg(s.est_mean_abs_neighbour_error_rad) + " / " + deg(s.est_max_abs_neighbour_error_rad) + ")"},
-      {"neighbour error within ±" + deg(s.config.neighbour_band_rad) + " deg from", fixed(s.neighbour_error_settle_time_s, 1, " s")},
+      {"neighbour error within ±" + deg_label(s.config.neighbour_band_rad) + " deg from", fixed(s.neighbour_error_settle_time_s, 1, " s")},
       {"mean robot / target position error", fixed(s.mean_robot_position_error_m, 3) + " / " + fixed(s.mean_target_position_error_m, 3, " m")},
       {"desired radius d̂_T / neighbour angle θ̂_N",
-       fixed(s.config.desired_target_distance_m, 2, " m") + " / " + deg(s.config.desired_neighbour_angle_rad) + " deg"},
+       fixed(s.config.desired_target_distance_m, 2, " m") + " / " + deg_label(s.config.desired_neighbour_angle_rad) + " deg"},
   });
   h += "</div></div>\n";
 
@@ -290,10 +297,10 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
   h += section("Trajectories and team", "Solid: ground truth; dashed: the system's estimates. Dots with ticks: robots "
                "and their camera directions at evenly spaced instants after the surround, with the desired orbit "
                "circle around the target.");
-  h += "<div class=\"row\"><div>" + figure(trajectory_plot(table, c, s, o)) + "</div><div>";
+  h += "<div class=\"row\"><div>" + figure(trajectory_plot(table, c, s, o)) + "</div><div class=\"stack\">";
   {
     svg::Plot p("Cameras seeing the whole target", "time (s)", "cameras");
-    p.id("cameras").size(kHalfPlotPx, 190).y_range(-0.2, static_cast<double>(robots.size()) + 0.4);
+    p.id("cameras").size(kHalfPlotPx, 190).y_range(-0.2, static_cast<double>(robots.size()) + 0.4).y_tick_step(1.0);
     p.hline(2.0, "minimum (2)", style(kLimitColor, 1.2, true));
     add_phase_lines(p, s);
     svg::Series cams{"ground truth", t, c("cameras_seeing_target"), style("#222", 1.6)};
@@ -303,7 +310,7 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
   }
   {
     svg::Plot p("Closest approaches", "time (s)", "distance (m)");
-    p.id("distances").size(kHalfPlotPx, 200);
+    p.id("distances").size(kHalfPlotPx, 210);
     p.add({"robot–robot", t, c("min_robot_robot_distance_m"), style("#1f77b4")});
     p.add({"robot–target", t, c("min_robot_target_distance_m"), style("#ff7f0e")});
     if (any_finite(c("min_robot_wall_distance_m"))) {
@@ -315,7 +322,7 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
   }
   {
     svg::Plot p("Localisation error (estimate vs ground truth)", "time (s)", "error (m)");
-    p.id("localisation").size(kHalfPlotPx, 200);
+    p.id("localisation").size(kHalfPlotPx, 210);
     p.add({"target", t, c("target_position_error_m"), style(kTargetColor, 1.4)});
     for (std::size_t i = 0; i < robots.size(); ++i) {
       p.add({robots[i], t, c("position_error_m_" + robots[i]), style(robot_color(i), 1.2)});
@@ -363,7 +370,7 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
           : kNaN;
   h += section("Neighbour error (cf. seed 000 Fig. 9)",
                "Angle subtended at the target by the robot and its neighbour − desired " +
-                   deg(s.config.desired_neighbour_angle_rad) +
+                   deg_label(s.config.desired_neighbour_angle_rad) +
                    " deg. Below the red line two robots on the desired orbit are closer than " +
                    fixed(o.criteria.min_robot_robot_distance_m, 2, " m") + " (too close).");
   for (const auto& r : robots) {
@@ -372,7 +379,7 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
     p.id("neighbour_" + r).size(kHalfPlotPx, kErrorPlotHeightPx);
     p.band(-rad_to_deg(o.criteria.max_abs_neighbour_error_rad),
            rad_to_deg(o.criteria.max_abs_neighbour_error_rad),
-           "±" + deg(o.criteria.max_abs_neighbour_error_rad) + " deg", kTruthColor, 0.12);
+           "±" + deg_label(o.criteria.max_abs_neighbour_error_rad) + " deg", kTruthColor, 0.12);
     add_error_series(p, c, "neighbour_error_rad", r, rad_to_deg(1.0));
     if (std::isfinite(too_close_deg)) p.hline(too_close_deg, "too close", style(kLimitColor, 1.2));
     add_phase_lines(p, s);

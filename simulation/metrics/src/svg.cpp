@@ -89,18 +89,23 @@ std::string escape(std::string_view text) {
   return out;
 }
 
-std::vector<double> nice_ticks(double lo, double hi, int max_ticks) {
-  std::vector<double> out;
-  if (!std::isfinite(lo) || !std::isfinite(hi) || hi <= lo || max_ticks < 2) return out;
+namespace {
+/// The 1, 2, 5 × 10^k step giving at most max_ticks ticks over [lo, hi]; NaN when degenerate.
+double nice_step(double lo, double hi, int max_ticks) {
+  if (!std::isfinite(lo) || !std::isfinite(hi) || hi <= lo || max_ticks < 2) return kNanValue;
   const double raw = (hi - lo) / (max_ticks - 1);
   const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  double step = 10.0 * mag;
-  for (double m : {1.0, 2.0, 5.0, 10.0}) {
-    if (m * mag >= raw) {
-      step = m * mag;
-      break;
-    }
+  for (double m : {1.0, 2.0, 5.0}) {
+    if (m * mag >= raw * (1.0 - 1e-12)) return m * mag;
   }
+  return 10.0 * mag;
+}
+}  // namespace
+
+std::vector<double> nice_ticks(double lo, double hi, int max_ticks) {
+  std::vector<double> out;
+  const double step = nice_step(lo, hi, max_ticks);
+  if (std::isnan(step)) return out;
   const double first = std::ceil(lo / step - 1e-9) * step;
   for (double v = first; v <= hi + 1e-9 * step; v += step) {
     out.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
@@ -179,6 +184,10 @@ Plot& Plot::x_range(double lo, double hi) {
 }
 Plot& Plot::y_range(double lo, double hi) {
   y_range_ = std::make_pair(lo, hi);
+  return *this;
+}
+Plot& Plot::y_tick_step(double step) {
+  if (std::isfinite(step) && step > 0.0) y_tick_step_ = step;
   return *this;
 }
 Plot& Plot::add(Series series) {
@@ -300,9 +309,8 @@ std::string Plot::render() const {
     yr.lo = cy - 0.5 * ph / scale, yr.hi = cy + 0.5 * ph / scale;
   } else if (!y_range_) {
     // Extend the y range to whole tick steps so the frame starts and ends on a labelled tick.
-    const auto t = nice_ticks(yr.lo, yr.hi, std::max(3, static_cast<int>(ph / 40.0)));
-    if (t.size() >= 2) {
-      const double step = t[1] - t[0];
+    const double step = nice_step(yr.lo, yr.hi, std::max(3, static_cast<int>(ph / 28.0)));
+    if (std::isfinite(step)) {
       yr.lo = std::floor(yr.lo / step + 1e-9) * step;
       yr.hi = std::ceil(yr.hi / step - 1e-9) * step;
     }
@@ -326,7 +334,14 @@ std::string Plot::render() const {
 
   // ---- grid and ticks ----
   const auto xt = nice_ticks(xr.lo, xr.hi, std::max(3, static_cast<int>(pw / 80.0)));
-  const auto yt = nice_ticks(yr.lo, yr.hi, std::max(3, static_cast<int>(ph / 40.0)));
+  std::vector<double> yt;
+  if (y_tick_step_) {
+    for (double v = std::ceil(yr.lo / *y_tick_step_ - 1e-9) * *y_tick_step_; v <= yr.hi + 1e-9; v += *y_tick_step_) {
+      yt.push_back(v);
+    }
+  } else {
+    yt = nice_ticks(yr.lo, yr.hi, std::max(3, static_cast<int>(ph / 28.0)));
+  }
   const double xstep = xt.size() >= 2 ? xt[1] - xt[0] : 1.0;
   const double ystep = yt.size() >= 2 ? yt[1] - yt[0] : 1.0;
   o += "<g stroke=\"#e3e3e3\" stroke-width=\"1\">";
@@ -366,11 +381,12 @@ std::string Plot::render() const {
     o += "<line x1=\"" + num(kLeftPx) + "\" y1=\"" + num(Y(l.value)) + "\" x2=\"" + num(kLeftPx + pw) +
          "\" y2=\"" + num(Y(l.value)) + "\" " + stroke(l.style) + "/>\n";
   }
-  for (const auto& l : vlines_) {
+  for (std::size_t vi = 0; vi < vlines_.size(); ++vi) {
+    const Line& l = vlines_[vi];
     o += "<line x1=\"" + num(X(l.value)) + "\" y1=\"" + num(top) + "\" x2=\"" + num(X(l.value)) +
          "\" y2=\"" + num(top + ph) + "\" " + stroke(l.style) + "/>\n";
     if (!l.label.empty()) {
-      o += "<text x=\"" + num(X(l.value) + 3) + "\" y=\"" + num(top + 11) +
+      o += "<text x=\"" + num(X(l.value) + 3) + "\" y=\"" + num(top + 11 + 11 * static_cast<double>(vi % 2)) +
            "\" font-size=\"10\" fill=\"" + escape(l.style.color) + "\" stroke=\"none\">" +
            escape(l.label) + "</text>\n";
     }

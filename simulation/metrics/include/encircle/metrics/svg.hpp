@@ -40,6 +40,7 @@ class Plot {
   Plot& equal_aspect(bool on = true);  ///< one data unit is as long on both axes
   Plot& x_range(double lo, double hi);  ///< fixes the x range (else from the data)
   Plot& y_range(double lo, double hi);  ///< fixes the y range (else from the data)
+  Plot& y_tick_step(double step);       ///< y ticks every `step` (else about one per 28 px)
   Plot& add(Series series);
   /// Horizontal reference line; legend entry when label is non-empty.
   Plot& hline(double y, std::string label, Style style);
@@ -95,6 +96,7 @@ class Plot {
   int height_px_ = 300;
   bool equal_aspect_ = false;
   std::optional<std::pair<double, double>> x_range_, y_range_;
+  std::optional<double> y_tick_step_;
   std::vector<Series> series_;
   std::vector<Line> hlines_, vlines_;
   std::vector<Band> bands_;

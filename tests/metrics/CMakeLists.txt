@@ -1,0 +1,18 @@
+encircle_add_test(NAME test_metrics
+  SOURCES
+    test_instant.cpp
+    test_table.cpp
+    test_summary.cpp
+    test_criteria.cpp
+    test_svg.cpp
+    test_report.cpp
+  DEPS encircle::metrics_core)
+# Renders a generated report with headless chromium (skipped when chromium is not installed).
+encircle_add_test(NAME test_metrics_render
+  SOURCES test_render.cpp
+  DEPS encircle::metrics_core opencv_core opencv_imgcodecs
+  LABELS render)
+if(TARGET test_metrics_render)
+  target_compile_definitions(test_metrics_render PRIVATE
+    ENCIRCLE_CHECK_REPORT="${CMAKE_CURRENT_SOURCE_DIR}/../../scripts/check-report")
+endif()
