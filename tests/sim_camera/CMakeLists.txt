@@ -1,0 +1,11 @@
+encircle_add_test(NAME test_sim_camera
+  SOURCES
+    test_support.cpp
+    test_geometry.cpp
+    test_texture.cpp
+    test_markers.cpp
+    test_realism.cpp
+    test_ground_truth.cpp
+    test_options.cpp
+  DEPS encircle::sim_camera_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_aruco opencv_calib3d
+  LABELS sim)
