@@ -215,7 +215,7 @@ TEST(InstantMetrics, ClosestApproaches) {
   Snapshot s;
   s.robots = {robot("r1", 0.0, -2.0, 0.0), robot("r2", 3.0, 2.0, 0.0)};
   MetricsOptions o;
-  o.room = RoomBounds{-5.0, 5.0, -5.0, 5.0};
+  o.room = sim::Room{-5.0, 5.0, -5.0, 5.0};
   const InstantMetrics m = compute_instant(s, o);
   EXPECT_NEAR(m.min_robot_robot_distance_m, 5.0, kDistTol);
   EXPECT_NEAR(m.min_robot_target_distance_m, 2.0, kDistTol);
@@ -232,7 +232,10 @@ TEST(InstantMetrics, OneRobotHasNoRobotRobotDistanceAndNoRoomNoWallDistance) {
 }
 
 TEST(InstantMetrics, OutsideTheRoomIsNegativeWallDistance) {
-  EXPECT_NEAR(wall_distance_m(RoomBounds{-5.0, 5.0, -5.0, 5.0}, 6.0, 0.0), -1.0, kDistTol);
+  // (6, −2) in [−5, 5]²: 1 m beyond the wall x = 5.
+  MetricsOptions o;
+  o.room = sim::Room{-5.0, 5.0, -5.0, 5.0};
+  EXPECT_NEAR(compute_instant(one_robot(6.0, -2.0, 0.0), o).robots[0].wall_distance_m, -1.0, kDistTol);
 }
 
 TEST(InstantMetrics, ControllerDiagnosticsArePassedThrough) {
@@ -333,7 +336,7 @@ TEST(InstantMetricsValidation, UnknownAssignedNeighbourIsRejected) {
 TEST(InstantMetricsValidation, OptionsNameTheBrokenField) {
   MetricsOptions o;
   o.desired_ratio = 1.4;
-  o.room = RoomBounds{1.0, 0.0, -1.0, 1.0};
+  o.room = sim::Room{1.0, 0.0, -1.0, 1.0};
   try {
     o.validate();
     FAIL() << "expected InvalidArgument";

@@ -124,10 +124,6 @@ double subtended_angle_rad(const Eigen::Vector2d& centre, const Eigen::Vector2d&
   return std::atan2(std::abs(cross), u.dot(v));
 }
 
-double wall_distance_m(const RoomBounds& room, double x_m, double y_m) {
-  return std::min({x_m - room.x_min_m, room.x_max_m - x_m, y_m - room.y_min_m, room.y_max_m - y_m});
-}
-
 InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
   validate_snapshot(s, o);
   InstantMetrics out;
@@ -171,7 +167,7 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
               o.camera.height_px;
     m.ratio_error = m.ratio - o.desired_ratio;
     m.target_distance_m = (xy(r.base_truth) - target_xy).norm();
-    if (o.room) m.wall_distance_m = wall_distance_m(*o.room, r.base_truth.x_m, r.base_truth.y_m);
+    if (o.room) m.wall_distance_m = o.room->distance_to_walls_m(r.base_truth.x_m, r.base_truth.y_m);
 
     // The system's belief: seed 000 Figs. 7-8 blue curves.
     if (r.base_estimate) {

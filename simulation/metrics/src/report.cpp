@@ -137,7 +137,7 @@ std::string trajectory_plot(const MetricsTable& table, const Columns& c, const S
       labelled = true;
     }
     p.marker(tx, ty, 4.5, kTargetColor);
-    p.text(tx, ty, ("t = " + fixed(t[i], 0, " s")), "#555");
+    p.text(tx, ty, ("t = " + fixed(t[i], 0, " s")), "#555", j % 2 == 0 ? -6.0 : 15.0);  // alternate above / below
     for (std::size_t ri = 0; ri < robots.size(); ++ri) {
       const double x = c("x_m_" + robots[ri])[i], y = c("y_m_" + robots[ri])[i];
       const double yaw = c("yaw_rad_" + robots[ri])[i];

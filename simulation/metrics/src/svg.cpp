@@ -224,8 +224,8 @@ Plot& Plot::marker(double x, double y, double radius_px, std::string color,
   markers_.push_back({x, y, radius_px, std::move(color), direction_rad, length_px});
   return *this;
 }
-Plot& Plot::text(double x, double y, std::string text, std::string color) {
-  texts_.push_back({x, y, std::move(text), std::move(color)});
+Plot& Plot::text(double x, double y, std::string text, std::string color, double dy_px) {
+  texts_.push_back({x, y, std::move(text), std::move(color), dy_px});
   return *this;
 }
 
@@ -473,7 +473,7 @@ std::string Plot::render() const {
          "\" fill=\"" + escape(m.color) + "\" stroke=\"#fff\" stroke-width=\"1\"/>\n";
   }
   for (const auto& t : texts_) {
-    o += "<text x=\"" + num(X(t.x) + 5) + "\" y=\"" + num(Y(t.y) - 5) + "\" font-size=\"11\" fill=\"" +
+    o += "<text x=\"" + num(X(t.x) + 5) + "\" y=\"" + num(Y(t.y) + t.dy_px) + "\" font-size=\"11\" fill=\"" +
          escape(t.color) + "\" stroke=\"none\">" + escape(t.text) + "</text>\n";
   }
   o += "</g>\n";

@@ -45,11 +45,14 @@ struct TargetEstimate {
   TargetTrack state = TargetTrack::kNeverSeen;
 };
 
-/// The errors an orbit controller reports it measured (its own view, for comparison).
+/// The errors an orbit controller reports it measured (its own view, plotted for comparison),
+/// in this file's conventions. From orbit_controller::OrbitDiagnostics: yaw_error_rad =
+/// target_bearing_in_camera_rad (NOT its yaw_error_rad, which is θ_D − heading), ratio_error =
+/// predicted_ratio − desired ratio, neighbour_error_rad = neighbour.angle_error_rad.
 struct ControllerDiagnostics {
-  double yaw_error_rad = kNaN;
-  double ratio_error = kNaN;
-  double neighbour_error_rad = kNaN;
+  double yaw_error_rad = kNaN;        ///< target off the optical axis, + = left
+  double ratio_error = kNaN;          ///< ratio − desired ratio
+  double neighbour_error_rad = kNaN;  ///< θ_N − θ̂_N
 };
 
 /// One robot at an instant: ground truth and what the system believes.
@@ -70,14 +73,6 @@ struct Snapshot {
   bool target_path_completed = false;
 };
 
-/// Axis-aligned room (the walls), world frame.
-struct RoomBounds {
-  double x_min_m = -5.0;
-  double x_max_m = 5.0;
-  double y_min_m = -5.0;
-  double y_max_m = 5.0;
-};
-
 /// How the metrics see the world; defaults reproduce seed 000 §IV-B.
 struct MetricsOptions {
   sim::PinholeCamera camera;  ///< every robot's camera
@@ -92,7 +87,7 @@ struct MetricsOptions {
   bool closest_neighbour_fallback = true;
   /// Estimate ratio uses the estimated target height when it is > 0 (else target.height_m).
   bool use_estimated_target_height = false;
-  std::optional<RoomBounds> room;  ///< walls for the robot–wall distance; none: NaN
+  std::optional<sim::Room> room;  ///< walls for the robot–wall distance; none: NaN
   /// Throws InvalidArgument naming every broken field.
   void validate() const;
   /// d̂_T, m (seed 000 eq. 3).
@@ -110,7 +105,7 @@ struct RobotMetrics {
   double position_error_m = kNaN;  ///< |estimated − true base position|, floor plane
   bool sees_whole_target = false;  ///< ground truth (sim::sees_whole_target)
   double target_distance_m = kNaN;  ///< true base centre to true target centre, floor plane
-  double wall_distance_m = kNaN;    ///< to the closest wall; < 0 outside the room
+  double wall_distance_m = kNaN;    ///< base centre to the closest wall; < 0 outside the room
   double yaw_error_rad = kNaN;
   double est_yaw_error_rad = kNaN;
   double ratio = kNaN;
@@ -152,9 +147,6 @@ double ratio_from_depth(const sim::PinholeCamera& camera, const Eigen::Isometry3
 /// Angle subtended at `centre` by points a and b (floor plane), rad in [0, π]; NaN if degenerate.
 double subtended_angle_rad(const Eigen::Vector2d& centre, const Eigen::Vector2d& a,
                            const Eigen::Vector2d& b);
-
-/// Distance from a point to the closest wall of the room, m; negative outside.
-double wall_distance_m(const RoomBounds& room, double x_m, double y_m);
 
 /// Computes every per-instant metric. Throws InvalidArgument on a malformed snapshot (no robot,
 /// duplicate or unsafe names, non-finite poses, an a priori neighbour that is not in the team).

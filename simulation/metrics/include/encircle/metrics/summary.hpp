@@ -77,7 +77,7 @@ struct RunConfig {
   double settle_delay_s = kNaN;
   double neighbour_band_rad = kNaN;
   bool has_room = false;
-  RoomBounds room;
+  sim::Room room;
   std::map<std::string, std::string> neighbour_of;
   bool closest_neighbour_fallback = true;
 };

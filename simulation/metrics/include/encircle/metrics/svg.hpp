@@ -55,7 +55,8 @@ class Plot {
   /// from +x in data coordinates; meaningful with equal_aspect).
   Plot& marker(double x, double y, double radius_px, std::string color,
                std::optional<double> direction_rad = std::nullopt, double length_px = 12.0);
-  Plot& text(double x, double y, std::string text, std::string color = "#333");
+  /// Text starting 5 px right of (x, y), its baseline dy_px below it (negative: above).
+  Plot& text(double x, double y, std::string text, std::string color = "#333", double dy_px = -5.0);
 
   /// The <svg> element. Throws InvalidArgument when a series' x and y differ in length.
   std::string render() const;
@@ -90,6 +91,7 @@ class Plot {
   struct Text {
     double x, y;
     std::string text, color;
+    double dy_px;
   };
   std::string id_, title_, x_label_, y_label_;
   int width_px_ = 640;
