@@ -1,0 +1,7 @@
+encircle_add_test(NAME test_sync
+  SOURCES
+    test_policy_scenarios.cpp
+    test_silence.cpp
+    test_robustness.cpp
+    test_properties.cpp
+  DEPS encircle::sync_core)
