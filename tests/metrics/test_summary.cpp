@@ -65,6 +65,20 @@ TEST(Summary, SurroundIsTheFirstSampleSeenByTwoCameras) {
   EXPECT_EQ(s.num_samples, 11u);
 }
 
+TEST(Summary, SurroundCanRequireAHold) {
+  // Cameras 0 2 0 2 2 2 2 at t = 0..6 s. Without a hold the glimpse at t = 1 s is the surround;
+  // with a 2 s hold it is t = 3 s (2 cameras at 3, 4 and 5 s). A 4 s hold cannot be met before the
+  // run ends at 6 s: never surrounded.
+  const std::vector<double> cams = {0, 2, 0, 2, 2, 2, 2};
+  SummaryOptions o;
+  EXPECT_EQ(summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0).surround_time_s, 1.0);
+  o.surround_hold_s = 2.0;
+  EXPECT_EQ(summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0).surround_time_s, 3.0);
+  o.surround_hold_s = 4.0;
+  EXPECT_TRUE(std::isnan(
+      summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0).surround_time_s));
+}
+
 TEST(Summary, ErrorStatisticsUseTheSamplesAfterSettling) {
   // Settled from t = 5 s (indices 5..10). r1 ratio errors there 0.01 −0.02 0.03 −0.04 0.05 0:
   // mean |.| = 0.15 / 6 = 0.025, max 0.05; r2 0.1 throughout: mean = max = 0.1. Both robots:

@@ -14,7 +14,8 @@ namespace {
 constexpr int kSurroundMinCameras = 2;  // "seen by 2+" (seed 000 §IV-C)
 constexpr const char* kFormat = "encircle.metrics.summary/1";
 constexpr const char* kSurroundRule =
-    "surround_time_s = first sample at which >= 2 cameras see the whole target (null: never)";
+    "surround_time_s = first sample at which >= 2 cameras see the whole target and keep seeing it "
+    "for surround_hold_s (null: never)";
 constexpr const char* kSettleRule =
     "error and position-error statistics use samples with time_s >= settle_time_s = "
     "surround_time_s + settle_delay_s (first sample time when never surrounded); "
@@ -134,6 +135,7 @@ const std::vector<NumberField<RunConfig>>& config_fields() {
       {"target_height_m", &C::target_height_m, false},
       {"target_radius_m", &C::target_radius_m, false},
       {"settle_delay_s", &C::settle_delay_s, false},
+      {"surround_hold_s", &C::surround_hold_s, false},
       {"neighbour_band_rad", &C::neighbour_band_rad, false},
   };
   return kFields;
@@ -201,6 +203,8 @@ void SummaryOptions::validate() const {
   OptionChecker c("metrics.summary");
   c.ge("settle_delay_s", settle_delay_s, 0.0)
       .finite("settle_delay_s", settle_delay_s)
+      .ge("surround_hold_s", surround_hold_s, 0.0)
+      .finite("surround_hold_s", surround_hold_s)
       .gt("neighbour_band_rad", neighbour_band_rad, 0.0)
       .lt("neighbour_band_rad", neighbour_band_rad, kPi);
   c.throw_if_any();
@@ -230,11 +234,14 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
   // Surround and settling (see summary.hpp).
   const auto& cams = table.column("cameras_seeing_target");
   std::size_t surround = n;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (cams[i] >= kSurroundMinCameras) {
-      surround = i;
-      break;
-    }
+  for (std::size_t i = 0; i < n && surround == n; ++i) {
+    if (cams[i] < kSurroundMinCameras) continue;
+    // Held from t[i] through t[i] + surround_hold_s (and the run lasts that long)?
+    std::size_t j = i;
+    while (j + 1 < n && cams[j + 1] >= kSurroundMinCameras && t[j + 1] <= t[i] + options.surround_hold_s) ++j;
+    const bool run_long_enough = t.back() >= t[i] + options.surround_hold_s;
+    const bool broken = j + 1 < n && t[j + 1] <= t[i] + options.surround_hold_s;  // a drop inside
+    if (run_long_enough && !broken) surround = i;
   }
   if (surround < n) {
     s.surround_time_s = t[surround];
@@ -381,6 +388,7 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
   c.target_height_m = metrics.target.height_m;
   c.target_radius_m = metrics.target.radius_m;
   c.settle_delay_s = options.settle_delay_s;
+  c.surround_hold_s = options.surround_hold_s;
   c.neighbour_band_rad = options.neighbour_band_rad;
   c.has_room = metrics.room.has_value();
   if (metrics.room) c.room = *metrics.room;

@@ -4,7 +4,8 @@
 ///
 /// Definitions (also written into summary.json as "surround_rule" and "settle_rule"):
 /// - surround: the first sample at which at least 2 cameras see the whole target (the robots have
-///   found and encircled it; seed 000 §IV-B "once detected ... began their encirclement").
+///   found and encircled it; seed 000 §IV-B "once detected ... began their encirclement") and keep
+///   seeing it for SummaryOptions::surround_hold_s (default 0: that first sample).
 ///   surround_time_s is NaN (JSON null) when that never happens.
 /// - settle_time_s = surround_time_s + SummaryOptions::settle_delay_s (the first sample's time when
 ///   the target was never surrounded). Error statistics (mean / max of |yaw|, |ratio|, |neighbour|
@@ -31,6 +32,9 @@ namespace encircle::metrics {
 /// How a run is summarized.
 struct SummaryOptions {
   double settle_delay_s = 10.0;  ///< s after the surround before errors are averaged
+  /// s that >= 2 cameras must keep seeing the target for the surround to count (0: one sample;
+  /// raise it if a brief two-camera glimpse during the approach should not start the clock).
+  double surround_hold_s = 0.0;
   double neighbour_band_rad = deg_to_rad(10.0);  ///< band for neighbour_error_settle_time_s
   /// Throws InvalidArgument naming every broken field.
   void validate() const;
@@ -75,6 +79,7 @@ struct RunConfig {
   double target_height_m = kNaN;
   double target_radius_m = kNaN;
   double settle_delay_s = kNaN;
+  double surround_hold_s = kNaN;
   double neighbour_band_rad = kNaN;
   bool has_room = false;
   sim::Room room;
