@@ -2,6 +2,8 @@
 // shift and to brightness changes, and a large distance between different patches.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <numeric>
 
@@ -82,12 +84,42 @@ TEST(Brief, BitsMatchDirectBoxSumComparisons) {
   }
 }
 
-// Measured on this texture: mean 6.7 bits for a 0.4 px shift (rounding to the nearest pixel
-// moves some tests by one pixel); bound with margin.
+TEST(Brief, BorderBitsMatchClampedCentresOnAReflectedImage) {
+  // Near the edge: sample centres are clamped into the image and each 9×9 box reads the image
+  // reflected (reflect-101) beyond its edge; computed here from an explicitly padded copy.
+  const cv::Mat img = test::view_of(test::corner_texture(), {50, 50}, {0, 0});
+  cv::Mat pad;
+  cv::copyMakeBorder(img, pad, 4, 4, 4, 4, cv::BORDER_REFLECT_101);
+  BriefExtractor ex;
+  ex.set_image(img);
+  auto box = [&](int cx, int cy) {
+    cx = std::clamp(cx, 0, img.cols - 1);
+    cy = std::clamp(cy, 0, img.rows - 1);
+    int s = 0;
+    for (int y = cy; y <= cy + 8; ++y) {
+      for (int x = cx; x <= cx + 8; ++x) s += pad.at<std::uint8_t>(y, x);
+    }
+    return s;
+  };
+  for (const cv::Point2f p : {cv::Point2f(0, 0), cv::Point2f(3, 250), cv::Point2f(639, 479), cv::Point2f(630, 5)}) {
+    const BriefDescriptor d = ex.compute(p);
+    const int px = cvRound(p.x), py = cvRound(p.y);
+    for (int i = 0; i < 256; ++i) {
+      const auto& t = ex.pattern()[static_cast<std::size_t>(i)];
+      const bool expected = box(px + t[0], py + t[1]) < box(px + t[2], py + t[3]);
+      const bool bit = ((d[static_cast<std::size_t>(i / 8)] >> (i % 8)) & 1) != 0;
+      ASSERT_EQ(bit, expected) << "bit " << i << " at " << p;
+    }
+  }
+}
+
+// Measured on this texture: mean 6.9 bits for a (0.4, -0.3) px shift (rounding to the nearest
+// pixel moves the whole pattern by one pixel for some points); bound with margin.
 constexpr double kShiftMeanHamming = 15.0;
-// Same content, brightness changes: measured mean < 1 bit (only clipping and ties change).
+// Same content, brightness changes: measured 0.0 bits for +20 levels (no clipping here), 0.3
+// bits for ×0.8 (rounding ties).
 constexpr double kBrightnessMeanHamming = 5.0;
-// Unrelated patches: expectation 128 bits; measured ≈ 125.
+// Unrelated patches: expectation 128 bits; measured 126.3.
 constexpr double kDifferentMeanHammingMin = 100.0;
 
 TEST(Brief, SmallShiftKeepsTheDescriptorClose) {
@@ -101,6 +133,7 @@ TEST(Brief, SmallShiftKeepsTheDescriptorClose) {
   std::vector<cv::Point2f> pb;
   for (const auto& p : pa) pb.push_back(p + cv::Point2f(static_cast<float>(shift.x), static_cast<float>(shift.y)));
   const double mean = mean_distance(a, b, pa, pb);
+  std::printf("[brief] shift (0.4, -0.3) px: mean Hamming %.2f bits over %zu points\n", mean, pa.size());
   EXPECT_LT(mean, kShiftMeanHamming);
   // And the SFU threshold (Hamming < 30) keeps nearly all of them.
   int kept = 0;
@@ -118,8 +151,10 @@ TEST(Brief, BrightnessChangeKeepsTheDescriptorClose) {
   b.set_image(brighter);
   c.set_image(darker);
   const auto pts = interior_grid();
-  EXPECT_LT(mean_distance(a, b, pts, pts), kBrightnessMeanHamming);
-  EXPECT_LT(mean_distance(a, c, pts, pts), kBrightnessMeanHamming);
+  const double db = mean_distance(a, b, pts, pts), dc = mean_distance(a, c, pts, pts);
+  std::printf("[brief] +20 levels: mean Hamming %.2f bits; x0.8: %.2f bits\n", db, dc);
+  EXPECT_LT(db, kBrightnessMeanHamming);
+  EXPECT_LT(dc, kBrightnessMeanHamming);
 }
 
 TEST(Brief, DifferentPatchesAreFarApart) {
@@ -135,7 +170,9 @@ TEST(Brief, DifferentPatchesAreFarApart) {
     }
   }
   ASSERT_GT(pa.size(), 100u);
-  EXPECT_GT(mean_distance(a, a, pa, pb), kDifferentMeanHammingMin);
+  const double d_far = mean_distance(a, a, pa, pb);
+  std::printf("[brief] points 60 px apart: mean Hamming %.2f bits\n", d_far);
+  EXPECT_GT(d_far, kDifferentMeanHammingMin);
   // A different texture altogether, same positions.
   BriefExtractor b;
   b.set_image(test::view_of(test::corner_texture(99), {50, 50}, {0, 0}));

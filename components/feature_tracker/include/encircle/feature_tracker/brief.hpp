@@ -5,8 +5,8 @@
 /// §III-A.2): a descriptor is taken at a track's birth and compared every N frames.
 ///
 /// Layout, as the SFU tracker's BriefExtractor (research/slam_anchors.md §1b): the image is
-/// smoothed once per frame by an unnormalised k×k box filter (k = 9; exact integer box sums,
-/// the same smoothing SFU computed through an integral image), then 256 intensity tests
+/// smoothed by a k×k box filter (k = 9) through an integral image computed once per frame
+/// (exact integer box sums, reflect-101 at the image edge), then 256 intensity tests
 /// τ(x, y) = [S(p + x) < S(p + y)] on pairs drawn once from an isotropic Gaussian
 /// (Calonder's G II: x, y i.i.d. N(0, patch²/25), clipped to the patch) with a fixed seed.
 /// Bit i of the descriptor is bit (i % 8) of byte i / 8.
@@ -16,11 +16,12 @@
 /// orientation that itself jitters as an occluder enters the patch), drops and reorders
 /// keypoints near the border, and Gaussian-blurs the whole image per call. Upright BRIEF is
 /// more discriminative (Calonder; Rublee et al. on steered BRIEF's lost variance) and costs
-/// one box filter per frame plus 512 lookups per descriptor.
+/// one integral image per frame (~0.1 ms at 640×480) plus 2048 lookups per descriptor.
 ///
-/// Border handling: a patch that does not fit in the image reads the smoothed image with
-/// clamped coordinates (replicated edge); every in-image point has a descriptor, and near the
-/// edge it is less stable (replicated pixels change as the scene moves).
+/// Border handling: a patch that does not fit in the image samples box sums at centres clamped
+/// into the image (the smoothed image's edge replicated; the box itself reflects at the edge);
+/// every in-image point has a descriptor, and near the edge it is less stable (replicated
+/// pixels change as the scene moves).
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -44,10 +45,10 @@ class BriefExtractor {
   /// Throws encircle::InvalidArgument if the options are invalid.
   explicit BriefExtractor(const BriefOptions& options = {});
 
-  /// Smooths a CV_8UC1 image for the following compute() calls (copies what it needs).
+  /// Prepares a CV_8UC1 image for the following compute() calls (copies what it needs).
   void set_image(const cv::Mat& gray);
   /// True once set_image() has been called.
-  bool has_image() const { return !smoothed_.empty(); }
+  bool has_image() const { return !integral_.empty(); }
 
   /// Descriptor at p (px, rounded to the nearest pixel). p must lie inside the image.
   BriefDescriptor compute(cv::Point2f p) const;
@@ -59,9 +60,14 @@ class BriefExtractor {
  private:
   BriefOptions options_;
   std::vector<std::array<std::int8_t, 4>> pattern_;
-  std::vector<std::array<int, 2>> offsets_;  // element offsets into smoothed_ (fast path)
+  std::uint32_t box_sum(int x, int y) const;  // k×k box sum centred on image pixel (x, y)
+
+  std::vector<std::array<int, 2>> offsets_;  // element offsets of the test pairs in integral_
+  std::array<int, 4> corner_offsets_{};      // the 4 integral lookups of one box sum
   int radius_px_ = 0;                        // largest |dx|, |dy| of the pattern
-  cv::Mat smoothed_;                         // CV_16UC1 box sums
+  int cols_ = 0, rows_ = 0;                  // image size
+  cv::Mat padded_;                           // image padded by k/2, reflect-101
+  cv::Mat integral_;                         // CV_32SC1 integral of padded_
 };
 
 /// The fixed BRIEF test pattern for a patch size: 256 pairs, seeded, identical on every run.
