@@ -1,0 +1,10 @@
+# encircle::coslam_core — the CoSLAM back-end (seed 000 §III-A; Zou & Tan, TPAMI 2013):
+# multi-view geometry, bundle adjustment (Ceres), map-point classification, multi-camera
+# initialisation with AR-tag scale and world frame, tracking and mapping pipeline.
+# Plain C++ on Eigen / OpenCV / Ceres; no DDS.
+encircle_add_library(NAME coslam_core
+  SOURCES
+    src/geometry.cpp
+  PUBLIC_DEPS encircle::core Eigen3::Eigen
+  PRIVATE_DEPS opencv_core opencv_calib3d)
+# Component binding (DDS) is added by the runtime integration.
