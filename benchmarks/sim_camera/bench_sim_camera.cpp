@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
     RendererOptions ro;
     ro.colour = colour == 1;
     Renderer renderer(scene, ro);
-    Stats warped, total, raster, geom, shade, jpeg_enc, jpeg_dec, labels_png, depth_png, bytes, fast;
+    Stats bytes75, warped, total, raster, geom, shade, jpeg_enc, jpeg_dec, labels_png, depth_png, bytes, fast;
     for (int k = 0; k < frames; ++k) {
       FrameInputs in;
       const auto T = view(k, in);
@@ -112,6 +112,7 @@ int main(int argc, char** argv) {
       const auto jpeg = renderer.encode(f);
       jpeg_enc.add(ms_since(t0));
       bytes.add(static_cast<double>(jpeg.size()));
+      bytes75.add(static_cast<double>(encode_jpeg(f.image, 75).size()));
       t0 = Clock::now();
       const cv::Mat back = decode_image(jpeg);
       jpeg_dec.add(ms_since(t0));
@@ -145,13 +146,13 @@ int main(int argc, char** argv) {
     std::printf("\n[%s]\n", colour ? "BGR8" : "MONO8");
     std::printf("  render total        median %6.2f ms  p90 %6.2f ms   (budget: a few ms; 22 ms/frame = all of 2 cores at 3x30 Hz)\n",
                 total.median(), total.p90());
-    std::printf("    warps + z-buffer  median %6.2f ms (wall)  warped %.2f x image area\n", raster.median(),
+    std::printf("    warps + z-buffer  median %6.2f ms  warped %.2f x image area\n", raster.median(),
                 warped.median() / (640.0 * 480.0));
-    std::printf("    labels + depth    median %6.2f ms (wall)\n", geom.median());
-    std::printf("    colour+noise      median %6.2f ms (wall)\n", shade.median());
+    std::printf("    labels + depth    median %6.2f ms\n", geom.median());
+    std::printf("    colour+noise      median %6.2f ms\n", shade.median());
     std::printf("  JPEG encode q%d     median %6.2f ms  (%.0f kB median)\n", ro.jpeg_quality, jpeg_enc.median(),
                 bytes.median() / 1024.0);
-    std::printf("  JPEG decode         median %6.2f ms\n", jpeg_dec.median());
+    std::printf("  JPEG decode         median %6.2f ms  (at q75: %.0f kB)\n", jpeg_dec.median(), bytes75.median() / 1024.0);
     std::printf("  labels PNG encode   median %6.2f ms\n", labels_png.median());
     std::printf("  depth PNG encode    median %6.2f ms\n", depth_png.median());
     std::printf("  FAST(20) corners    median %6.0f per decoded frame (green channel / grey)\n", fast.median());

@@ -129,6 +129,19 @@ TEST(SimCameraRealism, MotionBlurFollowsTheImageMotionWithTheExposureLength) {
   EXPECT_LT(ty / sy, kAnisotropy * (tx / sx));  // 0.42 vs 0.77: the blur is along y
 }
 
+TEST(SimCameraRealism, OpticalBlurSoftensBothDirectionsAlike) {
+  // A Gaussian PSF of σ = 1 px lowers horizontal and vertical gradients by similar factors.
+  RendererOptions o = clean_options();
+  Renderer sharp(test_scene(), o);
+  o.psf_sigma_px = 1.0;
+  Renderer soft(test_scene(), o);
+  const auto [sx, sy] = gradient_energy(sharp.render(typical_view(), typical_inputs(), Time::from_seconds(1.0)).image);
+  const auto [bx, by] = gradient_energy(soft.render(typical_view(), typical_inputs(), Time::from_seconds(1.0)).image);
+  EXPECT_LT(bx / sx, 0.85);
+  EXPECT_LT(by / sy, 0.85);
+  EXPECT_NEAR(bx / sx, by / sy, 0.1);
+}
+
 double psnr(const cv::Mat& a, const cv::Mat& b) {
   const double mse = std::pow(cv::norm(a, b, cv::NORM_L2), 2) / (a.total() * a.channels());
   return 10.0 * std::log10(255.0 * 255.0 / mse);

@@ -15,7 +15,7 @@ namespace encircle::sim_camera {
 namespace {
 
 constexpr std::uint16_t kNoSurface = 65535;
-constexpr int kNoiseTableSize = 1 << 16;
+constexpr int kNoiseTableSize = 1 << 22;  // > 3 channels × 640 × 480: a frame reads a random window
 
 // BGR gains per Material; luminance (0.114 B + 0.587 G + 0.299 R) ≈ 1 so the grey an image
 // tracker sees is the grey texture.
@@ -126,7 +126,7 @@ void RendererOptions::validate() const {
   for (double d : distortion) c.finite("distortion", d);
   c.gt("near_plane_m", near_plane_m, 0.0).finite("near_plane_m", near_plane_m);
   c.in("texture_lod_bias", texture_lod_bias, -4.0, 4.0);
-  c.in("noise_sigma_dn", noise_sigma_dn, 0.0, 100.0);
+  c.in("noise_sigma_dn", noise_sigma_dn, 0.0, 25.0);
   c.in("exposure_gain_amplitude", exposure_gain_amplitude, 0.0, 0.95);
   c.in("exposure_offset_amplitude_dn", exposure_offset_amplitude_dn, 0.0, 128.0);
   c.gt("exposure_period_s", exposure_period_s, 0.0).finite("exposure_period_s", exposure_period_s);
@@ -190,19 +190,24 @@ Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene)
   surface_index_.create(canvas, CV_16UC1);
   warp_buf_.create(canvas, CV_8UC1);
 
-  detail::Rng rng(mix(options_.seed, kStreamNoise));
-  std::vector<double> normal(kNoiseTableSize);
-  double sum = 0.0, sum2 = 0.0;
-  for (auto& n : normal) {
-    n = rng.normal();
-    sum += n;
-  }
-  const double mean = sum / kNoiseTableSize;
-  for (double n : normal) sum2 += (n - mean) * (n - mean);
-  const double inv_std = 1.0 / std::sqrt(sum2 / kNoiseTableSize);
-  noise_q8_.resize(kNoiseTableSize);
-  for (int i = 0; i < kNoiseTableSize; ++i) {  // σ·n in 8.8 fixed point, n with exact N(0, 1) moments
-    noise_q8_[i] = static_cast<std::int32_t>(std::lround(256.0 * options_.noise_sigma_dn * (normal[i] - mean) * inv_std));
+  if (options_.noise_sigma_dn > 0.0) {
+    const std::size_t values = static_cast<std::size_t>(cam.width_px) * cam.height_px * (options_.colour ? 3 : 1);
+    const std::size_t size = std::max<std::size_t>(kNoiseTableSize, 2 * values);
+    detail::Rng rng(mix(options_.seed, kStreamNoise));
+    std::vector<double> normal(size);
+    double sum = 0.0, sum2 = 0.0;
+    for (auto& n : normal) {
+      n = rng.normal();
+      sum += n;
+    }
+    const double mean = sum / static_cast<double>(size);
+    for (double n : normal) sum2 += (n - mean) * (n - mean);
+    const double inv_std = 1.0 / std::sqrt(sum2 / static_cast<double>(size));
+    noise_q8_.resize(size);
+    for (std::size_t i = 0; i < size; ++i) {  // σ·n in 8.8 fixed point, n with exact N(0, 1) moments
+      noise_q8_[i] = static_cast<std::int16_t>(
+          std::clamp(std::lround(256.0 * options_.noise_sigma_dn * (normal[i] - mean) * inv_std), -32767L, 32767L));
+    }
   }
 
   detail::Rng phases(mix(options_.seed, kStreamExposure));
@@ -432,15 +437,16 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
         std::uint16_t* srow = surface_index_.ptr<std::uint16_t>(y);
         const std::uint8_t* wrow = roi.ptr<std::uint8_t>(y - ry0) - rx0;
         const double rowc = izb * y + izc;
-        for (int x = xl; x <= xh; ++x) {
+        int won = 0;
+        for (int x = xl; x <= xh; ++x) {  // branch-free so that it vectorises
           const auto iz = static_cast<float>(iza * x + rowc);
-          if (iz > zrow[x]) {
-            zrow[x] = iz;
-            grow[x] = wrow[x];
-            srow[x] = idx;
-            drew = true;
-          }
+          const bool nearer = iz > zrow[x];
+          zrow[x] = nearer ? iz : zrow[x];
+          grow[x] = nearer ? wrow[x] : grow[x];
+          srow[x] = nearer ? idx : srow[x];
+          won += nearer;
         }
+        drew = drew || won > 0;
       }
     }
     if (drew) ++diag.surfaces_drawn;
@@ -449,7 +455,7 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
 
 void Renderer::finish_geometry(RenderedFrame& frame) {
   const auto& cam = options_.camera;
-  std::vector<std::uint8_t> label_of(frame.surfaces.size());
+  std::vector<std::uint8_t> label_of(kNoSurface + 1, 0);  // kNoSurface -> background
   for (std::size_t k = 0; k < frame.surfaces.size(); ++k) label_of[k] = static_cast<std::uint8_t>(frame.surfaces[k].label);
   frame.labels.create(cam.height_px, cam.width_px, CV_8UC1);
   frame.depth_m.create(cam.height_px, cam.width_px, CV_32FC1);
@@ -463,21 +469,21 @@ void Renderer::finish_geometry(RenderedFrame& frame) {
     const std::uint16_t* srow = frame.surface_index.ptr<std::uint16_t>(y);
     std::uint8_t* lrow = frame.labels.ptr<std::uint8_t>(y);
     float* drow = frame.depth_m.ptr<float>(y);
-    const float* zrow = distorted_ ? nullptr : inv_depth_.ptr<float>(y);
+    for (int x = 0; x < cam.width_px; ++x) lrow[x] = label_of[srow[x]];
+    if (!distorted_) {
+      const float* zrow = inv_depth_.ptr<float>(y);
+      for (int x = 0; x < cam.width_px; ++x) drow[x] = zrow[x] > 0.0f ? 1.0f / zrow[x] : 0.0f;
+      continue;
+    }
+    // Distorted: the exact depth of the pixel's surface at its undistorted (sub-pixel) position.
+    const float* mx = distort_map_x_.ptr<float>(y);
+    const float* my = distort_map_y_.ptr<float>(y);
     for (int x = 0; x < cam.width_px; ++x) {
       const std::uint16_t s = srow[x];
-      if (s == kNoSurface) {
-        lrow[x] = 0;
-        drow[x] = 0.0f;
-        continue;
-      }
-      lrow[x] = label_of[s];
-      double iz;
-      if (zrow != nullptr) {
-        iz = zrow[x];
-      } else {  // exact depth of this surface at the pixel's undistorted position
+      double iz = 0.0;
+      if (s != kNoSurface) {
         const auto& c = inv_depth_coeffs_[s];
-        iz = c[0] * distort_map_x_.at<float>(y, x) + c[1] * distort_map_y_.at<float>(y, x) + c[2];
+        iz = c[0] * mx[x] + c[1] * my[x] + c[2];
       }
       drow[x] = iz > 0.0 ? static_cast<float>(1.0 / iz) : 0.0f;
     }
@@ -581,28 +587,18 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
     cv::GaussianBlur(frame.image, frame.image, cv::Size(0, 0), options_.psf_sigma_px, 0.0, cv::BORDER_REPLICATE);
   }
 
-  // Sensor noise: i.i.d. N(0, σ²) per pixel and channel, drawn from a 65536-entry table of
-  // exact-moment normal samples (σ·n in 8.8 fixed point) by 16-bit indices from a splitmix64
-  // stream seeded by the frame's mt19937_64: cheap enough for every pixel, deterministic.
+  // Sensor noise: N(0, σ²) per pixel and channel, read from a table of 2^22 (at least twice a
+  // frame) normal samples with exact moments, σ·n in 8.8 fixed point, at a random window per
+  // frame (the frame's mt19937_64). Within a frame the samples are i.i.d.; two frames see
+  // different windows of the same table (independent per pixel, a shifted copy as a whole).
   if (options_.noise_sigma_dn > 0.0) {
     detail::Rng rng(noise_seed);
-    std::uint64_t state = rng.bits();
-    const std::int32_t* table = noise_q8_.data();
-    for (int y = 0; y < frame.image.rows; ++y) {
-      std::uint8_t* p = frame.image.ptr<std::uint8_t>(y);
-      const int n = frame.image.cols * channels;
-      for (int i = 0; i < n; i += 4) {
-        std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        z ^= z >> 31;
-        const int m = std::min(4, n - i);
-        for (int b = 0; b < m; ++b, z >>= 16) {
-          // round(p + σ·n) in 8.8 fixed point, clamped to [0, 255]
-          const std::int32_t v = (static_cast<std::int32_t>(p[i + b]) * 256 + table[z & 0xFFFF] + 128) >> 8;
-          p[i + b] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
-        }
-      }
+    const std::size_t n = frame.image.total() * channels;
+    const std::int16_t* q = noise_q8_.data() + rng.bits() % (noise_q8_.size() - n + 1);
+    std::uint8_t* p = frame.image.ptr<std::uint8_t>(0);  // continuous: created above
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t v = (static_cast<std::int32_t>(p[i]) * 256 + q[i] + 128) >> 8;  // round(p + σ·n)
+      p[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
     }
   }
 }

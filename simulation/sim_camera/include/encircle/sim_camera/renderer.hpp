@@ -29,7 +29,7 @@ struct RendererOptions {
   bool colour = true;               ///< BGR8 output (grey texture × per-material tint), else MONO8
   double near_plane_m = 0.02;       ///< surfaces are clipped at this depth (in 3D, before projecting)
   double texture_lod_bias = 0.5;    ///< mip level = floor(log2(texels per pixel) + bias)
-  double noise_sigma_dn = 1.5;      ///< Gaussian sensor noise, grey levels (0 = off)
+  double noise_sigma_dn = 1.5;      ///< Gaussian sensor noise, grey levels (0 = off, max 25)
   double exposure_gain_amplitude = 0.0;   ///< gain(t) = 1 + a·sin(2πt/T + φ), fraction
   double exposure_offset_amplitude_dn = 0.0;  ///< offset(t) = b·sin(2πt/(φ_g·T) + φ'), grey levels
   double exposure_period_s = 20.0;  ///< T above (the offset's period is 1.618·T)
@@ -171,7 +171,7 @@ class Renderer {
   bool distorted_ = false;
   sim::PinholeCamera canvas_camera_;  // ideal pinhole of the raster (larger when distorted)
   cv::Mat distort_map_x_, distort_map_y_;  // output pixel -> canvas pixel (CV_32FC1)
-  std::vector<std::int32_t> noise_q8_;  // σ·N(0, 1) samples in 8.8 fixed point, exact moments
+  std::vector<std::int16_t> noise_q8_;  // σ·N(0, 1) samples in 8.8 fixed point, exact moments
   double gain_phase_rad_ = 0.0;
   double offset_phase_rad_ = 0.0;
   // Scratch buffers (canvas size).
