@@ -15,7 +15,7 @@ namespace encircle::metrics::testing {
 struct SyntheticRunOptions {
   int num_robots = 3;
   double dt_s = 0.5;
-  int num_samples = 300;          ///< 150 s: the 133 s rectangle is completed
+  int num_samples = 300;              ///< 150 s: the 133 s rectangle is completed
   double scale_drift_per_s = 0.0015;  ///< estimated positions scale by 1 + this·t about the origin
   unsigned seed = 7;
 };
@@ -60,10 +60,12 @@ inline std::vector<Snapshot> synthetic_run(const SyntheticRunOptions& o, const M
       RobotSnapshot r;
       r.name = "r" + std::to_string(k + 1);
       r.base_truth = {s.target_truth.x_m + radius * std::cos(phi),
-                      s.target_truth.y_m + radius * std::sin(phi), wrap_angle(phi + kPi / 2 + yaw_off)};
-      r.base_estimate = sim::Pose2D{scale * r.base_truth.x_m + 0.02 * noise(rng),
-                                    scale * r.base_truth.y_m + 0.02 * noise(rng),
-                                    wrap_angle(r.base_truth.yaw_rad + deg_to_rad(1.0) * noise(rng))};
+                      s.target_truth.y_m + radius * std::sin(phi),
+                      wrap_angle(phi + kPi / 2 + yaw_off)};
+      r.base_estimate =
+          sim::Pose2D{scale * r.base_truth.x_m + 0.02 * noise(rng),
+                      scale * r.base_truth.y_m + 0.02 * noise(rng),
+                      wrap_angle(r.base_truth.yaw_rad + deg_to_rad(1.0) * noise(rng))};
       s.robots.push_back(r);
     }
     out.push_back(std::move(s));

@@ -153,7 +153,9 @@ TEST(SuccessCriteria, TextTableHasOneRowPerCriterion) {
   EXPECT_EQ(count_of(t, "FAIL"), 1u);
 }
 
-TEST(SuccessCriteria, EmptyListIsNotAPass) { EXPECT_FALSE(all_pass({})); }
+TEST(SuccessCriteria, EmptyListIsNotAPass) {
+  EXPECT_FALSE(all_pass({}));
+}
 
 }  // namespace
 }  // namespace encircle::metrics

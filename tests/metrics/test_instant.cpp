@@ -1,5 +1,5 @@
-// Per-instant metrics, worked by hand. Defaults: camera 640×480, f = 643 px, mounted looking 90° CCW
-// from the heading at 0.45 m; target 0.86 m tall; desired ratio 0.6; θ̂_N = 30°.
+// Per-instant metrics, worked by hand. Defaults: camera 640×480, f = 643 px, mounted looking 90°
+// CCW from the heading at 0.45 m; target 0.86 m tall; desired ratio 0.6; θ̂_N = 30°.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -42,7 +42,8 @@ TEST(InstantMetrics, YawErrorIsZeroWhenTheCameraLooksAtTheTarget) {
 TEST(InstantMetrics, YawErrorIsNegativeWhenTheTargetIsRightOfTheAxis) {
   // Same robot, target at (1, 0): bearing atan2(2, 1) = 63.435°, optical axis 90° →
   // error = −atan(1/2) = −26.565° (target right of the axis, camera must turn clockwise).
-  const InstantMetrics m = compute_instant(one_robot(0.0, -2.0, 0.0, {1.0, 0.0, 0.0}), MetricsOptions{});
+  const InstantMetrics m =
+      compute_instant(one_robot(0.0, -2.0, 0.0, {1.0, 0.0, 0.0}), MetricsOptions{});
   EXPECT_NEAR(m.robots[0].yaw_error_rad, -std::atan(0.5), kAngleTol);
 }
 
@@ -55,7 +56,8 @@ TEST(InstantMetrics, YawErrorWrapsAcrossPi) {
 
 TEST(InstantMetrics, RatioIsDesiredAtTheDesiredDistance) {
   // Depth d̂_T: 643 · 0.86 / d̂_T = 288 px; 288 / 480 = 0.6 → error 0.
-  const InstantMetrics m = compute_instant(one_robot(0.0, -kDesiredDistanceM, 0.0), MetricsOptions{});
+  const InstantMetrics m =
+      compute_instant(one_robot(0.0, -kDesiredDistanceM, 0.0), MetricsOptions{});
   EXPECT_NEAR(m.robots[0].ratio, 0.6, kRatioTol);
   EXPECT_NEAR(m.robots[0].ratio_error, 0.0, kRatioTol);
 }
@@ -69,7 +71,8 @@ TEST(InstantMetrics, RatioAtThePapersRoundedDistance) {
 
 TEST(InstantMetrics, RatioErrorIsPositiveWhenTooClose) {
   // Depth d̂_T / 2: ratio doubles to 1.2 → error +0.6.
-  const InstantMetrics m = compute_instant(one_robot(0.0, -kDesiredDistanceM / 2, 0.0), MetricsOptions{});
+  const InstantMetrics m =
+      compute_instant(one_robot(0.0, -kDesiredDistanceM / 2, 0.0), MetricsOptions{});
   EXPECT_NEAR(m.robots[0].ratio_error, 0.6, kRatioTol);
 }
 
@@ -123,8 +126,10 @@ Snapshot pair_around_target(double angle_deg, double radius_m) {
   Snapshot s;
   s.stamp = Time::from_seconds(2.0);
   const double a = deg_to_rad(angle_deg / 2.0);
-  s.robots.push_back(robot("r1", radius_m * std::cos(-kPi / 2 - a), radius_m * std::sin(-kPi / 2 - a), 0.0));
-  s.robots.push_back(robot("r2", radius_m * std::cos(-kPi / 2 + a), radius_m * std::sin(-kPi / 2 + a), 0.0));
+  s.robots.push_back(
+      robot("r1", radius_m * std::cos(-kPi / 2 - a), radius_m * std::sin(-kPi / 2 - a), 0.0));
+  s.robots.push_back(
+      robot("r2", radius_m * std::cos(-kPi / 2 + a), radius_m * std::sin(-kPi / 2 + a), 0.0));
   return s;
 }
 
@@ -139,25 +144,33 @@ TEST(InstantMetrics, NeighboursFifteenDegreesEitherSideAreThirtyDegreesApart) {
 
 TEST(InstantMetrics, NeighbourErrorIsAngleMinusDesired) {
   // 90° apart → error 90° − 30° = 60°; 10° apart → −20° (too close).
-  EXPECT_NEAR(compute_instant(pair_around_target(90.0, 2.0), MetricsOptions{}).robots[0].neighbour_error_rad,
+  EXPECT_NEAR(compute_instant(pair_around_target(90.0, 2.0), MetricsOptions{})
+                  .robots[0]
+                  .neighbour_error_rad,
               deg_to_rad(60.0), kAngleTol);
-  EXPECT_NEAR(compute_instant(pair_around_target(10.0, 2.0), MetricsOptions{}).robots[0].neighbour_error_rad,
+  EXPECT_NEAR(compute_instant(pair_around_target(10.0, 2.0), MetricsOptions{})
+                  .robots[0]
+                  .neighbour_error_rad,
               deg_to_rad(-20.0), kAngleTol);
 }
 
 TEST(InstantMetrics, NeighbourAngleDoesNotDependOnRadius) {
   // r1 at radius 2 at −105°, r2 at radius 4 at −75°: still 30° at the target.
   Snapshot s;
-  s.robots.push_back(robot("r1", 2.0 * std::cos(deg_to_rad(-105)), 2.0 * std::sin(deg_to_rad(-105)), 0.0));
-  s.robots.push_back(robot("r2", 4.0 * std::cos(deg_to_rad(-75)), 4.0 * std::sin(deg_to_rad(-75)), 0.0));
-  EXPECT_NEAR(compute_instant(s, MetricsOptions{}).robots[0].neighbour_angle_rad, deg_to_rad(30.0), kAngleTol);
+  s.robots.push_back(
+      robot("r1", 2.0 * std::cos(deg_to_rad(-105)), 2.0 * std::sin(deg_to_rad(-105)), 0.0));
+  s.robots.push_back(
+      robot("r2", 4.0 * std::cos(deg_to_rad(-75)), 4.0 * std::sin(deg_to_rad(-75)), 0.0));
+  EXPECT_NEAR(compute_instant(s, MetricsOptions{}).robots[0].neighbour_angle_rad, deg_to_rad(30.0),
+              kAngleTol);
 }
 
 TEST(InstantMetrics, ClosestNeighbourIsChosenWithoutAnAssignment) {
   // r1 (0,−2), r2 (0.5,−2) at 0.5 m, r3 (−2, 0) farther: r1's neighbour is r2, r3's is r1
   // (|r3−r1| = 2.83 m < |r3−r2| = 3.20 m).
   Snapshot s;
-  s.robots = {robot("r1", 0.0, -2.0, 0.0), robot("r2", 0.5, -2.0, 0.0), robot("r3", -2.0, 0.0, 0.0)};
+  s.robots = {robot("r1", 0.0, -2.0, 0.0), robot("r2", 0.5, -2.0, 0.0),
+              robot("r3", -2.0, 0.0, 0.0)};
   const InstantMetrics m = compute_instant(s, MetricsOptions{});
   EXPECT_EQ(m.robots[0].neighbour, "r2");
   EXPECT_EQ(m.robots[1].neighbour, "r1");
@@ -168,7 +181,8 @@ TEST(InstantMetrics, ClosestNeighbourIsChosenWithoutAnAssignment) {
 
 TEST(InstantMetrics, AssignedNeighbourOverridesTheClosest) {
   Snapshot s;
-  s.robots = {robot("r1", 0.0, -2.0, 0.0), robot("r2", 0.5, -2.0, 0.0), robot("r3", -2.0, 0.0, 0.0)};
+  s.robots = {robot("r1", 0.0, -2.0, 0.0), robot("r2", 0.5, -2.0, 0.0),
+              robot("r3", -2.0, 0.0, 0.0)};
   MetricsOptions o;
   o.neighbour_of = {{"r1", "r3"}};
   const InstantMetrics m = compute_instant(s, o);
@@ -189,8 +203,10 @@ TEST(InstantMetrics, EstimatedNeighbourErrorUsesEstimates) {
   // Truth 30° apart; estimates put them 60° apart about the estimated target → est error 30°.
   Snapshot s = pair_around_target(30.0, 2.0);
   const double a = deg_to_rad(30.0);
-  s.robots[0].base_estimate = sim::Pose2D{2.0 * std::cos(-kPi / 2 - a), 2.0 * std::sin(-kPi / 2 - a), 0.0};
-  s.robots[1].base_estimate = sim::Pose2D{2.0 * std::cos(-kPi / 2 + a), 2.0 * std::sin(-kPi / 2 + a), 0.0};
+  s.robots[0].base_estimate =
+      sim::Pose2D{2.0 * std::cos(-kPi / 2 - a), 2.0 * std::sin(-kPi / 2 - a), 0.0};
+  s.robots[1].base_estimate =
+      sim::Pose2D{2.0 * std::cos(-kPi / 2 + a), 2.0 * std::sin(-kPi / 2 + a), 0.0};
   s.target_estimate = TargetEstimate{{0.0, 0.0, 0.43}, 0.86, TargetTrack::kTracking};
   const InstantMetrics m = compute_instant(s, MetricsOptions{});
   EXPECT_NEAR(m.robots[0].neighbour_error_rad, 0.0, kAngleTol);
@@ -201,7 +217,8 @@ TEST(InstantMetrics, CountsCamerasThatSeeTheWholeTarget) {
   // r1 at the desired distance looking at the target sees it whole (288 px tall of 480, centred);
   // r2 looks away (heading π at (0, −1.92)); r3 at (0, −0.5) is too close (ratio 2.3: cut off).
   Snapshot s;
-  s.robots = {robot("r1", 0.0, -1.92, 0.0), robot("r2", 1.0, -1.92, kPi), robot("r3", 0.0, -0.5, 0.0)};
+  s.robots = {robot("r1", 0.0, -1.92, 0.0), robot("r2", 1.0, -1.92, kPi),
+              robot("r3", 0.0, -0.5, 0.0)};
   const InstantMetrics m = compute_instant(s, MetricsOptions{});
   EXPECT_TRUE(m.robots[0].sees_whole_target);
   EXPECT_FALSE(m.robots[1].sees_whole_target);
@@ -235,7 +252,8 @@ TEST(InstantMetrics, OutsideTheRoomIsNegativeWallDistance) {
   // (6, −2) in [−5, 5]²: 1 m beyond the wall x = 5.
   MetricsOptions o;
   o.room = sim::Room{-5.0, 5.0, -5.0, 5.0};
-  EXPECT_NEAR(compute_instant(one_robot(6.0, -2.0, 0.0), o).robots[0].wall_distance_m, -1.0, kDistTol);
+  EXPECT_NEAR(compute_instant(one_robot(6.0, -2.0, 0.0), o).robots[0].wall_distance_m, -1.0,
+              kDistTol);
 }
 
 TEST(InstantMetrics, ControllerDiagnosticsArePassedThrough) {
@@ -257,8 +275,8 @@ TEST(InstantMetrics, PerfectEstimatesReproduceTruthOverRandomPoses) {
   for (int i = 0; i < kTrials; ++i) {
     Snapshot s;
     s.target_truth = {pos(rng), pos(rng), ang(rng)};
-    s.target_estimate = TargetEstimate{{s.target_truth.x_m, s.target_truth.y_m, 0.43}, 0.86,
-                                       TargetTrack::kTracking};
+    s.target_estimate = TargetEstimate{
+        {s.target_truth.x_m, s.target_truth.y_m, 0.43}, 0.86, TargetTrack::kTracking};
     for (int k = 0; k < 2; ++k) {
       const double phi = ang(rng), d = rad(rng);
       RobotSnapshot r = robot("r" + std::to_string(k), s.target_truth.x_m + d * std::cos(phi),
@@ -288,8 +306,10 @@ TEST(InstantMetrics, YawErrorFollowsAHeadingRotation) {
   for (int i = 0; i < kTrials; ++i) {
     const double phi = ang(rng), delta = ang(rng);
     const double x = 2.0 * std::cos(phi), y = 2.0 * std::sin(phi);
-    const InstantMetrics m = compute_instant(one_robot(x, y, phi + kPi / 2 + delta), MetricsOptions{});
-    ASSERT_NEAR(std::abs(angle_diff(m.robots[0].yaw_error_rad, -delta)), 0.0, 1e-9) << "trial " << i;
+    const InstantMetrics m =
+        compute_instant(one_robot(x, y, phi + kPi / 2 + delta), MetricsOptions{});
+    ASSERT_NEAR(std::abs(angle_diff(m.robots[0].yaw_error_rad, -delta)), 0.0, 1e-9)
+        << "trial " << i;
   }
 }
 
@@ -300,7 +320,8 @@ TEST(InstantMetricsValidation, DuplicateRobotNamesAreRejected) {
     compute_instant(s, MetricsOptions{});
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("robots[1] ('r1').name: duplicate"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("robots[1] ('r1').name: duplicate"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -310,7 +331,8 @@ TEST(InstantMetricsValidation, NonFinitePoseIsRejectedNamingTheRobot) {
     compute_instant(s, MetricsOptions{});
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("robots[0] ('r1').base_truth"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("robots[0] ('r1').base_truth"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -328,7 +350,8 @@ TEST(InstantMetricsValidation, UnknownAssignedNeighbourIsRejected) {
     compute_instant(pair_around_target(30.0, 2.0), o);
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("neighbour_of['r1'] = 'r9': no such robot"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("neighbour_of['r1'] = 'r9': no such robot"),
+              std::string::npos)
         << e.what();
   }
 }

@@ -20,7 +20,7 @@
 namespace encircle::metrics {
 namespace {
 
-constexpr int kWindowWidthPx = 1400;   // scripts/check-report's default window
+constexpr int kWindowWidthPx = 1400;  // scripts/check-report's default window
 constexpr int kWindowHeightPx = 2400;
 constexpr double kMinNonBackground = 0.03;  // fraction of pixels that differ from the page colour
 constexpr int kMinCurvePixels = 200;        // pixels of the truth-green and estimate-blue curves
@@ -31,14 +31,16 @@ std::string chromium() {
 }
 
 std::filesystem::path temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("encircle_render_" + name + "_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("encircle_render_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
 }
 
 /// Runs scripts/check-report; returns its exit status and output.
-std::pair<int, std::string> check_report(const std::filesystem::path& html, const std::filesystem::path& png) {
+std::pair<int, std::string> check_report(const std::filesystem::path& html,
+                                         const std::filesystem::path& png) {
   const auto log = png.string() + ".log";
   const std::string cmd = std::string("'") + ENCIRCLE_CHECK_REPORT + "' '" + html.string() + "' '" +
                           png.string() + "' > '" + log + "' 2>&1";
@@ -88,7 +90,8 @@ TEST(ReportRender, ChromiumShowsAPageWithPlots) {
   const int background = count_near(img, cv::Vec3b(0xfa, 0xfa, 0xfa), 3);
   const double non_background = 1.0 - static_cast<double>(background) / (img.rows * img.cols);
   EXPECT_GT(non_background, kMinNonBackground);
-  // Curves in seed 000's colours are drawn: ground truth green #2ca02c, estimate blue #1f77b4 (BGR).
+  // Curves in seed 000's colours are drawn: ground truth green #2ca02c, estimate blue #1f77b4
+  // (BGR).
   EXPECT_GT(count_near(img, cv::Vec3b(0x2c, 0xa0, 0x2c), 40), kMinCurvePixels);
   EXPECT_GT(count_near(img, cv::Vec3b(0xb4, 0x77, 0x1f), 40), kMinCurvePixels);
 }
@@ -98,7 +101,8 @@ TEST(ReportRender, BlankPageFailsTheCheck) {
     GTEST_SKIP() << chromium() << " not installed (Debian package chromium): render check skipped";
   }
   const auto dir = temp_dir("blank");
-  std::ofstream(dir / "blank.html") << "<!DOCTYPE html><html><body style=\"background:#fff\"></body></html>\n";
+  std::ofstream(dir / "blank.html")
+      << "<!DOCTYPE html><html><body style=\"background:#fff\"></body></html>\n";
   const auto [rc, log] = check_report(dir / "blank.html", dir / "blank.png");
   EXPECT_EQ(rc, 1) << log;
   EXPECT_NE(log.find("looks blank"), std::string::npos) << log;

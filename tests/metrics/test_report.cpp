@@ -21,7 +21,8 @@ std::size_t count_of(const std::string& text, const std::string& word) {
 }
 
 std::string make_run(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("encircle_report_" + name + "_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("encircle_report_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   MetricsOptions o;
@@ -79,7 +80,8 @@ TEST(Report, MalformedInputsNameTheFile) {
     write_report(dir);
     FAIL() << "expected FormatError";
   } catch (const FormatError& e) {
-    EXPECT_NE(std::string(e.what()).find(dir + "/metrics.csv:302: expected"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(dir + "/metrics.csv:302: expected"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -55,8 +55,8 @@ const std::vector<double> kCams = {0, 0, 1, 2, 2, 2, 1, 2, 2, 2, 2};
 TEST(Summary, SurroundIsTheFirstSampleSeenByTwoCameras) {
   // Cameras 0 0 1 2 2 2 1 2 2 2 2 at t = 0..10 s: surround at t = 3 s; settle 2 s later, t = 5 s.
   // After the surround 7 of 8 samples have >= 2 cameras → 0.875; the minimum is 1.
-  const Summary s = summarize(build(11, {"r1"}, {{"cameras_seeing_target", kCams}}), MetricsOptions{},
-                              settle_after(2.0), 1.0);
+  const Summary s = summarize(build(11, {"r1"}, {{"cameras_seeing_target", kCams}}),
+                              MetricsOptions{}, settle_after(2.0), 1.0);
   EXPECT_EQ(s.surround_time_s, 3.0);
   EXPECT_EQ(s.settle_time_s, 5.0);
   EXPECT_NEAR(s.frac_time_target_seen_by_2plus, 0.875, kTol);
@@ -71,12 +71,17 @@ TEST(Summary, SurroundCanRequireAHold) {
   // run ends at 6 s: never surrounded.
   const std::vector<double> cams = {0, 2, 0, 2, 2, 2, 2};
   SummaryOptions o;
-  EXPECT_EQ(summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0).surround_time_s, 1.0);
+  EXPECT_EQ(summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0)
+                .surround_time_s,
+            1.0);
   o.surround_hold_s = 2.0;
-  EXPECT_EQ(summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0).surround_time_s, 3.0);
+  EXPECT_EQ(summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0)
+                .surround_time_s,
+            3.0);
   o.surround_hold_s = 4.0;
   EXPECT_TRUE(std::isnan(
-      summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0).surround_time_s));
+      summarize(build(7, {"r1"}, {{"cameras_seeing_target", cams}}), MetricsOptions{}, o, 1.0)
+          .surround_time_s));
 }
 
 TEST(Summary, ErrorStatisticsUseTheSamplesAfterSettling) {
@@ -108,8 +113,9 @@ TEST(Summary, ErrorStatisticsUseTheSamplesAfterSettling) {
 TEST(Summary, NaNSamplesAreSkipped) {
   // r1 yaw errors after t = 5 s: 0.1 NaN −0.2 0.3 0 −0.1 → mean of 5 finite |.| = 0.7 / 5 = 0.14.
   const std::vector<double> yaw = {3, 3, 3, 3, 3, 0.1, kNaN, -0.2, 0.3, 0.0, -0.1};
-  const Summary s = summarize(build(11, {"r1", "r2"}, {{"cameras_seeing_target", kCams}, {"yaw_error_rad_r1", yaw}}),
-                              MetricsOptions{}, settle_after(2.0), 1.0);
+  const Summary s = summarize(
+      build(11, {"r1", "r2"}, {{"cameras_seeing_target", kCams}, {"yaw_error_rad_r1", yaw}}),
+      MetricsOptions{}, settle_after(2.0), 1.0);
   EXPECT_NEAR(s.per_robot[0].mean_abs_yaw_error_rad, 0.14, kTol);
   EXPECT_NEAR(s.per_robot[0].max_abs_yaw_error_rad, 0.3, kTol);
   EXPECT_TRUE(std::isnan(s.per_robot[1].mean_abs_yaw_error_rad));  // nothing to average
@@ -137,19 +143,20 @@ TEST(Summary, NeighbourSettleTimeIsAfterTheLastSampleOutsideTheBand) {
   std::vector<double> e1 = {40, 30, 20, 12, 8, -9, 11, 5, 3, -2, 1}, e2(11, 0.0);
   for (auto& v : e1) v = deg_to_rad(v);
   e2[8] = deg_to_rad(-15.0);
-  const auto one = summarize(build(11, {"r1", "r2"}, {{"neighbour_error_rad_r1", e1}}), MetricsOptions{},
-                             SummaryOptions{}, 1.0);
-  EXPECT_EQ(one.neighbour_error_settle_time_s, 7.0);
-  const auto two = summarize(build(11, {"r1", "r2"}, {{"neighbour_error_rad_r1", e1}, {"neighbour_error_rad_r2", e2}}),
+  const auto one = summarize(build(11, {"r1", "r2"}, {{"neighbour_error_rad_r1", e1}}),
                              MetricsOptions{}, SummaryOptions{}, 1.0);
+  EXPECT_EQ(one.neighbour_error_settle_time_s, 7.0);
+  const auto two = summarize(
+      build(11, {"r1", "r2"}, {{"neighbour_error_rad_r1", e1}, {"neighbour_error_rad_r2", e2}}),
+      MetricsOptions{}, SummaryOptions{}, 1.0);
   EXPECT_EQ(two.neighbour_error_settle_time_s, 9.0);
 }
 
 TEST(Summary, NeighbourErrorOutsideTheBandAtTheEndHasNotSettled) {
   std::vector<double> e(11, 0.0);
   e[10] = deg_to_rad(12.0);
-  const auto s = summarize(build(11, {"r1", "r2"}, {{"neighbour_error_rad_r1", e}}), MetricsOptions{},
-                           SummaryOptions{}, 1.0);
+  const auto s = summarize(build(11, {"r1", "r2"}, {{"neighbour_error_rad_r1", e}}),
+                           MetricsOptions{}, SummaryOptions{}, 1.0);
   EXPECT_TRUE(std::isnan(s.neighbour_error_settle_time_s));
 }
 
@@ -157,9 +164,10 @@ TEST(Summary, NeverSurroundedAveragesTheWholeRun) {
   // One camera at most: no surround, nothing seen by two, statistics from the first sample.
   std::vector<double> ratio(11, 0.2);
   ratio[0] = 0.4;  // mean |.| over all 11 = (0.4 + 10·0.2) / 11 = 2.4 / 11
-  const auto s = summarize(build(11, {"r1"}, {{"cameras_seeing_target", std::vector<double>(11, 1.0)},
-                                              {"ratio_error_r1", ratio}}),
-                           MetricsOptions{}, SummaryOptions{}, 1.0);
+  const auto s = summarize(
+      build(11, {"r1"},
+            {{"cameras_seeing_target", std::vector<double>(11, 1.0)}, {"ratio_error_r1", ratio}}),
+      MetricsOptions{}, SummaryOptions{}, 1.0);
   EXPECT_TRUE(std::isnan(s.surround_time_s));
   EXPECT_EQ(s.frac_time_target_seen_by_2plus, 0.0);
   EXPECT_EQ(s.settle_time_s, 0.0);
@@ -169,8 +177,9 @@ TEST(Summary, NeverSurroundedAveragesTheWholeRun) {
 TEST(Summary, PerRobotTimeSeeingTheTargetAfterSurround) {
   // r1 sees the target at samples 3..10 except 6 → 7 of 8 = 0.875.
   std::vector<double> sees = {0, 0, 1, 1, 1, 1, 0, 1, 1, 1, 1};
-  const auto s = summarize(build(11, {"r1"}, {{"cameras_seeing_target", kCams}, {"sees_target_r1", sees}}),
-                           MetricsOptions{}, SummaryOptions{}, 1.0);
+  const auto s =
+      summarize(build(11, {"r1"}, {{"cameras_seeing_target", kCams}, {"sees_target_r1", sees}}),
+                MetricsOptions{}, SummaryOptions{}, 1.0);
   EXPECT_NEAR(s.per_robot[0].frac_time_sees_target, 0.875, kTol);
 }
 
@@ -178,8 +187,9 @@ TEST(Summary, PathCompletionIsTheLastSample) {
   std::vector<double> done(11, 0.0), progress(11, 0.5);
   done[10] = 1.0;
   progress[10] = 1.0;
-  const auto s = summarize(build(11, {"r1"}, {{"target_path_completed", done}, {"target_path_progress", progress}}),
-                           MetricsOptions{}, SummaryOptions{}, 1.0);
+  const auto s = summarize(
+      build(11, {"r1"}, {{"target_path_completed", done}, {"target_path_progress", progress}}),
+      MetricsOptions{}, SummaryOptions{}, 1.0);
   EXPECT_TRUE(s.target_path_completed);
   EXPECT_EQ(s.target_path_progress, 1.0);
 }
@@ -191,7 +201,8 @@ TEST(Summary, EchoesTheConfiguration) {
   m.neighbour_of = {{"r1", "r2"}};
   const auto s = summarize(build(3, {"r1", "r2"}, {}), m, SummaryOptions{}, 0.5);
   EXPECT_NEAR(s.config.desired_target_distance_m, 552.98 / 288.0, 1e-12);
-  EXPECT_NEAR(s.config.desired_neighbour_distance_m, 2.0 * 552.98 / 288.0 * std::sin(deg_to_rad(15.0)), 1e-12);
+  EXPECT_NEAR(s.config.desired_neighbour_distance_m,
+              2.0 * 552.98 / 288.0 * std::sin(deg_to_rad(15.0)), 1e-12);
   EXPECT_NEAR(s.config.horizontal_fov_rad, 2.0 * std::atan(320.0 / 643.0), 1e-12);
   EXPECT_EQ(s.per_robot[0].neighbour, "r2");
   EXPECT_EQ(s.per_robot[1].neighbour, "closest");
@@ -199,9 +210,12 @@ TEST(Summary, EchoesTheConfiguration) {
 }
 
 TEST(Summary, RejectsEmptyTablesAndBadRealtimeFactors) {
-  EXPECT_THROW(summarize(build(0, {"r1"}, {}), MetricsOptions{}, SummaryOptions{}, 1.0), InvalidArgument);
-  EXPECT_THROW(summarize(build(2, {"r1"}, {}), MetricsOptions{}, SummaryOptions{}, -1.0), InvalidArgument);
-  EXPECT_NO_THROW(summarize(build(2, {"r1"}, {}), MetricsOptions{}, SummaryOptions{}, kNaN));  // unknown
+  EXPECT_THROW(summarize(build(0, {"r1"}, {}), MetricsOptions{}, SummaryOptions{}, 1.0),
+               InvalidArgument);
+  EXPECT_THROW(summarize(build(2, {"r1"}, {}), MetricsOptions{}, SummaryOptions{}, -1.0),
+               InvalidArgument);
+  EXPECT_NO_THROW(
+      summarize(build(2, {"r1"}, {}), MetricsOptions{}, SummaryOptions{}, kNaN));  // unknown
   SummaryOptions bad;
   bad.settle_delay_s = -1.0;
   EXPECT_THROW(summarize(build(2, {"r1"}, {}), MetricsOptions{}, bad, 1.0), InvalidArgument);
@@ -228,7 +242,8 @@ std::string error_of(F&& f) {
   return "(no FormatError)";
 }
 
-std::string replace_line_with(const std::string& text, const std::string& key, const std::string& line) {
+std::string replace_line_with(const std::string& text, const std::string& key,
+                              const std::string& line) {
   const auto k = text.find("\"" + key + "\":");
   EXPECT_NE(k, std::string::npos) << key;
   const auto start = text.rfind('\n', k) + 1;
@@ -239,10 +254,11 @@ std::string replace_line_with(const std::string& text, const std::string& key, c
 TEST(SummaryJson, HasTheKeysTheReportAndTheDemoRead) {
   const std::string j = summary_to_json(synthetic_summary());
   for (const char* key :
-       {"duration_s", "target_path_completed", "frac_time_target_seen_by_2plus", "min_robot_robot_distance_m",
-        "min_robot_target_distance_m", "mean_abs_ratio_error", "max_abs_ratio_error", "mean_abs_yaw_error_rad",
-        "max_abs_yaw_error_rad", "mean_abs_neighbour_error_rad", "realtime_factor", "settle_time_s",
-        "surround_time_s", "est_mean_abs_ratio_error", "est_mean_abs_yaw_error_rad", "per_robot", "config",
+       {"duration_s", "target_path_completed", "frac_time_target_seen_by_2plus",
+        "min_robot_robot_distance_m", "min_robot_target_distance_m", "mean_abs_ratio_error",
+        "max_abs_ratio_error", "mean_abs_yaw_error_rad", "max_abs_yaw_error_rad",
+        "mean_abs_neighbour_error_rad", "realtime_factor", "settle_time_s", "surround_time_s",
+        "est_mean_abs_ratio_error", "est_mean_abs_yaw_error_rad", "per_robot", "config",
         "settle_rule", "surround_rule"}) {
     EXPECT_NE(j.find(std::string("\"") + key + "\":"), std::string::npos) << key;
   }
@@ -271,18 +287,24 @@ TEST(SummaryJson, SyntaxErrorsNameLineAndColumn) {
   // Line 3, column 8 is the 't' of "tru".
   EXPECT_EQ(error_of([] { parse_summary_json("{\n  \"a\": 1,\n  \"b\": tru\n}", "s.json"); }),
             "s.json:3:8: invalid literal");
-  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 1,}", "s.json"); }), "s.json:1:9: expected a string key");
+  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 1,}", "s.json"); }),
+            "s.json:1:9: expected a string key");
   EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 1} x", "s.json"); }),
             "s.json:1:10: unexpected text after the JSON value");
-  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 1, \"a\": 2}", "s.json"); }), "s.json:1:10: duplicate key 'a'");
-  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 01}", "s.json"); }), "s.json:1:8: expected ',' or '}' in an object");
-  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": \"\\ud800\"}", "s.json"); }), "s.json:1:14: lone high surrogate");
-  EXPECT_EQ(error_of([] { parse_summary_json("", "s.json"); }), "s.json:1:1: unexpected end of input, expected a value");
+  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 1, \"a\": 2}", "s.json"); }),
+            "s.json:1:10: duplicate key 'a'");
+  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": 01}", "s.json"); }),
+            "s.json:1:8: expected ',' or '}' in an object");
+  EXPECT_EQ(error_of([] { parse_summary_json("{\"a\": \"\\ud800\"}", "s.json"); }),
+            "s.json:1:14: lone high surrogate");
+  EXPECT_EQ(error_of([] { parse_summary_json("", "s.json"); }),
+            "s.json:1:1: unexpected end of input, expected a value");
 }
 
 TEST(SummaryJson, DeepNestingIsAnErrorNotACrash) {
   const std::string deep(1000, '[');
-  EXPECT_NE(error_of([&] { parse_summary_json(deep, "s.json"); }).find("nesting deeper than 64"), std::string::npos);
+  EXPECT_NE(error_of([&] { parse_summary_json(deep, "s.json"); }).find("nesting deeper than 64"),
+            std::string::npos);
 }
 
 TEST(SummaryJson, MissingRequiredKeyIsNamed) {
@@ -301,7 +323,8 @@ TEST(SummaryJson, WrongTypeIsNamedWithItsPosition) {
 }
 
 TEST(SummaryJson, WrongFormatOrShapeIsRejected) {
-  EXPECT_EQ(error_of([] { parse_summary_json("[1, 2]", "s.json"); }), "s.json:1:1: the document must be an object, not array");
+  EXPECT_EQ(error_of([] { parse_summary_json("[1, 2]", "s.json"); }),
+            "s.json:1:1: the document must be an object, not array");
   EXPECT_EQ(error_of([] { parse_summary_json("{\"format\": \"other/2\"}", "s.json"); }),
             "s.json:1:12: format 'other/2' is not 'encircle.metrics.summary/1'");
 }

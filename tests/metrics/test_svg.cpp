@@ -42,7 +42,8 @@ TEST(Decimate, KeepsExtremesAndEndsWithinTheBudget) {
   std::mt19937 rng(5);
   std::normal_distribution<double> noise(0.0, 1.0);
   std::vector<double> x(kN), y(kN);
-  for (std::size_t i = 0; i < kN; ++i) x[i] = 0.01 * i, y[i] = std::sin(0.001 * i) + 0.1 * noise(rng);
+  for (std::size_t i = 0; i < kN; ++i)
+    x[i] = 0.01 * i, y[i] = std::sin(0.001 * i) + 0.1 * noise(rng);
   const auto idx = decimate_indices(x, y, kBuckets);
   EXPECT_LE(idx.size(), 4 * kBuckets);
   EXPECT_TRUE(std::is_sorted(idx.begin(), idx.end()));
@@ -85,7 +86,9 @@ TEST(Plot, PathsAreDecimatedBySpacing) {
   Plot p("path", "x", "y");
   p.size(640, 640).equal_aspect();
   std::vector<double> x, y;
-  for (int i = 0; i < 20000; ++i) x.push_back(std::cos(i * 1e-4 * encircle::kPi)), y.push_back(std::sin(i * 1e-4 * encircle::kPi));
+  for (int i = 0; i < 20000; ++i)
+    x.push_back(std::cos(i * 1e-4 * encircle::kPi)),
+        y.push_back(std::sin(i * 1e-4 * encircle::kPi));
   p.add({"circle", x, y, Style{}});
   const std::string s = p.render();
   const auto a = s.find("<polyline points=\""), b = s.find('"', a + 18);
@@ -97,7 +100,9 @@ TEST(Plot, PathsAreDecimatedBySpacing) {
 
 TEST(Plot, IsDeterministic) {
   Plot p("d", "x", "y");
-  p.add({"a", {0, 1, 2}, {3, 1, 2}, Style{}}).vline(1.0, "surround", Style{}).band(-1, 1, "band", "#0f0", 0.2);
+  p.add({"a", {0, 1, 2}, {3, 1, 2}, Style{}})
+      .vline(1.0, "surround", Style{})
+      .band(-1, 1, "band", "#0f0", 0.2);
   EXPECT_EQ(p.render(), p.render());
 }
 

@@ -76,8 +76,10 @@ TEST(MetricsCsv, RoundTripIsExact) {
   for (const auto& c : t.columns()) {
     for (std::size_t i = 0; i < 3; ++i) {
       const double a = t.column(c)[i], b = r.column(c)[i];
-      if (std::isnan(a)) EXPECT_TRUE(std::isnan(b)) << c << " row " << i;
-      else EXPECT_EQ(a, b) << c << " row " << i;
+      if (std::isnan(a))
+        EXPECT_TRUE(std::isnan(b)) << c << " row " << i;
+      else
+        EXPECT_EQ(a, b) << c << " row " << i;
     }
   }
 }
@@ -97,8 +99,10 @@ TEST(MetricsCsv, RecorderRoundTripKeepsEveryColumn) {
   for (const auto& c : written.columns()) {
     for (std::size_t i = 0; i < 40; ++i) {
       const double a = written.column(c)[i], b = read.column(c)[i];
-      if (std::isnan(a)) ASSERT_TRUE(std::isnan(b)) << c << " row " << i;
-      else ASSERT_EQ(a, b) << c << " row " << i;
+      if (std::isnan(a))
+        ASSERT_TRUE(std::isnan(b)) << c << " row " << i;
+      else
+        ASSERT_EQ(a, b) << c << " row " << i;
     }
   }
 }
@@ -123,9 +127,12 @@ TEST(MetricsCsv, NonNumberNamesColumnAndLine) {
 }
 
 TEST(MetricsCsv, HeaderProblemsAreReported) {
-  EXPECT_EQ(error_of([] { parse_metrics_csv("", "m.csv"); }), "m.csv:1: empty file: expected a header row");
-  EXPECT_EQ(error_of([] { parse_metrics_csv("x,y\n1,2\n", "m.csv"); }), "m.csv:1: no 'time_s' column");
-  EXPECT_EQ(error_of([] { parse_metrics_csv("time_s,x,x\n", "m.csv"); }), "m.csv:1: duplicate column 'x'");
+  EXPECT_EQ(error_of([] { parse_metrics_csv("", "m.csv"); }),
+            "m.csv:1: empty file: expected a header row");
+  EXPECT_EQ(error_of([] { parse_metrics_csv("x,y\n1,2\n", "m.csv"); }),
+            "m.csv:1: no 'time_s' column");
+  EXPECT_EQ(error_of([] { parse_metrics_csv("time_s,x,x\n", "m.csv"); }),
+            "m.csv:1: duplicate column 'x'");
   EXPECT_EQ(error_of([] { parse_metrics_csv("time_s,,x\n", "m.csv"); }),
             "m.csv:1: header has an empty or malformed column name");
 }
@@ -133,7 +140,8 @@ TEST(MetricsCsv, HeaderProblemsAreReported) {
 TEST(MetricsCsv, TimeMustIncrease) {
   EXPECT_EQ(error_of([] { parse_metrics_csv("time_s\n0\n1\n1\n", "m.csv"); }),
             "m.csv:4: time_s = 1 does not increase (previous 1)");
-  EXPECT_EQ(error_of([] { parse_metrics_csv("time_s\nnan\n", "m.csv"); }), "m.csv:2: time_s must be finite");
+  EXPECT_EQ(error_of([] { parse_metrics_csv("time_s\nnan\n", "m.csv"); }),
+            "m.csv:2: time_s must be finite");
 }
 
 TEST(MetricsCsv, MissingFileIsAFormatErrorNamingThePath) {

@@ -36,12 +36,14 @@ std::vector<CriterionResult> evaluate_success(const Summary& s, const SuccessCri
                    surrounded && m >= c.min_frac_time_seen_by_2plus});
   }
   out.push_back({"min robot-robot distance (no collision)",
-                 (">= " + fixed(c.min_robot_robot_distance_m, 2, " m")), c.min_robot_robot_distance_m,
-                 s.min_robot_robot_distance_m, fixed(s.min_robot_robot_distance_m, 2, " m"),
+                 (">= " + fixed(c.min_robot_robot_distance_m, 2, " m")),
+                 c.min_robot_robot_distance_m, s.min_robot_robot_distance_m,
+                 fixed(s.min_robot_robot_distance_m, 2, " m"),
                  s.min_robot_robot_distance_m >= c.min_robot_robot_distance_m});
   out.push_back({"min robot-target distance (no collision)",
-                 (">= " + fixed(c.min_robot_target_distance_m, 2, " m")), c.min_robot_target_distance_m,
-                 s.min_robot_target_distance_m, fixed(s.min_robot_target_distance_m, 2, " m"),
+                 (">= " + fixed(c.min_robot_target_distance_m, 2, " m")),
+                 c.min_robot_target_distance_m, s.min_robot_target_distance_m,
+                 fixed(s.min_robot_target_distance_m, 2, " m"),
                  s.min_robot_target_distance_m >= c.min_robot_target_distance_m});
   out.push_back({"mean |ratio error| after settling", ("< " + fixed(c.max_mean_abs_ratio_error, 3)),
                  c.max_mean_abs_ratio_error, s.mean_abs_ratio_error,
@@ -54,7 +56,9 @@ std::vector<CriterionResult> evaluate_success(const Summary& s, const SuccessCri
                  s.max_abs_neighbour_error_rad <= c.max_abs_neighbour_error_rad});
   if (c.require_target_path_completed) {
     out.push_back({"target path completed", "yes", 1.0, s.target_path_completed ? 1.0 : 0.0,
-                   s.target_path_completed ? "yes" : ("no (" + fixed(100.0 * s.target_path_progress, 0, " %)")),
+                   s.target_path_completed
+                       ? "yes"
+                       : ("no (" + fixed(100.0 * s.target_path_progress, 0, " %)")),
                    s.target_path_completed});
   }
   return out;

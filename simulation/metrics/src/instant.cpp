@@ -51,7 +51,8 @@ void validate_snapshot(const Snapshot& s, const MetricsOptions& o) {
       !s.target_estimate->p_target_in_world.allFinite()) {
     bad_snapshot(s, "target_estimate.p_target_in_world: must be finite once the target was seen");
   }
-  if (!std::isfinite(s.target_path_progress)) bad_snapshot(s, "target_path_progress: must be finite");
+  if (!std::isfinite(s.target_path_progress))
+    bad_snapshot(s, "target_path_progress: must be finite");
   for (const auto& [robot, neighbour] : o.neighbour_of) {
     if (names.count(robot) == 0) continue;  // an assignment for a robot not in this run is harmless
     if (names.count(neighbour) == 0) {
@@ -60,7 +61,9 @@ void validate_snapshot(const Snapshot& s, const MetricsOptions& o) {
   }
 }
 
-Eigen::Vector2d xy(const sim::Pose2D& p) { return {p.x_m, p.y_m}; }
+Eigen::Vector2d xy(const sim::Pose2D& p) {
+  return {p.x_m, p.y_m};
+}
 
 /// acc = min(acc, v) where NaN means "nothing yet" for acc and "not available" for v.
 void keep_min(double& acc, double v) {
@@ -81,8 +84,7 @@ void MetricsOptions::validate() const {
       .finite("mount.yaw_offset_rad", mount.yaw_offset_rad)
       .finite("mount.height_m", mount.height_m)
       .finite("mount.pitch_up_rad", mount.pitch_up_rad)
-      .require(desired_ratio > 0.0 && desired_ratio <= 1.0, "desired_ratio",
-               "must be in (0, 1]")
+      .require(desired_ratio > 0.0 && desired_ratio <= 1.0, "desired_ratio", "must be in (0, 1]")
       .require(desired_neighbour_angle_rad > 0.0 && desired_neighbour_angle_rad < kPi,
                "desired_neighbour_angle_rad", "must be in (0, π)");
   for (const auto& [robot, neighbour] : neighbour_of) {
@@ -160,7 +162,8 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
 
     // Ground truth: seed 000 Figs. 7-8 green curves.
     const Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(r.base_truth, o.mount);
-    m.sees_whole_target = sim::sees_whole_target(o.camera, T_world_camera, s.target_truth, o.target);
+    m.sees_whole_target =
+        sim::sees_whole_target(o.camera, T_world_camera, s.target_truth, o.target);
     if (m.sees_whole_target) ++out.cameras_seeing_target;
     m.yaw_error_rad = yaw_error_rad(T_world_camera, target_centre);
     m.ratio = sim::target_image_height_px(o.camera, T_world_camera, s.target_truth, o.target) /
@@ -203,9 +206,10 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
     m.neighbour = nb.name;
     m.neighbour_angle_rad = subtended_angle_rad(target_xy, xy(m.base_truth), xy(nb.base_truth));
     m.neighbour_error_rad = m.neighbour_angle_rad - o.desired_neighbour_angle_rad;
-    if (have_est_target && std::isfinite(m.base_estimate.x_m) && std::isfinite(nb.base_estimate.x_m)) {
-      m.est_neighbour_angle_rad = subtended_angle_rad(est_centre.head<2>(), xy(m.base_estimate),
-                                                      xy(nb.base_estimate));
+    if (have_est_target && std::isfinite(m.base_estimate.x_m) &&
+        std::isfinite(nb.base_estimate.x_m)) {
+      m.est_neighbour_angle_rad =
+          subtended_angle_rad(est_centre.head<2>(), xy(m.base_estimate), xy(nb.base_estimate));
       m.est_neighbour_error_rad = m.est_neighbour_angle_rad - o.desired_neighbour_angle_rad;
     }
   }
@@ -214,7 +218,8 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
   for (std::size_t i = 0; i < n; ++i) {
     const RobotMetrics& m = out.robots[i];
     for (std::size_t k = i + 1; k < n; ++k) {
-      keep_min(out.min_robot_robot_distance_m, (xy(m.base_truth) - xy(out.robots[k].base_truth)).norm());
+      keep_min(out.min_robot_robot_distance_m,
+               (xy(m.base_truth) - xy(out.robots[k].base_truth)).norm());
     }
     keep_min(out.min_robot_target_distance_m, m.target_distance_m);
     keep_min(out.min_robot_wall_distance_m, m.wall_distance_m);

@@ -30,9 +30,9 @@ bool MetricsRecorder::add(const Snapshot& snapshot) {
     if (!same) {
       std::string first;
       for (const auto& name : robots_) first += (first.empty() ? "" : ", ") + name;
-      throw InvalidArgument("metrics recorder: snapshot at t = " +
-                            std::to_string(snapshot.stamp.seconds()) +
-                            " s has a different robot set than the first one (" + first + ")");
+      throw InvalidArgument(
+          "metrics recorder: snapshot at t = " + std::to_string(snapshot.stamp.seconds()) +
+          " s has a different robot set than the first one (" + first + ")");
     }
   }
   samples_.push_back(std::move(m));
@@ -44,7 +44,9 @@ const InstantMetrics& MetricsRecorder::last() const {
   return samples_.back();
 }
 
-MetricsTable MetricsRecorder::table() const { return make_table(samples_); }
+MetricsTable MetricsRecorder::table() const {
+  return make_table(samples_);
+}
 
 Summary MetricsRecorder::summary(double realtime_factor) const {
   return summarize(table(), metrics_, summary_options_, realtime_factor);

@@ -6,8 +6,8 @@
 #include <fstream>
 
 #include "encircle/core/check.hpp"
-#include "format.hpp"
 #include "encircle/metrics/svg.hpp"
+#include "format.hpp"
 
 namespace encircle::metrics {
 namespace {
@@ -15,7 +15,7 @@ namespace {
 constexpr const char* kTruthColor = "#2ca02c";     // seed 000 Figs. 7-8: ground truth is green
 constexpr const char* kEstimateColor = "#1f77b4";  // ... and the system's measurement blue
 constexpr const char* kControllerColor = "#9467bd";
-constexpr const char* kLimitColor = "#d62728";     // the red limit lines of Figs. 7 and 9
+constexpr const char* kLimitColor = "#d62728";  // the red limit lines of Figs. 7 and 9
 constexpr const char* kTargetColor = "#d62728";
 constexpr const char* kOrbitColor = "#7f7f7f";
 const char* const kRobotColors[] = {"#1f77b4", "#ff7f0e", "#9467bd", "#8c564b",
@@ -24,9 +24,13 @@ constexpr int kWidePlotPx = 1330;
 constexpr int kHalfPlotPx = 640;
 constexpr int kErrorPlotHeightPx = 270;
 
-const char* robot_color(std::size_t i) { return kRobotColors[i % std::size(kRobotColors)]; }
+const char* robot_color(std::size_t i) {
+  return kRobotColors[i % std::size(kRobotColors)];
+}
 
-std::string deg(double rad) { return fixed(rad_to_deg(rad), 2); }
+std::string deg(double rad) {
+  return fixed(rad_to_deg(rad), 2);
+}
 /// Degrees for labels: whole degrees unless that loses a fraction (10 → "10", 7.5 → "7.5").
 std::string deg_label(double rad) {
   const double d = rad_to_deg(rad);
@@ -70,8 +74,8 @@ void add_phase_lines(svg::Plot& p, const Summary& s) {
 }
 
 /// Truth / estimate / controller series of one error, degrees or unitless.
-void add_error_series(svg::Plot& p, const Columns& c, const std::string& stem, const std::string& robot,
-                      double k) {
+void add_error_series(svg::Plot& p, const Columns& c, const std::string& stem,
+                      const std::string& robot, double k) {
   const auto& t = c("time_s");
   const auto& ctrl = c("ctrl_" + stem + "_" + robot);
   const auto& est = c("est_" + stem + "_" + robot);
@@ -87,11 +91,14 @@ std::string section(const std::string& title, const std::string& note) {
          (note.empty() ? "" : "<p class=\"note\">" + svg::escape(note) + "</p>\n");
 }
 
-std::string figure(const std::string& svg_text) { return "<div class=\"fig\">" + svg_text + "</div>\n"; }
+std::string figure(const std::string& svg_text) {
+  return "<div class=\"fig\">" + svg_text + "</div>\n";
+}
 
 std::string trajectory_plot(const MetricsTable& table, const Columns& c, const Summary& s,
                             const ReportOptions& o) {
-  svg::Plot p("Top-down trajectories with the desired orbit (cf. seed 000 Fig. 6)", "x (m)", "y (m)");
+  svg::Plot p("Top-down trajectories with the desired orbit (cf. seed 000 Fig. 6)", "x (m)",
+              "y (m)");
   p.id("trajectories").size(kHalfPlotPx, 600).equal_aspect();
   if (s.config.has_room) {
     p.rect(s.config.room.x_min_m, s.config.room.y_min_m, s.config.room.x_max_m,
@@ -122,14 +129,15 @@ std::string trajectory_plot(const MetricsTable& table, const Columns& c, const S
   }
   const int k = std::max(1, o.num_orbit_snapshots);
   const double radius = s.config.desired_target_distance_m;
-  const double offset = std::isfinite(s.config.camera_yaw_offset_rad) ? s.config.camera_yaw_offset_rad
-                                                                      : kPi / 2.0;
+  const double offset =
+      std::isfinite(s.config.camera_yaw_offset_rad) ? s.config.camera_yaw_offset_rad : kPi / 2.0;
   bool labelled = false;
   for (int j = 0; j < k; ++j) {
     // Midpoints of k equal slices of [surround, end]: never both the start and the end, which
     // coincide on a closed target path.
-    const std::size_t i = first + static_cast<std::size_t>(std::llround(
-                                      static_cast<double>(n - 1 - first) * (j + 0.5) / k));
+    const std::size_t i =
+        first +
+        static_cast<std::size_t>(std::llround(static_cast<double>(n - 1 - first) * (j + 0.5) / k));
     const double tx = c("target_x_m")[i], ty = c("target_y_m")[i];
     if (std::isfinite(radius) && std::isfinite(tx)) {
       p.circle(tx, ty, radius, style(kOrbitColor, 1.0, true),
@@ -137,7 +145,8 @@ std::string trajectory_plot(const MetricsTable& table, const Columns& c, const S
       labelled = true;
     }
     p.marker(tx, ty, 4.5, kTargetColor);
-    p.text(tx, ty, ("t = " + fixed(t[i], 0, " s")), "#555", j % 2 == 0 ? -6.0 : 15.0);  // alternate above / below
+    p.text(tx, ty, ("t = " + fixed(t[i], 0, " s")), "#555",
+           j % 2 == 0 ? -6.0 : 15.0);  // alternate above / below
     for (std::size_t ri = 0; ri < robots.size(); ++ri) {
       const double x = c("x_m_" + robots[ri])[i], y = c("y_m_" + robots[ri])[i];
       const double yaw = c("yaw_rad_" + robots[ri])[i];
@@ -151,8 +160,9 @@ std::string trajectory_plot(const MetricsTable& table, const Columns& c, const S
 }
 
 std::string criteria_table(const std::vector<CriterionResult>& results) {
-  std::string o = "<table class=\"crit\"><tr><th>criterion (seed 000 §IV-C)</th><th>threshold</th>"
-                  "<th>measured</th><th>result</th></tr>\n";
+  std::string o =
+      "<table class=\"crit\"><tr><th>criterion (seed 000 §IV-C)</th><th>threshold</th>"
+      "<th>measured</th><th>result</th></tr>\n";
   for (const auto& r : results) {
     o += std::string("<tr><td>") + svg::escape(r.name) + "</td><td>" + svg::escape(r.rule) +
          "</td><td>" + svg::escape(r.measured_text) + "</td><td class=\"" +
@@ -180,18 +190,50 @@ std::string per_robot_table(const Summary& s) {
     std::string (*get)(const RobotSummary&);
   };
   static const Stat kStats[] = {
-      {"neighbour", [](const RobotSummary& r) { return r.neighbour.empty() ? std::string("none") : r.neighbour; }},
-      {"time seeing the whole target after surround", [](const RobotSummary& r) { return fixed(100.0 * r.frac_time_sees_target, 1, " %"); }},
-      {"mean / max |yaw error|, truth (deg)", [](const RobotSummary& r) { return deg(r.mean_abs_yaw_error_rad) + " / " + deg(r.max_abs_yaw_error_rad); }},
-      {"mean / max |yaw error|, estimate (deg)", [](const RobotSummary& r) { return deg(r.est_mean_abs_yaw_error_rad) + " / " + deg(r.est_max_abs_yaw_error_rad); }},
-      {"mean / max |ratio error|, truth", [](const RobotSummary& r) { return fixed(r.mean_abs_ratio_error, 3) + " / " + fixed(r.max_abs_ratio_error, 3); }},
-      {"mean / max |ratio error|, estimate", [](const RobotSummary& r) { return fixed(r.est_mean_abs_ratio_error, 3) + " / " + fixed(r.est_max_abs_ratio_error, 3); }},
-      {"mean / max |neighbour error|, truth (deg)", [](const RobotSummary& r) { return deg(r.mean_abs_neighbour_error_rad) + " / " + deg(r.max_abs_neighbour_error_rad); }},
-      {"mean / max |neighbour error|, estimate (deg)", [](const RobotSummary& r) { return deg(r.est_mean_abs_neighbour_error_rad) + " / " + deg(r.est_max_abs_neighbour_error_rad); }},
-      {"mean |estimate − truth|: yaw (deg) / ratio", [](const RobotSummary& r) { return deg(r.mean_abs_yaw_error_discrepancy_rad) + " / " + fixed(r.mean_abs_ratio_error_discrepancy, 3); }},
-      {"mean / max position error (m)", [](const RobotSummary& r) { return fixed(r.mean_position_error_m, 3) + " / " + fixed(r.max_position_error_m, 3); }},
-      {"min distance to target (m)", [](const RobotSummary& r) { return fixed(r.min_target_distance_m, 2); }},
-      {"min distance to a wall (m)", [](const RobotSummary& r) { return fixed(r.min_wall_distance_m, 2); }},
+      {"neighbour",
+       [](const RobotSummary& r) {
+         return r.neighbour.empty() ? std::string("none") : r.neighbour;
+       }},
+      {"time seeing the whole target after surround",
+       [](const RobotSummary& r) { return fixed(100.0 * r.frac_time_sees_target, 1, " %"); }},
+      {"mean / max |yaw error|, truth (deg)",
+       [](const RobotSummary& r) {
+         return deg(r.mean_abs_yaw_error_rad) + " / " + deg(r.max_abs_yaw_error_rad);
+       }},
+      {"mean / max |yaw error|, estimate (deg)",
+       [](const RobotSummary& r) {
+         return deg(r.est_mean_abs_yaw_error_rad) + " / " + deg(r.est_max_abs_yaw_error_rad);
+       }},
+      {"mean / max |ratio error|, truth",
+       [](const RobotSummary& r) {
+         return fixed(r.mean_abs_ratio_error, 3) + " / " + fixed(r.max_abs_ratio_error, 3);
+       }},
+      {"mean / max |ratio error|, estimate",
+       [](const RobotSummary& r) {
+         return fixed(r.est_mean_abs_ratio_error, 3) + " / " + fixed(r.est_max_abs_ratio_error, 3);
+       }},
+      {"mean / max |neighbour error|, truth (deg)",
+       [](const RobotSummary& r) {
+         return deg(r.mean_abs_neighbour_error_rad) + " / " + deg(r.max_abs_neighbour_error_rad);
+       }},
+      {"mean / max |neighbour error|, estimate (deg)",
+       [](const RobotSummary& r) {
+         return deg(r.est_mean_abs_neighbour_error_rad) + " / " +
+                deg(r.est_max_abs_neighbour_error_rad);
+       }},
+      {"mean |estimate − truth|: yaw (deg) / ratio",
+       [](const RobotSummary& r) {
+         return deg(r.mean_abs_yaw_error_discrepancy_rad) + " / " +
+                fixed(r.mean_abs_ratio_error_discrepancy, 3);
+       }},
+      {"mean / max position error (m)",
+       [](const RobotSummary& r) {
+         return fixed(r.mean_position_error_m, 3) + " / " + fixed(r.max_position_error_m, 3);
+       }},
+      {"min distance to target (m)",
+       [](const RobotSummary& r) { return fixed(r.min_target_distance_m, 2); }},
+      {"min distance to a wall (m)",
+       [](const RobotSummary& r) { return fixed(r.min_wall_distance_m, 2); }},
   };
   std::string o = "<table class=\"grid\"><tr><th>statistic (after settling)</th>";
   for (const auto& r : s.per_robot) o += "<th>" + svg::escape(r.name) + "</th>";
@@ -237,21 +279,22 @@ void ReportOptions::validate() const {
   criteria.validate();
 }
 
-std::string render_report_html(const MetricsTable& table, const Summary& s,
-                               const ReportOptions& o, const std::string& run_name) {
+std::string render_report_html(const MetricsTable& table, const Summary& s, const ReportOptions& o,
+                               const std::string& run_name) {
   o.validate();
   if (!table.has("time_s")) throw InvalidArgument("metrics report: the table has no time_s column");
   const Columns c(table);
   const auto robots = table.robot_names();
   const auto results = evaluate_success(s, o.criteria);
-  const std::size_t failed =
-      static_cast<std::size_t>(std::count_if(results.begin(), results.end(), [](const auto& r) { return !r.pass; }));
+  const std::size_t failed = static_cast<std::size_t>(
+      std::count_if(results.begin(), results.end(), [](const auto& r) { return !r.pass; }));
   const auto& t = c("time_s");
 
   std::string h;
   h.reserve(1 << 20);
   h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>" +
-       svg::escape(o.title + " — " + run_name) + "</title>\n<style>" + kCss + "</style></head>\n<body>\n";
+       svg::escape(o.title + " — " + run_name) + "</title>\n<style>" + kCss +
+       "</style></head>\n<body>\n";
   h += "<h1>" + svg::escape(o.title) + "</h1>\n";
   std::string names;
   for (const auto& r : robots) names += (names.empty() ? "" : ", ") + r;
@@ -259,7 +302,8 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
        svg::escape(fixed(s.duration_s, 1, " s")) + " simulated · " + std::to_string(s.num_samples) +
        " samples · robots " + svg::escape(names) + " · real-time factor " +
        svg::escape(fixed(s.realtime_factor, 2)) + "</p>\n";
-  h += std::string("<div class=\"verdict ") + (failed == 0 ? "pass\">PASS — all " : "fail\">FAIL — ") +
+  h += std::string("<div class=\"verdict ") +
+       (failed == 0 ? "pass\">PASS — all " : "fail\">FAIL — ") +
        (failed == 0 ? std::to_string(results.size()) + " success criteria met"
                     : std::to_string(failed) + " of " + std::to_string(results.size()) +
                           " success criteria not met") +
@@ -269,11 +313,15 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
   h += "<div class=\"row\"><div class=\"col\">" + section("Success criteria", "") +
        criteria_table(results) + "</div><div class=\"col\">" + section("Summary", "");
   h += key_table({
-      {"target path completed", s.target_path_completed ? "yes" : ("no (" + fixed(100.0 * s.target_path_progress, 0, " %)"))},
+      {"target path completed", s.target_path_completed
+                                    ? "yes"
+                                    : ("no (" + fixed(100.0 * s.target_path_progress, 0, " %)"))},
       {"surround time (>= 2 cameras see the whole target)", fixed(s.surround_time_s, 1, " s")},
       {"settle time (errors averaged from)", fixed(s.settle_time_s, 1, " s")},
-      {"time seen by >= 2 cameras after surround", fixed(100.0 * s.frac_time_target_seen_by_2plus, 1, " %")},
-      {"min cameras seeing the target after surround", fixed(s.min_cameras_seeing_target_after_surround, 0)},
+      {"time seen by >= 2 cameras after surround",
+       fixed(100.0 * s.frac_time_target_seen_by_2plus, 1, " %")},
+      {"min cameras seeing the target after surround",
+       fixed(s.min_cameras_seeing_target_after_surround, 0)},
       {"min robot–robot / robot–target / robot–wall distance",
        fixed(s.min_robot_robot_distance_m, 2) + " / " + fixed(s.min_robot_target_distance_m, 2) +
            " / " + fixed(s.min_robot_wall_distance_m, 2, " m")},
@@ -282,25 +330,36 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
            deg(s.est_mean_abs_yaw_error_rad) + " / " + deg(s.est_max_abs_yaw_error_rad) + ")"},
       {"mean / max |ratio error| truth (estimate)",
        fixed(s.mean_abs_ratio_error, 3) + " / " + fixed(s.max_abs_ratio_error, 3) + " (" +
-           fixed(s.est_mean_abs_ratio_error, 3) + " / " + fixed(s.est_max_abs_ratio_error, 3) + ")"},
+           fixed(s.est_mean_abs_ratio_error, 3) + " / " + fixed(s.est_max_abs_ratio_error, 3) +
+           ")"},
       {"mean / max |neighbour error| truth (estimate)",
        deg(s.mean_abs_neighbour_error_rad) + " / " + deg(s.max_abs_neighbour_error_rad) + " deg (" +
-           deg(s.est_mean_abs_neighbour_error_rad) + " / " + deg(s.est_max_abs_neighbour_error_rad) + ")"},
-      {"neighbour error within ±" + deg_label(s.config.neighbour_band_rad) + " deg from", fixed(s.neighbour_error_settle_time_s, 1, " s")},
-      {"mean robot / target position error", fixed(s.mean_robot_position_error_m, 3) + " / " + fixed(s.mean_target_position_error_m, 3, " m")},
+           deg(s.est_mean_abs_neighbour_error_rad) + " / " +
+           deg(s.est_max_abs_neighbour_error_rad) + ")"},
+      {"neighbour error within ±" + deg_label(s.config.neighbour_band_rad) + " deg from",
+       fixed(s.neighbour_error_settle_time_s, 1, " s")},
+      {"mean robot / target position error", fixed(s.mean_robot_position_error_m, 3) + " / " +
+                                                 fixed(s.mean_target_position_error_m, 3, " m")},
       {"desired radius d̂_T / neighbour angle θ̂_N",
-       fixed(s.config.desired_target_distance_m, 2, " m") + " / " + deg_label(s.config.desired_neighbour_angle_rad) + " deg"},
+       fixed(s.config.desired_target_distance_m, 2, " m") + " / " +
+           deg_label(s.config.desired_neighbour_angle_rad) + " deg"},
   });
   h += "</div></div>\n";
 
   // Fig. 6 and the team-level time series.
-  h += section("Trajectories and team", "Solid: ground truth; dashed: the system's estimates. Dots with ticks: robots "
-               "and their camera directions at evenly spaced instants after the surround, with the desired orbit "
+  h += section("Trajectories and team",
+               "Solid: ground truth; dashed: the system's estimates. Dots with ticks: robots "
+               "and their camera directions at evenly spaced instants after the surround, with the "
+               "desired orbit "
                "circle around the target.");
-  h += "<div class=\"row\"><div>" + figure(trajectory_plot(table, c, s, o)) + "</div><div class=\"stack\">";
+  h += "<div class=\"row\"><div>" + figure(trajectory_plot(table, c, s, o)) +
+       "</div><div class=\"stack\">";
   {
     svg::Plot p("Cameras seeing the whole target", "time (s)", "cameras");
-    p.id("cameras").size(kHalfPlotPx, 190).y_range(-0.2, static_cast<double>(robots.size()) + 0.4).y_tick_step(1.0);
+    p.id("cameras")
+        .size(kHalfPlotPx, 190)
+        .y_range(-0.2, static_cast<double>(robots.size()) + 0.4)
+        .y_tick_step(1.0);
     p.hline(2.0, "minimum (2)", style(kLimitColor, 1.2, true));
     add_phase_lines(p, s);
     svg::Series cams{"ground truth", t, c("cameras_seeing_target"), style("#222", 1.6)};
@@ -316,7 +375,8 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
     if (any_finite(c("min_robot_wall_distance_m"))) {
       p.add({"robot–wall", t, c("min_robot_wall_distance_m"), style("#7f7f7f")});
     }
-    p.hline(o.criteria.min_robot_robot_distance_m, "collision limit", style(kLimitColor, 1.2, true));
+    p.hline(o.criteria.min_robot_robot_distance_m, "collision limit",
+            style(kLimitColor, 1.2, true));
     add_phase_lines(p, s);
     h += figure(p.render());
   }
@@ -334,9 +394,10 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
 
   // Figs. 7-9, one plot per robot.
   const double half_fov_deg = rad_to_deg(0.5 * s.config.horizontal_fov_rad);
-  h += section("Yaw error (cf. seed 000 Fig. 7)",
-               "Angle from the camera's optical axis to the target centre (positive: target to the left). "
-               "Beyond the red lines the target centre leaves the field of view.");
+  h += section(
+      "Yaw error (cf. seed 000 Fig. 7)",
+      "Angle from the camera's optical axis to the target centre (positive: target to the left). "
+      "Beyond the red lines the target centre leaves the field of view.");
   for (const auto& r : robots) {
     svg::Plot p("Yaw error — " + r, "time (s)", "yaw error (deg)");
     p.id("yaw_" + r).size(kHalfPlotPx, kErrorPlotHeightPx);
@@ -349,8 +410,9 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
     h += figure(p.render());
   }
   h += section("Ratio error (cf. seed 000 Fig. 8)",
-               "Target height in the image / image height − desired ratio " + fixed(s.config.desired_ratio, 2) +
-               "; the band is the success threshold on the mean.");
+               "Target height in the image / image height − desired ratio " +
+                   fixed(s.config.desired_ratio, 2) +
+                   "; the band is the success threshold on the mean.");
   for (const auto& r : robots) {
     svg::Plot p("Ratio error — " + r, "time (s)", "ratio error");
     p.id("ratio_" + r).size(kHalfPlotPx, kErrorPlotHeightPx);
@@ -388,10 +450,12 @@ std::string render_report_html(const MetricsTable& table, const Summary& s,
 
   h += section("Per-robot statistics", "");
   h += per_robot_table(s);
-  h += "<p class=\"note\">Surround: the first sample at which at least two cameras see the whole target. "
+  h += "<p class=\"note\">Surround: the first sample at which at least two cameras see the whole "
+       "target. "
        "Error statistics use the samples from the settle time on (surround + " +
        svg::escape(fixed(s.config.settle_delay_s, 0, " s")) +
-       "); minimum distances use the whole run. Angles are shown in degrees (summary.json keeps radians).</p>\n";
+       "); minimum distances use the whole run. Angles are shown in degrees (summary.json keeps "
+       "radians).</p>\n";
   h += "</body></html>\n";
   return h;
 }

@@ -214,9 +214,11 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
                   const SummaryOptions& options, double realtime_factor) {
   metrics.validate();
   options.validate();
-  if (table.num_rows() == 0) throw InvalidArgument("metrics summary: the metrics table has no rows");
+  if (table.num_rows() == 0)
+    throw InvalidArgument("metrics summary: the metrics table has no rows");
   if (std::isinf(realtime_factor) || realtime_factor < 0.0) {
-    throw InvalidArgument("metrics summary: realtime_factor must be >= 0 and finite (NaN: unknown)");
+    throw InvalidArgument(
+        "metrics summary: realtime_factor must be >= 0 and finite (NaN: unknown)");
   }
   Summary s;
   s.robots = table.robot_names();
@@ -238,7 +240,9 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
     if (cams[i] < kSurroundMinCameras) continue;
     // Held from t[i] through t[i] + surround_hold_s (and the run lasts that long)?
     std::size_t j = i;
-    while (j + 1 < n && cams[j + 1] >= kSurroundMinCameras && t[j + 1] <= t[i] + options.surround_hold_s) ++j;
+    while (j + 1 < n && cams[j + 1] >= kSurroundMinCameras &&
+           t[j + 1] <= t[i] + options.surround_hold_s)
+      ++j;
     const bool run_long_enough = t.back() >= t[i] + options.surround_hold_s;
     const bool broken = j + 1 < n && t[j + 1] <= t[i] + options.surround_hold_s;  // a drop inside
     if (run_long_enough && !broken) surround = i;
@@ -252,7 +256,8 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
       if (cams[i] >= kSurroundMinCameras) ++seen;
       min_cams = std::min(min_cams, cams[i]);
     }
-    s.frac_time_target_seen_by_2plus = static_cast<double>(seen) / static_cast<double>(n - surround);
+    s.frac_time_target_seen_by_2plus =
+        static_cast<double>(seen) / static_cast<double>(n - surround);
     s.min_cameras_seeing_target_after_surround = min_cams;
   } else {
     s.settle_time_s = t.front();
@@ -370,8 +375,10 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
     }
   }
   if (any_finite) {
-    if (last_out == n) s.neighbour_error_settle_time_s = t.front();
-    else if (last_out + 1 < n) s.neighbour_error_settle_time_s = t[last_out + 1];
+    if (last_out == n)
+      s.neighbour_error_settle_time_s = t.front();
+    else if (last_out + 1 < n)
+      s.neighbour_error_settle_time_s = t[last_out + 1];
   }
 
   // Config echo for the report.
@@ -415,10 +422,14 @@ std::string summary_to_json(const Summary& s) {
   w.key("room");
   if (s.config.has_room) {
     w.begin_object()
-        .key("x_min_m").value(s.config.room.x_min_m)
-        .key("x_max_m").value(s.config.room.x_max_m)
-        .key("y_min_m").value(s.config.room.y_min_m)
-        .key("y_max_m").value(s.config.room.y_max_m)
+        .key("x_min_m")
+        .value(s.config.room.x_min_m)
+        .key("x_max_m")
+        .value(s.config.room.x_max_m)
+        .key("y_min_m")
+        .value(s.config.room.y_min_m)
+        .key("y_max_m")
+        .value(s.config.room.y_max_m)
         .end_object();
   } else {
     w.null();
@@ -470,8 +481,8 @@ Summary parse_summary_json(std::string_view text, const std::string& source) {
     if (!(ns >= 0.0) || ns != std::floor(ns)) rd.fail(*v, "'num_samples' must be a count");
     s.num_samples = static_cast<std::size_t>(ns);
   }
-  s.target_path_completed =
-      rd.boolean(*rd.member(doc, "target_path_completed", true, "summary"), "target_path_completed");
+  s.target_path_completed = rd.boolean(*rd.member(doc, "target_path_completed", true, "summary"),
+                                       "target_path_completed");
   rd.numbers(doc, summary_fields(), s, "summary");
 
   if (const auto* cfg = rd.member(doc, "config", false, "summary")) {
@@ -480,10 +491,14 @@ Summary parse_summary_json(std::string_view text, const std::string& source) {
     if (const auto* room = cfg->find("room"); room && room->kind != json::Value::Kind::kNull) {
       rd.object(*room, "'config.room'");
       s.config.has_room = true;
-      s.config.room.x_min_m = rd.number(*rd.member(*room, "x_min_m", true, "config.room"), "x_min_m");
-      s.config.room.x_max_m = rd.number(*rd.member(*room, "x_max_m", true, "config.room"), "x_max_m");
-      s.config.room.y_min_m = rd.number(*rd.member(*room, "y_min_m", true, "config.room"), "y_min_m");
-      s.config.room.y_max_m = rd.number(*rd.member(*room, "y_max_m", true, "config.room"), "y_max_m");
+      s.config.room.x_min_m =
+          rd.number(*rd.member(*room, "x_min_m", true, "config.room"), "x_min_m");
+      s.config.room.x_max_m =
+          rd.number(*rd.member(*room, "x_max_m", true, "config.room"), "x_max_m");
+      s.config.room.y_min_m =
+          rd.number(*rd.member(*room, "y_min_m", true, "config.room"), "y_min_m");
+      s.config.room.y_max_m =
+          rd.number(*rd.member(*room, "y_max_m", true, "config.room"), "y_max_m");
     }
     if (const auto* nb = cfg->find("neighbour_of")) {
       rd.object(*nb, "'config.neighbour_of'");

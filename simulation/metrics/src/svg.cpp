@@ -15,7 +15,7 @@ constexpr double kRightPx = 14.0;
 constexpr double kBottomPx = 42.0;
 constexpr double kTitleRowPx = 26.0;
 constexpr double kLegendRowPx = 17.0;
-constexpr double kCharWidthPx = 6.6;  // approximate width of a 12 px sans-serif character
+constexpr double kCharWidthPx = 6.6;     // approximate width of a 12 px sans-serif character
 constexpr double kMinPathStepPx = 0.75;  // path decimation: drop points closer than this
 constexpr double kNanValue = std::numeric_limits<double>::quiet_NaN();
 
@@ -78,12 +78,23 @@ std::string escape(std::string_view text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -158,9 +169,12 @@ std::vector<std::size_t> decimate_indices(const std::vector<double>& x,
 Plot::Plot(std::string title, std::string x_label, std::string y_label)
     : title_(std::move(title)), x_label_(std::move(x_label)), y_label_(std::move(y_label)) {
   for (char c : title_) {
-    if ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9')) id_ += c;
-    else if (c >= 'A' && c <= 'Z') id_ += static_cast<char>(c - 'A' + 'a');
-    else if (!id_.empty() && id_.back() != '_') id_ += '_';
+    if ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'))
+      id_ += c;
+    else if (c >= 'A' && c <= 'Z')
+      id_ += static_cast<char>(c - 'A' + 'a');
+    else if (!id_.empty() && id_.back() != '_')
+      id_ += '_';
   }
   if (id_.empty()) id_ = "plot";
 }
@@ -329,14 +343,16 @@ std::string Plot::render() const {
        num(top) + "\" width=\"" + num(pw) + "\" height=\"" + num(ph) + "\"/></clipPath></defs>\n";
   o += "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(width_px_) + "\" height=\"" +
        std::to_string(height_px_) + "\" fill=\"#ffffff\"/>\n";
-  o += "<text x=\"" + num(kLeftPx) + "\" y=\"18\" font-size=\"14\" font-weight=\"bold\" fill=\"#222\">" +
-       escape(title_) + "</text>\n";
+  o += "<text x=\"" + num(kLeftPx) +
+       "\" y=\"18\" font-size=\"14\" font-weight=\"bold\" fill=\"#222\">" + escape(title_) +
+       "</text>\n";
 
   // ---- grid and ticks ----
   const auto xt = nice_ticks(xr.lo, xr.hi, std::max(3, static_cast<int>(pw / 80.0)));
   std::vector<double> yt;
   if (y_tick_step_) {
-    for (double v = std::ceil(yr.lo / *y_tick_step_ - 1e-9) * *y_tick_step_; v <= yr.hi + 1e-9; v += *y_tick_step_) {
+    for (double v = std::ceil(yr.lo / *y_tick_step_ - 1e-9) * *y_tick_step_; v <= yr.hi + 1e-9;
+         v += *y_tick_step_) {
       yt.push_back(v);
     }
   } else {
@@ -345,8 +361,12 @@ std::string Plot::render() const {
   const double xstep = xt.size() >= 2 ? xt[1] - xt[0] : 1.0;
   const double ystep = yt.size() >= 2 ? yt[1] - yt[0] : 1.0;
   o += "<g stroke=\"#e3e3e3\" stroke-width=\"1\">";
-  for (double v : xt) o += "<line x1=\"" + num(X(v)) + "\" y1=\"" + num(top) + "\" x2=\"" + num(X(v)) + "\" y2=\"" + num(top + ph) + "\"/>";
-  for (double v : yt) o += "<line x1=\"" + num(kLeftPx) + "\" y1=\"" + num(Y(v)) + "\" x2=\"" + num(kLeftPx + pw) + "\" y2=\"" + num(Y(v)) + "\"/>";
+  for (double v : xt)
+    o += "<line x1=\"" + num(X(v)) + "\" y1=\"" + num(top) + "\" x2=\"" + num(X(v)) + "\" y2=\"" +
+         num(top + ph) + "\"/>";
+  for (double v : yt)
+    o += "<line x1=\"" + num(kLeftPx) + "\" y1=\"" + num(Y(v)) + "\" x2=\"" + num(kLeftPx + pw) +
+         "\" y2=\"" + num(Y(v)) + "\"/>";
   o += "</g>\n<g fill=\"#444\">";
   for (double v : xt) {
     o += "<text x=\"" + num(X(v)) + "\" y=\"" + num(top + ph + 15) + "\" text-anchor=\"middle\">" +
@@ -365,7 +385,8 @@ std::string Plot::render() const {
   // ---- data (clipped to the plot area) ----
   o += "<g clip-path=\"url(#" + escape(id_) + "_clip)\" fill=\"none\">\n";
   for (const auto& b : bands_) {
-    const double y0 = Y(std::min(yr.hi, std::max(b.lo, b.hi))), y1 = Y(std::max(yr.lo, std::min(b.lo, b.hi)));
+    const double y0 = Y(std::min(yr.hi, std::max(b.lo, b.hi))),
+                 y1 = Y(std::max(yr.lo, std::min(b.lo, b.hi)));
     if (y1 > y0) {
       o += "<rect x=\"" + num(kLeftPx) + "\" y=\"" + num(y0) + "\" width=\"" + num(pw) +
            "\" height=\"" + num(y1 - y0) + "\" fill=\"" + escape(b.color) + "\" fill-opacity=\"" +
@@ -378,17 +399,17 @@ std::string Plot::render() const {
          num(std::abs(r.y1 - r.y0) * px_per_y) + "\" " + stroke(r.style) + "/>\n";
   }
   for (const auto& l : hlines_) {
-    o += "<line x1=\"" + num(kLeftPx) + "\" y1=\"" + num(Y(l.value)) + "\" x2=\"" + num(kLeftPx + pw) +
-         "\" y2=\"" + num(Y(l.value)) + "\" " + stroke(l.style) + "/>\n";
+    o += "<line x1=\"" + num(kLeftPx) + "\" y1=\"" + num(Y(l.value)) + "\" x2=\"" +
+         num(kLeftPx + pw) + "\" y2=\"" + num(Y(l.value)) + "\" " + stroke(l.style) + "/>\n";
   }
   for (std::size_t vi = 0; vi < vlines_.size(); ++vi) {
     const Line& l = vlines_[vi];
     o += "<line x1=\"" + num(X(l.value)) + "\" y1=\"" + num(top) + "\" x2=\"" + num(X(l.value)) +
          "\" y2=\"" + num(top + ph) + "\" " + stroke(l.style) + "/>\n";
     if (!l.label.empty()) {
-      o += "<text x=\"" + num(X(l.value) + 3) + "\" y=\"" + num(top + 11 + 11 * static_cast<double>(vi % 2)) +
-           "\" font-size=\"10\" fill=\"" + escape(l.style.color) + "\" stroke=\"none\">" +
-           escape(l.label) + "</text>\n";
+      o += "<text x=\"" + num(X(l.value) + 3) + "\" y=\"" +
+           num(top + 11 + 11 * static_cast<double>(vi % 2)) + "\" font-size=\"10\" fill=\"" +
+           escape(l.style.color) + "\" stroke=\"none\">" + escape(l.label) + "</text>\n";
     }
   }
   for (const auto& c : circles_) {
@@ -409,7 +430,8 @@ std::string Plot::render() const {
           continue;
         }
         const double xp = X(s.x[i]), yp = Y(s.y[i]);
-        const bool last_of_run = i + 1 == s.x.size() || !std::isfinite(s.x[i + 1]) || !std::isfinite(s.y[i + 1]);
+        const bool last_of_run =
+            i + 1 == s.x.size() || !std::isfinite(s.x[i + 1]) || !std::isfinite(s.y[i + 1]);
         if (std::isnan(lxp) || std::hypot(xp - lxp, yp - lyp) >= kMinPathStepPx || last_of_run) {
           idx.push_back(i);
           lxp = xp, lyp = yp;
@@ -434,13 +456,12 @@ std::string Plot::render() const {
     std::size_t prev = static_cast<std::size_t>(-1);
     for (std::size_t i : idx) {
       const bool finite = std::isfinite(s.x[i]) && std::isfinite(s.y[i]);
-      const bool gap = prev != static_cast<std::size_t>(-1) && i != prev + 1 &&
-                       [&] {
-                         for (std::size_t k = prev + 1; k < i; ++k) {
-                           if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) return true;
-                         }
-                         return false;
-                       }();
+      const bool gap = prev != static_cast<std::size_t>(-1) && i != prev + 1 && [&] {
+        for (std::size_t k = prev + 1; k < i; ++k) {
+          if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) return true;
+        }
+        return false;
+      }();
       if (!finite || gap) flush();
       if (finite) {
         const double xp = X(s.x[i]), yp = Y(s.y[i]);
@@ -473,23 +494,25 @@ std::string Plot::render() const {
          "\" fill=\"" + escape(m.color) + "\" stroke=\"#fff\" stroke-width=\"1\"/>\n";
   }
   for (const auto& t : texts_) {
-    o += "<text x=\"" + num(X(t.x) + 5) + "\" y=\"" + num(Y(t.y) + t.dy_px) + "\" font-size=\"11\" fill=\"" +
-         escape(t.color) + "\" stroke=\"none\">" + escape(t.text) + "</text>\n";
+    o += "<text x=\"" + num(X(t.x) + 5) + "\" y=\"" + num(Y(t.y) + t.dy_px) +
+         "\" font-size=\"11\" fill=\"" + escape(t.color) + "\" stroke=\"none\">" + escape(t.text) +
+         "</text>\n";
   }
   o += "</g>\n";
-  o += "<rect x=\"" + num(kLeftPx) + "\" y=\"" + num(top) + "\" width=\"" + num(pw) + "\" height=\"" +
-       num(ph) + "\" fill=\"none\" stroke=\"#888\" stroke-width=\"1\"/>\n";
+  o += "<rect x=\"" + num(kLeftPx) + "\" y=\"" + num(top) + "\" width=\"" + num(pw) +
+       "\" height=\"" + num(ph) + "\" fill=\"none\" stroke=\"#888\" stroke-width=\"1\"/>\n";
 
   // ---- legend ----
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const auto& e = entries[i];
     const double x = placed[i].x, y = placed[i].y;
     if (e.swatch) {
-      o += "<rect x=\"" + num(x) + "\" y=\"" + num(y - 9) + "\" width=\"22\" height=\"10\" fill=\"" +
-           escape(e.style.color) + "\" fill-opacity=\"" + num(std::max(0.25, e.style.opacity)) + "\"/>";
+      o += "<rect x=\"" + num(x) + "\" y=\"" + num(y - 9) +
+           "\" width=\"22\" height=\"10\" fill=\"" + escape(e.style.color) + "\" fill-opacity=\"" +
+           num(std::max(0.25, e.style.opacity)) + "\"/>";
     } else {
-      o += "<line x1=\"" + num(x) + "\" y1=\"" + num(y - 4) + "\" x2=\"" + num(x + 22) + "\" y2=\"" +
-           num(y - 4) + "\" " + stroke(e.style) + "/>";
+      o += "<line x1=\"" + num(x) + "\" y1=\"" + num(y - 4) + "\" x2=\"" + num(x + 22) +
+           "\" y2=\"" + num(y - 4) + "\" " + stroke(e.style) + "/>";
     }
     o += "<text x=\"" + num(x + 28) + "\" y=\"" + num(y) + "\" fill=\"#333\">" + escape(e.label) +
          "</text>\n";

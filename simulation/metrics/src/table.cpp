@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <charconv>
-#include <limits>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -33,7 +33,8 @@ void append_number(std::string& out, double v) {
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -60,8 +61,11 @@ std::vector<std::string_view> split_fields(std::string_view line) {
 MetricsTable::MetricsTable(std::vector<std::string> columns) : names_(std::move(columns)) {
   std::set<std::string> seen;
   for (const auto& n : names_) {
-    if (!csv_safe(n)) throw InvalidArgument("metrics table: column name '" + n + "' is empty or has , \" space or newline");
-    if (!seen.insert(n).second) throw InvalidArgument("metrics table: duplicate column '" + n + "'");
+    if (!csv_safe(n))
+      throw InvalidArgument("metrics table: column name '" + n +
+                            "' is empty or has , \" space or newline");
+    if (!seen.insert(n).second)
+      throw InvalidArgument("metrics table: duplicate column '" + n + "'");
   }
   data_.resize(names_.size());
 }
@@ -99,22 +103,48 @@ std::vector<std::string> MetricsTable::robot_names() const {
 }
 
 const std::vector<std::string>& robot_column_stems() {
-  static const std::vector<std::string> kStems = {
-      "x_m", "y_m", "yaw_rad", "est_x_m", "est_y_m", "est_yaw_rad", "position_error_m",
-      "sees_target", "target_distance_m", "wall_distance_m",
-      "yaw_error_rad", "est_yaw_error_rad", "ctrl_yaw_error_rad",
-      "ratio", "est_ratio", "ratio_error", "est_ratio_error", "ctrl_ratio_error",
-      "neighbour_angle_rad", "est_neighbour_angle_rad", "neighbour_error_rad",
-      "est_neighbour_error_rad", "ctrl_neighbour_error_rad"};
+  static const std::vector<std::string> kStems = {"x_m",
+                                                  "y_m",
+                                                  "yaw_rad",
+                                                  "est_x_m",
+                                                  "est_y_m",
+                                                  "est_yaw_rad",
+                                                  "position_error_m",
+                                                  "sees_target",
+                                                  "target_distance_m",
+                                                  "wall_distance_m",
+                                                  "yaw_error_rad",
+                                                  "est_yaw_error_rad",
+                                                  "ctrl_yaw_error_rad",
+                                                  "ratio",
+                                                  "est_ratio",
+                                                  "ratio_error",
+                                                  "est_ratio_error",
+                                                  "ctrl_ratio_error",
+                                                  "neighbour_angle_rad",
+                                                  "est_neighbour_angle_rad",
+                                                  "neighbour_error_rad",
+                                                  "est_neighbour_error_rad",
+                                                  "ctrl_neighbour_error_rad"};
   return kStems;
 }
 
 const std::vector<std::string>& global_columns() {
-  static const std::vector<std::string> kColumns = {
-      "time_s", "target_x_m", "target_y_m", "target_yaw_rad", "target_path_progress",
-      "target_path_completed", "est_target_x_m", "est_target_y_m", "est_target_z_m",
-      "est_target_state", "target_position_error_m", "cameras_seeing_target",
-      "min_robot_robot_distance_m", "min_robot_target_distance_m", "min_robot_wall_distance_m"};
+  static const std::vector<std::string> kColumns = {"time_s",
+                                                    "target_x_m",
+                                                    "target_y_m",
+                                                    "target_yaw_rad",
+                                                    "target_path_progress",
+                                                    "target_path_completed",
+                                                    "est_target_x_m",
+                                                    "est_target_y_m",
+                                                    "est_target_z_m",
+                                                    "est_target_state",
+                                                    "target_position_error_m",
+                                                    "cameras_seeing_target",
+                                                    "min_robot_robot_distance_m",
+                                                    "min_robot_target_distance_m",
+                                                    "min_robot_wall_distance_m"};
   return kColumns;
 }
 
@@ -145,17 +175,32 @@ MetricsTable make_table(const std::vector<InstantMetrics>& samples) {
       }
       if (m == nullptr || s.robots.size() != robots.size()) {
         throw InvalidArgument("metrics table: sample at t = " + std::to_string(s.stamp.seconds()) +
-                              " s has a different robot set than the first sample (robot '" +
-                              name + "')");
+                              " s has a different robot set than the first sample (robot '" + name +
+                              "')");
       }
-      row.insert(row.end(),
-                 {m->base_truth.x_m, m->base_truth.y_m, m->base_truth.yaw_rad, m->base_estimate.x_m,
-                  m->base_estimate.y_m, m->base_estimate.yaw_rad, m->position_error_m,
-                  m->sees_whole_target ? 1.0 : 0.0, m->target_distance_m, m->wall_distance_m,
-                  m->yaw_error_rad, m->est_yaw_error_rad, m->controller.yaw_error_rad, m->ratio,
-                  m->est_ratio, m->ratio_error, m->est_ratio_error, m->controller.ratio_error,
-                  m->neighbour_angle_rad, m->est_neighbour_angle_rad, m->neighbour_error_rad,
-                  m->est_neighbour_error_rad, m->controller.neighbour_error_rad});
+      row.insert(row.end(), {m->base_truth.x_m,
+                             m->base_truth.y_m,
+                             m->base_truth.yaw_rad,
+                             m->base_estimate.x_m,
+                             m->base_estimate.y_m,
+                             m->base_estimate.yaw_rad,
+                             m->position_error_m,
+                             m->sees_whole_target ? 1.0 : 0.0,
+                             m->target_distance_m,
+                             m->wall_distance_m,
+                             m->yaw_error_rad,
+                             m->est_yaw_error_rad,
+                             m->controller.yaw_error_rad,
+                             m->ratio,
+                             m->est_ratio,
+                             m->ratio_error,
+                             m->est_ratio_error,
+                             m->controller.ratio_error,
+                             m->neighbour_angle_rad,
+                             m->est_neighbour_angle_rad,
+                             m->neighbour_error_rad,
+                             m->est_neighbour_error_rad,
+                             m->controller.neighbour_error_rad});
     }
     table.add_row(row);
   }
@@ -214,8 +259,9 @@ MetricsTable parse_metrics_csv(std::string_view text, const std::string& source)
     const std::size_t line_no = li + 1;
     const auto fields = split_fields(lines[li]);
     if (fields.size() != names.size()) {
-      fail(source, line_no, "expected " + std::to_string(names.size()) + " fields, got " +
-                                std::to_string(fields.size()));
+      fail(source, line_no,
+           "expected " + std::to_string(names.size()) + " fields, got " +
+               std::to_string(fields.size()));
     }
     for (std::size_t c = 0; c < fields.size(); ++c) {
       const std::string_view f = fields[c];
@@ -226,7 +272,8 @@ MetricsTable parse_metrics_csv(std::string_view text, const std::string& source)
       double v = 0.0;
       const auto res = std::from_chars(f.data(), f.data() + f.size(), v);
       if (res.ec != std::errc() || res.ptr != f.data() + f.size()) {
-        fail(source, line_no, "column '" + names[c] + "': '" + std::string(f) + "' is not a number");
+        fail(source, line_no,
+             "column '" + names[c] + "': '" + std::string(f) + "' is not a number");
       }
       row[c] = v;
     }

@@ -12,10 +12,10 @@ namespace encircle::metrics {
 
 /// Thresholds of the success criteria.
 struct SuccessCriteria {
-  double min_frac_time_seen_by_2plus = 1.0;  ///< after the surround: the whole time
-  double min_robot_robot_distance_m = 0.5;   ///< no collision between robots
-  double min_robot_target_distance_m = 0.5;  ///< no collision with the target
-  double max_mean_abs_ratio_error = 0.05;    ///< strict: mean |ratio error| < this
+  double min_frac_time_seen_by_2plus = 1.0;               ///< after the surround: the whole time
+  double min_robot_robot_distance_m = 0.5;                ///< no collision between robots
+  double min_robot_target_distance_m = 0.5;               ///< no collision with the target
+  double max_mean_abs_ratio_error = 0.05;                 ///< strict: mean |ratio error| < this
   double max_abs_neighbour_error_rad = deg_to_rad(10.0);  ///< |e_N| <= this after settling
   bool require_target_path_completed = true;
   /// Throws InvalidArgument naming every broken field.

@@ -65,20 +65,20 @@ struct RobotSnapshot {
 
 /// Everything the metrics need at one instant.
 struct Snapshot {
-  Time stamp;                                    ///< simulation time of the ground truth
-  std::vector<RobotSnapshot> robots;             ///< at least one; names unique
-  sim::Pose2D target_truth;                      ///< target base centre on the floor
-  std::optional<TargetEstimate> target_estimate; ///< absent or kNeverSeen: no estimate yet
-  double target_path_progress = 0.0;             ///< [0, 1] of the configured path
+  Time stamp;                                     ///< simulation time of the ground truth
+  std::vector<RobotSnapshot> robots;              ///< at least one; names unique
+  sim::Pose2D target_truth;                       ///< target base centre on the floor
+  std::optional<TargetEstimate> target_estimate;  ///< absent or kNeverSeen: no estimate yet
+  double target_path_progress = 0.0;              ///< [0, 1] of the configured path
   bool target_path_completed = false;
 };
 
 /// How the metrics see the world; defaults reproduce seed 000 §IV-B.
 struct MetricsOptions {
-  sim::PinholeCamera camera;  ///< every robot's camera
-  sim::CameraMount mount;     ///< every robot's camera mount
-  sim::TargetModel target;    ///< truth model; height_m is also the a priori H for the estimate
-  double desired_ratio = 0.6;                          ///< h_D / image height (seed 000 §IV-B)
+  sim::PinholeCamera camera;   ///< every robot's camera
+  sim::CameraMount mount;      ///< every robot's camera mount
+  sim::TargetModel target;     ///< truth model; height_m is also the a priori H for the estimate
+  double desired_ratio = 0.6;  ///< h_D / image height (seed 000 §IV-B)
   double desired_neighbour_angle_rad = deg_to_rad(30.0);  ///< θ̂_N (seed 000 §IV-B)
   /// A priori neighbour of each robot (robot -> neighbour), as in seed 000 §IV-B.
   std::map<std::string, std::string> neighbour_of;
@@ -102,8 +102,8 @@ struct RobotMetrics {
   std::string neighbour;  ///< name of the neighbour used; empty when none
   sim::Pose2D base_truth;
   sim::Pose2D base_estimate{kNaN, kNaN, kNaN};
-  double position_error_m = kNaN;  ///< |estimated − true base position|, floor plane
-  bool sees_whole_target = false;  ///< ground truth (sim::sees_whole_target)
+  double position_error_m = kNaN;   ///< |estimated − true base position|, floor plane
+  bool sees_whole_target = false;   ///< ground truth (sim::sees_whole_target)
   double target_distance_m = kNaN;  ///< true base centre to true target centre, floor plane
   double wall_distance_m = kNaN;    ///< base centre to the closest wall; < 0 outside the room
   double yaw_error_rad = kNaN;
@@ -126,8 +126,8 @@ struct InstantMetrics {
   sim::Pose2D target_truth;
   Eigen::Vector3d est_target_in_world{kNaN, kNaN, kNaN};  ///< m; NaN when no estimate
   TargetTrack est_target_state = TargetTrack::kNeverSeen;
-  double target_position_error_m = kNaN;  ///< floor plane, estimate vs truth centre
-  int cameras_seeing_target = 0;          ///< cameras that see the whole target (truth)
+  double target_position_error_m = kNaN;      ///< floor plane, estimate vs truth centre
+  int cameras_seeing_target = 0;              ///< cameras that see the whole target (truth)
   double min_robot_robot_distance_m = kNaN;   ///< base centres; NaN with one robot
   double min_robot_target_distance_m = kNaN;  ///< base centre to target centre
   double min_robot_wall_distance_m = kNaN;    ///< NaN without room bounds

@@ -16,8 +16,8 @@ namespace encircle::metrics {
 /// What the report shows.
 struct ReportOptions {
   std::string title = "encircle run report";
-  SuccessCriteria criteria;         ///< thresholds of the pass / fail table
-  int num_orbit_snapshots = 5;      ///< instants drawn with robots and the desired orbit circle
+  SuccessCriteria criteria;     ///< thresholds of the pass / fail table
+  int num_orbit_snapshots = 5;  ///< instants drawn with robots and the desired orbit circle
   /// Throws InvalidArgument naming every broken field.
   void validate() const;
 };

@@ -10,7 +10,8 @@
 /// - settle_time_s = surround_time_s + SummaryOptions::settle_delay_s (the first sample's time when
 ///   the target was never surrounded). Error statistics (mean / max of |yaw|, |ratio|, |neighbour|
 ///   errors, truth and estimate, and the position errors) use the samples with
-///   time_s >= settle_time_s, over every robot; a NaN sample (no estimate, no neighbour) is skipped.
+///   time_s >= settle_time_s, over every robot; a NaN sample (no estimate, no neighbour) is
+///   skipped.
 /// - frac_time_target_seen_by_2plus: fraction of samples from surround_time_s on at which >= 2
 ///   cameras see the whole target (0 when never surrounded). Samples are taken at a fixed rate of
 ///   simulation time, so a fraction of samples is a fraction of time.
@@ -43,7 +44,7 @@ struct SummaryOptions {
 /// Summary statistics of one robot.
 struct RobotSummary {
   std::string name;
-  std::string neighbour;  ///< a priori neighbour, "closest" or "" (none)
+  std::string neighbour;                ///< a priori neighbour, "closest" or "" (none)
   double frac_time_sees_target = kNaN;  ///< after the surround
   double min_target_distance_m = kNaN;
   double min_wall_distance_m = kNaN;
@@ -59,8 +60,8 @@ struct RobotSummary {
   double max_abs_neighbour_error_rad = kNaN;
   double est_mean_abs_neighbour_error_rad = kNaN;
   double est_max_abs_neighbour_error_rad = kNaN;
-  double mean_abs_yaw_error_discrepancy_rad = kNaN;   ///< mean |est − truth| yaw error
-  double mean_abs_ratio_error_discrepancy = kNaN;     ///< mean |est − truth| ratio error
+  double mean_abs_yaw_error_discrepancy_rad = kNaN;  ///< mean |est − truth| yaw error
+  double mean_abs_ratio_error_discrepancy = kNaN;    ///< mean |est − truth| ratio error
   double mean_abs_neighbour_error_discrepancy_rad = kNaN;
   double mean_position_error_m = kNaN;  ///< estimated vs true base position
   double max_position_error_m = kNaN;
@@ -138,7 +139,8 @@ std::string summary_to_json(const Summary& summary);
 /// Writes summary.json. Throws std::runtime_error naming the path when it cannot be written.
 void write_summary_json(const std::string& path, const Summary& summary);
 /// Parses summary.json text; `source` names it in errors. Throws FormatError "source:line:col: ..."
-/// on malformed JSON, a missing required key or a value of the wrong type. Unknown keys are ignored.
+/// on malformed JSON, a missing required key or a value of the wrong type. Unknown keys are
+/// ignored.
 Summary parse_summary_json(std::string_view text, const std::string& source);
 /// Reads summary.json (see parse_summary_json).
 Summary read_summary_json(const std::string& path);

@@ -37,7 +37,7 @@ class Plot {
 
   Plot& id(std::string id);  ///< element id prefix (unique in a page); default from the title
   Plot& size(int width_px, int height_px);
-  Plot& equal_aspect(bool on = true);  ///< one data unit is as long on both axes
+  Plot& equal_aspect(bool on = true);   ///< one data unit is as long on both axes
   Plot& x_range(double lo, double hi);  ///< fixes the x range (else from the data)
   Plot& y_range(double lo, double hi);  ///< fixes the y range (else from the data)
   Plot& y_tick_step(double step);       ///< y ticks every `step` (else about one per 28 px)
