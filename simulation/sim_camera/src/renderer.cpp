@@ -15,7 +15,7 @@ namespace encircle::sim_camera {
 namespace {
 
 constexpr std::uint16_t kNoSurface = 65535;
-constexpr int kNoiseTableSize = 1 << 22;  // > 3 channels × 640 × 480: a frame reads a random window
+constexpr std::size_t kNoiseTableSize = std::size_t{1} << 21;  // >= 2 frames of 640×480×3: a frame reads a random window
 
 // BGR gains per Material; luminance (0.114 B + 0.587 G + 0.299 R) ≈ 1 so the grey an image
 // tracker sees is the grey texture.
@@ -587,7 +587,7 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
     cv::GaussianBlur(frame.image, frame.image, cv::Size(0, 0), options_.psf_sigma_px, 0.0, cv::BORDER_REPLICATE);
   }
 
-  // Sensor noise: N(0, σ²) per pixel and channel, read from a table of 2^22 (at least twice a
+  // Sensor noise: N(0, σ²) per pixel and channel, read from a table of 2^21 (at least twice a
   // frame) normal samples with exact moments, σ·n in 8.8 fixed point, at a random window per
   // frame (the frame's mt19937_64). Within a frame the samples are i.i.d.; two frames see
   // different windows of the same table (independent per pixel, a shifted copy as a whole).
