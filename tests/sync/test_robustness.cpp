@@ -140,6 +140,16 @@ TEST(Counters, LowerBoundViolationsAreCounted) {
   EXPECT_EQ(sync.stats().streams[0].lower_bound_violations, 1u);
 }
 
+TEST(Counters, OneLowerBoundAppliesToEveryStream) {
+  // A single 30 ms bound: b's gap of 10 ms is a violation too.
+  SyncOptions o;
+  o.inter_message_lower_bounds = {dur_ms(30)};
+  Sync sync(o, {"a", "b"});
+  sync.add(1, ms(0), "b0", ms(0));
+  sync.add(1, ms(10), "b10", ms(10));
+  EXPECT_EQ(sync.stats().streams[1].lower_bound_violations, 1u);
+}
+
 TEST(Reset, DiscardsHeldMessagesAndForgetsOrder) {
   // a0 a100 are held waiting for b; reset drops both; then a stamp older than a100 is accepted
   // again and pairs normally with b10.
@@ -188,8 +198,9 @@ TEST(Validation, OptionsNameTheBrokenField) {
   o.silence_timeout = Duration::zero();
   EXPECT_NE(error_of(make(o)).find("sync.silence_timeout"), std::string::npos);
   o = {};
-  o.inter_message_lower_bounds = {Duration::zero()};
-  EXPECT_NE(error_of(make(o)).find("sync.inter_message_lower_bounds"), std::string::npos);
+  o.inter_message_lower_bounds = {Duration::zero(), Duration::zero(), Duration::zero()};
+  EXPECT_NE(error_of(make(o)).find("sync.inter_message_lower_bounds: must have 0, 1 or one entry"),
+            std::string::npos);
   o = {};
   o.inter_message_lower_bounds = {Duration::zero(), Duration{-5}};
   EXPECT_NE(error_of(make(o)).find("entry 1 = -5 ns"), std::string::npos);

@@ -47,9 +47,9 @@ ApproximateTimePolicy::ApproximateTimePolicy(SyncOptions options,
   streams_.resize(names_.size());
   for (std::size_t i = 0; i < streams_.size(); ++i) {
     streams_[i].stats.name = names_[i];
-    if (!options_.inter_message_lower_bounds.empty()) {
-      streams_[i].lower_bound = options_.inter_message_lower_bounds[i];
-    }
+    const auto& bounds = options_.inter_message_lower_bounds;
+    if (bounds.size() == 1) streams_[i].lower_bound = bounds[0];
+    if (bounds.size() == streams_.size()) streams_[i].lower_bound = bounds[i];
   }
   virtual_moves_.assign(streams_.size(), 0);
 }

@@ -16,10 +16,10 @@ void SyncOptions::validate(std::size_t num_streams) const {
   c.require(silence_timeout > Duration::zero(), "silence_timeout",
             "must be > 0 ns, Duration::max() disables it (got " +
                 std::to_string(silence_timeout.count()) + " ns)");
-  c.require(inter_message_lower_bounds.empty() || inter_message_lower_bounds.size() == num_streams,
-            "inter_message_lower_bounds",
-            "must be empty or have one entry per stream (" + std::to_string(num_streams) +
-                "), got " + std::to_string(inter_message_lower_bounds.size()));
+  const std::size_t nb = inter_message_lower_bounds.size();
+  c.require(nb <= 1 || nb == num_streams, "inter_message_lower_bounds",
+            "must have 0, 1 or one entry per stream (" + std::to_string(num_streams) +
+                "), got " + std::to_string(nb));
   constexpr Duration kMaxBound = std::chrono::hours(1);
   for (std::size_t i = 0; i < inter_message_lower_bounds.size(); ++i) {
     const Duration b = inter_message_lower_bounds[i];

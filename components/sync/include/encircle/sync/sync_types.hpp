@@ -26,7 +26,8 @@ struct SyncOptions {
   Duration max_interval_duration = Duration::max();
   /// Per stream, a lower bound on the stamp gap between consecutive messages (e.g. a little
   /// under the frame period). Lets the policy publish a set before the next message proves it
-  /// optimal ("virtual" search). Empty = all zero; otherwise one entry per stream, each >= 0.
+  /// optimal ("virtual" search). Empty = all zero; one entry = the same bound for every
+  /// stream; otherwise one entry per stream. Each in [0, 1 h].
   /// A wrong (too large) bound may change the output; violations are counted per stream.
   std::vector<Duration> inter_message_lower_bounds;
   /// encircle extension: a stream that has delivered no accepted message for this long (on the
