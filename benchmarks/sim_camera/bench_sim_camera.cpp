@@ -10,8 +10,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
 #include <ctime>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -34,7 +34,9 @@ struct Clock {
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
   }
 };
-double ms_since(double t0) { return Clock::now() - t0; }
+double ms_since(double t0) {
+  return Clock::now() - t0;
+}
 
 struct Stats {
   std::vector<double> v;
@@ -59,9 +61,12 @@ int main(int argc, char** argv) {
   std::string dump;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
-    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
+    if (a == "--frames" && i + 1 < argc)
+      frames = std::atoi(argv[++i]);
+    else if (a == "--threads" && i + 1 < argc)
+      threads = std::atoi(argv[++i]);
+    else if (a == "--dump" && i + 1 < argc)
+      dump = argv[++i];
     else {
       std::fprintf(stderr, "usage: %s [--frames N] [--threads T] [--dump DIR]\n", argv[0]);
       return 2;
@@ -72,8 +77,10 @@ int main(int argc, char** argv) {
   auto t0 = Clock::now();
   const Scene scene{SceneOptions{}};
   const double scene_ms = ms_since(t0);
-  std::printf("sim_camera benchmark: 640x480, cv threads %d, %d frames per configuration; thread CPU time\n",
-              threads, frames);
+  std::printf(
+      "sim_camera benchmark: 640x480, cv threads %d, %d frames per configuration; thread CPU "
+      "time\n",
+      threads, frames);
   std::printf("scene construction (all textures): %.0f ms, %zu static surfaces\n", scene_ms,
               scene.static_surfaces().size());
 
@@ -85,7 +92,8 @@ int main(int argc, char** argv) {
     const double phi = -kPi / 2 + 2.0 * kPi * k / frames;  // once around the target
     const sim::Pose2D target{1.5, 0.2 * std::sin(0.05 * k), 0.1 * k};
     const auto robot_at = [&](double a) {
-      return sim::Pose2D{target.x_m + radius * std::cos(a), target.y_m + radius * std::sin(a), a + kPi / 2};
+      return sim::Pose2D{target.x_m + radius * std::cos(a), target.y_m + radius * std::sin(a),
+                         a + kPi / 2};
     };
     in.target = target;
     in.other_robots = {robot_at(phi - deg_to_rad(30)), robot_at(phi + deg_to_rad(30))};
@@ -96,7 +104,8 @@ int main(int argc, char** argv) {
     RendererOptions ro;
     ro.colour = colour == 1;
     Renderer renderer(scene, ro);
-    Stats bytes75, warped, total, raster, geom, shade, jpeg_enc, jpeg_dec, labels_png, depth_png, bytes, fast;
+    Stats bytes75, warped, total, raster, geom, shade, jpeg_enc, jpeg_dec, labels_png, depth_png,
+        bytes, fast;
     for (int k = 0; k < frames; ++k) {
       FrameInputs in;
       const auto T = view(k, in);
@@ -144,18 +153,22 @@ int main(int argc, char** argv) {
       }
     }
     std::printf("\n[%s]\n", colour ? "BGR8" : "MONO8");
-    std::printf("  render total        median %6.2f ms  p90 %6.2f ms   (budget: a few ms; 22 ms/frame = all of 2 cores at 3x30 Hz)\n",
-                total.median(), total.p90());
-    std::printf("    warps + z-buffer  median %6.2f ms  warped %.2f x image area\n", raster.median(),
-                warped.median() / (640.0 * 480.0));
+    std::printf(
+        "  render total        median %6.2f ms  p90 %6.2f ms   (budget: a few ms; 22 ms/frame = "
+        "all of 2 cores at 3x30 Hz)\n",
+        total.median(), total.p90());
+    std::printf("    warps + z-buffer  median %6.2f ms  warped %.2f x image area\n",
+                raster.median(), warped.median() / (640.0 * 480.0));
     std::printf("    labels + depth    median %6.2f ms\n", geom.median());
     std::printf("    colour+noise      median %6.2f ms\n", shade.median());
-    std::printf("  JPEG encode q%d     median %6.2f ms  (%.0f kB median)\n", ro.jpeg_quality, jpeg_enc.median(),
-                bytes.median() / 1024.0);
-    std::printf("  JPEG decode         median %6.2f ms  (at q75: %.0f kB)\n", jpeg_dec.median(), bytes75.median() / 1024.0);
+    std::printf("  JPEG encode q%d     median %6.2f ms  (%.0f kB median)\n", ro.jpeg_quality,
+                jpeg_enc.median(), bytes.median() / 1024.0);
+    std::printf("  JPEG decode         median %6.2f ms  (at q75: %.0f kB)\n", jpeg_dec.median(),
+                bytes75.median() / 1024.0);
     std::printf("  labels PNG encode   median %6.2f ms\n", labels_png.median());
     std::printf("  depth PNG encode    median %6.2f ms\n", depth_png.median());
-    std::printf("  FAST(20) corners    median %6.0f per decoded frame (green channel / grey)\n", fast.median());
+    std::printf("  FAST(20) corners    median %6.0f per decoded frame (green channel / grey)\n",
+                fast.median());
   }
   return 0;
 }

@@ -35,7 +35,9 @@ std::vector<View> plane_views() {
   FrameInputs with_robot = with_target;
   with_robot.other_robots = {{1.5, -0.9, 0.2}};
   return {
-      {"orbit_south", sim::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2 - 0.3), sim::CameraMount{}),
+      {"orbit_south",
+       sim::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2 - 0.3),
+                                 sim::CameraMount{}),
        with_target},
       {"from_north", look_at({1.0, 2.5, 0.45}, {1.0, 0.0, 0.45}), with_target},
       {"east_wall", look_at({0.0, 0.5, 0.45}, {6.5, 0.5, 0.8}), with_target},
@@ -50,8 +52,8 @@ std::vector<View> plane_views() {
 std::optional<SurfaceHit> interior_hit(const Renderer& r, const RenderedFrame& f, int u, int v) {
   const auto hit = r.raycast(f, u, v);
   if (!hit) return std::nullopt;
-  for (const auto& d : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.5, -0.5), Eigen::Vector2d(-0.5, 0.5),
-                        Eigen::Vector2d(0.5, 0.5)}) {
+  for (const auto& d : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.5, -0.5),
+                        Eigen::Vector2d(-0.5, 0.5), Eigen::Vector2d(0.5, 0.5)}) {
     const auto h = r.raycast(f, u + d.x(), v + d.y());
     if (!h || h->surface_index != hit->surface_index) return std::nullopt;
   }
@@ -71,12 +73,14 @@ TEST(SimCameraGeometry, RasterAgreesWithExactRaycastOnEveryKindOfSurface) {
         const auto hit = interior_hit(r, f, u, v);
         if (!hit) continue;
         const PixelTruth truth = r.pixel_truth(f, u, v);
-        const bool ok = truth.hit && truth.surface_index == hit->surface_index && truth.label == hit->label &&
+        const bool ok = truth.hit && truth.surface_index == hit->surface_index &&
+                        truth.label == hit->label &&
                         std::abs(truth.depth_m - hit->distance_m) <= kDepthRelTol * hit->distance_m;
         if (!ok && ++mismatches <= 5) {
-          ADD_FAILURE() << view.name << " pixel (" << u << ", " << v << "): raster surface " << truth.surface_index
-                        << " depth " << truth.depth_m << ", ray cast " << to_string(hit->kind) << " "
-                        << hit->surface_index << " depth " << hit->distance_m;
+          ADD_FAILURE() << view.name << " pixel (" << u << ", " << v << "): raster surface "
+                        << truth.surface_index << " depth " << truth.depth_m << ", ray cast "
+                        << to_string(hit->kind) << " " << hit->surface_index << " depth "
+                        << hit->distance_m;
         }
         const ProjectedPoint p = r.project(f, hit->p_world);
         EXPECT_TRUE(p.visible) << view.name << " (" << u << ", " << v << ")";
@@ -87,10 +91,11 @@ TEST(SimCameraGeometry, RasterAgreesWithExactRaycastOnEveryKindOfSurface) {
     }
   }
   EXPECT_EQ(mismatches, 0);
-  for (SurfaceKind k : {SurfaceKind::kFloor, SurfaceKind::kWallNorth, SurfaceKind::kWallSouth, SurfaceKind::kWallEast,
-                        SurfaceKind::kWallWest, SurfaceKind::kCeiling, SurfaceKind::kTargetSide, SurfaceKind::kTargetTop,
-                        SurfaceKind::kMarkerFront, SurfaceKind::kMarkerBack, SurfaceKind::kRobotSide,
-                        SurfaceKind::kRobotTop}) {
+  for (SurfaceKind k :
+       {SurfaceKind::kFloor, SurfaceKind::kWallNorth, SurfaceKind::kWallSouth,
+        SurfaceKind::kWallEast, SurfaceKind::kWallWest, SurfaceKind::kCeiling,
+        SurfaceKind::kTargetSide, SurfaceKind::kTargetTop, SurfaceKind::kMarkerFront,
+        SurfaceKind::kMarkerBack, SurfaceKind::kRobotSide, SurfaceKind::kRobotTop}) {
     EXPECT_GE(checked[k], 30) << to_string(k) << " was not covered by the views";
   }
 }
@@ -99,7 +104,8 @@ TEST(SimCameraGeometry, RasterAgreesWithExactRaycastOnEveryKindOfSurface) {
 Eigen::Vector2d texel_of(const Surface& s, const Eigen::Vector3d& p) {
   const double tpm = s.texture->texels_per_m;
   const Eigen::Vector3d d = p - s.origin_world;
-  return {(d.dot(s.u_world) + s.texture_offset_m.x()) * tpm - 0.5, (d.dot(s.v_world) + s.texture_offset_m.y()) * tpm - 0.5};
+  return {(d.dot(s.u_world) + s.texture_offset_m.x()) * tpm - 0.5,
+          (d.dot(s.v_world) + s.texture_offset_m.y()) * tpm - 0.5};
 }
 
 struct CloseView {
@@ -110,12 +116,12 @@ struct CloseView {
 
 TEST(SimCameraGeometry, EveryPixelShowsItsSurfaceTextureAtTheAnalyticTexel) {
   // Close views (texture magnified, so mip level 0 is used): each interior pixel's grey equals the
-  // level-0 texture sampled bilinearly at the texel its world point maps to. Only pixels whose surface faces the
-  // camera within 35° (ρ ≤ 1.2 texels per pixel there; the renderer keeps level 0 up to
-  // ρ = 2^0.5 with the default lod bias). warpPerspective quantises coordinates to 1/32 texel: the error is at most
-  // gradient/64 + 0.5 rounding, ≤ 4 DN on the marker's 215 DN/texel edges, well under 1 DN on
-  // average. The same comparison half a texel off must be much worse, or the test could not see
-  // a misplaced texture.
+  // level-0 texture sampled bilinearly at the texel its world point maps to. Only pixels whose
+  // surface faces the camera within 35° (ρ ≤ 1.2 texels per pixel there; the renderer keeps level 0
+  // up to ρ = 2^0.5 with the default lod bias). warpPerspective quantises coordinates to 1/32
+  // texel: the error is at most gradient/64 + 0.5 rounding, ≤ 4 DN on the marker's 215 DN/texel
+  // edges, well under 1 DN on average. The same comparison half a texel off must be much worse, or
+  // the test could not see a misplaced texture.
   const std::vector<CloseView> views = {
       {SurfaceKind::kFloor, look_at({1.0, -1.0, 0.45}, {1.0, -0.7, 0.0}), false},
       {SurfaceKind::kWallNorth, look_at({1.0, 3.5, 0.8}, {1.0, 4.5, 0.9}), false},
@@ -126,7 +132,8 @@ TEST(SimCameraGeometry, EveryPixelShowsItsSurfaceTextureAtTheAnalyticTexel) {
       {SurfaceKind::kTargetSide, look_at({1.5, -0.9, 0.45}, {1.5, 0.0, 0.45}), true},
       {SurfaceKind::kMarkerFront, look_at({0.95, 0.2, 0.65}, {0.95, 0.7, 0.65}), false},
   };
-  constexpr double kMeanTolDn = 0.6, kP99TolDn = 4.0, kShiftedFactor = 3.0, kMinFacing = std::cos(deg_to_rad(35.0));
+  constexpr double kMeanTolDn = 0.6, kP99TolDn = 4.0, kShiftedFactor = 3.0,
+                   kMinFacing = std::cos(deg_to_rad(35.0));
   Renderer r(test_scene(), clean_options());
   for (const auto& view : views) {
     FrameInputs in;
@@ -137,22 +144,28 @@ TEST(SimCameraGeometry, EveryPixelShowsItsSurfaceTextureAtTheAnalyticTexel) {
       for (int u = 1; u < 639; ++u) {
         const auto s = f.surface_index.at<std::uint16_t>(v, u);
         if (s >= f.surfaces.size() || f.surfaces[s].kind != view.kind) continue;
-        if (f.surface_index.at<std::uint16_t>(v - 1, u) != s || f.surface_index.at<std::uint16_t>(v + 1, u) != s ||
-            f.surface_index.at<std::uint16_t>(v, u - 1) != s || f.surface_index.at<std::uint16_t>(v, u + 1) != s) {
+        if (f.surface_index.at<std::uint16_t>(v - 1, u) != s ||
+            f.surface_index.at<std::uint16_t>(v + 1, u) != s ||
+            f.surface_index.at<std::uint16_t>(v, u - 1) != s ||
+            f.surface_index.at<std::uint16_t>(v, u + 1) != s) {
           continue;
         }
         const Surface& surf = f.surfaces[s];
         const Eigen::Vector3d p = r.pixel_truth(f, u, v).p_world;
-        if (surf.front_world().dot((view.T_world_camera.translation() - p).normalized()) < kMinFacing) continue;
+        if (surf.front_world().dot((view.T_world_camera.translation() - p).normalized()) <
+            kMinFacing)
+          continue;
         const Eigen::Vector2d t = texel_of(surf, p);
         const double rendered = f.image.at<std::uint8_t>(v, u);
         err.push_back(std::abs(rendered - test::bilinear(surf.texture->levels[0], t.x(), t.y())));
-        err_shifted.push_back(std::abs(rendered - test::bilinear(surf.texture->levels[0], t.x() + 0.5, t.y() + 0.5)));
+        err_shifted.push_back(
+            std::abs(rendered - test::bilinear(surf.texture->levels[0], t.x() + 0.5, t.y() + 0.5)));
       }
     }
     ASSERT_GT(err.size(), 5000u) << to_string(view.kind);
     const double mean = std::accumulate(err.begin(), err.end(), 0.0) / err.size();
-    const double mean_shifted = std::accumulate(err_shifted.begin(), err_shifted.end(), 0.0) / err_shifted.size();
+    const double mean_shifted =
+        std::accumulate(err_shifted.begin(), err_shifted.end(), 0.0) / err_shifted.size();
     std::nth_element(err.begin(), err.begin() + err.size() * 99 / 100, err.end());
     EXPECT_LE(mean, kMeanTolDn) << to_string(view.kind);
     EXPECT_LE(err[err.size() * 99 / 100], kP99TolDn) << to_string(view.kind);
@@ -216,23 +229,27 @@ TEST(SimCameraGeometry, TextureLandsAtThePredictedPixelInTwoDifferentViews) {
     // Plane-induced homography A -> B from four points of the plane around P.
     const Surface& s = a.surfaces[hit->surface_index];
     std::vector<cv::Point2f> src, dst;
-    for (const auto& d : {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1), Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1)}) {
+    for (const auto& d : {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1), Eigen::Vector2d(1, 1),
+                          Eigen::Vector2d(-1, 1)}) {
       const Eigen::Vector3d q = c.p_world + 0.03 * (d.x() * s.u_world + d.y() * s.v_world);
       const auto qa = r.project(a, q).uv_px, qb = r.project(b, q).uv_px;
       src.emplace_back(static_cast<float>(qa.x()), static_cast<float>(qa.y()));
       dst.emplace_back(static_cast<float>(qb.x()), static_cast<float>(qb.y()));
     }
     cv::Mat a_in_b;
-    cv::warpPerspective(a.image, a_in_b, cv::getPerspectiveTransform(src, dst), b.image.size(), cv::INTER_LINEAR);
+    cv::warpPerspective(a.image, a_in_b, cv::getPerspectiveTransform(src, dst), b.image.size(),
+                        cv::INTER_LINEAR);
     constexpr int kHalf = 10, kSearch = 5;
-    const int cx = static_cast<int>(std::lround(pb.uv_px.x())), cy = static_cast<int>(std::lround(pb.uv_px.y()));
+    const int cx = static_cast<int>(std::lround(pb.uv_px.x())),
+              cy = static_cast<int>(std::lround(pb.uv_px.y()));
     const cv::Mat tmpl = a_in_b(cv::Rect(cx - kHalf, cy - kHalf, 2 * kHalf + 1, 2 * kHalf + 1));
-    const cv::Mat region = b.image(cv::Rect(cx - kHalf - kSearch, cy - kHalf - kSearch, 2 * (kHalf + kSearch) + 1,
-                                            2 * (kHalf + kSearch) + 1));
+    const cv::Mat region = b.image(cv::Rect(cx - kHalf - kSearch, cy - kHalf - kSearch,
+                                            2 * (kHalf + kSearch) + 1, 2 * (kHalf + kSearch) + 1));
     double peak = 0.0;
     const Eigen::Vector2d d = ncc_displacement(region, tmpl, peak);
     EXPECT_GE(peak, kMinNcc) << to_string(c.kind);
-    EXPECT_LE(d.norm(), kTolPx) << to_string(c.kind) << ": displacement (" << d.x() << ", " << d.y() << ")";
+    EXPECT_LE(d.norm(), kTolPx) << to_string(c.kind) << ": displacement (" << d.x() << ", " << d.y()
+                                << ")";
   }
 }
 
@@ -245,15 +262,18 @@ TEST(SimCameraGeometry, TargetInFrontOfWallOwnsLabelsAndDepth) {
   Renderer r(test_scene(), clean_options());
   FrameInputs in;
   in.target = sim::Pose2D{1.5, 0.0, kPi / 8};
-  const RenderedFrame f = r.render(look_at({1.5, -1.9, 0.45}, {1.5, 0.0, 0.45}), in, Time::from_seconds(1.0));
+  const RenderedFrame f =
+      r.render(look_at({1.5, -1.9, 0.45}, {1.5, 0.0, 0.45}), in, Time::from_seconds(1.0));
   constexpr double kDepthTol = 1e-4;
   for (int u : {300, 320, 340}) {
     for (int v : {100, 240, 300}) {
-      EXPECT_EQ(f.labels.at<std::uint8_t>(v, u), static_cast<int>(PixelLabel::kTarget)) << u << "," << v;
+      EXPECT_EQ(f.labels.at<std::uint8_t>(v, u), static_cast<int>(PixelLabel::kTarget))
+          << u << "," << v;
       EXPECT_NEAR(f.depth_m.at<float>(v, u), 1.715224, kDepthTol) << u << "," << v;
     }
   }
-  EXPECT_EQ(f.labels.at<std::uint8_t>(70, 320), static_cast<int>(PixelLabel::kBackground));  // above the target
+  EXPECT_EQ(f.labels.at<std::uint8_t>(70, 320),
+            static_cast<int>(PixelLabel::kBackground));  // above the target
   EXPECT_NEAR(f.depth_m.at<float>(70, 320), 6.4, kDepthTol);
   // A wall point straight behind the target is hidden, one beside it is visible.
   EXPECT_FALSE(r.project(f, {1.5, 4.5, 0.45}).visible);
@@ -282,8 +302,10 @@ TEST(SimCameraGeometry, CameraAgainstAWallRendersEveryPixelWithoutArtefacts) {
     for (int v = 0; v < 480; ++v) {
       for (int u = 0; u < 640; ++u) {
         const float d = f.depth_m.at<float>(v, u);
-        if (d <= 0.0f) ++empty;
-        else min_depth = std::min(min_depth, static_cast<double>(d));
+        if (d <= 0.0f)
+          ++empty;
+        else
+          min_depth = std::min(min_depth, static_cast<double>(d));
       }
     }
     EXPECT_EQ(empty, 0) << "pose " << i;
@@ -308,7 +330,8 @@ TEST(SimCameraGeometry, SurfacesCloserThanTheNearPlaneAreClippedNotGarbage) {
   // 1 cm from the wall, looking into it: the whole wall is nearer than the 2 cm near plane and is
   // clipped away; behind it is outside the room, so nothing is drawn (depth 0, label 0).
   Renderer r(test_scene(), clean_options());
-  const RenderedFrame f = r.render(look_at({1.0, 4.49, 0.45}, {1.0, 5.0, 0.45}), FrameInputs{}, Time::from_seconds(1.0));
+  const RenderedFrame f = r.render(look_at({1.0, 4.49, 0.45}, {1.0, 5.0, 0.45}), FrameInputs{},
+                                   Time::from_seconds(1.0));
   EXPECT_EQ(cv::countNonZero(f.depth_m), 0);
   EXPECT_EQ(cv::countNonZero(f.labels), 0);
   EXPECT_EQ(cv::countNonZero(f.image), 0);

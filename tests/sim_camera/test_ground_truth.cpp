@@ -23,7 +23,8 @@ FrameInputs with_target() {
   return in;
 }
 Eigen::Isometry3d typical_view() {
-  return sim::camera_pose_in_world(test::orbit_robot(kTarget, 1.92, -kPi / 2 - 0.2), sim::CameraMount{});
+  return sim::camera_pose_in_world(test::orbit_robot(kTarget, 1.92, -kPi / 2 - 0.2),
+                                   sim::CameraMount{});
 }
 
 TEST(SimCameraGroundTruth, PixelTruthRoundTripsThroughProjection) {
@@ -50,7 +51,8 @@ TEST(SimCameraGroundTruth, ProjectTellsHiddenBehindAndOutsidePointsApart) {
   Renderer r(test_scene(), clean_options());
   const Eigen::Isometry3d T = look_at({1.5, -1.9, 0.45}, {1.5, 0.0, 0.45});
   const RenderedFrame f = r.render(T, with_target(), Time::from_seconds(1.0));
-  const ProjectedPoint behind_target = r.project(f, {1.5, 1.0, 0.45});  // floor-height point hidden by the target
+  const ProjectedPoint behind_target =
+      r.project(f, {1.5, 1.0, 0.45});  // floor-height point hidden by the target
   EXPECT_TRUE(behind_target.in_image);
   EXPECT_FALSE(behind_target.visible);
   EXPECT_EQ(behind_target.label, PixelLabel::kTarget);
@@ -80,7 +82,8 @@ TEST(SimCameraGroundTruth, DepthPngHoldsMillimetresAndLabelsPngTheLabels) {
   EXPECT_EQ(cv::norm(labels, f.labels, cv::NORM_INF), 0.0);
   EXPECT_GT(cv::countNonZero(labels == static_cast<int>(PixelLabel::kTarget)), 5000);
   // 0 and non-finite stay 0, beyond 65.535 m saturates.
-  cv::Mat d = (cv::Mat_<float>(1, 4) << 0.0f, std::numeric_limits<float>::quiet_NaN(), 70.0f, 1.2344f);
+  cv::Mat d =
+      (cv::Mat_<float>(1, 4) << 0.0f, std::numeric_limits<float>::quiet_NaN(), 70.0f, 1.2344f);
   const cv::Mat e = depth_to_mm(d);
   EXPECT_EQ(e.at<std::uint16_t>(0, 0), 0);
   EXPECT_EQ(e.at<std::uint16_t>(0, 1), 0);
@@ -116,7 +119,8 @@ TEST(SimCameraGroundTruth, DistortedProjectionMatchesOpenCv) {
     pts.emplace_back(xy(rng) * zz, 0.75 * xy(rng) * zz, zz);
   }
   std::vector<cv::Point2d> cv_uv;
-  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), r.camera_matrix(), o.distortion, cv_uv);
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), r.camera_matrix(), o.distortion,
+                    cv_uv);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const auto uv = r.project_camera_point({pts[i].x, pts[i].y, pts[i].z});
     ASSERT_TRUE(uv);
@@ -145,14 +149,16 @@ TEST(SimCameraGroundTruth, DistortedFramesKeepExactGeometry) {
       const auto hit = r.raycast(f, u, v);
       if (!hit) continue;
       bool interior = true;
-      for (const auto& d : {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1), Eigen::Vector2d(-1, 1), Eigen::Vector2d(1, 1)}) {
+      for (const auto& d : {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1), Eigen::Vector2d(-1, 1),
+                            Eigen::Vector2d(1, 1)}) {
         const auto h = r.raycast(f, u + d.x(), v + d.y());
         interior = interior && h && h->surface_index == hit->surface_index;
       }
       if (!interior) continue;
       ++checked;
       const PixelTruth t = r.pixel_truth(f, u, v);
-      if (t.surface_index != hit->surface_index || std::abs(t.depth_m - hit->distance_m) > 1e-5 * hit->distance_m) {
+      if (t.surface_index != hit->surface_index ||
+          std::abs(t.depth_m - hit->distance_m) > 1e-5 * hit->distance_m) {
         ++mismatches;
       }
     }
@@ -164,7 +170,8 @@ TEST(SimCameraGroundTruth, DistortedFramesKeepExactGeometry) {
   params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
   std::vector<int> ids;
   std::vector<std::vector<cv::Point2f>> corners;
-  cv::aruco::detectMarkers(f.image, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), corners, ids, params);
+  cv::aruco::detectMarkers(f.image, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50),
+                           corners, ids, params);
   EXPECT_EQ(ids.size(), 4u);
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const auto world = marker_corners_in_world(test_scene().options().markers[ids[i]]);

@@ -23,13 +23,16 @@ Detection detect(const cv::Mat& image) {
   auto params = cv::aruco::DetectorParameters::create();
   params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
   Detection d;
-  cv::aruco::detectMarkers(test::to_grey(image), cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50),
-                           d.corners, d.ids, params);
+  cv::aruco::detectMarkers(test::to_grey(image),
+                           cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), d.corners,
+                           d.ids, params);
   return d;
 }
 
 // Robots start around y ≈ -1.9 looking +y (seed 000 §IV-B start); markers stand at y 0.35–0.7.
-Eigen::Isometry3d start_view(double x) { return look_at({x, -1.5, 0.45}, {x, 0.5, 0.45}); }
+Eigen::Isometry3d start_view(double x) {
+  return look_at({x, -1.5, 0.45}, {x, 0.5, 0.45});
+}
 
 TEST(SimCameraMarkers, DetectedAtTwoMetresWithTheirIdsAndCornersWithinOnePixel) {
   // Default renderer (colour, mild noise). Distance 1.85–2.2 m, 0.2 m markers ≈ 60 px.
@@ -42,14 +45,17 @@ TEST(SimCameraMarkers, DetectedAtTwoMetresWithTheirIdsAndCornersWithinOnePixel) 
     EXPECT_EQ(ids, (std::set<int>{0, 1, 2, 3})) << "camera x = " << x;
     for (std::size_t i = 0; i < d.ids.size(); ++i) {
       const auto& markers = test_scene().options().markers;
-      const auto it = std::find_if(markers.begin(), markers.end(), [&](const ArucoMarker& m) { return m.id == d.ids[i]; });
+      const auto it = std::find_if(markers.begin(), markers.end(),
+                                   [&](const ArucoMarker& m) { return m.id == d.ids[i]; });
       ASSERT_NE(it, markers.end());
       const auto world = marker_corners_in_world(*it);
       for (int c = 0; c < 4; ++c) {
         const ProjectedPoint p = r.project(f, world[c]);
         EXPECT_TRUE(p.in_image);
-        EXPECT_NEAR(d.corners[i][c].x, p.uv_px.x(), kCornerTolPx) << "id " << d.ids[i] << " corner " << c;
-        EXPECT_NEAR(d.corners[i][c].y, p.uv_px.y(), kCornerTolPx) << "id " << d.ids[i] << " corner " << c;
+        EXPECT_NEAR(d.corners[i][c].x, p.uv_px.x(), kCornerTolPx)
+            << "id " << d.ids[i] << " corner " << c;
+        EXPECT_NEAR(d.corners[i][c].y, p.uv_px.y(), kCornerTolPx)
+            << "id " << d.ids[i] << " corner " << c;
       }
     }
   }
@@ -69,8 +75,8 @@ TEST(SimCameraMarkers, PoseFromDetectedCornersMatchesTheMarkerPlacement) {
   constexpr float h = 0.1f;
   const std::vector<cv::Point3f> object = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
   cv::Vec3d rvec, tvec;
-  ASSERT_TRUE(cv::solvePnP(object, d.corners[it - d.ids.begin()], r.camera_matrix(), cv::noArray(), rvec, tvec, false,
-                           cv::SOLVEPNP_IPPE_SQUARE));
+  ASSERT_TRUE(cv::solvePnP(object, d.corners[it - d.ids.begin()], r.camera_matrix(), cv::noArray(),
+                           rvec, tvec, false, cv::SOLVEPNP_IPPE_SQUARE));
   const Eigen::Vector3d centre_world = T * Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
   EXPECT_NEAR(centre_world.x(), 0.95, 0.01);
   EXPECT_NEAR(centre_world.y(), 0.70, 0.03);
@@ -81,10 +87,12 @@ TEST(SimCameraMarkers, RemovedAfterTheirRemovalTime) {
   // The test scene takes every marker away at t = 100 s: detected just before, absent (no
   // detection, no marker label) from then on.
   Renderer r(test_scene(), RendererOptions{});
-  const RenderedFrame before = r.render(start_view(0.95), FrameInputs{}, Time::from_seconds(test::kMarkerRemovalS - 0.01));
+  const RenderedFrame before =
+      r.render(start_view(0.95), FrameInputs{}, Time::from_seconds(test::kMarkerRemovalS - 0.01));
   EXPECT_EQ(detect(before.image).ids.size(), 4u);
   EXPECT_GT(cv::countNonZero(before.labels == static_cast<int>(PixelLabel::kMarker)), 1000);
-  const RenderedFrame after = r.render(start_view(0.95), FrameInputs{}, Time::from_seconds(test::kMarkerRemovalS));
+  const RenderedFrame after =
+      r.render(start_view(0.95), FrameInputs{}, Time::from_seconds(test::kMarkerRemovalS));
   EXPECT_TRUE(detect(after.image).ids.empty());
   EXPECT_EQ(cv::countNonZero(after.labels == static_cast<int>(PixelLabel::kMarker)), 0);
 }
@@ -105,8 +113,8 @@ TEST(SimCameraMarkers, NotVisibleBeforeTheyArePutUp) {
 
 TEST(SimCameraMarkers, CornersFollowTheArucoOrderSeenFromTheFront) {
   // Marker facing -y (yaw -90°) at (0, 0), centre height 0.5, side 0.2: seen from the front
-  // (from -y looking +y) image right is +x, so top-left = (-0.1, 0, 0.6), top-right = (0.1, 0, 0.6),
-  // bottom-right = (0.1, 0, 0.4), bottom-left = (-0.1, 0, 0.4).
+  // (from -y looking +y) image right is +x, so top-left = (-0.1, 0, 0.6), top-right = (0.1, 0,
+  // 0.6), bottom-right = (0.1, 0, 0.4), bottom-left = (-0.1, 0, 0.4).
   ArucoMarker m;
   m.x_m = 0.0;
   m.y_m = 0.0;

@@ -30,7 +30,8 @@ TEST(SimCameraOptions, DefaultsAreValid) {
 TEST(SimCameraOptions, SceneOptionsNameTheBrokenField) {
   SceneOptions o;
   o.room.x_max_m = o.room.x_min_m;
-  EXPECT_NE(error_of([&] { o.validate(); }).find("sim_camera.scene.room.x_max_m"), std::string::npos);
+  EXPECT_NE(error_of([&] { o.validate(); }).find("sim_camera.scene.room.x_max_m"),
+            std::string::npos);
   o = SceneOptions{};
   o.target.faces = 2;
   EXPECT_NE(error_of([&] { o.validate(); }).find("target.faces"), std::string::npos);
@@ -52,15 +53,21 @@ TEST(SimCameraOptions, RendererOptionsNameTheBrokenField) {
   const auto check = [](auto mutate, const char* field) {
     RendererOptions o;
     mutate(o);
-    EXPECT_NE(error_of([&] { Renderer r(test_scene(), o); }).find(field), std::string::npos) << field;
+    EXPECT_NE(error_of([&] { Renderer r(test_scene(), o); }).find(field), std::string::npos)
+        << field;
   };
   check([](RendererOptions& o) { o.jpeg_quality = 0; }, "sim_camera.renderer.jpeg_quality");
   check([](RendererOptions& o) { o.noise_sigma_dn = -1; }, "noise_sigma_dn");
   check([](RendererOptions& o) { o.frame_drop_probability = 1.5; }, "frame_drop_probability");
   check([](RendererOptions& o) { o.near_plane_m = 0; }, "near_plane_m");
-  check([](RendererOptions& o) { o.camera.fx_px = std::numeric_limits<double>::quiet_NaN(); }, "camera.fx_px");
+  check([](RendererOptions& o) { o.camera.fx_px = std::numeric_limits<double>::quiet_NaN(); },
+        "camera.fx_px");
   check([](RendererOptions& o) { o.distortion = {0.1, 0.2, 0.3}; }, "distortion");
-  check([](RendererOptions& o) { o.distortion = {-2.0, 0.0, 0.0, 0.0, 0.0}; }, "distortion");  // not invertible
+  check(
+      [](RendererOptions& o) {
+        o.distortion = {-2.0, 0.0, 0.0, 0.0, 0.0};
+      },
+      "distortion");  // not invertible
   check([](RendererOptions& o) { o.exposure_gain_amplitude = 1.0; }, "exposure_gain_amplitude");
 }
 
@@ -68,24 +75,32 @@ TEST(SimCameraOptions, RenderRefusesBadPosesAndInputs) {
   Renderer r(test_scene(), RendererOptions{});
   Eigen::Isometry3d scaled = Eigen::Isometry3d::Identity();
   scaled.linear() *= 1.1;
-  EXPECT_NE(error_of([&] { r.render(scaled, FrameInputs{}, Time{}); }).find("T_world_camera"), std::string::npos);
+  EXPECT_NE(error_of([&] { r.render(scaled, FrameInputs{}, Time{}); }).find("T_world_camera"),
+            std::string::npos);
   Eigen::Isometry3d nan = Eigen::Isometry3d::Identity();
   nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_NE(error_of([&] { r.render(nan, FrameInputs{}, Time{}); }).find("T_world_camera"), std::string::npos);
+  EXPECT_NE(error_of([&] { r.render(nan, FrameInputs{}, Time{}); }).find("T_world_camera"),
+            std::string::npos);
   FrameInputs in;
   in.target = sim::Pose2D{std::numeric_limits<double>::infinity(), 0.0, 0.0};
-  EXPECT_NE(error_of([&] { r.render(Eigen::Isometry3d::Identity(), in, Time{}); }).find("target"), std::string::npos);
+  EXPECT_NE(error_of([&] { r.render(Eigen::Isometry3d::Identity(), in, Time{}); }).find("target"),
+            std::string::npos);
   FrameInputs robots;
   robots.other_robots = {{0, 0, 0}, {0, 0, std::numeric_limits<double>::quiet_NaN()}};
-  EXPECT_NE(error_of([&] { r.render(Eigen::Isometry3d::Identity(), robots, Time{}); }).find("other_robots[1]"),
+  EXPECT_NE(error_of([&] {
+              r.render(Eigen::Isometry3d::Identity(), robots, Time{});
+            }).find("other_robots[1]"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { r.pixel_truth(RenderedFrame{}, 640, 0); }).find("outside"), std::string::npos);
+  EXPECT_NE(error_of([&] { r.pixel_truth(RenderedFrame{}, 640, 0); }).find("outside"),
+            std::string::npos);
 }
 
 TEST(SimCameraOptions, EncodersRefuseBadImages) {
   EXPECT_NE(error_of([] { encode_jpeg(cv::Mat(), 90); }).find("encode_jpeg"), std::string::npos);
-  EXPECT_NE(error_of([] { encode_jpeg(cv::Mat(4, 4, CV_8UC1), 101); }).find("quality"), std::string::npos);
-  EXPECT_NE(error_of([] { encode_depth_png_mm(cv::Mat(4, 4, CV_8UC1)); }).find("CV_32FC1"), std::string::npos);
+  EXPECT_NE(error_of([] { encode_jpeg(cv::Mat(4, 4, CV_8UC1), 101); }).find("quality"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { encode_depth_png_mm(cv::Mat(4, 4, CV_8UC1)); }).find("CV_32FC1"),
+            std::string::npos);
   EXPECT_NE(error_of([] { decode_image({1, 2, 3}); }).find("not an image"), std::string::npos);
 }
 

@@ -117,7 +117,7 @@ TEST(SimCameraRealism, MotionBlurFollowsTheImageMotionWithTheExposureLength) {
   EXPECT_NEAR(panned.diagnostics.blur_length_px, 10.4, 1.0);
   EXPECT_LT(std::abs(std::sin(panned.diagnostics.blur_direction_rad)), 0.05);
   const auto [px, py] = gradient_energy(panned.image);
-  EXPECT_LT(px / sx, 0.6);                     // measured 0.48
+  EXPECT_LT(px / sx, 0.6);                      // measured 0.48
   EXPECT_LT(px / sx, kAnisotropy * (py / sy));  // 0.48 vs 0.81: the blur is along x
 
   FrameInputs tilt = typical_inputs();
@@ -125,7 +125,7 @@ TEST(SimCameraRealism, MotionBlurFollowsTheImageMotionWithTheExposureLength) {
   const RenderedFrame tilted = r.render(turned(0, 0), tilt, t);
   EXPECT_LT(std::abs(std::cos(tilted.diagnostics.blur_direction_rad)), 0.05);
   const auto [tx, ty] = gradient_energy(tilted.image);
-  EXPECT_LT(ty / sy, 0.6);                     // measured 0.42
+  EXPECT_LT(ty / sy, 0.6);                      // measured 0.42
   EXPECT_LT(ty / sy, kAnisotropy * (tx / sx));  // 0.42 vs 0.77: the blur is along y
 }
 
@@ -135,8 +135,10 @@ TEST(SimCameraRealism, OpticalBlurSoftensBothDirectionsAlike) {
   Renderer sharp(test_scene(), o);
   o.psf_sigma_px = 1.0;
   Renderer soft(test_scene(), o);
-  const auto [sx, sy] = gradient_energy(sharp.render(typical_view(), typical_inputs(), Time::from_seconds(1.0)).image);
-  const auto [bx, by] = gradient_energy(soft.render(typical_view(), typical_inputs(), Time::from_seconds(1.0)).image);
+  const auto [sx, sy] = gradient_energy(
+      sharp.render(typical_view(), typical_inputs(), Time::from_seconds(1.0)).image);
+  const auto [bx, by] =
+      gradient_energy(soft.render(typical_view(), typical_inputs(), Time::from_seconds(1.0)).image);
   EXPECT_LT(bx / sx, 0.85);
   EXPECT_LT(by / sy, 0.85);
   EXPECT_NEAR(bx / sx, by / sy, 0.1);
@@ -161,7 +163,8 @@ TEST(SimCameraRealism, JpegQualityTradesBytesForFidelity) {
 }
 
 TEST(SimCameraRealism, FramesAreDroppedAtTheConfiguredRate) {
-  // 20 000 frames at p = 0.2: the fraction is within 4 standard errors (4·sqrt(0.16/20000) = 0.011).
+  // 20 000 frames at p = 0.2: the fraction is within 4 standard errors (4·sqrt(0.16/20000) =
+  // 0.011).
   RendererOptions o = clean_options();
   o.frame_drop_probability = 0.2;
   Renderer r(test_scene(), o);

@@ -49,7 +49,8 @@ inline Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector
 /// Base pose of a robot on a circle of `radius` around `target` at polar angle `angle_rad`,
 /// heading so that its side camera (90° CCW) looks at the target.
 inline sim::Pose2D orbit_robot(const sim::Pose2D& target, double radius, double angle_rad) {
-  return {target.x_m + radius * std::cos(angle_rad), target.y_m + radius * std::sin(angle_rad), angle_rad + kPi / 2};
+  return {target.x_m + radius * std::cos(angle_rad), target.y_m + radius * std::sin(angle_rad),
+          angle_rad + kPi / 2};
 }
 
 /// Grey version of a rendered image.

@@ -26,15 +26,18 @@ TEST(SimCameraTexture, FastFindsAThousandCornersSpreadOverTypicalViews) {
     const double angle = -kPi / 2 + 2 * kPi * k / 8;
     FrameInputs in;
     in.target = target;
-    const RenderedFrame f = r.render(sim::camera_pose_in_world(test::orbit_robot(target, 1.92, angle), sim::CameraMount{}),
-                                     in, Time::from_seconds(1.0 + k));
+    const RenderedFrame f = r.render(
+        sim::camera_pose_in_world(test::orbit_robot(target, 1.92, angle), sim::CameraMount{}), in,
+        Time::from_seconds(1.0 + k));
     std::vector<cv::KeyPoint> kps;
     cv::FAST(test::to_grey(f.image), kps, 20, true);
     EXPECT_GE(static_cast<int>(kps.size()), kMinCorners) << "view " << k;
     int cells[4][4] = {};
-    for (const auto& kp : kps) ++cells[static_cast<int>(kp.pt.y * 4 / 480)][static_cast<int>(kp.pt.x * 4 / 640)];
+    for (const auto& kp : kps)
+      ++cells[static_cast<int>(kp.pt.y * 4 / 480)][static_cast<int>(kp.pt.x * 4 / 640)];
     for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) EXPECT_GE(cells[i][j], kMinPerCell) << "view " << k << " cell " << i << "," << j;
+      for (int j = 0; j < 4; ++j)
+        EXPECT_GE(cells[i][j], kMinPerCell) << "view " << k << " cell " << i << "," << j;
     }
   }
 }
@@ -45,13 +48,15 @@ TEST(SimCameraTexture, TargetCarriesItsOwnCorners) {
   const sim::Pose2D target{1.5, 0.0, 0.0};
   FrameInputs in;
   in.target = target;
-  const RenderedFrame f = r.render(sim::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2), sim::CameraMount{}),
-                                   in, Time::from_seconds(1.0));
+  const RenderedFrame f = r.render(
+      sim::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2), sim::CameraMount{}), in,
+      Time::from_seconds(1.0));
   std::vector<cv::KeyPoint> kps;
   cv::FAST(test::to_grey(f.image), kps, 20, true);
   int on_target = 0;
   for (const auto& kp : kps) {
-    on_target += f.labels.at<std::uint8_t>(cvRound(kp.pt.y), cvRound(kp.pt.x)) == static_cast<int>(PixelLabel::kTarget);
+    on_target += f.labels.at<std::uint8_t>(cvRound(kp.pt.y), cvRound(kp.pt.x)) ==
+                 static_cast<int>(PixelLabel::kTarget);
   }
   EXPECT_GE(on_target, 100);
 }
@@ -79,7 +84,8 @@ TEST(SimCameraTexture, PlanesHaveDistinctTextures) {
   for (std::size_t i = 0; i < textures.size(); ++i) {
     for (std::size_t j = i + 1; j < textures.size(); ++j) {
       cv::Mat res;
-      cv::matchTemplate(high_pass_patch(*textures[i]), high_pass_patch(*textures[j]), res, cv::TM_CCOEFF_NORMED);
+      cv::matchTemplate(high_pass_patch(*textures[i]), high_pass_patch(*textures[j]), res,
+                        cv::TM_CCOEFF_NORMED);
       EXPECT_LT(std::abs(res.at<float>(0, 0)), 0.15) << i << " vs " << j;
     }
   }
@@ -96,10 +102,13 @@ std::vector<double> secondary_peaks(const cv::Mat& t, cv::RNG& rng) {
   for (int trial = 0; trial < 400 && out.size() < 100 && !kps.empty(); ++trial) {
     const auto& kp = kps[rng.uniform(0, static_cast<int>(kps.size()))];
     const int x = cvRound(kp.pt.x) - kPatch / 2, y = cvRound(kp.pt.y) - kPatch / 2;
-    if (x < kSearch || y < kSearch || x + kPatch + kSearch > t.cols || y + kPatch + kSearch > t.rows) continue;
+    if (x < kSearch || y < kSearch || x + kPatch + kSearch > t.cols ||
+        y + kPatch + kSearch > t.rows)
+      continue;
     cv::Mat res;
-    cv::matchTemplate(t(cv::Rect(x - kSearch, y - kSearch, kPatch + 2 * kSearch, kPatch + 2 * kSearch)),
-                      t(cv::Rect(x, y, kPatch, kPatch)), res, cv::TM_CCOEFF_NORMED);
+    cv::matchTemplate(
+        t(cv::Rect(x - kSearch, y - kSearch, kPatch + 2 * kSearch, kPatch + 2 * kSearch)),
+        t(cv::Rect(x, y, kPatch, kPatch)), res, cv::TM_CCOEFF_NORMED);
     double best = -1.0;
     for (int dy = 1; dy < res.rows - 1; ++dy) {
       for (int dx = 1; dx < res.cols - 1; ++dx) {
@@ -107,7 +116,8 @@ std::vector<double> secondary_peaks(const cv::Mat& t, cv::RNG& rng) {
         const float v = res.at<float>(dy, dx);
         bool local_max = true;
         for (int a = -1; a <= 1; ++a) {
-          for (int b = -1; b <= 1; ++b) local_max = local_max && ((a == 0 && b == 0) || res.at<float>(dy + a, dx + b) <= v);
+          for (int b = -1; b <= 1; ++b)
+            local_max = local_max && ((a == 0 && b == 0) || res.at<float>(dy + a, dx + b) <= v);
         }
         if (local_max) best = std::max(best, static_cast<double>(v));
       }
@@ -128,7 +138,8 @@ TEST(SimCameraTexture, TexturesAreNotPeriodic) {
     const auto peaks = secondary_peaks(t->levels[0], rng);
     ASSERT_EQ(peaks.size(), 100u);
     EXPECT_LT(peaks[peaks.size() / 2], 0.8);
-    const auto copies = std::count_if(peaks.begin(), peaks.end(), [](double p) { return p > 0.95; });
+    const auto copies =
+        std::count_if(peaks.begin(), peaks.end(), [](double p) { return p > 0.95; });
     EXPECT_LT(copies, 5);
   }
   cv::Mat tile(16, 16, CV_8UC1), periodic;

@@ -13,7 +13,8 @@ std::vector<std::uint8_t> encode_jpeg(const cv::Mat& image, int quality) {
     throw InvalidArgument("sim_camera.encode_jpeg: image must be a non-empty CV_8UC1 or CV_8UC3");
   }
   if (quality < 1 || quality > 100) {
-    throw InvalidArgument("sim_camera.encode_jpeg: quality = " + std::to_string(quality) + ": must be in [1, 100]");
+    throw InvalidArgument("sim_camera.encode_jpeg: quality = " + std::to_string(quality) +
+                          ": must be in [1, 100]");
   }
   std::vector<std::uint8_t> out;
   if (!cv::imencode(".jpg", image, out, {cv::IMWRITE_JPEG_QUALITY, quality})) {
@@ -25,7 +26,8 @@ std::vector<std::uint8_t> encode_jpeg(const cv::Mat& image, int quality) {
 cv::Mat decode_image(const std::vector<std::uint8_t>& bytes) {
   cv::Mat out = bytes.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   if (out.empty()) {
-    throw InvalidArgument("sim_camera.decode_image: " + std::to_string(bytes.size()) + " bytes are not an image");
+    throw InvalidArgument("sim_camera.decode_image: " + std::to_string(bytes.size()) +
+                          " bytes are not an image");
   }
   return out;
 }

@@ -1,8 +1,8 @@
 #include "encircle/sim_camera/renderer.hpp"
 
 #include <algorithm>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <utility>
@@ -15,7 +15,8 @@ namespace encircle::sim_camera {
 namespace {
 
 constexpr std::uint16_t kNoSurface = 65535;
-constexpr std::size_t kNoiseTableSize = std::size_t{1} << 21;  // >= 2 frames of 640×480×3: a frame reads a random window
+constexpr std::size_t kNoiseTableSize =
+    std::size_t{1} << 21;  // >= 2 frames of 640×480×3: a frame reads a random window
 
 // BGR gains per Material; luminance (0.114 B + 0.587 G + 0.299 R) ≈ 1 so the grey an image
 // tracker sees is the grey texture.
@@ -53,15 +54,18 @@ Eigen::Vector2d distort(const std::vector<double>& d, const Eigen::Vector2d& p) 
 }
 
 // Inverse of distort() by Newton's method with a numeric Jacobian; nullopt if it does not converge.
-std::optional<Eigen::Vector2d> undistort(const std::vector<double>& d, const Eigen::Vector2d& target) {
+std::optional<Eigen::Vector2d> undistort(const std::vector<double>& d,
+                                         const Eigen::Vector2d& target) {
   Eigen::Vector2d p = target;
   for (int it = 0; it < 30; ++it) {
     const Eigen::Vector2d err = distort(d, p) - target;
     if (err.norm() < 1e-13) return p;
     constexpr double h = 1e-7;
     Eigen::Matrix2d J;
-    J.col(0) = (distort(d, p + Eigen::Vector2d(h, 0)) - distort(d, p - Eigen::Vector2d(h, 0))) / (2 * h);
-    J.col(1) = (distort(d, p + Eigen::Vector2d(0, h)) - distort(d, p - Eigen::Vector2d(0, h))) / (2 * h);
+    J.col(0) =
+        (distort(d, p + Eigen::Vector2d(h, 0)) - distort(d, p - Eigen::Vector2d(h, 0))) / (2 * h);
+    J.col(1) =
+        (distort(d, p + Eigen::Vector2d(0, h)) - distort(d, p - Eigen::Vector2d(0, h))) / (2 * h);
     if (std::abs(J.determinant()) < 1e-12) return std::nullopt;
     p -= J.inverse() * err;
   }
@@ -79,7 +83,8 @@ double thread_cpu_ms() {
 bool is_rigid(const Eigen::Isometry3d& T) {
   if (!T.matrix().allFinite()) return false;
   const Eigen::Matrix3d R = T.linear();
-  return (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 && R.determinant() > 0.0;
+  return (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
+         R.determinant() > 0.0;
 }
 
 // Sutherland–Hodgman against the plane z = near (keeps z >= near). Camera-frame vertices.
@@ -117,12 +122,14 @@ double texels_per_pixel(const Eigen::Matrix3d& M, double x, double y) {
 
 void RendererOptions::validate() const {
   OptionChecker c("sim_camera.renderer");
-  c.in("camera.width_px", camera.width_px, 1, 8192).in("camera.height_px", camera.height_px, 1, 8192);
+  c.in("camera.width_px", camera.width_px, 1, 8192)
+      .in("camera.height_px", camera.height_px, 1, 8192);
   c.gt("camera.fx_px", camera.fx_px, 0.0).gt("camera.fy_px", camera.fy_px, 0.0);
   c.finite("camera.fx_px", camera.fx_px).finite("camera.fy_px", camera.fy_px);
   c.finite("camera.cx_px", camera.cx_px).finite("camera.cy_px", camera.cy_px);
   c.require(distortion.empty() || distortion.size() == 4 || distortion.size() == 5, "distortion",
-            "must have 0, 4 or 5 coefficients (plumb_bob k1 k2 p1 p2 [k3]), has " + std::to_string(distortion.size()));
+            "must have 0, 4 or 5 coefficients (plumb_bob k1 k2 p1 p2 [k3]), has " +
+                std::to_string(distortion.size()));
   for (double d : distortion) c.finite("distortion", d);
   c.gt("near_plane_m", near_plane_m, 0.0).finite("near_plane_m", near_plane_m);
   c.in("texture_lod_bias", texture_lod_bias, -4.0, 4.0);
@@ -139,10 +146,12 @@ void RendererOptions::validate() const {
   c.throw_if_any();
 }
 
-Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene), options_(std::move(options)) {
+Renderer::Renderer(const Scene& scene, RendererOptions options)
+    : scene_(&scene), options_(std::move(options)) {
   options_.validate();
   const auto& cam = options_.camera;
-  distorted_ = std::any_of(options_.distortion.begin(), options_.distortion.end(), [](double d) { return d != 0.0; });
+  distorted_ = std::any_of(options_.distortion.begin(), options_.distortion.end(),
+                           [](double d) { return d != 0.0; });
   canvas_camera_ = cam;
   if (distorted_) {
     // The raster is an ideal pinhole image large enough to hold every output pixel's
@@ -156,8 +165,9 @@ Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene)
         const Eigen::Vector2d xd((u - cam.cx_px) / cam.fx_px, (v - cam.cy_px) / cam.fy_px);
         const auto xu = undistort(options_.distortion, xd);
         if (!xu) {
-          throw InvalidArgument("sim_camera.renderer.distortion: cannot be inverted at pixel (" + std::to_string(u) +
-                                ", " + std::to_string(v) + "): too strong for this image size");
+          throw InvalidArgument("sim_camera.renderer.distortion: cannot be inverted at pixel (" +
+                                std::to_string(u) + ", " + std::to_string(v) +
+                                "): too strong for this image size");
         }
         const Eigen::Vector2d p(cam.fx_px * xu->x() + cam.cx_px, cam.fy_px * xu->y() + cam.cy_px);
         ideal[static_cast<std::size_t>(v) * cam.width_px + u] = p;
@@ -169,8 +179,9 @@ Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene)
     const double sx = kMargin - std::floor(umin), sy = kMargin - std::floor(vmin);
     const double w = std::ceil(umax) + sx + kMargin + 1, h = std::ceil(vmax) + sy + kMargin + 1;
     if (w > 4.0 * cam.width_px || h > 4.0 * cam.height_px) {
-      throw InvalidArgument("sim_camera.renderer.distortion: the undistorted image would be " + std::to_string(w) +
-                            "x" + std::to_string(h) + " px (more than 4x the image): too strong");
+      throw InvalidArgument("sim_camera.renderer.distortion: the undistorted image would be " +
+                            std::to_string(w) + "x" + std::to_string(h) +
+                            " px (more than 4x the image): too strong");
     }
     canvas_camera_.width_px = static_cast<int>(w);
     canvas_camera_.height_px = static_cast<int>(h);
@@ -191,7 +202,8 @@ Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene)
   warp_buf_.create(canvas, CV_8UC1);
 
   if (options_.noise_sigma_dn > 0.0) {
-    const std::size_t values = static_cast<std::size_t>(cam.width_px) * cam.height_px * (options_.colour ? 3 : 1);
+    const std::size_t values =
+        static_cast<std::size_t>(cam.width_px) * cam.height_px * (options_.colour ? 3 : 1);
     const std::size_t size = std::max<std::size_t>(kNoiseTableSize, 2 * values);
     detail::Rng rng(mix(options_.seed, kStreamNoise));
     std::vector<double> normal(size);
@@ -204,9 +216,11 @@ Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene)
     for (double n : normal) sum2 += (n - mean) * (n - mean);
     const double inv_std = 1.0 / std::sqrt(sum2 / static_cast<double>(size));
     noise_q8_.resize(size);
-    for (std::size_t i = 0; i < size; ++i) {  // σ·n in 8.8 fixed point, n with exact N(0, 1) moments
+    for (std::size_t i = 0; i < size;
+         ++i) {  // σ·n in 8.8 fixed point, n with exact N(0, 1) moments
       noise_q8_[i] = static_cast<std::int16_t>(
-          std::clamp(std::lround(256.0 * options_.noise_sigma_dn * (normal[i] - mean) * inv_std), -32767L, 32767L));
+          std::clamp(std::lround(256.0 * options_.noise_sigma_dn * (normal[i] - mean) * inv_std),
+                     -32767L, 32767L));
     }
   }
 
@@ -215,7 +229,9 @@ Renderer::Renderer(const Scene& scene, RendererOptions options) : scene_(&scene)
   offset_phase_rad_ = phases.uniform(0.0, 2.0 * kPi);
 }
 
-std::uint64_t Renderer::frame_seed(Time t) const { return mix(options_.seed, static_cast<std::uint64_t>(t.ns)); }
+std::uint64_t Renderer::frame_seed(Time t) const {
+  return mix(options_.seed, static_cast<std::uint64_t>(t.ns));
+}
 
 FrameTiming Renderer::frame_timing(Time t) const {
   detail::Rng rng(mix(frame_seed(t), kStreamTiming));
@@ -231,16 +247,21 @@ Exposure Renderer::exposure_at(Time t) const {
   const double s = t.seconds(), T = options_.exposure_period_s;
   Exposure e;
   e.gain = 1.0 + options_.exposure_gain_amplitude * std::sin(2.0 * kPi * s / T + gain_phase_rad_);
-  e.offset_dn = options_.exposure_offset_amplitude_dn * std::sin(2.0 * kPi * s / (1.618 * T) + offset_phase_rad_);
+  e.offset_dn = options_.exposure_offset_amplitude_dn *
+                std::sin(2.0 * kPi * s / (1.618 * T) + offset_phase_rad_);
   return e;
 }
 
-RenderedFrame Renderer::render(const Eigen::Isometry3d& T_world_camera, const FrameInputs& inputs, Time t) {
+RenderedFrame Renderer::render(const Eigen::Isometry3d& T_world_camera, const FrameInputs& inputs,
+                               Time t) {
   if (!is_rigid(T_world_camera)) {
-    throw InvalidArgument("sim_camera.render: T_world_camera must be a finite rigid transform (orthonormal rotation)");
+    throw InvalidArgument(
+        "sim_camera.render: T_world_camera must be a finite rigid transform (orthonormal "
+        "rotation)");
   }
   if (inputs.previous && !is_rigid(inputs.previous->T_world_camera)) {
-    throw InvalidArgument("sim_camera.render: inputs.previous.T_world_camera must be a finite rigid transform");
+    throw InvalidArgument(
+        "sim_camera.render: inputs.previous.T_world_camera must be a finite rigid transform");
   }
   RenderedFrame frame;
   frame.capture_time = t;
@@ -253,7 +274,8 @@ RenderedFrame Renderer::render(const Eigen::Isometry3d& T_world_camera, const Fr
   frame.surfaces.assign(scene_->static_surfaces().begin(), scene_->static_surfaces().end());
   scene_->append_dynamic_surfaces(inputs, t, frame.surfaces);
   if (frame.surfaces.size() >= kNoSurface) {
-    throw InvalidArgument("sim_camera.render: " + std::to_string(frame.surfaces.size()) + " surfaces (max 65534)");
+    throw InvalidArgument("sim_camera.render: " + std::to_string(frame.surfaces.size()) +
+                          " surfaces (max 65534)");
   }
   const double t0 = thread_cpu_ms();
   rasterise(T_world_camera, frame.surfaces, frame.diagnostics);
@@ -267,8 +289,8 @@ RenderedFrame Renderer::render(const Eigen::Isometry3d& T_world_camera, const Fr
   return frame;
 }
 
-void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vector<Surface>& surfaces,
-                         RenderDiagnostics& diag) {
+void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera,
+                         const std::vector<Surface>& surfaces, RenderDiagnostics& diag) {
   const auto& cam = canvas_camera_;
   const int W = cam.width_px, H = cam.height_px;
   const double fx = cam.fx_px, fy = cam.fy_px, cx = cam.cx_px, cy = cam.cy_px;
@@ -303,12 +325,16 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
     double minx = 1e300, maxx = -1e300, miny = 1e300, maxy = -1e300;
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
     for (int i = 0; i < n; ++i) {
-      const double px = fx * poly[i].x() / poly[i].z() + cx, py = fy * poly[i].y() / poly[i].z() + cy;
-      minx = std::min(minx, px), maxx = std::max(maxx, px), miny = std::min(miny, py), maxy = std::max(maxy, py);
+      const double px = fx * poly[i].x() / poly[i].z() + cx,
+                   py = fy * poly[i].y() / poly[i].z() + cy;
+      minx = std::min(minx, px), maxx = std::max(maxx, px), miny = std::min(miny, py),
+      maxy = std::max(maxy, py);
       centroid += poly[i];
     }
-    const int x0 = static_cast<int>(std::max(0.0, std::floor(minx))), x1 = static_cast<int>(std::min(W - 1.0, std::ceil(maxx)));
-    const int y0 = static_cast<int>(std::max(0.0, std::floor(miny))), y1 = static_cast<int>(std::min(H - 1.0, std::ceil(maxy)));
+    const int x0 = static_cast<int>(std::max(0.0, std::floor(minx))),
+              x1 = static_cast<int>(std::min(W - 1.0, std::ceil(maxx)));
+    const int y0 = static_cast<int>(std::max(0.0, std::floor(miny))),
+              y1 = static_cast<int>(std::min(H - 1.0, std::ceil(maxy)));
     if (x0 > x1 || y0 > y1) continue;
 
     // Edge functions of the clipped polygon in pixel coordinates: the pixel ray r(x, y) is inside
@@ -327,7 +353,8 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
       edges[ne++] = {a / len, b / len, c / len};
     }
     // Inverse depth 1/z = f·r / d, affine in (x, y) (the plane equation, exact per pixel).
-    const double iza = f.x() / (fx * d), izb = f.y() / (fy * d), izc = (f.z() - f.x() * cx / fx - f.y() * cy / fy) / d;
+    const double iza = f.x() / (fx * d), izb = f.y() / (fy * d),
+                 izc = (f.z() - f.x() * cx / fx - f.y() * cy / fy) / d;
     inv_depth_coeffs_[k] = {iza, izb, izc};
 
     // Homography pixel -> level-0 texel: pixel ~ K [u v o] (s, t, 1)ᵀ, texel = (s,t)·tpm − 0.5.
@@ -338,7 +365,8 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
     const Texture& tex = *s.texture;
     const double tpm = tex.texels_per_m;
     Eigen::Matrix3d A;
-    A << tpm, 0, s.texture_offset_m.x() * tpm - 0.5, 0, tpm, s.texture_offset_m.y() * tpm - 0.5, 0, 0, 1;
+    A << tpm, 0, s.texture_offset_m.x() * tpm - 0.5, 0, tpm, s.texture_offset_m.y() * tpm - 0.5, 0,
+        0, 1;
     const Eigen::Matrix3d M0 = A * G.inverse();
 
     // The polygon's pixels, row by row (row_lo/row_hi) and column by column: pixel centres on
@@ -376,7 +404,8 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
     const auto level_at = [&](double x, double y) {
       const double rho = texels_per_pixel(M0, x, y);
       if (!std::isfinite(rho) || rho <= 0.0) return 0;
-      return std::clamp(static_cast<int>(std::floor(std::log2(rho) + options_.texture_lod_bias)), 0, max_level);
+      return std::clamp(static_cast<int>(std::floor(std::log2(rho) + options_.texture_lod_bias)), 0,
+                        max_level);
     };
     const bool by_rows = std::abs(izb) >= std::abs(iza);
     const int first = by_rows ? y0 : x0, last = by_rows ? y1 : x1;
@@ -386,7 +415,8 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
     while (b <= last) {
       // The line (row or column) b: its extent and level.
       int lo = 0, hi = -1;
-      const bool ok = by_rows ? (lo = row_lo_[b], hi = row_hi_[b], lo <= hi) : span(false, b, y0, y1, lo, hi);
+      const bool ok =
+          by_rows ? (lo = row_lo_[b], hi = row_hi_[b], lo <= hi) : span(false, b, y0, y1, lo, hi);
       if (!ok) {
         ++b;
         continue;
@@ -424,8 +454,8 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
         for (int c = 0; c < 3; ++c) Mcv(r, c) = M(r, c);
       }
       cv::Mat roi = warp_buf_(cv::Rect(0, 0, rx1 - rx0 + 1, ry1 - ry0 + 1));
-      cv::warpPerspective(tex.levels[level], roi, Mcv, roi.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                          cv::BORDER_REPLICATE);
+      cv::warpPerspective(tex.levels[level], roi, Mcv, roi.size(),
+                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
       diag.pixels_warped += static_cast<std::int64_t>(roi.cols) * roi.rows;
 
       // Composite the band through the z-buffer.
@@ -456,14 +486,15 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera, const std::vec
 void Renderer::finish_geometry(RenderedFrame& frame) {
   const auto& cam = options_.camera;
   std::vector<std::uint8_t> label_of(kNoSurface + 1, 0);  // kNoSurface -> background
-  for (std::size_t k = 0; k < frame.surfaces.size(); ++k) label_of[k] = static_cast<std::uint8_t>(frame.surfaces[k].label);
+  for (std::size_t k = 0; k < frame.surfaces.size(); ++k)
+    label_of[k] = static_cast<std::uint8_t>(frame.surfaces[k].label);
   frame.labels.create(cam.height_px, cam.width_px, CV_8UC1);
   frame.depth_m.create(cam.height_px, cam.width_px, CV_32FC1);
   if (!distorted_) {
     frame.surface_index = surface_index_.clone();
   } else {
-    cv::remap(surface_index_, frame.surface_index, distort_map_x_, distort_map_y_, cv::INTER_NEAREST,
-              cv::BORDER_CONSTANT, cv::Scalar(kNoSurface));
+    cv::remap(surface_index_, frame.surface_index, distort_map_x_, distort_map_y_,
+              cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(kNoSurface));
   }
   for (int y = 0; y < cam.height_px; ++y) {
     const std::uint16_t* srow = frame.surface_index.ptr<std::uint16_t>(y);
@@ -515,7 +546,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
     }
   }
   std::vector<std::uint8_t> material_of(kNoSurface + 1, 0);
-  for (std::size_t k = 0; k < frame.surfaces.size(); ++k) material_of[k] = static_cast<std::uint8_t>(frame.surfaces[k].material);
+  for (std::size_t k = 0; k < frame.surfaces.size(); ++k)
+    material_of[k] = static_cast<std::uint8_t>(frame.surfaces[k].material);
   frame.image.create(cam.height_px, cam.width_px, channels == 3 ? CV_8UC3 : CV_8UC1);
   for (int y = 0; y < cam.height_px; ++y) {
     const std::uint8_t* grow = grey.ptr<std::uint8_t>(y);
@@ -530,7 +562,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
         out[3 * x + 2] = l[512 + g];
       }
     } else {
-      for (int x = 0; x < cam.width_px; ++x) out[x] = lut[static_cast<std::size_t>(material_of[srow[x]]) * 256 + grow[x]];
+      for (int x = 0; x < cam.width_px; ++x)
+        out[x] = lut[static_cast<std::size_t>(material_of[srow[x]]) * 256 + grow[x]];
     }
   }
 
@@ -545,7 +578,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
       constexpr int kGx = 16, kGy = 12;
       for (int j = 0; j < kGy; ++j) {
         for (int i = 0; i < kGx; ++i) {
-          const int u = (2 * i + 1) * cam.width_px / (2 * kGx), v = (2 * j + 1) * cam.height_px / (2 * kGy);
+          const int u = (2 * i + 1) * cam.width_px / (2 * kGx),
+                    v = (2 * j + 1) * cam.height_px / (2 * kGy);
           const float z = frame.depth_m.at<float>(v, u);
           if (z <= 0.0f) continue;
           const Eigen::Vector3d p_world = frame.T_world_camera * (z * pixel_ray(u, v));
@@ -557,7 +591,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
       }
       if (samples > 0) {
         flow /= samples;
-        const double length = std::min(options_.max_blur_px, flow.norm() * options_.exposure_time_s / dt);
+        const double length =
+            std::min(options_.max_blur_px, flow.norm() * options_.exposure_time_s / dt);
         if (length >= 0.5) {
           const double theta = std::atan2(flow.y(), flow.x());
           const int half = static_cast<int>(std::ceil(0.5 * length));
@@ -576,7 +611,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
             kernel.at<float>(iy + 1, ix + 1) += static_cast<float>(fx * fy);
           }
           kernel /= cv::sum(kernel)[0];
-          cv::filter2D(frame.image, frame.image, -1, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+          cv::filter2D(frame.image, frame.image, -1, kernel, cv::Point(-1, -1), 0.0,
+                       cv::BORDER_REPLICATE);
           frame.diagnostics.blur_length_px = length;
           frame.diagnostics.blur_direction_rad = theta;
         }
@@ -584,7 +620,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
     }
   }
   if (options_.psf_sigma_px > 0.0) {
-    cv::GaussianBlur(frame.image, frame.image, cv::Size(0, 0), options_.psf_sigma_px, 0.0, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(frame.image, frame.image, cv::Size(0, 0), options_.psf_sigma_px, 0.0,
+                     cv::BORDER_REPLICATE);
   }
 
   // Sensor noise: N(0, σ²) per pixel and channel, read from a table of 2^21 (at least twice a
@@ -597,7 +634,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
     const std::int16_t* q = noise_q8_.data() + rng.bits() % (noise_q8_.size() - n + 1);
     std::uint8_t* p = frame.image.ptr<std::uint8_t>(0);  // continuous: created above
     for (std::size_t i = 0; i < n; ++i) {
-      const std::int32_t v = (static_cast<std::int32_t>(p[i]) * 256 + q[i] + 128) >> 8;  // round(p + σ·n)
+      const std::int32_t v =
+          (static_cast<std::int32_t>(p[i]) * 256 + q[i] + 128) >> 8;  // round(p + σ·n)
       p[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
     }
   }
@@ -621,16 +659,16 @@ Eigen::Vector3d Renderer::pixel_ray(double u_px, double v_px) const {
   if (distorted_) {
     const auto xu = undistort(options_.distortion, xn);
     if (!xu) {
-      throw InvalidArgument("sim_camera.pixel_ray: cannot undistort pixel (" + std::to_string(u_px) + ", " +
-                            std::to_string(v_px) + ")");
+      throw InvalidArgument("sim_camera.pixel_ray: cannot undistort pixel (" +
+                            std::to_string(u_px) + ", " + std::to_string(v_px) + ")");
     }
     xn = *xu;
   }
   return {xn.x(), xn.y(), 1.0};
 }
 
-ProjectedPoint Renderer::project(const RenderedFrame& frame, const Eigen::Vector3d& p_world, double tol_m,
-                                 double tol_rel) const {
+ProjectedPoint Renderer::project(const RenderedFrame& frame, const Eigen::Vector3d& p_world,
+                                 double tol_m, double tol_rel) const {
   ProjectedPoint out;
   const Eigen::Vector3d p = frame.T_world_camera.inverse() * p_world;
   out.depth_m = p.z();
@@ -639,7 +677,8 @@ ProjectedPoint Renderer::project(const RenderedFrame& frame, const Eigen::Vector
   out.in_front = true;
   out.uv_px = *uv;
   const auto& cam = options_.camera;
-  out.in_image = uv->x() >= -0.5 && uv->x() < cam.width_px - 0.5 && uv->y() >= -0.5 && uv->y() < cam.height_px - 0.5;
+  out.in_image = uv->x() >= -0.5 && uv->x() < cam.width_px - 0.5 && uv->y() >= -0.5 &&
+                 uv->y() < cam.height_px - 0.5;
   if (!out.in_image || frame.depth_m.empty()) return out;
   const int xn = std::clamp(static_cast<int>(std::lround(uv->x())), 0, cam.width_px - 1);
   const int yn = std::clamp(static_cast<int>(std::lround(uv->y())), 0, cam.height_px - 1);
@@ -650,8 +689,10 @@ ProjectedPoint Renderer::project(const RenderedFrame& frame, const Eigen::Vector
   double deepest = 0.0;
   for (int dy = 0; dy <= 1; ++dy) {
     for (int dx = 0; dx <= 1; ++dx) {
-      const float z = frame.depth_m.at<float>(std::min(ya + dy, cam.height_px - 1), std::min(xa + dx, cam.width_px - 1));
-      deepest = std::max(deepest, z <= 0.0f ? std::numeric_limits<double>::infinity() : static_cast<double>(z));
+      const float z = frame.depth_m.at<float>(std::min(ya + dy, cam.height_px - 1),
+                                              std::min(xa + dx, cam.width_px - 1));
+      deepest = std::max(
+          deepest, z <= 0.0f ? std::numeric_limits<double>::infinity() : static_cast<double>(z));
     }
   }
   out.visible = out.depth_m <= deepest + std::max(tol_m, tol_rel * out.depth_m);
@@ -661,9 +702,9 @@ ProjectedPoint Renderer::project(const RenderedFrame& frame, const Eigen::Vector
 PixelTruth Renderer::pixel_truth(const RenderedFrame& frame, int u, int v) const {
   const auto& cam = options_.camera;
   if (u < 0 || v < 0 || u >= cam.width_px || v >= cam.height_px) {
-    throw InvalidArgument("sim_camera.pixel_truth: pixel (" + std::to_string(u) + ", " + std::to_string(v) +
-                          ") is outside the " + std::to_string(cam.width_px) + "x" + std::to_string(cam.height_px) +
-                          " image");
+    throw InvalidArgument("sim_camera.pixel_truth: pixel (" + std::to_string(u) + ", " +
+                          std::to_string(v) + ") is outside the " + std::to_string(cam.width_px) +
+                          "x" + std::to_string(cam.height_px) + " image");
   }
   PixelTruth out;
   if (frame.surface_index.empty()) return out;
@@ -678,8 +719,10 @@ PixelTruth Renderer::pixel_truth(const RenderedFrame& frame, int u, int v) const
 }
 
 std::optional<SurfaceHit> Renderer::raycast(const RenderedFrame& frame, double u, double v) const {
-  const Eigen::Vector3d dir = frame.T_world_camera.linear() * pixel_ray(u, v);  // z = 1: λ is the depth
-  return Scene::raycast(frame.surfaces, frame.T_world_camera.translation(), dir, options_.near_plane_m);
+  const Eigen::Vector3d dir =
+      frame.T_world_camera.linear() * pixel_ray(u, v);  // z = 1: λ is the depth
+  return Scene::raycast(frame.surfaces, frame.T_world_camera.translation(), dir,
+                        options_.near_plane_m);
 }
 
 CameraIntrinsics Renderer::intrinsics() const {

@@ -14,8 +14,16 @@ namespace {
 
 // Texture seeds: one stream per surface family so every plane looks different.
 enum SeedSlot : std::uint64_t {
-  kSeedFloor = 1, kSeedNorth, kSeedSouth, kSeedEast, kSeedWest, kSeedCeiling, kSeedTargetSide,
-  kSeedTargetTop, kSeedRobotSide, kSeedRobotTop
+  kSeedFloor = 1,
+  kSeedNorth,
+  kSeedSouth,
+  kSeedEast,
+  kSeedWest,
+  kSeedCeiling,
+  kSeedTargetSide,
+  kSeedTargetTop,
+  kSeedRobotSide,
+  kSeedRobotTop
 };
 
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t slot) {
@@ -26,7 +34,8 @@ std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t slot) {
   return z ^ (z >> 31);
 }
 
-// Largest side (texels) a texture may have: warpPerspective samples through 16-bit fixed-point maps.
+// Largest side (texels) a texture may have: warpPerspective samples through 16-bit fixed-point
+// maps.
 constexpr double kMaxTextureSide = 32000.0;
 
 int texture_side(double metres, double texels_per_m) {
@@ -34,8 +43,8 @@ int texture_side(double metres, double texels_per_m) {
 }
 
 Surface quad(SurfaceKind kind, PixelLabel label, Material material, const Eigen::Vector3d& top_left,
-             const Eigen::Vector3d& u, const Eigen::Vector3d& v, double s0, double s1, double t0, double t1,
-             const Texture* texture) {
+             const Eigen::Vector3d& u, const Eigen::Vector3d& v, double s0, double s1, double t0,
+             double t1, const Texture* texture) {
   Surface s;
   s.kind = kind;
   s.label = label;
@@ -54,17 +63,18 @@ Surface quad(SurfaceKind kind, PixelLabel label, Material material, const Eigen:
 
 void check_pose(const sim::Pose2D& p, const std::string& what) {
   if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.yaw_rad)) {
-    throw InvalidArgument("sim_camera.scene: " + what + " pose (" + std::to_string(p.x_m) +
-                          ", " + std::to_string(p.y_m) + ", " + std::to_string(p.yaw_rad) +
+    throw InvalidArgument("sim_camera.scene: " + what + " pose (" + std::to_string(p.x_m) + ", " +
+                          std::to_string(p.y_m) + ", " + std::to_string(p.yaw_rad) +
                           "): must be finite");
   }
 }
 
 // An upright prism of n side faces (vertex i at angle yaw + angle_offset + 2πi/n), its side
 // texture wrapped from vertex 0 counter-clockwise, plus the top cap.
-void append_prism(double x, double y, double yaw, int n, double radius, double height, double angle_offset,
-                  const Texture* side, const Texture* top, SurfaceKind side_kind, SurfaceKind top_kind,
-                  PixelLabel label, Material material, int object_index, std::vector<Surface>& out) {
+void append_prism(double x, double y, double yaw, int n, double radius, double height,
+                  double angle_offset, const Texture* side, const Texture* top,
+                  SurfaceKind side_kind, SurfaceKind top_kind, PixelLabel label, Material material,
+                  int object_index, std::vector<Surface>& out) {
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   std::vector<Eigen::Vector3d> ring(n);
   for (int i = 0; i < n; ++i) {
@@ -76,7 +86,8 @@ void append_prism(double x, double y, double yaw, int n, double radius, double h
     const Eigen::Vector3d& a = ring[i];
     const Eigen::Vector3d& b = ring[(i + 1) % n];
     const Eigen::Vector3d u = (b - a).normalized();  // left to right seen from outside
-    Surface s = quad(side_kind, label, material, a + height * up, u, -up, 0.0, face_w, 0.0, height, side);
+    Surface s =
+        quad(side_kind, label, material, a + height * up, u, -up, 0.0, face_w, 0.0, height, side);
     s.texture_offset_m = {i * face_w, 0.0};  // continuous across the prism's edges
     s.object_index = object_index;
     out.push_back(s);
@@ -100,28 +111,42 @@ void append_prism(double x, double y, double yaw, int n, double radius, double h
 
 const char* to_string(SurfaceKind kind) {
   switch (kind) {
-    case SurfaceKind::kFloor: return "floor";
-    case SurfaceKind::kWallNorth: return "wall_north";
-    case SurfaceKind::kWallSouth: return "wall_south";
-    case SurfaceKind::kWallEast: return "wall_east";
-    case SurfaceKind::kWallWest: return "wall_west";
-    case SurfaceKind::kCeiling: return "ceiling";
-    case SurfaceKind::kTargetSide: return "target_side";
-    case SurfaceKind::kTargetTop: return "target_top";
-    case SurfaceKind::kMarkerFront: return "marker_front";
-    case SurfaceKind::kMarkerBack: return "marker_back";
-    case SurfaceKind::kRobotSide: return "robot_side";
-    case SurfaceKind::kRobotTop: return "robot_top";
+    case SurfaceKind::kFloor:
+      return "floor";
+    case SurfaceKind::kWallNorth:
+      return "wall_north";
+    case SurfaceKind::kWallSouth:
+      return "wall_south";
+    case SurfaceKind::kWallEast:
+      return "wall_east";
+    case SurfaceKind::kWallWest:
+      return "wall_west";
+    case SurfaceKind::kCeiling:
+      return "ceiling";
+    case SurfaceKind::kTargetSide:
+      return "target_side";
+    case SurfaceKind::kTargetTop:
+      return "target_top";
+    case SurfaceKind::kMarkerFront:
+      return "marker_front";
+    case SurfaceKind::kMarkerBack:
+      return "marker_back";
+    case SurfaceKind::kRobotSide:
+      return "robot_side";
+    case SurfaceKind::kRobotTop:
+      return "robot_top";
   }
   return "unknown";
 }
 
 std::array<Eigen::Vector3d, 4> marker_corners_in_world(const ArucoMarker& m) {
   const Eigen::Vector3d c(m.x_m, m.y_m, m.centre_height_m);
-  const Eigen::Vector3d right(-std::sin(m.yaw_rad), std::cos(m.yaw_rad), 0.0);  // seen from the front
+  const Eigen::Vector3d right(-std::sin(m.yaw_rad), std::cos(m.yaw_rad),
+                              0.0);  // seen from the front
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   const double h = 0.5 * m.side_m;
-  return {c - h * right + h * up, c + h * right + h * up, c + h * right - h * up, c - h * right - h * up};
+  return {c - h * right + h * up, c + h * right + h * up, c + h * right - h * up,
+          c - h * right - h * up};
 }
 
 std::vector<ArucoMarker> default_aruco_markers() {
@@ -142,8 +167,10 @@ void SceneOptions::validate() const {
   c.finite("room.x_min_m", room.x_min_m).finite("room.y_min_m", room.y_min_m);
   c.gt("room.x_max_m", room.x_max_m, room.x_min_m).gt("room.y_max_m", room.y_max_m, room.y_min_m);
   c.gt("room.wall_height_m", room.wall_height_m, 0.0);
-  c.gt("floor_texels_per_m", floor_texels_per_m, 0.0).gt("wall_texels_per_m", wall_texels_per_m, 0.0);
-  c.gt("ceiling_texels_per_m", ceiling_texels_per_m, 0.0).gt("target_texels_per_m", target_texels_per_m, 0.0);
+  c.gt("floor_texels_per_m", floor_texels_per_m, 0.0)
+      .gt("wall_texels_per_m", wall_texels_per_m, 0.0);
+  c.gt("ceiling_texels_per_m", ceiling_texels_per_m, 0.0)
+      .gt("target_texels_per_m", target_texels_per_m, 0.0);
   c.gt("robot_texels_per_m", robot_texels_per_m, 0.0);
   c.in("marker_texels_per_cell", marker_texels_per_cell, 2, 200);
   c.gt("target.height_m", target.height_m, 0.0).gt("target.radius_m", target.radius_m, 0.0);
@@ -152,11 +179,13 @@ void SceneOptions::validate() const {
   c.in("aruco_dictionary", aruco_dictionary, 0, 20);
   if (c.ok()) {
     const double dx = room.x_max_m - room.x_min_m, dy = room.y_max_m - room.y_min_m;
-    const double largest = std::max({std::max(dx, dy) * floor_texels_per_m, std::max(dx, dy) * wall_texels_per_m,
-                                     room.wall_height_m * wall_texels_per_m, std::max(dx, dy) * ceiling_texels_per_m,
-                                     2.0 * kPi * target.radius_m * target_texels_per_m});
+    const double largest =
+        std::max({std::max(dx, dy) * floor_texels_per_m, std::max(dx, dy) * wall_texels_per_m,
+                  room.wall_height_m * wall_texels_per_m, std::max(dx, dy) * ceiling_texels_per_m,
+                  2.0 * kPi * target.radius_m * target_texels_per_m});
     c.require(largest <= kMaxTextureSide, "texels_per_m",
-              "a texture would be " + std::to_string(static_cast<long>(largest)) + " texels wide (max 32000)");
+              "a texture would be " + std::to_string(static_cast<long>(largest)) +
+                  " texels wide (max 32000)");
   }
   std::set<int> ids;
   for (std::size_t i = 0; i < markers.size(); ++i) {
@@ -167,7 +196,8 @@ void SceneOptions::validate() const {
               f.c_str(), "position and yaw must be finite");
     c.require(m.side_m > 0.0 && std::isfinite(m.side_m), f.c_str(), "side_m must be > 0");
     c.require(m.centre_height_m >= 0.0, f.c_str(), "centre_height_m must be >= 0");
-    c.require(!m.removed_at || *m.removed_at > m.visible_from, f.c_str(), "removed_at must be after visible_from");
+    c.require(!m.removed_at || *m.removed_at > m.visible_from, f.c_str(),
+              "removed_at must be after visible_from");
     c.require(ids.insert(m.id).second, f.c_str(), "id " + std::to_string(m.id) + " is used twice");
   }
   c.throw_if_any();
@@ -182,29 +212,34 @@ Scene::Scene(SceneOptions options) : options_(std::move(options)) {
   const std::uint64_t seed = options_.texture_seed;
   const auto& t = options_.target;
   const double perimeter = t.faces * 2.0 * t.radius_m * std::sin(kPi / t.faces);
-  target_side_ = add(detail::generate_texture(texture_side(perimeter, options_.target_texels_per_m),
-                                              texture_side(t.height_m, options_.target_texels_per_m),
-                                              options_.target_texels_per_m, detail::target_style(),
-                                              mix_seed(seed, kSeedTargetSide)),
-                     options_.target_texels_per_m);
+  target_side_ =
+      add(detail::generate_texture(texture_side(perimeter, options_.target_texels_per_m),
+                                   texture_side(t.height_m, options_.target_texels_per_m),
+                                   options_.target_texels_per_m, detail::target_style(),
+                                   mix_seed(seed, kSeedTargetSide)),
+          options_.target_texels_per_m);
   const int cap = texture_side(2.0 * t.radius_m, options_.target_texels_per_m);
-  target_top_ = add(detail::generate_texture(cap, cap, options_.target_texels_per_m, detail::target_style(),
-                                             mix_seed(seed, kSeedTargetTop)),
-                    options_.target_texels_per_m);
+  target_top_ =
+      add(detail::generate_texture(cap, cap, options_.target_texels_per_m, detail::target_style(),
+                                   mix_seed(seed, kSeedTargetTop)),
+          options_.target_texels_per_m);
   const auto& r = options_.robot;
-  robot_side_ = add(detail::generate_texture(texture_side(4.0 * r.side_m, options_.robot_texels_per_m),
-                                             texture_side(r.height_m, options_.robot_texels_per_m),
-                                             options_.robot_texels_per_m, detail::robot_style(),
-                                             mix_seed(seed, kSeedRobotSide)),
-                    options_.robot_texels_per_m);
+  robot_side_ =
+      add(detail::generate_texture(texture_side(4.0 * r.side_m, options_.robot_texels_per_m),
+                                   texture_side(r.height_m, options_.robot_texels_per_m),
+                                   options_.robot_texels_per_m, detail::robot_style(),
+                                   mix_seed(seed, kSeedRobotSide)),
+          options_.robot_texels_per_m);
   const int rtop = texture_side(r.side_m, options_.robot_texels_per_m);
-  robot_top_ = add(detail::generate_texture(rtop, rtop, options_.robot_texels_per_m, detail::robot_style(),
-                                            mix_seed(seed, kSeedRobotTop)),
+  robot_top_ = add(detail::generate_texture(rtop, rtop, options_.robot_texels_per_m,
+                                            detail::robot_style(), mix_seed(seed, kSeedRobotTop)),
                    options_.robot_texels_per_m);
   marker_back_ = add(cv::Mat(8, 8, CV_8UC1, cv::Scalar(200)), 1.0);
   for (const auto& m : options_.markers) {
-    cv::Mat board = detail::marker_board_texture(options_.aruco_dictionary, m.id, options_.marker_texels_per_cell);
-    const int cells = board.cols / options_.marker_texels_per_cell - 2;  // marker cells without the quiet zone
+    cv::Mat board = detail::marker_board_texture(options_.aruco_dictionary, m.id,
+                                                 options_.marker_texels_per_cell);
+    const int cells =
+        board.cols / options_.marker_texels_per_cell - 2;  // marker cells without the quiet zone
     marker_fronts_.push_back(add(board, options_.marker_texels_per_cell * cells / m.side_m));
   }
   build_room();
@@ -216,26 +251,30 @@ void Scene::build_room() {
   const auto& rm = options_.room;
   const double X = rm.x_max_m - rm.x_min_m, Y = rm.y_max_m - rm.y_min_m, H = rm.wall_height_m;
   const std::uint64_t seed = options_.texture_seed;
-  const Eigen::Vector3d ex = Eigen::Vector3d::UnitX(), ey = Eigen::Vector3d::UnitY(), ez = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d ex = Eigen::Vector3d::UnitX(), ey = Eigen::Vector3d::UnitY(),
+                        ez = Eigen::Vector3d::UnitZ();
 
   const auto plane = [&](SurfaceKind kind, Material material, const Eigen::Vector3d& top_left,
-                         const Eigen::Vector3d& u, const Eigen::Vector3d& v, double w, double h, double tpm,
-                         const detail::TextureStyle& style, std::uint64_t slot) {
-    textures_.push_back(std::make_unique<Texture>(detail::make_texture(
-        detail::generate_texture(texture_side(w, tpm), texture_side(h, tpm), tpm, style, mix_seed(seed, slot)), tpm)));
-    Surface s = quad(kind, PixelLabel::kBackground, material, top_left, u, v, 0.0, w, 0.0, h, textures_.back().get());
+                         const Eigen::Vector3d& u, const Eigen::Vector3d& v, double w, double h,
+                         double tpm, const detail::TextureStyle& style, std::uint64_t slot) {
+    textures_.push_back(std::make_unique<Texture>(
+        detail::make_texture(detail::generate_texture(texture_side(w, tpm), texture_side(h, tpm),
+                                                      tpm, style, mix_seed(seed, slot)),
+                             tpm)));
+    Surface s = quad(kind, PixelLabel::kBackground, material, top_left, u, v, 0.0, w, 0.0, h,
+                     textures_.back().get());
     s.two_sided = true;  // a camera outside the room still sees consistent walls
     static_surfaces_.push_back(s);
   };
   const double ft = options_.floor_texels_per_m, wt = options_.wall_texels_per_m;
   plane(SurfaceKind::kFloor, Material::kFloor, {rm.x_min_m, rm.y_max_m, 0.0}, ex, -ey, X, Y, ft,
         detail::floor_style(), kSeedFloor);
-  plane(SurfaceKind::kWallNorth, Material::kWallNorth, {rm.x_min_m, rm.y_max_m, H}, ex, -ez, X, H, wt,
-        detail::wall_style(), kSeedNorth);
-  plane(SurfaceKind::kWallSouth, Material::kWallSouth, {rm.x_max_m, rm.y_min_m, H}, -ex, -ez, X, H, wt,
-        detail::wall_style(), kSeedSouth);
-  plane(SurfaceKind::kWallEast, Material::kWallEast, {rm.x_max_m, rm.y_max_m, H}, -ey, -ez, Y, H, wt,
-        detail::wall_style(), kSeedEast);
+  plane(SurfaceKind::kWallNorth, Material::kWallNorth, {rm.x_min_m, rm.y_max_m, H}, ex, -ez, X, H,
+        wt, detail::wall_style(), kSeedNorth);
+  plane(SurfaceKind::kWallSouth, Material::kWallSouth, {rm.x_max_m, rm.y_min_m, H}, -ex, -ez, X, H,
+        wt, detail::wall_style(), kSeedSouth);
+  plane(SurfaceKind::kWallEast, Material::kWallEast, {rm.x_max_m, rm.y_max_m, H}, -ey, -ez, Y, H,
+        wt, detail::wall_style(), kSeedEast);
   plane(SurfaceKind::kWallWest, Material::kWallWest, {rm.x_min_m, rm.y_min_m, H}, ey, -ez, Y, H, wt,
         detail::wall_style(), kSeedWest);
   if (options_.ceiling) {
@@ -244,21 +283,22 @@ void Scene::build_room() {
   }
 }
 
-void Scene::append_dynamic_surfaces(const FrameInputs& inputs, Time t, std::vector<Surface>& out) const {
+void Scene::append_dynamic_surfaces(const FrameInputs& inputs, Time t,
+                                    std::vector<Surface>& out) const {
   if (inputs.target) {
     check_pose(*inputs.target, "target");
     const auto& m = options_.target;
-    append_prism(inputs.target->x_m, inputs.target->y_m, inputs.target->yaw_rad, m.faces, m.radius_m, m.height_m,
-                 0.0, target_side_, target_top_, SurfaceKind::kTargetSide, SurfaceKind::kTargetTop,
-                 PixelLabel::kTarget, Material::kTarget, 0, out);
+    append_prism(inputs.target->x_m, inputs.target->y_m, inputs.target->yaw_rad, m.faces,
+                 m.radius_m, m.height_m, 0.0, target_side_, target_top_, SurfaceKind::kTargetSide,
+                 SurfaceKind::kTargetTop, PixelLabel::kTarget, Material::kTarget, 0, out);
   }
   for (std::size_t i = 0; i < inputs.other_robots.size(); ++i) {
     const auto& p = inputs.other_robots[i];
     check_pose(p, "other_robots[" + std::to_string(i) + "]");
     const auto& r = options_.robot;
-    append_prism(p.x_m, p.y_m, p.yaw_rad, 4, r.side_m / std::sqrt(2.0), r.height_m, kPi / 4.0, robot_side_,
-                 robot_top_, SurfaceKind::kRobotSide, SurfaceKind::kRobotTop, PixelLabel::kRobot,
-                 Material::kRobot, static_cast<int>(i), out);
+    append_prism(p.x_m, p.y_m, p.yaw_rad, 4, r.side_m / std::sqrt(2.0), r.height_m, kPi / 4.0,
+                 robot_side_, robot_top_, SurfaceKind::kRobotSide, SurfaceKind::kRobotTop,
+                 PixelLabel::kRobot, Material::kRobot, static_cast<int>(i), out);
   }
   for (std::size_t i = 0; i < options_.markers.size(); ++i) {
     const auto& m = options_.markers[i];
@@ -266,7 +306,8 @@ void Scene::append_dynamic_surfaces(const FrameInputs& inputs, Time t, std::vect
     const Texture* tex = marker_fronts_[i];
     const double board = tex->levels[0].cols / tex->texels_per_m;  // marker + quiet zone, m
     const Eigen::Vector3d c(m.x_m, m.y_m, m.centre_height_m);
-    const Eigen::Vector3d u(-std::sin(m.yaw_rad), std::cos(m.yaw_rad), 0.0), v = -Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d u(-std::sin(m.yaw_rad), std::cos(m.yaw_rad), 0.0),
+        v = -Eigen::Vector3d::UnitZ();
     Surface front = quad(SurfaceKind::kMarkerFront, PixelLabel::kMarker, Material::kMarker,
                          c - 0.5 * board * (u + v), u, v, 0.0, board, 0.0, board, tex);
     front.object_index = static_cast<int>(i);
@@ -284,8 +325,9 @@ std::vector<Surface> Scene::surfaces_at(const FrameInputs& inputs, Time t) const
   return out;
 }
 
-std::optional<SurfaceHit> Scene::raycast(std::span<const Surface> surfaces, const Eigen::Vector3d& origin,
-                                         const Eigen::Vector3d& dir, double min_distance_m) {
+std::optional<SurfaceHit> Scene::raycast(std::span<const Surface> surfaces,
+                                         const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                         double min_distance_m) {
   std::optional<SurfaceHit> best;
   for (std::size_t k = 0; k < surfaces.size(); ++k) {
     const Surface& s = surfaces[k];

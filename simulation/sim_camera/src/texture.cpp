@@ -14,7 +14,8 @@ constexpr int kShift = 4;                    // sub-texel bits of the OpenCV dra
 constexpr double kShiftScale = 1 << kShift;  // 16
 
 cv::Point fixed(double x, double y) {
-  return {static_cast<int>(std::lround(x * kShiftScale)), static_cast<int>(std::lround(y * kShiftScale))};
+  return {static_cast<int>(std::lround(x * kShiftScale)),
+          static_cast<int>(std::lround(y * kShiftScale))};
 }
 
 cv::Mat white_noise(cv::Size size, Rng& rng) {
@@ -30,12 +31,15 @@ cv::Mat white_noise(cv::Size size, Rng& rng) {
 // coarsest and the finest scale, each up-sampled (cv::pyrUp) to full size and summed with an
 // amplitude ∝ scale^beta. Zero mean, normalised to sigma_dn.
 cv::Mat fractal_noise(int width, int height, double texels_per_m, const TextureStyle& s, Rng& rng) {
-  const int top = std::max(1, static_cast<int>(std::floor(std::log2(s.fractal_largest_m * texels_per_m))));
-  const int bottom = std::clamp(static_cast<int>(std::lround(std::log2(s.fractal_smallest_m * texels_per_m))), 1, top);
+  const int top =
+      std::max(1, static_cast<int>(std::floor(std::log2(s.fractal_largest_m * texels_per_m))));
+  const int bottom = std::clamp(
+      static_cast<int>(std::lround(std::log2(s.fractal_smallest_m * texels_per_m))), 1, top);
   std::vector<cv::Size> sizes(top + 1);
   sizes[0] = {width, height};
   for (int k = 1; k <= top; ++k) {
-    sizes[k] = {std::max(1, (sizes[k - 1].width + 1) / 2), std::max(1, (sizes[k - 1].height + 1) / 2)};
+    sizes[k] = {std::max(1, (sizes[k - 1].width + 1) / 2),
+                std::max(1, (sizes[k - 1].height + 1) / 2)};
   }
   cv::Mat img = white_noise(sizes[top], rng) * std::pow(2.0, top * s.fractal_beta);
   for (int k = top - 1; k >= 0; --k) {
@@ -51,12 +55,17 @@ cv::Mat fractal_noise(int width, int height, double texels_per_m, const TextureS
   return img;
 }
 
-double grey(const TextureStyle& s, Rng& rng) { return rng.uniform(s.grey_min, s.grey_max); }
+double grey(const TextureStyle& s, Rng& rng) {
+  return rng.uniform(s.grey_min, s.grey_max);
+}
 
-void draw_shape(cv::Mat& img, double cx, double cy, double size_texels, const TextureStyle& s, Rng& rng) {
+void draw_shape(cv::Mat& img, double cx, double cy, double size_texels, const TextureStyle& s,
+                Rng& rng) {
   const cv::Scalar g(grey(s, rng));
   const bool outline = rng.uniform() < s.outline_fraction;
-  const int thickness = outline ? std::max(1, static_cast<int>(std::lround(size_texels * rng.uniform(0.04, 0.12)))) : cv::FILLED;
+  const int thickness =
+      outline ? std::max(1, static_cast<int>(std::lround(size_texels * rng.uniform(0.04, 0.12))))
+              : cv::FILLED;
   const double angle = rng.uniform(0.0, kPi);
   const double kind = rng.uniform();
   if (kind < 0.35) {  // rotated rectangle
@@ -73,8 +82,10 @@ void draw_shape(cv::Mat& img, double cx, double cy, double size_texels, const Te
     }
   } else if (kind < 0.7) {  // ellipse
     const double a = 0.5 * size_texels, b = a * rng.uniform(0.3, 1.0);
-    const cv::Size axes(static_cast<int>(std::lround(a * kShiftScale)), static_cast<int>(std::lround(b * kShiftScale)));
-    cv::ellipse(img, fixed(cx, cy), axes, angle * 180.0 / kPi, 0.0, 360.0, g, thickness, cv::LINE_AA, kShift);
+    const cv::Size axes(static_cast<int>(std::lround(a * kShiftScale)),
+                        static_cast<int>(std::lround(b * kShiftScale)));
+    cv::ellipse(img, fixed(cx, cy), axes, angle * 180.0 / kPi, 0.0, 360.0, g, thickness,
+                cv::LINE_AA, kShift);
   } else {  // polygon of 3..6 vertices at random angles (possibly non-convex)
     const int n = 3 + static_cast<int>(rng.uniform() * 4.0);
     std::vector<double> angles(n);
@@ -191,7 +202,8 @@ cv::Mat generate_texture(int width, int height, double texels_per_m, const Textu
   const double w = width, h = height;
 
   if (s.grid_spacing_m > 0) {  // jittered grid lines (tiles, panels): never exactly periodic
-    const int thick = std::max(1, static_cast<int>(std::lround(s.grid_line_width_m * texels_per_m)));
+    const int thick =
+        std::max(1, static_cast<int>(std::lround(s.grid_line_width_m * texels_per_m)));
     for (int axis = 0; axis < 2; ++axis) {
       const double extent = axis == 0 ? w : h;
       for (double p = s.grid_spacing_m * texels_per_m * rng.uniform(0.2, 0.8); p < extent;
@@ -210,7 +222,8 @@ cv::Mat generate_texture(int width, int height, double texels_per_m, const Textu
 
   // Dead-leaves layer, coarse to fine so that fine structure stays on top.
   for (double size_m = s.shape_largest_m; size_m >= s.shape_smallest_m * 0.999; size_m *= 0.5) {
-    const auto count = static_cast<long>(std::lround(s.shape_coverage_per_octave * area_m2 / (size_m * size_m)));
+    const auto count =
+        static_cast<long>(std::lround(s.shape_coverage_per_octave * area_m2 / (size_m * size_m)));
     for (long i = 0; i < count; ++i) {
       const double size_texels = size_m * texels_per_m * rng.uniform(0.7, 1.4);
       draw_shape(img, rng.uniform(0.0, w), rng.uniform(0.0, h), size_texels, s, rng);
@@ -222,10 +235,11 @@ cv::Mat generate_texture(int width, int height, double texels_per_m, const Textu
     const double x = rng.uniform(0.0, w), y = rng.uniform(0.0, h);
     const double len = rng.uniform(s.line_length_min_m, s.line_length_max_m) * texels_per_m;
     const double a = rng.uniform(0.0, 2.0 * kPi);
-    const int thick = std::max(1, static_cast<int>(std::lround(
-                                      rng.uniform(s.line_width_min_m, s.line_width_max_m) * texels_per_m)));
-    cv::line(img, fixed(x, y), fixed(x + len * std::cos(a), y + len * std::sin(a)), cv::Scalar(grey(s, rng)),
-             thick, cv::LINE_AA, kShift);
+    const int thick = std::max(
+        1, static_cast<int>(
+               std::lround(rng.uniform(s.line_width_min_m, s.line_width_max_m) * texels_per_m)));
+    cv::line(img, fixed(x, y), fixed(x + len * std::cos(a), y + len * std::sin(a)),
+             cv::Scalar(grey(s, rng)), thick, cv::LINE_AA, kShift);
   }
 
   const auto speckles = static_cast<long>(std::lround(s.speckles_per_m2 * area_m2));
@@ -252,7 +266,8 @@ cv::Mat marker_board_texture(int dictionary, int id, int texels_per_cell) {
   const int marker_cells = dict->markerSize + 2;  // bits and a one-cell black border
   cv::Mat marker;
   dict->drawMarker(id, marker_cells * texels_per_cell, marker, 1);
-  cv::Mat board(marker.rows + 2 * texels_per_cell, marker.cols + 2 * texels_per_cell, CV_8UC1, cv::Scalar(255));
+  cv::Mat board(marker.rows + 2 * texels_per_cell, marker.cols + 2 * texels_per_cell, CV_8UC1,
+                cv::Scalar(255));
   marker.copyTo(board(cv::Rect(texels_per_cell, texels_per_cell, marker.cols, marker.rows)));
   board.convertTo(board, CV_8UC1, (235.0 - 20.0) / 255.0, 20.0);
   return board;

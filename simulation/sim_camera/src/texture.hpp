@@ -42,25 +42,25 @@ class Rng {
 /// Parameters of one texture family; lengths in metres, grey levels in DN (0..255).
 struct TextureStyle {
   double base_grey = 128.0;
-  double fractal_sigma_dn = 28.0;   ///< standard deviation of the multi-scale noise
+  double fractal_sigma_dn = 28.0;  ///< standard deviation of the multi-scale noise
   double fractal_largest_m = 1.0;
   double fractal_smallest_m = 0.01;
-  double fractal_beta = 0.7;        ///< octave amplitude ∝ scale^beta
+  double fractal_beta = 0.7;  ///< octave amplitude ∝ scale^beta
   double shape_coverage_per_octave = 0.10;
   double shape_largest_m = 0.4;
   double shape_smallest_m = 0.015;
-  double outline_fraction = 0.2;    ///< shapes drawn as outlines instead of filled
+  double outline_fraction = 0.2;  ///< shapes drawn as outlines instead of filled
   double lines_per_m2 = 8.0;
   double line_length_min_m = 0.05, line_length_max_m = 0.8;
   double line_width_min_m = 0.003, line_width_max_m = 0.012;
   double speckles_per_m2 = 0.0;
   double speckle_radius_min_m = 0.002, speckle_radius_max_m = 0.007;
-  double grid_spacing_m = 0.0;      ///< 0 = no grid
+  double grid_spacing_m = 0.0;  ///< 0 = no grid
   double grid_jitter_m = 0.0;
   double grid_line_width_m = 0.006;
   double grid_grey = 60.0;
   double grey_min = 30.0, grey_max = 225.0;
-  double final_blur_texels = 0.6;   ///< band limit (Gaussian σ) of the level-0 texture
+  double final_blur_texels = 0.6;  ///< band limit (Gaussian σ) of the level-0 texture
 };
 
 TextureStyle floor_style();

@@ -24,22 +24,22 @@ namespace encircle::sim_camera {
 
 /// Renderer options. Realism knobs are off by default except mild sensor noise.
 struct RendererOptions {
-  sim::PinholeCamera camera;        ///< 640×480, fx = fy = 643 px, c = (319.5, 239.5)
-  std::vector<double> distortion;   ///< plumb_bob k1 k2 p1 p2 [k3]; empty = no distortion
-  bool colour = true;               ///< BGR8 output (grey texture × per-material tint), else MONO8
-  double near_plane_m = 0.02;       ///< surfaces are clipped at this depth (in 3D, before projecting)
-  double texture_lod_bias = 0.5;    ///< mip level = floor(log2(texels per pixel) + bias)
-  double noise_sigma_dn = 1.5;      ///< Gaussian sensor noise, grey levels (0 = off, max 25)
-  double exposure_gain_amplitude = 0.0;   ///< gain(t) = 1 + a·sin(2πt/T + φ), fraction
+  sim::PinholeCamera camera;       ///< 640×480, fx = fy = 643 px, c = (319.5, 239.5)
+  std::vector<double> distortion;  ///< plumb_bob k1 k2 p1 p2 [k3]; empty = no distortion
+  bool colour = true;              ///< BGR8 output (grey texture × per-material tint), else MONO8
+  double near_plane_m = 0.02;     ///< surfaces are clipped at this depth (in 3D, before projecting)
+  double texture_lod_bias = 0.5;  ///< mip level = floor(log2(texels per pixel) + bias)
+  double noise_sigma_dn = 1.5;    ///< Gaussian sensor noise, grey levels (0 = off, max 25)
+  double exposure_gain_amplitude = 0.0;       ///< gain(t) = 1 + a·sin(2πt/T + φ), fraction
   double exposure_offset_amplitude_dn = 0.0;  ///< offset(t) = b·sin(2πt/(φ_g·T) + φ'), grey levels
-  double exposure_period_s = 20.0;  ///< T above (the offset's period is 1.618·T)
-  double exposure_time_s = 0.0;     ///< motion blur: image motion during this time (0 = off)
-  double max_blur_px = 40.0;        ///< cap on the blur length
-  double psf_sigma_px = 0.0;        ///< optical blur (Gaussian), px (0 = off)
-  int jpeg_quality = 90;            ///< encode(): cv::IMWRITE_JPEG_QUALITY, 1..100
+  double exposure_period_s = 20.0;            ///< T above (the offset's period is 1.618·T)
+  double exposure_time_s = 0.0;         ///< motion blur: image motion during this time (0 = off)
+  double max_blur_px = 40.0;            ///< cap on the blur length
+  double psf_sigma_px = 0.0;            ///< optical blur (Gaussian), px (0 = off)
+  int jpeg_quality = 90;                ///< encode(): cv::IMWRITE_JPEG_QUALITY, 1..100
   double frame_drop_probability = 0.0;  ///< a frame is dropped (not rendered) with this probability
   double timestamp_jitter_sigma_s = 0.0;  ///< reported stamp = capture time + N(0, σ²)
-  std::uint64_t seed = 1;           ///< seed of every random draw (give each camera its own)
+  std::uint64_t seed = 1;                 ///< seed of every random draw (give each camera its own)
 
   /// Throws InvalidArgument naming every broken rule ("sim_camera.renderer.jpeg_quality = 0: ...").
   void validate() const;
@@ -50,10 +50,10 @@ struct CameraIntrinsics {
   int width_px = 0;
   int height_px = 0;
   std::string distortion_model = "plumb_bob";
-  std::vector<double> d;                ///< k1 k2 p1 p2 k3 (zeros when undistorted)
-  std::array<double, 9> k{};            ///< row-major intrinsic matrix, px
-  std::array<double, 9> r{};            ///< identity (monocular)
-  std::array<double, 12> p{};           ///< [K | 0], row-major
+  std::vector<double> d;       ///< k1 k2 p1 p2 k3 (zeros when undistorted)
+  std::array<double, 9> k{};   ///< row-major intrinsic matrix, px
+  std::array<double, 9> r{};   ///< identity (monocular)
+  std::array<double, 12> p{};  ///< [K | 0], row-major
 };
 
 /// Camera exposure at one instant: image = gain · radiance + offset.
@@ -71,9 +71,9 @@ struct FrameTiming {
 /// Numbers that describe how a frame was made.
 struct RenderDiagnostics {
   int surfaces_considered = 0;
-  int surfaces_drawn = 0;       ///< surfaces that covered at least one pixel
-  std::int64_t pixels_warped = 0;  ///< sum of the warped ROI areas (cost indicator)
-  double blur_length_px = 0.0;  ///< motion blur applied (0 = none)
+  int surfaces_drawn = 0;           ///< surfaces that covered at least one pixel
+  std::int64_t pixels_warped = 0;   ///< sum of the warped ROI areas (cost indicator)
+  double blur_length_px = 0.0;      ///< motion blur applied (0 = none)
   double blur_direction_rad = 0.0;  ///< direction of the mean image motion, atan2(dv, du)
   Exposure exposure;
   double rasterise_ms = 0.0;  ///< CPU time of the calling thread: warps and z-buffer
@@ -83,13 +83,13 @@ struct RenderDiagnostics {
 
 /// One rendered frame with its ground truth.
 struct RenderedFrame {
-  Time capture_time;  ///< the instant the image shows (mid-exposure)
-  Time stamp;         ///< the stamp a real camera would report (capture time + jitter)
+  Time capture_time;     ///< the instant the image shows (mid-exposure)
+  Time stamp;            ///< the stamp a real camera would report (capture time + jitter)
   bool dropped = false;  ///< dropped frames carry no images
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
-  cv::Mat image;      ///< CV_8UC3 BGR or CV_8UC1, the camera size
-  cv::Mat labels;     ///< CV_8UC1 PixelLabel per pixel
-  cv::Mat depth_m;    ///< CV_32FC1 depth along the optical axis, m; 0 where nothing was hit
+  cv::Mat image;          ///< CV_8UC3 BGR or CV_8UC1, the camera size
+  cv::Mat labels;         ///< CV_8UC1 PixelLabel per pixel
+  cv::Mat depth_m;        ///< CV_32FC1 depth along the optical axis, m; 0 where nothing was hit
   cv::Mat surface_index;  ///< CV_16UC1 index into `surfaces` (65535 where nothing was hit)
   std::vector<Surface> surfaces;  ///< the surfaces the frame was rendered from (static + dynamic)
   RenderDiagnostics diagnostics;
@@ -97,21 +97,21 @@ struct RenderedFrame {
 
 /// Ground truth of one pixel, read from a frame's buffers.
 struct PixelTruth {
-  bool hit = false;                ///< false where no surface was drawn
+  bool hit = false;  ///< false where no surface was drawn
   PixelLabel label = PixelLabel::kBackground;
-  double depth_m = 0.0;            ///< along the optical axis
+  double depth_m = 0.0;  ///< along the optical axis
   Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
-  int surface_index = -1;          ///< index into RenderedFrame::surfaces
+  int surface_index = -1;  ///< index into RenderedFrame::surfaces
 };
 
 /// Where a world point appears in a frame.
 struct ProjectedPoint {
-  bool in_front = false;        ///< depth > near plane
-  bool in_image = false;        ///< projects inside the image
-  bool visible = false;         ///< in the image and not hidden (depth-buffer test)
+  bool in_front = false;  ///< depth > near plane
+  bool in_image = false;  ///< projects inside the image
+  bool visible = false;   ///< in the image and not hidden (depth-buffer test)
   Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();  ///< distorted pixel coordinates
-  double depth_m = 0.0;         ///< the point's depth along the optical axis
-  PixelLabel label = PixelLabel::kBackground;  ///< label at the nearest pixel (if in image)
+  double depth_m = 0.0;                             ///< the point's depth along the optical axis
+  PixelLabel label = PixelLabel::kBackground;       ///< label at the nearest pixel (if in image)
 };
 
 /// The simulated camera.
@@ -169,9 +169,9 @@ class Renderer {
   const Scene* scene_;
   RendererOptions options_;
   bool distorted_ = false;
-  sim::PinholeCamera canvas_camera_;  // ideal pinhole of the raster (larger when distorted)
+  sim::PinholeCamera canvas_camera_;       // ideal pinhole of the raster (larger when distorted)
   cv::Mat distort_map_x_, distort_map_y_;  // output pixel -> canvas pixel (CV_32FC1)
-  std::vector<std::int16_t> noise_q8_;  // σ·N(0, 1) samples in 8.8 fixed point, exact moments
+  std::vector<std::int16_t> noise_q8_;     // σ·N(0, 1) samples in 8.8 fixed point, exact moments
   double gain_phase_rad_ = 0.0;
   double offset_phase_rad_ = 0.0;
   // Scratch buffers (canvas size).

@@ -28,8 +28,8 @@ namespace encircle::sim_camera {
 enum class PixelLabel : std::uint8_t {
   kBackground = 0,  ///< room: floor, walls, ceiling (static map material)
   kTarget = 1,
-  kMarker = 2,      ///< the whole marker board: black square and its white quiet zone
-  kRobot = 3,       ///< another robot's box
+  kMarker = 2,  ///< the whole marker board: black square and its white quiet zone
+  kRobot = 3,   ///< another robot's box
 };
 
 /// Which part of the scene a surface belongs to.
@@ -53,9 +53,9 @@ const char* to_string(SurfaceKind kind);
 
 /// One ArUco marker standing in the room, printed on a board with a white quiet zone of one cell.
 struct ArucoMarker {
-  int id = 0;                   ///< id in SceneOptions::aruco_dictionary
-  double x_m = 0.0;             ///< centre of the black square, world x
-  double y_m = 0.0;             ///< centre of the black square, world y
+  int id = 0;                     ///< id in SceneOptions::aruco_dictionary
+  double x_m = 0.0;               ///< centre of the black square, world x
+  double y_m = 0.0;               ///< centre of the black square, world y
   double centre_height_m = 0.45;  ///< centre of the black square above the floor
   double yaw_rad = -kPi / 2.0;  ///< direction the printed face looks (outward normal), CCW from +x
   double side_m = 0.2;          ///< side of the black square (cv::aruco markerLength)
@@ -87,21 +87,22 @@ struct RobotBoxModel {
 
 /// Scene options; every length in metres. Defaults reproduce seed 000 §IV.
 struct SceneOptions {
-  sim::Room room;                    ///< x ∈ [-3.5, 6.5], y ∈ [-3.5, 4.5], walls 2.5 m high
-  bool ceiling = true;               ///< close the room with a textured ceiling at wall height
-  double floor_texels_per_m = 400;   ///< the floor is seen from 1.2 m (bottom image row)
+  sim::Room room;                   ///< x ∈ [-3.5, 6.5], y ∈ [-3.5, 4.5], walls 2.5 m high
+  bool ceiling = true;              ///< close the room with a textured ceiling at wall height
+  double floor_texels_per_m = 400;  ///< the floor is seen from 1.2 m (bottom image row)
   double wall_texels_per_m = 250;
   double ceiling_texels_per_m = 100;  ///< only seen beyond ~5.5 m
   double target_texels_per_m = 800;
   double robot_texels_per_m = 400;
-  int marker_texels_per_cell = 20;   ///< marker cell = side / 6 (4×4 bits + black border)
-  sim::TargetModel target;           ///< 0.86 m tall, radius 0.2 m, 8 faces
+  int marker_texels_per_cell = 20;  ///< marker cell = side / 6 (4×4 bits + black border)
+  sim::TargetModel target;          ///< 0.86 m tall, radius 0.2 m, 8 faces
   RobotBoxModel robot;
   std::vector<ArucoMarker> markers = default_aruco_markers();
-  int aruco_dictionary = 0;          ///< cv::aruco::PREDEFINED_DICTIONARY_NAME, 0 = DICT_4X4_50
-  std::uint64_t texture_seed = 1;    ///< seed of every procedural texture
+  int aruco_dictionary = 0;        ///< cv::aruco::PREDEFINED_DICTIONARY_NAME, 0 = DICT_4X4_50
+  std::uint64_t texture_seed = 1;  ///< seed of every procedural texture
 
-  /// Throws InvalidArgument naming every broken rule ("sim_camera.scene.wall_texels_per_m = 0: ...").
+  /// Throws InvalidArgument naming every broken rule ("sim_camera.scene.wall_texels_per_m = 0:
+  /// ...").
   void validate() const;
 };
 
@@ -115,8 +116,17 @@ struct Texture {
 
 /// Colour tint (BGR gains) of a material; the renderer multiplies the grey texture by it.
 enum class Material : std::uint8_t {
-  kNone = 0, kFloor, kWallNorth, kWallSouth, kWallEast, kWallWest, kCeiling, kTarget, kMarker,
-  kMarkerBack, kRobot,
+  kNone = 0,
+  kFloor,
+  kWallNorth,
+  kWallSouth,
+  kWallEast,
+  kWallWest,
+  kCeiling,
+  kTarget,
+  kMarker,
+  kMarkerBack,
+  kRobot,
   kCount
 };
 
@@ -131,7 +141,7 @@ struct Surface {
   SurfaceKind kind = SurfaceKind::kFloor;
   PixelLabel label = PixelLabel::kBackground;
   Material material = Material::kNone;
-  int object_index = 0;  ///< marker index in SceneOptions::markers, robot index, face index
+  int object_index = 0;    ///< marker index in SceneOptions::markers, robot index, face index
   bool two_sided = false;  ///< else only drawn when the camera is on the front side
   Eigen::Vector3d origin_world = Eigen::Vector3d::Zero();
   Eigen::Vector3d u_world = Eigen::Vector3d::UnitX();
@@ -153,7 +163,7 @@ struct Surface {
 
 /// What is in the scene at one instant besides the static room.
 struct FrameInputs {
-  std::optional<sim::Pose2D> target;    ///< nullopt: no target drawn
+  std::optional<sim::Pose2D> target;      ///< nullopt: no target drawn
   std::vector<sim::Pose2D> other_robots;  ///< drawn as boxes; the camera's own robot is harmless
                                           ///< (seen from inside, its one-sided box is culled)
   /// The camera's pose and time at the previous frame (for motion blur); nullopt: no blur.
@@ -185,7 +195,8 @@ class Scene {
 
   const SceneOptions& options() const { return options_; }
 
-  /// The room's surfaces (floor, four walls, ceiling: one polygon each); fixed for the Scene's life.
+  /// The room's surfaces (floor, four walls, ceiling: one polygon each); fixed for the Scene's
+  /// life.
   std::span<const Surface> static_surfaces() const { return static_surfaces_; }
 
   /// Appends the surfaces of the target, the robots and the markers standing at time t.
