@@ -1,4 +1,9 @@
 encircle_add_test(NAME test_coslam
   SOURCES
     test_geometry.cpp
-  DEPS encircle::coslam_core)
+    test_bundle_adjustment.cpp
+  DEPS encircle::coslam_core Ceres::ceres)
+# The BA Jacobian tests check the private cost function directly.
+if(TARGET test_coslam)
+  target_include_directories(test_coslam PRIVATE ${PROJECT_SOURCE_DIR}/components/coslam/src)
+endif()
