@@ -138,19 +138,22 @@ void report(const char* label, std::size_t n, const SyncOptions& o, int reps) {
   const double fifo = median_of(reps, [&] { return run_fifo(msgs, n); });
   const double ns_set = t * 1e9 / static_cast<double>(r.sets);
   const double ns_msg = t * 1e9 / static_cast<double>(msgs.size());
-  std::printf("%-18s %zu cams %6zu msgs %6lu sets | %5.0f ns/set %4.0f ns/msg | bare FIFO %3.0f "
-              "ns/msg | %.0e of a frame period | set waits %4.1f ms mean, %4.1f ms p95\n",
-              label, n, msgs.size(), static_cast<unsigned long>(r.sets), ns_set, ns_msg,
-              fifo * 1e9 / static_cast<double>(msgs.size()), ns_set * 1e-9 / (1.0 / 30.0),
-              r.mean_wait_ms, r.p95_wait_ms);
+  std::printf(
+      "%-18s %zu cams %6zu msgs %6lu sets | %5.0f ns/set %4.0f ns/msg | bare FIFO %3.0f "
+      "ns/msg | %.0e of a frame period | set waits %4.1f ms mean, %4.1f ms p95\n",
+      label, n, msgs.size(), static_cast<unsigned long>(r.sets), ns_set, ns_msg,
+      fifo * 1e9 / static_cast<double>(msgs.size()), ns_set * 1e-9 / (1.0 / 30.0), r.mean_wait_ms,
+      r.p95_wait_ms);
 }
 
 }  // namespace
 
 int main() {
   constexpr int kReps = 5;
-  std::printf("ApproximateTimeSync overhead, 1 h of 30 Hz frames, jitter ±3 ms, delay 2..20 ms, "
-              "median of %d runs\n", kReps);
+  std::printf(
+      "ApproximateTimeSync overhead, 1 h of 30 Hz frames, jitter ±3 ms, delay 2..20 ms, "
+      "median of %d runs\n",
+      kReps);
   SyncOptions plain;
   report("no lower bounds", 3, plain, kReps);
   SyncOptions bounded;

@@ -11,8 +11,12 @@
 
 namespace encircle::sync::test {
 
-inline Time ms(double v) { return Time::from_ns(static_cast<std::int64_t>(v * 1e6 + 0.5)); }
-inline Duration dur_ms(double v) { return Duration{static_cast<std::int64_t>(v * 1e6 + 0.5)}; }
+inline Time ms(double v) {
+  return Time::from_ns(static_cast<std::int64_t>(v * 1e6 + 0.5));
+}
+inline Duration dur_ms(double v) {
+  return Duration{static_cast<std::int64_t>(v * 1e6 + 0.5)};
+}
 
 /// One arrival: stream index, stamp and caller clock in ms.
 struct Arrival {

@@ -80,7 +80,8 @@ std::vector<Msg> deliver(const Scenario& sc, std::mt19937_64& rng, double max_de
 // A random interleaving of the streams that keeps each stream in order (arrival = index).
 std::vector<Msg> random_interleaving(const Scenario& sc, std::mt19937_64& rng) {
   std::vector<std::size_t> order;
-  for (std::size_t s = 0; s < sc.num_streams; ++s) order.insert(order.end(), sc.stamps[s].size(), s);
+  for (std::size_t s = 0; s < sc.num_streams; ++s)
+    order.insert(order.end(), sc.stamps[s].size(), s);
   std::shuffle(order.begin(), order.end(), rng);
   std::vector<std::size_t> next(sc.num_streams, 0);
   std::vector<Msg> out;
@@ -125,7 +126,8 @@ std::vector<std::vector<std::int64_t>> stamp_table(const RunResult& r) {
   std::vector<std::vector<std::int64_t>> out;
   for (const auto& s : r.sets) {
     std::vector<std::int64_t> row;
-    for (const auto& m : s.messages) row.push_back(m ? m->stamp.ns : std::numeric_limits<std::int64_t>::min());
+    for (const auto& m : s.messages)
+      row.push_back(m ? m->stamp.ns : std::numeric_limits<std::int64_t>::min());
     out.push_back(row);
   }
   return out;
@@ -230,8 +232,8 @@ TEST(SyncProperty, RandomArrivalsKeepTheGuarantees) {
     for (std::size_t s = 0; s < n; ++s) {
       const StreamStats& st = r.stats.streams[s];
       EXPECT_EQ(st.received, st.emitted + st.dropped_queue_overflow + st.dropped_unmatched +
-                                 st.rejected_out_of_order + st.dropped_late +
-                                 st.dropped_on_reset + st.pending);
+                                 st.rejected_out_of_order + st.dropped_late + st.dropped_on_reset +
+                                 st.pending);
       EXPECT_EQ(st.dropped_queue_overflow, drops[std::make_pair(s, DropReason::kQueueOverflow)]);
       EXPECT_EQ(st.dropped_unmatched, drops[std::make_pair(s, DropReason::kUnmatched)]);
       EXPECT_EQ(st.rejected_out_of_order, drops[std::make_pair(s, DropReason::kOutOfOrder)]);

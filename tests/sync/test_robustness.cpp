@@ -29,9 +29,8 @@ TEST(OutOfOrder, OlderAndDuplicateStampsAreRejectedAndCounted) {
   // a: 0 100 50 100 200, b: 0 100 200. a50 (older than a100) and the second a100 (duplicate)
   // are rejected even though a100 is already published; the sets are unaffected.
   Sync sync(SyncOptions{}, {"a", "b"});
-  const std::vector<Arrival> arrivals = {{0, 0, 0},     {1, 0, 0},     {0, 100, 100},
-                                         {1, 100, 100}, {0, 50, 101},  {0, 100, 102},
-                                         {0, 200, 200}, {1, 200, 200}};
+  const std::vector<Arrival> arrivals = {{0, 0, 0},    {1, 0, 0},     {0, 100, 100}, {1, 100, 100},
+                                         {0, 50, 101}, {0, 100, 102}, {0, 200, 200}, {1, 200, 200}};
   const auto sets = feed(sync, arrivals);
   const std::vector<LabelSet> expected = {{"a0", "b0"}, {"a100", "b100"}, {"a200", "b200"}};
   EXPECT_EQ(sets, expected);
@@ -61,12 +60,8 @@ TEST(QueueOverflow, OldestMessageIsDroppedAndCounted) {
   SyncOptions o;
   o.queue_size = 3;
   Sync sync(o, {"a", "b"});
-  const auto sets = feed(sync, {{0, 0, 0},
-                                {0, 100, 100},
-                                {0, 200, 200},
-                                {0, 300, 300},
-                                {0, 400, 400},
-                                {1, 400, 400}});
+  const auto sets = feed(
+      sync, {{0, 0, 0}, {0, 100, 100}, {0, 200, 200}, {0, 300, 300}, {0, 400, 400}, {1, 400, 400}});
   const std::vector<LabelSet> expected = {{"a400", "b400"}};
   EXPECT_EQ(sets, expected);
   const SyncStats st = sync.stats();
@@ -88,8 +83,8 @@ TEST(QueueOverflow, OverflowDestroysTheCandidateAndBarsTheStreamFromPivot) {
   SyncOptions o;
   o.queue_size = 2;
   Sync sync(o, {"a", "b"});
-  const auto sets = feed(
-      sync, {{0, 0, 0}, {1, 10, 10}, {1, 20, 20}, {1, 30, 30}, {0, 45, 45}, {1, 60, 60}});
+  const auto sets =
+      feed(sync, {{0, 0, 0}, {1, 10, 10}, {1, 20, 20}, {1, 30, 30}, {0, 45, 45}, {1, 60, 60}});
   const std::vector<LabelSet> expected = {{"a45", "b30"}};
   EXPECT_EQ(sets, expected);
   const SyncStats st = sync.stats();
@@ -208,9 +203,13 @@ TEST(Validation, OptionsNameTheBrokenField) {
 
 TEST(Validation, StreamNamesMustBeAtLeastTwoNonEmptyAndUnique) {
   EXPECT_NE(error_of([] { Sync(SyncOptions{}, {"a"}); }).find("at least 2"), std::string::npos);
-  EXPECT_NE(error_of([] { Sync(SyncOptions{}, {"a", "a"}); }).find("duplicate name 'a'"),
+  EXPECT_NE(error_of([] {
+              Sync(SyncOptions{}, {"a", "a"});
+            }).find("duplicate name 'a'"),
             std::string::npos);
-  EXPECT_NE(error_of([] { Sync(SyncOptions{}, {"a", ""}); }).find("entry 1 is empty"),
+  EXPECT_NE(error_of([] {
+              Sync(SyncOptions{}, {"a", ""});
+            }).find("entry 1 is empty"),
             std::string::npos);
 }
 

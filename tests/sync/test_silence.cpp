@@ -57,10 +57,8 @@ TEST_F(SilentCamera, SetsKeepComingForTheLiveCameras) {
   }
   EXPECT_EQ(sets_.size(), 2u) << "before the timeout a and b wait for c";
   frame(0, 400);
-  const std::vector<LabelSet> expected = {{"a0", "b0", "c0"},
-                                          {"a100", "b100", "c100"},
-                                          {"a200", "b200", "-"},
-                                          {"a300", "b300", "-"}};
+  const std::vector<LabelSet> expected = {
+      {"a0", "b0", "c0"}, {"a100", "b100", "c100"}, {"a200", "b200", "-"}, {"a300", "b300", "-"}};
   EXPECT_EQ(sets_, expected);
   frame(1, 400);
   ASSERT_EQ(sets_.size(), 5u);
@@ -95,11 +93,11 @@ TEST_F(SilentCamera, CameraRejoinsWhenItResumes) {
     frame(1, t);
     if (t <= 100 || t >= 700) frame(2, t);
   }
-  const std::vector<LabelSet> expected = {
-      {"a0", "b0", "c0"},    {"a100", "b100", "c100"}, {"a200", "b200", "-"},
-      {"a300", "b300", "-"}, {"a400", "b400", "-"},    {"a500", "b500", "-"},
-      {"a600", "b600", "-"}, {"a700", "b700", "-"},    {"a800", "b800", "c800"},
-      {"a900", "b900", "c900"}};
+  const std::vector<LabelSet> expected = {{"a0", "b0", "c0"},       {"a100", "b100", "c100"},
+                                          {"a200", "b200", "-"},    {"a300", "b300", "-"},
+                                          {"a400", "b400", "-"},    {"a500", "b500", "-"},
+                                          {"a600", "b600", "-"},    {"a700", "b700", "-"},
+                                          {"a800", "b800", "c800"}, {"a900", "b900", "c900"}};
   EXPECT_EQ(sets_, expected);
   const auto resumed = of_kind(events_, SyncEventKind::kStreamResumed);
   ASSERT_EQ(resumed.size(), 1u);
@@ -147,7 +145,8 @@ TEST(Silence, ResumingCameraWaitsUntilTheLiveSetsBeforeItsFirstFrameAreOut) {
     frames.push_back({1, t, t + 150});
     if (t <= 100 || t >= 700) frames.push_back({2, t, t + 5});
   }
-  std::stable_sort(frames.begin(), frames.end(), [](const F& x, const F& y) { return x.now < y.now; });
+  std::stable_sort(frames.begin(), frames.end(),
+                   [](const F& x, const F& y) { return x.now < y.now; });
   std::vector<LabelSet> sets;
   for (const F& f : frames) {
     sync.add(f.s, ms(f.t), label(f.s, f.t), ms(f.now));

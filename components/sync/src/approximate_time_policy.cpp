@@ -23,7 +23,8 @@ std::int64_t diff_ns(Time a, Time b) {
 // t + d, saturated.
 Time add_sat(Time t, Duration d) {
   std::int64_t r = 0;
-  if (__builtin_add_overflow(t.ns, d.count(), &r)) return Time{std::numeric_limits<std::int64_t>::max()};
+  if (__builtin_add_overflow(t.ns, d.count(), &r))
+    return Time{std::numeric_limits<std::int64_t>::max()};
   return Time{r};
 }
 
@@ -38,8 +39,7 @@ ApproximateTimePolicy::ApproximateTimePolicy(SyncOptions options,
   std::set<std::string> seen;
   for (std::size_t i = 0; i < names_.size(); ++i) {
     c.require(!names_[i].empty(), "stream_names", "entry " + std::to_string(i) + " is empty");
-    c.require(seen.insert(names_[i]).second, "stream_names",
-              "duplicate name '" + names_[i] + "'");
+    c.require(seen.insert(names_[i]).second, "stream_names", "duplicate name '" + names_[i] + "'");
   }
   c.throw_if_any();
   options_.validate(names_.size());
@@ -133,7 +133,9 @@ void ApproximateTimePolicy::tick(Time now) {
   process();
 }
 
-std::vector<StampSet> ApproximateTimePolicy::take_sets() { return std::exchange(sets_, {}); }
+std::vector<StampSet> ApproximateTimePolicy::take_sets() {
+  return std::exchange(sets_, {});
+}
 
 std::vector<SyncEvent> ApproximateTimePolicy::take_events() {
   return std::exchange(events_, {});
@@ -245,8 +247,8 @@ bool ApproximateTimePolicy::admit_joining() {
   for (std::size_t i = 0; i < streams_.size(); ++i) {
     Stream& s = streams_[i];
     if (s.state != StreamState::kJoining) continue;
-    const bool admit = s.queue.empty() || !any_live ||
-                       (all_live_nonempty && s.queue.front().stamp <= live_end);
+    const bool admit =
+        s.queue.empty() || !any_live || (all_live_nonempty && s.queue.front().stamp <= live_end);
     if (!admit) continue;
     s.state = StreamState::kLive;
     admitted = true;
@@ -455,11 +457,21 @@ void ApproximateTimePolicy::drop_front(std::size_t i, DropReason reason) {
 void ApproximateTimePolicy::count_drop(std::size_t i, const MessageRef& m, DropReason reason) {
   StreamStats& st = streams_[i].stats;
   switch (reason) {
-    case DropReason::kQueueOverflow: ++st.dropped_queue_overflow; break;
-    case DropReason::kUnmatched: ++st.dropped_unmatched; break;
-    case DropReason::kOutOfOrder: ++st.rejected_out_of_order; break;
-    case DropReason::kLate: ++st.dropped_late; break;
-    case DropReason::kReset: ++st.dropped_on_reset; break;
+    case DropReason::kQueueOverflow:
+      ++st.dropped_queue_overflow;
+      break;
+    case DropReason::kUnmatched:
+      ++st.dropped_unmatched;
+      break;
+    case DropReason::kOutOfOrder:
+      ++st.rejected_out_of_order;
+      break;
+    case DropReason::kLate:
+      ++st.dropped_late;
+      break;
+    case DropReason::kReset:
+      ++st.dropped_on_reset;
+      break;
   }
   events_.push_back(SyncEvent{SyncEventKind::kMessageDropped, i, now_, m.stamp, reason});
 }

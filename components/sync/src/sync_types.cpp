@@ -18,8 +18,8 @@ void SyncOptions::validate(std::size_t num_streams) const {
                 std::to_string(silence_timeout.count()) + " ns)");
   const std::size_t nb = inter_message_lower_bounds.size();
   c.require(nb <= 1 || nb == num_streams, "inter_message_lower_bounds",
-            "must have 0, 1 or one entry per stream (" + std::to_string(num_streams) +
-                "), got " + std::to_string(nb));
+            "must have 0, 1 or one entry per stream (" + std::to_string(num_streams) + "), got " +
+                std::to_string(nb));
   constexpr Duration kMaxBound = std::chrono::hours(1);
   for (std::size_t i = 0; i < inter_message_lower_bounds.size(); ++i) {
     const Duration b = inter_message_lower_bounds[i];
@@ -32,29 +32,40 @@ void SyncOptions::validate(std::size_t num_streams) const {
 
 const char* to_string(StreamState s) {
   switch (s) {
-    case StreamState::kLive: return "live";
-    case StreamState::kSilent: return "silent";
-    case StreamState::kJoining: return "joining";
+    case StreamState::kLive:
+      return "live";
+    case StreamState::kSilent:
+      return "silent";
+    case StreamState::kJoining:
+      return "joining";
   }
   return "?";
 }
 
 const char* to_string(DropReason r) {
   switch (r) {
-    case DropReason::kQueueOverflow: return "queue_overflow";
-    case DropReason::kUnmatched: return "unmatched";
-    case DropReason::kOutOfOrder: return "out_of_order";
-    case DropReason::kLate: return "late";
-    case DropReason::kReset: return "reset";
+    case DropReason::kQueueOverflow:
+      return "queue_overflow";
+    case DropReason::kUnmatched:
+      return "unmatched";
+    case DropReason::kOutOfOrder:
+      return "out_of_order";
+    case DropReason::kLate:
+      return "late";
+    case DropReason::kReset:
+      return "reset";
   }
   return "?";
 }
 
 const char* to_string(SyncEventKind k) {
   switch (k) {
-    case SyncEventKind::kStreamSilent: return "stream_silent";
-    case SyncEventKind::kStreamResumed: return "stream_resumed";
-    case SyncEventKind::kMessageDropped: return "message_dropped";
+    case SyncEventKind::kStreamSilent:
+      return "stream_silent";
+    case SyncEventKind::kStreamResumed:
+      return "stream_resumed";
+    case SyncEventKind::kMessageDropped:
+      return "message_dropped";
   }
   return "?";
 }

@@ -164,8 +164,8 @@ class ApproximateTimePolicy {
   Time cand_end_;
 
   bool started_ = false;
-  Time now_;                       // latest caller clock seen
-  std::optional<Time> horizon_;    // latest stamp of any published set
+  Time now_;                     // latest caller clock seen
+  std::optional<Time> horizon_;  // latest stamp of any published set
   std::uint64_t sets_emitted_ = 0;
   std::uint64_t incomplete_sets_ = 0;
   std::uint64_t candidates_destroyed_ = 0;

@@ -118,11 +118,11 @@ class ApproximateTimeSync {
         while (!q.empty() && q.front().seq < s.members[i]->seq) q.pop_front();
         // The policy only publishes messages it accepted, so the front is that message.
         if (q.empty() || q.front().seq != s.members[i]->seq) {
-          throw std::logic_error("sync: published message of stream '" +
-                                 policy_.stream_names()[i] + "' has no payload (internal error)");
+          throw std::logic_error("sync: published message of stream '" + policy_.stream_names()[i] +
+                                 "' has no payload (internal error)");
         }
-        out.messages[i].emplace(SyncedMessage<Payload>{s.members[i]->stamp,
-                                                       std::move(q.front().payload)});
+        out.messages[i].emplace(
+            SyncedMessage<Payload>{s.members[i]->stamp, std::move(q.front().payload)});
         q.pop_front();
       }
       ready_.push_back(std::move(out));

@@ -66,9 +66,9 @@ enum class SyncEventKind : std::uint8_t {
 /// Something the caller may want to log or publish on a status topic.
 struct SyncEvent {
   SyncEventKind kind = SyncEventKind::kMessageDropped;
-  std::size_t stream = 0;                  ///< index into the configured stream names
-  Time now;                                ///< caller clock when it happened
-  Time stamp;                              ///< message stamp (kMessageDropped only)
+  std::size_t stream = 0;                      ///< index into the configured stream names
+  Time now;                                    ///< caller clock when it happened
+  Time stamp;                                  ///< message stamp (kMessageDropped only)
   DropReason reason = DropReason::kUnmatched;  ///< kMessageDropped only
 };
 
@@ -92,9 +92,9 @@ struct StreamStats {
 
 /// Counters of the whole synchronizer.
 struct SyncStats {
-  std::vector<StreamStats> streams;      ///< in configured stream order
-  std::uint64_t sets_emitted = 0;        ///< sets published
-  std::uint64_t incomplete_sets = 0;     ///< sets published with at least one stream missing
+  std::vector<StreamStats> streams;        ///< in configured stream order
+  std::uint64_t sets_emitted = 0;          ///< sets published
+  std::uint64_t incomplete_sets = 0;       ///< sets published with at least one stream missing
   std::uint64_t candidates_destroyed = 0;  ///< candidate sets cancelled by a queue overflow
   std::uint64_t clock_backward_steps = 0;  ///< calls whose `now` was earlier than a previous one
 };
