@@ -208,6 +208,28 @@ TEST_F(BagTest, InfoFromTheSummaryCountsEveryTopic) {
   EXPECT_EQ(info.duration.count(), 598 * kMs);
 }
 
+TEST_F(BagTest, FormattedInfoListsTopicsAndDamage) {
+  // 3 messages on "a" at 0, 0.5, 1 s: 2 intervals in 1 s = 2 Hz.
+  {
+    BagWriter w(file());
+    const ChannelId c =
+        w.add_channel("a", "builtin_interfaces::msg::dds_::Time_",
+                      idl("builtin_interfaces::msg::dds_::Time_"), QosDescription{"state", {}});
+    for (int i = 0; i < 3; ++i)
+      w.write(c, Time::from_ns(i * 500 * kMs), Time::from_ns(i * 500 * kMs), kEmpty);
+  }
+  const auto bytes = read_file(file());
+  write_file(file("cut.mcap"), bytes, bytes.size() - 1);
+  const std::string text = format_info(BagReader(file("cut.mcap")).info());
+  EXPECT_NE(text.find("indexed:     no: read by linear scan"), std::string::npos) << text;
+  EXPECT_NE(text.find("duration:    1.000 s"), std::string::npos) << text;
+  EXPECT_NE(text.find("messages:    3\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("       3 msgs     2.000 Hz  builtin_interfaces::msg::dds_::Time_  [state]"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("damage:\n  at byte "), std::string::npos) << text;
+}
+
 TEST_F(BagTest, ChannelMetadataAndSchemasMakeTheFileSelfDescribing) {
   {
     BagWriter w(file());

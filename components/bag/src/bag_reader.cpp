@@ -782,6 +782,51 @@ BagInfo BagReader::info() const {
   return info;
 }
 
+std::string format_info(const BagInfo& info) {
+  auto seconds = [](Time t) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%lld.%09lld s", static_cast<long long>(t.ns / 1'000'000'000),
+                  static_cast<long long>(t.ns % 1'000'000'000));
+    return std::string(buf);
+  };
+  char buf[256];
+  std::string out;
+  auto line = [&](const char* key, const std::string& value) {
+    std::snprintf(buf, sizeof buf, "%-13s%s\n", key, value.c_str());
+    out += buf;
+  };
+  line("path:", info.path.string());
+  std::snprintf(buf, sizeof buf, "%.3f MB", static_cast<double>(info.file_size) / 1e6);
+  line("size:", buf);
+  line("library:", info.library.empty() ? std::string("(none)") : info.library);
+  line("indexed:", info.has_summary ? "yes (summary)"
+                                    : "no: read by linear scan (interrupted or damaged recording)");
+  std::snprintf(buf, sizeof buf, "%.3f s", to_seconds(info.duration));
+  line("duration:", buf);
+  line("start:", seconds(info.start));
+  line("end:", seconds(info.end));
+  line("messages:", std::to_string(info.message_count));
+  std::snprintf(buf, sizeof buf, "%llu (%s), %.3f MB of records",
+                static_cast<unsigned long long>(info.chunk_count), info.compression.c_str(),
+                static_cast<double>(info.uncompressed_bytes) / 1e6);
+  line("chunks:", buf);
+  out += "topics:\n";
+  for (const auto& t : info.topics) {
+    std::snprintf(buf, sizeof buf, "  %-40s %8llu msgs %9.3f Hz  %s", t.topic.c_str(),
+                  static_cast<unsigned long long>(t.message_count), t.rate_hz,
+                  t.dds_type_name.c_str());
+    out += buf;
+    if (!t.qos_profile.empty()) out += "  [" + t.qos_profile + "]";
+    out += "\n";
+  }
+  if (!info.damage.empty()) {
+    out += "damage:\n";
+    for (const auto& d : info.damage)
+      out += "  at byte " + std::to_string(d.offset) + ": " + d.what + "\n";
+  }
+  return out;
+}
+
 MessageCursor BagReader::messages(const MessageFilter& filter) {
   auto c = std::make_unique<MessageCursor::Impl>();
   c->r = impl_.get();

@@ -285,7 +285,12 @@ BagWriter::BagWriter(std::filesystem::path path, BagWriterOptions options)
   o.str("");  // profile: none of MCAP's well-known ones (ros2 requires ros2msg/ros2idl schemas)
   o.str(impl_->opt.library);
   o.end_record(at);
-  impl_->put(o.bytes);
+  try {
+    impl_->put(o.bytes);
+  } catch (...) {
+    ::close(impl_->fd);
+    throw;
+  }
 }
 
 BagWriter::~BagWriter() {

@@ -54,6 +54,10 @@ struct BagInfo {
   std::vector<Damage> damage;
 };
 
+/// BagInfo as the text `encircle bag info` prints (rosbag-info style: one line per field, one per
+/// topic, then every damage with its byte offset).
+std::string format_info(const BagInfo& info);
+
 /// Which messages a cursor returns.
 struct MessageFilter {
   std::set<std::string> topics;  ///< empty = all topics
