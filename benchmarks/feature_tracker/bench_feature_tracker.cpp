@@ -36,7 +36,9 @@ namespace {
 constexpr const char* kVideo = "/usr/share/doc/opencv-doc/examples/data/vtest.avi";
 constexpr int kWarmupFrames = 5;
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -82,7 +84,8 @@ struct TimingResult {
   double mean_tracks = 0.0;
 };
 
-TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptions& o, int threads) {
+TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptions& o,
+                      int threads) {
   cv::setNumThreads(threads);
   ft::FeatureTracker tracker(o);
   TimingResult r;
@@ -90,18 +93,20 @@ TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptio
   std::vector<std::uint8_t> status;
   std::vector<float> err;
   const cv::Size win(o.lk_window_px, o.lk_window_px);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, o.lk_max_iterations, o.lk_epsilon_px);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, o.lk_max_iterations,
+                              o.lk_epsilon_px);
   double tracks_sum = 0.0;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const auto t0 = Clock::now();
-    const ft::TrackerFrame f = tracker.process(frames[k], encircle::Time::from_seconds(static_cast<double>(k) / 30.0));
+    const ft::TrackerFrame f =
+        tracker.process(frames[k], encircle::Time::from_seconds(static_cast<double>(k) / 30.0));
     const double tracker_ms = ms_since(t0);
     double lk_ms = 0.0;
     if (k > 0 && !prev_pts.empty()) {
       // Baseline: bare LK on the same pair and the same points (it builds both pyramids).
       const auto t1 = Clock::now();
-      cv::calcOpticalFlowPyrLK(frames[k - 1], frames[k], prev_pts, next_pts, status, err, win, o.lk_max_level, crit, 0,
-                               o.lk_min_eigenvalue);
+      cv::calcOpticalFlowPyrLK(frames[k - 1], frames[k], prev_pts, next_pts, status, err, win,
+                               o.lk_max_level, crit, 0, o.lk_min_eigenvalue);
       lk_ms = ms_since(t1);
     }
     prev_pts.clear();
@@ -114,8 +119,8 @@ TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptio
     r.stages["fwd-bwd"].push_back(f.times.forward_backward_ms);
     r.stages["brief"].push_back(f.times.brief_ms);
     r.stages["detect"].push_back(f.times.detect_ms);
-    r.stages["other"].push_back(f.times.total_ms - f.times.pyramid_ms - f.times.lk_ms - f.times.forward_backward_ms -
-                                f.times.brief_ms - f.times.detect_ms);
+    r.stages["other"].push_back(f.times.total_ms - f.times.pyramid_ms - f.times.lk_ms -
+                                f.times.forward_backward_ms - f.times.brief_ms - f.times.detect_ms);
     tracks_sum += static_cast<double>(prev_pts.size());
   }
   r.mean_tracks = tracks_sum / static_cast<double>(std::max<std::size_t>(r.tracker_ms.size(), 1));
@@ -137,18 +142,23 @@ void timing_section(const std::vector<cv::Mat>& frames, const char* source) {
   ft::TrackerOptions off;
   off.recheck_interval_frames = 0;
   configs.push_back({"recheck off", off});
-  std::printf("\n== timing: %s, %zu frames 640x480, %d warm-up frames dropped ==\n", source, frames.size(), kWarmupFrames);
-  std::printf("%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other\n", "config", "thr",
-              "tracks", "tracker ms med/mean/p95", "bare LK ms med/mean/p95", "ratio med/mean");
+  std::printf("\n== timing: %s, %zu frames 640x480, %d warm-up frames dropped ==\n", source,
+              frames.size(), kWarmupFrames);
+  std::printf(
+      "%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other\n",
+      "config", "thr", "tracks", "tracker ms med/mean/p95", "bare LK ms med/mean/p95",
+      "ratio med/mean");
   for (const auto& c : configs) {
     for (int threads : {1, 2}) {
       const TimingResult r = time_run(frames, c.o, threads);
-      std::printf("%-12s %3d %6.0f | %6.2f %6.2f %6.2f   | %6.2f %6.2f %6.2f   | %5.2f %5.2f   | %.2f %.2f %.2f %.2f %.2f %.2f\n",
-                  c.name, threads, r.mean_tracks, median(r.tracker_ms), mean(r.tracker_ms), percentile(r.tracker_ms, 0.95),
-                  median(r.lk_ms), mean(r.lk_ms), percentile(r.lk_ms, 0.95), median(r.tracker_ms) / median(r.lk_ms),
-                  mean(r.tracker_ms) / mean(r.lk_ms), mean(r.stages.at("pyramid")), mean(r.stages.at("lk")),
-                  mean(r.stages.at("fwd-bwd")), mean(r.stages.at("brief")), mean(r.stages.at("detect")),
-                  mean(r.stages.at("other")));
+      std::printf(
+          "%-12s %3d %6.0f | %6.2f %6.2f %6.2f   | %6.2f %6.2f %6.2f   | %5.2f %5.2f   | %.2f %.2f "
+          "%.2f %.2f %.2f %.2f\n",
+          c.name, threads, r.mean_tracks, median(r.tracker_ms), mean(r.tracker_ms),
+          percentile(r.tracker_ms, 0.95), median(r.lk_ms), mean(r.lk_ms), percentile(r.lk_ms, 0.95),
+          median(r.tracker_ms) / median(r.lk_ms), mean(r.tracker_ms) / mean(r.lk_ms),
+          mean(r.stages.at("pyramid")), mean(r.stages.at("lk")), mean(r.stages.at("fwd-bwd")),
+          mean(r.stages.at("brief")), mean(r.stages.at("detect")), mean(r.stages.at("other")));
     }
   }
   cv::setNumThreads(saved);
@@ -166,7 +176,8 @@ Accuracy translation_accuracy(const ft::TrackerOptions& o, double max_shift_px, 
   auto view = [&](cv::Point2d shift) {
     cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, 80 - shift.x, 0, 1, 80 - shift.y);
     cv::Mat f, out;
-    cv::warpAffine(tex, f, m, cv::Size(640, 480), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT_101);
+    cv::warpAffine(tex, f, m, cv::Size(640, 480), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                   cv::BORDER_REFLECT_101);
     f.convertTo(out, CV_8U);
     return out;
   };
@@ -200,7 +211,8 @@ struct SceneEval {
   double brief_ms = 0.0;
 };
 
-SceneEval scene_eval(const ft::TrackerOptions& o, const ft::OcclusionSceneOptions& so_in, int frames) {
+SceneEval scene_eval(const ft::TrackerOptions& o, const ft::OcclusionSceneOptions& so_in,
+                     int frames) {
   ft::OcclusionSceneOptions so = so_in;
   so.max_frames = frames;
   const ft::OcclusionScene scene(so);
@@ -219,11 +231,16 @@ SceneEval scene_eval(const ft::TrackerOptions& o, const ft::OcclusionSceneOption
 void accuracy_section(int frames) {
   cv::setNumThreads(1);
   std::printf("\n== accuracy: LK window / levels (1 thread) ==\n");
-  std::printf("translation: 10 random shifts of 2.4-8 px and 10 of 7.5-25 px, texture resampled bilinearly\n");
-  std::printf("scene: occlusion scene, %d frames, background 0.3 px/frame + jitter, plus a fast variant at 3 px/frame\n",
-              frames);
-  std::printf("%4s %3s | %-26s | %-26s | %-34s | %-28s\n", "win", "lvl", "shift<=8: med p99 px, kept",
-              "shift<=25: med p99 px, kept", "scene: mean err px, false frac, ms", "fast scene: err px, false, lost");
+  std::printf(
+      "translation: 10 random shifts of 2.4-8 px and 10 of 7.5-25 px, texture resampled "
+      "bilinearly\n");
+  std::printf(
+      "scene: occlusion scene, %d frames, background 0.3 px/frame + jitter, plus a fast variant at "
+      "3 px/frame\n",
+      frames);
+  std::printf("%4s %3s | %-26s | %-26s | %-34s | %-28s\n", "win", "lvl",
+              "shift<=8: med p99 px, kept", "shift<=25: med p99 px, kept",
+              "scene: mean err px, false frac, ms", "fast scene: err px, false, lost");
   for (int win : {9, 11, 15, 21, 31}) {
     for (int lvl : {2, 3, 4}) {
       ft::TrackerOptions o;
@@ -238,10 +255,13 @@ void accuracy_section(int frames) {
       ft::OcclusionSceneOptions fast;
       fast.background_velocity_px = {3.0, 1.0};
       const SceneEval sf = scene_eval(on, fast, frames);
-      std::printf("%4d %3d | %6.3f %6.3f %6.3f     | %6.3f %6.3f %6.3f     | %6.3f %7.4f %6.2f              | %6.3f %7.4f %6llu\n",
-                  win, lvl, small.median_px, small.p99_px, small.survival, large.median_px, large.p99_px,
-                  large.survival, s.eval.mean_error_px, s.eval.false_fraction, s.mean_ms, sf.eval.mean_error_px,
-                  sf.eval.false_fraction, static_cast<unsigned long long>(sf.totals.lost()));
+      std::printf(
+          "%4d %3d | %6.3f %6.3f %6.3f     | %6.3f %6.3f %6.3f     | %6.3f %7.4f %6.2f             "
+          " | %6.3f %7.4f %6llu\n",
+          win, lvl, small.median_px, small.p99_px, small.survival, large.median_px, large.p99_px,
+          large.survival, s.eval.mean_error_px, s.eval.false_fraction, s.mean_ms,
+          sf.eval.mean_error_px, sf.eval.false_fraction,
+          static_cast<unsigned long long>(sf.totals.lost()));
       std::fflush(stdout);
     }
   }
@@ -252,14 +272,14 @@ void accuracy_section(int frames) {
 void recheck_section(int frames) {
   cv::setNumThreads(1);
   std::printf("\n== re-check interval on the occlusion scene (%d frames, 1 thread) ==\n", frames);
-  std::printf("%8s %7s | %10s %9s %8s | %6s %7s %8s | %8s %8s\n", "interval", "ref", "false/frm", "near/frm", "false",
-              "life", "cover", "lost brf", "ms/frame", "brief ms");
+  std::printf("%8s %7s | %10s %9s %8s | %6s %7s %8s | %8s %8s\n", "interval", "ref", "false/frm",
+              "near/frm", "false", "life", "cover", "lost brf", "ms/frame", "brief ms");
   struct C {
     int interval;
     bool refresh;
   };
-  for (const C c : {C{0, true}, C{1, true}, C{1, false}, C{5, true}, C{5, false}, C{10, true}, C{10, false},
-                    C{20, true}, C{20, false}}) {
+  for (const C c : {C{0, true}, C{1, true}, C{1, false}, C{5, true}, C{5, false}, C{10, true},
+                    C{10, false}, C{20, true}, C{20, false}}) {
     ft::TrackerOptions o;
     o.recheck_interval_frames = c.interval;
     o.brief_refresh_on_pass = c.refresh;
@@ -268,8 +288,9 @@ void recheck_section(int frames) {
     std::printf("%8d %7s | %10.2f %9.2f %8.4f | %6.1f %7.3f %8llu | %8.2f %8.3f\n", c.interval,
                 c.interval == 0 ? "-" : (c.refresh ? "refresh" : "birth"),
                 static_cast<double>(e.false_observations) / static_cast<double>(e.frames),
-                e.mean_false_near_boundary_per_frame, e.false_fraction, e.mean_lifetime_frames, e.mean_coverage,
-                static_cast<unsigned long long>(s.totals.lost_brief), s.mean_ms, s.brief_ms);
+                e.mean_false_near_boundary_per_frame, e.false_fraction, e.mean_lifetime_frames,
+                e.mean_coverage, static_cast<unsigned long long>(s.totals.lost_brief), s.mean_ms,
+                s.brief_ms);
     std::fflush(stdout);
   }
 }

@@ -20,15 +20,17 @@ namespace {
 std::vector<cv::Point2f> interior_grid() {
   std::vector<cv::Point2f> pts;
   for (int y = 40; y < 440; y += 23) {
-    for (int x = 40; x < 600; x += 29) pts.emplace_back(static_cast<float>(x), static_cast<float>(y));
+    for (int x = 40; x < 600; x += 29)
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y));
   }
   return pts;
 }
 
-double mean_distance(const BriefExtractor& a, const BriefExtractor& b, const std::vector<cv::Point2f>& pa,
-                     const std::vector<cv::Point2f>& pb) {
+double mean_distance(const BriefExtractor& a, const BriefExtractor& b,
+                     const std::vector<cv::Point2f>& pa, const std::vector<cv::Point2f>& pb) {
   double sum = 0.0;
-  for (std::size_t i = 0; i < pa.size(); ++i) sum += hamming_distance(a.compute(pa[i]), b.compute(pb[i]));
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    sum += hamming_distance(a.compute(pa[i]), b.compute(pb[i]));
   return sum / static_cast<double>(pa.size());
 }
 
@@ -72,7 +74,8 @@ TEST(Brief, BitsMatchDirectBoxSumComparisons) {
     }
     return s;
   };
-  for (const cv::Point2f p : {cv::Point2f(100, 100), cv::Point2f(320.4f, 239.6f), cv::Point2f(500, 400)}) {
+  for (const cv::Point2f p :
+       {cv::Point2f(100, 100), cv::Point2f(320.4f, 239.6f), cv::Point2f(500, 400)}) {
     const BriefDescriptor d = ex.compute(p);
     const int px = cvRound(p.x), py = cvRound(p.y);
     for (int i = 0; i < 256; ++i) {
@@ -101,7 +104,8 @@ TEST(Brief, BorderBitsMatchClampedCentresOnAReflectedImage) {
     }
     return s;
   };
-  for (const cv::Point2f p : {cv::Point2f(0, 0), cv::Point2f(3, 250), cv::Point2f(639, 479), cv::Point2f(630, 5)}) {
+  for (const cv::Point2f p :
+       {cv::Point2f(0, 0), cv::Point2f(3, 250), cv::Point2f(639, 479), cv::Point2f(630, 5)}) {
     const BriefDescriptor d = ex.compute(p);
     const int px = cvRound(p.x), py = cvRound(p.y);
     for (int i = 0; i < 256; ++i) {
@@ -131,13 +135,16 @@ TEST(Brief, SmallShiftKeepsTheDescriptorClose) {
   b.set_image(test::view_of(tex, {50, 50}, shift));
   const auto pa = interior_grid();
   std::vector<cv::Point2f> pb;
-  for (const auto& p : pa) pb.push_back(p + cv::Point2f(static_cast<float>(shift.x), static_cast<float>(shift.y)));
+  for (const auto& p : pa)
+    pb.push_back(p + cv::Point2f(static_cast<float>(shift.x), static_cast<float>(shift.y)));
   const double mean = mean_distance(a, b, pa, pb);
-  std::printf("[brief] shift (0.4, -0.3) px: mean Hamming %.2f bits over %zu points\n", mean, pa.size());
+  std::printf("[brief] shift (0.4, -0.3) px: mean Hamming %.2f bits over %zu points\n", mean,
+              pa.size());
   EXPECT_LT(mean, kShiftMeanHamming);
   // And the SFU threshold (Hamming < 30) keeps nearly all of them.
   int kept = 0;
-  for (std::size_t i = 0; i < pa.size(); ++i) kept += hamming_distance(a.compute(pa[i]), b.compute(pb[i])) <= 30;
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    kept += hamming_distance(a.compute(pa[i]), b.compute(pb[i])) <= 30;
   EXPECT_GT(kept, static_cast<int>(0.95 * static_cast<double>(pa.size())));
 }
 

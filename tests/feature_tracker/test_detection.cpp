@@ -23,7 +23,8 @@ void expect_same(const std::vector<cv::KeyPoint>& a, const std::vector<cv::KeyPo
 
 TEST(Detection, StripedFastEqualsOneFastCallOverTheRegion) {
   const cv::Mat img = test::view_of(test::corner_texture(), {50, 50}, {0, 0});
-  for (const cv::Rect region : {cv::Rect(20, 20, 600, 440), cv::Rect(0, 0, 640, 480), cv::Rect(33, 7, 301, 123)}) {
+  for (const cv::Rect region :
+       {cv::Rect(20, 20, 600, 440), cv::Rect(0, 0, 640, 480), cv::Rect(33, 7, 301, 123)}) {
     std::vector<cv::KeyPoint> whole, filtered, striped;
     cv::FAST(img, whole, 20, true);
     for (const auto& k : whole) {
@@ -48,7 +49,9 @@ TEST(Detection, StripedFastDoesNotDependOnThreadCount) {
   expect_same(one, two);
 }
 
-cv::KeyPoint kp(float x, float y, float response) { return cv::KeyPoint(cv::Point2f(x, y), 7.f, -1, response); }
+cv::KeyPoint kp(float x, float y, float response) {
+  return cv::KeyPoint(cv::Point2f(x, y), 7.f, -1, response);
+}
 
 SelectionParams params_2x2(int quota, double min_distance) {
   // 100 × 100 image, 2 × 2 cells of 50 × 50 px.
@@ -91,12 +94,14 @@ TEST(Detection, QuotaDistanceAndBorderHoldOverRandomCandidates) {
   for (int trial = 0; trial < kTrials; ++trial) {
     std::vector<cv::KeyPoint> cand;
     for (int i = 0; i < 200; ++i) {
-      cand.push_back(kp(static_cast<float>(rng.uniform(0, 100)), static_cast<float>(rng.uniform(0, 100)),
+      cand.push_back(kp(static_cast<float>(rng.uniform(0, 100)),
+                        static_cast<float>(rng.uniform(0, 100)),
                         static_cast<float>(rng.uniform(1, 100))));
     }
     std::vector<cv::Point2f> existing;
     for (int i = 0; i < 3; ++i) {
-      existing.emplace_back(static_cast<float>(rng.uniform(0.0, 100.0)), static_cast<float>(rng.uniform(0.0, 100.0)));
+      existing.emplace_back(static_cast<float>(rng.uniform(0.0, 100.0)),
+                            static_cast<float>(rng.uniform(0.0, 100.0)));
     }
     cv::Mat mask;
     const SelectionParams p = params_2x2(kQuota, kMinDistance);
@@ -111,7 +116,9 @@ TEST(Detection, QuotaDistanceAndBorderHoldOverRandomCandidates) {
       EXPECT_LT(g.y, 95);
       ++per_cell[static_cast<std::size_t>(p.grid.cell_of(g))];
     }
-    for (int c = 0; c < 4; ++c) EXPECT_LE(per_cell[static_cast<std::size_t>(c)], std::max(kQuota, before[static_cast<std::size_t>(c)]));
+    for (int c = 0; c < 4; ++c)
+      EXPECT_LE(per_cell[static_cast<std::size_t>(c)],
+                std::max(kQuota, before[static_cast<std::size_t>(c)]));
     std::vector<cv::Point2f> all = existing;
     for (const auto& g : got) {
       for (const auto& a : all) {

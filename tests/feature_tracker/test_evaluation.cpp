@@ -50,7 +50,8 @@ TEST(LabelBoundaryDistance, IsTheDistanceToTheNearestLabelChange) {
   EXPECT_NEAR(d.at<float>(10, 40), 9.0, 1e-3);
   EXPECT_NEAR(d.at<float>(10, 60), 10.0, 1e-3);
   // One label only: no boundary anywhere.
-  EXPECT_TRUE(std::isinf(label_boundary_distance(cv::Mat(5, 5, CV_8UC1, cv::Scalar(3))).at<float>(2, 2)));
+  EXPECT_TRUE(
+      std::isinf(label_boundary_distance(cv::Mat(5, 5, CV_8UC1, cv::Scalar(3))).at<float>(2, 2)));
   EXPECT_THROW(label_boundary_distance(cv::Mat(5, 5, CV_32FC1)), InvalidArgument);
 }
 
@@ -70,13 +71,15 @@ TEST(TrackEvaluator, CountsFalseTracksNearBoundariesAndLifetimes) {
   o.coverage_rows = 2;
   TrackEvaluator ev(o);
   // Frame 0: three tracks are born on their points.
-  ev.add_frame(frame_with(0, {track(1, 10, 10, TrackStatus::kNew), track(2, 45, 40, TrackStatus::kNew),
-                              track(3, 80, 80, TrackStatus::kNew)}),
-               static_truth());
+  ev.add_frame(
+      frame_with(0, {track(1, 10, 10, TrackStatus::kNew), track(2, 45, 40, TrackStatus::kNew),
+                     track(3, 80, 80, TrackStatus::kNew)}),
+      static_truth());
   // Frame 1: track 1 stays (error 0); track 2 drifted 3 px right to x = 48 — false, 1 px from
   // the boundary column 49 → near; track 3 drifted 1.5 px (within 2 px → correct), far from
   // the boundary.
-  ev.add_frame(frame_with(1, {track(1, 10, 10), track(2, 48, 40), track(3, 81.5f, 80)}), static_truth());
+  ev.add_frame(frame_with(1, {track(1, 10, 10), track(2, 48, 40), track(3, 81.5f, 80)}),
+               static_truth());
   // Frame 2: only track 2 remains, still false and near.
   ev.add_frame(frame_with(2, {track(2, 48, 40)}), static_truth());
   const TrackEvaluation r = ev.result();
@@ -112,7 +115,9 @@ TEST(TrackEvaluator, HiddenPointIsFalseAndUnliftedTrackIsUnevaluated) {
     return Projection{cv::Point2d(s.u, s.v), false};  // exactly where it should be, but occluded
   };
   TrackEvaluator ev;
-  ev.add_frame(frame_with(0, {track(1, 10, 10, TrackStatus::kNew), track(2, -0.4f, 5, TrackStatus::kNew)}), hidden);
+  ev.add_frame(
+      frame_with(0, {track(1, 10, 10, TrackStatus::kNew), track(2, -0.4f, 5, TrackStatus::kNew)}),
+      hidden);
   const auto r = ev.result();
   EXPECT_EQ(r.observations, 1u);
   EXPECT_EQ(r.unevaluated_observations, 1u);

@@ -52,18 +52,23 @@ TrackerOptions recheck_off() {
 void report(const char* name, const SceneRun& r) {
   const auto& e = r.eval;
   std::printf(
-      "[occlusion] %-22s false %.4f of %llu obs | false near boundary %6llu obs (%.2f/frame), tracks ever false "
-      "near boundary %llu (born on background %llu) | lifetime mean %.1f median %.1f | coverage %.3f | mean err %.3f px | lost brief %llu "
+      "[occlusion] %-22s false %.4f of %llu obs | false near boundary %6llu obs (%.2f/frame), "
+      "tracks ever false "
+      "near boundary %llu (born on background %llu) | lifetime mean %.1f median %.1f | coverage "
+      "%.3f | mean err %.3f px | lost brief %llu "
       "lk %llu gate %llu fb %llu out %llu\n",
       name, e.false_fraction, static_cast<unsigned long long>(e.observations),
-      static_cast<unsigned long long>(e.false_near_boundary_observations), e.mean_false_near_boundary_per_frame,
+      static_cast<unsigned long long>(e.false_near_boundary_observations),
+      e.mean_false_near_boundary_per_frame,
       static_cast<unsigned long long>(e.tracks_ever_false_near_boundary),
-      static_cast<unsigned long long>(e.false_near_boundary_by_birth_surface.count(OcclusionScene::kBackground)
-                                          ? e.false_near_boundary_by_birth_surface.at(OcclusionScene::kBackground)
-                                          : 0),
-      e.mean_lifetime_frames,
-      e.median_lifetime_frames, e.mean_coverage, e.mean_error_px, static_cast<unsigned long long>(r.totals.lost_brief),
-      static_cast<unsigned long long>(r.totals.lost_lk), static_cast<unsigned long long>(r.totals.lost_gate),
+      static_cast<unsigned long long>(
+          e.false_near_boundary_by_birth_surface.count(OcclusionScene::kBackground)
+              ? e.false_near_boundary_by_birth_surface.at(OcclusionScene::kBackground)
+              : 0),
+      e.mean_lifetime_frames, e.median_lifetime_frames, e.mean_coverage, e.mean_error_px,
+      static_cast<unsigned long long>(r.totals.lost_brief),
+      static_cast<unsigned long long>(r.totals.lost_lk),
+      static_cast<unsigned long long>(r.totals.lost_gate),
       static_cast<unsigned long long>(r.totals.lost_forward_backward),
       static_cast<unsigned long long>(r.totals.out_of_image));
 }
@@ -78,10 +83,12 @@ constexpr double kMinFalseNearBoundaryPerFrameWithoutRecheck = 50.0;
 
 TEST(Occlusion, RecheckRemovesFalseTracksAtTheOccluderBoundary) {
   const SceneRun& r_off = cached("off", recheck_off());
-  const SceneRun& r_on = cached("on", TrackerOptions{});  // defaults: every 10 frames, Hamming > 30 drops
+  const SceneRun& r_on =
+      cached("on", TrackerOptions{});  // defaults: every 10 frames, Hamming > 30 drops
   report("recheck off", r_off);
   report("recheck 10, refresh", r_on);
-  EXPECT_GT(r_off.eval.mean_false_near_boundary_per_frame, kMinFalseNearBoundaryPerFrameWithoutRecheck);
+  EXPECT_GT(r_off.eval.mean_false_near_boundary_per_frame,
+            kMinFalseNearBoundaryPerFrameWithoutRecheck);
   EXPECT_LT(static_cast<double>(r_on.eval.false_near_boundary_observations),
             kMaxOnOffRatio * static_cast<double>(r_off.eval.false_near_boundary_observations));
   EXPECT_LT(r_on.eval.false_fraction, r_off.eval.false_fraction);

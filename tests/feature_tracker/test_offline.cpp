@@ -23,7 +23,9 @@ namespace fs = std::filesystem;
 class TempDir {
  public:
   explicit TempDir(const std::string& name) {
-    path_ = fs::temp_directory_path() / ("encircle_tracker_" + name + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+    path_ = fs::temp_directory_path() /
+            ("encircle_tracker_" + name + "_" +
+             std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -42,7 +44,8 @@ void write_scene_folder(const fs::path& dir, int frames) {
   OcclusionSceneOptions o;
   o.max_frames = frames;
   const OcclusionScene scene(o);
-  for (int k = 0; k < frames; ++k) cv::imwrite((dir / ("frame_" + std::to_string(k) + ".png")).string(), scene.render(k));
+  for (int k = 0; k < frames; ++k)
+    cv::imwrite((dir / ("frame_" + std::to_string(k) + ".png")).string(), scene.render(k));
   std::ofstream(dir / "notes.txt") << "not an image";
 }
 
@@ -70,7 +73,8 @@ std::vector<CsvRow> read_csv(const fs::path& p, std::string& header) {
 
 TEST(Offline, ImageFolderIsListedInNaturalOrder) {
   TempDir dir("order");
-  for (const char* n : {"f10.png", "f2.png", "f1.png", "a.txt"}) std::ofstream(dir.path() / n) << "x";
+  for (const char* n : {"f10.png", "f2.png", "f1.png", "a.txt"})
+    std::ofstream(dir.path() / n) << "x";
   const auto files = list_image_files(dir.path().string());
   ASSERT_EQ(files.size(), 3u);
   EXPECT_EQ(fs::path(files[0]).filename(), "f1.png");
@@ -86,10 +90,11 @@ TEST(Offline, ImageFolderGivesOneRowPerLiveTrackPerFrame) {
   TrackerOptions o;
   o.max_features = 300;
   std::vector<OfflineProgress> calls;
-  const OfflineSummary s = run_track_offline(dir.path().string(), o, csv.string(), [&](const OfflineProgress& p) {
-    calls.push_back(p);
-    return true;
-  });
+  const OfflineSummary s =
+      run_track_offline(dir.path().string(), o, csv.string(), [&](const OfflineProgress& p) {
+        calls.push_back(p);
+        return true;
+      });
   EXPECT_EQ(s.frames, static_cast<std::uint64_t>(kFrames));
   EXPECT_EQ(s.width_px, 640);
   EXPECT_FALSE(s.stopped_early);
@@ -141,8 +146,9 @@ TEST(Offline, BadInputsAreNamedInTheError) {
     EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
   }
   // A folder without images.
-  EXPECT_THROW(run_track_offline(dir.path().string(), TrackerOptions{}, (dir.path() / "t.csv").string()),
-               InvalidArgument);
+  EXPECT_THROW(
+      run_track_offline(dir.path().string(), TrackerOptions{}, (dir.path() / "t.csv").string()),
+      InvalidArgument);
   // An image of another size names the file.
   cv::imwrite((dir.path() / "a1.png").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(9)));
   cv::imwrite((dir.path() / "a2.png").string(), cv::Mat(40, 64, CV_8UC1, cv::Scalar(9)));
@@ -164,7 +170,8 @@ TEST(Offline, BadInputsAreNamedInTheError) {
   // Invalid options.
   TrackerOptions o;
   o.max_features = 0;
-  EXPECT_THROW(run_track_offline(dir.path().string(), o, (dir.path() / "t.csv").string()), InvalidArgument);
+  EXPECT_THROW(run_track_offline(dir.path().string(), o, (dir.path() / "t.csv").string()),
+               InvalidArgument);
 }
 
 TEST(Offline, OpencvDocVideoIfInstalled) {
@@ -173,8 +180,9 @@ TEST(Offline, OpencvDocVideoIfInstalled) {
   TempDir dir("video");
   const fs::path csv = dir.path() / "tracks.csv";
   constexpr std::uint64_t kFrames = 30;
-  const auto s = run_track_offline(video, TrackerOptions{}, csv.string(),
-                                   [&](const OfflineProgress& p) { return p.frames_done < kFrames; });
+  const auto s =
+      run_track_offline(video, TrackerOptions{}, csv.string(),
+                        [&](const OfflineProgress& p) { return p.frames_done < kFrames; });
   EXPECT_EQ(s.frames, kFrames);
   EXPECT_GT(s.rows, kFrames * 500);  // a textured street scene keeps hundreds of tracks
   std::string header;

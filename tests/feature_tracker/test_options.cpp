@@ -61,11 +61,13 @@ TEST(TrackerOptions, EachInvalidFieldIsRejectedByName) {
       {"feature_tracker.bucket_cols", [](TrackerOptions& o) { o.bucket_cols = 0; }},
       {"feature_tracker.bucket_rows", [](TrackerOptions& o) { o.bucket_rows = -2; }},
       {"feature_tracker.max_per_cell", [](TrackerOptions& o) { o.max_per_cell = -1; }},
-      {"feature_tracker.detection_border_px", [](TrackerOptions& o) { o.detection_border_px = -1; }},
+      {"feature_tracker.detection_border_px",
+       [](TrackerOptions& o) { o.detection_border_px = -1; }},
       {"feature_tracker.min_distance_px", [nan](TrackerOptions& o) { o.min_distance_px = nan; }},
       {"feature_tracker.min_distance_px", [](TrackerOptions& o) { o.min_distance_px = -1.0; }},
       {"feature_tracker.detect_min_deficit", [](TrackerOptions& o) { o.detect_min_deficit = 0; }},
-      {"feature_tracker.detect_min_deficit", [](TrackerOptions& o) { o.detect_min_deficit = 1001; }},
+      {"feature_tracker.detect_min_deficit",
+       [](TrackerOptions& o) { o.detect_min_deficit = 1001; }},
       {"feature_tracker.lk_window_px", [](TrackerOptions& o) { o.lk_window_px = 2; }},
       {"feature_tracker.lk_max_level", [](TrackerOptions& o) { o.lk_max_level = -1; }},
       {"feature_tracker.lk_max_level", [](TrackerOptions& o) { o.lk_max_level = 9; }},
@@ -74,21 +76,27 @@ TEST(TrackerOptions, EachInvalidFieldIsRejectedByName) {
       {"feature_tracker.lk_epsilon_px", [nan](TrackerOptions& o) { o.lk_epsilon_px = nan; }},
       {"feature_tracker.lk_min_eigenvalue", [](TrackerOptions& o) { o.lk_min_eigenvalue = -1e-4; }},
       {"feature_tracker.lk_max_error", [](TrackerOptions& o) { o.lk_max_error = -1.0; }},
-      {"feature_tracker.max_displacement_px", [](TrackerOptions& o) { o.max_displacement_px = 0.0; }},
+      {"feature_tracker.max_displacement_px",
+       [](TrackerOptions& o) { o.max_displacement_px = 0.0; }},
       {"feature_tracker.max_displacement_px",
        [](TrackerOptions& o) { o.max_displacement_px = std::numeric_limits<double>::infinity(); }},
-      {"feature_tracker.forward_backward_max_px", [](TrackerOptions& o) { o.forward_backward_max_px = 0.0; }},
-      {"feature_tracker.recheck_interval_frames", [](TrackerOptions& o) { o.recheck_interval_frames = -1; }},
+      {"feature_tracker.forward_backward_max_px",
+       [](TrackerOptions& o) { o.forward_backward_max_px = 0.0; }},
+      {"feature_tracker.recheck_interval_frames",
+       [](TrackerOptions& o) { o.recheck_interval_frames = -1; }},
       {"feature_tracker.brief_max_hamming", [](TrackerOptions& o) { o.brief_max_hamming = 257; }},
-      {"feature_tracker.brief.kernel_size_px", [](TrackerOptions& o) { o.brief.kernel_size_px = 8; }},
-      {"feature_tracker.brief.kernel_size_px", [](TrackerOptions& o) { o.brief.kernel_size_px = 17; }},
+      {"feature_tracker.brief.kernel_size_px",
+       [](TrackerOptions& o) { o.brief.kernel_size_px = 8; }},
+      {"feature_tracker.brief.kernel_size_px",
+       [](TrackerOptions& o) { o.brief.kernel_size_px = 17; }},
       {"feature_tracker.brief.patch_size_px", [](TrackerOptions& o) { o.brief.patch_size_px = 4; }},
   };
   for (const auto& c : cases) {
     TrackerOptions o;
     c.spoil(o);
     const std::string what = error_of([&] { o.validate(); });
-    EXPECT_NE(what.find(c.field), std::string::npos) << "expected '" << c.field << "' in '" << what << "'";
+    EXPECT_NE(what.find(c.field), std::string::npos)
+        << "expected '" << c.field << "' in '" << what << "'";
     // The constructor validates too.
     EXPECT_THROW(FeatureTracker{o}, InvalidArgument) << c.field;
   }
@@ -114,10 +122,12 @@ TEST(TrackerOptions, AutomaticCellQuotaIsTwiceTheMeanShare) {
 TEST(EvaluationOptions, InvalidFieldIsNamed) {
   EvaluationOptions o;
   o.false_error_px = 0.0;
-  EXPECT_NE(error_of([&] { o.validate(); }).find("track_evaluation.false_error_px"), std::string::npos);
+  EXPECT_NE(error_of([&] { o.validate(); }).find("track_evaluation.false_error_px"),
+            std::string::npos);
   EvaluationOptions p;
   p.coverage_cols = 0;
-  EXPECT_NE(error_of([&] { TrackEvaluator ev(p); }).find("track_evaluation.coverage_cols"), std::string::npos);
+  EXPECT_NE(error_of([&] { TrackEvaluator ev(p); }).find("track_evaluation.coverage_cols"),
+            std::string::npos);
 }
 
 TEST(OcclusionSceneOptions, InvalidFieldIsNamed) {

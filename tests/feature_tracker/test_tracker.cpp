@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <cstdio>
+#include <map>
 #include <set>
 
 #include <opencv2/core/utility.hpp>
@@ -20,7 +20,9 @@
 namespace encircle::feature_tracker {
 namespace {
 
-Time stamp_of(int k) { return Time::from_seconds(k / 30.0); }
+Time stamp_of(int k) {
+  return Time::from_seconds(k / 30.0);
+}
 
 // --- pure translation ----------------------------------------------------------------------
 
@@ -53,12 +55,14 @@ TEST(FeatureTracker, PureTranslationMovesEveryTrackByTheShift) {
       err.push_back(std::hypot(t.x_px - s.x - shift.x, t.y_px - s.y - shift.y));
     }
     // Tracks lost: only those whose window left the image.
-    EXPECT_GT(static_cast<double>(err.size()), kMinSurvivalFraction * static_cast<double>(f0.tracks.size()))
+    EXPECT_GT(static_cast<double>(err.size()),
+              kMinSurvivalFraction * static_cast<double>(f0.tracks.size()))
         << "shift " << shift;
     std::sort(err.begin(), err.end());
-    std::printf("[translation] shift (%.2f, %.2f): %zu tracked, median %.4f px, p99 %.4f px, max %.4f px\n", shift.x,
-                shift.y, err.size(), err[err.size() / 2], err[static_cast<std::size_t>(0.99 * static_cast<double>(err.size() - 1))],
-                err.back());
+    std::printf(
+        "[translation] shift (%.2f, %.2f): %zu tracked, median %.4f px, p99 %.4f px, max %.4f px\n",
+        shift.x, shift.y, err.size(), err[err.size() / 2],
+        err[static_cast<std::size_t>(0.99 * static_cast<double>(err.size() - 1))], err.back());
     const double median = err[err.size() / 2];
     const double p99 = err[static_cast<std::size_t>(0.99 * static_cast<double>(err.size() - 1))];
     EXPECT_LT(median, kMedianShiftErrorPx) << "shift " << shift;
@@ -103,12 +107,16 @@ TEST(FeatureTracker, BucketingCapsEveryCellAndSpreadsFeatures) {
   const int quota = o.effective_max_per_cell();
   BucketGrid grid{o.bucket_cols, o.bucket_rows, img.size()};
   std::vector<int> per_cell(static_cast<std::size_t>(grid.num_cells()), 0);
-  for (const auto& t : f.tracks) ++per_cell[static_cast<std::size_t>(grid.cell_of({t.x_px, t.y_px}))];
+  for (const auto& t : f.tracks)
+    ++per_cell[static_cast<std::size_t>(grid.cell_of({t.x_px, t.y_px}))];
   EXPECT_LE(*std::max_element(per_cell.begin(), per_cell.end()), quota);
-  const double right_bucketed = static_cast<double>(count_right(f)) / static_cast<double>(f.tracks.size());
-  const double right_flat = static_cast<double>(count_right(g)) / static_cast<double>(g.tracks.size());
-  std::printf("[bucketing] right-side share: bucketed %.3f (%zu tracks), unbucketed %.3f (%zu tracks)\n",
-              right_bucketed, f.tracks.size(), right_flat, g.tracks.size());
+  const double right_bucketed =
+      static_cast<double>(count_right(f)) / static_cast<double>(f.tracks.size());
+  const double right_flat =
+      static_cast<double>(count_right(g)) / static_cast<double>(g.tracks.size());
+  std::printf(
+      "[bucketing] right-side share: bucketed %.3f (%zu tracks), unbucketed %.3f (%zu tracks)\n",
+      right_bucketed, f.tracks.size(), right_flat, g.tracks.size());
   EXPECT_GT(right_bucketed, right_flat + kMinShareGain);
   EXPECT_GT(right_bucketed, kMinRightShare);
 }
@@ -116,7 +124,8 @@ TEST(FeatureTracker, BucketingCapsEveryCellAndSpreadsFeatures) {
 TEST(FeatureTracker, DetectionKeepsBorderAndMinimumDistance) {
   TrackerOptions o;
   FeatureTracker tr(o);
-  const TrackerFrame f = tr.process(test::view_of(test::corner_texture(), {50, 50}, {0, 0}), stamp_of(0));
+  const TrackerFrame f =
+      tr.process(test::view_of(test::corner_texture(), {50, 50}, {0, 0}), stamp_of(0));
   ASSERT_EQ(f.tracks.size(), 1000u);
   // Rasterised disc of radius ceil(8) - 1 = 7 around every accepted corner.
   constexpr double kRasterisedDistancePx = 7.0;
@@ -128,7 +137,8 @@ TEST(FeatureTracker, DetectionKeepsBorderAndMinimumDistance) {
     EXPECT_LT(a.y_px, 460);
     for (std::size_t j = 0; j < i; ++j) {
       const auto& b = f.tracks[j];
-      ASSERT_GE(std::hypot(a.x_px - b.x_px, a.y_px - b.y_px), kRasterisedDistancePx) << a.id << " " << b.id;
+      ASSERT_GE(std::hypot(a.x_px - b.x_px, a.y_px - b.y_px), kRasterisedDistancePx)
+          << a.id << " " << b.id;
     }
   }
 }
@@ -163,7 +173,8 @@ TEST(FeatureTracker, LargerDetectMinDeficitSkipsDetectionButStaysNearTarget) {
     const TrackerFrame f = tr.process(scene.render(k), stamp_of(k));
     skipped += !f.detected;
     // Between detections the count may fall, but never by detect_min_deficit or more.
-    EXPECT_GT(static_cast<int>(f.tracks.size()), o.max_features - o.detect_min_deficit) << "frame " << k;
+    EXPECT_GT(static_cast<int>(f.tracks.size()), o.max_features - o.detect_min_deficit)
+        << "frame " << k;
   }
   EXPECT_GT(skipped, 0);
 }
@@ -222,7 +233,8 @@ TEST(FeatureTracker, ResetForgetsTracksButIdsKeepIncreasing) {
   const auto a = tr.process(img, stamp_of(0));
   tr.reset();
   EXPECT_EQ(tr.num_tracks(), 0u);
-  const auto b = tr.process(cv::Mat(img, cv::Rect(0, 0, 320, 240)).clone(), stamp_of(1));  // new size is fine
+  const auto b =
+      tr.process(cv::Mat(img, cv::Rect(0, 0, 320, 240)).clone(), stamp_of(1));  // new size is fine
   EXPECT_EQ(b.frame_index, 0u);
   ASSERT_FALSE(b.tracks.empty());
   EXPECT_GT(b.tracks.front().id, a.tracks.back().id);
@@ -240,7 +252,8 @@ TEST(FeatureTracker, MotionGateDropsTracksThatJumpTooFar) {
   FeatureTracker tr(o);
   const auto f0 = tr.process(test::view_of(tex, {80, 80}, {0, 0}), stamp_of(0));
   const auto f1 = tr.process(test::view_of(tex, {80, 80}, {15, 0}), stamp_of(1));
-  EXPECT_GT(f1.counters.lost_gate, static_cast<std::uint64_t>(0.9 * static_cast<double>(f0.tracks.size())));
+  EXPECT_GT(f1.counters.lost_gate,
+            static_cast<std::uint64_t>(0.9 * static_cast<double>(f0.tracks.size())));
   std::map<std::uint64_t, cv::Point2f> start;
   for (const auto& t : f0.tracks) start[t.id] = {t.x_px, t.y_px};
   for (const auto& t : f1.tracks) {
@@ -256,7 +269,8 @@ TEST(FeatureTracker, MotionGateDropsTracksThatJumpTooFar) {
 std::pair<TrackerFrame, TrackerFrame> run_replaced_half(const TrackerOptions& o) {
   const cv::Mat a = test::view_of(test::corner_texture(), {80, 80}, {0, 0});
   cv::Mat b = a.clone();
-  test::view_of(test::corner_texture(77), {80, 80}, {0, 0})(cv::Rect(320, 0, 320, 480)).copyTo(b(cv::Rect(320, 0, 320, 480)));
+  test::view_of(test::corner_texture(77), {80, 80}, {0, 0})(cv::Rect(320, 0, 320, 480))
+      .copyTo(b(cv::Rect(320, 0, 320, 480)));
   FeatureTracker tr(o);
   auto f0 = tr.process(a, stamp_of(0));
   auto f1 = tr.process(b, stamp_of(1));
@@ -270,7 +284,8 @@ int survivors_in_replaced_half(const std::pair<TrackerFrame, TrackerFrame>& f) {
     if (t.x_px > 340) right.insert(t.id);
   }
   int n = 0;
-  for (const auto& t : f.second.tracks) n += t.status == TrackStatus::kTracked && right.count(t.id) > 0;
+  for (const auto& t : f.second.tracks)
+    n += t.status == TrackStatus::kTracked && right.count(t.id) > 0;
   return n;
 }
 
@@ -290,7 +305,8 @@ TEST(FeatureTracker, BriefRecheckDropsTracksWhosePatchChanged) {
   int left_lost_brief = 0;
   std::map<std::uint64_t, float> x0;
   for (const auto& t : f_on.first.tracks) x0[t.id] = t.x_px;
-  for (const auto& l : f_on.second.lost) left_lost_brief += l.reason == LossReason::kBrief && x0.at(l.id) < 280;
+  for (const auto& l : f_on.second.lost)
+    left_lost_brief += l.reason == LossReason::kBrief && x0.at(l.id) < 280;
   EXPECT_EQ(left_lost_brief, 0);
 }
 
@@ -329,7 +345,8 @@ TEST(FeatureTracker, BlankImageGivesNoTracks) {
     EXPECT_EQ(f.counters.born, 0u);
   }
   // Texture after blank frames: tracks appear.
-  EXPECT_FALSE(tr.process(test::view_of(test::corner_texture(), {50, 50}, {0, 0}), stamp_of(3)).tracks.empty());
+  EXPECT_FALSE(tr.process(test::view_of(test::corner_texture(), {50, 50}, {0, 0}), stamp_of(3))
+                   .tracks.empty());
   // And back to blank: every track is lost, none is born.
   const auto f = tr.process(blank, stamp_of(4));
   EXPECT_TRUE(f.tracks.empty() || f.counters.born == 0u);
@@ -352,7 +369,8 @@ TEST(FeatureTracker, ColourInputIsConvertedToGrey) {
   const auto fa = a.process(grey, stamp_of(0));
   const auto fb = b.process(bgr, stamp_of(0));
   ASSERT_EQ(fa.tracks.size(), fb.tracks.size());
-  for (std::size_t i = 0; i < fa.tracks.size(); ++i) EXPECT_EQ(fa.tracks[i].x_px, fb.tracks[i].x_px);
+  for (std::size_t i = 0; i < fa.tracks.size(); ++i)
+    EXPECT_EQ(fa.tracks[i].x_px, fb.tracks[i].x_px);
 }
 
 TEST(FeatureTracker, BadInputIsRejectedWithAClearError) {

@@ -9,10 +9,12 @@ namespace encircle::feature_tracker::test {
 
 /// A 8-bit view of `texture` (CV_32FC1) whose pixel (x, y) shows texture point
 /// (x + origin.x - shift.x, y + origin.y - shift.y): content moves by +shift in the image.
-inline cv::Mat view_of(const cv::Mat& texture, cv::Point2d origin, cv::Point2d shift, cv::Size size = {640, 480}) {
+inline cv::Mat view_of(const cv::Mat& texture, cv::Point2d origin, cv::Point2d shift,
+                       cv::Size size = {640, 480}) {
   cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, origin.x - shift.x, 0, 1, origin.y - shift.y);
   cv::Mat f, out;
-  cv::warpAffine(texture, f, m, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT_101);
+  cv::warpAffine(texture, f, m, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REFLECT_101);
   f.convertTo(out, CV_8U);
   return out;
 }

@@ -21,7 +21,9 @@ constexpr std::uint32_t kPatternSeed = 0x0B41EF05u;
 
 // Uniform in (0, 1) from the exactly specified mt19937 sequence (std::uniform_real_distribution
 // and std::normal_distribution are implementation-defined; this is not).
-double uniform_open01(std::mt19937& gen) { return (static_cast<double>(gen()) + 0.5) / 4294967296.0; }
+double uniform_open01(std::mt19937& gen) {
+  return (static_cast<double>(gen()) + 0.5) / 4294967296.0;
+}
 
 }  // namespace
 
@@ -91,26 +93,32 @@ std::uint32_t BriefExtractor::box_sum(int x, int y) const {
   // Box centred on image pixel (x, y) = padded rows y..y+k-1, columns x..x+k-1. Modular
   // (uint32) arithmetic keeps the sum exact even if the integral wrapped on a huge image.
   const auto* s = reinterpret_cast<const std::uint32_t*>(integral_.ptr<int>(y)) + x;
-  return s[corner_offsets_[3]] - s[corner_offsets_[1]] - s[corner_offsets_[2]] + s[corner_offsets_[0]];
+  return s[corner_offsets_[3]] - s[corner_offsets_[1]] - s[corner_offsets_[2]] +
+         s[corner_offsets_[0]];
 }
 
 BriefDescriptor BriefExtractor::compute(cv::Point2f p) const {
-  if (integral_.empty()) throw InvalidArgument("feature_tracker.brief: compute() before set_image()");
+  if (integral_.empty())
+    throw InvalidArgument("feature_tracker.brief: compute() before set_image()");
   if (!(p.x >= -0.5f && p.y >= -0.5f && p.x < cols_ - 0.5f && p.y < rows_ - 0.5f)) {
-    throw InvalidArgument("feature_tracker.brief: point (" + std::to_string(p.x) + ", " + std::to_string(p.y) +
-                          ") is outside the image");
+    throw InvalidArgument("feature_tracker.brief: point (" + std::to_string(p.x) + ", " +
+                          std::to_string(p.y) + ") is outside the image");
   }
   const int xi = std::clamp(cvRound(p.x), 0, cols_ - 1);
   const int yi = std::clamp(cvRound(p.y), 0, rows_ - 1);
   BriefDescriptor d{};
-  const bool inside = xi - radius_px_ >= 0 && yi - radius_px_ >= 0 && xi + radius_px_ < cols_ && yi + radius_px_ < rows_;
+  const bool inside = xi - radius_px_ >= 0 && yi - radius_px_ >= 0 && xi + radius_px_ < cols_ &&
+                      yi + radius_px_ < rows_;
   if (inside) {
     const auto* c = reinterpret_cast<const std::uint32_t*>(integral_.ptr<int>(yi)) + xi;
-    const int o0 = corner_offsets_[0], o1 = corner_offsets_[1], o2 = corner_offsets_[2], o3 = corner_offsets_[3];
+    const int o0 = corner_offsets_[0], o1 = corner_offsets_[1], o2 = corner_offsets_[2],
+              o3 = corner_offsets_[3];
     auto sum_at = [&](const std::uint32_t* q) { return q[o3] - q[o1] - q[o2] + q[o0]; };
     for (int i = 0; i < kBriefBits; ++i) {
-      const bool bit = sum_at(c + offsets_[static_cast<std::size_t>(i)][0]) < sum_at(c + offsets_[static_cast<std::size_t>(i)][1]);
-      d[static_cast<std::size_t>(i >> 3)] = static_cast<std::uint8_t>(d[static_cast<std::size_t>(i >> 3)] | (bit << (i & 7)));
+      const bool bit = sum_at(c + offsets_[static_cast<std::size_t>(i)][0]) <
+                       sum_at(c + offsets_[static_cast<std::size_t>(i)][1]);
+      d[static_cast<std::size_t>(i >> 3)] =
+          static_cast<std::uint8_t>(d[static_cast<std::size_t>(i >> 3)] | (bit << (i & 7)));
     }
     return d;
   }
@@ -121,7 +129,8 @@ BriefDescriptor BriefExtractor::compute(cv::Point2f p) const {
   for (int i = 0; i < kBriefBits; ++i) {
     const auto& t = pattern_[static_cast<std::size_t>(i)];
     const bool bit = at(t[0], t[1]) < at(t[2], t[3]);
-    d[static_cast<std::size_t>(i >> 3)] = static_cast<std::uint8_t>(d[static_cast<std::size_t>(i >> 3)] | (bit << (i & 7)));
+    d[static_cast<std::size_t>(i >> 3)] =
+        static_cast<std::uint8_t>(d[static_cast<std::size_t>(i >> 3)] | (bit << (i & 7)));
   }
   return d;
 }

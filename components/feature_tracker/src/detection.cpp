@@ -55,29 +55,33 @@ void detect_fast(const cv::Mat& gray, cv::Rect region, int threshold, bool nonma
 
 int BucketGrid::cell_of(cv::Point2f p) const {
   const int w = std::max(image_size.width, 1), h = std::max(image_size.height, 1);
-  int cx = static_cast<int>(std::floor((p.x + 0.5f) * static_cast<float>(cols) / static_cast<float>(w)));
-  int cy = static_cast<int>(std::floor((p.y + 0.5f) * static_cast<float>(rows) / static_cast<float>(h)));
+  int cx =
+      static_cast<int>(std::floor((p.x + 0.5f) * static_cast<float>(cols) / static_cast<float>(w)));
+  int cy =
+      static_cast<int>(std::floor((p.y + 0.5f) * static_cast<float>(rows) / static_cast<float>(h)));
   cx = std::clamp(cx, 0, cols - 1);
   cy = std::clamp(cy, 0, rows - 1);
   return cy * cols + cx;
 }
 
 std::vector<cv::Point2f> select_corners(const std::vector<cv::KeyPoint>& candidates,
-                                        const std::vector<cv::Point2f>& existing, const SelectionParams& params,
-                                        int wanted, cv::Mat& mask) {
+                                        const std::vector<cv::Point2f>& existing,
+                                        const SelectionParams& params, int wanted, cv::Mat& mask) {
   std::vector<cv::Point2f> accepted;
   if (wanted <= 0 || candidates.empty()) return accepted;
   const cv::Size size = params.grid.image_size;
   const int ncells = params.grid.num_cells();
   const bool use_distance = params.min_distance_px > 0.0;
   // A disc of radius r covers the points closer than min_distance (rasterised).
-  const int radius = use_distance ? std::max(static_cast<int>(std::ceil(params.min_distance_px)) - 1, 0) : 0;
+  const int radius =
+      use_distance ? std::max(static_cast<int>(std::ceil(params.min_distance_px)) - 1, 0) : 0;
   if (use_distance) {
     mask.create(size, CV_8UC1);
     mask.setTo(255);
   }
   auto block = [&](cv::Point2f p) {
-    if (use_distance) cv::circle(mask, cv::Point(cvRound(p.x), cvRound(p.y)), radius, cv::Scalar(0), cv::FILLED);
+    if (use_distance)
+      cv::circle(mask, cv::Point(cvRound(p.x), cvRound(p.y)), radius, cv::Scalar(0), cv::FILLED);
   };
 
   std::vector<int> count(static_cast<std::size_t>(ncells), 0);

@@ -51,29 +51,38 @@ double track_coverage(const std::vector<Track>& tracks, cv::Size image_size, int
   if (cols <= 0 || rows <= 0 || image_size.width <= 0 || image_size.height <= 0) {
     throw InvalidArgument("track_coverage: grid and image size must be positive");
   }
-  std::vector<std::uint8_t> occupied(static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows), 0);
+  std::vector<std::uint8_t> occupied(
+      static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows), 0);
   for (const auto& t : tracks) {
-    const int cx = std::clamp(static_cast<int>((t.x_px + 0.5f) * static_cast<float>(cols) / static_cast<float>(image_size.width)), 0, cols - 1);
-    const int cy = std::clamp(static_cast<int>((t.y_px + 0.5f) * static_cast<float>(rows) / static_cast<float>(image_size.height)), 0, rows - 1);
+    const int cx = std::clamp(static_cast<int>((t.x_px + 0.5f) * static_cast<float>(cols) /
+                                               static_cast<float>(image_size.width)),
+                              0, cols - 1);
+    const int cy = std::clamp(static_cast<int>((t.y_px + 0.5f) * static_cast<float>(rows) /
+                                               static_cast<float>(image_size.height)),
+                              0, rows - 1);
     occupied[static_cast<std::size_t>(cy * cols + cx)] = 1;
   }
   const auto n = std::count(occupied.begin(), occupied.end(), std::uint8_t{1});
   return static_cast<double>(n) / static_cast<double>(occupied.size());
 }
 
-TrackEvaluator::TrackEvaluator(const EvaluationOptions& options) : options_(options) { options_.validate(); }
+TrackEvaluator::TrackEvaluator(const EvaluationOptions& options) : options_(options) {
+  options_.validate();
+}
 
 void TrackEvaluator::add_frame(const TrackerFrame& frame, const FrameTruth& truth) {
   if (!truth.lift || !truth.project) {
-    throw InvalidArgument("track_evaluation.add_frame: truth.lift and truth.project must be set (frame " +
-                          std::to_string(frame.frame_index) + ")");
+    throw InvalidArgument(
+        "track_evaluation.add_frame: truth.lift and truth.project must be set (frame " +
+        std::to_string(frame.frame_index) + ")");
   }
   const bool have_labels = !truth.labels.empty();
   if (have_labels) {
     if (truth.labels.cols != frame.width_px || truth.labels.rows != frame.height_px) {
-      throw InvalidArgument("track_evaluation.add_frame: labels are " + std::to_string(truth.labels.cols) + "x" +
-                            std::to_string(truth.labels.rows) + ", frame " + std::to_string(frame.frame_index) +
-                            " is " + std::to_string(frame.width_px) + "x" + std::to_string(frame.height_px));
+      throw InvalidArgument(
+          "track_evaluation.add_frame: labels are " + std::to_string(truth.labels.cols) + "x" +
+          std::to_string(truth.labels.rows) + ", frame " + std::to_string(frame.frame_index) +
+          " is " + std::to_string(frame.width_px) + "x" + std::to_string(frame.height_px));
     }
     boundary_distance_ = label_boundary_distance(truth.labels);
   }
@@ -119,7 +128,8 @@ void TrackEvaluator::add_frame(const TrackerFrame& frame, const FrameTruth& trut
       }
     }
   }
-  fe.coverage = track_coverage(frame.tracks, cv::Size(std::max(frame.width_px, 1), std::max(frame.height_px, 1)),
+  fe.coverage = track_coverage(frame.tracks,
+                               cv::Size(std::max(frame.width_px, 1), std::max(frame.height_px, 1)),
                                options_.coverage_cols, options_.coverage_rows);
 
   ++totals_.frames;
@@ -154,7 +164,8 @@ TrackEvaluation TrackEvaluator::result() const {
                                    : 0.5 * static_cast<double>(lifetimes[m - 1] + lifetimes[m]);
   }
   if (r.observations > 0) {
-    r.false_fraction = static_cast<double>(r.false_observations) / static_cast<double>(r.observations);
+    r.false_fraction =
+        static_cast<double>(r.false_observations) / static_cast<double>(r.observations);
   }
   if (r.frames > 0) {
     r.mean_false_near_boundary_per_frame =

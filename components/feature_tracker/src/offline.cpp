@@ -22,9 +22,10 @@ namespace {
 constexpr double kFolderRateHz = 30.0;
 
 bool is_image_extension(std::string ext) {
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff" ||
-         ext == ".pgm" || ext == ".ppm";
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" ||
+         ext == ".tiff" || ext == ".pgm" || ext == ".ppm";
 }
 
 // Natural order: digit runs compare by value, everything else by character; ties by plain order.
@@ -60,13 +61,15 @@ class FrameSource {
  public:
   explicit FrameSource(const std::string& input) {
     std::error_code ec;
-    if (!fs::exists(input, ec)) throw InvalidArgument("track_offline: input '" + input + "' does not exist");
+    if (!fs::exists(input, ec))
+      throw InvalidArgument("track_offline: input '" + input + "' does not exist");
     if (fs::is_directory(input, ec)) {
       files_ = list_image_files(input);
       total_ = files_.size();
     } else {
       video_.open(input);
-      if (!video_.isOpened()) throw InvalidArgument("track_offline: cannot open video '" + input + "'");
+      if (!video_.isOpened())
+        throw InvalidArgument("track_offline: cannot open video '" + input + "'");
       const double n = video_.get(cv::CAP_PROP_FRAME_COUNT);
       total_ = n > 0 && std::isfinite(n) ? static_cast<std::uint64_t>(n) : 0;
       name_ = input;
@@ -110,7 +113,8 @@ class FrameSource {
 
 std::vector<std::string> list_image_files(const std::string& folder) {
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) throw InvalidArgument("track_offline: '" + folder + "' is not a folder");
+  if (!fs::is_directory(folder, ec))
+    throw InvalidArgument("track_offline: '" + folder + "' is not a folder");
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(folder, ec)) {
     if (e.is_regular_file(ec) && is_image_extension(e.path().extension().string())) {
@@ -118,7 +122,9 @@ std::vector<std::string> list_image_files(const std::string& folder) {
     }
   }
   if (ec) throw InvalidArgument("track_offline: cannot list '" + folder + "': " + ec.message());
-  if (names.empty()) throw InvalidArgument("track_offline: no image files (png, jpg, bmp, tif, pgm, ppm) in '" + folder + "'");
+  if (names.empty())
+    throw InvalidArgument("track_offline: no image files (png, jpg, bmp, tif, pgm, ppm) in '" +
+                          folder + "'");
   std::sort(names.begin(), names.end(), natural_less);
   std::vector<std::string> paths;
   paths.reserve(names.size());
@@ -126,8 +132,8 @@ std::vector<std::string> list_image_files(const std::string& folder) {
   return paths;
 }
 
-OfflineSummary run_track_offline(const std::string& input, const TrackerOptions& options, const std::string& out_csv,
-                                 const ProgressCallback& progress) {
+OfflineSummary run_track_offline(const std::string& input, const TrackerOptions& options,
+                                 const std::string& out_csv, const ProgressCallback& progress) {
   FeatureTracker tracker(options);
   FrameSource source(input);
   std::ofstream csv(out_csv, std::ios::out | std::ios::trunc);
@@ -143,8 +149,9 @@ OfflineSummary run_track_offline(const std::string& input, const TrackerOptions&
   while (source.next(frame, stamp, what)) {
     if (summary.frames > 0 && (frame.cols != summary.width_px || frame.rows != summary.height_px)) {
       throw InvalidArgument("track_offline: " + what + " is " + std::to_string(frame.cols) + "x" +
-                            std::to_string(frame.rows) + ", the first frame was " + std::to_string(summary.width_px) +
-                            "x" + std::to_string(summary.height_px));
+                            std::to_string(frame.rows) + ", the first frame was " +
+                            std::to_string(summary.width_px) + "x" +
+                            std::to_string(summary.height_px));
     }
     TrackerFrame result;
     try {
@@ -157,22 +164,25 @@ OfflineSummary run_track_offline(const std::string& input, const TrackerOptions&
     ms_sum += result.times.total_ms;
     buf.clear();
     for (const auto& t : result.tracks) {
-      fmt::format_to(std::back_inserter(buf), "{},{},{:.3f},{:.3f},{},{}\n", result.frame_index, t.id, t.x_px, t.y_px,
-                     t.age_frames, t.status == TrackStatus::kNew ? "new" : "tracked");
+      fmt::format_to(std::back_inserter(buf), "{},{},{:.3f},{:.3f},{},{}\n", result.frame_index,
+                     t.id, t.x_px, t.y_px, t.age_frames,
+                     t.status == TrackStatus::kNew ? "new" : "tracked");
     }
     csv.write(buf.data(), static_cast<std::streamsize>(buf.size()));
     if (!csv) throw InvalidArgument("track_offline: write to '" + out_csv + "' failed");
     summary.rows += result.tracks.size();
     ++summary.frames;
     if (progress) {
-      OfflineProgress p{summary.frames, source.total(), result.tracks.size(), result.times.total_ms};
+      OfflineProgress p{summary.frames, source.total(), result.tracks.size(),
+                        result.times.total_ms};
       if (!progress(p)) {
         summary.stopped_early = true;
         break;
       }
     }
   }
-  if (summary.frames == 0) throw InvalidArgument("track_offline: no frame could be decoded from '" + input + "'");
+  if (summary.frames == 0)
+    throw InvalidArgument("track_offline: no frame could be decoded from '" + input + "'");
   csv.flush();
   if (!csv) throw InvalidArgument("track_offline: write to '" + out_csv + "' failed");
   summary.totals = tracker.totals();

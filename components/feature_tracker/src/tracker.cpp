@@ -25,12 +25,18 @@ double ms_since(Clock::time_point t0) {
 
 const char* to_string(LossReason reason) {
   switch (reason) {
-    case LossReason::kLk: return "lk";
-    case LossReason::kOutOfImage: return "out_of_image";
-    case LossReason::kGate: return "gate";
-    case LossReason::kLkError: return "lk_error";
-    case LossReason::kForwardBackward: return "forward_backward";
-    case LossReason::kBrief: return "brief";
+    case LossReason::kLk:
+      return "lk";
+    case LossReason::kOutOfImage:
+      return "out_of_image";
+    case LossReason::kGate:
+      return "gate";
+    case LossReason::kLkError:
+      return "lk_error";
+    case LossReason::kForwardBackward:
+      return "forward_backward";
+    case LossReason::kBrief:
+      return "brief";
   }
   return "unknown";
 }
@@ -48,12 +54,24 @@ TrackCounters& TrackCounters::operator+=(const TrackCounters& o) {
 
 void TrackCounters::count(LossReason reason) {
   switch (reason) {
-    case LossReason::kLk: ++lost_lk; break;
-    case LossReason::kOutOfImage: ++out_of_image; break;
-    case LossReason::kGate: ++lost_gate; break;
-    case LossReason::kLkError: ++lost_lk_error; break;
-    case LossReason::kForwardBackward: ++lost_forward_backward; break;
-    case LossReason::kBrief: ++lost_brief; break;
+    case LossReason::kLk:
+      ++lost_lk;
+      break;
+    case LossReason::kOutOfImage:
+      ++out_of_image;
+      break;
+    case LossReason::kGate:
+      ++lost_gate;
+      break;
+    case LossReason::kLkError:
+      ++lost_lk_error;
+      break;
+    case LossReason::kForwardBackward:
+      ++lost_forward_backward;
+      break;
+    case LossReason::kBrief:
+      ++lost_brief;
+      break;
   }
 }
 
@@ -78,17 +96,21 @@ void FeatureTracker::ensure_brief_image(const cv::Mat& gray) {
 TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
   const auto t_start = Clock::now();
   if (image.empty()) {
-    throw InvalidArgument("feature_tracker.process: empty image at frame " + std::to_string(frame_index_));
+    throw InvalidArgument("feature_tracker.process: empty image at frame " +
+                          std::to_string(frame_index_));
   }
-  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
+  if (image.depth() != CV_8U ||
+      (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
     throw InvalidArgument("feature_tracker.process: image type " + cv::typeToString(image.type()) +
-                          " at frame " + std::to_string(frame_index_) + ": must be CV_8UC1, CV_8UC3 (BGR) or CV_8UC4 (BGRA)");
+                          " at frame " + std::to_string(frame_index_) +
+                          ": must be CV_8UC1, CV_8UC3 (BGR) or CV_8UC4 (BGRA)");
   }
   if (!size_.empty() && image.size() != size_) {
-    throw InvalidArgument("feature_tracker.process: image size " + std::to_string(image.cols) + "x" +
-                          std::to_string(image.rows) + " at frame " + std::to_string(frame_index_) +
-                          " differs from the first frame's " + std::to_string(size_.width) + "x" +
-                          std::to_string(size_.height) + " (call reset() first)");
+    throw InvalidArgument("feature_tracker.process: image size " + std::to_string(image.cols) +
+                          "x" + std::to_string(image.rows) + " at frame " +
+                          std::to_string(frame_index_) + " differs from the first frame's " +
+                          std::to_string(size_.width) + "x" + std::to_string(size_.height) +
+                          " (call reset() first)");
   }
   if (image.channels() == 1) {
     gray_ = image;
@@ -110,16 +132,16 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
   // Copied (tryReuseInputImage = false): the caller may reuse its image buffer.
   auto t = Clock::now();
   const cv::Size win(options_.lk_window_px, options_.lk_window_px);
-  cv::buildOpticalFlowPyramid(gray_, cur_pyramid_, win, options_.lk_max_level, true, cv::BORDER_REFLECT_101,
-                              cv::BORDER_CONSTANT, false);
+  cv::buildOpticalFlowPyramid(gray_, cur_pyramid_, win, options_.lk_max_level, true,
+                              cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
   out.times.pyramid_ms = ms_since(t);
 
   if (!first && !tracks_.empty()) {
     const std::size_t n = tracks_.size();
     prev_pts_.resize(n);
     for (std::size_t i = 0; i < n; ++i) prev_pts_[i] = tracks_[i].p;
-    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.lk_max_iterations,
-                                    options_.lk_epsilon_px);
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                    options_.lk_max_iterations, options_.lk_epsilon_px);
     t = Clock::now();
     cv::calcOpticalFlowPyrLK(prev_pyramid_, cur_pyramid_, prev_pts_, next_pts_, status_, err_, win,
                              options_.lk_max_level, criteria, 0, options_.lk_min_eigenvalue);
@@ -138,8 +160,9 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
       }
       t = Clock::now();
       if (!start.empty()) {
-        cv::calcOpticalFlowPyrLK(cur_pyramid_, prev_pyramid_, start, back_pts_, back_status_, back_err_, win,
-                                 options_.lk_max_level, criteria, 0, options_.lk_min_eigenvalue);
+        cv::calcOpticalFlowPyrLK(cur_pyramid_, prev_pyramid_, start, back_pts_, back_status_,
+                                 back_err_, win, options_.lk_max_level, criteria, 0,
+                                 options_.lk_min_eigenvalue);
       }
       out.times.forward_backward_ms = ms_since(t);
       // Reuse back_err_ as the per-track round-trip error (+inf where the back pass failed).
@@ -151,7 +174,8 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
       back_err_ = std::move(fb);
     }
 
-    const float w_max = static_cast<float>(size_.width - 1), h_max = static_cast<float>(size_.height - 1);
+    const float w_max = static_cast<float>(size_.width - 1),
+                h_max = static_cast<float>(size_.height - 1);
     const double gate2 = options_.max_displacement_px * options_.max_displacement_px;
     const bool recheck = options_.recheck_interval_frames > 0;
     double brief_ms = 0.0;
@@ -170,7 +194,8 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
         reason = LossReason::kGate;
       } else if (options_.lk_max_error > 0.0 && err_[i] > options_.lk_max_error) {
         reason = LossReason::kLkError;
-      } else if (options_.forward_backward_check && !(back_err_[i] <= options_.forward_backward_max_px)) {
+      } else if (options_.forward_backward_check &&
+                 !(back_err_[i] <= options_.forward_backward_max_px)) {
         reason = LossReason::kForwardBackward;
       } else {
         lost = false;
@@ -215,7 +240,8 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
     if (options_.recheck_interval_frames > 0 && tracks_.size() > survivors) {
       const auto tb = Clock::now();
       ensure_brief_image(gray_);
-      for (std::size_t i = survivors; i < tracks_.size(); ++i) tracks_[i].reference = brief_.compute(tracks_[i].p);
+      for (std::size_t i = survivors; i < tracks_.size(); ++i)
+        tracks_[i].reference = brief_.compute(tracks_[i].p);
       out.times.brief_ms += ms_since(tb);
     }
   }
@@ -225,7 +251,8 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
   out.tracks.reserve(tracks_.size());
   for (std::size_t i = 0; i < tracks_.size(); ++i) {
     const auto& tr = tracks_[i];
-    out.tracks.push_back(Track{tr.id, tr.p.x, tr.p.y, tr.age, i < survivors ? TrackStatus::kTracked : TrackStatus::kNew});
+    out.tracks.push_back(Track{tr.id, tr.p.x, tr.p.y, tr.age,
+                               i < survivors ? TrackStatus::kTracked : TrackStatus::kNew});
   }
 
   std::swap(prev_pyramid_, cur_pyramid_);

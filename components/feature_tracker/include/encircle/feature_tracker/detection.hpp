@@ -40,7 +40,7 @@ struct SelectionParams {
 /// never within min_distance_px (as a rasterised disc) of an existing or accepted point.
 /// `mask` is scratch space (resized to the image). Deterministic.
 std::vector<cv::Point2f> select_corners(const std::vector<cv::KeyPoint>& candidates,
-                                        const std::vector<cv::Point2f>& existing, const SelectionParams& params,
-                                        int wanted, cv::Mat& mask);
+                                        const std::vector<cv::Point2f>& existing,
+                                        const SelectionParams& params, int wanted, cv::Mat& mask);
 
 }  // namespace encircle::feature_tracker

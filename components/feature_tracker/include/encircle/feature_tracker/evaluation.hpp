@@ -81,24 +81,25 @@ struct FrameEvaluation {
 /// Figures over a whole sequence.
 struct TrackEvaluation {
   std::uint64_t frames = 0;
-  std::uint64_t observations = 0;            ///< track observations evaluated
-  std::uint64_t unevaluated_observations = 0;  ///< track observations whose birth could not be lifted
+  std::uint64_t observations = 0;  ///< track observations evaluated
+  std::uint64_t unevaluated_observations =
+      0;  ///< track observations whose birth could not be lifted
   std::uint64_t false_observations = 0;
   std::uint64_t false_near_boundary_observations = 0;
   std::uint64_t near_boundary_observations = 0;
-  std::uint64_t tracks = 0;                    ///< distinct tracks seen
-  std::uint64_t tracks_ever_false = 0;         ///< tracks false in at least one frame
+  std::uint64_t tracks = 0;             ///< distinct tracks seen
+  std::uint64_t tracks_ever_false = 0;  ///< tracks false in at least one frame
   std::uint64_t tracks_ever_false_near_boundary = 0;
   /// False observations near a boundary, by the surface the track was born on (e.g. the
   /// background points that snapped to an occluder's edge, seed 000 Fig. 2).
   std::map<int, std::uint64_t> false_near_boundary_by_birth_surface;
-  double false_fraction = 0.0;                 ///< false / evaluated observations
+  double false_fraction = 0.0;  ///< false / evaluated observations
   double mean_false_near_boundary_per_frame = 0.0;
   double mean_live_per_frame = 0.0;
-  double mean_error_px = 0.0;        ///< mean image error of the correct (not false) observations
-  double mean_lifetime_frames = 0.0; ///< frames a track was seen, averaged over tracks
+  double mean_error_px = 0.0;         ///< mean image error of the correct (not false) observations
+  double mean_lifetime_frames = 0.0;  ///< frames a track was seen, averaged over tracks
   double median_lifetime_frames = 0.0;
-  double mean_coverage = 0.0;        ///< per-frame coverage averaged over frames
+  double mean_coverage = 0.0;  ///< per-frame coverage averaged over frames
   std::vector<FrameEvaluation> per_frame;
 };
 

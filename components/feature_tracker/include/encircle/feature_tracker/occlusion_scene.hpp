@@ -71,15 +71,15 @@ class OcclusionScene {
  private:
   void check_frame(int k) const;
   OcclusionSceneOptions options_;
-  cv::Mat background_;  // CV_32FC1 texture, larger than the view
+  cv::Mat background_;             // CV_32FC1 texture, larger than the view
   cv::Point2d background_origin_;  // texture coordinates of frame 0's pixel (0, 0)
-  cv::Mat occluder_;    // CV_32FC1 texture with a margin
+  cv::Mat occluder_;               // CV_32FC1 texture with a margin
   int occluder_margin_ = 0;
 };
 
 /// A corner-rich texture: many random filled polygons of random grey levels in [lo, hi],
 /// anti-aliased, blurred by a Gaussian of sigma blur_px. CV_32FC1, deterministic for the seed.
-cv::Mat make_corner_texture(cv::Size size, std::uint32_t seed, int grey_lo, int grey_hi, int shape_lo_px,
-                            int shape_hi_px, double blur_px);
+cv::Mat make_corner_texture(cv::Size size, std::uint32_t seed, int grey_lo, int grey_hi,
+                            int shape_lo_px, int shape_hi_px, double blur_px);
 
 }  // namespace encircle::feature_tracker

@@ -21,7 +21,7 @@ struct OfflineProgress {
   std::uint64_t frames_done = 0;
   std::uint64_t frames_total = 0;  ///< 0 when unknown (some videos do not say)
   std::size_t live_tracks = 0;
-  double last_frame_ms = 0.0;      ///< tracker time of the last frame
+  double last_frame_ms = 0.0;  ///< tracker time of the last frame
 };
 
 /// Called after every frame; return false to stop the run early (e.g. on Ctrl-C).
@@ -30,12 +30,12 @@ using ProgressCallback = std::function<bool(const OfflineProgress&)>;
 /// What an offline run did.
 struct OfflineSummary {
   std::uint64_t frames = 0;
-  std::uint64_t rows = 0;        ///< CSV rows written (excluding the header)
-  bool stopped_early = false;    ///< the progress callback returned false
+  std::uint64_t rows = 0;      ///< CSV rows written (excluding the header)
+  bool stopped_early = false;  ///< the progress callback returned false
   int width_px = 0;
   int height_px = 0;
-  TrackCounters totals;          ///< births and losses over the run
-  double mean_frame_ms = 0.0;    ///< mean tracker time per frame (excludes decoding and CSV)
+  TrackCounters totals;        ///< births and losses over the run
+  double mean_frame_ms = 0.0;  ///< mean tracker time per frame (excludes decoding and CSV)
 };
 
 /// Image files of a folder in natural order ("f2.png" before "f10.png"); extensions png, jpg,
@@ -47,7 +47,7 @@ std::vector<std::string> list_image_files(const std::string& folder);
 /// Throws encircle::InvalidArgument if the input does not exist or cannot be decoded (naming
 /// the file), if the CSV cannot be written, or if the options are invalid; an image of another
 /// size than the first one is an error naming the file.
-OfflineSummary run_track_offline(const std::string& input, const TrackerOptions& options, const std::string& out_csv,
-                                 const ProgressCallback& progress = {});
+OfflineSummary run_track_offline(const std::string& input, const TrackerOptions& options,
+                                 const std::string& out_csv, const ProgressCallback& progress = {});
 
 }  // namespace encircle::feature_tracker

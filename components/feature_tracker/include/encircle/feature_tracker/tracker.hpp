@@ -34,12 +34,12 @@ enum class TrackStatus : std::uint8_t {
 
 /// Why a track ended.
 enum class LossReason : std::uint8_t {
-  kLk = 0,                ///< LK status 0 (window left the image, or eigenvalue too small)
-  kOutOfImage = 1,        ///< tracked to a position outside [0, w-1] × [0, h-1]
-  kGate = 2,              ///< moved more than max_displacement_px in one frame
-  kLkError = 3,           ///< LK mean absolute error above lk_max_error
-  kForwardBackward = 4,   ///< forward–backward round trip further than forward_backward_max_px
-  kBrief = 5,             ///< BRIEF re-check: Hamming distance above brief_max_hamming
+  kLk = 0,               ///< LK status 0 (window left the image, or eigenvalue too small)
+  kOutOfImage = 1,       ///< tracked to a position outside [0, w-1] × [0, h-1]
+  kGate = 2,             ///< moved more than max_displacement_px in one frame
+  kLkError = 3,          ///< LK mean absolute error above lk_max_error
+  kForwardBackward = 4,  ///< forward–backward round trip further than forward_backward_max_px
+  kBrief = 5,            ///< BRIEF re-check: Hamming distance above brief_max_hamming
 };
 
 /// Short lower-case name of a reason ("lk", "out_of_image", "gate", ...).
@@ -48,9 +48,9 @@ const char* to_string(LossReason reason);
 /// One live track in one frame. Pixel coordinates are OpenCV's: (0, 0) is the centre of the
 /// top-left pixel, x to the right, y down.
 struct Track {
-  std::uint64_t id = 0;       ///< unique per tracker, increasing with birth order, from 1
-  float x_px = 0.0f;          ///< image column
-  float y_px = 0.0f;          ///< image row
+  std::uint64_t id = 0;          ///< unique per tracker, increasing with birth order, from 1
+  float x_px = 0.0f;             ///< image column
+  float y_px = 0.0f;             ///< image row
   std::uint32_t age_frames = 0;  ///< frames since birth (0 in the birth frame)
   TrackStatus status = TrackStatus::kNew;
 };
@@ -101,10 +101,10 @@ struct TrackerFrame {
   std::uint64_t frame_index = 0;  ///< 0 for the first frame after construction or reset()
   int width_px = 0;
   int height_px = 0;
-  std::vector<Track> tracks;      ///< live tracks: survivors in their previous order, then births
-  std::vector<LostTrack> lost;    ///< tracks that ended in this frame
-  TrackCounters counters;         ///< this frame's births and losses
-  bool detected = false;          ///< FAST detection ran in this frame
+  std::vector<Track> tracks;    ///< live tracks: survivors in their previous order, then births
+  std::vector<LostTrack> lost;  ///< tracks that ended in this frame
+  TrackCounters counters;       ///< this frame's births and losses
+  bool detected = false;        ///< FAST detection ran in this frame
   StageTimes times;
 };
 
