@@ -1,0 +1,13 @@
+# camera — frame sources (V4L2 device, video file, image folder) through OpenCV, capture stamps,
+# pacing, JPEG encoding, dropped-frame counting and recovery, ROS camera_info calibration files
+# (seed 000 §III-A.1). The core knows nothing of DDS; camera_component.cpp binds it to topics.
+encircle_add_library(NAME camera_core
+  SOURCES
+    src/calibration.cpp
+    src/jpeg.cpp
+    src/sources.cpp
+    src/camera.cpp
+  PUBLIC_DEPS encircle::core opencv_core
+  PRIVATE_DEPS opencv_imgcodecs opencv_videoio yaml-cpp Threads::Threads)
+
+encircle_add_component(NAME camera SOURCES src/camera_component.cpp DEPS encircle::camera_core)

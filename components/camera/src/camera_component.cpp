@@ -1,0 +1,274 @@
+// camera component: binds the camera core (camera.hpp, calibration.hpp) to topics, one per robot.
+//   writes rt/<robot>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream)
+//   writes rt/<robot>/camera/camera_info       sensor_msgs/CameraInfo      (latched; only with a calibration file)
+// The same topics and types as the simulated camera: swapping simulation for hardware is a
+// manifest change. Seed 000 §III-A.1: frames carry their capture stamps (NTP-synchronised hosts;
+// clock_offset_s corrects a known offset) so that the base station pairs them by time.
+//
+// Errors: a bad calibration, a source that cannot be opened at start (fail_if_unavailable) or a
+// frame size that differs from the calibration throw from on_configure: the framework reports
+// the component in ERROR with the message. A source lost while running (unplugged device,
+// deleted folder) is logged, counted (source_losses, connected = 0) and re-opened every
+// reconnect_period_s; the component stays ACTIVE and resumes when the source comes back.
+#include <memory>
+#include <optional>
+#include <span>
+
+#include "encircle/camera/calibration.hpp"
+#include "encircle/camera/camera.hpp"
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+
+namespace encircle::camera {
+namespace {
+
+struct CameraParams {
+  std::string robot = "r1";
+  std::string source = "device";
+  std::string device = "0";
+  std::string path;
+  double fps = 30.0;
+  int width_px = 640;
+  int height_px = 480;
+  std::string fourcc;
+  int jpeg_quality = 90;
+  std::string calibration_file;
+  std::string frame_id;  // "" = <robot>/camera
+  double clock_offset_s = 0.0;
+  double start_time_s = 0.0;
+  bool loop = true;
+  bool end_run_at_end = false;
+  double reconnect_period_s = 1.0;
+  bool fail_if_unavailable = true;
+  bool use_driver_timestamp = false;
+  std::string image_topic;        // "" = rt/<robot>/camera/image/compressed
+  std::string camera_info_topic;  // "" = rt/<robot>/camera/camera_info
+
+  std::string image_topic_or_default() const {
+    return image_topic.empty() ? "rt/" + robot + "/camera/image/compressed" : image_topic;
+  }
+  std::string camera_info_topic_or_default() const {
+    return camera_info_topic.empty() ? "rt/" + robot + "/camera/camera_info" : camera_info_topic;
+  }
+  std::string frame_id_or_default() const { return frame_id.empty() ? robot + "/camera" : frame_id; }
+
+  CameraOptions core_options() const {
+    CameraOptions o;
+    o.source.kind = parse_source_kind(source);
+    o.source.device = device;
+    o.source.path = path;
+    o.source.fps = fps;
+    o.source.width_px = width_px;
+    o.source.height_px = height_px;
+    o.source.fourcc = fourcc;
+    o.jpeg_quality = jpeg_quality;
+    o.clock_offset_s = clock_offset_s;
+    o.start_time_s = start_time_s;
+    o.loop = loop;
+    o.reconnect_period_s = reconnect_period_s;
+    o.fail_if_unavailable = fail_if_unavailable;
+    o.use_driver_timestamp = use_driver_timestamp;
+    return o;
+  }
+
+  /// Checks this struct, then the core's option rules, so a manifest is rejected before anything
+  /// runs. The calibration file is read in on_configure (it lives on the robot, which may not
+  /// be the host validating the manifest).
+  void validate() const {
+    OptionChecker c("camera");
+    c.require(!robot.empty(), "robot", "needs the robot name (topics rt/<robot>/camera/...)");
+    c.require(source != "folder" || fps > 0, "fps", "an image folder needs a playback rate > 0");
+    c.throw_if_any();
+    core_options().validate();
+  }
+};
+
+class CameraComponent : public runtime::Component {
+ public:
+  using Options = CameraParams;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("camera (seed 000 §III-A.1): V4L2 device, video file or image folder -> JPEG CompressedImage with "
+          "capture stamps, and the calibration as a latched CameraInfo");
+    d.param("robot", &Options::robot, "", "robot name: topics rt/<robot>/camera/...");
+    d.param("source", &Options::source, "", "where frames come from").choices({"device", "video", "folder"});
+    d.param("device", &Options::device, "", "V4L2 device: index (\"0\") or path (\"/dev/video0\")");
+    d.param("path", &Options::path, "", "video file or image folder (source: video / folder)");
+    d.param("fps", &Options::fps, "Hz",
+            "device: requested rate (0 = driver default); video: playback rate (0 = the file's); folder: playback rate")
+        .range(0, 1000);
+    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)").min(0);
+    d.param("height_px", &Options::height_px, "px", "device: requested height (0 = driver default)").min(0);
+    d.param("fourcc", &Options::fourcc, "", "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
+    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images").range(1, 100);
+    d.param("calibration_file", &Options::calibration_file, "",
+            "ROS camera_info YAML (camera_calibration layout); empty = no camera_info topic");
+    d.param("frame_id", &Options::frame_id, "", "header.frame_id (empty = <robot>/camera)");
+    d.param("clock_offset_s", &Options::clock_offset_s, "s",
+            "added to every clock-derived stamp (a known NTP offset or capture latency, e.g. -0.03)");
+    d.param("start_time_s", &Options::start_time_s, "s",
+            "video/folder: stamp of the first frame on the system clock (0 = the clock at the first frame)")
+        .min(0);
+    d.param("loop", &Options::loop, "", "video/folder: start again at the end (else stop publishing)");
+    d.param("end_run_at_end", &Options::end_run_at_end, "", "video/folder without loop: request the end of the run");
+    d.param("reconnect_period_s", &Options::reconnect_period_s, "s", "a lost source is re-opened this often").gt(0);
+    d.param("fail_if_unavailable", &Options::fail_if_unavailable, "",
+            "a source that cannot be opened at start is an error (else: keep retrying)");
+    d.param("use_driver_timestamp", &Options::use_driver_timestamp, "",
+            "device: stamp frames with the V4L2 buffer time instead of the grab return");
+    d.param("image_topic", &Options::image_topic, "", "image topic (empty = rt/<robot>/camera/image/compressed)");
+    d.param("camera_info_topic", &Options::camera_info_topic, "",
+            "camera info topic (empty = rt/<robot>/camera/camera_info)");
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.writes<ros_msg::CompressedImage>("image", o.image_topic_or_default(), "sensor_stream",
+                                         "JPEG frames of " + o.robot + ", stamped at capture");
+      if (!o.calibration_file.empty()) {
+        p.writes<ros_msg::CameraInfo>("camera_info", o.camera_info_topic_or_default(), "latched",
+                                      "calibration of " + o.robot + "'s camera");
+      }
+    });
+  }
+
+  explicit CameraComponent(runtime::Context& ctx)
+      : ctx_(ctx),
+        p_(ctx.options<Options>()),
+        frame_id_(p_.frame_id_or_default()),
+        image_pub_(ctx.publisher<ros_msg::CompressedImage>("image")) {
+    if (!p_.calibration_file.empty()) info_pub_ = &ctx.publisher<ros_msg::CameraInfo>("camera_info");
+    for (const char* c : {"frames", "dropped", "dropped_late", "dropped_gap", "dropped_while_lost", "grab_failures",
+                          "rejected", "decimated", "source_losses", "open_failures", "reopens", "loops", "connected",
+                          "jpeg_bytes", "latency_ms"}) {
+      ctx_.counter(c) = 0;
+    }
+  }
+
+  void on_configure() override {
+    CameraOptions o = p_.core_options();
+    if (!p_.calibration_file.empty()) {
+      calibration_ = load_calibration(p_.calibration_file);  // CalibrationError names file, line, key
+      o.expected_width_px = calibration_->width_px;
+      o.expected_height_px = calibration_->height_px;
+      ctx_.log().info("calibration {} ('{}'): {}x{}, fx = {:.1f} px, fy = {:.1f} px, {}", p_.calibration_file,
+                      calibration_->camera_name, calibration_->width_px, calibration_->height_px,
+                      calibration_->fx_px(), calibration_->fy_px(), calibration_->distortion_model);
+    }
+    const runtime::Clock& clock = ctx_.clock();
+    camera_ = std::make_unique<Camera>(o, [&clock] { return clock.now(); });
+    log_events(camera_->open());  // SourceError / CameraError: the component goes to ERROR
+    update_counters();
+    if (!timer_added_) {
+      // Files/folders are paced by their schedule (one poll per frame period, aligned with the
+      // first frame); a device thread grabs, so poll at a quarter period to add little latency.
+      const Duration period = camera_->frame_period();
+      Duration poll = std::chrono::milliseconds(10);
+      if (period.count() > 0) poll = p_.source == "device" ? period / 4 : period;
+      ctx_.every(poll, [this] { tick(); }, "capture");
+      timer_added_ = true;
+    }
+  }
+
+  void on_activate() override { publish_camera_info(); }
+
+  void on_deactivate() override {
+    if (camera_) camera_->close();
+  }
+
+  void on_cleanup() override { camera_.reset(); }
+
+  void on_error(const std::string&) override {
+    if (camera_) camera_->close();
+  }
+
+ private:
+  void tick() {
+    if (!camera_ || camera_->state() == CameraState::kClosed) return;
+    const Time now = ctx_.clock().now();
+    PollResult r = camera_->poll(now);
+    log_events(r.events);
+    if (r.frame) publish_image(*r.frame, now);
+    update_counters();
+    if (r.state == CameraState::kEnded && !ended_) {
+      ended_ = true;
+      ctx_.log().info("{}: end of input, {} frames published", camera_->describe(), camera_->stats().frames);
+      if (p_.end_run_at_end) ctx_.request_stop("end of " + camera_->describe());
+    }
+  }
+
+  void publish_image(const CapturedFrame& f, Time now) {
+    dds::Sample<ros_msg::CompressedImage> s;
+    dds::fill_header(s->header, f.stamp, frame_id_);
+    dds::set_string(s->format, "jpeg");
+    dds::borrow_sequence(s->data, f.jpeg);  // f.jpeg outlives the write
+    image_pub_.publish(*s);
+    ctx_.counter("jpeg_bytes") = static_cast<double>(f.jpeg.size());
+    ctx_.counter("latency_ms") = to_seconds(now - f.stamp) * 1e3;
+  }
+
+  void publish_camera_info() {
+    if (!info_pub_ || !calibration_) return;
+    const CameraCalibration& c = *calibration_;
+    dds::Sample<ros_msg::CameraInfo> s;
+    dds::fill_header(s->header, ctx_.clock().now(), frame_id_);
+    s->width = static_cast<std::uint32_t>(c.width_px);
+    s->height = static_cast<std::uint32_t>(c.height_px);
+    dds::set_string(s->distortion_model, c.distortion_model);
+    dds::assign_sequence(s->d, std::span<const double>(c.d));
+    for (std::size_t i = 0; i < 9; ++i) s->k[i] = c.k[i];
+    for (std::size_t i = 0; i < 9; ++i) s->r[i] = c.r[i];
+    for (std::size_t i = 0; i < 12; ++i) s->p[i] = c.p[i];
+    info_pub_->publish(*s);
+  }
+
+  void log_events(const std::vector<CameraEvent>& events) {
+    for (const auto& e : events) {
+      switch (e.level) {
+        case CameraEvent::Level::kDebug:
+          ctx_.log().debug("{}", e.message);
+          break;
+        case CameraEvent::Level::kInfo:
+          ctx_.log().info("{}", e.message);
+          break;
+        case CameraEvent::Level::kWarn:
+          ctx_.log().warn("{}", e.message);
+          break;
+        case CameraEvent::Level::kError:
+          ctx_.log().error("{}", e.message);
+          break;
+      }
+    }
+  }
+
+  void update_counters() {
+    if (!camera_) return;
+    const CameraStats s = camera_->stats();
+    ctx_.counter("frames") = static_cast<double>(s.frames);
+    ctx_.counter("dropped") = static_cast<double>(s.dropped());
+    ctx_.counter("dropped_late") = static_cast<double>(s.dropped_late);
+    ctx_.counter("dropped_gap") = static_cast<double>(s.dropped_gap);
+    ctx_.counter("dropped_while_lost") = static_cast<double>(s.dropped_while_lost);
+    ctx_.counter("grab_failures") = static_cast<double>(s.grab_failures);
+    ctx_.counter("rejected") = static_cast<double>(s.rejected);
+    ctx_.counter("decimated") = static_cast<double>(s.decimated);
+    ctx_.counter("source_losses") = static_cast<double>(s.source_losses);
+    ctx_.counter("open_failures") = static_cast<double>(s.open_failures);
+    ctx_.counter("reopens") = static_cast<double>(s.reopens);
+    ctx_.counter("loops") = static_cast<double>(s.loops);
+    ctx_.counter("connected") = camera_->state() == CameraState::kStreaming ? 1.0 : 0.0;
+  }
+
+  runtime::Context& ctx_;
+  const Options& p_;
+  std::string frame_id_;
+  runtime::Publisher<ros_msg::CompressedImage>& image_pub_;
+  runtime::Publisher<ros_msg::CameraInfo>* info_pub_ = nullptr;
+  std::optional<CameraCalibration> calibration_;
+  std::unique_ptr<Camera> camera_;
+  bool timer_added_ = false;
+  bool ended_ = false;
+};
+
+}  // namespace
+}  // namespace encircle::camera
+
+ENCIRCLE_REGISTER_COMPONENT(camera, encircle::camera::CameraComponent)
