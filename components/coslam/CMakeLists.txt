@@ -6,6 +6,7 @@ encircle_add_library(NAME coslam_core
   SOURCES
     src/geometry.cpp
     src/bundle_adjustment.cpp
+    src/map.cpp
   PUBLIC_DEPS encircle::core Eigen3::Eigen
   PRIVATE_DEPS opencv_core opencv_calib3d Ceres::ceres)
 # Component binding (DDS) is added by the runtime integration.

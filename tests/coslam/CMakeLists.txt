@@ -2,6 +2,7 @@ encircle_add_test(NAME test_coslam
   SOURCES
     test_geometry.cpp
     test_bundle_adjustment.cpp
+    test_map.cpp
   DEPS encircle::coslam_core Ceres::ceres)
 # The BA Jacobian tests check the private cost function directly.
 if(TARGET test_coslam)

@@ -1,0 +1,202 @@
+#pragma once
+/// @file
+/// The CoSLAM map and its per-frame point classification (seed 000 §III-A; Zou & Tan TPAMI 2013
+/// §5; research/slam_anchors.md §1.3 "Map-point classification").
+///
+/// A map point is linked to at most one live feature track per camera. New points start
+/// `uncertain` (the paper labels them static; the original code holds them "uncertain" for 30
+/// frames, research notes §1.3) and become `static` after passing the static test for
+/// ClassifierOptions::frames_to_confirm frames. At every frame each observed point is tested:
+///
+///  * static test: every current view's reprojection of the stored position must pass the
+///    gate d² = eᵀ(σ²I + JΣJᵀ)⁻¹e ≤ χ²₂(1 − α) (pixel noise σ plus the point's propagated
+///    covariance Σ; α the false-alarm probability per view);
+///  * a static/uncertain point that fails is re-triangulated from the different cameras' views
+///    at the same instant (seed 000: "dynamic points should be at the same position for
+///    different cameras at the same time"): if that fits (each view |e|²/σ² ≤ χ²₂(1 − α), the
+///    whole fit Σ|e|²/σ² ≤ χ²_{2n−3}(1 − α), in front of every camera, and the point's standard
+///    deviation below max_relative_uncertainty of its depth, the original's 0.2) it becomes
+///    `dynamic`; otherwise it is `false` and discarded. With three or more views, dropping the
+///    single worst view may save a static point instead (the original's isStaticRemovable).
+///    A point seen by one camera cannot be re-triangulated: its failing view is unlinked and a
+///    point failing max_static_failures times (or an uncertain one failing once) is false.
+///  * a dynamic point is re-triangulated every frame it has two views; with one view it waits
+///    up to max_single_view_frames; it returns to static after staying still (displacement
+///    d² ≤ χ²₃(1 − α)) for frames_still_to_static frames (original: 50).
+///
+/// Every threshold is derived from σ and α (chi2_quantile), so a calibrated pixel noise sets
+/// them all; the original code's fixed values (Mahalanobis² ≤ 1 with pixel variance 12 ≈
+/// |e| ≤ 3.5 px; SFU variance 3 ≈ 1.7 px) correspond to σ ≈ 0.9–1.3 px at α = 10⁻³.
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "encircle/coslam/geometry.hpp"
+
+namespace encircle::coslam {
+
+/// Class of a map point; values match idl/encircle.idl POINT_*.
+enum class PointClass : std::uint8_t {
+  kStatic = 0,
+  kDynamic = 1,
+  kFalse = 2,
+  kUncertain = 3,
+};
+
+/// Short name ("static", "dynamic", "false", "uncertain").
+const char* to_string(PointClass c);
+
+/// 256-bit binary descriptor (upright BRIEF of the feature tracker) of a point's appearance.
+using PointDescriptor = std::array<std::uint8_t, 32>;
+
+/// A past observation kept for refinement: which camera, when, from where, and the pixel.
+struct PointSample {
+  int camera = 0;
+  std::uint64_t frame = 0;
+  View view;
+};
+
+/// One map point.
+struct MapPoint {
+  std::uint64_t id = 0;
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_m2 = Eigen::Matrix3d::Zero();
+  PointClass point_class = PointClass::kUncertain;
+  std::uint64_t created_frame = 0;
+  std::uint64_t class_since_frame = 0;  ///< frame of the last class change
+  std::uint64_t last_seen_frame = 0;    ///< last frame with at least one view
+  std::vector<std::uint64_t> track_id;  ///< per camera: the linked track (0 = none)
+  std::vector<PointSample> samples;     ///< first and recent observations (bounded)
+  PointDescriptor descriptor{};         ///< appearance at creation (re-registration)
+  bool has_descriptor = false;
+  int consistent_frames = 0;    ///< consecutive frames passing the static test
+  int static_failures = 0;      ///< single-view static-test failures so far
+  int single_view_frames = 0;   ///< dynamic: consecutive frames with fewer than two views
+  int dynamic_frames = 0;       ///< frames classified dynamic with a fresh triangulation
+  int still_frames = 0;         ///< dynamic: consecutive frames within the still gate of `anchor`
+  Eigen::Vector3d anchor_world = Eigen::Vector3d::Zero();  ///< dynamic: position still_frames ago
+  Eigen::Matrix3d anchor_covariance_m2 = Eigen::Matrix3d::Zero();
+  std::uint64_t dynamic_stamp_frame = 0;  ///< dynamic: frame of the last re-triangulation
+
+  /// Number of cameras currently linked.
+  int num_linked() const;
+};
+
+/// Thresholds of the classification; the gates derive from σ and α (see the file comment).
+struct ClassifierOptions {
+  double pixel_sigma_px = 1.0;           ///< σ of a tracked feature's position (+ pose error)
+  double false_alarm_probability = 1e-3; ///< α: chance that a correct view fails a gate
+  double max_relative_uncertainty = 0.2; ///< dynamic test: √trace Σ ≤ this × depth (original 0.2)
+  double min_dynamic_parallax_rad = 0.02;///< dynamic test: rays must meet at ≥ this angle
+  int frames_to_confirm = 5;             ///< uncertain → static after this many passing frames
+  int max_static_failures = 2;           ///< single-view failures before a static point is false
+  int max_single_view_frames = 5;        ///< dynamic with < 2 views for longer → false
+  int frames_still_to_static = 50;       ///< dynamic → static after standing still this long
+
+  /// Throws InvalidArgument naming the field (scope "coslam.classifier").
+  void validate() const;
+  /// Per-view static / dynamic gate: χ²₂(1 − α).
+  double view_gate_chi2() const;
+  /// Whole-fit gate of an n-view re-triangulation: χ²_{2n−3}(1 − α).
+  double fit_gate_chi2(int num_views) const;
+  /// Displacement gate of the still test: χ²₃(1 − α).
+  double still_gate_chi2() const;
+};
+
+/// A current-frame observation of a point by one camera.
+struct CurrentView {
+  int camera = 0;
+  std::uint64_t track_id = 0;
+  View view;
+};
+
+/// What the classifier decided for one point at one frame.
+struct ClassifierDecision {
+  enum class Action : std::uint8_t {
+    kKeep,        ///< class unchanged, position unchanged
+    kUpdate,      ///< class and/or position changed (see the fields)
+    kUnlinkView,  ///< drop the view of `unlink_camera`; class unchanged
+    kDiscard,     ///< the point is false: remove it
+  };
+  Action action = Action::kKeep;
+  PointClass point_class = PointClass::kUncertain;  ///< class after the decision
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_m2 = Eigen::Matrix3d::Zero();
+  bool retriangulated = false;   ///< p_world comes from this frame's views
+  int unlink_camera = -1;
+  double max_view_chi2 = 0.0;    ///< worst static-test d² over the views
+  const char* reason = "";       ///< short why ("static ok", "dynamic fit", "fit failed", ...)
+};
+
+/// Classifies one point against its current views (pure: does not modify the point).
+/// `views` must come from distinct cameras.
+ClassifierDecision classify_point(const MapPoint& point, std::span<const CurrentView> views,
+                                  const ClassifierOptions& options);
+
+/// Counts per class.
+struct ClassCounts {
+  int num_static = 0;
+  int num_dynamic = 0;
+  int num_uncertain = 0;
+  int num_false = 0;  ///< discarded in this frame (false points are not kept)
+};
+
+/// The map: points by id, and per camera the track → point links.
+class Map {
+ public:
+  /// `num_cameras` fixes the per-camera link tables.
+  explicit Map(int num_cameras, ClassifierOptions options = {});
+
+  int num_cameras() const { return num_cameras_; }
+  const ClassifierOptions& options() const { return options_; }
+
+  /// Adds a point (uncertain unless `point_class` says otherwise) with links to the given
+  /// (camera, track) pairs; returns its id. A track already linked elsewhere is moved.
+  std::uint64_t add_point(const Eigen::Vector3d& p_world, const Eigen::Matrix3d& covariance_m2,
+                          std::span<const CurrentView> views, std::uint64_t frame,
+                          PointClass point_class = PointClass::kUncertain);
+  /// Links (camera, track) to a point (unlinking whatever that track or that camera's slot held).
+  void link(std::uint64_t point_id, int camera, std::uint64_t track_id);
+  /// Removes the link of `camera` from a point.
+  void unlink(std::uint64_t point_id, int camera);
+  /// Removes a point and its links.
+  void erase(std::uint64_t point_id);
+  /// Forgets tracks that ended (their links are removed; the points stay).
+  void on_track_lost(int camera, std::uint64_t track_id);
+
+  /// The point linked to a camera's track, or nullptr.
+  const MapPoint* point_of_track(int camera, std::uint64_t track_id) const;
+  MapPoint* point_of_track(int camera, std::uint64_t track_id);
+  const MapPoint* find(std::uint64_t id) const;
+  MapPoint* find(std::uint64_t id);
+  std::size_t size() const { return points_.size(); }
+  const std::unordered_map<std::uint64_t, MapPoint>& points() const { return points_; }
+
+  /// Adds a sample of a point's current view to its bounded history (first sample kept;
+  /// at most one sample per camera per `interval_frames`).
+  void add_sample(MapPoint& point, int camera, std::uint64_t frame, const View& view, int interval_frames,
+                  std::size_t max_samples);
+
+  /// Runs classify_point on every point with current views and applies the decisions.
+  /// `views_by_point` maps point id → its current views. Returns the counts after the frame.
+  ClassCounts classify(const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
+                       std::uint64_t frame);
+
+  /// Counts per class (num_false: total discarded since construction).
+  ClassCounts counts() const;
+
+ private:
+  void apply(MapPoint& p, const ClassifierDecision& d, std::uint64_t frame);
+  int num_cameras_;
+  ClassifierOptions options_;
+  std::unordered_map<std::uint64_t, MapPoint> points_;
+  std::vector<std::unordered_map<std::uint64_t, std::uint64_t>> track_to_point_;
+  std::uint64_t next_id_ = 1;
+  int discarded_total_ = 0;
+};
+
+}  // namespace encircle::coslam
