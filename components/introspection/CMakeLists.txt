@@ -8,3 +8,7 @@ encircle_add_library(NAME introspection EXPORTED
     src/schema_idl.cpp
     src/cdr.cpp
   PUBLIC_DEPS encircle::core)
+# TypeRegistry::default_paths(): the source tree's idl/ for developer builds, else the installed copy.
+target_compile_definitions(encircle_introspection PRIVATE
+  ENCIRCLE_IDL_SOURCE_DIR="${PROJECT_SOURCE_DIR}/idl"
+  ENCIRCLE_IDL_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/encircle/idl")

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -676,6 +677,115 @@ TEST_F(BagTest, ZstdChunksRoundTrip) {
   ASSERT_EQ(got.size(), want.size());
   for (std::size_t i = 0; i < got.size(); ++i) EXPECT_TRUE(same(got[i], want[i])) << i;
   EXPECT_TRUE(r.verify().empty());
+}
+
+// ---- files from other writers --------------------------------------------------------------
+
+/// Minimal MCAP record builder for hand-made files (little-endian fields per the spec).
+struct Rec {
+  std::vector<std::uint8_t> b;
+  Rec& u8(std::uint8_t v) {
+    b.push_back(v);
+    return *this;
+  }
+  template <class T>
+  Rec& le(T v) {
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      b.push_back(static_cast<std::uint8_t>(static_cast<std::uint64_t>(v) >> (8 * i)));
+    return *this;
+  }
+  Rec& str(const std::string& s) {
+    le<std::uint32_t>(static_cast<std::uint32_t>(s.size()));
+    b.insert(b.end(), s.begin(), s.end());
+    return *this;
+  }
+  Rec& bytes(const std::vector<std::uint8_t>& v) {
+    b.insert(b.end(), v.begin(), v.end());
+    return *this;
+  }
+  /// <op><uint64 length><content>
+  static std::vector<std::uint8_t> record(std::uint8_t op, const Rec& content) {
+    Rec r;
+    r.u8(op).le<std::uint64_t>(content.b.size()).bytes(content.b);
+    return r.b;
+  }
+};
+
+std::vector<std::uint8_t> message_record(std::uint16_t ch, std::uint32_t seq, std::uint64_t t,
+                                         std::uint8_t payload) {
+  return Rec::record(0x05, Rec().le(ch).le(seq).le(t).le(t).u8(payload));
+}
+
+std::vector<std::uint8_t> chunk_record(const std::vector<std::uint8_t>& records,
+                                       const std::string& compression, std::uint64_t start,
+                                       std::uint64_t end) {
+  const auto crc =
+      static_cast<std::uint32_t>(::crc32(0L, records.data(), static_cast<uInt>(records.size())));
+  return Rec::record(0x06, Rec()
+                               .le(start)
+                               .le(end)
+                               .le<std::uint64_t>(records.size())
+                               .le(crc)
+                               .str(compression)
+                               .le<std::uint64_t>(records.size())
+                               .bytes(records));
+}
+
+std::vector<std::uint8_t> foreign_file(const std::string& chunk_compression) {
+  const std::string schema = "module t { @final struct A { uint8 v; }; };";
+  Rec inner;
+  inner.bytes(Rec::record(0x03, Rec().le<std::uint16_t>(1).str("t::A").str("omgidl").str(schema)));
+  inner.bytes(Rec::record(
+      0x04,
+      Rec().le<std::uint16_t>(1).le<std::uint16_t>(1).str("a").str("cdr").le<std::uint32_t>(0)));
+  inner.bytes(message_record(1, 0, 10, 0xa));
+  inner.bytes(message_record(1, 1, 5, 0x5));
+  Rec f;
+  f.bytes({0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'});
+  f.bytes(Rec::record(0x01, Rec().str("ros2").str("another writer")));
+  f.bytes(chunk_record(inner.b, chunk_compression, 5, 10));  // Schema and Channel inside the chunk
+  f.bytes(message_record(1, 2, 7, 0x7));                     // a message outside any chunk
+  f.bytes(Rec::record(0x80, Rec().str("application extension record")));  // unknown opcode: skipped
+  f.bytes(Rec::record(0x0f, Rec().le<std::uint32_t>(0)));
+  f.bytes(Rec::record(
+      0x02, Rec().le<std::uint64_t>(0).le<std::uint64_t>(0).le<std::uint32_t>(0)));  // no summary
+  f.bytes({0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'});
+  return f.b;
+}
+
+TEST_F(BagTest, ReadsFilesLaidOutByOtherWriters) {
+  // Definitions inside a chunk, a loose message, an extension record, a footer without summary:
+  // all valid MCAP, read by the linear scan without any damage.
+  const auto bytes = foreign_file("");
+  write_file(file(), bytes, bytes.size());
+  BagReader r(file());
+  EXPECT_FALSE(r.has_summary());
+  EXPECT_TRUE(r.damage().empty()) << r.damage()[0].what;
+  ASSERT_NE(r.channel_for("a"), nullptr);
+  EXPECT_EQ(r.schema_of(*r.channel_for("a"))->name, "t::A");
+  const auto got = read_all(r);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].data, std::vector<std::uint8_t>{0x5});  // t = 5
+  EXPECT_EQ(got[1].data, std::vector<std::uint8_t>{0x7});  // t = 7, outside the chunk
+  EXPECT_EQ(got[2].data, std::vector<std::uint8_t>{0xa});  // t = 10
+  EXPECT_EQ(r.info().library, "another writer");
+  EXPECT_EQ(r.info().topics.at(0).message_count, 3u);
+}
+
+TEST_F(BagTest, UnsupportedCompressionIsReportedNotGuessed) {
+  const auto bytes = foreign_file("lz4");
+  write_file(file(), bytes, bytes.size());
+  BagReader r(file());
+  // Header at byte 8: 9 + (4 + 4 "ros2") + (4 + 14 "another writer") = 35 bytes, so the chunk is
+  // at byte 43. It held the channel definition, so the loose message's channel is unknown too.
+  ASSERT_EQ(r.damage().size(), 2u);
+  EXPECT_EQ(r.damage()[0].offset, 43u);
+  EXPECT_NE(r.damage()[0].what.find("chunk #0 at byte 43: unsupported chunk compression 'lz4'"),
+            std::string::npos)
+      << r.damage()[0].what;
+  EXPECT_NE(r.damage()[1].what.find("is on unknown channel 1"), std::string::npos)
+      << r.damage()[1].what;
+  EXPECT_TRUE(read_all(r).empty());
 }
 
 }  // namespace

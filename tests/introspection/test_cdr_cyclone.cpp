@@ -10,15 +10,9 @@
 
 #include "c_sample.hpp"
 #include "dds/dds.h"
-#include "encircle/idl/builtin_interfaces.h"
-#include "encircle/idl/encircle.h"
-#include "encircle/idl/geometry_msgs.h"
-#include "encircle/idl/nav_msgs.h"
-#include "encircle/idl/rosgraph_msgs.h"
-#include "encircle/idl/sensor_msgs.h"
-#include "encircle/idl/std_msgs.h"
 #include "encircle/introspection/cdr.hpp"
 #include "encircle/introspection/type_registry.hpp"
+#include "idl_descriptors.inc"
 
 namespace encircle::introspection {
 namespace {
@@ -30,50 +24,13 @@ using testing::cyclone_serialize;
 constexpr int kTrialsPerType = 12;  // random samples per type and byte order
 constexpr int kFlipTrialsPerType = 200;
 
+/// Every descriptor idlc generated for idl/*.idl, by DDS type name (listed at build time).
 const std::map<std::string, const dds_topic_descriptor_t*>& descriptors() {
-  static const std::map<std::string, const dds_topic_descriptor_t*> m = {
-      {"builtin_interfaces::msg::dds_::Duration_", &builtin_interfaces_msg_dds__Duration__desc},
-      {"builtin_interfaces::msg::dds_::Time_", &builtin_interfaces_msg_dds__Time__desc},
-      {"encircle::msg::CameraFrame", &encircle_msg_CameraFrame_desc},
-      {"encircle::msg::CameraSlamState", &encircle_msg_CameraSlamState_desc},
-      {"encircle::msg::ClockAck", &encircle_msg_ClockAck_desc},
-      {"encircle::msg::ComponentStatus", &encircle_msg_ComponentStatus_desc},
-      {"encircle::msg::Counter", &encircle_msg_Counter_desc},
-      {"encircle::msg::DynamicPoints", &encircle_msg_DynamicPoints_desc},
-      {"encircle::msg::FeatureTracks", &encircle_msg_FeatureTracks_desc},
-      {"encircle::msg::Feature", &encircle_msg_Feature_desc},
-      {"encircle::msg::FrameSet", &encircle_msg_FrameSet_desc},
-      {"encircle::msg::FrameTruth", &encircle_msg_FrameTruth_desc},
-      {"encircle::msg::GroundTruth", &encircle_msg_GroundTruth_desc},
-      {"encircle::msg::Header", &encircle_msg_Header_desc},
-      {"encircle::msg::MapPoint", &encircle_msg_MapPoint_desc},
-      {"encircle::msg::MapPoints", &encircle_msg_MapPoints_desc},
-      {"encircle::msg::PanCommand", &encircle_msg_PanCommand_desc},
-      {"encircle::msg::PanState", &encircle_msg_PanState_desc},
-      {"encircle::msg::RobotTruth", &encircle_msg_RobotTruth_desc},
-      {"encircle::msg::SlamStatus", &encircle_msg_SlamStatus_desc},
-      {"encircle::msg::StereoTarget", &encircle_msg_StereoTarget_desc},
-      {"encircle::msg::TargetEstimate", &encircle_msg_TargetEstimate_desc},
-      {"geometry_msgs::msg::dds_::Point_", &geometry_msgs_msg_dds__Point__desc},
-      {"geometry_msgs::msg::dds_::PoseStamped_", &geometry_msgs_msg_dds__PoseStamped__desc},
-      {"geometry_msgs::msg::dds_::PoseWithCovarianceStamped_",
-       &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc},
-      {"geometry_msgs::msg::dds_::PoseWithCovariance_",
-       &geometry_msgs_msg_dds__PoseWithCovariance__desc},
-      {"geometry_msgs::msg::dds_::Pose_", &geometry_msgs_msg_dds__Pose__desc},
-      {"geometry_msgs::msg::dds_::Quaternion_", &geometry_msgs_msg_dds__Quaternion__desc},
-      {"geometry_msgs::msg::dds_::TwistStamped_", &geometry_msgs_msg_dds__TwistStamped__desc},
-      {"geometry_msgs::msg::dds_::TwistWithCovariance_",
-       &geometry_msgs_msg_dds__TwistWithCovariance__desc},
-      {"geometry_msgs::msg::dds_::Twist_", &geometry_msgs_msg_dds__Twist__desc},
-      {"geometry_msgs::msg::dds_::Vector3_", &geometry_msgs_msg_dds__Vector3__desc},
-      {"nav_msgs::msg::dds_::Odometry_", &nav_msgs_msg_dds__Odometry__desc},
-      {"rosgraph_msgs::msg::dds_::Clock_", &rosgraph_msgs_msg_dds__Clock__desc},
-      {"sensor_msgs::msg::dds_::CameraInfo_", &sensor_msgs_msg_dds__CameraInfo__desc},
-      {"sensor_msgs::msg::dds_::CompressedImage_", &sensor_msgs_msg_dds__CompressedImage__desc},
-      {"sensor_msgs::msg::dds_::RegionOfInterest_", &sensor_msgs_msg_dds__RegionOfInterest__desc},
-      {"std_msgs::msg::dds_::Header_", &std_msgs_msg_dds__Header__desc},
-  };
+  static const auto m = [] {
+    std::map<std::string, const dds_topic_descriptor_t*> out;
+    for (const auto* d : testing::kDescriptors) out.emplace(d->m_typename, d);
+    return out;
+  }();
   return m;
 }
 

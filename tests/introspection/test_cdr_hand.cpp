@@ -369,6 +369,26 @@ TEST(CdrHand, BadPathsNameTheStep) {
   }
 }
 
+TEST(CdrHand, PrintOptionsRefuseZeroLimits) {
+  PrintOptions o;
+  o.max_elements = 0;
+  EXPECT_THROW(o.validate(), InvalidArgument);
+  Bytes b;
+  b.put<std::uint8_t>(1).pad_to(12).put(1.0);
+  EXPECT_THROW(CdrDecoder(small(), "t::A").to_yaml(b.b, o), InvalidArgument);
+}
+
+TEST(CdrHand, FieldValueConversionsRefuseWhatDoesNotFit) {
+  EXPECT_EQ(FieldValue{std::uint64_t{7}}.as_int64(), 7);
+  EXPECT_EQ(FieldValue{std::int64_t{7}}.as_uint64(), 7u);
+  EXPECT_THROW(FieldValue{std::int64_t{-1}}.as_uint64(), InvalidArgument);
+  EXPECT_THROW(FieldValue{std::uint64_t{1} << 63}.as_int64(), InvalidArgument);
+  EXPECT_THROW(FieldValue{std::string("x")}.as_double(), InvalidArgument);
+  EXPECT_THROW(FieldValue{1.5}.as_string(), InvalidArgument);
+  EXPECT_EQ(FieldValue{true}.as_double(), 1.0);
+  EXPECT_EQ(FieldValue{std::string("a\"b")}.str(), "\"a\\\"b\"");
+}
+
 TEST(CdrHand, ShortBufferNamesTheHeader) {
   const auto err = CdrDecoder(small(), "t::A").validate(std::vector<std::uint8_t>{0x00, 0x01});
   ASSERT_TRUE(err);

@@ -2,8 +2,11 @@
 // names file:line:column).
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <regex>
 
 #include "encircle/core/check.hpp"
 #include "encircle/introspection/type_registry.hpp"
@@ -18,10 +21,23 @@ const TypeRegistry& registry() {
   return r;
 }
 
+/// Number of "@final struct" in idl/*.idl, counted on the text (independent of the parser).
+std::size_t structs_in_idl_files() {
+  std::size_t n = 0;
+  const std::regex def(R"(@final\s+struct\s+\w+\s*\{)");
+  for (const auto& e : fs::directory_iterator(ENCIRCLE_SOURCE_DIR "/idl")) {
+    if (e.path().extension() != ".idl") continue;
+    std::ifstream in(e.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    n += static_cast<std::size_t>(
+        std::distance(std::sregex_iterator(text.begin(), text.end(), def), std::sregex_iterator()));
+  }
+  return n;
+}
+
 TEST(IdlRegistry, ParsesEveryProjectType) {
-  // idl/*.idl define 38 structs (2 builtin_interfaces, 1 std_msgs, 10 geometry_msgs incl. the
-  // TwistWithCovariance_ of nav_msgs.idl, 1 nav_msgs, 1 rosgraph_msgs, 3 sensor_msgs, 20 encircle).
-  EXPECT_EQ(registry().size(), 38u);
+  EXPECT_GE(structs_in_idl_files(), 38u);  // 38 when this test was written
+  EXPECT_EQ(registry().size(), structs_in_idl_files());
   EXPECT_TRUE(registry().find("sensor_msgs::msg::dds_::CompressedImage_"));
   EXPECT_TRUE(registry().find("::encircle::msg::FrameSet"));
   EXPECT_TRUE(registry().find("geometry_msgs::msg::dds_::TwistWithCovariance_"));
@@ -62,7 +78,7 @@ TEST(IdlRegistry, MemberCommentsAreKept) {
 TEST(IdlRegistry, SameFilesTwiceAreOneDefinition) {
   const auto r = TypeRegistry::from_paths(
       {ENCIRCLE_SOURCE_DIR "/idl", ENCIRCLE_SOURCE_DIR "/idl/std_msgs.idl"});
-  EXPECT_EQ(r.size(), 38u);
+  EXPECT_EQ(r.size(), structs_in_idl_files());
 }
 
 TEST(IdlRegistry, UnknownTypeSuggestsTheScopedName) {
@@ -248,6 +264,21 @@ TEST(IdlRegistry, ErrorsInIncludedFilesNameThatFile) {
     EXPECT_EQ(e.where().line, 3);
     EXPECT_NE(e.message().find("unknown type 'flaot'"), std::string::npos) << e.what();
   }
+  fs::remove_all(dir);
+}
+
+TEST(IdlRegistry, DefaultPathsFollowTheEnvironment) {
+  const fs::path dir = fs::temp_directory_path() / "encircle_idl_env_test";
+  fs::create_directories(dir);
+  ::setenv("ENCIRCLE_IDL_PATH", dir.c_str(), 1);
+  EXPECT_EQ(TypeRegistry::default_paths(), std::vector<fs::path>{dir});
+  ::setenv("ENCIRCLE_IDL_PATH", "/nonexistent/idl", 1);
+  EXPECT_THROW(TypeRegistry::default_paths(), InvalidArgument);
+  ::unsetenv("ENCIRCLE_IDL_PATH");
+  // Without the variable a developer build finds its source tree.
+  EXPECT_EQ(TypeRegistry::default_paths(),
+            std::vector<fs::path>{fs::path(ENCIRCLE_SOURCE_DIR "/idl")});
+  EXPECT_EQ(TypeRegistry::from_paths(TypeRegistry::default_paths()).size(), structs_in_idl_files());
   fs::remove_all(dir);
 }
 

@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -1067,6 +1068,32 @@ TypeRegistry TypeRegistry::from_paths(const std::vector<fs::path>& paths) {
   RegistryBuilder b(dirs);
   for (const auto& f : files) b.parse_file(f);
   return b.take();
+}
+
+std::vector<fs::path> TypeRegistry::default_paths() {
+  std::error_code ec;
+  if (const char* env = std::getenv("ENCIRCLE_IDL_PATH"); env && *env) {
+    std::vector<fs::path> out;
+    std::string_view rest(env);
+    while (!rest.empty()) {
+      const auto colon = rest.find(':');
+      const std::string_view part = rest.substr(0, colon);
+      if (!part.empty()) {
+        if (!fs::is_directory(fs::path(part), ec)) {
+          throw InvalidArgument("ENCIRCLE_IDL_PATH: '" + std::string(part) +
+                                "' is not a directory");
+        }
+        out.emplace_back(part);
+      }
+      rest = colon == std::string_view::npos ? std::string_view() : rest.substr(colon + 1);
+    }
+    if (!out.empty()) return out;
+  }
+  for (const char* dir : {ENCIRCLE_IDL_SOURCE_DIR, ENCIRCLE_IDL_INSTALL_DIR}) {
+    if (fs::is_directory(dir, ec)) return {fs::path(dir)};
+  }
+  throw InvalidArgument(std::string("no IDL directory: set ENCIRCLE_IDL_PATH (looked for ") +
+                        ENCIRCLE_IDL_SOURCE_DIR + " and " + ENCIRCLE_IDL_INSTALL_DIR + ")");
 }
 
 TypeRegistry TypeRegistry::from_text(std::string_view text, std::string source_name,

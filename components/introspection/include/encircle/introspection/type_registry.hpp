@@ -47,6 +47,10 @@ class TypeRegistry {
   /// `#include "x.idl"` is looked up next to the including file, then in each given directory
   /// (and the directory of each given file). Each file is parsed once.
   static TypeRegistry from_paths(const std::vector<std::filesystem::path>& paths);
+  /// Where encircle's IDL files are: the directories of $ENCIRCLE_IDL_PATH (':'-separated) when
+  /// set, else this build's source tree idl/ when it exists (developer machines), else the
+  /// installed <prefix>/share/encircle/idl. Throws encircle::InvalidArgument if none exists.
+  static std::vector<std::filesystem::path> default_paths();
   /// Parses IDL text (e.g. an MCAP omgidl schema). `#include` is resolved in include_dirs; with
   /// none given, an #include is an error.
   static TypeRegistry from_text(std::string_view text, std::string source_name = "<text>",
