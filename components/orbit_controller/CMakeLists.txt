@@ -6,3 +6,4 @@ encircle_add_library(NAME orbit_controller_core
   PRIVATE_DEPS fmt::fmt)
 
 # Component binding (DDS) is added below by the runtime integration.
+encircle_add_component(NAME orbit_controller SOURCES src/orbit_controller_component.cpp DEPS encircle::orbit_controller_core)

@@ -6,3 +6,4 @@ encircle_add_library(NAME target_estimator_core
   PRIVATE_DEPS fmt::fmt)
 
 # Component binding (DDS) is added below by the runtime integration.
+encircle_add_component(NAME target_estimator SOURCES src/target_estimator_component.cpp DEPS encircle::target_estimator_core)

@@ -24,7 +24,8 @@
 namespace encircle::runtime {
 namespace {
 
-constexpr const char* kClockTopic = "rt/clock";
+constexpr const char* kClockTopic = "rt/clock";                 // ROS 2 tools' view of sim time
+constexpr const char* kTickTopic = "rt/encircle/lockstep";      // the lockstep protocol's ticks
 constexpr const char* kAckTopic = "rt/encircle/clock_ack";
 constexpr const char* kStatusTopic = "rt/encircle/status";
 
@@ -76,7 +77,7 @@ struct Container::Impl {
   std::string stop_reason;
 
   // lockstep
-  std::unique_ptr<dds::Reader<ros_msg::Clock>> clock_reader;
+  std::unique_ptr<dds::Reader<msg::LockstepTick>> tick_reader;
   std::unique_ptr<dds::Writer<msg::ClockAck>> ack_writer;
   std::thread coordinator;
   std::atomic<bool> coordinator_failed{false};
@@ -195,7 +196,7 @@ struct Container::Impl {
     status_writer = std::make_unique<dds::Writer<msg::ComponentStatus>>(*participant, kStatusTopic, status_qos(dep.profiles));
     const bool lockstep = m.clock.mode == ClockMode::kLockstep;
     if (lockstep) {
-      clock_reader = std::make_unique<dds::Reader<ros_msg::Clock>>(*participant, kClockTopic, lockstep_protocol_qos());
+      tick_reader = std::make_unique<dds::Reader<msg::LockstepTick>>(*participant, kTickTopic, lockstep_protocol_qos());
       ack_writer = std::make_unique<dds::Writer<msg::ClockAck>>(*participant, kAckTopic, lockstep_protocol_qos());
     }
     auto it = dep.components.find(host);
@@ -295,10 +296,9 @@ struct Container::Impl {
     }
   }
 
-  // Lockstep: take everything into held copies; deliver only samples written before `now`
-  // (a sample written during tick t becomes visible at the next tick, whatever the process
-  // layout), honouring the configured keep_last depth at delivery.
-  void deliver_lockstep(Instance& in, PortRuntime& p, Time now) {
+  // Lockstep, phase 1: take everything the reader holds into owned copies (counted, so the
+  // executor knows when every sample written up to the previous tick has arrived).
+  void take_into_held(Instance& in, PortRuntime& p) {
     const auto* desc = p.decl.descriptor;
     std::array<void*, 64> buf{};
     std::array<dds_sample_info_t, 64> info{};
@@ -322,8 +322,14 @@ struct Container::Impl {
         p.held.push_back(std::move(h));
       }
       if (n > 0) dds_return_loan(p.reader->handle(), buf.data(), n);
-      if (n < static_cast<dds_return_t>(buf.size())) break;
+      if (n < static_cast<dds_return_t>(buf.size())) return;
     }
+  }
+
+  // Lockstep, phase 2: deliver only samples written before `now` (a sample written during tick t
+  // becomes visible at the next tick, whatever the process layout), honouring the configured
+  // keep_last depth at delivery.
+  void deliver_held(Instance& in, PortRuntime& p, Time now) {
     if (p.held.empty()) return;
     std::stable_sort(p.held.begin(), p.held.end(), [](const HeldSample& a, const HeldSample& b) {
       return a.meta.source_timestamp < b.meta.source_timestamp;
@@ -431,9 +437,20 @@ struct Container::Impl {
         }
       }
     }
-    if (clock_reader->matched().current_count < 1) out += std::string(out.empty() ? "" : "; ") + "clock master";
+    if (tick_reader->matched().current_count < 1) out += std::string(out.empty() ? "" : "; ") + "clock master";
     if (ack_writer->matched().current_count < 1) out += std::string(out.empty() ? "" : "; ") + "clock master (acks)";
     return out;
+  }
+
+  /// Cumulative samples written by this host, per topic.
+  std::map<std::string, std::uint64_t> written_counts() const {
+    std::map<std::string, std::uint64_t> w;
+    for (const auto& in : instances) {
+      for (const auto& p : in.ctx->ports()) {
+        if (p->writer) w[p->topic] += p->writer->written();
+      }
+    }
+    return w;
   }
 
   void send_ack(std::uint8_t state, std::uint64_t tick, Time t, const std::string& detail) {
@@ -443,19 +460,38 @@ struct Container::Impl {
     a->time = dds::to_msg_time(t);
     a->state = state;
     dds::set_string(a->detail, detail);
+    const auto w = written_counts();
+    auto* buf = dds::resize_sequence(a->written, static_cast<std::uint32_t>(w.size()));
+    std::size_t i = 0;
+    for (const auto& [topic, n] : w) {
+      dds::set_string(buf[i].topic, topic);
+      buf[i++].count = n;
+    }
     ack_writer->write(*a);
   }
 
-  bool wait_all_acked(Duration timeout) {
-    for (auto& in : instances) {
-      for (auto& p : in.ctx->ports()) {
-        if (p->writer && !p->writer->wait_for_acks(timeout)) {
-          log().error("{}: readers did not acknowledge within {} s", p->topic, to_seconds(timeout));
-          return false;
+  /// Waits until every read port holds all samples the deployment wrote on its topic up to the
+  /// previous tick (from the tick's cumulative counts); false on timeout.
+  bool await_inputs(const std::map<std::string, std::uint64_t>& expected, dds::WaitSet& ws, Duration timeout,
+                    std::string& missing) {
+    const Time start = steady_now();
+    for (;;) {
+      missing.clear();
+      for (auto& in : instances) {
+        for (auto& p : in.ctx->ports()) {
+          if (!p->reader) continue;
+          take_into_held(in, *p);
+          auto it = expected.find(p->topic);
+          if (it != expected.end() && p->received < it->second) {
+            missing += (missing.empty() ? "" : "; ") + p->topic + " " + std::to_string(p->received) + "/" +
+                       std::to_string(it->second);
+          }
         }
       }
+      if (missing.empty()) return true;
+      if (steady_now() - start > timeout || stop_flag) return false;
+      ws.wait(std::chrono::milliseconds(5));
     }
-    return true;
   }
 
   void spin_lockstep() {
@@ -484,22 +520,38 @@ struct Container::Impl {
     send_ack(encircle_msg_CLOCK_CLIENT_READY, 0, Time{0}, "");
 
     // 2. Ticks.
-    dds::WaitSet ws(*participant);
-    ws.attach(clock_reader->read_condition(), 1);
-    bool seen_master = true;
+    dds::WaitSet tick_ws(*participant);
+    tick_ws.attach(tick_reader->read_condition(), 1);
+    dds::WaitSet data_ws(*participant);
+    dds_attach_t token = 0;
+    for (auto& in : instances) {
+      for (auto& p : in.ctx->ports()) {
+        if (p->reader) data_ws.attach(p->reader->read_condition(), token++);
+      }
+    }
     std::uint64_t ticks = 0;
     Time last_tick_wall = steady_now();
     Time t{0};
-    for (;;) {
+    bool leaving = false;
+    while (!leaving) {
       if (stop_flag) {
         send_ack(encircle_msg_CLOCK_CLIENT_LEAVING, ticks, t, current_stop_reason());
         break;
       }
-      ws.wait(std::chrono::milliseconds(200));
-      std::vector<Time> times;
-      for (const auto& s : clock_reader->take()) times.push_back(dds::from_msg_time(s.data.clock));
-      if (times.empty()) {
-        if (seen_master && clock_reader->matched().current_count == 0) {
+      tick_ws.wait(std::chrono::milliseconds(200));
+      struct Tick {
+        std::uint64_t k;
+        Time time;
+        std::map<std::string, std::uint64_t> written;
+      };
+      std::vector<Tick> pending;
+      for (const auto& s : tick_reader->take()) {
+        Tick tk{s.data.tick, dds::from_msg_time(s.data.time), {}};
+        for (const auto& c : dds::as_span(s.data.written)) tk.written[std::string(dds::view(c.topic))] = c.count;
+        pending.push_back(std::move(tk));
+      }
+      if (pending.empty()) {
+        if (tick_reader->matched().current_count == 0) {
           request_stop("clock master left");
           break;
         }
@@ -511,23 +563,27 @@ struct Container::Impl {
         continue;
       }
       last_tick_wall = steady_now();
-      bool leaving = false;
-      for (Time tick_time : times) {
-        t = tick_time;
+      for (const auto& tk : pending) {
+        std::string missing;
+        if (!await_inputs(tk.written, data_ws, cs.tick_timeout, missing)) {
+          result.exit_code = 2;
+          request_stop("tick " + std::to_string(tk.k) + ": inputs written at the previous tick did not arrive within " +
+                       std::to_string(to_seconds(cs.tick_timeout)) + " s: " + missing);
+          log().error("{}", current_stop_reason());
+          send_ack(encircle_msg_CLOCK_CLIENT_LEAVING, ticks, tk.time, current_stop_reason());
+          leaving = true;
+          break;
+        }
+        t = tk.time;
         clock->set_sim_time(t);
         for (auto& in : instances) {
-          if (in.state != encircle_msg_STATE_ACTIVE) continue;
           for (auto& p : in.ctx->ports()) {
-            if (p->reader) deliver_lockstep(in, *p, t);
+            if (p->reader) deliver_held(in, *p, t);
           }
-          run_timers(in, t);
+          if (in.state == encircle_msg_STATE_ACTIVE) run_timers(in, t);
         }
         drain_events();
         ++ticks;
-        if (!wait_all_acked(cs.tick_timeout)) {
-          result.exit_code = 2;
-          request_stop("writers not acknowledged within the tick timeout");
-        }
         std::string reason = component_stop_request();
         if (reason.empty() && opt.duration && t - Time{0} >= *opt.duration) reason = "duration reached";
         if (reason.empty() && stop_flag) reason = current_stop_reason();
@@ -540,7 +596,6 @@ struct Container::Impl {
         send_ack(encircle_msg_CLOCK_CLIENT_TICK_DONE, ticks, t, "");
       }
       publish_status_if_due();
-      if (leaving) break;
     }
     result.ticks = ticks;
     result.sim_seconds = t.seconds();
@@ -550,23 +605,28 @@ struct Container::Impl {
   void coordinate() {
     const ClockSpec& cs = dep.manifest.clock;
     try {
-      dds::Writer<ros_msg::Clock> clock_writer(*participant, kClockTopic, lockstep_protocol_qos());
+      dds::Writer<msg::LockstepTick> tick_writer(*participant, kTickTopic, lockstep_protocol_qos());
+      dds::QosProfile ros_clock_qos;  // best effort keep last 1, for ROS 2 tools (use_sim_time)
+      dds::Writer<ros_msg::Clock> clock_writer(*participant, kClockTopic, ros_clock_qos);
       dds::Reader<msg::ClockAck> acks(*participant, kAckTopic, lockstep_protocol_qos());
       std::set<std::string> hosts;
       for (const auto& h : dep.manifest.hosts) hosts.insert(h.name);
       std::map<std::string, std::int64_t> done;  // host -> last finished tick time (ns), -1 = ready
+      std::map<std::string, std::map<std::string, std::uint64_t>> written;  // host -> topic -> count
       std::string leaving_reason;
       auto pump = [&] {
         for (const auto& s : acks.take()) {
-          const std::string c = dds::view(s.data.client).data() ? std::string(dds::view(s.data.client)) : "";
+          const std::string c(dds::view(s.data.client));
           if (!hosts.count(c)) continue;
           if (s.data.state == encircle_msg_CLOCK_CLIENT_READY) {
             done.emplace(c, -1);
-          } else if (s.data.state == encircle_msg_CLOCK_CLIENT_TICK_DONE) {
-            done[c] = dds::from_msg_time(s.data.time).ns;
-          } else if (s.data.state == encircle_msg_CLOCK_CLIENT_LEAVING) {
-            done[c] = dds::from_msg_time(s.data.time).ns;
-            if (leaving_reason.empty()) leaving_reason = c + " left: " + std::string(dds::view(s.data.detail));
+            continue;
+          }
+          done[c] = dds::from_msg_time(s.data.time).ns;
+          auto& w = written[c];
+          for (const auto& tc : dds::as_span(s.data.written)) w[std::string(dds::view(tc.topic))] = tc.count;
+          if (s.data.state == encircle_msg_CLOCK_CLIENT_LEAVING && leaving_reason.empty()) {
+            leaving_reason = c + " left: " + std::string(dds::view(s.data.detail));
           }
         }
       };
@@ -595,11 +655,11 @@ struct Container::Impl {
         acks.wait_for_data(std::chrono::milliseconds(50));
         pump();
       }
-      if (!clock_writer.wait_for_readers(static_cast<int>(hosts.size()), cs.join_timeout)) {
-        throw std::runtime_error("not every host's clock reader matched");
+      if (!tick_writer.wait_for_readers(static_cast<int>(hosts.size()), cs.join_timeout)) {
+        throw std::runtime_error("not every host's tick reader matched");
       }
-      log().info("clock master: {} hosts joined; step {} ms, rate {}", hosts.size(),
-                 to_seconds(cs.step) * 1e3, cs.rate == 0 ? std::string("max") : std::to_string(cs.rate));
+      log().info("clock master: {} hosts joined; step {} ms, rate {}", hosts.size(), to_seconds(cs.step) * 1e3,
+                 cs.rate == 0 ? std::string("max") : std::to_string(cs.rate));
       const Time wall_start = steady_now();
       for (std::int64_t k = 0;; ++k) {
         const Time t{k * cs.step.count()};
@@ -608,9 +668,22 @@ struct Container::Impl {
           const Duration wait = due - steady_now();
           if (wait.count() > 0) std::this_thread::sleep_for(wait);
         }
-        dds::Sample<ros_msg::Clock> c;
-        c->clock = dds::to_msg_time(t);
-        clock_writer.write(*c);
+        std::map<std::string, std::uint64_t> totals;
+        for (const auto& [h, w] : written) {
+          for (const auto& [topic, n] : w) totals[topic] += n;
+        }
+        dds::Sample<msg::LockstepTick> tick;
+        tick->tick = static_cast<std::uint64_t>(k);
+        tick->time = dds::to_msg_time(t);
+        auto* buf = dds::resize_sequence(tick->written, static_cast<std::uint32_t>(totals.size()));
+        std::size_t i = 0;
+        for (const auto& [topic, n] : totals) {
+          dds::set_string(buf[i].topic, topic);
+          buf[i++].count = n;
+        }
+        tick_writer.write(*tick);
+        ros_msg::Clock c{dds::to_msg_time(t)};
+        clock_writer.write(c);
         const Time tick_start = steady_now();
         while (!missing(t.ns).empty()) {
           if (stop_flag && leaving_reason.empty()) leaving_reason = current_stop_reason();
@@ -627,7 +700,7 @@ struct Container::Impl {
           break;
         }
       }
-      clock_writer.wait_for_acks(std::chrono::seconds(1));
+      tick_writer.wait_for_acks(std::chrono::seconds(1));
     } catch (const std::exception& e) {
       coordinator_failed = true;
       coordinator_error = e.what();

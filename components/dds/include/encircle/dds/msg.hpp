@@ -58,6 +58,8 @@ using RobotTruth = encircle_msg_RobotTruth;
 using GroundTruth = encircle_msg_GroundTruth;
 using FrameTruth = encircle_msg_FrameTruth;
 using ClockAck = encircle_msg_ClockAck;
+using TopicCount = encircle_msg_TopicCount;
+using LockstepTick = encircle_msg_LockstepTick;
 }  // namespace encircle::msg
 
 ENCIRCLE_DDS_TYPE(builtin_interfaces_msg_dds__Time_)
@@ -98,6 +100,8 @@ ENCIRCLE_DDS_TYPE(encircle_msg_RobotTruth)
 ENCIRCLE_DDS_TYPE(encircle_msg_GroundTruth)
 ENCIRCLE_DDS_TYPE(encircle_msg_FrameTruth)
 ENCIRCLE_DDS_TYPE(encircle_msg_ClockAck)
+ENCIRCLE_DDS_TYPE(encircle_msg_TopicCount)
+ENCIRCLE_DDS_TYPE(encircle_msg_LockstepTick)
 
 namespace encircle::dds {
 /// Descriptor of a project type by its DDS type name ("sensor_msgs::msg::dds_::CompressedImage_"),

@@ -101,9 +101,15 @@ std::optional<std::string> parse_value(const ParamNode& n, T& out) {
   } else if constexpr (std::is_integral_v<T>) {
     std::int64_t v = 0;
     if (n.kind != ParamNode::Kind::kScalar || !parse_scalar(n.scalar, v)) return "expected an integer";
-    if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
-        v > static_cast<std::int64_t>(std::numeric_limits<T>::max())) {
-      return "integer out of range for this parameter";
+    if constexpr (std::is_unsigned_v<T>) {
+      if (v < 0 || static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<T>::max())) {
+        return "must be a non-negative integer in range";
+      }
+    } else {
+      if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+          v > static_cast<std::int64_t>(std::numeric_limits<T>::max())) {
+        return "integer out of range for this parameter";
+      }
     }
     out = static_cast<T>(v);
     return std::nullopt;
@@ -142,7 +148,8 @@ struct FieldInfo {
 template <class O, class T>
 class FieldDecl {
  public:
-  FieldDecl(FieldInfo& info, T O::*member) : info_(&info), member_(member) { rebuild(); }
+  using Access = std::function<T&(O&)>;
+  FieldDecl(FieldInfo& info, Access access) : info_(&info), access_(std::move(access)) { rebuild(); }
 
   /// lo <= v <= hi
   FieldDecl& range(double lo, double hi) { return bound(lo, false, hi, false); }
@@ -188,9 +195,9 @@ class FieldDecl {
   }
 
   void rebuild() {
-    auto member = member_;
+    auto access = access_;
     auto self = *this;  // captured copy of the rules
-    info_->parse = [member, self](void* o, const ParamNode& n, std::vector<Diagnostic>& errors) {
+    info_->parse = [access, self](void* o, const ParamNode& n, std::vector<Diagnostic>& errors) {
       T v{};
       const std::string& name = self.info_->spec.name;
       if (auto err = detail::parse_value(n, v)) {
@@ -222,13 +229,15 @@ class FieldDecl {
           }
         }
       }
-      static_cast<O*>(o)->*member = std::move(v);
+      access(*static_cast<O*>(o)) = std::move(v);
     };
-    info_->format = [member](const void* o) { return detail::to_text(static_cast<const O*>(o)->*member); };
+    info_->format = [access](const void* o) {
+      return detail::to_text(access(*const_cast<O*>(static_cast<const O*>(o))));
+    };
   }
 
   FieldInfo* info_;
-  T O::*member_;
+  Access access_;
   double lo_ = -kInf, hi_ = kInf;
   bool lo_open_ = false, hi_open_ = false;
   std::vector<std::string> choices_;
@@ -240,13 +249,19 @@ class ParamDecl {
  public:
   template <class T>
   FieldDecl<O, T> param(std::string name, T O::*member, std::string unit, std::string doc) {
-    fields_.push_back(FieldInfo{});
-    FieldInfo& f = fields_.back();
-    f.spec.name = std::move(name);
-    f.spec.type = detail::type_name<T>();
-    f.spec.unit = std::move(unit);
-    f.spec.doc = std::move(doc);
-    return FieldDecl<O, T>(f, member);
+    return add<T>(std::move(name), std::move(unit), std::move(doc), [member](O& o) -> T& { return o.*member; });
+  }
+  /// A parameter stored in a nested options struct (e.g. the core's options inside the
+  /// component's): param("gain", &Params::core, &CoreOptions::gain, ...).
+  template <class S, class T>
+  FieldDecl<O, T> param(std::string name, S O::*outer, T S::*inner, std::string unit, std::string doc) {
+    return add<T>(std::move(name), std::move(unit), std::move(doc),
+                  [outer, inner](O& o) -> T& { return (o.*outer).*inner; });
+  }
+  /// A parameter reached through any accessor (deeper nesting).
+  template <class T>
+  FieldDecl<O, T> param_at(std::string name, std::function<T&(O&)> access, std::string unit, std::string doc) {
+    return add<T>(std::move(name), std::move(unit), std::move(doc), std::move(access));
   }
   /// A parameter with its own parser (lists of maps and other structures).
   void custom(std::string name, std::string type, std::string doc,
@@ -263,6 +278,17 @@ class ParamDecl {
   std::deque<FieldInfo>& fields() { return fields_; }
 
  private:
+  template <class T>
+  FieldDecl<O, T> add(std::string name, std::string unit, std::string doc, std::function<T&(O&)> access) {
+    fields_.push_back(FieldInfo{});
+    FieldInfo& f = fields_.back();
+    f.spec.name = std::move(name);
+    f.spec.type = detail::type_name<T>();
+    f.spec.unit = std::move(unit);
+    f.spec.doc = std::move(doc);
+    return FieldDecl<O, T>(f, std::move(access));
+  }
+
   std::deque<FieldInfo> fields_;  // deque: FieldDecl keeps a pointer to its FieldInfo
 };
 

@@ -1,0 +1,174 @@
+// orbit_controller component (one per robot): seed 000 §III-B on topics.
+//   reads  rt/<robot>/pose       PoseWithCovarianceStamped (state) — own pose, world frame
+//   reads  rt/<n>/pose           PoseWithCovarianceStamped (state) — each listed neighbour
+//   reads  rt/target/estimate    encircle::msg::TargetEstimate (state)
+//   writes rt/<robot>/cmd_vel    geometry_msgs/Twist (command)
+// Steps at rate_hz on the system clock; stale or missing inputs stop the robot (the core says why),
+// and deactivation or an error publishes a zero command.
+#include <map>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/orbit_controller/orbit_controller.hpp"
+#include "encircle/runtime/registry.hpp"
+
+namespace encircle::orbit_controller {
+namespace {
+
+struct Params {
+  std::string robot;
+  std::vector<std::string> neighbours;  // robots whose poses are read (a priori or closest among them)
+  std::string target_topic = "rt/target/estimate";
+  double rate_hz = 20.0;
+  double fx_px = 643.0;
+  double camera_yaw_offset_deg = 90.0;
+  double fov_margin_deg = 10.0;
+  double neighbour_angle_deg = 30.0;
+  OrbitOptions core;
+
+  OrbitOptions options() const {
+    OrbitOptions o = core;
+    o.self_name = robot;
+    o.camera.fx_px = o.camera.fy_px = fx_px;
+    o.mount.yaw_offset_rad = deg_to_rad(camera_yaw_offset_deg);
+    o.fov_margin_rad = deg_to_rad(fov_margin_deg);
+    o.neighbour_angle_rad = deg_to_rad(neighbour_angle_deg);
+    return o;
+  }
+  void validate() const {
+    OptionChecker c("orbit_controller");
+    c.require(!robot.empty(), "robot", "must name the robot");
+    c.gt("rate_hz", rate_hz, 0.0);
+    bool listed = core.neighbour_name.empty();
+    for (const auto& n : neighbours) {
+      c.require(n != robot, "neighbours", "must not contain the robot itself");
+      listed = listed || n == core.neighbour_name;
+    }
+    c.require(listed, "neighbour", "'" + core.neighbour_name + "' is not in neighbours");
+    c.throw_if_any();
+    options().validate();
+  }
+};
+
+sim::Pose2D planar(const ros_msg::PoseWithCovarianceStamped& m) {
+  return {m.pose.pose.position.x, m.pose.pose.position.y, dds::yaw_of(m.pose.pose.orientation)};
+}
+
+class OrbitControllerComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("orbit a moving target keeping it in the side camera's view at the desired image height and "
+          "the camera overlap with a neighbour (seed 000 §III-B, eqs. 1-4, Table I)");
+    d.param("robot", &Params::robot, "", "this robot's name (topics rt/<robot>/...)").required();
+    d.param("neighbours", &Params::neighbours, "", "robots whose poses are read for the overlap rule");
+    d.param("neighbour", &Params::core, &OrbitOptions::neighbour_name, "",
+            "a priori neighbour (one of neighbours); empty: the closest");
+    d.param("target_topic", &Params::target_topic, "", "target estimate topic");
+    d.param("rate_hz", &Params::rate_hz, "Hz", "control rate").gt(0);
+    d.param("fx_px", &Params::fx_px, "px", "camera focal length").gt(0);
+    d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg", "optical axis relative to heading (paper: 90)");
+    d.param("desired_ratio", &Params::core, &OrbitOptions::desired_ratio, "1", "target image height / image height (paper: 0.6)")
+        .range_open_closed(0, 1);
+    d.param("target_height_m", &Params::core, &OrbitOptions::target_height_m, "m", "H_T a priori (paper: 0.86)").gt(0);
+    d.param("use_estimated_height", &Params::core, &OrbitOptions::use_estimated_height, "",
+            "use the estimator's height instead of the prior");
+    d.param("rho_min", &Params::core, &OrbitOptions::rho_min, "1", "lower clamp of eq. 2 (paper 0; see docs)").range(-1, 0);
+    d.param("rho_gain", &Params::core, &OrbitOptions::rho_gain, "1", "gain of eq. 2 (paper 1)").gt(0);
+    d.param("fov_margin_deg", &Params::fov_margin_deg, "deg", "FOV clamp margin inside ±FOV/2").range(0, 25);
+    d.param("nominal_speed_mps", &Params::core, &OrbitOptions::nominal_speed_mps, "m/s", "orbit speed (paper: 0.3)").gt(0);
+    d.param("speed_adjust_mps", &Params::core, &OrbitOptions::speed_adjust_mps, "m/s", "Table I change").min(0);
+    d.param("recovery_speed_mps", &Params::core, &OrbitOptions::recovery_speed_mps, "m/s", "speed when the target is lost").min(0);
+    d.param("max_speed_mps", &Params::core, &OrbitOptions::max_speed_mps, "m/s", "speed limit").gt(0);
+    d.param("max_omega_rad_s", &Params::core, &OrbitOptions::max_omega_rad_s, "rad/s", "turn-rate limit").gt(0);
+    d.param("max_accel_mps2", &Params::core, &OrbitOptions::max_accel_mps2, "m/s^2", "acceleration limit").gt(0);
+    d.param("neighbour_angle_deg", &Params::neighbour_angle_deg, "deg", "θ̂_N, desired angle to the neighbour (paper: 30)")
+        .range_open(0, 180);
+    d.param("neighbour_deadband_m", &Params::core, &OrbitOptions::neighbour_deadband_m, "m", "Table I deadband").min(0);
+    d.param("neighbour_ramp_m", &Params::core, &OrbitOptions::neighbour_ramp_m, "m", "Table I ramp").gt(0);
+    d.param("pose_deadline_s", &Params::core, &OrbitOptions::pose_deadline_s, "s", "own pose older than this: stop").gt(0);
+    d.param("target_deadline_s", &Params::core, &OrbitOptions::target_deadline_s, "s", "target older than this: stop").gt(0);
+    d.param("neighbour_deadline_s", &Params::core, &OrbitOptions::neighbour_deadline_s, "s", "older neighbour poses unused").gt(0);
+    d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").min(0);
+    d.param_at<double>("yaw_ki", [](Params& p) -> double& { return p.core.yaw_pid.ki; }, "1/s^2", "yaw PID I").min(0);
+    d.param_at<double>("yaw_kd", [](Params& p) -> double& { return p.core.yaw_pid.kd; }, "1", "yaw PID D").min(0);
+    d.param_at<double>("speed_kp", [](Params& p) -> double& { return p.core.speed_pid.kp; }, "1/s", "speed PID P").min(0);
+    d.param_at<double>("speed_ki", [](Params& p) -> double& { return p.core.speed_pid.ki; }, "1/s^2", "speed PID I").min(0);
+    d.param_at<double>("speed_kd", [](Params& p) -> double& { return p.core.speed_pid.kd; }, "1", "speed PID D").min(0);
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<ros_msg::PoseWithCovarianceStamped>("pose", "rt/" + o.robot + "/pose", "state", "own pose (world)");
+      for (const auto& n : o.neighbours) {
+        p.reads<ros_msg::PoseWithCovarianceStamped>("neighbour_" + n, "rt/" + n + "/pose", "state", "pose of " + n);
+      }
+      p.reads<msg::TargetEstimate>("target", o.target_topic, "state", "target estimate");
+      p.writes<ros_msg::Twist>("cmd_vel", "rt/" + o.robot + "/cmd_vel", "command", "velocity command");
+    });
+  }
+
+  explicit OrbitControllerComponent(runtime::Context& ctx)
+      : ctx_(ctx), controller_(ctx.options<Options>().options()), cmd_(ctx.publisher<ros_msg::Twist>("cmd_vel")) {
+    const auto& p = ctx.options<Options>();
+    ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
+        "pose", [this](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
+          inputs_.own = StampedPose2D{planar(m), dds::from_msg_time(m.header.stamp)};
+        });
+    for (const auto& n : p.neighbours) {
+      ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
+          "neighbour_" + n, [this, n](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
+            inputs_.neighbours[n] = StampedPose2D{planar(m), dds::from_msg_time(m.header.stamp)};
+          });
+    }
+    ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
+      TargetObservation t;
+      t.position_world_m = {m.position.x, m.position.y};
+      t.height_m = m.height_m;
+      t.state = static_cast<TargetTrack>(m.state);
+      t.stamp = dds::from_msg_time(m.header.stamp);
+      inputs_.target = t;
+    });
+    ctx.every(seconds_to_duration(1.0 / p.rate_hz), [this] { step(); }, "control");
+  }
+
+  void on_deactivate() override { publish(0.0, 0.0); }
+  void on_error(const std::string&) override {
+    try {
+      publish(0.0, 0.0);
+    } catch (...) {
+    }
+  }
+
+ private:
+  void step() {
+    const OrbitCommand c = controller_.step(inputs_, ctx_.clock().now());
+    publish(c.v_mps, c.omega_rad_s);
+    if (c.mode != last_mode_ || c.reason != last_reason_) {
+      ctx_.log().info("{} ({}): {}", to_string(c.mode), to_string(c.reason), c.detail);
+      last_mode_ = c.mode;
+      last_reason_ = c.reason;
+    }
+    ++ctx_.counter(std::string("steps_") + to_string(c.mode));
+    ctx_.counter("rho") = c.diag.rho;
+    ctx_.counter("d_T_m") = c.diag.distance_optical_m;
+  }
+
+  void publish(double v, double w) {
+    ros_msg::Twist t{};
+    t.linear.x = v;
+    t.angular.z = w;
+    cmd_.publish(t);
+  }
+
+  runtime::Context& ctx_;
+  OrbitController controller_;
+  runtime::Publisher<ros_msg::Twist>& cmd_;
+  OrbitInputs inputs_;
+  OrbitMode last_mode_ = OrbitMode::kStopped;
+  OrbitReason last_reason_ = OrbitReason::kNoOwnPose;
+};
+
+}  // namespace
+}  // namespace encircle::orbit_controller
+
+ENCIRCLE_REGISTER_COMPONENT(orbit_controller, encircle::orbit_controller::OrbitControllerComponent)

@@ -1,0 +1,111 @@
+// target_estimator component: seed 000 §III-A.3 on topics.
+//   reads  rt/slam/dynamic_points  encircle::msg::DynamicPoints (state)
+//   writes rt/target/estimate      encircle::msg::TargetEstimate (state)
+// Publishes after every batch and, without batches, every tick_period_s, so that a target that is
+// no longer observed is reported LOST (stale) instead of silently frozen.
+#include <vector>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+#include "encircle/target_estimator/target_estimator.hpp"
+
+namespace encircle::target_estimator {
+namespace {
+
+struct Params {
+  std::string input = "rt/slam/dynamic_points";
+  std::string output = "rt/target/estimate";
+  double tick_period_s = 0.1;
+  TargetEstimatorOptions est;
+  void validate() const {
+    OptionChecker c("target_estimator");
+    c.gt("tick_period_s", tick_period_s, 0.0);
+    c.throw_if_any();
+    est.validate();
+  }
+};
+
+using E = TargetEstimatorOptions;
+
+class TargetEstimatorComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("target position, velocity, covariance and height from dynamic points: travel gate, geometric "
+          "median, low-pass (seed 000 §III-A.3)");
+    d.param("input", &Params::input, "", "dynamic points topic");
+    d.param("output", &Params::output, "", "target estimate topic");
+    d.param("tick_period_s", &Params::tick_period_s, "s", "publication period without new points").gt(0);
+    d.param("max_target_speed_mps", &Params::est, &E::max_target_speed_mps, "m/s",
+            "travel gate: fastest the target is expected to move").gt(0);
+    d.param("gate_margin_m", &Params::est, &E::gate_margin_m, "m", "travel gate slack (target extent + noise)").min(0);
+    d.param("initial_gate_radius_m", &Params::est, &E::initial_gate_radius_m, "m",
+            "gate around the batch median when there is no trustworthy estimate").gt(0);
+    d.param("min_points", &Params::est, &E::min_points, "1", "points needed after the gate (SFU: > 10)").min(1);
+    d.param("position_time_constant_s", &Params::est, &E::position_time_constant_s, "s", "low-pass τ of the position").min(0);
+    d.param("height_time_constant_s", &Params::est, &E::height_time_constant_s, "s", "low-pass τ of the height").min(0);
+    d.param("height_percentile", &Params::est, &E::height_percentile, "1", "quantile of z taken as the target's top").range(0.5, 1);
+    d.param("floor_z_m", &Params::est, &E::floor_z_m, "m", "floor height in world");
+    d.param("lost_timeout_s", &Params::est, &E::lost_timeout_s, "s", "TRACKING -> LOST without accepted points").gt(0);
+    d.param("velocity_window_s", &Params::est, &E::velocity_window_s, "s", "window of the velocity fit").gt(0);
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<msg::DynamicPoints>("points", o.input, "state", "CoSLAM dynamic points (world frame)");
+      p.writes<msg::TargetEstimate>("estimate", o.output, "state", "filtered target estimate");
+    });
+  }
+
+  explicit TargetEstimatorComponent(runtime::Context& ctx)
+      : ctx_(ctx),
+        period_(seconds_to_duration(ctx.options<Options>().tick_period_s)),
+        estimator_(ctx.options<Options>().est),
+        pub_(ctx.publisher<msg::TargetEstimate>("estimate")) {
+    ctx.subscribe<msg::DynamicPoints>("points", [this](const msg::DynamicPoints& m, const runtime::SampleMeta&) {
+      points_.clear();
+      for (const auto& p : dds::as_span(m.points)) {
+        if (p.point_class == encircle_msg_POINT_DYNAMIC) points_.push_back(dds::to_eigen(p.position));
+      }
+      const auto& e = estimator_.update(points_, dds::from_msg_time(m.header.stamp));
+      ++ctx_.counter("batches");
+      if (e.outcome != BatchOutcome::kAccepted) ++ctx_.counter("batches_rejected");
+      publish(e);
+    });
+    ctx.every(period_, [this] {
+      const Time now = ctx_.clock().now();
+      if (now - last_publish_ >= period_) publish(estimator_.tick(now));
+    }, "tick");
+  }
+
+ private:
+  void publish(const TargetEstimate& e) {
+    dds::Sample<msg::TargetEstimate> s;
+    dds::fill_header(s->header, e.stamp, pub_.next_seq(), "world");
+    s->position = dds::to_point(e.position_world_m);
+    s->velocity = dds::to_vector3(e.velocity_valid ? e.velocity_world_mps : Eigen::Vector3d::Zero());
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) s->position_covariance[3 * r + c] = e.position_covariance_m2(r, c);
+    }
+    s->height_m = e.height_m;
+    s->num_points_used = static_cast<std::uint32_t>(e.num_points_used);
+    s->num_points_received = static_cast<std::uint32_t>(e.num_points_received);
+    s->state = static_cast<std::uint8_t>(e.state);
+    s->last_observed = dds::to_msg_time(e.last_observed);
+    pub_.publish(*s);
+    last_publish_ = ctx_.clock().now();
+    ctx_.counter("state") = static_cast<double>(e.state);
+  }
+
+  runtime::Context& ctx_;
+  Duration period_;
+  TargetEstimator estimator_;
+  runtime::Publisher<msg::TargetEstimate>& pub_;
+  std::vector<Eigen::Vector3d> points_;
+  Time last_publish_{INT64_MIN / 2};
+};
+
+}  // namespace
+}  // namespace encircle::target_estimator
+
+ENCIRCLE_REGISTER_COMPONENT(target_estimator, encircle::target_estimator::TargetEstimatorComponent)
