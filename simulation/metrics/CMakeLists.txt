@@ -14,3 +14,4 @@ encircle_add_library(NAME metrics_core
     src/report.cpp
   PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen)
 # Component binding (DDS) is added below by the runtime integration.
+encircle_add_component(NAME metrics SOURCES src/metrics_component.cpp DEPS encircle::metrics_core)

@@ -1,0 +1,171 @@
+// metrics component: judges a simulated run (seed 000 §IV-C, Figs. 7–9) against ground truth and
+// the system's own estimates.
+//   reads rt/sim/ground_truth (truth), rt/<r>/pose for every robot (state), rt/target/estimate (state)
+// At the end of the run (deactivate) it writes run_dir/metrics.csv, summary.json and report.html.
+#include <map>
+#include <optional>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/metrics/criteria.hpp"
+#include "encircle/metrics/recorder.hpp"
+#include "encircle/metrics/report.hpp"
+#include "encircle/runtime/clock.hpp"
+#include "encircle/runtime/registry.hpp"
+
+namespace encircle::metrics {
+namespace {
+
+struct Params {
+  std::vector<std::string> robots{"r1", "r2"};
+  std::vector<std::string> neighbours;  // a priori neighbour of robots[i]; empty: closest
+  std::string target_topic = "rt/target/estimate";
+  double desired_ratio = 0.6;
+  double neighbour_angle_deg = 30.0;
+  double target_height_m = 0.86;
+  double target_radius_m = 0.2;
+  double fx_px = 643.0;
+  double camera_height_m = 0.45;
+  double settle_delay_s = 10.0;
+  bool report = true;
+
+  MetricsOptions metrics() const {
+    MetricsOptions m;
+    m.camera.fx_px = m.camera.fy_px = fx_px;
+    m.mount.height_m = camera_height_m;
+    m.target.height_m = target_height_m;
+    m.target.radius_m = target_radius_m;
+    m.desired_ratio = desired_ratio;
+    m.desired_neighbour_angle_rad = deg_to_rad(neighbour_angle_deg);
+    for (std::size_t i = 0; i < neighbours.size() && i < robots.size(); ++i) m.neighbour_of[robots[i]] = neighbours[i];
+    m.room = sim::Room{};
+    return m;
+  }
+  SummaryOptions summary() const {
+    SummaryOptions s;
+    s.settle_delay_s = settle_delay_s;
+    return s;
+  }
+  void validate() const {
+    OptionChecker c("metrics");
+    c.require(!robots.empty(), "robots", "needs at least one robot");
+    c.require(neighbours.empty() || neighbours.size() == robots.size(), "neighbours",
+              "one a priori neighbour per robot (or none: closest)");
+    c.throw_if_any();
+    metrics().validate();
+    summary().validate();
+  }
+};
+
+class MetricsComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("run metrics (seed 000 Figs. 7-9): yaw, ratio and neighbour errors from ground truth and from the "
+          "system's estimates, cameras seeing the target, distances; writes metrics.csv, summary.json, report.html");
+    d.param("robots", &Params::robots, "", "robot names");
+    d.param("neighbours", &Params::neighbours, "", "a priori neighbour of each robot (empty: closest)");
+    d.param("target_topic", &Params::target_topic, "", "target estimate topic");
+    d.param("desired_ratio", &Params::desired_ratio, "1", "desired target image height ratio").range_open_closed(0, 1);
+    d.param("neighbour_angle_deg", &Params::neighbour_angle_deg, "deg", "desired neighbour angle θ̂_N").range_open(0, 180);
+    d.param("target_height_m", &Params::target_height_m, "m", "true target height").gt(0);
+    d.param("target_radius_m", &Params::target_radius_m, "m", "true target radius").gt(0);
+    d.param("fx_px", &Params::fx_px, "px", "camera focal length").gt(0);
+    d.param("camera_height_m", &Params::camera_height_m, "m", "camera height above the floor").gt(0);
+    d.param("settle_delay_s", &Params::settle_delay_s, "s", "errors are averaged from surround + this").min(0);
+    d.param("report", &Params::report, "", "write report.html at the end");
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth", "simulation ground truth");
+      for (const auto& r : o.robots) {
+        p.reads<ros_msg::PoseWithCovarianceStamped>("pose_" + r, "rt/" + r + "/pose", "state", "estimated pose of " + r);
+      }
+      p.reads<msg::TargetEstimate>("target", o.target_topic, "state", "target estimate");
+    });
+  }
+
+  explicit MetricsComponent(runtime::Context& ctx)
+      : ctx_(ctx), recorder_(ctx.options<Options>().metrics(), ctx.options<Options>().summary()) {
+    for (const auto& r : ctx.options<Options>().robots) {
+      ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
+          "pose_" + r, [this, r](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
+            poses_[r] = sim::Pose2D{m.pose.pose.position.x, m.pose.pose.position.y, dds::yaw_of(m.pose.pose.orientation)};
+          });
+    }
+    ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
+      TargetEstimate e;
+      e.p_target_in_world = dds::to_eigen(m.position);
+      e.height_m = m.height_m;
+      e.state = static_cast<TargetTrack>(m.state);
+      target_ = e;
+    });
+    ctx.subscribe<msg::GroundTruth>("ground_truth", [this](const msg::GroundTruth& g, const runtime::SampleMeta&) {
+      on_truth(g);
+    });
+  }
+
+  void on_deactivate() override { finish(); }
+  void on_error(const std::string&) override {
+    try {
+      finish();
+    } catch (...) {
+    }
+  }
+
+ private:
+  void on_truth(const msg::GroundTruth& g) {
+    Snapshot s;
+    s.stamp = dds::from_msg_time(g.header.stamp);
+    for (const auto& r : dds::as_span(g.robots)) {
+      RobotSnapshot rs;
+      rs.name = std::string(dds::view(r.name));
+      rs.base_truth = {r.pose.position.x, r.pose.position.y, dds::yaw_of(r.pose.orientation)};
+      if (auto it = poses_.find(rs.name); it != poses_.end()) rs.base_estimate = it->second;
+      s.robots.push_back(std::move(rs));
+    }
+    s.target_truth = {g.target_pose.position.x, g.target_pose.position.y, dds::yaw_of(g.target_pose.orientation)};
+    if (target_ && target_->state != TargetTrack::kNeverSeen) s.target_estimate = target_;
+    s.target_path_progress = g.target_path_progress;
+    s.target_path_completed = g.target_path_completed;
+    if (!first_sim_) {
+      first_sim_ = s.stamp;
+      first_wall_ = runtime::steady_now();
+    }
+    last_sim_ = s.stamp;
+    if (recorder_.add(s)) {
+      ++ctx_.counter("samples");
+      ctx_.counter("cameras_seeing_target") = recorder_.last().cameras_seeing_target;
+    }
+  }
+
+  void finish() {
+    if (written_ || recorder_.samples().empty()) return;
+    written_ = true;
+    const double wall = to_seconds(runtime::steady_now() - first_wall_);
+    const double sim = to_seconds(last_sim_ - *first_sim_);
+    const double rtf = wall > 0 ? sim / wall : 0.0;
+    const Summary summary = recorder_.write(ctx_.run_dir(), rtf);
+    ctx_.log().info("wrote {}/metrics.csv and summary.json ({} samples, {:.1f} s simulated, {:.1f}x real time)",
+                    ctx_.run_dir(), recorder_.samples().size(), sim, rtf);
+    if (ctx_.options<Options>().report) {
+      const auto path = write_report(ctx_.run_dir(), ReportOptions{});
+      ctx_.log().info("wrote {}", path);
+    }
+    (void)summary;
+  }
+
+  runtime::Context& ctx_;
+  MetricsRecorder recorder_;
+  std::map<std::string, sim::Pose2D> poses_;
+  std::optional<TargetEstimate> target_;
+  std::optional<Time> first_sim_;
+  Time last_sim_{0};
+  Time first_wall_{0};
+  bool written_ = false;
+};
+
+}  // namespace
+}  // namespace encircle::metrics
+
+ENCIRCLE_REGISTER_COMPONENT(metrics, encircle::metrics::MetricsComponent)
