@@ -139,6 +139,21 @@ TEST(Calibration, OpenCvFileStorageLayoutIsAccepted) {
   EXPECT_EQ(c.p, (std::array<double, 12>{600, 0, 319, 0, 0, 601, 239, 0, 0, 0, 1, 0}));
 }
 
+// The file OpenCV's calibration sample wrote for its own left01..14.jpg (Debian opencv-doc).
+TEST(Calibration, OpenCvSampleOutputLoads) {
+  const std::string path = "/usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "opencv-doc is not installed";
+  const auto c = load_calibration(path);
+  EXPECT_EQ(c.width_px, 640);
+  EXPECT_EQ(c.height_px, 480);
+  EXPECT_EQ(c.distortion_model, "plumb_bob");
+  ASSERT_EQ(c.d.size(), 5u);
+  EXPECT_DOUBLE_EQ(c.d[0], -2.6637260909660682e-01);
+  EXPECT_DOUBLE_EQ(c.fx_px(), 5.3591573396163199e+02);
+  EXPECT_DOUBLE_EQ(c.cx_px(), 3.4228315473308373e+02);
+  EXPECT_DOUBLE_EQ(c.p[5], c.fy_px());  // P = [K | 0]
+}
+
 TEST(Calibration, OpenCvFourCoefficientsArePaddedWithK3) {
   encircle::camera::test::ScratchDir dir;
   const std::string path = dir.str("opencv4.yaml");

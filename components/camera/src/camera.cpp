@@ -108,8 +108,11 @@ struct Camera::Impl {
   std::optional<std::int64_t> last_device_slot;
   cv::Mat image;
 
-  Impl(CameraOptions opts, ClockFn c)
-      : o(std::move(opts)), clock(c ? std::move(c) : ClockFn(wall_clock)), source(make_source(o.source)), encoder(o.jpeg_quality) {}
+  Impl(CameraOptions opts, std::unique_ptr<FrameSource> src, ClockFn c)
+      : o(std::move(opts)),
+        clock(c ? std::move(c) : ClockFn(wall_clock)),
+        source(src ? std::move(src) : make_source(o.source)),
+        encoder(o.jpeg_quality) {}
 
   bool is_device() const { return o.source.kind == SourceKind::kDevice; }
   Duration offset() const { return seconds_to_duration(o.clock_offset_s); }
@@ -418,9 +421,12 @@ struct Camera::Impl {
   }
 };
 
-Camera::Camera(CameraOptions options, ClockFn clock) : options_(std::move(options)) {
+Camera::Camera(CameraOptions options, ClockFn clock) : Camera(std::move(options), nullptr, std::move(clock)) {}
+
+Camera::Camera(CameraOptions options, std::unique_ptr<FrameSource> source, ClockFn clock)
+    : options_(std::move(options)) {
   options_.validate();
-  impl_ = std::make_unique<Impl>(options_, std::move(clock));
+  impl_ = std::make_unique<Impl>(options_, std::move(source), std::move(clock));
 }
 
 Camera::~Camera() { impl_->close(); }

@@ -32,7 +32,7 @@ struct CameraParams {
   int width_px = 640;
   int height_px = 480;
   std::string fourcc;
-  int jpeg_quality = 90;
+  int jpeg_quality = 75;  // 3 robots x 30 Hz fit WiFi better than at 90 (docs/camera.md)
   std::string calibration_file;
   std::string frame_id;  // "" = <robot>/camera
   double clock_offset_s = 0.0;

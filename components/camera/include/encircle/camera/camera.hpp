@@ -41,7 +41,7 @@ class CameraError : public std::runtime_error {
 
 struct CameraOptions {
   SourceOptions source;
-  int jpeg_quality = 90;              ///< 1..100 (cv::IMWRITE_JPEG_QUALITY)
+  int jpeg_quality = 75;              ///< 1..100 (cv::IMWRITE_JPEG_QUALITY); 75: see docs/camera.md
   double clock_offset_s = 0.0;        ///< s, added to every stamp read from the clock (NTP correction, capture latency)
   double start_time_s = 0.0;          ///< s on the system clock: stamp of the first file/folder frame (0 = the clock then)
   bool loop = true;                   ///< files/folders: at the end start again (else: state kEnded)
@@ -52,7 +52,7 @@ struct CameraOptions {
   int expected_width_px = 0;          ///< frames of another size are rejected (0 = any); set from the calibration
   int expected_height_px = 0;
 
-  /// Throws InvalidArgument naming every broken rule ("camera.jpeg_quality = 0: must be >= 1").
+  /// Throws InvalidArgument naming every broken rule ("camera.jpeg_quality = 0: must be in [1, 100]").
   void validate() const;
 };
 
@@ -111,6 +111,9 @@ class Camera {
  public:
   /// Throws InvalidArgument on invalid options. `clock` stamps device frames (default: wall clock).
   explicit Camera(CameraOptions options, ClockFn clock = {});
+  /// A camera over a given source (tests, custom sources); options.source.kind still selects
+  /// device behaviour (grab thread) or file/folder behaviour (paced in poll()).
+  Camera(CameraOptions options, std::unique_ptr<FrameSource> source, ClockFn clock = {});
   ~Camera();
   Camera(const Camera&) = delete;
   Camera& operator=(const Camera&) = delete;

@@ -13,7 +13,7 @@ namespace encircle::camera {
 class JpegEncoder {
  public:
   /// quality in [1, 100] (cv::IMWRITE_JPEG_QUALITY); throws InvalidArgument otherwise.
-  explicit JpegEncoder(int quality = 90);
+  explicit JpegEncoder(int quality = 75);
   int quality() const { return quality_; }
   /// JPEG bytes of a non-empty CV_8UC1 or CV_8UC3 (BGR) image; valid until the next call.
   /// Throws InvalidArgument on another image type.

@@ -1,0 +1,3 @@
+add_executable(bench_camera bench_camera.cpp)
+target_link_libraries(bench_camera PRIVATE encircle::camera_core opencv_imgcodecs opencv_imgproc opencv_videoio)
+encircle_set_warnings(bench_camera)
