@@ -5,9 +5,29 @@ add_library(encircle::components ALIAS encircle_components)
 target_link_libraries(encircle_components PUBLIC encircle::runtime ${ENCIRCLE_COMPONENT_LIBS})
 encircle_set_warnings(encircle_components)
 
-file(GLOB ENCIRCLE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/encircle/*.cpp)
-add_executable(encircle ${ENCIRCLE_CLI_SOURCES})
-target_link_libraries(encircle PRIVATE encircle::components CLI11::CLI11 yaml-cpp)
+# Framework commands, then the commands of the libraries present in this build (all of them in a
+# normal build; ENCIRCLE_ONLY_DIRS builds may leave some out).
+set(cli_dir ${CMAKE_CURRENT_SOURCE_DIR}/encircle)
+set(cli_sources ${cli_dir}/main.cpp ${cli_dir}/cmd_launch.cpp ${cli_dir}/cmd_validate.cpp
+  ${cli_dir}/cmd_components.cpp ${cli_dir}/cmd_topics.cpp ${cli_dir}/cmd_status.cpp ${cli_dir}/cmd_echo.cpp)
+set(cli_libs encircle::components CLI11::CLI11)
+# command file -> library it needs
+set(optional_commands
+  "cmd_report.cpp=metrics_core"
+  "cmd_bag.cpp=bag"
+  "cmd_track.cpp=feature_tracker_core"
+  "cmd_slam.cpp=coslam_core")
+foreach(entry ${optional_commands})
+  string(REPLACE "=" ";" pair "${entry}")
+  list(GET pair 0 file)
+  list(GET pair 1 lib)
+  if(EXISTS ${cli_dir}/${file} AND TARGET encircle::${lib})
+    list(APPEND cli_sources ${cli_dir}/${file})
+    list(APPEND cli_libs encircle::${lib})
+  endif()
+endforeach()
+add_executable(encircle ${cli_sources})
+target_link_libraries(encircle PRIVATE ${cli_libs})
 if(TARGET encircle::introspection)
   target_link_libraries(encircle PRIVATE encircle::introspection)
   target_compile_definitions(encircle PRIVATE ENCIRCLE_HAVE_INTROSPECTION=1)

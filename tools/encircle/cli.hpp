@@ -14,6 +14,9 @@ namespace encircle::cli {
 using CommandSetup = std::function<void(CLI::App& root, int& exit_code)>;
 bool add_command(CommandSetup setup);
 
+/// The --log-level given to the executable (children of `launch --all` get the same).
+std::string& log_level();
+
 /// Loads and validates a manifest with the linked-in components; prints every diagnostic to
 /// stderr and returns nullopt when it is invalid.
 std::optional<runtime::Deployment> load_deployment(const std::string& path, bool print_warnings = true);

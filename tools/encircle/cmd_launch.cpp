@@ -140,9 +140,9 @@ void setup(CLI::App& root, int& exit_code) {
   host->excludes(all);
   cmd->add_option("--duration", a->duration_s, "end the run after this many seconds of system time")->check(CLI::NonNegativeNumber);
   cmd->add_option("--run-dir", a->run_dir, "where components write outputs and logs");
-  cmd->callback([a, &exit_code, &root] {
+  cmd->callback([a, &exit_code] {
     if (a->host.empty() && !a->all) throw CLI::ValidationError("launch", "give --host NAME or --all");
-    a->log_level = root.get_option("--log-level")->as<std::string>();
+    a->log_level = encircle::cli::log_level();
     exit_code = a->all ? run_all(*a) : run_host(*a);
   });
 }

@@ -13,6 +13,11 @@ std::vector<CommandSetup>& commands() {
 }
 }  // namespace
 
+std::string& log_level() {
+  static std::string level = "info";
+  return level;
+}
+
 bool add_command(CommandSetup setup) {
   commands().push_back(std::move(setup));
   return true;
@@ -57,7 +62,7 @@ void DomainArgs::add(CLI::App* app) {
 int main(int argc, char** argv) {
   CLI::App app{"encircle — multi-robot CoSLAM target orbiting on Cyclone DDS"};
   app.require_subcommand(1);
-  std::string log_level = "info";
+  std::string& log_level = encircle::cli::log_level();
   app.add_option("--log-level", log_level, "debug, info, warn, error")->check(CLI::IsMember({"debug", "info", "warn", "error"}));
   int exit_code = 0;
   for (auto& setup : encircle::cli::commands()) setup(app, exit_code);

@@ -1,0 +1,35 @@
+// encircle report RUN_DIR: writes RUN_DIR/report.html from metrics.csv and summary.json and prints
+// the summary with the paper's success criteria (seed 000 §IV-C), pass/fail per criterion.
+#include <iostream>
+
+#include "cli.hpp"
+#include "encircle/metrics/criteria.hpp"
+#include "encircle/metrics/report.hpp"
+#include "encircle/metrics/summary.hpp"
+
+namespace {
+void setup(CLI::App& root, int& exit_code) {
+  auto* cmd = root.add_subcommand("report", "write RUN_DIR/report.html and print the success criteria");
+  auto dir = std::make_shared<std::string>();
+  auto check = std::make_shared<bool>(false);
+  cmd->add_option("run_dir", *dir, "run directory (metrics.csv, summary.json)")->required()->check(CLI::ExistingDirectory);
+  cmd->add_flag("--check", *check, "exit 1 unless every success criterion passes");
+  cmd->callback([=, &exit_code] {
+    try {
+      const auto path = encircle::metrics::write_report(*dir);
+      const auto summary = encircle::metrics::read_summary_json(*dir + "/summary.json");
+      const auto results = encircle::metrics::evaluate_success(summary, encircle::metrics::SuccessCriteria{});
+      std::cout << encircle::metrics::format_criteria_table(results);
+      std::cout << "duration " << summary.duration_s << " s simulated, " << summary.realtime_factor
+                << "x real time\nreport: " << path << "\n";
+      const bool pass = encircle::metrics::all_pass(results);
+      std::cout << (pass ? "ALL CRITERIA PASS\n" : "SOME CRITERIA FAIL\n");
+      if (*check && !pass) exit_code = 1;
+    } catch (const std::exception& e) {
+      std::cerr << "report: " << e.what() << "\n";
+      exit_code = 2;
+    }
+  });
+}
+ENCIRCLE_CLI_COMMAND(setup)
+}  // namespace
