@@ -7,6 +7,7 @@ encircle_add_library(NAME coslam_core
     src/geometry.cpp
     src/bundle_adjustment.cpp
     src/map.cpp
+    src/initializer.cpp
   PUBLIC_DEPS encircle::core Eigen3::Eigen
-  PRIVATE_DEPS opencv_core opencv_calib3d Ceres::ceres)
+  PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco Ceres::ceres)
 # Component binding (DDS) is added by the runtime integration.
