@@ -95,9 +95,11 @@ cv::Mat synthetic_frame() {
   std::normal_distribution<double> noise(0.0, 12.0);
   for (int y = 0; y < kSize.height; ++y) {
     for (int x = 0; x < kSize.width; ++x) {
-      const double base = 128 + 60 * std::sin(x * 0.05) * std::cos(y * 0.07) + 30 * ((x / 16 + y / 16) % 2);
+      const double base =
+          128 + 60 * std::sin(x * 0.05) * std::cos(y * 0.07) + 30 * ((x / 16 + y / 16) % 2);
       auto& px = img.at<cv::Vec3b>(y, x);
-      for (int c = 0; c < 3; ++c) px[c] = cv::saturate_cast<std::uint8_t>(base + 10 * c + noise(rng));
+      for (int c = 0; c < 3; ++c)
+        px[c] = cv::saturate_cast<std::uint8_t>(base + 10 * c + noise(rng));
     }
   }
   return img;
@@ -109,8 +111,10 @@ void run(const char* name, const std::vector<cv::Mat>& frames, int repeats) {
   constexpr double kRawMbps = 640.0 * 480 * 3 * 8 * kRateHz / 1e6;
   constexpr double kWifiBudgetMbps = 20.0;
   std::printf("\n%s (%zu frames x %d repeats)\n", name, frames.size(), repeats);
-  std::printf("  quality | encode ms med / p90 (wall) | decode ms med / p90 (wall) | KB/frame | Mbit/s @30 Hz | x3 robots | "
-              "vs raw  | PSNR dB\n");
+  std::printf(
+      "  quality | encode ms med / p90 (wall) | decode ms med / p90 (wall) | KB/frame | Mbit/s @30 "
+      "Hz | x3 robots | "
+      "vs raw  | PSNR dB\n");
   for (int q : {50, 75, 90}) {
     encircle::camera::JpegEncoder enc(q);
     Stats enc_ms, dec_ms, enc_wall, dec_wall, bytes, psnr;
@@ -132,13 +136,17 @@ void run(const char* name, const std::vector<cv::Mat>& frames, int repeats) {
       }
     }
     const double mbps = bytes.mean() * 8 * kRateHz / 1e6;
-    std::printf("  %7d | %8.2f / %6.2f (%5.2f)   | %8.2f / %6.2f (%5.2f)   | %8.1f | %13.2f | %9.2f | 1/%-5.0f | %6.1f\n", q,
-                enc_ms.median(), enc_ms.p90(), enc_wall.median(), dec_ms.median(), dec_ms.p90(), dec_wall.median(),
-                bytes.mean() / 1024.0, mbps, 3 * mbps, kRawMbps / mbps, psnr.mean());
+    std::printf(
+        "  %7d | %8.2f / %6.2f (%5.2f)   | %8.2f / %6.2f (%5.2f)   | %8.1f | %13.2f | %9.2f | "
+        "1/%-5.0f | %6.1f\n",
+        q, enc_ms.median(), enc_ms.p90(), enc_wall.median(), dec_ms.median(), dec_ms.p90(),
+        dec_wall.median(), bytes.mean() / 1024.0, mbps, 3 * mbps, kRawMbps / mbps, psnr.mean());
   }
-  std::printf("  baselines: frame period %.1f ms; raw BGR8 640x480 @30 Hz = %.0f Mbit/s; WiFi budget ~%.0f Mbit/s "
-              "for 3 robots\n",
-              kPeriodMs, kRawMbps, kWifiBudgetMbps);
+  std::printf(
+      "  baselines: frame period %.1f ms; raw BGR8 640x480 @30 Hz = %.0f Mbit/s; WiFi budget ~%.0f "
+      "Mbit/s "
+      "for 3 robots\n",
+      kPeriodMs, kRawMbps, kWifiBudgetMbps);
 }
 
 }  // namespace
@@ -148,8 +156,10 @@ int main(int argc, char** argv) {
   int repeats = 5;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
-    else if (a == "--repeats" && i + 1 < argc) repeats = std::atoi(argv[++i]);
+    if (a == "--frames" && i + 1 < argc)
+      frames = std::atoi(argv[++i]);
+    else if (a == "--repeats" && i + 1 < argc)
+      repeats = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: bench_camera [--frames N] [--repeats R]\n");
       return 2;
@@ -160,12 +170,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   cv::setNumThreads(1);
-  std::printf("bench_camera: JPEG (cv::imencode / imdecode, OpenCV %s), 640x480 BGR8, 1 thread, CPU time\n",
-              CV_VERSION);
+  std::printf(
+      "bench_camera: JPEG (cv::imencode / imdecode, OpenCV %s), 640x480 BGR8, 1 thread, CPU time\n",
+      CV_VERSION);
   std::string what;
   const auto natural = natural_frames(frames, what);
-  if (!natural.empty()) run(("natural: " + what).c_str(), natural, repeats);
-  else std::printf("\n(no opencv-doc sample data: natural content skipped)\n");
-  run("synthetic: gradients + checker + Gaussian noise sigma 12", {synthetic_frame()}, repeats * 10);
+  if (!natural.empty())
+    run(("natural: " + what).c_str(), natural, repeats);
+  else
+    std::printf("\n(no opencv-doc sample data: natural content skipped)\n");
+  run("synthetic: gradients + checker + Gaussian noise sigma 12", {synthetic_frame()},
+      repeats * 10);
   return 0;
 }

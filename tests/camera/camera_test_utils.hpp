@@ -33,14 +33,18 @@ class ScratchDir {
     fs::remove_all(path_, ec);
   }
   const fs::path& path() const { return path_; }
-  std::string str(const std::string& child = {}) const { return child.empty() ? path_.string() : (path_ / child).string(); }
+  std::string str(const std::string& child = {}) const {
+    return child.empty() ? path_.string() : (path_ / child).string();
+  }
 
  private:
   fs::path path_;
 };
 
 /// Grey level of frame i: 20, 30, 40, ... (distinct by 10, so a decoded mean identifies it).
-inline int level_of(int i) { return 20 + 10 * i; }
+inline int level_of(int i) {
+  return 20 + 10 * i;
+}
 
 /// A uniform BGR frame at level_of(i).
 inline cv::Mat frame_image(int i, cv::Size size = {64, 48}) {
@@ -54,10 +58,12 @@ inline int identify(const cv::Mat& image) {
 }
 
 /// Writes frames 0..n-1 as PNG named like `pattern` with %d replaced by the index.
-inline void write_folder(const fs::path& dir, int n, cv::Size size = {64, 48}, const std::string& prefix = "frame_") {
+inline void write_folder(const fs::path& dir, int n, cv::Size size = {64, 48},
+                         const std::string& prefix = "frame_") {
   fs::create_directories(dir);
   for (int i = 0; i < n; ++i) {
-    ASSERT_TRUE(cv::imwrite((dir / (prefix + std::to_string(i) + ".png")).string(), frame_image(i, size)));
+    ASSERT_TRUE(
+        cv::imwrite((dir / (prefix + std::to_string(i) + ".png")).string(), frame_image(i, size)));
   }
 }
 
@@ -68,9 +74,11 @@ inline cv::Mat textured_image(cv::Size size = {640, 480}, unsigned seed = 1) {
   std::normal_distribution<double> noise(0.0, 12.0);
   for (int y = 0; y < size.height; ++y) {
     for (int x = 0; x < size.width; ++x) {
-      const double base = 128 + 60 * std::sin(x * 0.05) * std::cos(y * 0.07) + 30 * ((x / 16 + y / 16) % 2);
+      const double base =
+          128 + 60 * std::sin(x * 0.05) * std::cos(y * 0.07) + 30 * ((x / 16 + y / 16) % 2);
       auto& px = img.at<cv::Vec3b>(y, x);
-      for (int c = 0; c < 3; ++c) px[c] = cv::saturate_cast<std::uint8_t>(base + 10 * c + noise(rng));
+      for (int c = 0; c < 3; ++c)
+        px[c] = cv::saturate_cast<std::uint8_t>(base + 10 * c + noise(rng));
     }
   }
   return img;

@@ -67,7 +67,8 @@ TEST(Calibration, GoodRosFileParsesEveryField) {
   EXPECT_EQ(c.d, (std::vector<double>{-0.1, 0.01, 0.001, -0.002, 0.0}));
   EXPECT_EQ(c.k, (std::array<double, 9>{643.0, 0.0, 320.5, 0.0, 644.0, 240.5, 0.0, 0.0, 1.0}));
   EXPECT_EQ(c.r, (std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}));
-  EXPECT_EQ(c.p, (std::array<double, 12>{640.0, 0.0, 321.0, 0.0, 0.0, 641.0, 241.0, 0.0, 0.0, 0.0, 1.0, 0.0}));
+  EXPECT_EQ(c.p, (std::array<double, 12>{640.0, 0.0, 321.0, 0.0, 0.0, 641.0, 241.0, 0.0, 0.0, 0.0,
+                                         1.0, 0.0}));
   EXPECT_DOUBLE_EQ(c.fx_px(), 643.0);
   EXPECT_DOUBLE_EQ(c.fy_px(), 644.0);
   EXPECT_DOUBLE_EQ(c.cx_px(), 320.5);
@@ -129,7 +130,8 @@ TEST(Calibration, OpenCvFileStorageLayoutIsAccepted) {
     fs << "image_width" << 640 << "image_height" << 480;
     fs << "camera_matrix" << (cv::Mat_<double>(3, 3) << 600, 0, 319, 0, 601, 239, 0, 0, 1);
     fs << "distortion_coefficients" << (cv::Mat_<double>(5, 1) << 0.1, -0.2, 0.003, 0.004, 0.05);
-    fs << "avg_reprojection_error" << 0.25;  // extra keys of the OpenCV calibration sample are ignored
+    fs << "avg_reprojection_error"
+       << 0.25;  // extra keys of the OpenCV calibration sample are ignored
   }
   const auto c = load_calibration(path);
   EXPECT_EQ(c.distortion_model, "plumb_bob");
@@ -199,8 +201,8 @@ TEST(Calibration, YamlRoundTripIsExact) {
     const double n = std::sqrt(ax * ax + ay * ay + az * az);
     ax /= n, ay /= n, az /= n;
     const double th = 0.1 * u(rng), s = std::sin(th), co = std::cos(th), v = 1 - co;
-    c.r = {co + ax * ax * v,      ax * ay * v - az * s, ax * az * v + ay * s,
-           ay * ax * v + az * s, co + ay * ay * v,      ay * az * v - ax * s,
+    c.r = {co + ax * ax * v,     ax * ay * v - az * s, ax * az * v + ay * s,
+           ay * ax * v + az * s, co + ay * ay * v,     ay * az * v - ax * s,
            az * ax * v - ay * s, az * ay * v + ax * s, co + az * az * v};
     c.p = {fx, 0, cx, -fx * 0.2 * (u(rng) + 1), 0, fy, cy, 0, 0, 0, 1, 0};
     ASSERT_NO_THROW(validate_calibration(c, "trial")) << t;
@@ -225,7 +227,8 @@ struct BadCase {
 
 TEST(Calibration, BadFilesGiveTheirOwnError) {
   const std::string k_data = "data: [643.0, 0.0, 320.5, 0.0, 644.0, 240.5, 0.0, 0.0, 1.0]";
-  const std::string p_data = "data: [640.0, 0.0, 321.0, 0.0, 0.0, 641.0, 241.0, 0.0, 0.0, 0.0, 1.0, 0.0]";
+  const std::string p_data =
+      "data: [640.0, 0.0, 321.0, 0.0, 0.0, 641.0, 241.0, 0.0, 0.0, 0.0, 1.0, 0.0]";
   const std::string d_block = "  rows: 1\n  cols: 5\n  data: [-0.1, 0.01, 0.001, -0.002, 0.0]";
   const BadCase cases[] = {
       {"missing camera_matrix",
@@ -236,14 +239,18 @@ TEST(Calibration, BadFilesGiveTheirOwnError) {
        "cal.yaml: missing key 'projection_matrix'"},
       {"missing distortion_model", replace(kGood, "distortion_model: plumb_bob\n", ""),
        "cal.yaml: missing key 'distortion_model'"},
-      {"missing image_height", replace(kGood, "image_height: 480\n", ""), "cal.yaml: missing key 'image_height'"},
-      {"K has 8 values", replace(kGood, k_data, "data: [643.0, 0.0, 320.5, 0.0, 644.0, 240.5, 0.0, 0.0]"),
+      {"missing image_height", replace(kGood, "image_height: 480\n", ""),
+       "cal.yaml: missing key 'image_height'"},
+      {"K has 8 values",
+       replace(kGood, k_data, "data: [643.0, 0.0, 320.5, 0.0, 644.0, 240.5, 0.0, 0.0]"),
        "cal.yaml:7: camera_matrix.data: expected 9 values (rows x cols = 3x3), found 8"},
       {"K is 3x4",
-       replace(kGood, "  cols: 3\n  " + k_data, "  cols: 4\n  data: [643.0, 0.0, 320.5, 0, 0.0, 644.0, 240.5, 0, 0.0, 0.0, 1.0, 0]"),
+       replace(kGood, "  cols: 3\n  " + k_data,
+               "  cols: 4\n  data: [643.0, 0.0, 320.5, 0, 0.0, 644.0, 240.5, 0, 0.0, 0.0, 1.0, 0]"),
        "cal.yaml:4: camera_matrix: must be 3x3, found 3x4"},
       {"P is 3x3",
-       replace(kGood, "  cols: 4\n  " + p_data, "  cols: 3\n  data: [640.0, 0.0, 321.0, 0.0, 641.0, 241.0, 0.0, 0.0, 1.0]"),
+       replace(kGood, "  cols: 4\n  " + p_data,
+               "  cols: 3\n  data: [640.0, 0.0, 321.0, 0.0, 641.0, 241.0, 0.0, 0.0, 1.0]"),
        "cal.yaml:17: projection_matrix: must be 3x4, found 3x3"},
       {"NaN in K", replace(kGood, "0.0, 644.0, 240.5", "0.0, .nan, 240.5"),
        "cal.yaml:7: camera_matrix.data[4] = .nan: must be finite"},
@@ -255,13 +262,15 @@ TEST(Calibration, BadFilesGiveTheirOwnError) {
        "cal.yaml:4: camera_matrix: fy = data[4] = 0: focal length must be > 0"},
       {"negative P fx", replace(kGood, "[640.0, 0.0, 321.0", "[-640.0, 0.0, 321.0"),
        "cal.yaml:17: projection_matrix: fx' = data[0] = -640: focal length must be > 0"},
-      {"4 coefficients for plumb_bob", replace(kGood, d_block, "  rows: 1\n  cols: 4\n  data: [-0.1, 0.01, 0.001, -0.002]"),
+      {"4 coefficients for plumb_bob",
+       replace(kGood, d_block, "  rows: 1\n  cols: 4\n  data: [-0.1, 0.01, 0.001, -0.002]"),
        "cal.yaml:9: distortion_coefficients: model plumb_bob needs 5 coefficients, found 4"},
       {"D as a column (ROS layout)",
        replace(kGood, d_block, "  rows: 5\n  cols: 1\n  data: [-0.1, 0.01, 0.001, -0.002, 0.0]"),
        "cal.yaml:9: distortion_coefficients: must be 1xN, found 5x1"},
       {"unknown model", replace(kGood, "distortion_model: plumb_bob", "distortion_model: fisheye"),
-       "cal.yaml:8: distortion_model = 'fisheye': must be one of plumb_bob, rational_polynomial, equidistant"},
+       "cal.yaml:8: distortion_model = 'fisheye': must be one of plumb_bob, rational_polynomial, "
+       "equidistant"},
       {"text in data", replace(kGood, "[-0.1, 0.01", "[-0.1, abc"),
        "cal.yaml:12: distortion_coefficients.data[1]: 'abc' is not a number"},
       {"negative width", replace(kGood, "image_width: 640", "image_width: -5"),
@@ -269,22 +278,28 @@ TEST(Calibration, BadFilesGiveTheirOwnError) {
       {"fractional height", replace(kGood, "image_height: 480", "image_height: 480.5"),
        "cal.yaml:2: image_height: expected a positive integer, found '480.5'"},
       {"cx outside the image", replace(kGood, "0.0, 320.5, 0.0", "0.0, 900.0, 0.0"),
-       "cal.yaml:4: camera_matrix: cx = data[2] = 900: principal point must be inside the image [0, 640]"},
+       "cal.yaml:4: camera_matrix: cx = data[2] = 900: principal point must be inside the image "
+       "[0, 640]"},
       {"K last row", replace(kGood, "240.5, 0.0, 0.0, 1.0]", "240.5, 0.0, 0.0, 2.0]"),
        "cal.yaml:4: camera_matrix: must have the form [fx s cx; 0 fy cy; 0 0 1]"},
-      {"R not a rotation", replace(kGood, "data: [1.0, 0.0, 0.0, 0.0, 1.0", "data: [2.0, 0.0, 0.0, 0.0, 1.0"),
+      {"R not a rotation",
+       replace(kGood, "data: [1.0, 0.0, 0.0, 0.0, 1.0", "data: [2.0, 0.0, 0.0, 0.0, 1.0"),
        "cal.yaml:13: rectification_matrix: must be a rotation (R Rᵀ = I)"},
-      {"R a reflection", replace(kGood, "0.0, 0.0, 0.0, 1.0]\nprojection", "0.0, 0.0, 0.0, -1.0]\nprojection"),
+      {"R a reflection",
+       replace(kGood, "0.0, 0.0, 0.0, 1.0]\nprojection", "0.0, 0.0, 0.0, -1.0]\nprojection"),
        "cal.yaml:13: rectification_matrix: must be a rotation (det = +1), det = -1"},
       {"P last row", replace(kGood, "0.0, 0.0, 1.0, 0.0]", "0.0, 0.0, 0.0, 0.0]"),
        "cal.yaml:17: projection_matrix: must have the form [fx' 0 cx' Tx; 0 fy' cy' Ty; 0 0 1 0]"},
       {"matrix key typo", replace(kGood, "camera_matrix:\n  rows: 3", "camera_matrix:\n  row: 3"),
        "cal.yaml:5: camera_matrix: unknown key 'row' (expected rows, cols, data)"},
-      {"matrix not a map", replace(kGood, "camera_matrix:\n  rows: 3\n  cols: 3\n  " + k_data, "camera_matrix: 5"),
+      {"matrix not a map",
+       replace(kGood, "camera_matrix:\n  rows: 3\n  cols: 3\n  " + k_data, "camera_matrix: 5"),
        "cal.yaml:4: camera_matrix: expected a map with rows, cols and data"},
-      {"invalid YAML", replace(kGood, "data: [-0.1, 0.01, 0.001, -0.002, 0.0]", "data: [-0.1, 0.01"),
+      {"invalid YAML",
+       replace(kGood, "data: [-0.1, 0.01, 0.001, -0.002, 0.0]", "data: [-0.1, 0.01"),
        ""},  // the parser's message varies with yaml-cpp versions: checked by prefix below
-      {"not a map", "- 1\n- 2\n", "cal.yaml: expected a map of calibration keys (image_width, camera_matrix, ...)"},
+      {"not a map", "- 1\n- 2\n",
+       "cal.yaml: expected a map of calibration keys (image_width, camera_matrix, ...)"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);

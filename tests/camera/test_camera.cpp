@@ -28,7 +28,9 @@ CameraOptions folder_options(const std::string& path, double fps = 10) {
   return o;
 }
 
-Time at_ms(std::int64_t ms) { return kT0 + std::chrono::milliseconds(ms); }
+Time at_ms(std::int64_t ms) {
+  return kT0 + std::chrono::milliseconds(ms);
+}
 
 struct Polled {
   bool frame = false;
@@ -208,7 +210,8 @@ TEST(CameraRecovery, DeletedFolderIsRetriedAndRecovers) {
   auto p = poll_at(cam, at_ms(200));
   EXPECT_FALSE(p.frame);
   EXPECT_EQ(p.state, CameraState::kLost);
-  EXPECT_TRUE(has_event(p.events, CameraEvent::Level::kError, "the folder is gone; retrying every 0.25"));
+  EXPECT_TRUE(
+      has_event(p.events, CameraEvent::Level::kError, "the folder is gone; retrying every 0.25"));
   EXPECT_EQ(cam.stats().source_losses, 1u);
   EXPECT_EQ(cam.stats().grab_failures, 1u);
 
@@ -280,7 +283,8 @@ TEST(CameraSize, SourceSizeMustMatchTheCalibration) {
     FAIL() << "no error";
   } catch (const CameraError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "image folder '" + dir.str() + "' (2 images) delivers 64x48 frames but the calibration is for 640x480");
+              "image folder '" + dir.str() +
+                  "' (2 images) delivers 64x48 frames but the calibration is for 640x480");
   }
 }
 
@@ -401,7 +405,8 @@ TEST(CameraDevice, MissingDeviceFailsAtOpen) {
     cam.open();
     FAIL() << "no error";
   } catch (const SourceError& e) {
-    EXPECT_STREQ(e.what(), "V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)");
+    EXPECT_STREQ(e.what(),
+                 "V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)");
   }
   EXPECT_EQ(cam.state(), CameraState::kClosed);
 }
@@ -473,7 +478,8 @@ TEST(CameraOptions, InvalidOptionsNameTheField) {
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_STREQ(e.what(),
-                 "camera.jpeg_quality = 0: must be in [1, 100]\ncamera.reconnect_period_s = -1: must be > 0");
+                 "camera.jpeg_quality = 0: must be in [1, 100]\ncamera.reconnect_period_s = -1: "
+                 "must be > 0");
   }
   o = folder_options("x");
   o.expected_width_px = 640;

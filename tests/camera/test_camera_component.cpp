@@ -42,8 +42,9 @@ struct Topics {
 };
 
 std::string manifest(int domain, const std::string& params, const std::string& clock = "") {
-  return "system: t\ndomain: " + std::to_string(domain) + "\ndds_config: " + std::string(ENCIRCLE_SOURCE_DIR) +
-         "/qos/cyclonedds-loopback.xml\n" + clock + "hosts:\n  a:\n    components:\n      - type: camera\n        name: cam_r1\n" +
+  return "system: t\ndomain: " + std::to_string(domain) +
+         "\ndds_config: " + std::string(ENCIRCLE_SOURCE_DIR) + "/qos/cyclonedds-loopback.xml\n" +
+         clock + "hosts:\n  a:\n    components:\n      - type: camera\n        name: cam_r1\n" +
          "        params: {" + params + "}\n";
 }
 
@@ -89,7 +90,8 @@ std::vector<Image> drain_images(dds::Reader<ros_msg::CompressedImage>& r) {
     if (s.raw_count() == 0) break;
     for (const auto& x : s) {
       const auto bytes = dds::as_span(x.data.data);
-      out.push_back({dds::from_msg_time(x.data.header.stamp).ns, std::string(dds::view(x.data.format)),
+      out.push_back({dds::from_msg_time(x.data.header.stamp).ns,
+                     std::string(dds::view(x.data.format)),
                      std::string(dds::view(x.data.header.frame_id)), camera::decode_image(bytes)});
     }
   }
@@ -113,14 +115,16 @@ Status last_status(dds::Reader<msg::ComponentStatus>& r) {
       st.state = x.data.state;
       st.last_error = std::string(dds::view(x.data.last_error));
       st.counters.clear();
-      for (const auto& c : dds::as_span(x.data.counters)) st.counters[std::string(dds::view(c.name))] = c.value;
+      for (const auto& c : dds::as_span(x.data.counters))
+        st.counters[std::string(dds::view(c.name))] = c.value;
     }
   }
   return st;
 }
 
 void write_calibration(const std::string& path, int w, int h) {
-  std::ofstream(path) << camera::to_yaml(camera::pinhole_calibration(w, h, 60.0, 61.0, 32.0, 24.0, "r1_cam"));
+  std::ofstream(path) << camera::to_yaml(
+      camera::pinhole_calibration(w, h, 60.0, 61.0, 32.0, 24.0, "r1_cam"));
 }
 
 }  // namespace
@@ -134,15 +138,17 @@ TEST(CameraComponent, PublishesImagesAndLatchedCameraInfo) {
   write_calibration(dir.str("cal.yaml"), 64, 48);
   const int domain = encircle::test::unique_domain();
   const Topics t;
-  auto dep = validate(load_manifest_string(manifest(domain, params(t, "source: folder, path: " + dir.str("seq") +
-                                                                             ", fps: 20, calibration_file: " +
-                                                                             dir.str("cal.yaml"))),
-                                           "inline.yaml"),
-                      registry());
+  auto dep = validate(
+      load_manifest_string(
+          manifest(domain, params(t, "source: folder, path: " + dir.str("seq") +
+                                         ", fps: 20, calibration_file: " + dir.str("cal.yaml"))),
+          "inline.yaml"),
+      registry());
   dds::Participant obs(encircle::test::loopback(domain));
   dds::Reader<ros_msg::CompressedImage> images(obs, t.image, keep_all());
   dds::Reader<ros_msg::CameraInfo> info(obs, t.info, latched_reader());
-  dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status", keep_all(dds::Reliability::kReliable));
+  dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status",
+                                           keep_all(dds::Reliability::kReliable));
   Container c(dep, "a", quiet(1.0));
   const auto res = c.run();
   ASSERT_EQ(res.exit_code, 0) << res.reason;
@@ -199,13 +205,15 @@ TEST(CameraComponent, UnpluggedFolderIsCountedAndRecovers) {
   camera::test::write_folder(seq, 5);
   const int domain = encircle::test::unique_domain();
   const Topics t;
-  auto dep = validate(load_manifest_string(manifest(domain, params(t, "source: folder, path: " + seq.string() +
-                                                                             ", fps: 20, reconnect_period_s: 0.1")),
-                                           "inline.yaml"),
-                      registry());
+  auto dep = validate(
+      load_manifest_string(manifest(domain, params(t, "source: folder, path: " + seq.string() +
+                                                          ", fps: 20, reconnect_period_s: 0.1")),
+                           "inline.yaml"),
+      registry());
   dds::Participant obs(encircle::test::loopback(domain));
   dds::Reader<ros_msg::CompressedImage> images(obs, t.image, keep_all());
-  dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status", keep_all(dds::Reliability::kReliable));
+  dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status",
+                                           keep_all(dds::Reliability::kReliable));
   Container c(dep, "a", quiet(1.5));
   std::thread unplug([&] {
     std::this_thread::sleep_for(400ms);
@@ -252,13 +260,16 @@ TEST(CameraComponent, FatalErrorsAreReportedOnTheStatus) {
     std::string error;
   };
   const Case cases[] = {
-      {"bad calibration", "source: folder, path: " + dir.str("seq") + ", calibration_file: " + dir.str("bad.yaml"),
+      {"bad calibration",
+       "source: folder, path: " + dir.str("seq") + ", calibration_file: " + dir.str("bad.yaml"),
        "configure: " + dir.str("bad.yaml") + ": missing key 'camera_matrix'"},
-      {"missing calibration", "source: folder, path: " + dir.str("seq") + ", calibration_file: " + dir.str("none.yaml"),
+      {"missing calibration",
+       "source: folder, path: " + dir.str("seq") + ", calibration_file: " + dir.str("none.yaml"),
        "configure: calibration file '" + dir.str("none.yaml") + "' does not exist"},
       {"calibration for another size",
        "source: folder, path: " + dir.str("seq") + ", calibration_file: " + dir.str("cal640.yaml"),
-       "configure: image folder '" + dir.str("seq") + "' (2 images) delivers 64x48 frames but the calibration is for 640x480"},
+       "configure: image folder '" + dir.str("seq") +
+           "' (2 images) delivers 64x48 frames but the calibration is for 640x480"},
       {"missing device", "source: device, device: /dev/video99",
        "configure: V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)"},
       {"missing folder", "source: folder, path: " + dir.str("none"),
@@ -268,9 +279,11 @@ TEST(CameraComponent, FatalErrorsAreReportedOnTheStatus) {
     SCOPED_TRACE(k.name);
     const int domain = encircle::test::unique_domain();
     const Topics t;
-    auto dep = validate(load_manifest_string(manifest(domain, params(t, k.extra)), "inline.yaml"), registry());
+    auto dep = validate(load_manifest_string(manifest(domain, params(t, k.extra)), "inline.yaml"),
+                        registry());
     dds::Participant obs(encircle::test::loopback(domain));
-    dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status", keep_all(dds::Reliability::kReliable));
+    dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status",
+                                             keep_all(dds::Reliability::kReliable));
     Container c(dep, "a", quiet(0.3));
     const auto res = c.run();
     EXPECT_EQ(res.exit_code, 1) << res.reason;
@@ -286,12 +299,15 @@ TEST(CameraComponent, MissingDeviceIsRetriedWhenAllowed) {
   const int domain = encircle::test::unique_domain();
   const Topics t;
   auto dep = validate(
-      load_manifest_string(manifest(domain, params(t, "source: device, device: '99', fail_if_unavailable: false, "
-                                                       "reconnect_period_s: 0.05")),
-                           "inline.yaml"),
+      load_manifest_string(
+          manifest(domain, params(t,
+                                  "source: device, device: '99', fail_if_unavailable: false, "
+                                  "reconnect_period_s: 0.05")),
+          "inline.yaml"),
       registry());
   dds::Participant obs(encircle::test::loopback(domain));
-  dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status", keep_all(dds::Reliability::kReliable));
+  dds::Reader<msg::ComponentStatus> status(obs, "rt/encircle/status",
+                                           keep_all(dds::Reliability::kReliable));
   Container c(dep, "a", quiet(0.6));
   const auto res = c.run();
   EXPECT_EQ(res.exit_code, 0) << res.reason;
@@ -311,21 +327,26 @@ TEST(CameraComponent, EndOfFolderEndsTheRun) {
   camera::test::write_folder(dir.path() / "seq", 3);
   const int domain = encircle::test::unique_domain();
   const Topics t;
-  auto dep = validate(load_manifest_string(manifest(domain, params(t, "source: folder, path: " + dir.str("seq") +
-                                                                             ", fps: 20, loop: false, end_run_at_end: true")),
-                                           "inline.yaml"),
-                      registry());
+  auto dep =
+      validate(load_manifest_string(
+                   manifest(domain, params(t, "source: folder, path: " + dir.str("seq") +
+                                                  ", fps: 20, loop: false, end_run_at_end: true")),
+                   "inline.yaml"),
+               registry());
   dds::Participant obs(encircle::test::loopback(domain));
   dds::Reader<ros_msg::CompressedImage> images(obs, t.image, keep_all());
   Container c(dep, "a", quiet(30));
   const auto res = c.run();
   EXPECT_EQ(res.exit_code, 0) << res.reason;
-  EXPECT_NE(res.reason.find("cam_r1: end of image folder '" + dir.str("seq") + "'"), std::string::npos) << res.reason;
+  EXPECT_NE(res.reason.find("cam_r1: end of image folder '" + dir.str("seq") + "'"),
+            std::string::npos)
+      << res.reason;
   EXPECT_LT(res.wall_seconds, 10.0);
   std::this_thread::sleep_for(100ms);
   const auto got = drain_images(images);
   ASSERT_EQ(got.size(), 3u);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(camera::test::identify(got[static_cast<std::size_t>(i)].image), i);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(camera::test::identify(got[static_cast<std::size_t>(i)].image), i);
 }
 
 // Lockstep (simulation time from 0, 10 ms ticks) at 10 Hz: stamps are exactly k·100 ms, and two
@@ -337,12 +358,14 @@ TEST(CameraComponent, LockstepStampsAreExactAndDeterministic) {
   auto run_once = [&](int domain) {
     const Topics t;
     auto dep = validate(
-        load_manifest_string(manifest(domain, params(t, "source: folder, path: " + dir.str() + ", fps: 10"),
-                                      "clock: {mode: lockstep, step: 10ms, master: a, join_timeout: 20s}\n"),
-                             "inline.yaml"),
+        load_manifest_string(
+            manifest(domain, params(t, "source: folder, path: " + dir.str() + ", fps: 10"),
+                     "clock: {mode: lockstep, step: 10ms, master: a, join_timeout: 20s}\n"),
+            "inline.yaml"),
         registry());
     dds::Participant obs(encircle::test::loopback(domain));
-    dds::Reader<ros_msg::CompressedImage> images(obs, t.image, keep_all(dds::Reliability::kReliable));
+    dds::Reader<ros_msg::CompressedImage> images(obs, t.image,
+                                                 keep_all(dds::Reliability::kReliable));
     Container c(dep, "a", quiet(1.0));
     const auto res = c.run();
     EXPECT_EQ(res.exit_code, 0) << res.reason;
@@ -353,14 +376,16 @@ TEST(CameraComponent, LockstepStampsAreExactAndDeterministic) {
       if (s.raw_count() == 0) break;
       for (const auto& x : s) {
         const auto b = dds::as_span(x.data.data);
-        out.emplace_back(dds::from_msg_time(x.data.header.stamp).ns, std::vector<std::uint8_t>(b.begin(), b.end()));
+        out.emplace_back(dds::from_msg_time(x.data.header.stamp).ns,
+                         std::vector<std::uint8_t>(b.begin(), b.end()));
       }
     }
     return out;
   };
   const auto a = run_once(encircle::test::unique_domain());
   ASSERT_GE(a.size(), 9u);
-  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].first, static_cast<std::int64_t>(k) * 100'000'000) << k;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    EXPECT_EQ(a[k].first, static_cast<std::int64_t>(k) * 100'000'000) << k;
   const auto b = run_once(encircle::test::unique_domain() + 1);
   EXPECT_EQ(a, b);
 }
@@ -376,11 +401,16 @@ TEST(CameraComponent, ManifestRejectsBadParameters) {
     }
     return "(no error)";
   };
-  EXPECT_NE(bad("source: usb").find("parameter 'source' = 'usb': must be one of device, video, folder"),
+  EXPECT_NE(
+      bad("source: usb").find("parameter 'source' = 'usb': must be one of device, video, folder"),
+      std::string::npos);
+  EXPECT_NE(
+      bad("source: folder, path: /x, fps: 0").find("an image folder needs a playback rate > 0"),
+      std::string::npos);
+  EXPECT_NE(bad("source: video").find("camera.source.path: needs the video file"),
             std::string::npos);
-  EXPECT_NE(bad("source: folder, path: /x, fps: 0").find("an image folder needs a playback rate > 0"), std::string::npos);
-  EXPECT_NE(bad("source: video").find("camera.source.path: needs the video file"), std::string::npos);
-  EXPECT_NE(bad("source: device, jpeg_quality: 0").find("parameter 'jpeg_quality' = 0: must be in [1, 100]"),
+  EXPECT_NE(bad("source: device, jpeg_quality: 0")
+                .find("parameter 'jpeg_quality' = 0: must be in [1, 100]"),
             std::string::npos);
   EXPECT_NE(bad("source: device, fourcc: MJPEG").find("camera.source.fourcc"), std::string::npos);
   EXPECT_EQ(bad("source: device"), "(no error)");

@@ -73,14 +73,16 @@ class FakeDevice final : public FrameSource {
     s_->cv.notify_all();
     s_->cv.wait(lk, [&] { return !s_->frames.empty() || !s_->plugged || s_->released; });
     if (s_->released) return {GrabStatus::kFailed, "released", true};
-    if (!s_->plugged) return {GrabStatus::kFailed, "fake device: grab failed, the device is gone", true};
+    if (!s_->plugged)
+      return {GrabStatus::kFailed, "fake device: grab failed, the device is gone", true};
     current_ = s_->frames.front().first;
     s_->now = s_->frames.front().second;
     s_->frames.pop_front();
     return {};
   }
   GrabResult retrieve(cv::Mat& image) override {
-    if (current_ < 0) return {GrabStatus::kFailed, "fake device: cannot decode the grabbed frame", false};
+    if (current_ < 0)
+      return {GrabStatus::kFailed, "fake device: cannot decode the grabbed frame", false};
     image = test::frame_image(current_);
     return {};
   }

@@ -49,8 +49,10 @@ TEST(NaturalOrder, DigitRunsCompareByValue) {
 
 TEST(ImageFolder, ListsImagesInNaturalOrderIgnoringOtherFiles) {
   ScratchDir dir;
-  for (const char* n : {"img_10.png", "img_2.PNG", "img_1.jpg", "notes.txt", "img_3.bmp"}) std::ofstream(dir.str(n)) << "x";
-  std::filesystem::create_directory(dir.str("img_0.png"));  // a folder named like an image is skipped
+  for (const char* n : {"img_10.png", "img_2.PNG", "img_1.jpg", "notes.txt", "img_3.bmp"})
+    std::ofstream(dir.str(n)) << "x";
+  std::filesystem::create_directory(
+      dir.str("img_0.png"));  // a folder named like an image is skipped
   const auto files = list_images(dir.str());
   ASSERT_EQ(files.size(), 4u);
   EXPECT_EQ(std::filesystem::path(files[0]).filename(), "img_1.jpg");
@@ -61,14 +63,19 @@ TEST(ImageFolder, ListsImagesInNaturalOrderIgnoringOtherFiles) {
 
 TEST(ImageFolder, MissingEmptyOrFileIsAnErrorNamingThePath) {
   ScratchDir dir;
-  EXPECT_EQ(open_error(folder(dir.str("nope"))), "image folder '" + dir.str("nope") + "' does not exist");
-  EXPECT_EQ(open_error(folder(dir.str())),
-            "image folder '" + dir.str() + "' holds no images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .pgm, .ppm, .pnm, .webp)");
+  EXPECT_EQ(open_error(folder(dir.str("nope"))),
+            "image folder '" + dir.str("nope") + "' does not exist");
+  EXPECT_EQ(
+      open_error(folder(dir.str())),
+      "image folder '" + dir.str() +
+          "' holds no images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .pgm, .ppm, .pnm, .webp)");
   std::ofstream(dir.str("file.png")) << "not a png";
-  EXPECT_EQ(open_error(folder(dir.str("file.png"))), "image folder '" + dir.str("file.png") + "' is not a folder");
+  EXPECT_EQ(open_error(folder(dir.str("file.png"))),
+            "image folder '" + dir.str("file.png") + "' is not a folder");
   // The folder exists but its first image is not decodable.
-  EXPECT_EQ(open_error(folder(dir.str())),
-            "image folder '" + dir.str() + "': cannot decode its first image '" + dir.str("file.png") + "'");
+  EXPECT_EQ(open_error(folder(dir.str())), "image folder '" + dir.str() +
+                                               "': cannot decode its first image '" +
+                                               dir.str("file.png") + "'");
 }
 
 TEST(ImageFolder, GrabsInOrderThenEndsAndRewinds) {
@@ -156,14 +163,17 @@ TEST(VideoFile, MissingOrUndecodableFileIsAnError) {
   EXPECT_EQ(open_error(o), "video file '" + dir.str() + "' is a folder, not a file");
   std::ofstream(dir.str("junk.avi")) << "this is not a video";
   o.path = dir.str("junk.avi");
-  EXPECT_EQ(open_error(o), "video file '" + dir.str("junk.avi") +
-                               "' cannot be opened by any OpenCV video backend (not a video, or an unsupported codec)");
+  EXPECT_EQ(
+      open_error(o),
+      "video file '" + dir.str("junk.avi") +
+          "' cannot be opened by any OpenCV video backend (not a video, or an unsupported codec)");
 }
 
 TEST(Device, IndexMapsToDevVideoPath) {
   EXPECT_EQ(device_path("0"), "/dev/video0");
   EXPECT_EQ(device_path("12"), "/dev/video12");
-  EXPECT_EQ(device_path("/dev/v4l/by-id/usb-cam-video-index0"), "/dev/v4l/by-id/usb-cam-video-index0");
+  EXPECT_EQ(device_path("/dev/v4l/by-id/usb-cam-video-index0"),
+            "/dev/v4l/by-id/usb-cam-video-index0");
   EXPECT_THROW(device_path(""), InvalidArgument);
 }
 
@@ -171,9 +181,11 @@ TEST(Device, MissingDeviceIsAClearError) {
   SourceOptions o;
   o.kind = SourceKind::kDevice;
   o.device = "/dev/video99";
-  EXPECT_EQ(open_error(o), "V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)");
+  EXPECT_EQ(open_error(o),
+            "V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)");
   o.device = "99";
-  EXPECT_EQ(open_error(o), "V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)");
+  EXPECT_EQ(open_error(o),
+            "V4L2 device /dev/video99 does not exist (camera unplugged? see ls /dev/video*)");
 }
 
 TEST(Device, RegularFileIsNotACaptureDevice) {
@@ -182,8 +194,9 @@ TEST(Device, RegularFileIsNotACaptureDevice) {
   SourceOptions o;
   o.kind = SourceKind::kDevice;
   o.device = dir.str("fake_video0");
-  EXPECT_EQ(open_error(o), "V4L2 device " + dir.str("fake_video0") +
-                               " cannot be opened as a capture device (busy, or not a video capture node)");
+  EXPECT_EQ(open_error(o),
+            "V4L2 device " + dir.str("fake_video0") +
+                " cannot be opened as a capture device (busy, or not a video capture node)");
 }
 
 TEST(SourceOptions, InvalidOptionsNameTheField) {
@@ -202,7 +215,8 @@ TEST(SourceOptions, InvalidOptionsNameTheField) {
     d.validate();
     FAIL();
   } catch (const InvalidArgument& e) {
-    EXPECT_STREQ(e.what(), "camera.source.fourcc: must be empty or four characters (\"MJPG\", \"YUYV\")");
+    EXPECT_STREQ(e.what(),
+                 "camera.source.fourcc: must be empty or four characters (\"MJPG\", \"YUYV\")");
   }
   EXPECT_EQ(parse_source_kind("video"), SourceKind::kVideoFile);
   EXPECT_THROW(parse_source_kind("usb"), InvalidArgument);

@@ -22,7 +22,9 @@ std::string where(const std::string& origin, int line) {
   return line > 0 ? origin + ":" + std::to_string(line) : origin;
 }
 
-int line_of(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 : 0; }
+int line_of(const YAML::Node& n) {
+  return n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
+}
 
 [[noreturn]] void fail(const std::string& origin, int line, const std::string& msg) {
   throw CalibrationError(where(origin, line) + ": " + msg);
@@ -79,12 +81,14 @@ struct Matrix {
 
 // {rows, cols, data} (and dt for cv::FileStorage files): rows x cols values, every one finite.
 // The caller checks the shape.
-Matrix to_matrix(const YAML::Node& n, const std::string& origin, const std::string& key, bool opencv) {
+Matrix to_matrix(const YAML::Node& n, const std::string& origin, const std::string& key,
+                 bool opencv) {
   if (!n.IsMap()) fail(origin, line_of(n), key + ": expected a map with rows, cols and data");
   for (const auto& kv : n) {
     const std::string k = kv.first.Scalar();
     if (k != "rows" && k != "cols" && k != "data" && !(opencv && k == "dt")) {
-      fail(origin, line_of(kv.first), key + ": unknown key '" + k + "' (expected rows, cols, data)");
+      fail(origin, line_of(kv.first),
+           key + ": unknown key '" + k + "' (expected rows, cols, data)");
     }
   }
   for (const char* k : {"rows", "cols", "data"}) {
@@ -98,23 +102,26 @@ Matrix to_matrix(const YAML::Node& n, const std::string& origin, const std::stri
   const std::size_t want = static_cast<std::size_t>(m.rows) * static_cast<std::size_t>(m.cols);
   if (data.size() != want) {
     fail(origin, line_of(data),
-         key + ".data: expected " + std::to_string(want) + " values (rows x cols = " + std::to_string(m.rows) + "x" +
-             std::to_string(m.cols) + "), found " + std::to_string(data.size()));
+         key + ".data: expected " + std::to_string(want) +
+             " values (rows x cols = " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
+             "), found " + std::to_string(data.size()));
   }
   for (std::size_t i = 0; i < data.size(); ++i) {
     const std::string ki = key + ".data[" + std::to_string(i) + "]";
     const double v = to_double(data[i], origin, ki);
-    if (!std::isfinite(v)) fail(origin, line_of(data[i]), ki + " = " + data[i].Scalar() + ": must be finite");
+    if (!std::isfinite(v))
+      fail(origin, line_of(data[i]), ki + " = " + data[i].Scalar() + ": must be finite");
     m.data.push_back(v);
   }
   return m;
 }
 
-void require_shape(const Matrix& m, int rows, int cols, const std::string& origin, int line, const std::string& key) {
+void require_shape(const Matrix& m, int rows, int cols, const std::string& origin, int line,
+                   const std::string& key) {
   if (m.rows != rows || m.cols != cols) {
     fail(origin, line,
-         key + ": must be " + std::to_string(rows) + "x" + std::to_string(cols) + ", found " + std::to_string(m.rows) +
-             "x" + std::to_string(m.cols));
+         key + ": must be " + std::to_string(rows) + "x" + std::to_string(cols) + ", found " +
+             std::to_string(m.rows) + "x" + std::to_string(m.cols));
   }
 }
 
@@ -134,12 +141,15 @@ int line_for(const KeyLines& lines, const std::string& key) {
 }
 
 void validate_impl(const CameraCalibration& c, const std::string& origin, const KeyLines& lines) {
-  auto bad = [&](const std::string& key, const std::string& msg) { fail(origin, line_for(lines, key), key + msg); };
+  auto bad = [&](const std::string& key, const std::string& msg) {
+    fail(origin, line_for(lines, key), key + msg);
+  };
   if (c.width_px <= 0) bad("image_width", " = " + std::to_string(c.width_px) + ": must be > 0");
   if (c.height_px <= 0) bad("image_height", " = " + std::to_string(c.height_px) + ": must be > 0");
   const int n = distortion_coefficient_count(c.distortion_model);
   if (n == 0) {
-    bad("distortion_model", " = '" + c.distortion_model + "': must be one of plumb_bob, rational_polynomial, equidistant");
+    bad("distortion_model", " = '" + c.distortion_model +
+                                "': must be one of plumb_bob, rational_polynomial, equidistant");
   }
   if (static_cast<int>(c.d.size()) != n) {
     bad("distortion_coefficients", ": model " + c.distortion_model + " needs " + std::to_string(n) +
@@ -147,7 +157,8 @@ void validate_impl(const CameraCalibration& c, const std::string& origin, const 
   }
   auto finite_all = [&](const std::string& key, const double* v, std::size_t count) {
     for (std::size_t i = 0; i < count; ++i) {
-      if (!std::isfinite(v[i])) bad(key, ".data[" + std::to_string(i) + "] = " + fmt_double(v[i]) + ": must be finite");
+      if (!std::isfinite(v[i]))
+        bad(key, ".data[" + std::to_string(i) + "] = " + fmt_double(v[i]) + ": must be finite");
     }
   };
   finite_all("camera_matrix", c.k.data(), c.k.size());
@@ -155,18 +166,22 @@ void validate_impl(const CameraCalibration& c, const std::string& origin, const 
   finite_all("rectification_matrix", c.r.data(), c.r.size());
   finite_all("projection_matrix", c.p.data(), c.p.size());
   const auto& k = c.k;
-  if (!(k[0] > 0)) bad("camera_matrix", ": fx = data[0] = " + fmt_double(k[0]) + ": focal length must be > 0");
-  if (!(k[4] > 0)) bad("camera_matrix", ": fy = data[4] = " + fmt_double(k[4]) + ": focal length must be > 0");
+  if (!(k[0] > 0))
+    bad("camera_matrix", ": fx = data[0] = " + fmt_double(k[0]) + ": focal length must be > 0");
+  if (!(k[4] > 0))
+    bad("camera_matrix", ": fy = data[4] = " + fmt_double(k[4]) + ": focal length must be > 0");
   if (std::abs(k[3]) > kExactTol || std::abs(k[6]) > kExactTol || std::abs(k[7]) > kExactTol ||
       std::abs(k[8] - 1.0) > kExactTol) {
     bad("camera_matrix", ": must have the form [fx s cx; 0 fy cy; 0 0 1]");
   }
   if (!(k[2] >= 0 && k[2] <= c.width_px)) {
-    bad("camera_matrix", ": cx = data[2] = " + fmt_double(k[2]) + ": principal point must be inside the image [0, " +
+    bad("camera_matrix", ": cx = data[2] = " + fmt_double(k[2]) +
+                             ": principal point must be inside the image [0, " +
                              std::to_string(c.width_px) + "]");
   }
   if (!(k[5] >= 0 && k[5] <= c.height_px)) {
-    bad("camera_matrix", ": cy = data[5] = " + fmt_double(k[5]) + ": principal point must be inside the image [0, " +
+    bad("camera_matrix", ": cy = data[5] = " + fmt_double(k[5]) +
+                             ": principal point must be inside the image [0, " +
                              std::to_string(c.height_px) + "]");
   }
   const auto& r = c.r;
@@ -174,15 +189,21 @@ void validate_impl(const CameraCalibration& c, const std::string& origin, const 
     for (int j = 0; j < 3; ++j) {
       double dot = 0;
       for (int m = 0; m < 3; ++m) dot += r[3 * i + m] * r[3 * j + m];
-      if (std::abs(dot - (i == j ? 1.0 : 0.0)) > kRotationTol) bad("rectification_matrix", ": must be a rotation (R Rᵀ = I)");
+      if (std::abs(dot - (i == j ? 1.0 : 0.0)) > kRotationTol)
+        bad("rectification_matrix", ": must be a rotation (R Rᵀ = I)");
     }
   }
   const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
                      r[2] * (r[3] * r[7] - r[4] * r[6]);
-  if (det <= 0) bad("rectification_matrix", ": must be a rotation (det = +1), det = " + fmt_double(det));
+  if (det <= 0)
+    bad("rectification_matrix", ": must be a rotation (det = +1), det = " + fmt_double(det));
   const auto& p = c.p;
-  if (!(p[0] > 0)) bad("projection_matrix", ": fx' = data[0] = " + fmt_double(p[0]) + ": focal length must be > 0");
-  if (!(p[5] > 0)) bad("projection_matrix", ": fy' = data[5] = " + fmt_double(p[5]) + ": focal length must be > 0");
+  if (!(p[0] > 0))
+    bad("projection_matrix",
+        ": fx' = data[0] = " + fmt_double(p[0]) + ": focal length must be > 0");
+  if (!(p[5] > 0))
+    bad("projection_matrix",
+        ": fy' = data[5] = " + fmt_double(p[5]) + ": focal length must be > 0");
   if (std::abs(p[4]) > kExactTol || std::abs(p[8]) > kExactTol || std::abs(p[9]) > kExactTol ||
       std::abs(p[10] - 1.0) > kExactTol || std::abs(p[11]) > kExactTol) {
     bad("projection_matrix", ": must have the form [fx' 0 cx' Tx; 0 fy' cy' Ty; 0 0 1 0]");
@@ -198,7 +219,9 @@ int distortion_coefficient_count(const std::string& model) {
   return 0;
 }
 
-void validate_calibration(const CameraCalibration& c, const std::string& origin) { validate_impl(c, origin, {}); }
+void validate_calibration(const CameraCalibration& c, const std::string& origin) {
+  validate_impl(c, origin, {});
+}
 
 CameraCalibration parse_calibration(const std::string& yaml_text, const std::string& origin) {
   // cv::FileStorage writes "%YAML:1.0", which is not a valid YAML directive: blank it (keeping
@@ -215,7 +238,8 @@ CameraCalibration parse_calibration(const std::string& yaml_text, const std::str
   } catch (const YAML::Exception& e) {
     fail(origin, e.mark.line >= 0 ? e.mark.line + 1 : 0, "invalid YAML: " + e.msg);
   }
-  if (!root.IsMap()) fail(origin, 0, "expected a map of calibration keys (image_width, camera_matrix, ...)");
+  if (!root.IsMap())
+    fail(origin, 0, "expected a map of calibration keys (image_width, camera_matrix, ...)");
   KeyLines lines;
   for (const auto& kv : root) lines[kv.first.Scalar()] = line_of(kv.first);
   auto get = [&](const char* key, bool required) -> YAML::Node {
@@ -238,10 +262,12 @@ CameraCalibration parse_calibration(const std::string& yaml_text, const std::str
   // ROS layout: every key required. cv::FileStorage layout (OpenCV's calibration sample): D may
   // be a column, the model follows from the count (4 = k1 k2 p1 p2, padded with k3 = 0), R
   // defaults to I and P to [K | 0].
-  const Matrix d = to_matrix(get("distortion_coefficients", true), origin, "distortion_coefficients", opencv);
+  const Matrix d =
+      to_matrix(get("distortion_coefficients", true), origin, "distortion_coefficients", opencv);
   if (d.rows != 1 && !(opencv && d.cols == 1)) {
     fail(origin, lines["distortion_coefficients"],
-         "distortion_coefficients: must be 1xN, found " + std::to_string(d.rows) + "x" + std::to_string(d.cols));
+         "distortion_coefficients: must be 1xN, found " + std::to_string(d.rows) + "x" +
+             std::to_string(d.cols));
   }
   c.d = d.data;
   if (auto n = get("distortion_model", !opencv)) {
@@ -279,11 +305,14 @@ CameraCalibration load_calibration(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (path.empty()) throw CalibrationError("calibration file: no path given");
-  if (!fs::exists(path, ec)) throw CalibrationError("calibration file '" + path + "' does not exist");
-  if (!fs::is_regular_file(path, ec)) throw CalibrationError("calibration file '" + path + "' is not a regular file");
+  if (!fs::exists(path, ec))
+    throw CalibrationError("calibration file '" + path + "' does not exist");
+  if (!fs::is_regular_file(path, ec))
+    throw CalibrationError("calibration file '" + path + "' is not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw CalibrationError("calibration file '" + path + "' cannot be read: " + std::strerror(errno));
+    throw CalibrationError("calibration file '" + path +
+                           "' cannot be read: " + std::strerror(errno));
   }
   std::ostringstream ss;
   ss << in.rdbuf();
@@ -314,8 +343,8 @@ std::string to_yaml(const CameraCalibration& c) {
   return std::string(e.c_str()) + "\n";
 }
 
-CameraCalibration pinhole_calibration(int width_px, int height_px, double fx_px, double fy_px, double cx_px,
-                                      double cy_px, std::string camera_name) {
+CameraCalibration pinhole_calibration(int width_px, int height_px, double fx_px, double fy_px,
+                                      double cx_px, double cy_px, std::string camera_name) {
   CameraCalibration c;
   c.camera_name = std::move(camera_name);
   c.width_px = width_px;

@@ -14,15 +14,23 @@ namespace {
 using Level = CameraEvent::Level;
 
 Time wall_clock() {
-  return Time{std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count()};
+  return Time{std::chrono::duration_cast<std::chrono::nanoseconds>(
+                  std::chrono::system_clock::now().time_since_epoch())
+                  .count()};
 }
 Time monotonic_clock() {
-  return Time{std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count()};
+  return Time{std::chrono::duration_cast<std::chrono::nanoseconds>(
+                  std::chrono::steady_clock::now().time_since_epoch())
+                  .count()};
 }
 
-Duration period_of(double fps) { return fps > 0 ? seconds_to_duration(1.0 / fps) : Duration{0}; }
+Duration period_of(double fps) {
+  return fps > 0 ? seconds_to_duration(1.0 / fps) : Duration{0};
+}
 
-std::string size_text(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string size_text(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 }  // namespace
 
@@ -44,16 +52,21 @@ void CameraOptions::validate() const {
   source.validate();
   OptionChecker c("camera");
   c.in("jpeg_quality", jpeg_quality, 1, 100);
-  c.finite("clock_offset_s", clock_offset_s).finite("start_time_s", start_time_s).ge("start_time_s", start_time_s, 0.0);
-  c.finite("reconnect_period_s", reconnect_period_s).gt("reconnect_period_s", reconnect_period_s, 0.0);
-  c.finite("max_driver_stamp_age_s", max_driver_stamp_age_s).gt("max_driver_stamp_age_s", max_driver_stamp_age_s, 0.0);
+  c.finite("clock_offset_s", clock_offset_s)
+      .finite("start_time_s", start_time_s)
+      .ge("start_time_s", start_time_s, 0.0);
+  c.finite("reconnect_period_s", reconnect_period_s)
+      .gt("reconnect_period_s", reconnect_period_s, 0.0);
+  c.finite("max_driver_stamp_age_s", max_driver_stamp_age_s)
+      .gt("max_driver_stamp_age_s", max_driver_stamp_age_s, 0.0);
   c.ge("expected_width_px", expected_width_px, 0).ge("expected_height_px", expected_height_px, 0);
   c.require((expected_width_px == 0) == (expected_height_px == 0), "expected_width_px",
             "expected_width_px and expected_height_px are given together");
   c.throw_if_any();
 }
 
-std::optional<Time> driver_stamp_to_clock(double buffer_monotonic_ms, Time monotonic_now, Time clock_now, Duration max_age) {
+std::optional<Time> driver_stamp_to_clock(double buffer_monotonic_ms, Time monotonic_now,
+                                          Time clock_now, Duration max_age) {
   if (!std::isfinite(buffer_monotonic_ms) || buffer_monotonic_ms <= 0) return std::nullopt;
   const Time buffer{static_cast<std::int64_t>(std::llround(buffer_monotonic_ms * 1e6))};
   const Duration age = monotonic_now - buffer;
@@ -63,7 +76,8 @@ std::optional<Time> driver_stamp_to_clock(double buffer_monotonic_ms, Time monot
 
 std::uint64_t missing_frames(Duration interval, Duration period) {
   if (period.count() <= 0 || interval.count() * 2 <= period.count() * 3) return 0;
-  const auto n = static_cast<std::uint64_t>(std::llround(static_cast<double>(interval.count()) / static_cast<double>(period.count())));
+  const auto n = static_cast<std::uint64_t>(
+      std::llround(static_cast<double>(interval.count()) / static_cast<double>(period.count())));
   return n > 0 ? n - 1 : 0;
 }
 
@@ -120,11 +134,13 @@ struct Camera::Impl {
   void event(Level l, std::string m) { events.push_back({l, std::move(m)}); }
 
   bool size_ok(cv::Size s) const {
-    return o.expected_width_px == 0 || s.width <= 0 || (s.width == o.expected_width_px && s.height == o.expected_height_px);
+    return o.expected_width_px == 0 || s.width <= 0 ||
+           (s.width == o.expected_width_px && s.height == o.expected_height_px);
   }
   std::string size_problem(cv::Size s) const {
-    return source->describe() + " delivers " + size_text(s) + " frames but the calibration is for " +
-           std::to_string(o.expected_width_px) + "x" + std::to_string(o.expected_height_px);
+    return source->describe() + " delivers " + size_text(s) +
+           " frames but the calibration is for " + std::to_string(o.expected_width_px) + "x" +
+           std::to_string(o.expected_height_px);
   }
 
   // After a successful source->open(): rates and size. Throws CameraError on a bad size or an
@@ -168,7 +184,8 @@ struct Camera::Impl {
       source->open();
       adopt_open_source();
       state = CameraState::kStreaming;
-      event(Level::kInfo, "opened " + source->describe() + (size.width > 0 ? " (" + size_text(size) + ")" : ""));
+      event(Level::kInfo,
+            "opened " + source->describe() + (size.width > 0 ? " (" + size_text(size) + ")" : ""));
     } catch (const SourceError& e) {
       if (o.fail_if_unavailable) throw;
       ++stats.open_failures;
@@ -176,7 +193,8 @@ struct Camera::Impl {
       state = CameraState::kLost;
       next_retry = Time{INT64_MIN};  // the first poll retries
       lost_at = clock();
-      event(Level::kWarn, std::string(e.what()) + "; retrying every " + std::to_string(o.reconnect_period_s) + " s");
+      event(Level::kWarn, std::string(e.what()) + "; retrying every " +
+                              std::to_string(o.reconnect_period_s) + " s");
     }
     anchored = false;
     content_index = 0;
@@ -206,7 +224,8 @@ struct Camera::Impl {
   void device_loop() {
     std::unique_lock lk(mu);
     Time last_grab{0};
-    bool have_last_grab = false;  // (not std::optional: GCC 12 -Wmaybe-uninitialized false positive)
+    bool have_last_grab =
+        false;  // (not std::optional: GCC 12 -Wmaybe-uninitialized false positive)
     std::uint64_t grabbed = 0;
     while (!stop) {
       if (state == CameraState::kLost) {
@@ -233,18 +252,22 @@ struct Camera::Impl {
           continue;
         }
         const Time now = clock();
-        if (period.count() > 0) stats.dropped_while_lost += static_cast<std::uint64_t>((now - lost_at) / period);
+        if (period.count() > 0)
+          stats.dropped_while_lost += static_cast<std::uint64_t>((now - lost_at) / period);
         ++stats.reopens;
         state = CameraState::kStreaming;
         have_last_grab = false;
-        event(Level::kInfo, "recovered " + source->describe() + " after " + std::to_string(to_seconds(now - lost_at)) + " s");
+        event(Level::kInfo, "recovered " + source->describe() + " after " +
+                                std::to_string(to_seconds(now - lost_at)) + " s");
         continue;
       }
       lk.unlock();
       const GrabResult g = source->grab();
       const Time t = clock();
       const Time mono = monotonic_clock();
-      const double driver_ms = (g.status == GrabStatus::kOk && o.use_driver_timestamp) ? source->driver_timestamp_ms() : -1.0;
+      const double driver_ms = (g.status == GrabStatus::kOk && o.use_driver_timestamp)
+                                   ? source->driver_timestamp_ms()
+                                   : -1.0;
       cv::Mat img;
       GrabResult r;
       if (g.status == GrabStatus::kOk) r = source->retrieve(img);
@@ -257,7 +280,8 @@ struct Camera::Impl {
       }
       Time stamp = t + offset();
       if (o.use_driver_timestamp) {
-        if (auto d = driver_stamp_to_clock(driver_ms, mono, t, seconds_to_duration(o.max_driver_stamp_age_s))) {
+        if (auto d = driver_stamp_to_clock(driver_ms, mono, t,
+                                           seconds_to_duration(o.max_driver_stamp_age_s))) {
           stamp = *d + offset();
         }
       }
@@ -283,7 +307,8 @@ struct Camera::Impl {
     }
     if (!g) return;
     // Decimation to the requested rate when the device runs faster (slot of P_requested).
-    const double native = device_period.count() > 0 ? 1e9 / static_cast<double>(device_period.count()) : 0.0;
+    const double native =
+        device_period.count() > 0 ? 1e9 / static_cast<double>(device_period.count()) : 0.0;
     if (o.source.fps > 0 && native > 1.05 * o.source.fps && period.count() > 0) {
       const std::int64_t slot = g->stamp.ns / period.count();
       if (last_device_slot && slot <= *last_device_slot) {
@@ -303,7 +328,8 @@ struct Camera::Impl {
     if (g.status == GrabStatus::kEnd) {
       if (!o.loop) {
         state = CameraState::kEnded;
-        event(Level::kInfo, "end of " + source->describe() + " after " + std::to_string(content_index) + " frames");
+        event(Level::kInfo, "end of " + source->describe() + " after " +
+                                std::to_string(content_index) + " frames");
         return false;
       }
       if (!source->rewind()) {
@@ -320,8 +346,10 @@ struct Camera::Impl {
     }
     if (g.status == GrabStatus::kFailed) {
       ++stats.grab_failures;
-      if (g.source_lost) to_lost(g.error, now);
-      else event(Level::kWarn, g.error);
+      if (g.source_lost)
+        to_lost(g.error, now);
+      else
+        event(Level::kWarn, g.error);
       return false;
     }
     ++content_index;
@@ -349,13 +377,16 @@ struct Camera::Impl {
       state = CameraState::kStreaming;
       if (anchored) {
         const std::int64_t due = (now - play_start) / period;
-        if (due > next_slot) stats.dropped_while_lost += static_cast<std::uint64_t>(due - next_slot);
+        if (due > next_slot)
+          stats.dropped_while_lost += static_cast<std::uint64_t>(due - next_slot);
         next_slot = std::max(next_slot, due);
         ++stats.reopens;
-        event(Level::kInfo, "recovered " + source->describe() + " after " + std::to_string(to_seconds(now - lost_at)) + " s");
+        event(Level::kInfo, "recovered " + source->describe() + " after " +
+                                std::to_string(to_seconds(now - lost_at)) + " s");
       } else if (stats.source_losses > 0) {
         ++stats.reopens;
-        event(Level::kInfo, "opened " + source->describe() + " after " + std::to_string(stats.open_failures) + " failed attempts");
+        event(Level::kInfo, "opened " + source->describe() + " after " +
+                                std::to_string(stats.open_failures) + " failed attempts");
       }
     }
     if (state != CameraState::kStreaming) return;
@@ -377,8 +408,10 @@ struct Camera::Impl {
     const GrabResult r = source->retrieve(img);
     if (r.status != GrabStatus::kOk) {
       ++stats.grab_failures;
-      if (r.source_lost) to_lost(r.error, now);
-      else event(Level::kWarn, r.error);
+      if (r.source_lost)
+        to_lost(r.error, now);
+      else
+        event(Level::kWarn, r.error);
       return;
     }
     deliver(res, std::move(img), stamp_origin + period * due, content_index - 1);
@@ -389,7 +422,8 @@ struct Camera::Impl {
     if (!size_ok(img.size())) {
       std::lock_guard lk(mu);
       ++stats.rejected;
-      if (!warned_size) event(Level::kError, size_problem(img.size()) + ": frame rejected (reported once)");
+      if (!warned_size)
+        event(Level::kError, size_problem(img.size()) + ": frame rejected (reported once)");
       warned_size = true;
       return;
     }
@@ -421,7 +455,8 @@ struct Camera::Impl {
   }
 };
 
-Camera::Camera(CameraOptions options, ClockFn clock) : Camera(std::move(options), nullptr, std::move(clock)) {}
+Camera::Camera(CameraOptions options, ClockFn clock)
+    : Camera(std::move(options), nullptr, std::move(clock)) {}
 
 Camera::Camera(CameraOptions options, std::unique_ptr<FrameSource> source, ClockFn clock)
     : options_(std::move(options)) {
@@ -429,13 +464,21 @@ Camera::Camera(CameraOptions options, std::unique_ptr<FrameSource> source, Clock
   impl_ = std::make_unique<Impl>(options_, std::move(source), std::move(clock));
 }
 
-Camera::~Camera() { impl_->close(); }
+Camera::~Camera() {
+  impl_->close();
+}
 
-std::vector<CameraEvent> Camera::open() { return impl_->open(); }
+std::vector<CameraEvent> Camera::open() {
+  return impl_->open();
+}
 
-PollResult Camera::poll(Time now) { return impl_->poll(now); }
+PollResult Camera::poll(Time now) {
+  return impl_->poll(now);
+}
 
-void Camera::close() { impl_->close(); }
+void Camera::close() {
+  impl_->close();
+}
 
 CameraState Camera::state() const {
   std::lock_guard lk(impl_->mu);
@@ -457,6 +500,8 @@ cv::Size Camera::frame_size() const {
   return impl_->size;
 }
 
-std::string Camera::describe() const { return impl_->source->describe(); }
+std::string Camera::describe() const {
+  return impl_->source->describe();
+}
 
 }  // namespace encircle::camera

@@ -1,6 +1,7 @@
 // camera component: binds the camera core (camera.hpp, calibration.hpp) to topics, one per robot.
 //   writes rt/<robot>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream)
-//   writes rt/<robot>/camera/camera_info       sensor_msgs/CameraInfo      (latched; only with a calibration file)
+//   writes rt/<robot>/camera/camera_info       sensor_msgs/CameraInfo      (latched; only with a
+//   calibration file)
 // The same topics and types as the simulated camera: swapping simulation for hardware is a
 // manifest change. Seed 000 §III-A.1: frames carry their capture stamps (NTP-synchronised hosts;
 // clock_offset_s corrects a known offset) so that the base station pairs them by time.
@@ -51,7 +52,9 @@ struct CameraParams {
   std::string camera_info_topic_or_default() const {
     return camera_info_topic.empty() ? "rt/" + robot + "/camera/camera_info" : camera_info_topic;
   }
-  std::string frame_id_or_default() const { return frame_id.empty() ? robot + "/camera" : frame_id; }
+  std::string frame_id_or_default() const {
+    return frame_id.empty() ? robot + "/camera" : frame_id;
+  }
 
   CameraOptions core_options() const {
     CameraOptions o;
@@ -89,35 +92,50 @@ class CameraComponent : public runtime::Component {
   using Options = CameraParams;
 
   static void declare(runtime::ComponentDecl<Options>& d) {
-    d.doc("camera (seed 000 §III-A.1): V4L2 device, video file or image folder -> JPEG CompressedImage with "
-          "capture stamps, and the calibration as a latched CameraInfo");
+    d.doc(
+        "camera (seed 000 §III-A.1): V4L2 device, video file or image folder -> JPEG "
+        "CompressedImage with "
+        "capture stamps, and the calibration as a latched CameraInfo");
     d.param("robot", &Options::robot, "", "robot name: topics rt/<robot>/camera/...");
-    d.param("source", &Options::source, "", "where frames come from").choices({"device", "video", "folder"});
+    d.param("source", &Options::source, "", "where frames come from")
+        .choices({"device", "video", "folder"});
     d.param("device", &Options::device, "", "V4L2 device: index (\"0\") or path (\"/dev/video0\")");
     d.param("path", &Options::path, "", "video file or image folder (source: video / folder)");
     d.param("fps", &Options::fps, "Hz",
-            "device: requested rate (0 = driver default); video: playback rate (0 = the file's); folder: playback rate")
+            "device: requested rate (0 = driver default); video: playback rate (0 = the file's); "
+            "folder: playback rate")
         .range(0, 1000);
-    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)").min(0);
-    d.param("height_px", &Options::height_px, "px", "device: requested height (0 = driver default)").min(0);
-    d.param("fourcc", &Options::fourcc, "", "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
-    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images").range(1, 100);
+    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)")
+        .min(0);
+    d.param("height_px", &Options::height_px, "px", "device: requested height (0 = driver default)")
+        .min(0);
+    d.param("fourcc", &Options::fourcc, "",
+            "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
+    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images")
+        .range(1, 100);
     d.param("calibration_file", &Options::calibration_file, "",
             "ROS camera_info YAML (camera_calibration layout); empty = no camera_info topic");
     d.param("frame_id", &Options::frame_id, "", "header.frame_id (empty = <robot>/camera)");
-    d.param("clock_offset_s", &Options::clock_offset_s, "s",
-            "added to every clock-derived stamp (a known NTP offset or capture latency, e.g. -0.03)");
+    d.param(
+        "clock_offset_s", &Options::clock_offset_s, "s",
+        "added to every clock-derived stamp (a known NTP offset or capture latency, e.g. -0.03)");
     d.param("start_time_s", &Options::start_time_s, "s",
-            "video/folder: stamp of the first frame on the system clock (0 = the clock at the first frame)")
+            "video/folder: stamp of the first frame on the system clock (0 = the clock at the "
+            "first frame)")
         .min(0);
-    d.param("loop", &Options::loop, "", "video/folder: start again at the end (else stop publishing)");
-    d.param("end_run_at_end", &Options::end_run_at_end, "", "video/folder without loop: request the end of the run");
-    d.param("reconnect_period_s", &Options::reconnect_period_s, "s", "a lost source is re-opened this often").gt(0);
+    d.param("loop", &Options::loop, "",
+            "video/folder: start again at the end (else stop publishing)");
+    d.param("end_run_at_end", &Options::end_run_at_end, "",
+            "video/folder without loop: request the end of the run");
+    d.param("reconnect_period_s", &Options::reconnect_period_s, "s",
+            "a lost source is re-opened this often")
+        .gt(0);
     d.param("fail_if_unavailable", &Options::fail_if_unavailable, "",
             "a source that cannot be opened at start is an error (else: keep retrying)");
     d.param("use_driver_timestamp", &Options::use_driver_timestamp, "",
             "device: stamp frames with the V4L2 buffer time instead of the grab return");
-    d.param("image_topic", &Options::image_topic, "", "image topic (empty = rt/<robot>/camera/image/compressed)");
+    d.param("image_topic", &Options::image_topic, "",
+            "image topic (empty = rt/<robot>/camera/image/compressed)");
     d.param("camera_info_topic", &Options::camera_info_topic, "",
             "camera info topic (empty = rt/<robot>/camera/camera_info)");
     d.ports([](const Options& o, runtime::PortSet& p) {
@@ -135,10 +153,12 @@ class CameraComponent : public runtime::Component {
         p_(ctx.options<Options>()),
         frame_id_(p_.frame_id_or_default()),
         image_pub_(ctx.publisher<ros_msg::CompressedImage>("image")) {
-    if (!p_.calibration_file.empty()) info_pub_ = &ctx.publisher<ros_msg::CameraInfo>("camera_info");
-    for (const char* c : {"frames", "dropped", "dropped_late", "dropped_gap", "dropped_while_lost", "grab_failures",
-                          "rejected", "decimated", "source_losses", "open_failures", "reopens", "loops", "connected",
-                          "jpeg_bytes", "latency_ms"}) {
+    if (!p_.calibration_file.empty())
+      info_pub_ = &ctx.publisher<ros_msg::CameraInfo>("camera_info");
+    for (const char* c :
+         {"frames", "dropped", "dropped_late", "dropped_gap", "dropped_while_lost", "grab_failures",
+          "rejected", "decimated", "source_losses", "open_failures", "reopens", "loops",
+          "connected", "jpeg_bytes", "latency_ms"}) {
       ctx_.counter(c) = 0;
     }
   }
@@ -146,12 +166,14 @@ class CameraComponent : public runtime::Component {
   void on_configure() override {
     CameraOptions o = p_.core_options();
     if (!p_.calibration_file.empty()) {
-      calibration_ = load_calibration(p_.calibration_file);  // CalibrationError names file, line, key
+      calibration_ =
+          load_calibration(p_.calibration_file);  // CalibrationError names file, line, key
       o.expected_width_px = calibration_->width_px;
       o.expected_height_px = calibration_->height_px;
-      ctx_.log().info("calibration {} ('{}'): {}x{}, fx = {:.1f} px, fy = {:.1f} px, {}", p_.calibration_file,
-                      calibration_->camera_name, calibration_->width_px, calibration_->height_px,
-                      calibration_->fx_px(), calibration_->fy_px(), calibration_->distortion_model);
+      ctx_.log().info("calibration {} ('{}'): {}x{}, fx = {:.1f} px, fy = {:.1f} px, {}",
+                      p_.calibration_file, calibration_->camera_name, calibration_->width_px,
+                      calibration_->height_px, calibration_->fx_px(), calibration_->fy_px(),
+                      calibration_->distortion_model);
     }
     const runtime::Clock& clock = ctx_.clock();
     camera_ = std::make_unique<Camera>(o, [&clock] { return clock.now(); });
@@ -163,7 +185,8 @@ class CameraComponent : public runtime::Component {
       const Duration period = camera_->frame_period();
       Duration poll = std::chrono::milliseconds(10);
       if (period.count() > 0) poll = p_.source == "device" ? period / 4 : period;
-      ctx_.every(poll, [this] { tick(); }, "capture");
+      ctx_.every(
+          poll, [this] { tick(); }, "capture");
       timer_added_ = true;
     }
   }
@@ -190,7 +213,8 @@ class CameraComponent : public runtime::Component {
     update_counters();
     if (r.state == CameraState::kEnded && !ended_) {
       ended_ = true;
-      ctx_.log().info("{}: end of input, {} frames published", camera_->describe(), camera_->stats().frames);
+      ctx_.log().info("{}: end of input, {} frames published", camera_->describe(),
+                      camera_->stats().frames);
       if (p_.end_run_at_end) ctx_.request_stop("end of " + camera_->describe());
     }
   }

@@ -1,4 +1,5 @@
 // The three frame sources: V4L2 device, video file, image folder.
+#include <unistd.h>
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -8,7 +9,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <system_error>
-#include <unistd.h>
 
 #include "encircle/camera/source.hpp"
 #include "encircle/core/check.hpp"
@@ -18,10 +18,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string size_text(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string size_text(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 bool all_digits(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  return !s.empty() &&
+         std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
 }
 
 std::string lower(std::string s) {
@@ -30,7 +33,8 @@ std::string lower(std::string s) {
 }
 
 bool is_image_extension(const fs::path& p) {
-  static const char* const kExt[] = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".pnm", ".webp"};
+  static const char* const kExt[] = {".png",  ".jpg", ".jpeg", ".bmp", ".tif",
+                                     ".tiff", ".pgm", ".ppm",  ".pnm", ".webp"};
   const std::string e = lower(p.extension().string());
   return std::any_of(std::begin(kExt), std::end(kExt), [&](const char* x) { return e == x; });
 }
@@ -43,7 +47,8 @@ std::string access_problem(const std::string& path, bool want_dir) {
   if (want_dir && !fs::is_directory(st)) return "is not a folder";
   if (!want_dir && fs::is_directory(st)) return "is a folder, not a file";
   const auto perms = st.permissions();
-  if ((perms & (fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read)) == fs::perms::none) {
+  if ((perms & (fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read)) ==
+      fs::perms::none) {
     return "is not readable (permissions)";
   }
   return {};
@@ -58,7 +63,8 @@ class ImageFolderSource final : public FrameSource {
     close();
     files_ = list_images(folder_);
     const cv::Mat first = cv::imread(files_.front(), cv::IMREAD_COLOR);
-    if (first.empty()) throw SourceError(describe() + ": cannot decode its first image '" + files_.front() + "'");
+    if (first.empty())
+      throw SourceError(describe() + ": cannot decode its first image '" + files_.front() + "'");
     size_ = first.size();
     open_ = true;
   }
@@ -75,14 +81,18 @@ class ImageFolderSource final : public FrameSource {
     return {};
   }
   GrabResult retrieve(cv::Mat& image) override {
-    if (!open_ || current_ < 0) return {GrabStatus::kFailed, describe() + ": no grabbed frame", false};
+    if (!open_ || current_ < 0)
+      return {GrabStatus::kFailed, describe() + ": no grabbed frame", false};
     const std::string& f = files_[static_cast<std::size_t>(current_)];
     image = cv::imread(f, cv::IMREAD_COLOR);
     if (!image.empty()) return {};
     std::error_code ec;
     const bool folder_gone = !fs::is_directory(folder_, ec);
-    const std::string why = folder_gone ? "the folder is gone" : (fs::exists(f, ec) ? "cannot decode it" : "it was removed");
-    return {GrabStatus::kFailed, describe() + ": cannot read image '" + f + "': " + why, folder_gone};
+    const std::string why = folder_gone
+                                ? "the folder is gone"
+                                : (fs::exists(f, ec) ? "cannot decode it" : "it was removed");
+    return {GrabStatus::kFailed, describe() + ": cannot read image '" + f + "': " + why,
+            folder_gone};
   }
   bool rewind() override {
     next_ = 0;
@@ -92,7 +102,8 @@ class ImageFolderSource final : public FrameSource {
   double native_fps() const override { return 0.0; }
   cv::Size frame_size() const override { return size_; }
   std::string describe() const override {
-    return "image folder '" + folder_ + "'" + (open_ ? " (" + std::to_string(files_.size()) + " images)" : "");
+    return "image folder '" + folder_ + "'" +
+           (open_ ? " (" + std::to_string(files_.size()) + " images)" : "");
   }
 
  private:
@@ -113,11 +124,14 @@ class VideoFileSource final : public FrameSource {
     close();
     if (auto p = access_problem(path_, false); !p.empty()) throw SourceError(describe() + " " + p);
     if (!cap_.open(path_, cv::CAP_ANY)) {
-      throw SourceError(describe() + " cannot be opened by any OpenCV video backend (not a video, or an unsupported codec)");
+      throw SourceError(
+          describe() +
+          " cannot be opened by any OpenCV video backend (not a video, or an unsupported codec)");
     }
     fps_ = cap_.get(cv::CAP_PROP_FPS);
     if (!std::isfinite(fps_) || fps_ <= 0 || fps_ > 1000) fps_ = 0;
-    size_ = {static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH)), static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
+    size_ = {static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH)),
+             static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
   }
   void close() override {
     if (cap_.isOpened()) cap_.release();
@@ -131,8 +145,9 @@ class VideoFileSource final : public FrameSource {
   }
   GrabResult retrieve(cv::Mat& image) override {
     if (cap_.retrieve(image) && !image.empty()) return {};
-    return {GrabStatus::kFailed, describe() + ": cannot decode frame " + std::to_string(static_cast<long long>(
-                                                                     cap_.get(cv::CAP_PROP_POS_FRAMES))),
+    return {GrabStatus::kFailed,
+            describe() + ": cannot decode frame " +
+                std::to_string(static_cast<long long>(cap_.get(cv::CAP_PROP_POS_FRAMES))),
             false};
   }
   bool rewind() override {
@@ -167,12 +182,15 @@ class DeviceSource final : public FrameSource {
     if (!fs::exists(path_, ec)) {
       throw SourceError(describe() + " does not exist (camera unplugged? see ls /dev/video*)");
     }
-    if (fs::is_directory(path_, ec)) throw SourceError(describe() + " is a folder, not a V4L2 device");
+    if (fs::is_directory(path_, ec))
+      throw SourceError(describe() + " is a folder, not a V4L2 device");
     if (::access(path_.c_str(), R_OK | W_OK) != 0) {
-      throw SourceError(describe() + " cannot be accessed: " + std::strerror(errno) + " (is the user in group 'video'?)");
+      throw SourceError(describe() + " cannot be accessed: " + std::strerror(errno) +
+                        " (is the user in group 'video'?)");
     }
     if (!cap_.open(path_, cv::CAP_V4L2)) {
-      throw SourceError(describe() + " cannot be opened as a capture device (busy, or not a video capture node)");
+      throw SourceError(
+          describe() + " cannot be opened as a capture device (busy, or not a video capture node)");
     }
     if (o_.fourcc.size() == 4) {
       const auto& f = o_.fourcc;
@@ -181,16 +199,19 @@ class DeviceSource final : public FrameSource {
     if (o_.width_px > 0) cap_.set(cv::CAP_PROP_FRAME_WIDTH, o_.width_px);
     if (o_.height_px > 0) cap_.set(cv::CAP_PROP_FRAME_HEIGHT, o_.height_px);
     if (o_.fps > 0) cap_.set(cv::CAP_PROP_FPS, o_.fps);
-    size_ = {static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH)), static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
+    size_ = {static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH)),
+             static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
     fps_ = cap_.get(cv::CAP_PROP_FPS);
     if (!std::isfinite(fps_) || fps_ <= 0) fps_ = 0;
-    if ((o_.width_px > 0 && size_.width != o_.width_px) || (o_.height_px > 0 && size_.height != o_.height_px)) {
-      notes_.push_back("requested " + std::to_string(o_.width_px) + "x" + std::to_string(o_.height_px) + ", " +
-                       describe() + " delivers " + size_text(size_));
+    if ((o_.width_px > 0 && size_.width != o_.width_px) ||
+        (o_.height_px > 0 && size_.height != o_.height_px)) {
+      notes_.push_back("requested " + std::to_string(o_.width_px) + "x" +
+                       std::to_string(o_.height_px) + ", " + describe() + " delivers " +
+                       size_text(size_));
     }
     if (o_.fps > 0 && fps_ > 0 && std::abs(fps_ - o_.fps) > 0.01 * o_.fps) {
-      notes_.push_back("requested " + std::to_string(o_.fps) + " Hz, " + describe() + " runs at " + std::to_string(fps_) +
-                       " Hz");
+      notes_.push_back("requested " + std::to_string(o_.fps) + " Hz, " + describe() + " runs at " +
+                       std::to_string(fps_) + " Hz");
     }
   }
   void close() override {
@@ -202,7 +223,8 @@ class DeviceSource final : public FrameSource {
     if (cap_.grab()) return {};
     std::error_code ec;
     const bool gone = !fs::exists(path_, ec);
-    return {GrabStatus::kFailed, describe() + (gone ? ": grab failed, the device is gone (unplugged)" : ": grab failed"),
+    return {GrabStatus::kFailed,
+            describe() + (gone ? ": grab failed, the device is gone (unplugged)" : ": grab failed"),
             true};
   }
   GrabResult retrieve(cv::Mat& image) override {
@@ -256,9 +278,12 @@ void SourceOptions::validate() const {
   c.ge("width_px", width_px, 0).ge("height_px", height_px, 0);
   if (kind == SourceKind::kDevice) {
     c.require(!device.empty(), "device", "needs a V4L2 index (\"0\") or path (\"/dev/video0\")");
-    c.require(fourcc.empty() || fourcc.size() == 4, "fourcc", "must be empty or four characters (\"MJPG\", \"YUYV\")");
+    c.require(fourcc.empty() || fourcc.size() == 4, "fourcc",
+              "must be empty or four characters (\"MJPG\", \"YUYV\")");
   } else {
-    c.require(!path.empty(), "path", std::string("needs the ") + (kind == SourceKind::kVideoFile ? "video file" : "image folder"));
+    c.require(!path.empty(), "path",
+              std::string("needs the ") +
+                  (kind == SourceKind::kVideoFile ? "video file" : "image folder"));
   }
   c.throw_if_any();
 }
@@ -316,7 +341,8 @@ std::vector<std::string> list_images(const std::string& folder) {
   }
   if (ec) throw SourceError(what + " cannot be listed: " + ec.message());
   if (names.empty()) {
-    throw SourceError(what + " holds no images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .pgm, .ppm, .pnm, .webp)");
+    throw SourceError(
+        what + " holds no images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .pgm, .ppm, .pnm, .webp)");
   }
   std::sort(names.begin(), names.end(), natural_less);
   std::vector<std::string> out;
@@ -326,7 +352,8 @@ std::vector<std::string> list_images(const std::string& folder) {
 }
 
 std::string device_path(const std::string& device) {
-  if (device.empty()) throw InvalidArgument("camera.device: needs a V4L2 index (\"0\") or path (\"/dev/video0\")");
+  if (device.empty())
+    throw InvalidArgument("camera.device: needs a V4L2 index (\"0\") or path (\"/dev/video0\")");
   return all_digits(device) ? "/dev/video" + device : device;
 }
 

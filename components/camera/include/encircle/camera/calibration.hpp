@@ -22,14 +22,15 @@ class CalibrationError : public std::runtime_error {
 
 /// Intrinsics of one camera in the sensor_msgs/CameraInfo layout.
 struct CameraCalibration {
-  std::string camera_name;            ///< free text (optional in the file)
-  int width_px = 0;                   ///< image size the calibration is valid for
+  std::string camera_name;  ///< free text (optional in the file)
+  int width_px = 0;         ///< image size the calibration is valid for
   int height_px = 0;
-  std::string distortion_model;       ///< "plumb_bob" (5), "rational_polynomial" (8), "equidistant" (4)
-  std::vector<double> d;              ///< distortion coefficients, count fixed by the model
-  std::array<double, 9> k{};          ///< intrinsic matrix, row-major, px
-  std::array<double, 9> r{};          ///< rectification rotation, row-major (identity for a monocular camera)
-  std::array<double, 12> p{};         ///< projection matrix, row-major, px
+  std::string distortion_model;  ///< "plumb_bob" (5), "rational_polynomial" (8), "equidistant" (4)
+  std::vector<double> d;         ///< distortion coefficients, count fixed by the model
+  std::array<double, 9> k{};     ///< intrinsic matrix, row-major, px
+  std::array<double, 9>
+      r{};  ///< rectification rotation, row-major (identity for a monocular camera)
+  std::array<double, 12> p{};  ///< projection matrix, row-major, px
 
   double fx_px() const { return k[0]; }
   double fy_px() const { return k[4]; }
@@ -58,7 +59,7 @@ void validate_calibration(const CameraCalibration& c, const std::string& origin)
 std::string to_yaml(const CameraCalibration& c);
 
 /// An ideal pinhole calibration (no distortion, R = I, P = [K | 0]).
-CameraCalibration pinhole_calibration(int width_px, int height_px, double fx_px, double fy_px, double cx_px,
-                                      double cy_px, std::string camera_name = {});
+CameraCalibration pinhole_calibration(int width_px, int height_px, double fx_px, double fy_px,
+                                      double cx_px, double cy_px, std::string camera_name = {});
 
 }  // namespace encircle::camera

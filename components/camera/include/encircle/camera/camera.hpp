@@ -41,18 +41,25 @@ class CameraError : public std::runtime_error {
 
 struct CameraOptions {
   SourceOptions source;
-  int jpeg_quality = 75;              ///< 1..100 (cv::IMWRITE_JPEG_QUALITY); 75: see docs/camera.md
-  double clock_offset_s = 0.0;        ///< s, added to every stamp read from the clock (NTP correction, capture latency)
-  double start_time_s = 0.0;          ///< s on the system clock: stamp of the first file/folder frame (0 = the clock then)
-  bool loop = true;                   ///< files/folders: at the end start again (else: state kEnded)
-  double reconnect_period_s = 1.0;    ///< s between attempts to re-open a lost source
-  bool fail_if_unavailable = true;    ///< open(): throw if the source cannot be opened (else: retry as if lost)
-  bool use_driver_timestamp = false;  ///< device: stamp = V4L2 buffer time (CLOCK_MONOTONIC) mapped to the clock
-  double max_driver_stamp_age_s = 0.5;  ///< s: older (or future) buffer times are rejected, the grab time is used
-  int expected_width_px = 0;          ///< frames of another size are rejected (0 = any); set from the calibration
+  int jpeg_quality = 75;  ///< 1..100 (cv::IMWRITE_JPEG_QUALITY); 75: see docs/camera.md
+  double clock_offset_s =
+      0.0;  ///< s, added to every stamp read from the clock (NTP correction, capture latency)
+  double start_time_s =
+      0.0;  ///< s on the system clock: stamp of the first file/folder frame (0 = the clock then)
+  bool loop = true;                 ///< files/folders: at the end start again (else: state kEnded)
+  double reconnect_period_s = 1.0;  ///< s between attempts to re-open a lost source
+  bool fail_if_unavailable =
+      true;  ///< open(): throw if the source cannot be opened (else: retry as if lost)
+  bool use_driver_timestamp =
+      false;  ///< device: stamp = V4L2 buffer time (CLOCK_MONOTONIC) mapped to the clock
+  double max_driver_stamp_age_s =
+      0.5;  ///< s: older (or future) buffer times are rejected, the grab time is used
+  int expected_width_px =
+      0;  ///< frames of another size are rejected (0 = any); set from the calibration
   int expected_height_px = 0;
 
-  /// Throws InvalidArgument naming every broken rule ("camera.jpeg_quality = 0: must be in [1, 100]").
+  /// Throws InvalidArgument naming every broken rule ("camera.jpeg_quality = 0: must be in [1,
+  /// 100]").
   void validate() const;
 };
 
@@ -65,21 +72,25 @@ enum class CameraState {
 
 const char* to_string(CameraState s);
 
-/// Counters since construction. dropped() is every frame that should have been delivered and was not.
+/// Counters since construction. dropped() is every frame that should have been delivered and was
+/// not.
 struct CameraStats {
-  std::uint64_t frames = 0;              ///< frames returned by poll()
-  std::uint64_t dropped_late = 0;        ///< files/folders: slots skipped because poll() came late;
-                                         ///< device: frames replaced by a newer one before poll() took them
-  std::uint64_t dropped_gap = 0;         ///< device: frames missing between grabs (interval > 1.5 periods)
+  std::uint64_t frames = 0;  ///< frames returned by poll()
+  std::uint64_t dropped_late =
+      0;  ///< files/folders: slots skipped because poll() came late;
+          ///< device: frames replaced by a newer one before poll() took them
+  std::uint64_t dropped_gap = 0;  ///< device: frames missing between grabs (interval > 1.5 periods)
   std::uint64_t dropped_while_lost = 0;  ///< frame periods spent without a source (outages)
   std::uint64_t grab_failures = 0;       ///< grabs or decodes that failed
   std::uint64_t rejected = 0;            ///< frames of the wrong size
-  std::uint64_t decimated = 0;           ///< device frames skipped to keep to the requested rate (not drops)
-  std::uint64_t source_losses = 0;       ///< times the source was lost (counting a failed first open)
-  std::uint64_t open_failures = 0;       ///< failed (re-)open attempts
-  std::uint64_t reopens = 0;             ///< recoveries after a loss
-  std::uint64_t loops = 0;               ///< files/folders: restarts from the first frame
-  std::uint64_t dropped() const { return dropped_late + dropped_gap + dropped_while_lost + grab_failures + rejected; }
+  std::uint64_t decimated = 0;  ///< device frames skipped to keep to the requested rate (not drops)
+  std::uint64_t source_losses = 0;  ///< times the source was lost (counting a failed first open)
+  std::uint64_t open_failures = 0;  ///< failed (re-)open attempts
+  std::uint64_t reopens = 0;        ///< recoveries after a loss
+  std::uint64_t loops = 0;          ///< files/folders: restarts from the first frame
+  std::uint64_t dropped() const {
+    return dropped_late + dropped_gap + dropped_while_lost + grab_failures + rejected;
+  }
 };
 
 /// Something worth a log line, produced by poll() or open().
@@ -91,17 +102,18 @@ struct CameraEvent {
 
 /// One delivered frame.
 struct CapturedFrame {
-  Time stamp;                        ///< capture time (see the file comment)
-  std::uint64_t sequence = 0;        ///< 0, 1, 2, ... over the camera's life
-  std::uint64_t source_index = 0;    ///< files/folders: frame index in the file/folder; device: frames grabbed
-  cv::Mat image;                     ///< BGR8
+  Time stamp;                  ///< capture time (see the file comment)
+  std::uint64_t sequence = 0;  ///< 0, 1, 2, ... over the camera's life
+  std::uint64_t source_index =
+      0;          ///< files/folders: frame index in the file/folder; device: frames grabbed
+  cv::Mat image;  ///< BGR8
   std::span<const std::uint8_t> jpeg;  ///< encoded image; valid until the next poll()
 };
 
 struct PollResult {
   std::optional<CapturedFrame> frame;  ///< a new frame, if one was due / grabbed
   CameraState state = CameraState::kClosed;
-  std::vector<CameraEvent> events;     ///< losses, recoveries, end of file, notes (in order)
+  std::vector<CameraEvent> events;  ///< losses, recoveries, end of file, notes (in order)
 };
 
 /// Clock the device thread stamps with (the system clock of the caller).
@@ -147,7 +159,8 @@ class Camera {
 /// Maps a V4L2 buffer timestamp (CLOCK_MONOTONIC, ms) to the system clock, given both clocks
 /// read at the same instant: stamp = clock_now − (monotonic_now − buffer). nullopt when the
 /// buffer time is in the future or older than max_age (a driver with another clock base).
-std::optional<Time> driver_stamp_to_clock(double buffer_monotonic_ms, Time monotonic_now, Time clock_now, Duration max_age);
+std::optional<Time> driver_stamp_to_clock(double buffer_monotonic_ms, Time monotonic_now,
+                                          Time clock_now, Duration max_age);
 
 /// Frames missing between two grabs `interval` apart at nominal `period`: 0 up to 1.5 periods,
 /// else round(interval / period) − 1.

@@ -23,7 +23,8 @@ class SourceError : public std::runtime_error {
 enum class SourceKind {
   kDevice,       ///< V4L2 camera
   kVideoFile,    ///< any container/codec OpenCV's video backends read
-  kImageFolder,  ///< image files (png, jpg, jpeg, bmp, tif, tiff, pgm, ppm, pnm, webp) in natural order
+  kImageFolder,  ///< image files (png, jpg, jpeg, bmp, tif, tiff, pgm, ppm, pnm, webp) in natural
+                 ///< order
 };
 
 /// "device", "video", "folder".
@@ -33,13 +34,14 @@ SourceKind parse_source_kind(const std::string& s);
 
 struct SourceOptions {
   SourceKind kind = SourceKind::kDevice;
-  std::string device = "0";  ///< V4L2 device: an index ("0" = /dev/video0) or a path ("/dev/video2")
-  std::string path;          ///< video file or image folder
-  double fps = 30.0;         ///< Hz. device: requested rate (0 = driver default); video: playback rate
-                             ///< (0 = the file's own rate); folder: playback rate (> 0)
-  int width_px = 0;          ///< device: requested width (0 = driver default)
-  int height_px = 0;         ///< device: requested height (0 = driver default)
-  std::string fourcc;        ///< device: pixel format, e.g. "MJPG" or "YUYV" (empty = driver default)
+  std::string device =
+      "0";             ///< V4L2 device: an index ("0" = /dev/video0) or a path ("/dev/video2")
+  std::string path;    ///< video file or image folder
+  double fps = 30.0;   ///< Hz. device: requested rate (0 = driver default); video: playback rate
+                       ///< (0 = the file's own rate); folder: playback rate (> 0)
+  int width_px = 0;    ///< device: requested width (0 = driver default)
+  int height_px = 0;   ///< device: requested height (0 = driver default)
+  std::string fourcc;  ///< device: pixel format, e.g. "MJPG" or "YUYV" (empty = driver default)
 
   /// Throws InvalidArgument naming every broken rule ("camera.source.fps = -1: must be >= 0").
   void validate() const;
@@ -73,7 +75,8 @@ class FrameSource {
   virtual GrabResult retrieve(cv::Mat& image) = 0;
   /// Files and folders: back to the first frame (true); devices: false.
   virtual bool rewind() = 0;
-  /// The rate the source reports (video file: its frame rate; device: the negotiated rate); 0 if unknown.
+  /// The rate the source reports (video file: its frame rate; device: the negotiated rate); 0 if
+  /// unknown.
   virtual double native_fps() const = 0;
   /// The frame size known after open() (device: negotiated; video: the stream's; folder: first
   /// image); 0x0 if unknown.
