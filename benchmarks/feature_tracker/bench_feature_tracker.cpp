@@ -8,6 +8,8 @@
 //  3. re-check: false tracks near the occluder boundary against the re-check interval.
 // Frames: the synthetic occlusion scene, and opencv-doc's vtest.avi (resized to 640×480) if
 // installed. Usage: bench_feature_tracker [timing|accuracy|recheck|all] [--frames N]
+//   [--source scene|video] [--config NAME]. Each timing row prints the 1-minute load average:
+//   the machine may be shared, and rows timed under load are not comparable.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -35,6 +37,19 @@ namespace {
 
 constexpr const char* kVideo = "/usr/share/doc/opencv-doc/examples/data/vtest.avi";
 constexpr int kWarmupFrames = 5;
+
+// 1-minute load average (the machine is shared: rows timed under load are not comparable).
+double load_average() {
+  double l = -1.0;
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &l) != 1) l = -1.0;
+    std::fclose(f);
+  }
+  return l;
+}
+
+std::string g_only_config;  // --config NAME: time only that configuration
+std::string g_only_source;  // --source scene|video
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -142,23 +157,36 @@ void timing_section(const std::vector<cv::Mat>& frames, const char* source) {
   ft::TrackerOptions off;
   off.recheck_interval_frames = 0;
   configs.push_back({"recheck off", off});
+  ft::TrackerOptions lazy;
+  lazy.detect_min_deficit = 20;
+  configs.push_back({"deficit>=20", lazy});
+  ft::TrackerOptions win11;
+  win11.lk_window_px = 11;
+  configs.push_back({"win 11", win11});
+  ft::TrackerOptions iter10;
+  iter10.lk_max_iterations = 10;
+  configs.push_back({"iter 10", iter10});
   std::printf("\n== timing: %s, %zu frames 640x480, %d warm-up frames dropped ==\n", source,
               frames.size(), kWarmupFrames);
   std::printf(
-      "%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other\n",
+      "%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other | load\n",
       "config", "thr", "tracks", "tracker ms med/mean/p95", "bare LK ms med/mean/p95",
       "ratio med/mean");
   for (const auto& c : configs) {
+    if (!g_only_config.empty() && g_only_config != c.name) continue;
     for (int threads : {1, 2}) {
+      const double load_before = load_average();
       const TimingResult r = time_run(frames, c.o, threads);
       std::printf(
           "%-12s %3d %6.0f | %6.2f %6.2f %6.2f   | %6.2f %6.2f %6.2f   | %5.2f %5.2f   | %.2f %.2f "
-          "%.2f %.2f %.2f %.2f\n",
+          "%.2f %.2f %.2f %.2f | load %.1f\n",
           c.name, threads, r.mean_tracks, median(r.tracker_ms), mean(r.tracker_ms),
           percentile(r.tracker_ms, 0.95), median(r.lk_ms), mean(r.lk_ms), percentile(r.lk_ms, 0.95),
           median(r.tracker_ms) / median(r.lk_ms), mean(r.tracker_ms) / mean(r.lk_ms),
           mean(r.stages.at("pyramid")), mean(r.stages.at("lk")), mean(r.stages.at("fwd-bwd")),
-          mean(r.stages.at("brief")), mean(r.stages.at("detect")), mean(r.stages.at("other")));
+          mean(r.stages.at("brief")), mean(r.stages.at("detect")), mean(r.stages.at("other")),
+          std::max(load_before, load_average()));
+      std::fflush(stdout);
     }
   }
   cv::setNumThreads(saved);
@@ -238,14 +266,25 @@ void accuracy_section(int frames) {
       "scene: occlusion scene, %d frames, background 0.3 px/frame + jitter, plus a fast variant at "
       "3 px/frame\n",
       frames);
-  std::printf("%4s %3s | %-26s | %-26s | %-34s | %-28s\n", "win", "lvl",
+  std::printf("%4s %3s %3s | %-26s | %-26s | %-34s | %-28s\n", "win", "lvl", "it",
               "shift<=8: med p99 px, kept", "shift<=25: med p99 px, kept",
               "scene: mean err px, false frac, ms", "fast scene: err px, false, lost");
+  struct Lk {
+    int win, lvl, iters;
+  };
+  std::vector<Lk> lks;
   for (int win : {9, 11, 15, 21, 31}) {
-    for (int lvl : {2, 3, 4}) {
+    for (int lvl : {2, 3, 4}) lks.push_back({win, lvl, 20});
+  }
+  lks.push_back({15, 3, 10});
+  lks.push_back({15, 3, 5});
+  for (const Lk& lk : lks) {
+    {
+      const int win = lk.win, lvl = lk.lvl;
       ft::TrackerOptions o;
       o.lk_window_px = win;
       o.lk_max_level = lvl;
+      o.lk_max_iterations = lk.iters;
       o.recheck_interval_frames = 0;
       const Accuracy small = translation_accuracy(o, 8.0, 10);
       const Accuracy large = translation_accuracy(o, 25.0, 10);
@@ -303,6 +342,10 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--frames") == 0 && i + 1 < argc) {
       frames = std::max(std::atoi(argv[++i]), kWarmupFrames + 2);
+    } else if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
+      g_only_config = argv[++i];
+    } else if (std::strcmp(argv[i], "--source") == 0 && i + 1 < argc) {
+      g_only_source = argv[++i];
     } else {
       section = argv[i];
     }
@@ -310,9 +353,13 @@ int main(int argc, char** argv) {
   std::printf("bench_feature_tracker: OpenCV %s, %d CPUs, default OpenCV threads %d\n", CV_VERSION,
               cv::getNumberOfCPUs(), cv::getNumThreads());
   if (section == "timing" || section == "all") {
-    timing_section(scene_frames(frames), "synthetic occlusion scene");
-    const auto video = video_frames(frames);
-    if (video.empty()) {
+    if (g_only_source.empty() || g_only_source == "scene") {
+      timing_section(scene_frames(frames), "synthetic occlusion scene");
+    }
+    const auto video = g_only_source.empty() || g_only_source == "video" ? video_frames(frames)
+                                                                         : std::vector<cv::Mat>{};
+    if (g_only_source == "scene") {
+    } else if (video.empty()) {
       std::printf("\n(%s absent: install opencv-doc for the real-video timing)\n", kVideo);
     } else {
       timing_section(video, "vtest.avi (opencv-doc) resized to 640x480");

@@ -143,8 +143,16 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
     const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                     options_.lk_max_iterations, options_.lk_epsilon_px);
     t = Clock::now();
-    cv::calcOpticalFlowPyrLK(prev_pyramid_, cur_pyramid_, prev_pts_, next_pts_, status_, err_, win,
-                             options_.lk_max_level, criteria, 0, options_.lk_min_eigenvalue);
+    // The L1 error costs one more window pass per point: only ask for it when it is checked.
+    const bool want_error = options_.lk_max_error > 0.0;
+    if (want_error) {
+      cv::calcOpticalFlowPyrLK(prev_pyramid_, cur_pyramid_, prev_pts_, next_pts_, status_, err_,
+                               win, options_.lk_max_level, criteria, 0, options_.lk_min_eigenvalue);
+    } else {
+      cv::calcOpticalFlowPyrLK(prev_pyramid_, cur_pyramid_, prev_pts_, next_pts_, status_,
+                               cv::noArray(), win, options_.lk_max_level, criteria, 0,
+                               options_.lk_min_eigenvalue);
+    }
     out.times.lk_ms = ms_since(t);
 
     if (options_.forward_backward_check) {
@@ -161,17 +169,16 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
       t = Clock::now();
       if (!start.empty()) {
         cv::calcOpticalFlowPyrLK(cur_pyramid_, prev_pyramid_, start, back_pts_, back_status_,
-                                 back_err_, win, options_.lk_max_level, criteria, 0,
+                                 cv::noArray(), win, options_.lk_max_level, criteria, 0,
                                  options_.lk_min_eigenvalue);
       }
       out.times.forward_backward_ms = ms_since(t);
-      // Reuse back_err_ as the per-track round-trip error (+inf where the back pass failed).
-      std::vector<float> fb(n, 0.0f);
+      // Round-trip error per track, px (+inf where the backward pass failed).
+      fb_error_.assign(n, std::numeric_limits<float>::infinity());
       for (std::size_t k = 0; k < idx.size(); ++k) {
         const cv::Point2f d = back_pts_[k] - prev_pts_[idx[k]];
-        fb[idx[k]] = back_status_[k] ? std::sqrt(d.dot(d)) : std::numeric_limits<float>::infinity();
+        if (back_status_[k]) fb_error_[idx[k]] = std::sqrt(d.dot(d));
       }
-      back_err_ = std::move(fb);
     }
 
     const float w_max = static_cast<float>(size_.width - 1),
@@ -195,7 +202,7 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
       } else if (options_.lk_max_error > 0.0 && err_[i] > options_.lk_max_error) {
         reason = LossReason::kLkError;
       } else if (options_.forward_backward_check &&
-                 !(back_err_[i] <= options_.forward_backward_max_px)) {
+                 !(fb_error_[i] <= options_.forward_backward_max_px)) {
         reason = LossReason::kForwardBackward;
       } else {
         lost = false;

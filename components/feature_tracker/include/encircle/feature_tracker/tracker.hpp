@@ -154,7 +154,7 @@ class FeatureTracker {
   cv::Mat mask_;
   std::vector<cv::Point2f> prev_pts_, next_pts_, back_pts_;
   std::vector<std::uint8_t> status_, back_status_;
-  std::vector<float> err_, back_err_;
+  std::vector<float> err_, fb_error_;
 };
 
 }  // namespace encircle::feature_tracker
