@@ -301,16 +301,19 @@ struct Camera::Impl {
 
   void poll_device(PollResult& res) {
     std::optional<Grabbed> g;
+    Duration requested_period{0}, native_period{0};
     {
-      std::lock_guard lk(mu);
+      std::lock_guard lk(mu);  // the grab thread updates the periods when it re-opens
       g.swap(pending);
+      requested_period = period;
+      native_period = device_period;
     }
     if (!g) return;
     // Decimation to the requested rate when the device runs faster (slot of P_requested).
     const double native =
-        device_period.count() > 0 ? 1e9 / static_cast<double>(device_period.count()) : 0.0;
-    if (o.source.fps > 0 && native > 1.05 * o.source.fps && period.count() > 0) {
-      const std::int64_t slot = g->stamp.ns / period.count();
+        native_period.count() > 0 ? 1e9 / static_cast<double>(native_period.count()) : 0.0;
+    if (o.source.fps > 0 && native > 1.05 * o.source.fps && requested_period.count() > 0) {
+      const std::int64_t slot = g->stamp.ns / requested_period.count();
       if (last_device_slot && slot <= *last_device_slot) {
         std::lock_guard lk(mu);
         ++stats.decimated;
@@ -442,7 +445,10 @@ struct Camera::Impl {
 
   PollResult poll(Time now) {
     PollResult res;
-    if (state == CameraState::kClosed) throw std::logic_error("camera: poll() before open()");
+    {
+      std::lock_guard lk(mu);
+      if (state == CameraState::kClosed) throw std::logic_error("camera: poll() before open()");
+    }
     if (is_device()) {
       poll_device(res);
     } else {
