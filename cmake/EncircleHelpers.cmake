@@ -91,6 +91,9 @@ function(encircle_add_subdirectories dir)
     if(ENCIRCLE_ONLY_DIRS AND NOT child IN_LIST ENCIRCLE_ONLY_DIRS AND NOT child STREQUAL "support")
       continue()
     endif()
+    if(ENCIRCLE_SKIP_DIRS AND child IN_LIST ENCIRCLE_SKIP_DIRS)
+      continue()
+    endif()
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/${child}/CMakeLists.txt")
       add_subdirectory(${dir}/${child})
     endif()
@@ -136,7 +139,8 @@ function(encircle_install_package)
   install(EXPORT encircleTargets NAMESPACE encircle:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/encircle)
   configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/encircleConfig.cmake.in
     ${PROJECT_BINARY_DIR}/encircleConfig.cmake
-    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/encircle)
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/encircle
+    PATH_VARS CMAKE_INSTALL_DATADIR)
   write_basic_package_version_file(${PROJECT_BINARY_DIR}/encircleConfigVersion.cmake
     COMPATIBILITY SameMinorVersion)
   install(FILES ${PROJECT_BINARY_DIR}/encircleConfig.cmake ${PROJECT_BINARY_DIR}/encircleConfigVersion.cmake

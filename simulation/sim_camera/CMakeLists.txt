@@ -10,3 +10,4 @@ encircle_add_library(NAME sim_camera_core
   PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_aruco)
 # Component binding (DDS) is added below by the runtime integration.
+encircle_add_component(NAME sim_camera SOURCES src/sim_camera_component.cpp DEPS encircle::sim_camera_core)

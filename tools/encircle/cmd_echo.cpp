@@ -7,7 +7,8 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
 #ifdef ENCIRCLE_HAVE_INTROSPECTION
-#include "encircle/introspection/introspection.hpp"
+#include "encircle/introspection/cdr.hpp"
+#include "encircle/introspection/type_registry.hpp"
 #endif
 
 namespace {
@@ -49,14 +50,16 @@ void setup(CLI::App& root, int& exit_code) {
     q.depth = 16;
     encircle::dds::SerializedReader rd(p, *topic, type_name, q);
 #ifdef ENCIRCLE_HAVE_INTROSPECTION
-    const auto types = encircle::introspection::TypeRegistry::from_installed_idl();
+    const auto types =
+        encircle::introspection::TypeRegistry::from_paths(encircle::introspection::TypeRegistry::default_paths());
+    const encircle::introspection::CdrDecoder decoder(types, type_name);
 #endif
     int n = 0;
     while (*count < 0 || n < *count) {
       rd.core().wait_for_data(std::chrono::milliseconds(200));
       for (const auto& s : rd.take()) {
 #ifdef ENCIRCLE_HAVE_INTROSPECTION
-        std::cout << "--- " << *topic << " [" << type_name << "]\n" << types.to_yaml(type_name, s.bytes) << "\n";
+        std::cout << "--- " << *topic << " [" << type_name << "]\n" << decoder.to_yaml(s.bytes) << "\n";
 #else
         std::cout << "--- " << *topic << " [" << type_name << "] " << s.bytes.size() << " bytes\n";
 #endif

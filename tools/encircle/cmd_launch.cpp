@@ -27,11 +27,13 @@ struct LaunchArgs {
   double duration_s = -1;
   std::string run_dir = ".";
   std::string log_level = "info";
+  int domain = -1;  // override of the manifest's domain (e.g. parallel test runs)
 };
 
 int run_host(const LaunchArgs& a) {
   auto d = encircle::cli::load_deployment(a.manifest, a.all ? false : true);
   if (!d) return 2;
+  if (a.domain >= 0) d->manifest.domain = a.domain;
   if (!d->manifest.host(a.host)) {
     std::cerr << a.manifest << ": no host '" << a.host << "'\n";
     return 2;
@@ -69,6 +71,10 @@ int run_all(const LaunchArgs& a) {
     if (a.duration_s >= 0) {
       args.push_back("--duration");
       args.push_back(std::to_string(a.duration_s));
+    }
+    if (a.domain >= 0) {
+      args.push_back("--domain");
+      args.push_back(std::to_string(a.domain));
     }
     std::vector<char*> argv;
     for (auto& s : args) argv.push_back(s.data());
@@ -140,6 +146,7 @@ void setup(CLI::App& root, int& exit_code) {
   host->excludes(all);
   cmd->add_option("--duration", a->duration_s, "end the run after this many seconds of system time")->check(CLI::NonNegativeNumber);
   cmd->add_option("--run-dir", a->run_dir, "where components write outputs and logs");
+  cmd->add_option("--domain", a->domain, "use this DDS domain instead of the manifest's")->check(CLI::Range(0, 230));
   cmd->callback([a, &exit_code] {
     if (a->host.empty() && !a->all) throw CLI::ValidationError("launch", "give --host NAME or --all");
     a->log_level = encircle::cli::log_level();

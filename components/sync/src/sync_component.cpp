@@ -1,0 +1,144 @@
+// sync component: approximate-time frame sets of N camera streams for CoSLAM (seed 000 §III-A.1,
+// ROS message_filters' ApproximateTime policy plus a silence timeout).
+//   reads  rt/<camera>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream), per camera
+//   writes rt/slam/frame_set                    encircle::msg::FrameSet (sensor_stream)
+#include <string>
+#include <vector>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+#include "encircle/sync/approximate_time_sync.hpp"
+
+namespace encircle::sync {
+namespace {
+
+struct Params {
+  std::vector<std::string> cameras{"r1", "r2"};
+  std::string output = "rt/slam/frame_set";
+  int queue_size = 10;
+  double age_penalty = 0.1;
+  double max_interval_s = 0.0;             // 0: unbounded
+  double inter_message_lower_bound_s = 0.0;
+  double silence_timeout_s = 1.0;          // 0: wait for ever (message_filters)
+  double tick_period_s = 0.01;
+
+  SyncOptions options() const {
+    SyncOptions o;
+    o.queue_size = static_cast<std::size_t>(queue_size);
+    o.age_penalty = age_penalty;
+    if (max_interval_s > 0) o.max_interval_duration = seconds_to_duration(max_interval_s);
+    if (inter_message_lower_bound_s > 0) o.inter_message_lower_bounds = {seconds_to_duration(inter_message_lower_bound_s)};
+    o.silence_timeout = silence_timeout_s > 0 ? seconds_to_duration(silence_timeout_s) : Duration::max();
+    return o;
+  }
+  void validate() const { options().validate(cameras.size()); }
+};
+
+struct Image {
+  std::string frame_id, format;
+  std::vector<std::uint8_t> data;
+};
+
+class SyncComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("approximate-time synchronisation of N camera streams into frame sets (ROS message_filters' "
+          "ApproximateTime policy, plus a silence timeout so one silent camera does not stall the others)");
+    d.param("cameras", &Params::cameras, "", "camera (robot) names, in frame-set order");
+    d.param("output", &Params::output, "", "frame set topic");
+    d.param("queue_size", &Params::queue_size, "1", "messages held per stream").range(1, 1000);
+    d.param("age_penalty", &Params::age_penalty, "1", "penalty on later candidate sets (code default 0.1)").min(0);
+    d.param("max_interval_s", &Params::max_interval_s, "s", "largest spread of a set (0: unbounded)").min(0);
+    d.param("inter_message_lower_bound_s", &Params::inter_message_lower_bound_s, "s",
+            "lower bound of the gap between frames of a stream (~0.8 frame period) for early publication")
+        .min(0);
+    d.param("silence_timeout_s", &Params::silence_timeout_s, "s",
+            "a camera silent this long is left out of sets (0: wait for ever)").min(0);
+    d.param("tick_period_s", &Params::tick_period_s, "s", "period of the timeout check").gt(0);
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      for (const auto& c : o.cameras) {
+        p.reads<ros_msg::CompressedImage>("image_" + c, "rt/" + c + "/camera/image/compressed", "sensor_stream",
+                                          "images of camera " + c);
+      }
+      p.writes<msg::FrameSet>("frame_set", o.output, "sensor_stream", "synchronised frame sets");
+    });
+  }
+
+  explicit SyncComponent(runtime::Context& ctx)
+      : ctx_(ctx),
+        cameras_(ctx.options<Options>().cameras),
+        sync_(ctx.options<Options>().options(), cameras_),
+        pub_(ctx.publisher<msg::FrameSet>("frame_set")) {
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      ctx.subscribe<ros_msg::CompressedImage>(
+          "image_" + cameras_[i], [this, i](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) {
+            Image img{std::string(dds::view(m.header.frame_id)), std::string(dds::view(m.format)),
+                      std::vector<std::uint8_t>(m.data._buffer, m.data._buffer + m.data._length)};
+            sync_.add(i, dds::from_msg_time(m.header.stamp), std::move(img), ctx_.clock().now());
+            drain();
+          });
+    }
+    ctx.every(seconds_to_duration(ctx.options<Options>().tick_period_s), [this] {
+      sync_.tick(ctx_.clock().now());
+      drain();
+    }, "silence check");
+  }
+
+ private:
+  void drain() {
+    for (auto& set : sync_.poll()) publish(set);
+    for (const auto& e : sync_.poll_events()) {
+      if (e.kind == SyncEventKind::kStreamSilent) {
+        ctx_.log().warn("camera {} is silent: frame sets continue without it", cameras_[e.stream]);
+      } else if (e.kind == SyncEventKind::kStreamResumed) {
+        ctx_.log().info("camera {} resumed", cameras_[e.stream]);
+      }
+    }
+    const auto st = sync_.stats();
+    ctx_.counter("sets") = static_cast<double>(st.sets_emitted);
+    ctx_.counter("incomplete_sets") = static_cast<double>(st.incomplete_sets);
+    for (const auto& s : st.streams) {
+      ctx_.counter(s.name + ".dropped") = static_cast<double>(s.dropped_queue_overflow + s.dropped_unmatched +
+                                                              s.rejected_out_of_order + s.dropped_late);
+    }
+  }
+
+  void publish(SyncedSet<Image>& set) {
+    dds::Sample<msg::FrameSet> s;
+    dds::fill_header(s->header, set.max_stamp, pub_.next_seq(), "");
+    std::uint32_t present = 0;
+    for (const auto& m : set.messages) present += m ? 1 : 0;
+    auto* frames = dds::resize_sequence(s->frames, present);
+    std::vector<std::string> silent;
+    std::uint32_t k = 0;
+    for (std::size_t i = 0; i < set.messages.size(); ++i) {
+      if (!set.messages[i]) {
+        silent.push_back(cameras_[i]);
+        continue;
+      }
+      auto& m = *set.messages[i];
+      dds::set_string(frames[k].camera, cameras_[i]);
+      dds::fill_header(frames[k].header, m.stamp, m.payload.frame_id);
+      dds::set_string(frames[k].format, m.payload.format);
+      dds::borrow_sequence(frames[k].data, std::span<const std::uint8_t>(m.payload.data));
+      ++k;
+    }
+    auto* names = dds::resize_sequence(s->silent_cameras, static_cast<std::uint32_t>(silent.size()));
+    for (std::size_t i = 0; i < silent.size(); ++i) dds::set_string(names[i], silent[i]);
+    s->spread_s = to_seconds(set.spread());
+    pub_.publish(*s);
+  }
+
+  runtime::Context& ctx_;
+  std::vector<std::string> cameras_;
+  ApproximateTimeSync<Image> sync_;
+  runtime::Publisher<msg::FrameSet>& pub_;
+};
+
+}  // namespace
+}  // namespace encircle::sync
+
+ENCIRCLE_REGISTER_COMPONENT(sync, encircle::sync::SyncComponent)

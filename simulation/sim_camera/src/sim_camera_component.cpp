@@ -1,0 +1,201 @@
+// sim_camera component (one per robot camera): renders what the camera sees from ground truth and
+// publishes it exactly like the real camera component, so sim and hardware swap in the manifest.
+//   reads  rt/sim/ground_truth              encircle::msg::GroundTruth (truth)
+//   writes rt/<r>/camera/image/compressed   sensor_msgs/CompressedImage, JPEG (sensor_stream)
+//   writes rt/<r>/camera/camera_info        sensor_msgs/CameraInfo (latched)
+//   writes rt/sim/<r>/frame_truth           encircle::msg::FrameTruth, labels + depth (truth), optional
+// A frame is captured at the first ground-truth instant at or after each frame time, and rendered
+// from that instant's true poses, so image and truth agree exactly (the stamp may carry jitter).
+#include <memory>
+#include <optional>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+#include "encircle/sim_camera/encoding.hpp"
+#include "encircle/sim_camera/renderer.hpp"
+#include "encircle/sim_camera/scene.hpp"
+
+namespace encircle::sim_camera {
+namespace {
+
+struct Params {
+  std::string robot;
+  double fps = 30.0;
+  int jpeg_quality = 75;
+  bool colour = false;
+  double noise_sigma_dn = 1.5;
+  double exposure_time_s = 0.01;
+  double frame_drop_probability = 0.0;
+  double timestamp_jitter_sigma_s = 0.0;
+  double markers_removed_at_s = -1.0;  // < 0: never
+  bool frame_truth = false;
+  double frame_truth_period_s = 1.0;
+  std::int64_t seed = 1;
+  std::int64_t texture_seed = 1;
+  double fx_px = 643.0;
+
+  RendererOptions renderer() const {
+    RendererOptions r;
+    r.camera.fx_px = r.camera.fy_px = fx_px;
+    r.colour = colour;
+    r.noise_sigma_dn = noise_sigma_dn;
+    r.exposure_time_s = exposure_time_s;
+    r.jpeg_quality = jpeg_quality;
+    r.frame_drop_probability = frame_drop_probability;
+    r.timestamp_jitter_sigma_s = timestamp_jitter_sigma_s;
+    r.seed = static_cast<std::uint64_t>(seed);
+    return r;
+  }
+  SceneOptions scene() const {
+    SceneOptions s;
+    s.texture_seed = static_cast<std::uint64_t>(texture_seed);
+    if (markers_removed_at_s >= 0) {
+      for (auto& m : s.markers) m.removed_at = Time::from_seconds(markers_removed_at_s);
+    }
+    return s;
+  }
+  void validate() const {
+    OptionChecker c("sim_camera");
+    c.require(!robot.empty(), "robot", "must name the robot whose camera this is");
+    c.gt("fps", fps, 0.0);
+    c.throw_if_any();
+    renderer().validate();
+    scene().validate();
+  }
+};
+
+class SimCameraComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("renders a robot camera's view (textured room, target, ArUco markers, other robots) from ground "
+          "truth and publishes JPEG images and camera info like the real camera");
+    d.param("robot", &Params::robot, "", "robot whose camera this is").required();
+    d.param("fps", &Params::fps, "Hz", "frame rate").gt(0);
+    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality").range(1, 100);
+    d.param("colour", &Params::colour, "", "BGR images (false: grey, cheaper)");
+    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ").range(0, 25);
+    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)").min(0);
+    d.param("frame_drop_probability", &Params::frame_drop_probability, "1", "frames dropped at random").range(0, 1);
+    d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s", "stamp jitter σ").min(0);
+    d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away at this time (< 0: never)");
+    d.param("frame_truth", &Params::frame_truth, "", "publish per-pixel labels and depth (costly PNGs)");
+    d.param("frame_truth_period_s", &Params::frame_truth_period_s, "s", "frame truth period (0: every frame)").min(0);
+    d.param("seed", &Params::seed, "1", "noise / drop / jitter seed (one per camera)").min(0);
+    d.param("texture_seed", &Params::texture_seed, "1", "world texture seed (same for every camera)").min(0);
+    d.param("fx_px", &Params::fx_px, "px", "focal length (640x480)").gt(0);
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth", "poses to render from");
+      p.writes<ros_msg::CompressedImage>("image", "rt/" + o.robot + "/camera/image/compressed", "sensor_stream");
+      p.writes<ros_msg::CameraInfo>("camera_info", "rt/" + o.robot + "/camera/camera_info", "latched");
+      if (o.frame_truth) p.writes<msg::FrameTruth>("frame_truth", "rt/sim/" + o.robot + "/frame_truth", "truth");
+    });
+  }
+
+  explicit SimCameraComponent(runtime::Context& ctx)
+      : ctx_(ctx),
+        p_(ctx.options<Options>()),
+        scene_(std::make_unique<Scene>(p_.scene())),
+        renderer_(std::make_unique<Renderer>(*scene_, p_.renderer())),
+        period_(seconds_to_duration(1.0 / p_.fps)),
+        image_pub_(ctx.publisher<ros_msg::CompressedImage>("image")),
+        info_pub_(ctx.publisher<ros_msg::CameraInfo>("camera_info")) {
+    if (p_.frame_truth) truth_pub_ = &ctx.publisher<msg::FrameTruth>("frame_truth");
+    frame_id_ = p_.robot + "/camera";
+    ctx.subscribe<msg::GroundTruth>("ground_truth", [this](const msg::GroundTruth& g, const runtime::SampleMeta&) {
+      on_truth(g);
+    });
+  }
+
+  void on_activate() override { publish_camera_info(); }
+
+ private:
+  void publish_camera_info() {
+    const CameraIntrinsics in = renderer_->intrinsics();
+    dds::Sample<ros_msg::CameraInfo> s;
+    dds::fill_header(s->header, ctx_.clock().now(), frame_id_);
+    s->width = static_cast<std::uint32_t>(in.width_px);
+    s->height = static_cast<std::uint32_t>(in.height_px);
+    dds::set_string(s->distortion_model, in.distortion_model);
+    dds::assign_sequence(s->d, std::span<const double>(in.d));
+    for (int i = 0; i < 9; ++i) s->k[i] = in.k[i], s->r[i] = in.r[i];
+    for (int i = 0; i < 12; ++i) s->p[i] = in.p[i];
+    s->binning_x = s->binning_y = 1;
+    info_pub_.publish(*s);
+  }
+
+  void on_truth(const msg::GroundTruth& g) {
+    const Time t = dds::from_msg_time(g.header.stamp);
+    if (next_frame_ && t < *next_frame_) return;
+    if (!next_frame_) next_frame_ = t;
+    while (*next_frame_ <= t) *next_frame_ += period_;
+    FrameInputs in;
+    std::optional<Eigen::Isometry3d> T_world_camera;
+    for (const auto& r : dds::as_span(g.robots)) {
+      if (dds::view(r.name) == p_.robot) {
+        T_world_camera = dds::to_eigen(r.camera_pose);
+      } else {
+        in.other_robots.push_back({r.pose.position.x, r.pose.position.y, dds::yaw_of(r.pose.orientation)});
+      }
+    }
+    if (!T_world_camera) {
+      throw std::runtime_error("ground truth has no robot '" + p_.robot + "'");
+    }
+    in.target = sim::Pose2D{g.target_pose.position.x, g.target_pose.position.y, dds::yaw_of(g.target_pose.orientation)};
+    if (previous_) in.previous = FrameInputs::Previous{previous_->T_world_camera, previous_->time};
+    const RenderedFrame f = renderer_->render(*T_world_camera, in, t);
+    previous_ = PreviousFrame{*T_world_camera, t};
+    if (f.dropped) {
+      ++ctx_.counter("frames_dropped");
+      return;
+    }
+    const auto jpeg = renderer_->encode(f);
+    dds::Sample<ros_msg::CompressedImage> img;
+    dds::fill_header(img->header, f.stamp, frame_id_);
+    dds::set_string(img->format, "jpeg");
+    dds::borrow_sequence(img->data, std::span<const std::uint8_t>(jpeg));
+    image_pub_.publish(*img);
+    ++ctx_.counter("frames");
+    ctx_.counter("jpeg_bytes") = static_cast<double>(jpeg.size());
+    ctx_.counter("render_ms") = f.diagnostics.rasterise_ms + f.diagnostics.geometry_ms + f.diagnostics.shade_ms;
+    if (truth_pub_ && (!last_truth_ || t - *last_truth_ >= seconds_to_duration(p_.frame_truth_period_s))) {
+      last_truth_ = t;
+      dds::Sample<msg::FrameTruth> ft;
+      dds::fill_header(ft->header, f.stamp, truth_pub_->next_seq(), "world");
+      dds::set_string(ft->camera, p_.robot);
+      ft->image_seq = static_cast<std::uint32_t>(ctx_.counter("frames") - 1);
+      ft->camera_pose = dds::to_pose(f.T_world_camera);
+      const auto labels = encode_labels_png(f.labels);
+      const auto depth = encode_depth_png_mm(f.depth_m);
+      dds::borrow_sequence(ft->labels_png, std::span<const std::uint8_t>(labels));
+      dds::borrow_sequence(ft->depth_png, std::span<const std::uint8_t>(depth));
+      truth_pub_->publish(*ft);
+    }
+  }
+
+  struct PreviousFrame {
+    Eigen::Isometry3d T_world_camera;
+    Time time;
+  };
+
+  runtime::Context& ctx_;
+  const Options& p_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<Renderer> renderer_;
+  Duration period_;
+  runtime::Publisher<ros_msg::CompressedImage>& image_pub_;
+  runtime::Publisher<ros_msg::CameraInfo>& info_pub_;
+  runtime::Publisher<msg::FrameTruth>* truth_pub_ = nullptr;
+  std::string frame_id_;
+  std::optional<Time> next_frame_;
+  std::optional<Time> last_truth_;
+  std::optional<PreviousFrame> previous_;
+};
+
+}  // namespace
+}  // namespace encircle::sim_camera
+
+ENCIRCLE_REGISTER_COMPONENT(sim_camera, encircle::sim_camera::SimCameraComponent)

@@ -1,0 +1,143 @@
+// Closed-loop simulation tests (seed 000 §IV): the real deployment, a process per host, on the
+// lockstep clock, judged by the metrics component's summary.json against the paper's success
+// criteria; deterministic for a seed.
+#include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "encircle/metrics/criteria.hpp"
+#include "encircle/metrics/summary.hpp"
+#include "encircle/test/dds_test.hpp"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using namespace encircle;
+
+namespace {
+
+const std::string kDeploy = std::string(ENCIRCLE_SOURCE_DIR) + "/deployment/";
+
+/// Runs `encircle launch MANIFEST --all` on a domain of its own; returns the run directory.
+std::string launch(const std::string& manifest, const std::string& tag, const std::vector<std::string>& extra = {}) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::path(::testing::TempDir()) / (std::string(info->name()) + "_" + tag);
+  fs::remove_all(dir);
+  std::vector<std::string> args = {ENCIRCLE_EXE, "--log-level", "warn", "launch", manifest, "--all", "--run-dir",
+                                   dir.string(), "--domain", std::to_string(test::unique_domain() + static_cast<int>(tag.size()))};
+  args.insert(args.end(), extra.begin(), extra.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, ENCIRCLE_EXE, nullptr, nullptr, argv.data(), environ), 0);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "launch exit status " << st;
+  return dir.string();
+}
+
+/// Writes a copy of a manifest with text replacements (e.g. another target path).
+std::string variant(const std::string& manifest, const std::vector<std::pair<std::string, std::string>>& subs,
+                    const std::string& name) {
+  std::ifstream in(kDeploy + manifest);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  for (const auto& [from, to] : subs) {
+    const auto pos = text.find(from);
+    EXPECT_NE(pos, std::string::npos) << from;
+    if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  }
+  const fs::path out = fs::path(::testing::TempDir()) / name;
+  std::ofstream(out) << text;
+  return out.string();
+}
+
+void expect_paper_criteria(const metrics::Summary& s) {
+  const auto results = metrics::evaluate_success(s, metrics::SuccessCriteria{});
+  for (const auto& r : results) EXPECT_TRUE(r.pass) << r.name << ": " << r.measured_text << " (" << r.rule << ")";
+}
+
+std::string strip_volatile(std::string json) {
+  // realtime_factor depends on the machine; everything else must be identical for a seed.
+  return std::regex_replace(json, std::regex("\"realtime_factor\": [^,\\n]*"), "\"realtime_factor\": X");
+}
+
+std::string read_file(const std::string& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(ClosedLoop, TwoRobotsPaperRunMeetsTheSuccessCriteria) {
+  const auto dir = launch(kDeploy + "sim-two-robots.yaml", "a");
+  const auto s = metrics::read_summary_json(dir + "/summary.json");
+  EXPECT_TRUE(s.target_path_completed);
+  EXPECT_GE(s.frac_time_target_seen_by_2plus, 1.0);
+  EXPECT_GE(s.min_robot_robot_distance_m, 0.5);
+  EXPECT_GE(s.min_robot_target_distance_m, 0.5);
+  EXPECT_LT(s.mean_abs_ratio_error, 0.05);
+  expect_paper_criteria(s);
+  EXPECT_TRUE(fs::exists(dir + "/report.html"));
+  EXPECT_TRUE(fs::exists(dir + "/metrics.csv"));
+}
+
+TEST(ClosedLoop, SameSeedGivesTheSameSummary) {
+  const auto a = launch(kDeploy + "sim-two-robots.yaml", "a");
+  const auto b = launch(kDeploy + "sim-two-robots.yaml", "bb");
+  EXPECT_EQ(strip_volatile(read_file(a + "/summary.json")), strip_volatile(read_file(b + "/summary.json")));
+  EXPECT_EQ(read_file(a + "/metrics.csv"), read_file(b + "/metrics.csv"));
+}
+
+TEST(ClosedLoop, ThreeRobotsMeetTheSuccessCriteria) {
+  const auto dir = launch(kDeploy + "sim-three-robots.yaml", "a");
+  expect_paper_criteria(metrics::read_summary_json(dir + "/summary.json"));
+}
+
+TEST(ClosedLoop, FigureEightPathMeetsTheSuccessCriteria) {
+  const auto m = variant("sim-two-robots.yaml", {{"target_path: rectangle", "target_path: figure_eight"}}, "fig8.yaml");
+  const auto dir = launch(m, "a");
+  expect_paper_criteria(metrics::read_summary_json(dir + "/summary.json"));
+}
+
+// Without poses (no reference source, nothing else publishing them) every controller must keep
+// its robot still: the robots end where they started.
+TEST(ClosedLoop, WithoutPosesTheRobotsNeverMove) {
+  const auto m = variant("sim-two-robots.yaml", {{"seed: 1", "seed: 1\n          reference: false"}}, "nopose.yaml");
+  const auto dir = launch(m, "a", {"--duration", "20"});
+  std::ifstream csv(dir + "/metrics.csv");
+  std::string header, first, line, last;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  while (std::getline(csv, line)) last = line;
+  ASSERT_FALSE(last.empty());
+  // Columns of the robots' true base positions (x_m_<r>, y_m_<r>): the first row equals the last.
+  std::vector<std::string> cols, a, b;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string c;
+    while (std::getline(ss, c, ',')) out.push_back(c);
+    return out;
+  };
+  cols = split(header);
+  a = split(first);
+  b = split(last);
+  int checked = 0;
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    if (cols[i].rfind("x_m_", 0) == 0 || cols[i].rfind("y_m_", 0) == 0) {
+      EXPECT_EQ(a[i], b[i]) << cols[i];
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 4);
+}
