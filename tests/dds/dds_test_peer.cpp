@@ -1,9 +1,14 @@
 // The other process of the cross-process DDS tests.
 //   dds_test_peer echo DOMAIN CONFIG TYPE IN_TOPIC OUT_TOPIC COUNT
 //     echoes COUNT serialized samples of TYPE from IN_TOPIC to OUT_TOPIC (reliable), then exits.
+//   dds_test_peer echo-all DOMAIN CONFIG PREFIX
+//     for every project type i (all_type_names() order) echoes one sample from PREFIX/i/in to
+//     PREFIX/i/out, then exits.
 //   dds_test_peer offer DOMAIN CONFIG TYPE TOPIC PROFILE SECONDS
 //     offers a writer with PROFILE ("best_effort" or "reliable") for SECONDS.
 #include <chrono>
+#include <memory>
+#include <vector>
 #include <cstdio>
 #include <string>
 #include <thread>
@@ -41,6 +46,33 @@ int main(int argc, char** argv) {
       }
       out.core().wait_for_acks(std::chrono::seconds(5));
       return n == count ? 0 : 1;
+    }
+    if (mode == "echo-all" && argc == 5) {
+      dds::Participant p({static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3], ""});
+      const auto types = dds::all_type_names();
+      std::vector<std::unique_ptr<dds::SerializedReader>> in;
+      std::vector<std::unique_ptr<dds::SerializedWriter>> out;
+      for (std::size_t i = 0; i < types.size(); ++i) {
+        const std::string base = std::string(argv[4]) + "/" + std::to_string(i);
+        in.push_back(std::make_unique<dds::SerializedReader>(p, base + "/in", types[i], reliable()));
+        out.push_back(std::make_unique<dds::SerializedWriter>(p, base + "/out", types[i], reliable()));
+      }
+      std::vector<bool> done(types.size(), false);
+      std::size_t n = 0;
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      while (n < types.size() && std::chrono::steady_clock::now() < deadline) {
+        for (std::size_t i = 0; i < types.size(); ++i) {
+          if (done[i]) continue;
+          for (const auto& s : in[i]->take()) {
+            out[i]->write(s.bytes, s.source_timestamp);
+            done[i] = true;
+            ++n;
+          }
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+      for (auto& w : out) w->core().wait_for_acks(std::chrono::seconds(5));
+      return n == types.size() ? 0 : 1;
     }
     if (mode == "offer" && argc == 8) {
       dds::Participant p({static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3], ""});
