@@ -34,6 +34,9 @@ hosts:
           inter_message_lower_bound_s: 0.025   # ~0.8 frame period: publish without waiting a frame
       - type: target_estimator
         name: target_estimator
+        params:
+          robots: [r1, r2]            # camera positions for the visible-surface bias correction
+          surface_offset_m: 0.13
       - type: metrics
         name: metrics
         params:

@@ -23,6 +23,9 @@ hosts:
     components:
       - type: target_estimator
         name: target_estimator
+        params:
+          robots: [r1, r2]            # camera positions for the visible-surface bias correction
+          surface_offset_m: 0.13
       - type: metrics
         name: metrics
         params:

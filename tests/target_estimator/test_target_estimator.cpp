@@ -375,3 +375,50 @@ TEST(TargetEstimatorOptions, ValidateNamesEveryBrokenField) {
 
 }  // namespace
 }  // namespace encircle::target_estimator
+
+namespace encircle::target_estimator {
+namespace {
+
+// Visible-surface bias (seed 000 §IV-C: the feature distribution on the target moves the median
+// off its centre). Points on the camera-facing half of a cylinder of radius 0.2 m around the
+// origin, cameras at (±0.5, −2): the median sits in front of the axis (toward −y); the correction
+// pushes it back by surface_offset_m along the direction away from the cameras' mean position.
+TEST(TargetEstimatorBias, SurfaceOffsetMovesTheEstimateAwayFromTheCameras) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i <= 40; ++i) {
+    const double a = -kPi + kPi * i / 40.0;  // −180°..0°: the half facing −y
+    for (double z : {0.1, 0.4, 0.7}) pts.emplace_back(0.2 * std::cos(a), 0.2 * std::sin(a), z);
+  }
+  const std::vector<Eigen::Vector2d> cams = {{-0.5, -2.0}, {0.5, -2.0}};
+  TargetEstimatorOptions plain;
+  TargetEstimatorOptions corrected;
+  corrected.surface_offset_m = 0.13;
+  TargetEstimator a(plain), b(corrected);
+  const auto& ea = a.update(pts, Time::from_seconds(1.0), cams);
+  const auto& eb = b.update(pts, Time::from_seconds(1.0), cams);
+  // Without the correction the estimate is well in front of the axis (the half-circle's median).
+  EXPECT_LT(ea.position_world_m.y(), -0.1);
+  // With it the estimate moves +0.13 m in y (away from the cameras), x unchanged.
+  EXPECT_NEAR(eb.position_world_m.y() - ea.position_world_m.y(), 0.13, 1e-9);
+  EXPECT_NEAR(eb.position_world_m.x(), ea.position_world_m.x(), 1e-9);
+  EXPECT_LT(std::abs(eb.position_world_m.y()), std::abs(ea.position_world_m.y()));
+  // No viewpoints: no correction.
+  TargetEstimator c(corrected);
+  EXPECT_NEAR(c.update(pts, Time::from_seconds(1.0)).position_world_m.y(), ea.position_world_m.y(), 1e-12);
+  // A negative offset is rejected, naming the field.
+  TargetEstimatorOptions bad;
+  bad.surface_offset_m = -1.0;
+  EXPECT_THROW(
+      {
+        try {
+          bad.validate();
+        } catch (const InvalidArgument& e) {
+          EXPECT_NE(std::string(e.what()).find("surface_offset_m"), std::string::npos);
+          throw;
+        }
+      },
+      InvalidArgument);
+}
+
+}  // namespace
+}  // namespace encircle::target_estimator

@@ -43,6 +43,7 @@ void TargetEstimatorOptions::validate() const {
   c.finite("floor_z_m", floor_z_m);
   c.gt("lost_timeout_s", lost_timeout_s, 0.0).finite("lost_timeout_s", lost_timeout_s);
   c.gt("velocity_window_s", velocity_window_s, 0.0).finite("velocity_window_s", velocity_window_s);
+  c.in("surface_offset_m", surface_offset_m, 0.0, 5.0);
   c.gt("min_position_sigma_m", min_position_sigma_m, 0.0).finite("min_position_sigma_m", min_position_sigma_m);
   c.ge("process_speed_sigma_mps", process_speed_sigma_mps, 0.0)
       .finite("process_speed_sigma_mps", process_speed_sigma_mps);
@@ -145,6 +146,11 @@ const TargetEstimate& TargetEstimator::tick(Time now) {
 }
 
 const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> points_world_m, Time stamp) {
+  return update(points_world_m, stamp, {});
+}
+
+const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> points_world_m, Time stamp,
+                                              std::span<const Eigen::Vector2d> viewpoints_world_m) {
   TargetEstimate& e = estimate_;
   e.num_points_received = points_world_m.size();
   e.num_points_nonfinite = e.num_points_gated_out = e.num_points_used = 0;
@@ -218,9 +224,25 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
   const double height_m = std::max(0.0, quantile(z_, options_.height_percentile) - options_.floor_z_m);
   e.measured_height_m = height_m;
 
+  // Visible-surface bias: move the measurement away from the cameras (see surface_offset_m).
+  Eigen::Vector2d measured_xy = gm.median.head<2>();
+  if (options_.surface_offset_m > 0.0 && !viewpoints_world_m.empty()) {
+    Eigen::Vector2d eye = Eigen::Vector2d::Zero();
+    int finite_views = 0;
+    for (const auto& v : viewpoints_world_m) {
+      if (!v.allFinite()) continue;
+      eye += v;
+      ++finite_views;
+    }
+    if (finite_views > 0) {
+      const Eigen::Vector2d away = measured_xy - eye / finite_views;
+      if (away.norm() > 1e-6) measured_xy += options_.surface_offset_m * away.normalized();
+    }
+  }
+
   // Low-pass (exponential with time constants, file brief step 6).
   if (reinit) {
-    filtered_xy_ = gm.median.head<2>();
+    filtered_xy_ = measured_xy;
     filtered_height_m_ = height_m;
     filter_covariance_ = cov_meas;
     window_.clear();
@@ -228,7 +250,7 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
     const double dt_s = to_seconds(stamp - e.last_observed);
     const double a_pos = 1.0 - std::exp(-dt_s / options_.position_time_constant_s);
     const double a_h = 1.0 - std::exp(-dt_s / options_.height_time_constant_s);
-    filtered_xy_ += a_pos * (gm.median.head<2>() - filtered_xy_);
+    filtered_xy_ += a_pos * (measured_xy - filtered_xy_);
     filtered_height_m_ += a_h * (height_m - filtered_height_m_);
     Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
     const double step_m = options_.process_speed_sigma_mps * dt_s;

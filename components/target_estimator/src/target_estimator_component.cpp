@@ -1,8 +1,12 @@
 // target_estimator component: seed 000 §III-A.3 on topics.
 //   reads  rt/slam/dynamic_points  encircle::msg::DynamicPoints (state)
+//   reads  rt/<r>/pose              PoseWithCovarianceStamped (state), optional: where the cameras
+//                                   stand, for the visible-surface bias correction
 //   writes rt/target/estimate      encircle::msg::TargetEstimate (state)
 // Publishes after every batch and, without batches, every tick_period_s, so that a target that is
 // no longer observed is reported LOST (stale) instead of silently frozen.
+#include <cmath>
+#include <map>
 #include <vector>
 
 #include "encircle/dds/convert.hpp"
@@ -15,6 +19,8 @@ namespace encircle::target_estimator {
 namespace {
 
 struct Params {
+  std::vector<std::string> robots;  // whose poses give the viewpoints (empty: no bias correction)
+  double viewpoint_max_age_s = 1.0;
   std::string input = "rt/slam/dynamic_points";
   std::string output = "rt/target/estimate";
   double tick_period_s = 0.1;
@@ -39,6 +45,11 @@ class TargetEstimatorComponent : public runtime::Component {
     d.param("input", &Params::input, "", "dynamic points topic");
     d.param("output", &Params::output, "", "target estimate topic");
     d.param("tick_period_s", &Params::tick_period_s, "s", "publication period without new points").gt(0);
+    d.param("robots", &Params::robots, "", "robots whose poses locate the cameras (visible-surface bias correction)");
+    d.param("viewpoint_max_age_s", &Params::viewpoint_max_age_s, "s", "older robot poses are not used as viewpoints").gt(0);
+    d.param("surface_offset_m", &Params::est, &E::surface_offset_m, "m",
+            "push the median this far away from the cameras (dynamic points lie on the visible side); 0: off")
+        .range(0, 5);
     d.param("max_target_speed_mps", &Params::est, &E::max_target_speed_mps, "m/s",
             "travel gate: fastest the target is expected to move").gt(0);
     d.param("gate_margin_m", &Params::est, &E::gate_margin_m, "m", "travel gate slack (target extent + noise)").min(0);
@@ -53,6 +64,9 @@ class TargetEstimatorComponent : public runtime::Component {
     d.param("velocity_window_s", &Params::est, &E::velocity_window_s, "s", "window of the velocity fit").gt(0);
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::DynamicPoints>("points", o.input, "state", "CoSLAM dynamic points (world frame)");
+      for (const auto& r : o.robots) {
+        p.reads<ros_msg::PoseWithCovarianceStamped>("pose_" + r, "rt/" + r + "/pose", "state", "pose of " + r);
+      }
       p.writes<msg::TargetEstimate>("estimate", o.output, "state", "filtered target estimate");
     });
   }
@@ -67,11 +81,23 @@ class TargetEstimatorComponent : public runtime::Component {
       for (const auto& p : dds::as_span(m.points)) {
         if (p.point_class == encircle_msg_POINT_DYNAMIC) points_.push_back(dds::to_eigen(p.position));
       }
-      const auto& e = estimator_.update(points_, dds::from_msg_time(m.header.stamp));
+      const Time stamp = dds::from_msg_time(m.header.stamp);
+      viewpoints_.clear();
+      for (const auto& [name, vp] : robot_xy_) {
+        if (std::abs(to_seconds(stamp - vp.second)) <= max_age_s_) viewpoints_.push_back(vp.first);
+      }
+      const auto& e = estimator_.update(points_, stamp, viewpoints_);
       ++ctx_.counter("batches");
       if (e.outcome != BatchOutcome::kAccepted) ++ctx_.counter("batches_rejected");
       publish(e);
     });
+    for (const auto& r : ctx.options<Options>().robots) {
+      ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
+          "pose_" + r, [this, r](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
+            robot_xy_[r] = {Eigen::Vector2d(m.pose.pose.position.x, m.pose.pose.position.y),
+                            dds::from_msg_time(m.header.stamp)};
+          });
+    }
     ctx.every(period_, [this] {
       const Time now = ctx_.clock().now();
       if (now - last_publish_ >= period_) publish(estimator_.tick(now));
@@ -102,6 +128,9 @@ class TargetEstimatorComponent : public runtime::Component {
   TargetEstimator estimator_;
   runtime::Publisher<msg::TargetEstimate>& pub_;
   std::vector<Eigen::Vector3d> points_;
+  std::vector<Eigen::Vector2d> viewpoints_;
+  std::map<std::string, std::pair<Eigen::Vector2d, Time>> robot_xy_;
+  double max_age_s_ = ctx_.options<Options>().viewpoint_max_age_s;
   Time last_publish_{INT64_MIN / 2};
 };
 

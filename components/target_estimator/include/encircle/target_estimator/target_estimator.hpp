@@ -85,6 +85,10 @@ struct TargetEstimatorOptions {
   double height_percentile = 0.95;        ///< quantile of the points' z taken as the target's top
   double floor_z_m = 0.0;                 ///< floor height in world (the target stands on it)
   double lost_timeout_s = 2.0;            ///< TRACKING → LOST after this long without an accepted batch
+  /// Visible-surface bias correction (update() with viewpoints): the median is pushed this far
+  /// away from the cameras. For the simulated target (8-sided prism, circumradius 0.2 m) the
+  /// median of visible-surface points measured 0.13–0.15 m in front of the axis; 0 = off.
+  double surface_offset_m = 0.0;
   double velocity_window_s = 1.0;         ///< window of the velocity fit
   double min_position_sigma_m = 0.01;     ///< floor of the measurement standard deviation
   double process_speed_sigma_mps = 0.2;   ///< random-walk speed of the covariance propagation
@@ -133,6 +137,13 @@ class TargetEstimator {
   /// is returned unchanged). A rejected batch leaves position/velocity unchanged but still advances
   /// the LOST timeout.
   const TargetEstimate& update(std::span<const Eigen::Vector3d> points_world_m, Time stamp);
+  /// Same, knowing where the cameras that saw the points stand (floor plane, world): with
+  /// surface_offset_m > 0 the batch median is moved that far away from the cameras' mean
+  /// position, because dynamic points lie on the side of the target the cameras see (the median
+  /// of visible-surface points sits between the surface and the axis; seed 000 §IV-C names this
+  /// bias). No viewpoints or offset 0: update(points, stamp).
+  const TargetEstimate& update(std::span<const Eigen::Vector3d> points_world_m, Time stamp,
+                               std::span<const Eigen::Vector2d> viewpoints_world_m);
 
   /// Time passes without points: applies the LOST timeout at `now` and returns the estimate at `now`
   /// (covariance grown by the age). `now` before the last batch changes nothing but the stamp.
