@@ -5,3 +5,5 @@ encircle_add_test(NAME test_sync
     test_robustness.cpp
     test_properties.cpp
   DEPS encircle::sync_core)
+encircle_add_test(NAME test_sync_component SOURCES test_sync_component.cpp
+  DEPS encircle::sync_component encircle::test_support)

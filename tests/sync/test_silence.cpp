@@ -308,3 +308,42 @@ TEST(Silence, CameraThatStaysQuietAfterRejoiningTimesOutAgain) {
 
 }  // namespace
 }  // namespace encircle::sync::test
+
+namespace encircle::sync::test {
+namespace {
+
+// Two 30 Hz cameras; b stops. Until b is declared silent (300 ms) a's queue overflows (10 held),
+// which flags a as "has dropped" (message_filters: cannot be pivot until another stream is the
+// latest head). Once a is the only live stream no other stream can ever be the latest head, so
+// the flag must clear: every later frame of a is published as a set of its own (b missing).
+TEST(Silence, LoneLiveCameraAfterQueueOverflowStillPublishes) {
+  SyncOptions o;
+  o.silence_timeout = dur_ms(300);
+  ApproximateTimeSync<int> sync(o, {"a", "b"});
+  int complete = 0, alone = 0;
+  auto drain = [&] {
+    for (const auto& s : sync.poll()) (s.complete() ? complete : alone)++;
+  };
+  double now = 1000;
+  for (int k = 0; k < 20; ++k) {  // paired frames, b 4 ms after a
+    sync.add(0, ms(33.0 * k), 0, ms(now += 5));
+    sync.add(1, ms(33.0 * k + 4), 0, ms(now += 5));
+    drain();
+  }
+  EXPECT_EQ(complete, 19);  // the last pair waits for a later frame to prove it optimal
+  for (int k = 20; k < 60; ++k) {  // only a, every 20 ms of arrival time
+    sync.add(0, ms(33.0 * k), 0, ms(now += 20));
+    sync.tick(ms(now));
+    drain();
+  }
+  EXPECT_EQ(sync.state(1), StreamState::kSilent);
+  // a's frames from the overflow window are lost (queue overflow), the rest come out alone.
+  EXPECT_GE(alone, 30);
+  const auto st = sync.stats();
+  EXPECT_GT(st.streams[0].dropped_queue_overflow, 0u);
+  EXPECT_EQ(st.streams[0].received, st.streams[0].emitted + st.streams[0].dropped_queue_overflow +
+                                        st.streams[0].dropped_unmatched + st.streams[0].pending);
+}
+
+}  // namespace
+}  // namespace encircle::sync::test

@@ -275,11 +275,17 @@ void ApproximateTimePolicy::step() {
       end_t = t;
     }
   }
+  std::size_t live = 0;
   for (std::size_t i = 0; i < streams_.size(); ++i) {
     // A dropped message of stream i could not have been better than what we have when another
     // stream is the latest head: i may be pivot again.
     if (i != end && is_live(i)) streams_[i].has_dropped = false;
+    if (is_live(i)) ++live;
   }
+  // With a single live stream (the others silent) every message is its own optimal set: the
+  // "has dropped, cannot be pivot" rule, which waits for another stream to become the latest
+  // head, would otherwise never clear and drop everything.
+  if (live == 1) streams_[end].has_dropped = false;
 
   if (!has_candidate()) {
     if (end_t - start_t > options_.max_interval_duration || streams_[end].has_dropped) {
