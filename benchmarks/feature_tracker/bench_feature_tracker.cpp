@@ -120,8 +120,14 @@ TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptio
     if (k > 0 && !prev_pts.empty()) {
       // Baseline: bare LK on the same pair and the same points (it builds both pyramids).
       const auto t1 = Clock::now();
-      cv::calcOpticalFlowPyrLK(frames[k - 1], frames[k], prev_pts, next_pts, status, err, win,
-                               o.lk_max_level, crit, 0, o.lk_min_eigenvalue);
+      // Same outputs as the tracker asks for: the L1 error only when it is checked.
+      if (o.lk_max_error > 0.0) {
+        cv::calcOpticalFlowPyrLK(frames[k - 1], frames[k], prev_pts, next_pts, status, err, win,
+                                 o.lk_max_level, crit, 0, o.lk_min_eigenvalue);
+      } else {
+        cv::calcOpticalFlowPyrLK(frames[k - 1], frames[k], prev_pts, next_pts, status,
+                                 cv::noArray(), win, o.lk_max_level, crit, 0, o.lk_min_eigenvalue);
+      }
       lk_ms = ms_since(t1);
     }
     prev_pts.clear();
@@ -169,7 +175,8 @@ void timing_section(const std::vector<cv::Mat>& frames, const char* source) {
   std::printf("\n== timing: %s, %zu frames 640x480, %d warm-up frames dropped ==\n", source,
               frames.size(), kWarmupFrames);
   std::printf(
-      "%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other | load\n",
+      "%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other | "
+      "load\n",
       "config", "thr", "tracks", "tracker ms med/mean/p95", "bare LK ms med/mean/p95",
       "ratio med/mean");
   for (const auto& c : configs) {
