@@ -1,0 +1,108 @@
+// feature_tracker component: the CoSLAM front-end on topics, so tracking can run on the robot
+// (the SFU system sent features, not images, over WiFi; seed 000 §III-A.2) or at the base.
+//   reads  rt/<camera>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream)
+//   writes rt/<camera>/camera/tracks            encircle::msg::FeatureTracks (state)
+// Counters report the bytes in (JPEG) and out (tracks) per frame: the bandwidth of each option.
+#include <opencv2/imgcodecs.hpp>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/dds/serialized.hpp"
+#include "encircle/feature_tracker/tracker.hpp"
+#include "encircle/runtime/registry.hpp"
+
+namespace encircle::feature_tracker {
+namespace {
+
+struct Params {
+  std::string camera;
+  std::string input;   // default rt/<camera>/camera/image/compressed
+  std::string output;  // default rt/<camera>/camera/tracks
+  TrackerOptions tracker;
+  std::string input_topic() const { return input.empty() ? "rt/" + camera + "/camera/image/compressed" : input; }
+  std::string output_topic() const { return output.empty() ? "rt/" + camera + "/camera/tracks" : output; }
+  void validate() const {
+    OptionChecker c("feature_tracker");
+    c.require(!camera.empty(), "camera", "must name the camera (robot)");
+    c.throw_if_any();
+    tracker.validate();
+  }
+};
+
+using T = TrackerOptions;
+
+class FeatureTrackerComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("FAST + pyramidal KLT tracking with BRIEF re-check of false tracks (seed 000 §III-A.2); images in, "
+          "per-frame feature tracks out");
+    d.param("camera", &Params::camera, "", "camera (robot) name").required();
+    d.param("input", &Params::input, "", "image topic (default rt/<camera>/camera/image/compressed)");
+    d.param("output", &Params::output, "", "tracks topic (default rt/<camera>/camera/tracks)");
+    d.param("max_features", &Params::tracker, &T::max_features, "1", "tracks kept alive (paper: ~1000)").range(1, 20000);
+    d.param("fast_threshold", &Params::tracker, &T::fast_threshold, "grey levels", "FAST threshold (SFU: 20)").range(1, 255);
+    d.param("lk_window_px", &Params::tracker, &T::lk_window_px, "px", "LK window side (SFU: 15)").range(3, 101);
+    d.param("lk_max_level", &Params::tracker, &T::lk_max_level, "1", "LK pyramid levels above the base (SFU: 3)").range(0, 8);
+    d.param("max_displacement_px", &Params::tracker, &T::max_displacement_px, "px", "motion gate (SFU: 40)").gt(0);
+    d.param("forward_backward_check", &Params::tracker, &T::forward_backward_check, "", "track back and compare");
+    d.param("recheck_interval_frames", &Params::tracker, &T::recheck_interval_frames, "frames",
+            "BRIEF re-check period (paper: 10; 0 = off)").min(0);
+    d.param("brief_max_hamming", &Params::tracker, &T::brief_max_hamming, "bits", "re-check threshold (SFU: 30)").range(0, 256);
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<ros_msg::CompressedImage>("image", o.input_topic(), "sensor_stream", "camera images");
+      p.writes<msg::FeatureTracks>("tracks", o.output_topic(), "state", "live feature tracks per frame");
+    });
+  }
+
+  explicit FeatureTrackerComponent(runtime::Context& ctx)
+      : ctx_(ctx), tracker_(ctx.options<Options>().tracker), pub_(ctx.publisher<msg::FeatureTracks>("tracks")) {
+    ctx.subscribe<ros_msg::CompressedImage>("image", [this](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) {
+      on_image(m);
+    });
+  }
+
+ private:
+  void on_image(const ros_msg::CompressedImage& m) {
+    const cv::Mat bytes(1, static_cast<int>(m.data._length), CV_8U, m.data._buffer);
+    const cv::Mat grey = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+    if (grey.empty()) {
+      ++ctx_.counter("undecodable_images");
+      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", m.data._length, dds::view(m.format));
+      return;
+    }
+    const Time stamp = dds::from_msg_time(m.header.stamp);
+    const TrackerFrame f = tracker_.process(grey, stamp);
+    dds::Sample<msg::FeatureTracks> s;
+    dds::fill_header(s->header, stamp, pub_.next_seq(), dds::view(m.header.frame_id));
+    dds::set_string(s->camera, ctx_.options<Options>().camera);
+    s->width = static_cast<std::uint32_t>(f.width_px);
+    s->height = static_cast<std::uint32_t>(f.height_px);
+    s->image_seq = static_cast<std::uint32_t>(f.frame_index);
+    auto* out = dds::resize_sequence(s->features, static_cast<std::uint32_t>(f.tracks.size()));
+    for (std::size_t i = 0; i < f.tracks.size(); ++i) {
+      out[i].id = f.tracks[i].id;
+      out[i].x = f.tracks[i].x_px;
+      out[i].y = f.tracks[i].y_px;
+      out[i].age = f.tracks[i].age_frames;
+      out[i].status = static_cast<std::uint8_t>(f.tracks[i].status);
+    }
+    pub_.publish(*s);
+    ++ctx_.counter("frames");
+    ctx_.counter("tracks") = static_cast<double>(f.tracks.size());
+    ctx_.counter("track_ms") = f.times.total_ms;
+    ctx_.counter("image_bytes_per_frame") = static_cast<double>(m.data._length);
+    ctx_.counter("tracks_bytes_per_frame") =
+        static_cast<double>(dds::serialize(&encircle_msg_FeatureTracks_desc, &*s).size());
+  }
+
+  runtime::Context& ctx_;
+  FeatureTracker tracker_;
+  runtime::Publisher<msg::FeatureTracks>& pub_;
+};
+
+}  // namespace
+}  // namespace encircle::feature_tracker
+
+ENCIRCLE_REGISTER_COMPONENT(feature_tracker, encircle::feature_tracker::FeatureTrackerComponent)
