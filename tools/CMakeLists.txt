@@ -14,7 +14,7 @@ set(cli_libs encircle::components CLI11::CLI11)
 # command file -> library it needs
 set(optional_commands
   "cmd_report.cpp=metrics_core"
-  "cmd_bag.cpp=bag"
+  "cmd_bag.cpp=recorder"  # encircle::recorder links encircle::bag
   "cmd_track.cpp=feature_tracker_core"
   "cmd_slam.cpp=coslam_core")
 foreach(entry ${optional_commands})

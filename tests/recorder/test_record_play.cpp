@@ -2,6 +2,8 @@
 // timestamps survive; topics that start later are picked up; latched samples are recorded with
 // their profile; flushed data is readable while recording.
 #include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
 
 #include <map>
 #include <thread>
@@ -14,6 +16,8 @@
 #include "encircle/recorder/recorder.hpp"
 #include "encircle/test/dds_test.hpp"
 #include "recorder_test_util.hpp"
+
+extern char** environ;
 
 using namespace encircle;
 using namespace encircle::test;
@@ -172,6 +176,50 @@ TEST(RecordReplay, RoundTripIsSampleForSampleIdentical) {
         EXPECT_EQ(got[i].source_timestamp, want[i]->source_timestamp) << topics[k] << " #" << i;
       }
     }
+  }
+  std::filesystem::remove(path);
+}
+
+// Another process replays 150 40 KB images and 150 TargetEstimates, 1 ms apart, as fast as
+// possible (recorder_test_peer): every sample arrives, byte-identical, in order, with its source
+// timestamp. (Guards the flow control: waiting for acknowledgements after every sample lost
+// samples across processes in an experiment.)
+TEST(RecordReplay, CrossProcessReplayAsFastAsPossibleDeliversEverySample) {
+  const int domain = unique_domain();
+  const auto path = temp_bag("cross");
+  const auto t_img = unique_topic("image");
+  const auto t_est = unique_topic("estimate");
+  constexpr std::uint32_t kN = 150;
+  std::vector<BagMessageSpec> msgs;
+  for (std::uint32_t i = 0; i < kN; ++i) {
+    msgs.push_back({0, Time{1'000'000'000LL + 2'000'000LL * i}, Time{100 + i}, image_bytes(i)});
+    msgs.push_back({1, Time{1'001'000'000LL + 2'000'000LL * i}, Time{500 + i}, estimate_bytes(i)});
+  }
+  write_bag(path, {{t_img, kImageType, ""}, {t_est, kEstimateType, ""}}, msgs);
+
+  dds::Participant p(loopback(domain));
+  dds::SerializedReader r_img(p, t_img, kImageType, reliable_keep_all());
+  dds::SerializedReader r_est(p, t_est, kEstimateType, reliable_keep_all());
+  std::vector<std::string> args = {
+      RECORDER_TEST_PEER, "play", std::to_string(domain),
+      std::string(ENCIRCLE_SOURCE_DIR) + "/qos/cyclonedds-loopback.xml", path.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, RECORDER_TEST_PEER, nullptr, nullptr, argv.data(), environ), 0);
+  const auto images = take_n(r_img, kN, 30s);
+  const auto estimates = take_n(r_est, kN, 30s);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "peer status " << status;
+  ASSERT_EQ(images.size(), kN);
+  ASSERT_EQ(estimates.size(), kN);
+  for (std::uint32_t i = 0; i < kN; ++i) {
+    EXPECT_EQ(images[i].bytes, image_bytes(i)) << i;
+    EXPECT_EQ(images[i].source_timestamp, Time{100 + i}) << i;
+    EXPECT_EQ(estimates[i].bytes, estimate_bytes(i)) << i;
+    EXPECT_EQ(estimates[i].source_timestamp, Time{500 + i}) << i;
   }
   std::filesystem::remove(path);
 }

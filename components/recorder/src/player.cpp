@@ -79,7 +79,7 @@ void PlayerOptions::validate() const {
 bool PlaybackReport::clean() const {
   if (!damage.empty() || !skipped.empty()) return false;
   for (const auto& t : topics) {
-    if (t.invalid || t.failed || t.ack_timeouts) return false;
+    if (t.invalid || t.failed || !t.acknowledged) return false;
   }
   return true;
 }
@@ -168,7 +168,10 @@ struct Player::Impl {
     // would be expired on arrival. Lifespan is not matched between writer and reader: drop it.
     q.lifespan.reset();
     if (opt.as_fast_as_possible) {
-      q.reliability = dds::Reliability::kReliable;  // acknowledgements pace the replay
+      // Reliable flow control paces the replay: keep_all writers block on unacknowledged data.
+      q.reliability = dds::Reliability::kReliable;
+      q.history = dds::HistoryKind::kKeepAll;
+      q.max_samples.reset();
       q.max_blocking_time = opt.ack_timeout;
     }
     Played p;
@@ -235,8 +238,6 @@ struct Player::Impl {
     }
     ++t.messages;
     ++report.messages;
-    if (opt.as_fast_as_possible && !p.writer->core().wait_for_acks(opt.ack_timeout))
-      ++t.ack_timeouts;
   }
 
   // One pass through the recording; returns the number of messages met (played or not).
@@ -285,7 +286,7 @@ struct Player::Impl {
     const Time deadline = clock->now() + opt.drain_timeout;
     for (const auto& p : played) {
       const Duration left = std::max(Duration{0}, deadline - clock->now());
-      p.writer->core().wait_for_acks(left);
+      if (!p.writer->core().wait_for_acks(left)) report.topics[p.index].acknowledged = false;
     }
   }
 };

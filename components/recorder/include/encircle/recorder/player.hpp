@@ -3,8 +3,9 @@
 /// Player: replays a bag onto DDS (`encircle play`). One SerializedWriter per recorded topic,
 /// with the QoS the topic was recorded with (its writers' QoS from the channel metadata); every
 /// sample is written as recorded (the bytes, and optionally its original source timestamp) in
-/// log-time order, paced by the recording's time scaled by a rate, or as fast as the readers
-/// acknowledge. A damaged bag plays everything that is recoverable and reports the damage.
+/// log-time order, paced by the recording's time scaled by a rate, or as fast as reliable flow
+/// control lets the writers go. A damaged bag plays everything that is recoverable and reports the
+/// damage.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -41,16 +42,20 @@ enum class PacingTime {
 
 /// Options of Player.
 struct PlayerOptions {
-  std::filesystem::path input;       ///< the .mcap file
-  double rate = 1.0;                 ///< time scale: 2 plays twice as fast; in (0, 1000]
-  bool as_fast_as_possible = false;  ///< ignore timing: reliable writers, wait for acks per sample
+  std::filesystem::path input;  ///< the .mcap file
+  double rate = 1.0;            ///< time scale: 2 plays twice as fast; in (0, 1000]
+  /// Ignore timing: every writer reliable keep_all, so a write blocks while reliable readers have
+  /// not acknowledged enough of what was sent (Cyclone's writer-history watermarks). Waiting for
+  /// acknowledgements after each sample is not used: across processes Cyclone answers it at its
+  /// heartbeat pace (measured 1 to 100 ms a sample on loopback), not at the readers' pace.
+  bool as_fast_as_possible = false;
   PacingTime pacing = PacingTime::kLogTime;
   std::vector<std::string> topics;     ///< topics to play; empty = all. Unknown names are an error.
   bool loop = false;                   ///< start over at the end until stopped
   bool keep_source_timestamps = true;  ///< write with the recorded publish_time (else: now)
   int wait_for_readers = 0;  ///< before starting, wait until every topic has this many readers
   Duration wait_for_readers_timeout = std::chrono::seconds(10);  ///< ... but no longer than this
-  Duration ack_timeout = std::chrono::seconds(10);   ///< as_fast_as_possible: per sample
+  Duration ack_timeout = std::chrono::seconds(10);  ///< as_fast_as_possible: longest blocking write
   Duration drain_timeout = std::chrono::seconds(5);  ///< at the end: reliable readers catch up
   std::shared_ptr<PacingClock> clock;                ///< nullptr: steady_pacing_clock()
   /// Throws encircle::InvalidArgument naming every broken field.
@@ -61,12 +66,12 @@ struct PlayerOptions {
 struct PlayedTopic {
   std::string topic;
   std::string dds_type_name;
-  std::string qos;                 ///< dds::describe() of the writer QoS used
-  std::uint64_t messages = 0;      ///< written
-  std::uint64_t invalid = 0;       ///< samples that did not decode as the type: skipped
-  std::uint64_t failed = 0;        ///< writes DDS refused (a reliable writer blocked too long)
-  std::uint64_t ack_timeouts = 0;  ///< as_fast_as_possible: samples not acknowledged in time
-  int readers_at_start = 0;        ///< readers matched when playback started
+  std::string qos;             ///< dds::describe() of the writer QoS used
+  std::uint64_t messages = 0;  ///< written
+  std::uint64_t invalid = 0;   ///< samples that did not decode as the type: skipped
+  std::uint64_t failed = 0;    ///< writes DDS refused (a reliable writer blocked too long)
+  bool acknowledged = true;    ///< every reliable reader acknowledged everything by the end (drain)
+  int readers_at_start = 0;    ///< readers matched when playback started
 };
 
 /// What a replay did.
