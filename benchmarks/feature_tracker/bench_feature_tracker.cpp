@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <map>
 #include <numeric>
@@ -93,8 +94,16 @@ std::vector<cv::Mat> video_frames(int n) {
 
 // --- 1. timing -------------------------------------------------------------------------------
 
+// Process CPU time, ms: with one OpenCV thread it is the work done, whatever the machine's load.
+double cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
 struct TimingResult {
   std::vector<double> tracker_ms, lk_ms;
+  std::vector<double> tracker_cpu_ms, lk_cpu_ms;
   std::map<std::string, std::vector<double>> stages;
   double mean_tracks = 0.0;
 };
@@ -112,13 +121,16 @@ TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptio
                               o.lk_epsilon_px);
   double tracks_sum = 0.0;
   for (std::size_t k = 0; k < frames.size(); ++k) {
+    const double c0 = cpu_ms();
     const auto t0 = Clock::now();
     const ft::TrackerFrame f =
         tracker.process(frames[k], encircle::Time::from_seconds(static_cast<double>(k) / 30.0));
     const double tracker_ms = ms_since(t0);
-    double lk_ms = 0.0;
+    const double tracker_cpu = cpu_ms() - c0;
+    double lk_ms = 0.0, lk_cpu = 0.0;
     if (k > 0 && !prev_pts.empty()) {
       // Baseline: bare LK on the same pair and the same points (it builds both pyramids).
+      const double c1 = cpu_ms();
       const auto t1 = Clock::now();
       // Same outputs as the tracker asks for: the L1 error only when it is checked.
       if (o.lk_max_error > 0.0) {
@@ -129,12 +141,15 @@ TimingResult time_run(const std::vector<cv::Mat>& frames, const ft::TrackerOptio
                                  cv::noArray(), win, o.lk_max_level, crit, 0, o.lk_min_eigenvalue);
       }
       lk_ms = ms_since(t1);
+      lk_cpu = cpu_ms() - c1;
     }
     prev_pts.clear();
     for (const auto& t : f.tracks) prev_pts.emplace_back(t.x_px, t.y_px);
     if (k < static_cast<std::size_t>(kWarmupFrames)) continue;
     r.tracker_ms.push_back(tracker_ms);
     r.lk_ms.push_back(lk_ms);
+    r.tracker_cpu_ms.push_back(tracker_cpu);
+    r.lk_cpu_ms.push_back(lk_cpu);
     r.stages["pyramid"].push_back(f.times.pyramid_ms);
     r.stages["lk"].push_back(f.times.lk_ms);
     r.stages["fwd-bwd"].push_back(f.times.forward_backward_ms);
@@ -176,7 +191,7 @@ void timing_section(const std::vector<cv::Mat>& frames, const char* source) {
               frames.size(), kWarmupFrames);
   std::printf(
       "%-12s %3s %6s | %-22s | %-22s | %-13s | stage means ms: pyr lk fb brief detect other | "
-      "load\n",
+      "cpu ms med: tracker LK | load\n",
       "config", "thr", "tracks", "tracker ms med/mean/p95", "bare LK ms med/mean/p95",
       "ratio med/mean");
   for (const auto& c : configs) {
@@ -186,13 +201,13 @@ void timing_section(const std::vector<cv::Mat>& frames, const char* source) {
       const TimingResult r = time_run(frames, c.o, threads);
       std::printf(
           "%-12s %3d %6.0f | %6.2f %6.2f %6.2f   | %6.2f %6.2f %6.2f   | %5.2f %5.2f   | %.2f %.2f "
-          "%.2f %.2f %.2f %.2f | load %.1f\n",
+          "%.2f %.2f %.2f %.2f | cpu %.2f %.2f | load %.1f\n",
           c.name, threads, r.mean_tracks, median(r.tracker_ms), mean(r.tracker_ms),
           percentile(r.tracker_ms, 0.95), median(r.lk_ms), mean(r.lk_ms), percentile(r.lk_ms, 0.95),
           median(r.tracker_ms) / median(r.lk_ms), mean(r.tracker_ms) / mean(r.lk_ms),
           mean(r.stages.at("pyramid")), mean(r.stages.at("lk")), mean(r.stages.at("fwd-bwd")),
           mean(r.stages.at("brief")), mean(r.stages.at("detect")), mean(r.stages.at("other")),
-          std::max(load_before, load_average()));
+          median(r.tracker_cpu_ms), median(r.lk_cpu_ms), std::max(load_before, load_average()));
       std::fflush(stdout);
     }
   }
