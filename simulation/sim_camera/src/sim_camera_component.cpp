@@ -30,6 +30,7 @@ struct Params {
   double frame_drop_probability = 0.0;
   double timestamp_jitter_sigma_s = 0.0;
   double markers_removed_at_s = -1.0;  // < 0: never
+  std::vector<std::vector<double>> markers;  // [id, x_m, y_m, centre_height_m, yaw_deg, side_m]; empty: defaults
   bool frame_truth = false;
   double frame_truth_period_s = 1.0;
   std::int64_t seed = 1;
@@ -51,6 +52,19 @@ struct Params {
   SceneOptions scene() const {
     SceneOptions s;
     s.texture_seed = static_cast<std::uint64_t>(texture_seed);
+    if (!markers.empty()) {
+      s.markers.clear();
+      for (const auto& m : markers) {
+        ArucoMarker a;
+        a.id = static_cast<int>(m.at(0));
+        a.x_m = m.at(1);
+        a.y_m = m.at(2);
+        a.centre_height_m = m.at(3);
+        a.yaw_rad = deg_to_rad(m.at(4));
+        a.side_m = m.at(5);
+        s.markers.push_back(a);
+      }
+    }
     if (markers_removed_at_s >= 0) {
       for (auto& m : s.markers) m.removed_at = Time::from_seconds(markers_removed_at_s);
     }
@@ -60,6 +74,9 @@ struct Params {
     OptionChecker c("sim_camera");
     c.require(!robot.empty(), "robot", "must name the robot whose camera this is");
     c.gt("fps", fps, 0.0);
+    for (const auto& m : markers) {
+      c.require(m.size() == 6, "markers", "each marker is [id, x_m, y_m, centre_height_m, yaw_deg, side_m]");
+    }
     c.throw_if_any();
     renderer().validate();
     scene().validate();
@@ -82,6 +99,8 @@ class SimCameraComponent : public runtime::Component {
     d.param("frame_drop_probability", &Params::frame_drop_probability, "1", "frames dropped at random").range(0, 1);
     d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s", "stamp jitter σ").min(0);
     d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away at this time (< 0: never)");
+    d.param("markers", &Params::markers, "1, m, m, m, deg, m",
+            "AR tags [id, x, y, centre height, facing yaw, side] (DICT_4X4_50; default: four tags in the start area)");
     d.param("frame_truth", &Params::frame_truth, "", "publish per-pixel labels and depth (costly PNGs)");
     d.param("frame_truth_period_s", &Params::frame_truth_period_s, "s", "frame truth period (0: every frame)").min(0);
     d.param("seed", &Params::seed, "1", "noise / drop / jitter seed (one per camera)").min(0);
