@@ -19,7 +19,7 @@
   CYCLONEDDS_URI=file:///path/to/cyclonedds-wifi.xml.
 
   Why each value is what it is: comments beside it; measurements behind them: docs/qos.md
-  ("Lossy link experiment").
+  ("Lossy-link experiment").
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">

@@ -5,7 +5,8 @@
 //   pose     PoseWithCovarianceStamped, 30 Hz profile state
 //   command  TwistStamped, 20 Hz              profile command
 // each with the shipped profile (qos/profiles.yaml), with the same profile made reliable, and
-// reliable keep_all (the "never lose anything" choice), at 0, 5, 10 and 20 % loss.
+// reliable keep_all (the "never lose anything" choice), at 0, 5, 10 and 20 % loss. Optional:
+// reliable with depth 1 (reliable_depth1), and --both-ways (the receiver's acks lossy too).
 // Datagrams are WiFi-sized (the MaxMessageSize/FragmentSize of qos/cyclonedds-wifi.xml, 1400 B)
 // unless --datagram-bytes 0 (the loopback config's own 65000 B) is given. In 1400 B datagrams a
 // 40 KB image is ~32 datagrams, any one of which lost loses the image for a best-effort reader.
@@ -20,8 +21,9 @@
 //   sender      samples written, skipped (the writer blocked past the next frame: a camera would
 //               drop it) and writes that timed out (reliable writer history full)
 //
-// Run: bench_dds_loss [--seconds S] [--datagram-bytes B] [--losses 0,50,100,200]
-//                     [--variants profiles,reliable,reliable_keep_all]     (~2 min by default)
+// Run: bench_dds_loss [--seconds S] [--datagram-bytes B] [--losses 0,50,100,200] [--both-ways]
+//                     [--variants profiles,reliable,reliable_keep_all,reliable_depth1]
+//      (~2 min by default: 8 s runs, the first three variants)
 // Internal role (the sender process): bench_dds_loss send ...
 #include <time.h>
 
@@ -68,9 +70,13 @@ Duration period_of(const StreamDef& s) {
 /// The QoS a stream uses in one variant of the experiment.
 QosProfile qos_for(const QosProfileSet& profiles, const StreamDef& s, const std::string& variant) {
   QosProfile q = profiles.get(s.profile);
-  if (variant == "reliable" || variant == "reliable_keep_all") {
+  if (variant == "reliable" || variant == "reliable_keep_all" || variant == "reliable_depth1") {
     q.reliability = Reliability::kReliable;
     q.name += "+reliable";
+  }
+  if (variant == "reliable_depth1") {
+    q.depth = 1;
+    q.name += "+depth1";
   }
   if (variant == "reliable_keep_all") {
     q.history = HistoryKind::kKeepAll;
@@ -285,10 +291,11 @@ struct RunResult {
 };
 
 RunResult run_once(const QosProfileSet& profiles, const std::string& variant, int loss,
-                   int datagram, double seconds, int run_index) {
+                   int datagram, double seconds, bool both_ways, int run_index) {
   RunResult out;
   const std::string tag = std::to_string(::getpid()) + "_" + std::to_string(run_index);
-  Participant p(options(0, datagram));  // the receiver's own datagrams (acks) are not dropped
+  // By default the receiver's own datagrams (acks, nacks, its discovery) are not dropped.
+  Participant p(options(both_ways ? loss : 0, datagram));
   int scheduled[3];
   for (int k = 0; k < 3; ++k) {
     scheduled[k] = static_cast<int>(seconds * kStreams[k].rate_hz + 0.5);
@@ -377,12 +384,12 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 int run_all(double seconds, int datagram, const std::vector<int>& losses,
-            const std::vector<std::string>& variants) {
+            const std::vector<std::string>& variants, bool both_ways) {
   const auto profiles = QosProfileSet::load_file(profiles_path());
   std::printf(
-      "lossy-link experiment — Cyclone DDS on loopback, XmitLossiness on the sender only, %s "
-      "datagrams,\n"
+      "lossy-link experiment — Cyclone DDS on loopback, XmitLossiness on %s, %s datagrams,\n"
       "%.0f s per run; machine: %s\n",
+      both_ways ? "both processes" : "the sender only",
       datagram > 0 ? (std::to_string(datagram) + " B").c_str() : "loopback-config (65000 B)",
       seconds, bench::machine_description().c_str());
   std::printf("streams: image 40 KB @ 30 Hz, pose @ 30 Hz, command @ 20 Hz; times in ms\n\n");
@@ -393,7 +400,8 @@ int run_all(double seconds, int datagram, const std::vector<int>& losses,
   int run_index = 0;
   for (const int loss : losses) {
     for (const auto& variant : variants) {
-      const RunResult r = run_once(profiles, variant, loss, datagram, seconds, run_index++);
+      const RunResult r =
+          run_once(profiles, variant, loss, datagram, seconds, both_ways, run_index++);
       if (!r.ok) {
         std::printf("%4.1f%% %-18s run failed: %s\n", loss / 10.0, variant.c_str(),
                     r.error.c_str());
@@ -444,6 +452,7 @@ int main(int argc, char** argv) {
     int datagram = 1400;
     std::vector<int> losses = {0, 50, 100, 200};
     std::vector<std::string> variants = {"profiles", "reliable", "reliable_keep_all"};
+    bool both_ways = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
       const bool has_value = i + 1 < args.size();
       if (args[i] == "--seconds" && has_value) {
@@ -455,6 +464,8 @@ int main(int argc, char** argv) {
         for (const auto& x : split(args[++i])) losses.push_back(std::stoi(x));
       } else if (args[i] == "--variants" && has_value) {
         variants = split(args[++i]);
+      } else if (args[i] == "--both-ways") {
+        both_ways = true;
       } else {
         std::cerr
             << "usage: bench_dds_loss [--seconds S] [--datagram-bytes B] [--losses 0,50,100,200] "
@@ -478,12 +489,13 @@ int main(int argc, char** argv) {
       }
     }
     for (const auto& v : variants) {
-      if (v != "profiles" && v != "reliable" && v != "reliable_keep_all") {
+      if (v != "profiles" && v != "reliable" && v != "reliable_keep_all" &&
+          v != "reliable_depth1") {
         std::cerr << "bench_dds_loss: unknown variant '" << v << "'\n";
         return 2;
       }
     }
-    return run_all(seconds, datagram, losses, variants);
+    return run_all(seconds, datagram, losses, variants, both_ways);
   } catch (const std::exception& e) {
     std::cerr << "bench_dds_loss: " << e.what() << "\n";
     return 1;
