@@ -58,8 +58,8 @@
       <!-- Cyclone sends each SPDP round to every peer at every index 0..Max, so this bounds
            the unicast discovery traffic: (#peers x 10) packets of ~0.4 kB per SPDP interval.
            Ten processes per host is plenty for a container per host plus CLI tools; raise it
-           if a host runs more (the 11th process fails to start with "no free participant
-           index"). -->
+           if a host runs more (the 11th process cannot create its participant: no free
+           participant index). -->
       <MaxAutoParticipantIndex>9</MaxAutoParticipantIndex>
       <Peers>
         <!-- EDIT: every other host of the deployment (IP address or host name). -->

@@ -32,8 +32,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-// Domains of this benchmark (below Cyclone's limit of 232; the test suites use 20..219).
-constexpr int kTypedDomain = 230;
+// Domains of this benchmark (typed and raw runs; ddsperf): Cyclone allows up to 232, the test
+// suites use 20..219, bench_dds_loss 232.
+constexpr int kLayerDomain = 230;
 constexpr int kDdsperfDomain = 231;
 constexpr std::size_t kImageBytes = 40'000;
 constexpr const char* kStop = "stop";
@@ -264,11 +265,11 @@ struct Latency {
 
 template <class T, template <class> class A>
 Latency measure_latency(Api api, double seconds) {
-  Participant p(loopback(kTypedDomain));
+  Participant p(loopback(kLayerDomain));
   typename A<T>::Out ping(p, "rt/bench/ping", reliable_keep_last_1());
   typename A<T>::In pong(p, "rt/bench/pong", reliable_keep_last_1());
   bench::Child child({bench::self_exe(), "pong", type_arg(static_cast<T*>(nullptr)), api_arg(api),
-                      std::to_string(kTypedDomain)});
+                      std::to_string(kLayerDomain)});
   Latency out;
   if (!ping.wait_for_readers(10s) || !pong.wait_for_writers(10s)) {
     std::cerr << "latency: pong did not match\n" << child.output();
@@ -317,11 +318,11 @@ struct Throughput {
 template <class T, template <class> class A>
 Throughput measure_throughput(Api api, bool reliable, double seconds) {
   constexpr auto kWarm = 500ms;
-  Participant p(loopback(kTypedDomain));
+  Participant p(loopback(kLayerDomain));
   typename A<T>::In r(p, "rt/bench/tp", stream_qos(reliable));
   const double source_seconds = to_seconds(kWarm) + seconds + 0.5;
   bench::Child child({bench::self_exe(), "source", type_arg(static_cast<T*>(nullptr)), api_arg(api),
-                      std::to_string(kTypedDomain), reliable ? "reliable" : "best_effort",
+                      std::to_string(kLayerDomain), reliable ? "reliable" : "best_effort",
                       std::to_string(source_seconds)});
   Throughput out;
   if (!r.wait_for_writers(10s)) {
