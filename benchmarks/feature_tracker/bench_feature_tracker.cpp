@@ -179,8 +179,11 @@ void timing_section(const std::vector<cv::Mat>& frames, const char* source) {
   off.recheck_interval_frames = 0;
   configs.push_back({"recheck off", off});
   ft::TrackerOptions lazy;
-  lazy.detect_min_deficit = 20;
-  configs.push_back({"deficit>=20", lazy});
+  lazy.detect_min_lost = 10;
+  configs.push_back({"min lost 10", lazy});
+  ft::TrackerOptions eager;
+  eager.detect_min_lost = 1;
+  configs.push_back({"min lost 1", eager});
   ft::TrackerOptions win11;
   win11.lk_window_px = 11;
   configs.push_back({"win 11", win11});

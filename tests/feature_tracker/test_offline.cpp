@@ -89,6 +89,7 @@ TEST(Offline, ImageFolderGivesOneRowPerLiveTrackPerFrame) {
   const fs::path csv = dir.path() / "tracks.csv";
   TrackerOptions o;
   o.max_features = 300;
+  o.detect_min_lost = 1;  // refill after every loss: exactly 300 live tracks per frame
   std::vector<OfflineProgress> calls;
   const OfflineSummary s =
       run_track_offline(dir.path().string(), o, csv.string(), [&](const OfflineProgress& p) {

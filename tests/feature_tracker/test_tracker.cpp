@@ -145,7 +145,8 @@ TEST(FeatureTracker, DetectionKeepsBorderAndMinimumDistance) {
 
 TEST(FeatureTracker, ReplenishmentKeepsTheCountAtTargetAsTracksLeave) {
   // Background slides 3 px/frame to the right: tracks leave at the right edge, others die
-  // under the occluder; new corners must refill to max_features in every frame.
+  // under the occluder; detection refills to max_features, and runs again once
+  // detect_min_lost (10) tracks are lost, so the count stays in (990, 1000].
   OcclusionSceneOptions so;
   so.max_frames = 60;
   so.background_velocity_px = {3.0, 0.5};
@@ -153,30 +154,82 @@ TEST(FeatureTracker, ReplenishmentKeepsTheCountAtTargetAsTracksLeave) {
   TrackerOptions o;
   FeatureTracker tr(o);
   std::uint64_t lost = 0;
+  int detections = 0;
   for (int k = 0; k <= 60; ++k) {
     const TrackerFrame f = tr.process(scene.render(k), stamp_of(k));
     lost += f.counters.lost();
-    EXPECT_EQ(f.tracks.size(), static_cast<std::size_t>(o.max_features)) << "frame " << k;
+    EXPECT_GT(static_cast<int>(f.tracks.size()), o.max_features - o.detect_min_lost)
+        << "frame " << k;
+    if (f.detected) {
+      ++detections;
+      EXPECT_EQ(f.tracks.size(), static_cast<std::size_t>(o.max_features)) << "frame " << k;
+    }
   }
   EXPECT_GT(lost, 300u);  // the test exercised replacement: about 3 px/frame × 60 frames of edge
+  EXPECT_GT(detections, 10);
 }
 
-TEST(FeatureTracker, LargerDetectMinDeficitSkipsDetectionButStaysNearTarget) {
+TEST(FeatureTracker, WithMinLostOneEveryFrameIsRefilledToTarget) {
+  // SFU's behaviour: any loss triggers detection, the count is max_features in every frame.
+  OcclusionSceneOptions so;
+  so.max_frames = 30;
+  so.background_velocity_px = {3.0, 0.5};
+  const OcclusionScene scene(so);
+  TrackerOptions o;
+  o.detect_min_lost = 1;
+  FeatureTracker tr(o);
+  for (int k = 0; k <= 30; ++k) {
+    EXPECT_EQ(tr.process(scene.render(k), stamp_of(k)).tracks.size(), 1000u) << "frame " << k;
+  }
+}
+
+TEST(FeatureTracker, LargerDetectMinLostSkipsDetectionButStaysNearTarget) {
   OcclusionSceneOptions so;
   so.max_frames = 40;
   const OcclusionScene scene(so);
   TrackerOptions o;
-  o.detect_min_deficit = 50;
+  o.detect_min_lost = 50;
+  o.detect_max_interval_frames = 0;
   FeatureTracker tr(o);
   int skipped = 0;
   for (int k = 0; k <= 40; ++k) {
     const TrackerFrame f = tr.process(scene.render(k), stamp_of(k));
     skipped += !f.detected;
-    // Between detections the count may fall, but never by detect_min_deficit or more.
-    EXPECT_GT(static_cast<int>(f.tracks.size()), o.max_features - o.detect_min_deficit)
+    // Every detection refills to 1000 on this texture, and the next one comes once 50 tracks
+    // are lost: the count never falls by 50 or more.
+    EXPECT_GT(static_cast<int>(f.tracks.size()), o.max_features - o.detect_min_lost)
         << "frame " << k;
   }
-  EXPECT_GT(skipped, 0);
+  EXPECT_GT(skipped, 20);
+}
+
+TEST(FeatureTracker, DetectionWaitsWhileTheSceneCannotFillTheDeficit) {
+  // A static image whose only texture is a 200 × 200 patch: frame 0 finds far fewer than 1000
+  // corners. Nothing is lost afterwards, so FAST is not rerun until the 10-frame interval.
+  cv::Mat img(480, 640, CV_8UC1, cv::Scalar(128));
+  test::view_of(test::corner_texture(), {50, 50}, {0, 0})(cv::Rect(200, 140, 200, 200))
+      .copyTo(img(cv::Rect(200, 140, 200, 200)));
+  TrackerOptions o;  // detect_min_lost 1, detect_max_interval_frames 10
+  FeatureTracker tr(o);
+  std::vector<int> detected_frames;
+  std::size_t first_count = 0;
+  for (int k = 0; k <= 21; ++k) {
+    const TrackerFrame f = tr.process(img, stamp_of(k));
+    if (k == 0) first_count = f.tracks.size();
+    if (f.detected) detected_frames.push_back(k);
+  }
+  ASSERT_GT(first_count, 50u);
+  ASSERT_LT(first_count, 500u);
+  EXPECT_EQ(detected_frames, (std::vector<int>{0, 10, 20}));
+}
+
+TEST(FeatureTracker, TextureAppearingAfterBlankFramesIsDetectedAtOnce) {
+  // No tracks at all: detection runs every frame (there is nothing else to do).
+  FeatureTracker tr;
+  const cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(tr.process(blank, stamp_of(k)).tracks.empty());
+  const auto f = tr.process(test::view_of(test::corner_texture(), {50, 50}, {0, 0}), stamp_of(3));
+  EXPECT_EQ(f.tracks.size(), 1000u);
 }
 
 // --- ids, ages, status, counters -----------------------------------------------------------

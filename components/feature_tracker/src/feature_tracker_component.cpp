@@ -19,8 +19,12 @@ struct Params {
   std::string input;   // default rt/<camera>/camera/image/compressed
   std::string output;  // default rt/<camera>/camera/tracks
   TrackerOptions tracker;
-  std::string input_topic() const { return input.empty() ? "rt/" + camera + "/camera/image/compressed" : input; }
-  std::string output_topic() const { return output.empty() ? "rt/" + camera + "/camera/tracks" : output; }
+  std::string input_topic() const {
+    return input.empty() ? "rt/" + camera + "/camera/image/compressed" : input;
+  }
+  std::string output_topic() const {
+    return output.empty() ? "rt/" + camera + "/camera/tracks" : output;
+  }
   void validate() const {
     OptionChecker c("feature_tracker");
     c.require(!camera.empty(), "camera", "must name the camera (robot)");
@@ -36,31 +40,50 @@ class FeatureTrackerComponent : public runtime::Component {
   using Options = Params;
 
   static void declare(runtime::ComponentDecl<Options>& d) {
-    d.doc("FAST + pyramidal KLT tracking with BRIEF re-check of false tracks (seed 000 §III-A.2); images in, "
-          "per-frame feature tracks out");
+    d.doc(
+        "FAST + pyramidal KLT tracking with BRIEF re-check of false tracks (seed 000 §III-A.2); "
+        "images in, "
+        "per-frame feature tracks out");
     d.param("camera", &Params::camera, "", "camera (robot) name").required();
-    d.param("input", &Params::input, "", "image topic (default rt/<camera>/camera/image/compressed)");
+    d.param("input", &Params::input, "",
+            "image topic (default rt/<camera>/camera/image/compressed)");
     d.param("output", &Params::output, "", "tracks topic (default rt/<camera>/camera/tracks)");
-    d.param("max_features", &Params::tracker, &T::max_features, "1", "tracks kept alive (paper: ~1000)").range(1, 20000);
-    d.param("fast_threshold", &Params::tracker, &T::fast_threshold, "grey levels", "FAST threshold (SFU: 20)").range(1, 255);
-    d.param("lk_window_px", &Params::tracker, &T::lk_window_px, "px", "LK window side (SFU: 15)").range(3, 101);
-    d.param("lk_max_level", &Params::tracker, &T::lk_max_level, "1", "LK pyramid levels above the base (SFU: 3)").range(0, 8);
-    d.param("max_displacement_px", &Params::tracker, &T::max_displacement_px, "px", "motion gate (SFU: 40)").gt(0);
-    d.param("forward_backward_check", &Params::tracker, &T::forward_backward_check, "", "track back and compare");
+    d.param("max_features", &Params::tracker, &T::max_features, "1",
+            "tracks kept alive (paper: ~1000)")
+        .range(1, 20000);
+    d.param("fast_threshold", &Params::tracker, &T::fast_threshold, "grey levels",
+            "FAST threshold (SFU: 20)")
+        .range(1, 255);
+    d.param("lk_window_px", &Params::tracker, &T::lk_window_px, "px", "LK window side (SFU: 15)")
+        .range(3, 101);
+    d.param("lk_max_level", &Params::tracker, &T::lk_max_level, "1",
+            "LK pyramid levels above the base (SFU: 3)")
+        .range(0, 8);
+    d.param("max_displacement_px", &Params::tracker, &T::max_displacement_px, "px",
+            "motion gate (SFU: 40)")
+        .gt(0);
+    d.param("forward_backward_check", &Params::tracker, &T::forward_backward_check, "",
+            "track back and compare");
     d.param("recheck_interval_frames", &Params::tracker, &T::recheck_interval_frames, "frames",
-            "BRIEF re-check period (paper: 10; 0 = off)").min(0);
-    d.param("brief_max_hamming", &Params::tracker, &T::brief_max_hamming, "bits", "re-check threshold (SFU: 30)").range(0, 256);
+            "BRIEF re-check period (paper: 10; 0 = off)")
+        .min(0);
+    d.param("brief_max_hamming", &Params::tracker, &T::brief_max_hamming, "bits",
+            "re-check threshold (SFU: 30)")
+        .range(0, 256);
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::CompressedImage>("image", o.input_topic(), "sensor_stream", "camera images");
-      p.writes<msg::FeatureTracks>("tracks", o.output_topic(), "state", "live feature tracks per frame");
+      p.writes<msg::FeatureTracks>("tracks", o.output_topic(), "state",
+                                   "live feature tracks per frame");
     });
   }
 
   explicit FeatureTrackerComponent(runtime::Context& ctx)
-      : ctx_(ctx), tracker_(ctx.options<Options>().tracker), pub_(ctx.publisher<msg::FeatureTracks>("tracks")) {
-    ctx.subscribe<ros_msg::CompressedImage>("image", [this](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) {
-      on_image(m);
-    });
+      : ctx_(ctx),
+        tracker_(ctx.options<Options>().tracker),
+        pub_(ctx.publisher<msg::FeatureTracks>("tracks")) {
+    ctx.subscribe<ros_msg::CompressedImage>(
+        "image",
+        [this](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) { on_image(m); });
   }
 
  private:
@@ -69,7 +92,8 @@ class FeatureTrackerComponent : public runtime::Component {
     const cv::Mat grey = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
     if (grey.empty()) {
       ++ctx_.counter("undecodable_images");
-      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", m.data._length, dds::view(m.format));
+      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", m.data._length,
+                      dds::view(m.format));
       return;
     }
     const Time stamp = dds::from_msg_time(m.header.stamp);

@@ -84,6 +84,8 @@ void FeatureTracker::reset() {
   cur_pyramid_.clear();
   size_ = cv::Size();
   frame_index_ = 0;
+  unfilled_after_detection_ = 0;
+  frames_since_detection_ = 0;
 }
 
 void FeatureTracker::ensure_brief_image(const cv::Mat& gray) {
@@ -206,8 +208,10 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
         reason = LossReason::kForwardBackward;
       } else {
         lost = false;
-        const std::uint32_t age = tr.age + 1;
-        if (recheck && age % static_cast<std::uint32_t>(options_.recheck_interval_frames) == 0) {
+        // Every N frames of a track's life, phase-shifted by its id so that tracks born
+        // together (e.g. all of the first frame) are not all checked in the same frame.
+        const std::uint64_t interval = static_cast<std::uint64_t>(options_.recheck_interval_frames);
+        if (recheck && (tr.age + 1 + tr.id % interval) % interval == 0) {
           // seed 000 §III-A.2: compare the descriptor now with the stored one.
           const auto tb = Clock::now();
           ensure_brief_image(gray_);
@@ -239,10 +243,19 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
 
   const std::size_t survivors = tracks_.size();
   const int deficit = options_.max_features - static_cast<int>(survivors);
-  if (deficit >= options_.detect_min_deficit) {
+  // Tracks lost since the last detection = the deficit beyond what that detection left unfilled
+  // (e.g. a scene without enough corners: FAST is not rerun every frame for nothing).
+  const int lost_since = deficit - unfilled_after_detection_;
+  ++frames_since_detection_;
+  const bool due = first || survivors == 0 || lost_since >= options_.detect_min_lost ||
+                   (options_.detect_max_interval_frames > 0 &&
+                    frames_since_detection_ >= options_.detect_max_interval_frames);
+  if (deficit > 0 && due) {
     t = Clock::now();
     detect(gray_);
     out.detected = true;
+    frames_since_detection_ = 0;
+    unfilled_after_detection_ = options_.max_features - static_cast<int>(tracks_.size());
     out.times.detect_ms = ms_since(t);
     if (options_.recheck_interval_frames > 0 && tracks_.size() > survivors) {
       const auto tb = Clock::now();

@@ -38,9 +38,14 @@ struct TrackerOptions {
   int detection_border_px = 20;
   /// px, no corner is detected closer than this to a live track or another new corner (SFU: 5).
   double min_distance_px = 8.0;
-  /// Detection runs only when at least this many tracks are missing from max_features
-  /// (1 = every frame with any deficit, as SFU; larger skips FAST on frames that lost little).
-  int detect_min_deficit = 1;
+  /// Detection (FAST + bucketing) runs when at least this many tracks were lost since the last
+  /// detection (1 = after every loss, as SFU). 10 (1 % of 1000) measured on the occlusion scene:
+  /// FAST in 58 instead of 197 of 201 frames, 0.31 instead of 1.11 ms/frame, live count 991–1000,
+  /// coverage and false tracks unchanged. Always runs while no track is alive.
+  int detect_min_lost = 10;
+  /// frames, detection also runs when this many frames passed since the last one and the count
+  /// is below max_features (new texture may come into view without any loss); 0 = never.
+  int detect_max_interval_frames = 10;
 
   // --- pyramidal Lucas–Kanade (seed 000 ref. [3]) ----------------------------------------------
   /// px, side of the square LK window at every pyramid level (SFU: 15).
@@ -68,8 +73,9 @@ struct TrackerOptions {
   double forward_backward_max_px = 1.0;
 
   // --- false-track detection (seed 000 §III-A.2) -----------------------------------------------
-  /// frames, re-check each track's BRIEF descriptor when its age is a multiple of this
-  /// (seed 000: every 10 frames); 0 = off (no descriptors are computed at all).
+  /// frames, re-check each track's BRIEF descriptor every this many frames of its life (seed
+  /// 000: every 10 frames), phase-shifted by track id so the work is spread evenly over frames
+  /// (first check at an age in [1, N]); 0 = off (no descriptors are computed at all).
   int recheck_interval_frames = 10;
   /// bits of 256, a track whose descriptor moved further than this is dropped (SFU: < 30).
   int brief_max_hamming = 30;

@@ -8,7 +8,7 @@
 /// Per frame, in order: build the frame's pyramid once (kept as the next frame's "previous");
 /// LK every live track; drop tracks that LK lost, that left the image, that moved more than
 /// the gate, whose LK error is too large, or (optional) that fail forward–backward; re-check the
-/// BRIEF descriptor of tracks whose age is a multiple of the re-check interval; detect FAST
+/// BRIEF descriptor of tracks due for it (every N frames of a track's life); detect FAST
 /// corners outside the mask (border, min distance to live tracks) and add the strongest per
 /// bucket cell, emptiest cells first, until max_features. A dropped track is counted under the
 /// first check it fails, in that order.
@@ -148,6 +148,8 @@ class FeatureTracker {
   cv::Size size_;
   std::uint64_t next_id_ = 1;
   std::uint64_t frame_index_ = 0;
+  int unfilled_after_detection_ = 0;  // max_features - live right after the last detection
+  int frames_since_detection_ = 0;
   TrackCounters totals_;
   // Scratch buffers reused across frames.
   cv::Mat gray_;
