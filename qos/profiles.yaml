@@ -14,14 +14,23 @@
 version: 1
 profiles:
   sensor_stream:
-    doc: camera images and frame sets — a late frame is worthless
-    # Best effort: retransmitting a lost 40 KB frame over lossy WiFi costs bandwidth and delays
-    # the next frame; reliable writers would also throttle on a slow reader (Cyclone WHC watermarks).
-    reliability: best_effort
+    doc: camera images and frame sets — the newest frames matter, a late frame is worthless
+    # Reliable keep_last 2, measured (docs/qos.md, benchmarks/dds/bench_dds_loss): a 40 KB JPEG is
+    # ~32 WiFi-sized datagrams and best effort loses the whole image if any one is lost —
+    # (1 − p)^32: 20 % of images delivered at 5 % packet loss, 0 % at 20 %. Reliable keep_last 2
+    # repairs the lost fragments of the newest two frames only (the writer history never grows,
+    # so a slow or lossy reader cannot throttle the camera): 98 % / 88 % / 65 % delivered at
+    # 5 / 10 / 20 % loss, newest image ≤ 205 ms old (p99), and no cost on a clean link.
+    # Keep-all reliable is the collapse case (camera throttled, 430 ms old at 20 %).
+    # Best-effort readers (e.g. ROS 2 viewers with sensor_data QoS) still match.
+    reliability: reliable
+    # A keep_last writer never blocks on its history; the bound only guards the unexpected.
+    max_blocking_time: 30ms
     # Volatile: a late-joining SLAM must not receive old frames.
     durability: volatile
     # Two samples: the sync component can pair a frame that arrives just after its neighbour's
-    # without the newest overwriting it; more would only add latency (rtabmap_ros#1054).
+    # without the newest overwriting it, and depth 2 delivered more than depth 1 under loss
+    # (93 / 74 / 56 % with depth 1); more would only add latency (rtabmap_ros#1054).
     history: keep_last
     depth: 2
     deadline: infinite

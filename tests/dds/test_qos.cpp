@@ -28,7 +28,8 @@ TEST(QosProfiles, ShippedFileLoadsWithTheDesignProfiles) {
     EXPECT_FALSE(set.get(n).doc.empty()) << n << " has no doc";
   }
   // The design's intent, checked value by value.
-  EXPECT_EQ(set.get("sensor_stream").reliability, Reliability::kBestEffort);
+  EXPECT_EQ(set.get("sensor_stream").reliability, Reliability::kReliable);  // measured: docs/qos.md
+  EXPECT_EQ(set.get("sensor_stream").history, HistoryKind::kKeepLast);
   EXPECT_EQ(set.get("sensor_stream").durability, Durability::kVolatile);
   EXPECT_TRUE(set.get("state").deadline.has_value());
   EXPECT_TRUE(set.get("command").lifespan.has_value());

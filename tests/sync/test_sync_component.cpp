@@ -19,7 +19,8 @@ using namespace std::chrono_literals;
 namespace {
 
 dds::QosProfile sensor() {
-  dds::QosProfile q;  // the sensor_stream profile's reader/writer side (best effort, keep last 2)
+  dds::QosProfile q;  // as qos/profiles.yaml sensor_stream: reliable, keep last 2
+  q.reliability = dds::Reliability::kReliable;
   q.depth = 2;
   return q;
 }
@@ -50,6 +51,14 @@ TEST(SyncComponent, PairsCamerasAndKeepsGoingWhenOneFallsSilent) {
   ro.run_dir = ::testing::TempDir();
   runtime::Container c(d, "base", ro);
   std::thread run([&] { c.run(); });
+  struct Joiner {  // stop and join the container whatever the test's outcome
+    runtime::Container& c;
+    std::thread& t;
+    ~Joiner() {
+      c.stop("test done");
+      if (t.joinable()) t.join();
+    }
+  } joiner{c, run};
 
   dds::Participant p(test::loopback(domain));
   dds::Writer<ros_msg::CompressedImage> wa(p, "rt/ca/camera/image/compressed", sensor());
@@ -92,8 +101,6 @@ TEST(SyncComponent, PairsCamerasAndKeepsGoingWhenOneFallsSilent) {
       }
     }
   }
-  c.stop("test done");
-  run.join();
   EXPECT_GE(complete, 18);   // every pair but possibly the edges
   EXPECT_GE(without_b, 10);  // camera a keeps going alone
 }
