@@ -74,11 +74,11 @@ void report(const char* name, const SceneRun& r) {
 }
 
 // Measured on this scene (200 frames, defaults otherwise): false observations near the
-// occluder boundary 34653 without the re-check (172 per frame; 89 % from tracks born on the
-// background), 3104 with it (ratio 0.090), 2339 comparing with the birth descriptor (0.067).
+// occluder boundary 34548 without the re-check (172 per frame; 89 % from tracks born on the
+// background), 2919 with it (ratio 0.084), 2428 comparing with the birth descriptor (0.070).
 // The residue is the up-to-10-frame delay before a drifting track's next check.
 constexpr double kMaxOnOffRatio = 0.15;
-// Without the re-check the scene must show the failure at all (measured 172 per frame).
+// Without the re-check the scene must show the failure at all (measured 171.9 per frame).
 constexpr double kMinFalseNearBoundaryPerFrameWithoutRecheck = 50.0;
 
 TEST(Occlusion, RecheckRemovesFalseTracksAtTheOccluderBoundary) {
