@@ -167,6 +167,35 @@ TEST(PlayerSchedule, PublishTimePacingFollowsSourceTimestamps) {
   std::filesystem::remove(path);
 }
 
+// A lockstep recording holds simulation-stamped topics and wall-stamped status messages. Publish
+// pacing follows the clock that is not the (wall) log clock: rt/sim, stamps 0, 1, 2 s -> sleeps at
+// 0, 1000, 2000 ms. rt/status, stamped with its log time (~1.7e9 s), is on the log clock: it is
+// written in log order without a sleep, and the report says so.
+TEST(PlayerSchedule, PublishTimePacingWritesTopicsOnAnotherClockUnpaced) {
+  const auto path = temp_bag("clocks");
+  constexpr std::int64_t kWall = 1'700'000'000'000'000'000LL;
+  auto wall = [&](std::int64_t ms) { return Time{kWall + ms * 1'000'000}; };
+  write_bag(path, {{"rt/sim", kEstimateType, ""}, {"rt/status", kTruthType, ""}},
+            {{0, wall(0), Time{0}, estimate_bytes(0)},
+             {1, wall(100), wall(100), truth_bytes(0)},
+             {0, wall(300), Time{1'000'000'000}, estimate_bytes(1)},
+             {1, wall(400), wall(400), truth_bytes(1)},
+             {0, wall(600), Time{2'000'000'000}, estimate_bytes(2)}});
+  dds::Participant p(loopback(unique_domain()));
+  auto clock = std::make_shared<FakeClock>();
+  auto o = options_for(path, clock);
+  o.pacing = recorder::PacingTime::kPublishTime;
+  recorder::Player player(p, o);
+  ASSERT_EQ(player.plan().warnings.size(), 1u);
+  EXPECT_NE(player.plan().warnings[0].find("rt/status"), std::string::npos)
+      << player.plan().warnings[0];
+  const auto report = player.run();
+  EXPECT_EQ(clock->offsets(), ms({0, 1000, 2000}));
+  EXPECT_EQ(report.messages, 5u);
+  EXPECT_EQ(report.recording_span, 2s);
+  std::filesystem::remove(path);
+}
+
 TEST(PlayerSchedule, AsFastAsPossibleNeverSleeps) {
   const auto path = schedule_bag();
   dds::Participant p(loopback(unique_domain()));

@@ -1,6 +1,7 @@
 // encircle record / play / bag info: recordings of DDS topics in MCAP bags (docs/bag-format.md,
 // "Recording and replay"). The work is done by encircle::recorder; this file parses options,
 // turns SIGINT/SIGTERM into a stop request and prints what happened.
+#include <fmt/format.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -127,7 +128,7 @@ void setup_record(CLI::App& root, int& exit_code) {
     encircle::recorder::Recorder rec(p, o);
     rec.set_log([](const std::string& line) { std::cerr << "record: " << line << "\n"; });
     std::cerr << "record: writing " << o.output.string() << " on domain " << p.domain_id()
-              << (o.duration.count() > 0 ? " for " + std::to_string(*duration_s) + " s"
+              << (o.duration.count() > 0 ? " for " + fmt::format("{:g}", *duration_s) + " s"
                                          : std::string(" until Ctrl-C"))
               << "\n";
     SignalStop stop([&rec] {
@@ -205,7 +206,7 @@ void setup_play(CLI::App& root, int& exit_code) {
     const auto& plan = player->plan();
     std::cerr << "play: " << o.input.string() << " on domain " << p.domain_id() << ", "
               << (o.as_fast_as_possible ? std::string("as fast as possible")
-                                        : "rate " + std::to_string(o.rate))
+                                        : "rate " + fmt::format("{:g}", o.rate))
               << (o.loop ? ", looping" : "") << "\n";
     for (const auto& t : plan.topics)
       std::cerr << "  " << t.topic << "  [" << t.dds_type_name << "]  " << t.qos << "\n";

@@ -1,5 +1,7 @@
 #include "encircle/recorder/player.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <condition_variable>
 #include <map>
@@ -92,7 +94,8 @@ struct Player::Impl {
   std::function<void(const std::string&)> log;
   std::map<bag::ChannelId, std::size_t> by_channel;  // channel -> index in played
   std::vector<Played> played;
-  std::set<std::string> topics;  // played topic names (the cursor's filter)
+  std::set<std::string> topics;      // played topic names (the cursor's filter)
+  std::set<bag::ChannelId> unpaced;  // publish pacing: channels stamped on another clock
   PlaybackReport report;
   bool ran = false;
 
@@ -125,6 +128,62 @@ struct Player::Impl {
       std::string msg = opt.input.string() + ": nothing to play";
       for (const auto& s : report.skipped) msg += "; " + s;
       throw InvalidArgument(msg);
+    }
+    if (opt.pacing == PacingTime::kPublishTime && !opt.as_fast_as_possible) find_pacing_clock();
+  }
+
+  // Publish-time pacing needs one clock, but a recording can hold several: in a lockstep run the
+  // components stamp samples with simulation time, while the runtime's status and the lockstep
+  // protocol's messages carry Cyclone's wall clock. Channels are grouped by (first publish time -
+  // first log time), within kSameClock of each other. Log times are the recorder's wall clock, so
+  // the group that paces is the one off the log clock (publish pacing is asked for to follow that
+  // other clock), then the one with the most topics; the other groups are written in log order
+  // without waiting (waiting for a wall-clock stamp on a simulation timeline would take decades).
+  void find_pacing_clock() {
+    constexpr Duration kSameClock = std::chrono::hours(1);
+    struct Skew {
+      Duration d;
+      bag::ChannelId id;
+      std::string topic;
+    };
+    std::vector<Skew> skews;
+    for (const auto& entry : by_channel) {
+      const bag::ChannelId id = entry.first;
+      const auto* ch = reader.channel(id);
+      bag::MessageFilter f;
+      f.topics = {ch->topic};
+      auto c = reader.messages(f);
+      while (auto m = c.next()) {
+        if (m->channel_id != id) continue;
+        skews.push_back({m->publish_time - m->log_time, id, ch->topic});
+        break;
+      }
+    }
+    if (skews.empty()) return;
+    std::sort(skews.begin(), skews.end(), [](const Skew& a, const Skew& b) { return a.d < b.d; });
+    std::vector<std::vector<const Skew*>> groups;
+    for (const auto& k : skews) {
+      if (groups.empty() || k.d - groups.back().back()->d > kSameClock) groups.emplace_back();
+      groups.back().push_back(&k);
+    }
+    auto off_log_clock = [&](const std::vector<const Skew*>& g) {
+      return std::chrono::abs(g.front()->d) > kSameClock;
+    };
+    std::size_t best = 0;
+    for (std::size_t g = 1; g < groups.size(); ++g) {
+      const auto key = [&](std::size_t i) {
+        return std::pair{off_log_clock(groups[i]), groups[i].size()};
+      };
+      if (key(g) > key(best)) best = g;
+    }
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      if (g == best) continue;
+      for (const auto* k : groups[g]) {
+        unpaced.insert(k->id);
+        report.warnings.push_back(k->topic +
+                                  ": source timestamps on another clock than the pacing topics' "
+                                  "(e.g. wall vs simulation time): written in log order, unpaced");
+      }
     }
   }
 
@@ -194,8 +253,8 @@ struct Player::Impl {
 
   void wait_for_readers(std::stop_token stop) {
     if (opt.wait_for_readers > 0) {
-      say("waiting up to " + std::to_string(to_seconds(opt.wait_for_readers_timeout)) + " s for " +
-          std::to_string(opt.wait_for_readers) + " reader(s) per topic");
+      say("waiting up to " + fmt::format("{:g}", to_seconds(opt.wait_for_readers_timeout)) +
+          " s for " + std::to_string(opt.wait_for_readers) + " reader(s) per topic");
       const auto deadline = clock->now() + opt.wait_for_readers_timeout;
       for (const auto& p : played) {
         while (p.writer->core().matched().current_count < opt.wait_for_readers &&
@@ -212,7 +271,7 @@ struct Player::Impl {
       if (t.readers_at_start < opt.wait_for_readers) {
         report.warnings.push_back(t.topic + ": " + std::to_string(t.readers_at_start) + " of " +
                                   std::to_string(opt.wait_for_readers) + " readers after " +
-                                  std::to_string(to_seconds(opt.wait_for_readers_timeout)) +
+                                  fmt::format("{:g}", to_seconds(opt.wait_for_readers_timeout)) +
                                   " s; playing anyway");
       }
     }
@@ -256,6 +315,11 @@ struct Player::Impl {
       const auto it = by_channel.find(m->channel_id);
       if (it == by_channel.end()) continue;
       ++met;
+      if (unpaced.count(m->channel_id)) {  // publish pacing, another clock: no wait
+        if (!first_write) first_write = clock->now();
+        write(played[it->second], *m);
+        continue;
+      }
       const Time t_rec = opt.pacing == PacingTime::kLogTime ? m->log_time : m->publish_time;
       if (!origin_rec) {
         origin_rec = t_rec;

@@ -1,5 +1,7 @@
 #include "encircle/recorder/recorder.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <map>
 #include <mutex>
@@ -26,11 +28,11 @@ void RecorderOptions::validate() const {
     c.require(seen.insert(t).second, "topics", "lists '" + t + "' twice");
   }
   c.require(duration.count() >= 0, "duration",
-            "= " + std::to_string(to_seconds(duration)) + " s: must be >= 0");
+            "= " + fmt::format("{:g}", to_seconds(duration)) + " s: must be >= 0");
   c.require(discovery_period.count() > 0, "discovery_period",
-            "= " + std::to_string(to_seconds(discovery_period)) + " s: must be > 0");
+            "= " + fmt::format("{:g}", to_seconds(discovery_period)) + " s: must be > 0");
   c.require(flush_period.count() > 0, "flush_period",
-            "= " + std::to_string(to_seconds(flush_period)) + " s: must be > 0");
+            "= " + fmt::format("{:g}", to_seconds(flush_period)) + " s: must be > 0");
   c.ge("min_reader_depth", min_reader_depth, 1);
   c.throw_if_any();
   bag.validate();
