@@ -58,18 +58,26 @@ TEST(QosMetadata, ShippedProfilesRoundTripThroughChannelMetadata) {
   }
 }
 
-// The documented value spellings (docs/bag-format.md): sensor_stream is best effort, volatile,
-// keep_last 2, no deadline.
+// The documented value spellings (docs/bag-format.md), for a best-effort, volatile, keep_last 2
+// stream with a 500 ms deadline and an exclusive ownership of strength 3.
 TEST(QosMetadata, ValuesUseTheDocumentedSpelling) {
-  const auto d = describe_qos(shipped_profiles().get("sensor_stream"), "sensor_stream");
-  EXPECT_EQ(d.profile, "sensor_stream");
-  std::map<std::string, std::string> v(d.values.begin(), d.values.end());
-  EXPECT_EQ(v["reliability"], "best_effort");
-  EXPECT_EQ(v["durability"], "volatile");
-  EXPECT_EQ(v["history"], "keep_last 2");
-  EXPECT_EQ(v["deadline"], "infinite");
-  EXPECT_EQ(v["max_samples"], "unlimited");
-  EXPECT_EQ(v["ownership"], "shared");
+  dds::QosProfile q;
+  q.reliability = dds::Reliability::kBestEffort;
+  q.max_blocking_time = std::chrono::milliseconds(30);
+  q.history = dds::HistoryKind::kKeepLast;
+  q.depth = 2;
+  q.deadline = std::chrono::milliseconds(500);
+  q.ownership = dds::OwnershipKind::kExclusive;
+  q.ownership_strength = 3;
+  const auto d = describe_qos(q, "stream");
+  EXPECT_EQ(d.profile, "stream");
+  const std::map<std::string, std::string> v(d.values.begin(), d.values.end());
+  const std::map<std::string, std::string> expected = {
+      {"reliability", "best_effort"},   {"max_blocking_time", "30ms"}, {"durability", "volatile"},
+      {"history", "keep_last 2"},       {"max_samples", "unlimited"},  {"deadline", "500ms"},
+      {"lifespan", "infinite"},         {"latency_budget", "0ns"},     {"liveliness", "automatic"},
+      {"liveliness_lease", "infinite"}, {"ownership", "exclusive"},    {"ownership_strength", "3"}};
+  EXPECT_EQ(v, expected);
 }
 
 TEST(QosMetadata, DurationsKeepTheirLargestExactUnit) {
