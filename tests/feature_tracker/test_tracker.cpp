@@ -209,7 +209,7 @@ TEST(FeatureTracker, DetectionWaitsWhileTheSceneCannotFillTheDeficit) {
   cv::Mat img(480, 640, CV_8UC1, cv::Scalar(128));
   test::view_of(test::corner_texture(), {50, 50}, {0, 0})(cv::Rect(200, 140, 200, 200))
       .copyTo(img(cv::Rect(200, 140, 200, 200)));
-  TrackerOptions o;  // detect_min_lost 1, detect_max_interval_frames 10
+  TrackerOptions o;  // defaults: detect_min_lost 10, detect_max_interval_frames 10
   FeatureTracker tr(o);
   std::vector<int> detected_frames;
   std::size_t first_count = 0;
