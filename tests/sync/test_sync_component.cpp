@@ -93,11 +93,12 @@ TEST(SyncComponent, PairsCamerasAndKeepsGoingWhenOneFallsSilent) {
         EXPECT_EQ(dds::view(frames[0].camera), "ca");
         EXPECT_EQ(dds::view(frames[1].camera), "cb");
         EXPECT_NEAR(s.data.spread_s, 0.004, 1e-6);
-        EXPECT_EQ(frames[1].data._buffer[0], 2);
+        EXPECT_EQ(dds::as_span(frames[1].data)[0], 2);
       } else if (frames.size() == 1) {
         ++without_b;
-        ASSERT_EQ(s.data.silent_cameras._length, 1u);
-        EXPECT_EQ(dds::view(s.data.silent_cameras._buffer[0]), "cb");
+        const auto silent = dds::as_span(s.data.silent_cameras);
+        ASSERT_EQ(silent.size(), 1u);
+        EXPECT_EQ(dds::view(silent[0]), "cb");
       }
     }
   }

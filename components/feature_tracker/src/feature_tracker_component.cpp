@@ -116,7 +116,7 @@ class FeatureTrackerComponent : public runtime::Component {
     ++ctx_.counter("frames");
     ctx_.counter("tracks") = static_cast<double>(f.tracks.size());
     ctx_.counter("track_ms") = f.times.total_ms;
-    ctx_.counter("image_bytes_per_frame") = static_cast<double>(m.data._length);
+    ctx_.counter("image_bytes_per_frame") = static_cast<double>(data.size());
     ctx_.counter("tracks_bytes_per_frame") =
         static_cast<double>(dds::serialize(&encircle_msg_FeatureTracks_desc, &*s).size());
   }

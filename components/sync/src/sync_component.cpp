@@ -75,8 +75,9 @@ class SyncComponent : public runtime::Component {
     for (std::size_t i = 0; i < cameras_.size(); ++i) {
       ctx.subscribe<ros_msg::CompressedImage>(
           "image_" + cameras_[i], [this, i](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) {
+            const auto data = dds::as_span(m.data);
             Image img{std::string(dds::view(m.header.frame_id)), std::string(dds::view(m.format)),
-                      std::vector<std::uint8_t>(m.data._buffer, m.data._buffer + m.data._length)};
+                      std::vector<std::uint8_t>(data.begin(), data.end())};
             sync_.add(i, dds::from_msg_time(m.header.stamp), std::move(img), ctx_.clock().now());
             drain();
           });
