@@ -88,12 +88,12 @@ class FeatureTrackerComponent : public runtime::Component {
 
  private:
   void on_image(const ros_msg::CompressedImage& m) {
-    const cv::Mat bytes(1, static_cast<int>(m.data._length), CV_8U, m.data._buffer);
-    const cv::Mat grey = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+    const auto data = dds::as_span(m.data);
+    const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U, const_cast<std::uint8_t*>(data.data()));
+    const cv::Mat grey = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
     if (grey.empty()) {
       ++ctx_.counter("undecodable_images");
-      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", m.data._length,
-                      dds::view(m.format));
+      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", data.size(), dds::view(m.format));
       return;
     }
     const Time stamp = dds::from_msg_time(m.header.stamp);
