@@ -1,0 +1,121 @@
+// The feature_tracker component on topics: JPEG images of a translating texture in, tracks out;
+// a track keeps its id and moves with the image; an undecodable image is counted, not fatal.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <thread>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/dds/reader.hpp"
+#include "encircle/dds/writer.hpp"
+#include "encircle/runtime/container.hpp"
+#include "encircle/test/dds_test.hpp"
+
+void encircle_register_component_feature_tracker(encircle::runtime::Registry&);
+
+using namespace encircle;
+using namespace std::chrono_literals;
+
+namespace {
+
+cv::Mat texture(int w, int h) {
+  cv::Mat img(h, w, CV_8UC1);
+  std::mt19937 rng(7);
+  cv::randu(img, 0, 255);
+  cv::GaussianBlur(img, img, cv::Size(5, 5), 1.5);
+  return img;
+}
+
+void send(dds::Writer<ros_msg::CompressedImage>& w, const cv::Mat& img, Time stamp) {
+  std::vector<std::uint8_t> jpeg;
+  if (!img.empty()) cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 95});
+  else jpeg = {1, 2, 3};  // not an image
+  dds::Sample<ros_msg::CompressedImage> s;
+  dds::fill_header(s->header, stamp, "cam/camera");
+  dds::set_string(s->format, "jpeg");
+  dds::assign_sequence(s->data, std::span<const std::uint8_t>(jpeg));
+  w.write(*s);
+}
+
+}  // namespace
+
+TEST(FeatureTrackerComponent, TracksFollowTheImageAndKeepTheirIds) {
+  runtime::Registry reg;
+  encircle_register_component_feature_tracker(reg);
+  const int domain = test::unique_domain();
+  const std::string text = "system: t\ndomain: " + std::to_string(domain) + "\ndds_config: " +
+                           std::string(ENCIRCLE_SOURCE_DIR) +
+                           "/qos/cyclonedds-loopback.xml\nhosts:\n  r:\n    components:\n      - type: feature_tracker\n"
+                           "        params: {camera: cam, max_features: 300}\n";
+  auto d = runtime::validate(runtime::load_manifest_string(text, "inline.yaml"), reg);
+  runtime::RunOptions ro;
+  ro.duration = 20s;
+  ro.install_signal_handlers = false;
+  ro.run_dir = ::testing::TempDir();
+  runtime::Container c(d, "r", ro);
+  std::thread run([&] { c.run(); });
+  struct Joiner {
+    runtime::Container& c;
+    std::thread& t;
+    ~Joiner() {
+      c.stop("test done");
+      if (t.joinable()) t.join();
+    }
+  } joiner{c, run};
+
+  dds::Participant p(test::loopback(domain));
+  dds::QosProfile sensor;
+  sensor.reliability = dds::Reliability::kReliable;
+  sensor.depth = 2;
+  dds::Writer<ros_msg::CompressedImage> w(p, "rt/cam/camera/image/compressed", sensor);
+  dds::QosProfile keep;
+  keep.history = dds::HistoryKind::kKeepAll;
+  dds::Reader<msg::FeatureTracks> tracks(p, "rt/cam/camera/tracks", keep);
+  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  ASSERT_TRUE(tracks.wait_for_writers(1, 10s));
+
+  // Frame k shows the texture shifted right by 2k px (a 480x360 window of a larger texture).
+  const cv::Mat big = texture(700, 400);
+  std::vector<std::map<std::uint64_t, cv::Point2f>> frames;
+  for (int k = 0; k < 6; ++k) {
+    send(w, big(cv::Rect(100 - 2 * k, 20, 480, 360)).clone(), Time::from_seconds(10.0 + k / 30.0));
+    // wait for this frame's tracks (frames are processed one by one)
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (frames.size() < static_cast<std::size_t>(k + 1) && std::chrono::steady_clock::now() < deadline) {
+      tracks.wait_for_data(50ms);
+      for (const auto& s : tracks.take()) {
+        EXPECT_EQ(dds::view(s.data.camera), "cam");
+        EXPECT_EQ(s.data.width, 480u);
+        std::map<std::uint64_t, cv::Point2f> m;
+        for (const auto& f : dds::as_span(s.data.features)) m[f.id] = {f.x, f.y};
+        frames.push_back(std::move(m));
+      }
+    }
+  }
+  ASSERT_EQ(frames.size(), 6u);
+  EXPECT_GE(frames[0].size(), 200u);
+  // Tracks born in frame 0 and alive in frame 5 moved by +10 px in x and 0 in y.
+  int checked = 0;
+  for (const auto& [id, p0] : frames[0]) {
+    auto it = frames[5].find(id);
+    if (it == frames[5].end()) continue;
+    EXPECT_NEAR(it->second.x - p0.x, 10.0, 0.5) << "track " << id;
+    EXPECT_NEAR(it->second.y - p0.y, 0.0, 0.5) << "track " << id;
+    ++checked;
+  }
+  EXPECT_GE(checked, 150);
+  // Garbage bytes: counted and skipped, the component stays up and keeps tracking.
+  send(w, cv::Mat(), Time::from_seconds(11.0));
+  send(w, big(cv::Rect(88, 20, 480, 360)).clone(), Time::from_seconds(11.1));
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  bool more = false;
+  while (!more && std::chrono::steady_clock::now() < deadline) {
+    tracks.wait_for_data(50ms);
+    more = tracks.take().size() > 0;
+  }
+  EXPECT_TRUE(more);
+}
