@@ -8,6 +8,17 @@ encircle_add_library(NAME coslam_core
     src/bundle_adjustment.cpp
     src/map.cpp
     src/initializer.cpp
-  PUBLIC_DEPS encircle::core Eigen3::Eigen
+    src/scale.cpp
+    src/coslam.cpp
+    src/mapping.cpp
+  PUBLIC_DEPS encircle::core encircle::feature_tracker_core Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco Ceres::ceres)
 # Component binding (DDS) is added by the runtime integration.
+
+# encircle::coslam_eval — the evaluation against ground truth on a rendered, scripted sequence
+# (world_sim + sim_camera, no DDS). Kept out of the core so the core does not depend on the
+# simulation.
+encircle_add_library(NAME coslam_eval
+  SOURCES src/evaluation.cpp
+  PUBLIC_DEPS encircle::coslam_core
+  PRIVATE_DEPS encircle::sim_camera_core encircle::world_sim_core encircle::sim_common opencv_core)

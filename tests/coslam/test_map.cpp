@@ -147,9 +147,10 @@ TEST(Classify, DynamicWithOneViewWaitsThenIsDiscarded) {
 }
 
 TEST(MapClassify, UncertainPointIsConfirmedAfterFramesToConfirm) {
-  // frames_to_confirm = 5: uncertain for frames 1–4, static from frame 5.
+  // frames_to_confirm = 5 (no baseline required): uncertain for frames 1–4, static from frame 5.
   ClassifierOptions o;
   o.frames_to_confirm = 5;
+  o.confirm_baseline_m = 0.0;
   Map map(2, o);
   const std::vector<CurrentView> v{see(0, kP), see(1, kP)};
   const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, v, 0);
@@ -157,6 +158,24 @@ TEST(MapClassify, UncertainPointIsConfirmedAfterFramesToConfirm) {
     map.classify({{id, v}}, f);
     EXPECT_EQ(map.find(id)->point_class, f < 5 ? PointClass::kUncertain : PointClass::kStatic) << "frame " << f;
   }
+}
+
+TEST(MapClassify, ConfirmationNeedsCameraMotion) {
+  // confirm_baseline_m = 0.05: views from where the point was first seen never confirm it
+  // (a wrong depth would not show); after camera 0 moved 6 cm sideways it is confirmed.
+  ClassifierOptions o;
+  o.frames_to_confirm = 3;
+  o.confirm_baseline_m = 0.05;
+  Map map(2, o);
+  const std::vector<CurrentView> v{see(0, kP), see(1, kP)};
+  const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, v, 0);
+  for (std::uint64_t f = 1; f <= 10; ++f) map.classify({{id, v}}, f);
+  EXPECT_EQ(map.find(id)->point_class, PointClass::kUncertain);
+  Eigen::Isometry3d moved = cam_at(0.06);
+  const Intrinsics K;
+  const std::vector<CurrentView> v2{CurrentView{0, 100, View{moved, K, K.project(moved * kP)}}, see(1, kP)};
+  map.classify({{id, v2}}, 11);
+  EXPECT_EQ(map.find(id)->point_class, PointClass::kStatic);
 }
 
 TEST(MapClassify, StoppedDynamicPointReturnsToStatic) {

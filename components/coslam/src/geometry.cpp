@@ -51,12 +51,19 @@ Eigen::Vector3d so3_log(const Eigen::Matrix3d& R) {
   return aa.angle() * aa.axis();
 }
 
+Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& T) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(Eigen::Matrix3d(T.linear())).normalized().toRotationMatrix();
+  out.translation() = T.translation();
+  return out;
+}
+
 Eigen::Isometry3d perturb_left(const Eigen::Isometry3d& T, const Vector6d& delta) {
   const Eigen::Matrix3d dR = so3_exp(delta.head<3>());
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.linear() = dR * T.linear();
   out.translation() = dR * T.translation() + delta.tail<3>();
-  return out;
+  return orthonormalized(out);
 }
 
 std::optional<Eigen::Vector2d> reprojection_residual(const View& view, const Eigen::Vector3d& p_world,
@@ -266,7 +273,7 @@ struct IrlsOutcome {
 
 // IRLS Gauss–Newton over the left perturbation δ = (ω, v) of T_camera_world.
 IrlsOutcome irls_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv, const Intrinsics& K,
-                      const PnpOptions& o, Eigen::Isometry3d T) {
+                      const PnpOptions& o, Eigen::Isometry3d T, std::span<const double> wts) {
   IrlsOutcome out{T, 0, false};
   const double sigma = o.pixel_sigma_px;
   for (int it = 0; it < o.max_iterations; ++it) {
@@ -280,7 +287,8 @@ IrlsOutcome irls_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen:
       const Eigen::Vector3d p_c = T * P[i];
       if (!(p_c.z() > 1e-6)) continue;
       const Eigen::Vector2d r = K.project(p_c) - uv[i];
-      const double w = robust_weight(kernel, r.norm() / sigma, k);
+      const double wi = wts.empty() ? 1.0 : wts[i];
+      const double w = wi * robust_weight(kernel, r.norm() * std::sqrt(wi) / sigma, k);
       if (w <= 0.0) continue;
       Eigen::Matrix<double, 3, 6> dp;
       dp.leftCols<3>() = -skew(p_c);
@@ -309,7 +317,7 @@ struct InlierStats {
 };
 
 InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv, const Intrinsics& K,
-                          const Eigen::Isometry3d& T, double sigma, double gate_chi2) {
+                          const Eigen::Isometry3d& T, double sigma, double gate_chi2, std::span<const double> wts) {
   InlierStats s;
   s.mask.assign(P.size(), 0);
   double sum = 0.0;
@@ -317,7 +325,8 @@ InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Ei
     const Eigen::Vector3d p_c = T * P[i];
     if (!(p_c.z() > 1e-6)) continue;
     const double e2 = (K.project(p_c) - uv[i]).squaredNorm();
-    if (e2 / (sigma * sigma) <= gate_chi2) {
+    const double wi = wts.empty() ? 1.0 : wts[i];
+    if (e2 * wi / (sigma * sigma) <= gate_chi2) {
       s.mask[i] = 1;
       ++s.count;
       sum += e2;
@@ -357,7 +366,14 @@ std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P,
 }  // namespace
 
 PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Eigen::Vector2d> uv_px,
-                    const Intrinsics& K, const PnpOptions& o, const std::optional<Eigen::Isometry3d>& prior) {
+                    const Intrinsics& K, const PnpOptions& o, const std::optional<Eigen::Isometry3d>& prior,
+                    std::span<const double> wts) {
+  if (!wts.empty() && wts.size() != p_world.size()) {
+    throw InvalidArgument("coslam.solve_pnp: " + std::to_string(wts.size()) + " weights for " + std::to_string(p_world.size()) + " points");
+  }
+  for (double w : wts) {
+    if (!(w > 0.0 && w <= 1.0)) throw InvalidArgument("coslam.solve_pnp: weights must be in (0, 1]");
+  }
   if (p_world.size() != uv_px.size()) {
     throw InvalidArgument("coslam.solve_pnp: " + std::to_string(p_world.size()) + " points but " +
                           std::to_string(uv_px.size()) + " observations");
@@ -378,9 +394,9 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
   std::optional<Eigen::Isometry3d> T;
   InlierStats stats;
   if (prior) {
-    const IrlsOutcome r = irls_pose(p_world, uv_px, K, o, *prior);
+    const IrlsOutcome r = irls_pose(p_world, uv_px, K, o, *prior, wts);
     if (r.ok) {
-      stats = count_inliers(p_world, uv_px, K, r.T, sigma, o.inlier_chi2);
+      stats = count_inliers(p_world, uv_px, K, r.T, sigma, o.inlier_chi2, wts);
       res.iterations = r.iterations;
       if (stats.count >= o.min_inliers && stats.count >= o.min_prior_inlier_ratio * n) T = r.T;
     }
@@ -389,9 +405,9 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
     const auto seed = ransac_pose(p_world, uv_px, K, o);
     if (seed) {
       res.used_ransac = true;
-      const IrlsOutcome r = irls_pose(p_world, uv_px, K, o, *seed);
+      const IrlsOutcome r = irls_pose(p_world, uv_px, K, o, *seed, wts);
       if (r.ok) {
-        const InlierStats s = count_inliers(p_world, uv_px, K, r.T, sigma, o.inlier_chi2);
+        const InlierStats s = count_inliers(p_world, uv_px, K, r.T, sigma, o.inlier_chi2, wts);
         res.iterations = r.iterations;
         if (!T || s.count > stats.count) {
           T = r.T;
@@ -408,19 +424,21 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
   {
     std::vector<Eigen::Vector3d> Pi;
     std::vector<Eigen::Vector2d> ui;
+    std::vector<double> wi;
     for (int i = 0; i < n; ++i) {
       if (stats.mask[static_cast<std::size_t>(i)]) {
         Pi.push_back(p_world[static_cast<std::size_t>(i)]);
         ui.push_back(uv_px[static_cast<std::size_t>(i)]);
+        if (!wts.empty()) wi.push_back(wts[static_cast<std::size_t>(i)]);
       }
     }
     if (static_cast<int>(Pi.size()) >= 4) {
       PnpOptions plain = o;
       plain.kernel = RobustKernel::kNone;
       plain.max_iterations = 3;
-      const IrlsOutcome r = irls_pose(Pi, ui, K, plain, *T);
+      const IrlsOutcome r = irls_pose(Pi, ui, K, plain, *T, wi);
       if (r.ok) {
-        const InlierStats s = count_inliers(p_world, uv_px, K, r.T, sigma, o.inlier_chi2);
+        const InlierStats s = count_inliers(p_world, uv_px, K, r.T, sigma, o.inlier_chi2, wts);
         if (s.count >= stats.count) {
           T = r.T;
           stats = s;
@@ -444,7 +462,7 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
     dp.leftCols<3>() = -skew(p_c);
     dp.rightCols<3>().setIdentity();
     const Eigen::Matrix<double, 2, 6> J = projection_jacobian(K, p_c) * dp;
-    H.noalias() += J.transpose() * J;
+    H.noalias() += (wts.empty() ? 1.0 : wts[static_cast<std::size_t>(i)]) * J.transpose() * J;
   }
   const Eigen::FullPivLU<Matrix6d> lu(H);
   if (!lu.isInvertible()) {

@@ -27,6 +27,7 @@ void ClassifierOptions::validate() const {
   c.gt("false_alarm_probability", false_alarm_probability, 0.0).lt("false_alarm_probability", false_alarm_probability, 0.5);
   c.gt("max_relative_uncertainty", max_relative_uncertainty, 0.0).ge("min_dynamic_parallax_rad", min_dynamic_parallax_rad, 0.0);
   c.ge("frames_to_confirm", frames_to_confirm, 0).ge("max_static_failures", max_static_failures, 1);
+  c.ge("confirm_baseline_m", confirm_baseline_m, 0.0);
   c.ge("max_single_view_frames", max_single_view_frames, 0).ge("frames_still_to_static", frames_still_to_static, 1);
   c.throw_if_any();
 }
@@ -103,6 +104,20 @@ DynamicFit dynamic_fit(std::span<const CurrentView> views, const ClassifierOptio
   return f;
 }
 
+// Largest distance of a current view's camera centre from where that camera first saw the point.
+double confirmation_baseline(const MapPoint& p, std::span<const CurrentView> views) {
+  double best = 0.0;
+  for (const CurrentView& v : views) {
+    const Eigen::Vector3d c = v.view.T_camera_world.inverse().translation();
+    for (const PointSample& s : p.samples) {
+      if (s.camera != v.camera) continue;
+      best = std::max(best, (c - s.view.T_camera_world.inverse().translation()).norm());
+      break;  // the first sample of this camera
+    }
+  }
+  return best;
+}
+
 std::vector<double> static_chi2(const MapPoint& p, std::span<const CurrentView> views, double sigma) {
   std::vector<double> d(views.size());
   for (std::size_t i = 0; i < views.size(); ++i) d[i] = reprojection_chi2(views[i].view, p.p_world, p.covariance_m2, sigma);
@@ -131,7 +146,8 @@ ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView
     d.max_view_chi2 = *std::max_element(chi.begin(), chi.end());
     if (d.max_view_chi2 <= g.view) {
       d.reason = "static ok";
-      if (p.point_class == PointClass::kUncertain && p.consistent_frames + 1 >= o.frames_to_confirm) {
+      if (p.point_class == PointClass::kUncertain && p.consistent_frames + 1 >= o.frames_to_confirm &&
+          confirmation_baseline(p, views) >= o.confirm_baseline_m) {
         d.action = ClassifierDecision::Action::kUpdate;
         d.point_class = PointClass::kStatic;
         d.reason = "confirmed static";
@@ -318,16 +334,22 @@ MapPoint* Map::find(std::uint64_t id) {
   return it == points_.end() ? nullptr : &it->second;
 }
 
-void Map::add_sample(MapPoint& p, int camera, std::uint64_t frame, const View& view, int interval, std::size_t max_samples) {
+void Map::add_sample(MapPoint& p, int camera, std::uint64_t frame, const View& view, int interval, std::size_t max_samples,
+                     double min_baseline_m) {
   std::uint64_t last = 0;
-  bool any = false;
+  const PointSample* last_sample = nullptr;
   for (const PointSample& s : p.samples) {
-    if (s.camera == camera) {
-      last = std::max(last, s.frame);
-      any = true;
+    if (s.camera == camera && (last_sample == nullptr || s.frame >= last)) {
+      last = s.frame;
+      last_sample = &s;
     }
   }
-  if (any && frame < last + static_cast<std::uint64_t>(interval)) return;
+  if (last_sample != nullptr && frame < last + static_cast<std::uint64_t>(interval)) return;
+  if (last_sample != nullptr && min_baseline_m > 0.0) {
+    const Eigen::Vector3d c0 = last_sample->view.T_camera_world.inverse().translation();
+    const Eigen::Vector3d c1 = view.T_camera_world.inverse().translation();
+    if ((c1 - c0).norm() < min_baseline_m) return;
+  }
   if (p.samples.size() >= max_samples && max_samples >= 2) p.samples.erase(p.samples.begin() + 1);  // keep the first
   p.samples.push_back(PointSample{camera, frame, view});
 }
@@ -389,6 +411,7 @@ ClassCounts Map::classify(const std::unordered_map<std::uint64_t, std::vector<Cu
     if (p == nullptr || views.empty()) continue;
     p->last_seen_frame = frame;
     const ClassifierDecision d = classify_point(*p, views, options_);
+    p->last_decision = d.reason;
     if (d.action == ClassifierDecision::Action::kDiscard) {
       discard.push_back(id);
       continue;

@@ -61,8 +61,14 @@ Eigen::Matrix3d so3_exp(const Eigen::Vector3d& w_rad);
 Eigen::Vector3d so3_log(const Eigen::Matrix3d& R);
 /// Skew-symmetric matrix [v]× with [v]×·u = v × u.
 Eigen::Matrix3d skew(const Eigen::Vector3d& v);
+/// The nearest rigid transform: the rotation part re-orthonormalised (through a unit
+/// quaternion). Composing poses whose rotations are orthonormal only to rounding, with
+/// Isometry3d::inverse() (a transpose), amplifies the defect; every composed pose goes through
+/// this.
+Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& T);
 /// Left perturbation of a rigid transform: exp(δ) · T with δ = (ω rad, v m); the translation
-/// part is added directly (first-order SE(3)), exact enough for iterative updates.
+/// part is added directly (first-order SE(3)), exact enough for iterative updates. The result's
+/// rotation is re-orthonormalised.
 Eigen::Isometry3d perturb_left(const Eigen::Isometry3d& T, const Vector6d& delta);
 
 /// One observation of a 3D point: the camera that saw it and where.
@@ -182,9 +188,13 @@ struct PnpResult {
 /// gives too few inliers) from cv::solvePnPRansac (EPnP minimal sets); then IRLS Gauss–Newton
 /// with the kernel over all points, inliers by the χ² gate, covariance over the inliers.
 /// Throws InvalidArgument when the spans differ in size or hold non-finite values.
+/// `weights` (optional, one per correspondence, in (0, 1]) scale each correspondence's
+/// information: w = σ² / (σ² + σ_point²) for a point whose own position uncertainty projects to
+/// σ_point px, so an imprecise map point counts less and gets a wider inlier gate (χ²·σ²/w).
 PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Eigen::Vector2d> uv_px,
                     const Intrinsics& intrinsics, const PnpOptions& options = {},
-                    const std::optional<Eigen::Isometry3d>& prior = std::nullopt);
+                    const std::optional<Eigen::Isometry3d>& prior = std::nullopt,
+                    std::span<const double> weights = {});
 
 /// A similarity transform p_dst = s·R·p_src + t.
 struct Similarity3 {

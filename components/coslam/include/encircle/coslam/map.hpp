@@ -81,6 +81,11 @@ struct MapPoint {
   Eigen::Vector3d anchor_world = Eigen::Vector3d::Zero();  ///< dynamic: position still_frames ago
   Eigen::Matrix3d anchor_covariance_m2 = Eigen::Matrix3d::Zero();
   std::uint64_t dynamic_stamp_frame = 0;  ///< dynamic: frame of the last re-triangulation
+  const char* last_decision = "new";      ///< reason of the last classification (diagnostics)
+  std::uint64_t refined_frame = 0;        ///< last re-triangulation from the samples
+  /// Triangulated from views of a moving camera (single-camera mapping over a baseline): a
+  /// wrong depth would already have failed, unlike a two-camera match seen from one place.
+  bool motion_verified = false;
 
   /// Number of cameras currently linked.
   int num_linked() const;
@@ -92,7 +97,11 @@ struct ClassifierOptions {
   double false_alarm_probability = 1e-3; ///< α: chance that a correct view fails a gate
   double max_relative_uncertainty = 0.2; ///< dynamic test: √trace Σ ≤ this × depth (original 0.2)
   double min_dynamic_parallax_rad = 0.02;///< dynamic test: rays must meet at ≥ this angle
-  int frames_to_confirm = 5;             ///< uncertain → static after this many passing frames
+  int frames_to_confirm = 30;            ///< uncertain → static after this many passing frames (original: 30)
+  /// … and only once a camera observed it consistently from at least this far (m) from where
+  /// that camera first saw it: views from one place cannot expose a wrong depth (a false
+  /// cross-camera match on repetitive texture triangulates to a consistent wrong point).
+  double confirm_baseline_m = 0.05;
   int max_static_failures = 2;           ///< single-view failures before a static point is false
   int max_single_view_frames = 5;        ///< dynamic with < 2 views for longer → false
   int frames_still_to_static = 50;       ///< dynamic → static after standing still this long
@@ -177,9 +186,11 @@ class Map {
   const std::unordered_map<std::uint64_t, MapPoint>& points() const { return points_; }
 
   /// Adds a sample of a point's current view to its bounded history (first sample kept;
-  /// at most one sample per camera per `interval_frames`).
+  /// at most one sample per camera per `interval_frames`, and only when that camera's centre
+  /// moved at least `min_baseline_m` since its last sample: repeated views from one place are
+  /// not independent information and would make a re-triangulation overconfident).
   void add_sample(MapPoint& point, int camera, std::uint64_t frame, const View& view, int interval_frames,
-                  std::size_t max_samples);
+                  std::size_t max_samples, double min_baseline_m = 0.0);
 
   /// Runs classify_point on every point with current views and applies the decisions.
   /// `views_by_point` maps point id → its current views. Returns the counts after the frame.

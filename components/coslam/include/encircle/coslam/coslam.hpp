@@ -1,0 +1,279 @@
+#pragma once
+/// @file
+/// The CoSLAM back-end (seed 000 §III-A; Zou & Tan TPAMI 2013): takes synchronized frame sets
+/// of N cameras and gives every camera's pose in the world frame (fixed by the AR tags), the
+/// static map and the dynamic points (the moving target).
+///
+/// Per frame set, in order (research/slam_anchors.md §1.2 lists the original's loop):
+///  1. feature tracking per camera (feature_tracker core: FAST + KLT + BRIEF re-check,
+///     seed 000 §III-A.2), cameras in parallel; tracks are undistorted;
+///  2. until initialised: ArUco detection and multi-camera initialisation (initializer.hpp);
+///  3. pose of every tracking camera by robust PnP on its tracks linked to static points, from
+///     a constant-velocity prediction (lost cameras relocalise by descriptor matching);
+///  4. classification of every observed map point (map.hpp: static / dynamic / false);
+///  5. camera grouping (cameras sharing map points; a camera without overlap keeps tracking
+///     alone in the common world frame and rejoins when it shares points again);
+///  6. mapping: new points from matches between cameras of a group at the same instant
+///     (descriptor + epipolar gate) and from single-camera tracks with enough parallax; active
+///     map points re-registered into cameras that do not observe them (projection + descriptor);
+///  7. key frames; a sliding-window bundle adjustment on a worker thread that never blocks
+///     tracking (results are applied when ready), or inline in synchronous mode;
+///  8. optional scale-drift correction from the known target height (scale.hpp).
+///
+/// Threading: one caller at a time (process* are not re-entrant); the BA worker touches only
+/// its own snapshot. Deterministic when `synchronous_ba` is set.
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "encircle/core/time.hpp"
+#include "encircle/coslam/bundle_adjustment.hpp"
+#include "encircle/coslam/geometry.hpp"
+#include "encircle/coslam/initializer.hpp"
+#include "encircle/coslam/map.hpp"
+#include "encircle/coslam/scale.hpp"
+#include "encircle/feature_tracker/options.hpp"
+#include "encircle/feature_tracker/tracker.hpp"
+
+namespace encircle::coslam {
+
+/// Calibration of one camera, as CameraInfo carries it.
+struct CameraCalibration {
+  Intrinsics intrinsics;
+  std::vector<double> distortion;  ///< plumb_bob k1 k2 p1 p2 [k3]; empty = none
+};
+
+/// One camera's frame in a set.
+struct CameraFrameInput {
+  cv::Mat image;  ///< CV_8UC1 grey or CV_8UC3 BGR; empty = this camera has no frame in the set
+  Time stamp;     ///< capture stamp
+};
+
+/// A synchronized frame set: one entry per configured camera, in configured order.
+struct FrameSetInput {
+  Time stamp;  ///< the set's stamp (e.g. the latest capture stamp)
+  std::vector<CameraFrameInput> cameras;
+};
+
+/// One camera's tracks computed elsewhere (the SFU split: trackers on the robots).
+struct TrackedCameraInput {
+  bool present = false;  ///< false = no frame from this camera in the set
+  Time stamp;
+  std::vector<feature_tracker::Track> tracks;     ///< live tracks, image (distorted) pixels
+  std::vector<feature_tracker::LostTrack> lost;   ///< tracks that ended
+  cv::Mat grey;  ///< the image (CV_8UC1): descriptors for matching, markers at initialisation
+};
+
+/// Mapping settings.
+struct MappingOptions {
+  int inter_camera_interval_frames = 1;   ///< match unmapped tracks across cameras every N sets
+  int max_hamming = 60;                   ///< bits of 256 for a cross-camera or registration match
+  double ratio = 0.8;                     ///< best / second-best descriptor distance
+  double min_parallax_rad = 0.035;        ///< new points need rays meeting at ≥ 2°
+  double min_depth_m = 0.2;               ///< new points closer than this are rejected
+  double max_depth_m = 30.0;              ///< or farther
+  int min_track_age_frames = 8;           ///< single-camera points: track at least this old
+  int track_sample_interval_frames = 4;   ///< a track's pose/pixel sample every N frames
+  int max_track_samples = 8;              ///< first + latest samples kept per track
+  int max_new_points_per_camera = 150;    ///< per frame set, single-camera mapping
+  bool register_points = true;            ///< project active points into cameras not seeing them
+  int active_window_frames = 90;          ///< points seen within this many frames are active
+  double dynamic_search_px = 10.0;        ///< extra search radius for dynamic points (motion)
+  int min_shared_points = 5;              ///< cameras sharing this many points form a group
+  int point_sample_interval_frames = 5;   ///< a point's observation history sample every N frames
+  double min_sample_baseline_m = 0.02;    ///< … and only after the camera moved this far (point and track samples)
+  int max_point_samples = 12;
+  int forget_after_frames = 900;          ///< points unseen this long are dropped (30 s)
+  /// Single-camera mapping skips tracks within this distance of a dynamic point's pixel (the
+  /// moving object: a track on it whose motion is along the epipolar direction would triangulate
+  /// to a consistent but false static point).
+  double dynamic_mask_radius_px = 40.0;
+  /// Static and uncertain points are re-triangulated from their observation samples (first and
+  /// recent views of every camera) plus the current views every this many frames, as parallax
+  /// grows (the original's sequential re-triangulation); kept when every view passes the χ²
+  /// gate and the covariance shrank. 0 disables.
+  int refine_interval_frames = 10;
+  int max_refinements_per_frame = 300;
+  /// Throws InvalidArgument naming the field (scope "coslam.mapping").
+  void validate() const;
+};
+
+/// Key frames and the windowed bundle adjustment.
+struct KeyFrameOptions {
+  int min_interval_frames = 5;        ///< at most one key frame per this many sets
+  double translation_m = 0.15;        ///< a camera moved this far since its last key frame
+  double rotation_rad = 0.0873;       ///< or turned this much (5°, the original's view-angle change)
+  double min_linked_ratio = 0.75;     ///< or keeps fewer than this share of its linked tracks
+  int max_interval_frames = 60;       ///< a key frame at least this often while moving
+  int window = 5;                     ///< BA over the last N key frames (original: 5)
+  int fixed_key_frames = 2;           ///< the oldest ones are held fixed (gauge; original: 2)
+  bool bundle_adjust = true;
+  BaOptions ba;                       ///< robust loss, iterations
+  /// Throws InvalidArgument naming the field (scope "coslam.key_frames").
+  void validate() const;
+};
+
+/// Which correspondences feed the per-camera PnP.
+struct PoseOptions {
+  /// The image is split into cols × rows blocks and at most per_block static points per block
+  /// are used (the original samples one static feature per 16 × 12 block, research notes §1.3):
+  /// a richly textured moving object close to the camera cannot outvote the background.
+  int grid_cols = 16;
+  int grid_rows = 12;
+  int per_block = 2;
+  /// Uncertain (new) points are used when fewer than this many static points are linked, or —
+  /// if they were triangulated from a moving camera (MapPoint::motion_verified) — once they
+  /// passed the static test for uncertain_min_frames frames: new near-field points carry the
+  /// translation when only far structure is confirmed (they are weighted by their uncertainty
+  /// and balanced per block like the rest). A negative value: never.
+  int min_static_points = 40;
+  int uncertain_min_frames = 2;
+  bool constant_velocity_prior = true;  ///< predict the pose with the last frame's motion
+  /// A camera whose tracks moved by less than this (median over all tracks, px per frame) is
+  /// standing still: its pose is held instead of re-estimated. The median over every track —
+  /// background is the majority of tracks even where a close, textured moving object
+  /// dominates the mapped points — keeps a moving target from dragging a standing camera
+  /// (LK jitter on a still image is a few hundredths of a pixel; 0.15 m/s past a wall 5 m away
+  /// moves it 0.6 px per frame at 30 Hz). 0 disables.
+  double stationary_median_px = 0.1;
+  /// Throws InvalidArgument naming the field (scope "coslam.pose").
+  void validate() const;
+};
+
+/// Every setting of the back-end.
+struct CoSlamOptions {
+  std::vector<std::string> camera_names;         ///< one per camera ("r1", "r2", ...)
+  std::vector<CameraCalibration> calibrations;   ///< one per camera
+  /// σ of a feature's position, px: propagated into every χ² gate (classification, PnP,
+  /// triangulation, BA whitening) at construction; overrides the nested structs' values.
+  double pixel_sigma_px = 1.0;
+  feature_tracker::TrackerOptions tracker;
+  ClassifierOptions classifier;
+  PnpOptions pnp;
+  PoseOptions pose;
+  InitializerOptions init;              ///< markers: the AR tags' world corners (required)
+  MarkerDetectorOptions marker_detector;
+  MappingOptions mapping;
+  KeyFrameOptions key_frames;
+  ScaleCorrectionOptions scale;
+  int min_dynamic_frames_to_report = 2; ///< a dynamic point is output after this many fits
+  int relocalize_min_inliers = 30;
+  bool synchronous_ba = false;          ///< run the BA inline (deterministic tests)
+  bool report_observations = false;     ///< fill FrameResult::observed_points (evaluation)
+  int num_threads = 2;                  ///< cameras tracked / posed in parallel
+
+  /// Throws InvalidArgument naming every broken field (scope "coslam").
+  void validate() const;
+};
+
+/// Values match idl/encircle.idl CAMERA_*.
+enum class CameraState : std::uint8_t {
+  kUninitialized = 0,
+  kTracking = 1,
+  kLost = 2,
+};
+
+/// Short name ("uninitialized", "tracking", "lost").
+const char* to_string(CameraState s);
+
+/// One camera after a frame set.
+struct CameraOutput {
+  std::string name;
+  CameraState state = CameraState::kUninitialized;
+  bool has_frame = false;      ///< the set carried a frame of this camera
+  int group = -1;              ///< camera group (lowest camera index in it); −1 when not tracking
+  Time stamp;                  ///< capture stamp of the frame the pose refers to
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();  ///< optical frame → world
+  Matrix6d covariance = Matrix6d::Zero();  ///< of T_world_camera (position m, rotation rad; PnpResult)
+  int num_features = 0;        ///< live tracks
+  int num_registered = 0;      ///< PnP inliers
+  bool stationary = false;     ///< the camera stood still: pose held (PoseOptions::stationary_median_px)
+  double median_motion_px = 0.0;  ///< median image motion of the tracks since the last frame
+  double reprojection_rms_px = 0.0;
+  bool key_frame = false;
+};
+
+/// A map point as published.
+struct PointOutput {
+  std::uint64_t id = 0;
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_m2 = Eigen::Matrix3d::Zero();
+  PointClass point_class = PointClass::kStatic;
+  int num_views = 0;  ///< cameras observing it in this frame set
+  /// Where it was seen in this set: per camera the undistorted pixel (NaN when not seen).
+  std::vector<Eigen::Vector2d> uv_px;
+  const char* decision = "";  ///< reason of its last classification ("static ok", "dynamic fit", ...)
+  std::uint64_t created_frame = 0;
+};
+
+/// Wall time of each stage, ms.
+struct StageTimes {
+  double tracking_ms = 0.0;
+  double initialization_ms = 0.0;
+  double pose_ms = 0.0;
+  double classification_ms = 0.0;
+  double mapping_ms = 0.0;
+  double key_frame_ms = 0.0;  ///< key frame bookkeeping, BA launch, and the BA itself when synchronous
+  double scale_ms = 0.0;
+  double total_ms = 0.0;
+};
+
+/// What one frame set produced.
+struct FrameResult {
+  Time stamp;
+  std::uint64_t frame_index = 0;  ///< 0 for the first set
+  bool initialized = false;       ///< the world frame is fixed (tags registered)
+  bool initialized_now = false;   ///< initialisation succeeded in this set
+  std::string init_failure;       ///< why initialisation failed in this set (empty otherwise)
+  double scale = 1.0;             ///< world metres per map unit: tag scale × drift corrections
+  std::vector<CameraOutput> cameras;
+  std::vector<PointOutput> dynamic_points;  ///< re-triangulated in this set
+  /// Every map point observed in this set, any class (only with report_observations).
+  std::vector<PointOutput> observed_points;
+  ClassCounts counts;
+  int new_points = 0;
+  int registered_points = 0;      ///< links made by projection into other cameras
+  bool ba_started = false;
+  bool ba_applied = false;
+  double ba_rms_px = 0.0;         ///< of the BA applied in this set
+  std::optional<ScaleCorrection> scale_correction;  ///< applied in this set
+  StageTimes times;
+};
+
+/// The CoSLAM back-end.
+class CoSlam {
+ public:
+  /// Validates the options (throws InvalidArgument naming the field).
+  explicit CoSlam(CoSlamOptions options);
+  ~CoSlam();
+  CoSlam(const CoSlam&) = delete;
+  CoSlam& operator=(const CoSlam&) = delete;
+
+  /// Tracks every camera's image and runs the back-end. Throws InvalidArgument when the set
+  /// has the wrong number of cameras, an image of the wrong type or size, or no frame at all.
+  FrameResult process(const FrameSetInput& set);
+  /// The back-end on tracks computed elsewhere (one entry per camera).
+  FrameResult process_tracked(Time stamp, std::span<const TrackedCameraInput> cameras);
+
+  /// Map points of one class (static: the map published on rt/slam/map_points).
+  std::vector<PointOutput> map_points(PointClass point_class = PointClass::kStatic) const;
+  bool initialized() const;
+  /// Blocks until a running bundle adjustment finished and applies it (tests, shutdown).
+  void finish_bundle_adjustment();
+  const CoSlamOptions& options() const;
+
+  /// Read access to the map (diagnostics, evaluation).
+  const Map& map() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace encircle::coslam

@@ -1,0 +1,315 @@
+#include "encircle/coslam/evaluation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "encircle/core/angles.hpp"
+#include "encircle/core/check.hpp"
+#include "encircle/sim/geometry.hpp"
+#include "encircle/sim_camera/renderer.hpp"
+#include "encircle/sim_camera/scene.hpp"
+#include "encircle/world_sim/world.hpp"
+
+namespace encircle::coslam {
+
+void SequenceOptions::validate() const {
+  OptionChecker c("coslam.sequence");
+  c.in("num_robots", num_robots, 2, 8).gt("duration_s", duration_s, 0.0).gt("fps", fps, 0.0).le("fps", fps, 120.0);
+  c.ge("tags_removed_s", tags_removed_s, 0.0).ge("robots_start_s", robots_start_s, 0.0).ge("target_start_s", target_start_s, 0.0);
+  c.ge("robot_speed_mps", robot_speed_mps, 0.0).le("robot_speed_mps", robot_speed_mps, 0.5).gt("heading_gain", heading_gain, 0.0);
+  c.finite("look_at_x_m", look_at_x_m).finite("look_at_y_m", look_at_y_m).gt("spacing_m", spacing_m, 0.0).gt("standoff_m", standoff_m, 0.0);
+  c.ge("noise_sigma_dn", noise_sigma_dn, 0.0);
+  c.throw_if_any();
+}
+
+namespace {
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+double quantile_of(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+// Seed 000 eqs. 1–2 on ground truth: blend the tangent (target on the camera side, i.e. the
+// robot's left) and the direction to the target by ρ = clamp(1 − d̂/d, 0, 1), clamped to the
+// camera's field of view around the tangent.
+world_sim::Twist2D orbit_command(const sim::Pose2D& robot, const sim::Pose2D& target, double d_hat, double speed,
+                                 double gain, double half_fov) {
+  const double dx = target.x_m - robot.x_m, dy = target.y_m - robot.y_m;
+  const double d = std::hypot(dx, dy);
+  const double theta_t = std::atan2(dy, dx);
+  const double theta_o = wrap_angle(theta_t - kPi / 2.0);
+  const double rho = std::clamp(1.0 - d_hat / std::max(d, 1e-6), 0.0, 1.0);
+  double theta_d = blend_angles(theta_t, theta_o, rho);
+  const double off = std::clamp(angle_diff(theta_d, theta_o), -half_fov, half_fov);
+  theta_d = wrap_angle(theta_o + off);
+  world_sim::Twist2D cmd;
+  cmd.v_mps = speed;
+  cmd.omega_rad_s = std::clamp(gain * angle_diff(theta_d, robot.yaw_rad), -1.0, 1.0);
+  return cmd;
+}
+
+bool all_views_labelled(const PointOutput& p, const std::vector<sim_camera::RenderedFrame>& frames, sim_camera::PixelLabel label) {
+  int views = 0;
+  for (std::size_t c = 0; c < p.uv_px.size(); ++c) {
+    const Eigen::Vector2d& uv = p.uv_px[c];
+    if (!uv.allFinite()) continue;
+    const cv::Mat& L = frames[c].labels;
+    const int u = std::clamp(static_cast<int>(std::lround(uv.x())), 0, L.cols - 1);
+    const int v = std::clamp(static_cast<int>(std::lround(uv.y())), 0, L.rows - 1);
+    if (static_cast<sim_camera::PixelLabel>(L.at<std::uint8_t>(v, u)) != label) return false;
+    ++views;
+  }
+  return views > 0;
+}
+
+}  // namespace
+
+EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
+                                const std::function<void(const FrameResult&, const FrameEvaluation&)>& on_frame) {
+  seq.validate();
+  const int nr = seq.num_robots;
+  world_sim::WorldOptions wo;
+  wo.robot_names.clear();
+  for (int r = 0; r < nr; ++r) wo.robot_names.push_back("r" + std::to_string(r + 1));
+  wo.placement.look_at = Eigen::Vector2d(seq.look_at_x_m, seq.look_at_y_m);
+  wo.placement.standoff_m = seq.standoff_m;
+  wo.placement.spacing_m = seq.spacing_m;
+  wo.target.start_delay_s = seq.target_start_s;
+  world_sim::World world(wo);
+
+  sim_camera::SceneOptions so;
+  so.target = wo.target_model;
+  so.room = wo.room;
+  for (auto& m : so.markers) m.removed_at = Time::from_seconds(seq.tags_removed_s);
+  const sim_camera::Scene scene(so);
+  std::vector<std::unique_ptr<sim_camera::Renderer>> renderers;
+  for (int r = 0; r < nr; ++r) {
+    sim_camera::RendererOptions ro;
+    ro.camera = wo.camera;
+    ro.colour = false;
+    ro.noise_sigma_dn = seq.noise_sigma_dn;
+    ro.seed = seq.seed * 1000 + static_cast<std::uint64_t>(r) + 1;
+    renderers.push_back(std::make_unique<sim_camera::Renderer>(scene, ro));
+  }
+
+  slam.camera_names = wo.robot_names;
+  slam.calibrations.clear();
+  for (int r = 0; r < nr; ++r) {
+    CameraCalibration cal;
+    cal.intrinsics = Intrinsics{wo.camera.fx_px, wo.camera.fy_px, wo.camera.cx_px, wo.camera.cy_px, wo.camera.width_px, wo.camera.height_px};
+    slam.calibrations.push_back(cal);
+  }
+  slam.init.markers.clear();
+  for (const auto& m : so.markers) slam.init.markers.push_back(KnownMarker{m.id, sim_camera::marker_corners_in_world(m)});
+  slam.marker_detector.dictionary = so.aruco_dictionary;
+  slam.report_observations = true;
+  CoSlam coslam(slam);
+
+  EvaluationReport rep;
+  rep.ate_rmse_m.assign(static_cast<std::size_t>(nr), 0.0);
+  rep.max_position_error_m.assign(static_cast<std::size_t>(nr), 0.0);
+  rep.mean_rotation_error_deg.assign(static_cast<std::size_t>(nr), 0.0);
+  rep.final_position_error_m.assign(static_cast<std::size_t>(nr), std::nan(""));
+  rep.lost_frames.assign(static_cast<std::size_t>(nr), 0);
+  std::vector<double> sum_sq(static_cast<std::size_t>(nr), 0.0), sum_rot(static_cast<std::size_t>(nr), 0.0);
+  std::vector<int> n_err(static_cast<std::size_t>(nr), 0);
+  std::vector<double> totals;
+  std::vector<StageTimes> stage;
+  long dyn_rep = 0, dyn_tp = 0, tgt = 0, tgt_dyn = 0, tgt_static = 0, moving_frames = 0;
+  // Travel over 1 s windows.
+  const int window = std::max(1, static_cast<int>(std::lround(seq.fps)));
+  std::vector<std::vector<Eigen::Vector3d>> est_track(static_cast<std::size_t>(nr)), true_track(static_cast<std::size_t>(nr));
+  const double half_fov = 0.5 * wo.camera.horizontal_fov_rad();
+
+  const int frames = static_cast<int>(std::floor(seq.duration_s * seq.fps));
+  std::vector<sim_camera::RenderedFrame> rendered(static_cast<std::size_t>(nr));
+  for (int k = 0; k < frames; ++k) {
+    const double t = k / seq.fps;
+    const Time now = Time::from_seconds(t);
+    if (t >= seq.robots_start_s) {
+      const world_sim::GroundTruth gt0 = world.truth();
+      for (int r = 0; r < nr; ++r) {
+        const auto cmd = orbit_command(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.target.pose, seq.standoff_m,
+                                       seq.robot_speed_mps, seq.heading_gain, half_fov);
+        world.set_command(wo.robot_names[static_cast<std::size_t>(r)], cmd.v_mps, cmd.omega_rad_s, world.now());
+      }
+    }
+    world.step_to(now);
+    const world_sim::GroundTruth gt = world.truth();
+    FrameSetInput set;
+    set.stamp = now;
+    for (int r = 0; r < nr; ++r) {
+      sim_camera::FrameInputs in;
+      in.target = gt.target.pose;
+      for (int o = 0; o < nr; ++o) {
+        if (o != r) in.other_robots.push_back(gt.robots[static_cast<std::size_t>(o)].pose);
+      }
+      rendered[static_cast<std::size_t>(r)] = renderers[static_cast<std::size_t>(r)]->render(gt.robots[static_cast<std::size_t>(r)].T_world_camera, in, now);
+      set.cameras.push_back(CameraFrameInput{rendered[static_cast<std::size_t>(r)].image, now});
+    }
+    const FrameResult res = coslam.process(set);
+
+    FrameEvaluation fe;
+    fe.t_s = t;
+    fe.initialized = res.initialized;
+    fe.processing_ms = res.times.total_ms;
+    fe.times = res.times;
+    fe.counts = res.counts;
+    fe.scale = res.scale;
+    fe.target_moving = gt.target.moving;
+    fe.position_error_m.assign(static_cast<std::size_t>(nr), std::nan(""));
+    fe.rotation_error_rad.assign(static_cast<std::size_t>(nr), std::nan(""));
+    for (int r = 0; r < nr; ++r) fe.T_world_camera_true.push_back(gt.robots[static_cast<std::size_t>(r)].T_world_camera);
+    if (!res.initialized) rep.init_failure = res.init_failure;
+    if (res.initialized && !rep.initialized) {
+      rep.initialized = true;
+      rep.init_time_s = t;
+    }
+    if (res.initialized) {
+      for (int r = 0; r < nr; ++r) {
+        const CameraOutput& co = res.cameras[static_cast<std::size_t>(r)];
+        const Eigen::Isometry3d& T_true = gt.robots[static_cast<std::size_t>(r)].T_world_camera;
+        if (co.state != CameraState::kTracking) {
+          ++rep.lost_frames[static_cast<std::size_t>(r)];
+          continue;
+        }
+        const double e = (co.T_world_camera.translation() - T_true.translation()).norm();
+        const double a = Eigen::AngleAxisd(co.T_world_camera.linear().transpose() * T_true.linear()).angle();
+        fe.position_error_m[static_cast<std::size_t>(r)] = e;
+        fe.rotation_error_rad[static_cast<std::size_t>(r)] = a;
+        sum_sq[static_cast<std::size_t>(r)] += e * e;
+        sum_rot[static_cast<std::size_t>(r)] += a;
+        ++n_err[static_cast<std::size_t>(r)];
+        rep.max_position_error_m[static_cast<std::size_t>(r)] = std::max(rep.max_position_error_m[static_cast<std::size_t>(r)], e);
+        rep.final_position_error_m[static_cast<std::size_t>(r)] = e;
+        est_track[static_cast<std::size_t>(r)].push_back(co.T_world_camera.translation());
+        true_track[static_cast<std::size_t>(r)].push_back(T_true.translation());
+      }
+      const CameraOutput& c0 = res.cameras[0];
+      const CameraOutput& c1 = res.cameras[1];
+      if (c0.state == CameraState::kTracking && c1.state == CameraState::kTracking) {
+        const double dt = (gt.robots[0].T_world_camera.translation() - gt.robots[1].T_world_camera.translation()).norm();
+        const double de = (c0.T_world_camera.translation() - c1.T_world_camera.translation()).norm();
+        fe.baseline_ratio = de / dt;
+        rep.final_baseline_ratio = fe.baseline_ratio;
+        rep.max_baseline_ratio_error = std::max(rep.max_baseline_ratio_error, std::abs(fe.baseline_ratio - 1.0));
+      }
+      if (!res.initialized_now) {
+        totals.push_back(res.times.total_ms);
+        stage.push_back(res.times);
+      }
+      // Dynamic points against the renderer's labels, while the target moves.
+      fe.dynamic_reported = static_cast<int>(res.dynamic_points.size());
+      for (const PointOutput& p : res.dynamic_points) fe.dynamic_on_target += all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget);
+      for (const PointOutput& p : res.observed_points) {
+        if (!all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget)) continue;
+        ++fe.target_points;
+        fe.target_point_ids.push_back(p.id);
+        if (p.point_class == PointClass::kStatic) ++fe.target_static;
+        if (p.point_class == PointClass::kUncertain) ++fe.target_uncertain;
+      }
+      for (const PointOutput& p : res.dynamic_points) fe.target_dynamic += all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget);
+      if (fe.target_moving) {
+        ++moving_frames;
+        dyn_rep += fe.dynamic_reported;
+        dyn_tp += fe.dynamic_on_target;
+        tgt += fe.target_points;
+        tgt_dyn += fe.target_dynamic;
+        tgt_static += fe.target_static;
+      }
+    }
+    if (on_frame) on_frame(res, fe);
+    rep.per_frame.push_back(std::move(fe));
+  }
+  coslam.finish_bundle_adjustment();
+
+  rep.frames = frames;
+  double est_len = 0.0, true_len = 0.0;
+  for (int r = 0; r < nr; ++r) {
+    const auto i = static_cast<std::size_t>(r);
+    if (n_err[i] > 0) {
+      rep.ate_rmse_m[i] = std::sqrt(sum_sq[i] / n_err[i]);
+      rep.mean_rotation_error_deg[i] = rad_to_deg(sum_rot[i] / n_err[i]);
+    }
+    for (std::size_t k = static_cast<std::size_t>(window); k < est_track[i].size(); k += static_cast<std::size_t>(window)) {
+      est_len += (est_track[i][k] - est_track[i][k - static_cast<std::size_t>(window)]).norm();
+      true_len += (true_track[i][k] - true_track[i][k - static_cast<std::size_t>(window)]).norm();
+    }
+  }
+  rep.travel_ratio = true_len > 0.0 ? est_len / true_len : 0.0;
+  rep.dynamic_precision = dyn_rep > 0 ? static_cast<double>(dyn_tp) / static_cast<double>(dyn_rep) : 0.0;
+  rep.dynamic_recall = tgt > 0 ? static_cast<double>(tgt_dyn) / static_cast<double>(tgt) : 0.0;
+  rep.target_static_share = tgt > 0 ? static_cast<double>(tgt_static) / static_cast<double>(tgt) : 0.0;
+  rep.dynamic_points_per_frame = moving_frames > 0 ? static_cast<double>(dyn_rep) / static_cast<double>(moving_frames) : 0.0;
+  rep.median_ms = median_of(totals);
+  rep.p99_ms = quantile_of(totals, 0.99);
+  auto med = [&](double StageTimes::*m) {
+    std::vector<double> v;
+    for (const StageTimes& s : stage) v.push_back(s.*m);
+    return median_of(v);
+  };
+  rep.median_stage.tracking_ms = med(&StageTimes::tracking_ms);
+  rep.median_stage.pose_ms = med(&StageTimes::pose_ms);
+  rep.median_stage.classification_ms = med(&StageTimes::classification_ms);
+  rep.median_stage.mapping_ms = med(&StageTimes::mapping_ms);
+  rep.median_stage.key_frame_ms = med(&StageTimes::key_frame_ms);
+  rep.median_stage.scale_ms = med(&StageTimes::scale_ms);
+  rep.median_stage.total_ms = med(&StageTimes::total_ms);
+  return rep;
+}
+
+std::string EvaluationReport::summary() const {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(3);
+  os << "frames " << frames << ", initialised " << (initialized ? "yes" : "no");
+  if (initialized) os << " at t = " << init_time_s << " s";
+  else os << " (" << init_failure << ")";
+  os << "\n";
+  for (std::size_t r = 0; r < ate_rmse_m.size(); ++r) {
+    os << "robot " << r + 1 << ": ATE RMSE " << ate_rmse_m[r] << " m, max " << max_position_error_m[r] << " m, final "
+       << final_position_error_m[r] << " m, mean rotation error " << mean_rotation_error_deg[r] << " deg, frames not tracking "
+       << lost_frames[r] << "\n";
+  }
+  os << "scale: final baseline ratio " << final_baseline_ratio << ", max |ratio - 1| " << max_baseline_ratio_error
+     << ", travel ratio (1 s windows) " << travel_ratio << "\n";
+  os << "dynamic points (target moving): precision " << dynamic_precision << ", recall " << dynamic_recall
+     << ", target points left static " << target_static_share << ", reported per frame " << dynamic_points_per_frame << "\n";
+  os << "time per frame set: median " << median_ms << " ms, p99 " << p99_ms << " ms (tracking " << median_stage.tracking_ms
+     << ", pose " << median_stage.pose_ms << ", classify " << median_stage.classification_ms << ", mapping "
+     << median_stage.mapping_ms << ", key frames/BA " << median_stage.key_frame_ms << ")\n";
+  return os.str();
+}
+
+void EvaluationReport::write_csv(const std::string& path) const {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("coslam.evaluation: cannot write " + path);
+  const std::size_t nr = ate_rmse_m.size();
+  f << "t_s,initialized";
+  for (std::size_t r = 0; r < nr; ++r) f << ",pos_err_m_" << r + 1 << ",rot_err_rad_" << r + 1;
+  f << ",baseline_ratio,scale,dynamic_reported,dynamic_on_target,target_points,target_dynamic,target_static,"
+       "target_uncertain,target_moving,num_static,num_dynamic,num_uncertain,num_false,total_ms,tracking_ms,pose_ms,"
+       "classification_ms,mapping_ms,key_frame_ms\n";
+  for (const FrameEvaluation& e : per_frame) {
+    f << e.t_s << ',' << e.initialized;
+    for (std::size_t r = 0; r < nr; ++r) f << ',' << e.position_error_m[r] << ',' << e.rotation_error_rad[r];
+    f << ',' << e.baseline_ratio << ',' << e.scale << ',' << e.dynamic_reported << ',' << e.dynamic_on_target << ','
+      << e.target_points << ',' << e.target_dynamic << ',' << e.target_static << ',' << e.target_uncertain << ','
+      << e.target_moving << ',' << e.counts.num_static << ',' << e.counts.num_dynamic << ',' << e.counts.num_uncertain << ','
+      << e.counts.num_false << ',' << e.processing_ms << ',' << e.times.tracking_ms << ',' << e.times.pose_ms << ','
+      << e.times.classification_ms << ',' << e.times.mapping_ms << ',' << e.times.key_frame_ms << '\n';
+  }
+  if (!f) throw std::runtime_error("coslam.evaluation: error writing " + path);
+}
+
+}  // namespace encircle::coslam
