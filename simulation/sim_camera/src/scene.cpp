@@ -140,26 +140,22 @@ const char* to_string(SurfaceKind kind) {
 }
 
 std::array<Eigen::Vector3d, 4> marker_corners_in_world(const ArucoMarker& m) {
-  const Eigen::Vector3d c(m.x_m, m.y_m, m.centre_height_m);
-  const Eigen::Vector3d right(-std::sin(m.yaw_rad), std::cos(m.yaw_rad),
-                              0.0);  // seen from the front
-  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-  const double h = 0.5 * m.side_m;
-  return {c - h * right + h * up, c + h * right + h * up, c + h * right - h * up,
-          c - h * right - h * up};
+  return sim::ar_tag_corners_in_world(sim::ArTag{m.id, m.x_m, m.y_m, m.centre_height_m, m.yaw_rad, m.side_m});
 }
 
 std::vector<ArucoMarker> default_aruco_markers() {
-  const auto make = [](int id, double x, double y, double h) {
+  std::vector<ArucoMarker> out;
+  for (const auto& t : sim::default_ar_tags()) {
     ArucoMarker m;
-    m.id = id;
-    m.x_m = x;
-    m.y_m = y;
-    m.centre_height_m = h;
-    return m;
-  };
-  return {make(0, 0.55, 0.50, 0.30), make(1, 0.95, 0.70, 0.65), make(2, 1.35, 0.50, 0.35),
-          make(3, 0.95, 0.35, 0.14)};
+    m.id = t.id;
+    m.x_m = t.x_m;
+    m.y_m = t.y_m;
+    m.centre_height_m = t.centre_height_m;
+    m.yaw_rad = t.yaw_rad;
+    m.side_m = t.side_m;
+    out.push_back(m);
+  }
+  return out;
 }
 
 void SceneOptions::validate() const {

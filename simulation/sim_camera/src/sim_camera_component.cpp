@@ -54,14 +54,14 @@ struct Params {
     s.texture_seed = static_cast<std::uint64_t>(texture_seed);
     if (!markers.empty()) {
       s.markers.clear();
-      for (const auto& m : markers) {
+      for (const auto& t : sim::ar_tags_from_rows(markers)) {
         ArucoMarker a;
-        a.id = static_cast<int>(m.at(0));
-        a.x_m = m.at(1);
-        a.y_m = m.at(2);
-        a.centre_height_m = m.at(3);
-        a.yaw_rad = deg_to_rad(m.at(4));
-        a.side_m = m.at(5);
+        a.id = t.id;
+        a.x_m = t.x_m;
+        a.y_m = t.y_m;
+        a.centre_height_m = t.centre_height_m;
+        a.yaw_rad = t.yaw_rad;
+        a.side_m = t.side_m;
         s.markers.push_back(a);
       }
     }

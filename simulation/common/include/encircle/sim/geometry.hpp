@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "encircle/core/angles.hpp"
@@ -143,6 +145,60 @@ struct Room {
 inline double desired_target_distance_m(const PinholeCamera& cam, double target_height_m,
                                         double desired_ratio) {
   return cam.fy_px * target_height_m / (desired_ratio * cam.height_px);
+}
+
+/// An AR tag (ArUco marker) standing in the world: the world description shared by the renderer
+/// (which draws it) and CoSLAM (which registers its map to the world with it, seed 000 §III-A.1).
+struct ArTag {
+  int id = 0;                     ///< id in DICT_4X4_50
+  double x_m = 0.0;               ///< centre of the black square, world
+  double y_m = 0.0;
+  double centre_height_m = 0.45;  ///< above the floor
+  double yaw_rad = -kPi / 2.0;    ///< direction the printed face looks (outward normal), CCW from +x
+  double side_m = 0.2;            ///< side of the black square
+};
+
+/// The four corners of a tag's black square in world, in cv::aruco order (top-left, top-right,
+/// bottom-right, bottom-left as seen from the front).
+inline std::array<Eigen::Vector3d, 4> ar_tag_corners_in_world(const ArTag& t) {
+  const Eigen::Vector3d c(t.x_m, t.y_m, t.centre_height_m);
+  const Eigen::Vector3d right(-std::sin(t.yaw_rad), std::cos(t.yaw_rad), 0.0);  // seen from the front
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  const double h = 0.5 * t.side_m;
+  return {c - h * right + h * up, c + h * right + h * up, c + h * right - h * up, c - h * right - h * up};
+}
+
+/// The default tag layout (the simulated lab): ids 0..3, 0.2 m, facing −y (towards robots
+/// starting around y ≈ −1.9 looking +y), inside the seed 000 §IV-B rectangle, at different
+/// heights so that they are not coplanar.
+inline std::vector<ArTag> default_ar_tags() {
+  const auto make = [](int id, double x, double y, double h) {
+    ArTag t;
+    t.id = id;
+    t.x_m = x;
+    t.y_m = y;
+    t.centre_height_m = h;
+    return t;
+  };
+  return {make(0, 0.55, 0.50, 0.30), make(1, 0.95, 0.70, 0.65), make(2, 1.35, 0.50, 0.35), make(3, 0.95, 0.35, 0.14)};
+}
+
+/// Tags from manifest rows [id, x_m, y_m, centre_height_m, yaw_deg, side_m]; empty rows: defaults.
+/// Throws std::invalid_argument naming the row when one is not 6 finite numbers.
+inline std::vector<ArTag> ar_tags_from_rows(const std::vector<std::vector<double>>& rows) {
+  if (rows.empty()) return default_ar_tags();
+  std::vector<ArTag> out;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    bool ok = r.size() == 6;
+    for (double v : r) ok = ok && std::isfinite(v);
+    if (!ok || r[5] <= 0.0) {
+      throw std::invalid_argument("tag row " + std::to_string(i) +
+                                  ": expected [id, x_m, y_m, centre_height_m, yaw_deg, side_m > 0]");
+    }
+    out.push_back({static_cast<int>(r[0]), r[1], r[2], r[3], deg_to_rad(r[4]), r[5]});
+  }
+  return out;
 }
 
 }  // namespace encircle::sim
