@@ -22,3 +22,4 @@ encircle_add_library(NAME coslam_eval
   SOURCES src/evaluation.cpp
   PUBLIC_DEPS encircle::coslam_core
   PRIVATE_DEPS encircle::sim_camera_core encircle::world_sim_core encircle::sim_common opencv_core)
+encircle_add_component(NAME coslam SOURCES src/coslam_component.cpp DEPS encircle::coslam_core encircle::sim_common opencv_imgcodecs)

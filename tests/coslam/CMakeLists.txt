@@ -9,3 +9,11 @@ encircle_add_test(NAME test_coslam
 if(TARGET test_coslam)
   target_include_directories(test_coslam PRIVATE ${PROJECT_SOURCE_DIR}/components/coslam/src)
 endif()
+
+# The pipeline on rendered frames and the evaluation against ground truth (simulation in the loop).
+encircle_add_test(NAME test_coslam_sim
+  SOURCES
+    test_pipeline.cpp
+    test_evaluation.cpp
+  DEPS encircle::coslam_eval encircle::sim_camera_core encircle::world_sim_core opencv_core
+  TIMEOUT 600)

@@ -19,7 +19,7 @@ void SequenceOptions::validate() const {
   OptionChecker c("coslam.sequence");
   c.in("num_robots", num_robots, 2, 8).gt("duration_s", duration_s, 0.0).gt("fps", fps, 0.0).le("fps", fps, 120.0);
   c.ge("tags_removed_s", tags_removed_s, 0.0).ge("robots_start_s", robots_start_s, 0.0).ge("target_start_s", target_start_s, 0.0);
-  c.ge("robot_speed_mps", robot_speed_mps, 0.0).le("robot_speed_mps", robot_speed_mps, 0.5).gt("heading_gain", heading_gain, 0.0);
+  c.ge("robot_speed_mps", robot_speed_mps, 0.0).le("robot_speed_mps", robot_speed_mps, 0.5).gt("heading_gain", heading_gain, 0.0).ge("spacing_gain", spacing_gain, 0.0);
   c.finite("look_at_x_m", look_at_x_m).finite("look_at_y_m", look_at_y_m).gt("spacing_m", spacing_m, 0.0).gt("standoff_m", standoff_m, 0.0);
   c.ge("noise_sigma_dn", noise_sigma_dn, 0.0);
   c.throw_if_any();
@@ -56,6 +56,16 @@ world_sim::Twist2D orbit_command(const sim::Pose2D& robot, const sim::Pose2D& ta
   cmd.v_mps = speed;
   cmd.omega_rad_s = std::clamp(gain * angle_diff(theta_d, robot.yaw_rad), -1.0, 1.0);
   return cmd;
+}
+
+// Seed 000 Table I with a proportional gain: a neighbour too far ahead → speed up, too far
+// behind → slow down, too close ahead → slow down, too close behind → speed up.
+double neighbour_speed(const sim::Pose2D& robot, const sim::Pose2D& neighbour, double d_hat_n, double speed, double gain) {
+  const double dx = neighbour.x_m - robot.x_m, dy = neighbour.y_m - robot.y_m;
+  const double ahead = std::cos(robot.yaw_rad) * dx + std::sin(robot.yaw_rad) * dy;
+  const double err = std::hypot(dx, dy) - d_hat_n;  // > 0: too far
+  const double sign = ahead >= 0.0 ? 1.0 : -1.0;
+  return std::clamp(speed * (1.0 + gain * sign * err), 0.0, 2.0 * speed);
 }
 
 bool all_views_labelled(const PointOutput& p, const std::vector<sim_camera::RenderedFrame>& frames, sim_camera::PixelLabel label) {
@@ -125,7 +135,7 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
   std::vector<int> n_err(static_cast<std::size_t>(nr), 0);
   std::vector<double> totals;
   std::vector<StageTimes> stage;
-  long dyn_rep = 0, dyn_tp = 0, tgt = 0, tgt_dyn = 0, tgt_static = 0, moving_frames = 0;
+  long dyn_rep = 0, dyn_tp = 0, dyn_near = 0, tgt = 0, tgt_dyn = 0, tgt_static = 0, moving_frames = 0;
   // Travel over 1 s windows.
   const int window = std::max(1, static_cast<int>(std::lround(seq.fps)));
   std::vector<std::vector<Eigen::Vector3d>> est_track(static_cast<std::size_t>(nr)), true_track(static_cast<std::size_t>(nr));
@@ -139,8 +149,12 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
     if (t >= seq.robots_start_s) {
       const world_sim::GroundTruth gt0 = world.truth();
       for (int r = 0; r < nr; ++r) {
-        const auto cmd = orbit_command(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.target.pose, seq.standoff_m,
-                                       seq.robot_speed_mps, seq.heading_gain, half_fov);
+        auto cmd = orbit_command(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.target.pose, seq.standoff_m,
+                                 seq.robot_speed_mps, seq.heading_gain, half_fov);
+        if (r > 0) {
+          cmd.v_mps = neighbour_speed(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.robots[static_cast<std::size_t>(r - 1)].pose,
+                                      seq.spacing_m, seq.robot_speed_mps, seq.spacing_gain);
+        }
         world.set_command(wo.robot_names[static_cast<std::size_t>(r)], cmd.v_mps, cmd.omega_rad_s, world.now());
       }
     }
@@ -210,7 +224,12 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
       }
       // Dynamic points against the renderer's labels, while the target moves.
       fe.dynamic_reported = static_cast<int>(res.dynamic_points.size());
-      for (const PointOutput& p : res.dynamic_points) fe.dynamic_on_target += all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget);
+      for (const PointOutput& p : res.dynamic_points) {
+        fe.dynamic_on_target += all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget);
+        const double radial = std::hypot(p.p_world.x() - gt.target.pose.x_m, p.p_world.y() - gt.target.pose.y_m);
+        fe.dynamic_near_target += radial <= wo.target_model.radius_m + 0.1 && p.p_world.z() >= -0.1 &&
+                                  p.p_world.z() <= wo.target_model.height_m + 0.1;
+      }
       for (const PointOutput& p : res.observed_points) {
         if (!all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget)) continue;
         ++fe.target_points;
@@ -223,6 +242,7 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
         ++moving_frames;
         dyn_rep += fe.dynamic_reported;
         dyn_tp += fe.dynamic_on_target;
+        dyn_near += fe.dynamic_near_target;
         tgt += fe.target_points;
         tgt_dyn += fe.target_dynamic;
         tgt_static += fe.target_static;
@@ -248,6 +268,7 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
   }
   rep.travel_ratio = true_len > 0.0 ? est_len / true_len : 0.0;
   rep.dynamic_precision = dyn_rep > 0 ? static_cast<double>(dyn_tp) / static_cast<double>(dyn_rep) : 0.0;
+  rep.dynamic_precision_3d = dyn_rep > 0 ? static_cast<double>(dyn_near) / static_cast<double>(dyn_rep) : 0.0;
   rep.dynamic_recall = tgt > 0 ? static_cast<double>(tgt_dyn) / static_cast<double>(tgt) : 0.0;
   rep.target_static_share = tgt > 0 ? static_cast<double>(tgt_static) / static_cast<double>(tgt) : 0.0;
   rep.dynamic_points_per_frame = moving_frames > 0 ? static_cast<double>(dyn_rep) / static_cast<double>(moving_frames) : 0.0;
@@ -283,7 +304,8 @@ std::string EvaluationReport::summary() const {
   }
   os << "scale: final baseline ratio " << final_baseline_ratio << ", max |ratio - 1| " << max_baseline_ratio_error
      << ", travel ratio (1 s windows) " << travel_ratio << "\n";
-  os << "dynamic points (target moving): precision " << dynamic_precision << ", recall " << dynamic_recall
+  os << "dynamic points (target moving): precision " << dynamic_precision << " (labels; 3D within 0.1 m of the target: "
+     << dynamic_precision_3d << "), recall " << dynamic_recall
      << ", target points left static " << target_static_share << ", reported per frame " << dynamic_points_per_frame << "\n";
   os << "time per frame set: median " << median_ms << " ms, p99 " << p99_ms << " ms (tracking " << median_stage.tracking_ms
      << ", pose " << median_stage.pose_ms << ", classify " << median_stage.classification_ms << ", mapping "
@@ -298,14 +320,14 @@ void EvaluationReport::write_csv(const std::string& path) const {
   f << "t_s,initialized";
   for (std::size_t r = 0; r < nr; ++r) f << ",pos_err_m_" << r + 1 << ",rot_err_rad_" << r + 1;
   f << ",baseline_ratio,scale,dynamic_reported,dynamic_on_target,target_points,target_dynamic,target_static,"
-       "target_uncertain,target_moving,num_static,num_dynamic,num_uncertain,num_false,total_ms,tracking_ms,pose_ms,"
+       "target_uncertain,dynamic_near_target,target_moving,num_static,num_dynamic,num_uncertain,num_false,total_ms,tracking_ms,pose_ms,"
        "classification_ms,mapping_ms,key_frame_ms\n";
   for (const FrameEvaluation& e : per_frame) {
     f << e.t_s << ',' << e.initialized;
     for (std::size_t r = 0; r < nr; ++r) f << ',' << e.position_error_m[r] << ',' << e.rotation_error_rad[r];
     f << ',' << e.baseline_ratio << ',' << e.scale << ',' << e.dynamic_reported << ',' << e.dynamic_on_target << ','
       << e.target_points << ',' << e.target_dynamic << ',' << e.target_static << ',' << e.target_uncertain << ','
-      << e.target_moving << ',' << e.counts.num_static << ',' << e.counts.num_dynamic << ',' << e.counts.num_uncertain << ','
+      << e.dynamic_near_target << ',' << e.target_moving << ',' << e.counts.num_static << ',' << e.counts.num_dynamic << ',' << e.counts.num_uncertain << ','
       << e.counts.num_false << ',' << e.processing_ms << ',' << e.times.tracking_ms << ',' << e.times.pose_ms << ','
       << e.times.classification_ms << ',' << e.times.mapping_ms << ',' << e.times.key_frame_ms << '\n';
   }

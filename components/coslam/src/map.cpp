@@ -43,7 +43,7 @@ namespace {
 // Gates cached per options value (chi2_quantile bisects; the classifier runs per point).
 struct Gates {
   double view = 0.0;
-  double fit[8] = {};
+  double fit[32] = {};
   double still = 0.0;
 };
 
@@ -52,14 +52,14 @@ Gates gates_of(const ClassifierOptions& o) {
   thread_local Gates cached;
   if (cached_alpha != o.false_alarm_probability) {
     cached.view = o.view_gate_chi2();
-    for (int n = 2; n < 8; ++n) cached.fit[n] = o.fit_gate_chi2(n);
+    for (int n = 2; n < 32; ++n) cached.fit[n] = o.fit_gate_chi2(n);
     cached.still = o.still_gate_chi2();
     cached_alpha = o.false_alarm_probability;
   }
   return cached;
 }
 
-double fit_gate(const Gates& g, const ClassifierOptions& o, int n) { return n < 8 ? g.fit[n] : o.fit_gate_chi2(n); }
+double fit_gate(const Gates& g, const ClassifierOptions& o, int n) { return n < 32 ? g.fit[n] : o.fit_gate_chi2(n); }
 
 struct DynamicFit {
   bool ok = false;
@@ -118,6 +118,27 @@ double confirmation_baseline(const MapPoint& p, std::span<const CurrentView> vie
   return best;
 }
 
+// Static hypothesis over time: one position fitting the point's past samples and the current
+// views, each view within the gate and the whole fit within χ²_{2n−3}. Needs parallax between
+// the views (else a moved point fits trivially).
+DynamicFit static_refit(const MapPoint& p, std::span<const CurrentView> views, const ClassifierOptions& o, const Gates& g) {
+  DynamicFit f;
+  std::vector<View> vs;
+  for (const PointSample& s : p.samples) vs.push_back(s.view);
+  for (const CurrentView& v : views) vs.push_back(v.view);
+  if (vs.size() < 3) return f;
+  f.t = triangulate(vs, TriangulationOptions{.pixel_sigma_px = o.pixel_sigma_px});
+  if (!f.t.ok() || f.t.parallax_rad < o.min_dynamic_parallax_rad) return f;
+  const double s2 = o.pixel_sigma_px * o.pixel_sigma_px;
+  for (const View& v : vs) {
+    const auto e = reprojection_residual(v, f.t.p_world);
+    if (!e || e->squaredNorm() / s2 > g.view) return f;
+  }
+  if (f.t.chi2 > fit_gate(g, o, static_cast<int>(vs.size()))) return f;
+  f.ok = true;
+  return f;
+}
+
 std::vector<double> static_chi2(const MapPoint& p, std::span<const CurrentView> views, double sigma) {
   std::vector<double> d(views.size());
   for (std::size_t i = 0; i < views.size(); ++i) d[i] = reprojection_chi2(views[i].view, p.p_world, p.covariance_m2, sigma);
@@ -154,7 +175,20 @@ ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView
       }
       return d;
     }
-    // Failed: is it the same point at a new place for every camera at this instant?
+    // Failed against the stored position. A static point whose stored position is merely
+    // imprecise still has one 3D position consistent with its past views and the current ones
+    // (the original's isStaticPoint re-triangulates over the last frames): keep it, refined.
+    if (!p.samples.empty()) {
+      const DynamicFit sf = static_refit(p, views, o, g);
+      if (sf.ok) {
+        d.action = ClassifierDecision::Action::kUpdate;
+        d.p_world = sf.t.p_world;
+        d.covariance_m2 = sf.t.covariance_m2;
+        d.reason = "static refit";
+        return d;
+      }
+    }
+    // Is it the same point at a new place for every camera at this instant?
     if (n >= 2) {
       const DynamicFit f = dynamic_fit(views, o, g);
       if (f.ok) {

@@ -167,14 +167,16 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
     const Intrinsics& K = cr.calibration.intrinsics;
     const Eigen::Isometry3d T_wc = cr.T_cw.inverse();
-    // Pixels of this camera's current dynamic points: single-camera mapping stays away.
+    // Where the moving object is in this camera: every dynamic point re-triangulated within the
+    // last second, projected with this camera's pose (also where this camera itself has no
+    // dynamic views); single-camera mapping stays away from it.
     std::vector<Eigen::Vector2d> dyn_px;
-    for (const auto& [pid, views] : views_by_point) {
-      const MapPoint* p = map.find(pid);
-      if (p == nullptr || p->point_class != PointClass::kDynamic) continue;
-      for (const CurrentView& v : views) {
-        if (v.camera == c) dyn_px.push_back(v.view.uv_px);
-      }
+    for (const auto& [pid, p] : map.points()) {
+      if (p.point_class != PointClass::kDynamic || p.dynamic_stamp_frame + 30 < frame) continue;
+      const Eigen::Vector3d pc = cr.T_cw * p.p_world;
+      if (pc.z() <= mo.min_depth_m) continue;
+      const Eigen::Vector2d uv = K.project(pc);
+      if (K.contains(uv, -mo.dynamic_mask_radius_px)) dyn_px.push_back(uv);
     }
     const double mask2 = mo.dynamic_mask_radius_px * mo.dynamic_mask_radius_px;
     int made = 0;

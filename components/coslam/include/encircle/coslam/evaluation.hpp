@@ -42,6 +42,7 @@ struct SequenceOptions {
   double target_start_s = 2.0;    ///< target starts driving its path
   double robot_speed_mps = 0.15;  ///< orbit speed
   double heading_gain = 1.5;      ///< ω = gain · (θ_D − θ), rad/s per rad
+  double spacing_gain = 2.0;      ///< Table I speed rule: v·(1 ± gain·(d − d̂_N)), per m
   double look_at_x_m = 0.5;       ///< cameras aimed here at the start (tags and target in view)
   double look_at_y_m = 0.3;
   double spacing_m = 0.99;        ///< between neighbours (seed 000 eq. 4: d̂_N for 30°)
@@ -62,6 +63,7 @@ struct FrameEvaluation {
   double baseline_ratio = 0.0;    ///< |c0 − c1| estimated / true (0 when unavailable)
   int dynamic_reported = 0;
   int dynamic_on_target = 0;      ///< reported dynamic points labelled target in all views
+  int dynamic_near_target = 0;    ///< reported dynamic points within 0.1 m of the true target prism (3D)
   int target_points = 0;          ///< observed map points labelled target in all views
   int target_dynamic = 0;         ///< … of which reported dynamic
   int target_static = 0;          ///< … of which static
@@ -87,7 +89,8 @@ struct EvaluationReport {
   double final_baseline_ratio = 0.0;        ///< at the end of the run
   double max_baseline_ratio_error = 0.0;    ///< max |ratio − 1| after init
   double travel_ratio = 0.0;                ///< Σ estimated / Σ true path length of the cameras after init
-  double dynamic_precision = 0.0;           ///< while the target moves
+  double dynamic_precision = 0.0;           ///< while the target moves (pixel labels, every view)
+  double dynamic_precision_3d = 0.0;        ///< share within 0.1 m of the true target prism
   double dynamic_recall = 0.0;
   double target_static_share = 0.0;         ///< target points left static
   double dynamic_points_per_frame = 0.0;    ///< mean reported while the target moves

@@ -104,7 +104,7 @@ struct ClassifierOptions {
   double confirm_baseline_m = 0.05;
   int max_static_failures = 2;           ///< single-view failures before a static point is false
   int max_single_view_frames = 5;        ///< dynamic with < 2 views for longer → false
-  int frames_still_to_static = 50;       ///< dynamic → static after standing still this long
+  int frames_still_to_static = 15;       ///< dynamic → static after standing still this long (original: 50)
 
   /// Throws InvalidArgument naming the field (scope "coslam.classifier").
   void validate() const;

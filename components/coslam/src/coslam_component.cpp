@@ -1,0 +1,270 @@
+// coslam component: collaborative visual SLAM on topics (seed 000 §III-A).
+//   reads  rt/slam/frame_set             encircle::msg::FrameSet (sensor_stream)
+//   reads  rt/<r>/camera/camera_info     sensor_msgs/CameraInfo (latched), per camera
+//   writes rt/<r>/pose                   PoseWithCovarianceStamped (state), robot base, world frame
+//   writes rt/slam/dynamic_points        encircle::msg::DynamicPoints (state)
+//   writes rt/slam/map_points            encircle::msg::MapPoints (state), every map_period_s
+//   writes rt/slam/status                encircle::msg::SlamStatus (state)
+// The back-end is built once every camera's calibration has arrived; frame sets before that are
+// counted and skipped. Robot base poses are the camera poses composed with the known mount.
+#include <opencv2/imgcodecs.hpp>
+
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "encircle/coslam/coslam.hpp"
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/registry.hpp"
+#include "encircle/sim/geometry.hpp"
+
+namespace encircle::coslam {
+namespace {
+
+struct Params {
+  std::vector<std::string> cameras{"r1", "r2"};
+  std::string frame_set = "rt/slam/frame_set";
+  std::vector<std::vector<double>> markers;  // [id, x, y, centre_height, yaw_deg, side]; empty: defaults
+  double camera_height_m = 0.45;
+  double camera_yaw_offset_deg = 90.0;
+  double map_period_s = 1.0;
+  std::string scale_signal = "none";
+  CoSlamOptions core;
+
+  void validate() const {
+    OptionChecker c("coslam");
+    c.require(cameras.size() >= 2, "cameras", "CoSLAM needs at least two cameras");
+    c.gt("map_period_s", map_period_s, 0.0);
+    c.throw_if_any();
+    try {
+      (void)sim::ar_tags_from_rows(markers);
+    } catch (const std::invalid_argument& e) {
+      throw InvalidArgument(std::string("coslam.markers: ") + e.what());
+    }
+  }
+  sim::CameraMount mount() const {
+    sim::CameraMount m;
+    m.height_m = camera_height_m;
+    m.yaw_offset_rad = deg_to_rad(camera_yaw_offset_deg);
+    return m;
+  }
+};
+
+using O = CoSlamOptions;
+
+class CoSlamComponent : public runtime::Component {
+ public:
+  using Options = Params;
+
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("collaborative visual SLAM (seed 000 §III-A): every robot's pose and the moving target's dynamic "
+          "points from synchronized frame sets; world frame and scale from AR tags");
+    d.param("cameras", &Params::cameras, "", "camera (robot) names, in frame-set order");
+    d.param("frame_set", &Params::frame_set, "", "frame set topic");
+    d.param("markers", &Params::markers, "1, m, m, m, deg, m",
+            "AR tags [id, x, y, centre height, facing yaw, side] with known world coordinates (default: the lab's four)");
+    d.param("camera_height_m", &Params::camera_height_m, "m", "optical centre above the floor (mount)").gt(0);
+    d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg", "optical axis relative to the heading");
+    d.param("map_period_s", &Params::map_period_s, "s", "static map publication period").gt(0);
+    d.param("scale_signal", &Params::scale_signal, "", "scale-drift correction signal")
+        .choices({"none", "camera_height", "target_height"});
+    d.param("pixel_sigma_px", &Params::core, &O::pixel_sigma_px, "px", "feature position noise σ (all χ² gates)").gt(0);
+    d.param("synchronous_ba", &Params::core, &O::synchronous_ba, "", "bundle adjustment inline (deterministic)");
+    d.param("num_threads", &Params::core, &O::num_threads, "1", "cameras tracked in parallel").range(1, 16);
+    d.param_at<int>("max_features", [](Params& p) -> int& { return p.core.tracker.max_features; }, "1",
+                    "tracks per camera").range(50, 5000);
+    d.param_at<int>("recheck_interval_frames", [](Params& p) -> int& { return p.core.tracker.recheck_interval_frames; },
+                    "frames", "BRIEF re-check period (seed 000 §III-A.2: 10)").min(0);
+    d.param_at<bool>("bundle_adjust", [](Params& p) -> bool& { return p.core.key_frames.bundle_adjust; }, "",
+                     "windowed bundle adjustment");
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<msg::FrameSet>("frame_set", o.frame_set, "sensor_stream", "synchronised images");
+      for (const auto& c : o.cameras) {
+        p.reads<ros_msg::CameraInfo>("camera_info_" + c, "rt/" + c + "/camera/camera_info", "latched",
+                                     "calibration of " + c);
+        p.writes<ros_msg::PoseWithCovarianceStamped>("pose_" + c, "rt/" + c + "/pose", "state",
+                                                     "base pose of " + c + " (world)");
+      }
+      p.writes<msg::DynamicPoints>("dynamic_points", "rt/slam/dynamic_points", "state");
+      p.writes<msg::MapPoints>("map_points", "rt/slam/map_points", "state");
+      p.writes<msg::SlamStatus>("status", "rt/slam/status", "state");
+    });
+  }
+
+  explicit CoSlamComponent(runtime::Context& ctx)
+      : ctx_(ctx),
+        p_(ctx.options<Options>()),
+        points_pub_(ctx.publisher<msg::DynamicPoints>("dynamic_points")),
+        map_pub_(ctx.publisher<msg::MapPoints>("map_points")),
+        status_pub_(ctx.publisher<msg::SlamStatus>("status")) {
+    // T_base_camera from the mount (the camera's pose for a robot at the origin).
+    T_camera_base_ = sim::camera_pose_in_world(sim::Pose2D{}, p_.mount()).inverse();
+    for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
+      const std::string c = p_.cameras[i];
+      pose_pubs_.push_back(&ctx.publisher<ros_msg::PoseWithCovarianceStamped>("pose_" + c));
+      ctx.subscribe<ros_msg::CameraInfo>("camera_info_" + c, [this, i](const ros_msg::CameraInfo& m,
+                                                                      const runtime::SampleMeta&) { on_info(i, m); });
+    }
+    ctx.subscribe<msg::FrameSet>("frame_set", [this](const msg::FrameSet& m, const runtime::SampleMeta&) { on_set(m); });
+    ctx.every(seconds_to_duration(p_.map_period_s), [this] { publish_map(); }, "map");
+  }
+
+  void on_deactivate() override {
+    if (slam_) slam_->finish_bundle_adjustment();
+  }
+
+ private:
+  void on_info(std::size_t i, const ros_msg::CameraInfo& m) {
+    CameraCalibration cal;
+    cal.intrinsics.fx_px = m.k[0];
+    cal.intrinsics.fy_px = m.k[4];
+    cal.intrinsics.cx_px = m.k[2];
+    cal.intrinsics.cy_px = m.k[5];
+    cal.intrinsics.width_px = static_cast<int>(m.width);
+    cal.intrinsics.height_px = static_cast<int>(m.height);
+    for (double v : dds::as_span(m.d)) cal.distortion.push_back(v);
+    bool all_zero = true;
+    for (double v : cal.distortion) all_zero = all_zero && v == 0.0;
+    if (all_zero) cal.distortion.clear();
+    calibrations_[i] = cal;
+    if (!slam_ && calibrations_.size() == p_.cameras.size()) build();
+  }
+
+  void build() {
+    CoSlamOptions o = p_.core;
+    o.camera_names = p_.cameras;
+    o.calibrations.clear();
+    for (std::size_t i = 0; i < p_.cameras.size(); ++i) o.calibrations.push_back(calibrations_.at(i));
+    o.init.markers.clear();
+    for (const auto& t : sim::ar_tags_from_rows(p_.markers)) o.init.markers.push_back({t.id, sim::ar_tag_corners_in_world(t)});
+    o.scale.signal = p_.scale_signal == "camera_height"   ? ScaleSignal::kCameraHeight
+                     : p_.scale_signal == "target_height" ? ScaleSignal::kTargetHeight
+                                                          : ScaleSignal::kNone;
+    o.scale.camera_height_m = p_.camera_height_m;
+    slam_ = std::make_unique<CoSlam>(o);
+    ctx_.log().info("calibrations of {} cameras received: CoSLAM ready", p_.cameras.size());
+  }
+
+  void on_set(const msg::FrameSet& m) {
+    if (!slam_) {
+      ++ctx_.counter("sets_before_calibration");
+      return;
+    }
+    FrameSetInput in;
+    in.stamp = dds::from_msg_time(m.header.stamp);
+    in.cameras.resize(p_.cameras.size());
+    for (const auto& f : dds::as_span(m.frames)) {
+      for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
+        if (dds::view(f.camera) != p_.cameras[i]) continue;
+        const auto data = dds::as_span(f.data);
+        const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U, const_cast<std::uint8_t*>(data.data()));
+        in.cameras[i].image = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+        in.cameras[i].stamp = dds::from_msg_time(f.header.stamp);
+        if (in.cameras[i].image.empty()) ++ctx_.counter("undecodable_images");
+      }
+    }
+    const FrameResult r = slam_->process(in);
+    ++ctx_.counter("sets");
+    if (r.initialized_now) ctx_.log().info("initialised: world frame and scale from the AR tags (scale {:.4f})", r.scale);
+    if (!r.initialized && !r.init_failure.empty()) {
+      ++ctx_.counter("init_attempts");
+      if (r.init_failure != last_init_failure_) ctx_.log().info("not initialised yet: {}", r.init_failure);
+      last_init_failure_ = r.init_failure;
+    }
+    if (r.initialized) publish_poses(r);
+    publish_points(r);
+    publish_status(r);
+  }
+
+  void publish_poses(const FrameResult& r) {
+    for (std::size_t i = 0; i < r.cameras.size(); ++i) {
+      const CameraOutput& c = r.cameras[i];
+      if (c.state != CameraState::kTracking || !c.has_frame) continue;
+      const Eigen::Isometry3d T_world_base = c.T_world_camera * T_camera_base_;
+      const Eigen::Vector3d x_axis = T_world_base.linear().col(0);
+      dds::Sample<ros_msg::PoseWithCovarianceStamped> s;
+      dds::fill_header(s->header, c.stamp, "world");
+      s->pose.pose = dds::planar_pose(T_world_base.translation().x(), T_world_base.translation().y(),
+                                      std::atan2(x_axis.y(), x_axis.x()));
+      // The camera pose covariance (position m, rotation rad) stands for the base's: the mount is
+      // rigid; the lever arm of the camera height adds |t|·δθ, small at these rotation σ.
+      for (int a = 0; a < 6; ++a) {
+        for (int b = 0; b < 6; ++b) s->pose.covariance[6 * a + b] = c.covariance(a, b);
+      }
+      pose_pubs_[i]->publish(*s);
+    }
+  }
+
+  void publish_points(const FrameResult& r) {
+    dds::Sample<msg::DynamicPoints> s;
+    dds::fill_header(s->header, r.stamp, points_pub_.next_seq(), "world");
+    auto* pts = dds::resize_sequence(s->points, static_cast<std::uint32_t>(r.dynamic_points.size()));
+    for (std::size_t i = 0; i < r.dynamic_points.size(); ++i) fill_point(pts[i], r.dynamic_points[i]);
+    points_pub_.publish(*s);
+    ctx_.counter("dynamic_points") = static_cast<double>(r.dynamic_points.size());
+  }
+
+  static void fill_point(msg::MapPoint& out, const PointOutput& p) {
+    out.id = p.id;
+    out.position = dds::to_point(p.p_world);
+    const auto& C = p.covariance_m2;
+    const float cov[6] = {static_cast<float>(C(0, 0)), static_cast<float>(C(0, 1)), static_cast<float>(C(0, 2)),
+                          static_cast<float>(C(1, 1)), static_cast<float>(C(1, 2)), static_cast<float>(C(2, 2))};
+    for (int k = 0; k < 6; ++k) out.covariance[k] = cov[k];
+    out.point_class = static_cast<std::uint8_t>(p.point_class);
+    out.num_views = static_cast<std::uint16_t>(p.num_views);
+  }
+
+  void publish_map() {
+    if (!slam_ || !slam_->initialized()) return;
+    const auto points = slam_->map_points(PointClass::kStatic);
+    dds::Sample<msg::MapPoints> s;
+    dds::fill_header(s->header, ctx_.clock().now(), map_pub_.next_seq(), "world");
+    auto* pts = dds::resize_sequence(s->points, static_cast<std::uint32_t>(points.size()));
+    for (std::size_t i = 0; i < points.size(); ++i) fill_point(pts[i], points[i]);
+    map_pub_.publish(*s);
+  }
+
+  void publish_status(const FrameResult& r) {
+    dds::Sample<msg::SlamStatus> s;
+    dds::fill_header(s->header, r.stamp, status_pub_.next_seq(), "world");
+    s->initialized = r.initialized ? 1 : 0;
+    s->scale = r.scale;
+    s->num_static = static_cast<std::uint32_t>(r.counts.num_static);
+    s->num_dynamic = static_cast<std::uint32_t>(r.counts.num_dynamic);
+    s->num_false = static_cast<std::uint32_t>(r.counts.num_false);
+    s->num_uncertain = static_cast<std::uint32_t>(r.counts.num_uncertain);
+    s->processing_ms = r.times.total_ms;
+    auto* cams = dds::resize_sequence(s->cameras, static_cast<std::uint32_t>(r.cameras.size()));
+    for (std::size_t i = 0; i < r.cameras.size(); ++i) {
+      dds::set_string(cams[i].camera, r.cameras[i].name);
+      cams[i].state = static_cast<std::uint8_t>(r.cameras[i].state);
+      cams[i].group = static_cast<std::uint32_t>(std::max(0, r.cameras[i].group));
+      cams[i].num_features = static_cast<std::uint32_t>(r.cameras[i].num_features);
+      cams[i].num_registered = static_cast<std::uint32_t>(r.cameras[i].num_registered);
+      cams[i].reprojection_rms_px = r.cameras[i].reprojection_rms_px;
+    }
+    status_pub_.publish(*s);
+    ctx_.counter("processing_ms") = r.times.total_ms;
+    ctx_.counter("static_points") = r.counts.num_static;
+    ctx_.counter("initialized") = r.initialized ? 1 : 0;
+  }
+
+  runtime::Context& ctx_;
+  const Options& p_;
+  Eigen::Isometry3d T_camera_base_;
+  std::map<std::size_t, CameraCalibration> calibrations_;
+  std::unique_ptr<CoSlam> slam_;
+  std::vector<runtime::Publisher<ros_msg::PoseWithCovarianceStamped>*> pose_pubs_;
+  runtime::Publisher<msg::DynamicPoints>& points_pub_;
+  runtime::Publisher<msg::MapPoints>& map_pub_;
+  runtime::Publisher<msg::SlamStatus>& status_pub_;
+  std::string last_init_failure_;
+};
+
+}  // namespace
+}  // namespace encircle::coslam
+
+ENCIRCLE_REGISTER_COMPONENT(coslam, encircle::coslam::CoSlamComponent)

@@ -1,0 +1,107 @@
+// CoSLAM against ground truth on the scripted, rendered sequence (evaluation.hpp). Bounds are
+// the measured figures with margin (components/coslam/README.md "Measured"):
+//   10 s, 2 robots, seeds 1–3: ATE 0.008–0.016 m, max error ≤ 0.025 m, baseline ratio within
+//   1.6 %, travel ratio 0.987–1.007, dynamic precision (labels) 0.74–0.76, recall 0.93–0.94,
+//   target points left static ≤ 2.2 %.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "encircle/core/check.hpp"
+#include "encircle/coslam/evaluation.hpp"
+
+namespace encircle::coslam {
+namespace {
+
+CoSlamOptions deterministic() {
+  CoSlamOptions o;
+  o.synchronous_ba = true;
+  return o;
+}
+
+TEST(Evaluation, ShortSequenceMeetsTheMeasuredBounds) {
+  SequenceOptions seq;
+  seq.duration_s = 10.0;
+  const EvaluationReport rep = run_evaluation(seq, deterministic());
+  SCOPED_TRACE(rep.summary());
+  ASSERT_TRUE(rep.initialized) << rep.init_failure;
+  EXPECT_DOUBLE_EQ(rep.init_time_s, 0.0);  // at the first frame set: tags in view of both cameras
+  for (std::size_t r = 0; r < rep.ate_rmse_m.size(); ++r) {
+    EXPECT_LT(rep.ate_rmse_m[r], 0.03) << "robot " << r + 1;
+    EXPECT_LT(rep.max_position_error_m[r], 0.05) << "robot " << r + 1;
+    EXPECT_LT(rep.mean_rotation_error_deg[r], 1.0) << "robot " << r + 1;
+    EXPECT_EQ(rep.lost_frames[r], 0) << "robot " << r + 1;
+  }
+  EXPECT_LT(rep.max_baseline_ratio_error, 0.03);
+  EXPECT_NEAR(rep.travel_ratio, 1.0, 0.03);
+  EXPECT_GT(rep.dynamic_precision, 0.65);
+  EXPECT_GT(rep.dynamic_recall, 0.85);
+  EXPECT_LT(rep.target_static_share, 0.06);
+  EXPECT_GT(rep.dynamic_points_per_frame, 30.0);
+}
+
+TEST(Evaluation, StandingCamerasClassifyTheMovingTarget) {
+  // Robots never move (held poses): the initialisation error stays (≈ 1 cm), the target's
+  // points become dynamic: measured precision 0.88, recall 0.94.
+  SequenceOptions seq;
+  seq.duration_s = 6.0;
+  seq.robots_start_s = 1000.0;
+  const EvaluationReport rep = run_evaluation(seq, deterministic());
+  ASSERT_TRUE(rep.initialized);
+  for (double e : rep.ate_rmse_m) EXPECT_LT(e, 0.02);
+  EXPECT_GT(rep.dynamic_precision, 0.8);
+  EXPECT_GT(rep.dynamic_recall, 0.85);
+}
+
+TEST(Evaluation, SameSeedGivesTheSameRun) {
+  SequenceOptions seq;
+  seq.duration_s = 2.5;
+  seq.target_start_s = 0.5;
+  seq.robots_start_s = 1.0;
+  const EvaluationReport a = run_evaluation(seq, deterministic());
+  const EvaluationReport b = run_evaluation(seq, deterministic());
+  ASSERT_EQ(a.per_frame.size(), b.per_frame.size());
+  for (std::size_t k = 0; k < a.per_frame.size(); ++k) {
+    for (std::size_t r = 0; r < 2; ++r) {
+      const double ea = a.per_frame[k].position_error_m[r], eb = b.per_frame[k].position_error_m[r];
+      EXPECT_TRUE(ea == eb || (std::isnan(ea) && std::isnan(eb))) << "frame " << k;
+    }
+    EXPECT_EQ(a.per_frame[k].dynamic_reported, b.per_frame[k].dynamic_reported) << "frame " << k;
+    EXPECT_EQ(a.per_frame[k].counts.num_static, b.per_frame[k].counts.num_static) << "frame " << k;
+  }
+}
+
+TEST(Evaluation, CsvHasAHeaderAndOneRowPerFrame) {
+  SequenceOptions seq;
+  seq.duration_s = 0.5;
+  const EvaluationReport rep = run_evaluation(seq, deterministic());
+  const std::string path = ::testing::TempDir() + "coslam_eval.csv";
+  rep.write_csv(path);
+  std::ifstream f(path);
+  std::string line;
+  int lines = 0;
+  std::getline(f, line);
+  EXPECT_EQ(line.rfind("t_s,initialized,pos_err_m_1", 0), 0u) << line;
+  while (std::getline(f, line)) ++lines;
+  EXPECT_EQ(lines, rep.frames);
+  EXPECT_EQ(rep.frames, 15);  // 0.5 s at 30 Hz
+  std::remove(path.c_str());
+  EXPECT_THROW(rep.write_csv("/nonexistent-dir/x.csv"), std::runtime_error);
+}
+
+TEST(SequenceOptions, ValidationNamesTheField) {
+  SequenceOptions seq;
+  seq.num_robots = 1;
+  try {
+    seq.validate();
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("coslam.sequence.num_robots"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace encircle::coslam
