@@ -47,6 +47,7 @@ struct WorldSimParams {
   double desired_ratio = 0.6;
   double neighbour_angle_deg = 30.0;
   std::vector<std::vector<double>> initial_poses;  // [x_m, y_m, yaw_deg] per robot
+  std::vector<double> look_at;                     // [x_m, y_m] the start cameras aim at; empty: target start
   // run end
   bool stop_when_path_completed = true;
   double end_delay_s = 2.0;
@@ -96,6 +97,7 @@ WorldOptions world_options(const WorldSimParams& p, Time start) {
   o.placement.desired_ratio = p.desired_ratio;
   o.placement.neighbour_angle_rad = deg_to_rad(p.neighbour_angle_deg);
   for (const auto& ip : p.initial_poses) o.placement.explicit_poses.push_back({ip[0], ip[1], deg_to_rad(ip[2])});
+  if (p.look_at.size() == 2) o.placement.look_at = Eigen::Vector2d(p.look_at[0], p.look_at[1]);
   o.start_time = start;
   return o;
 }
@@ -121,6 +123,7 @@ void WorldSimParams::validate() const {
             "needs one [x_m, y_m, yaw_deg] per robot");
   for (const auto& p : initial_poses) c.require(p.size() == 3, "initial_poses", "each entry is [x_m, y_m, yaw_deg]");
   c.require(truth_period_s >= step_s, "truth_period_s", "must be >= step_s");
+  c.require(look_at.empty() || look_at.size() == 2, "look_at", "is [x_m, y_m] or empty");
   c.throw_if_any();
   const WorldOptions w = world_options(*this, Time{0});
   w.validate();
@@ -159,6 +162,7 @@ class WorldSimComponent : public runtime::Component {
     d.param("camera_height_m", &Options::camera_height_m, "m", "optical centre above the floor").gt(0);
     d.param("desired_ratio", &Options::desired_ratio, "1", "sets the initial stand-off d̂_T (eq. 3)").range_open_closed(0, 1);
     d.param("neighbour_angle_deg", &Options::neighbour_angle_deg, "deg", "sets the initial spacing d̂_N (eq. 4)").range_open(0, 180);
+    d.param("look_at", &Options::look_at, "m", "[x, y] the cameras aim at when placed side by side (default: the target's start)");
     d.param("initial_poses", &Options::initial_poses, "m, m, deg", "explicit [x, y, yaw] per robot (default: side by side)");
     d.param("stop_when_path_completed", &Options::stop_when_path_completed, "", "end the run when the target path is done");
     d.param("end_delay_s", &Options::end_delay_s, "s", "keep running this long after the path is done").min(0);
