@@ -4,6 +4,7 @@ encircle_add_test(NAME test_coslam
     test_bundle_adjustment.cpp
     test_map.cpp
     test_initializer.cpp
+    test_scale.cpp
   DEPS encircle::coslam_core Ceres::ceres opencv_core opencv_aruco)
 # The BA Jacobian tests check the private cost function directly.
 if(TARGET test_coslam)

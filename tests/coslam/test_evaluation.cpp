@@ -56,6 +56,25 @@ TEST(Evaluation, StandingCamerasClassifyTheMovingTarget) {
   EXPECT_GT(rep.dynamic_recall, 0.85);
 }
 
+TEST(Evaluation, CameraHeightCorrectsAnInitialScaleError) {
+  // The SLAM is told tags 5 % larger than they are: the map starts 4 % too large (baseline
+  // ratio 1.04). Without correction it stays there (measured 1.040–1.047 over 20 s); with the
+  // camera-height signal it is back within 1 % after ~9 s (measured 1.008 at 9 s, 0.99 at 18 s).
+  SequenceOptions seq;
+  seq.duration_s = 12.0;
+  seq.tag_scale_error = 0.05;
+  CoSlamOptions plain = deterministic();
+  const EvaluationReport uncorrected = run_evaluation(seq, plain);
+  CoSlamOptions corrected = deterministic();
+  corrected.scale.signal = ScaleSignal::kCameraHeight;
+  const EvaluationReport rep = run_evaluation(seq, corrected);
+  ASSERT_TRUE(uncorrected.initialized);
+  ASSERT_TRUE(rep.initialized);
+  EXPECT_GT(uncorrected.final_baseline_ratio, 1.03);
+  EXPECT_NEAR(rep.final_baseline_ratio, 1.0, 0.02);
+  EXPECT_LT(std::abs(rep.travel_ratio - 1.0), std::abs(uncorrected.travel_ratio - 1.0));
+}
+
 TEST(Evaluation, SameSeedGivesTheSameRun) {
   SequenceOptions seq;
   seq.duration_s = 2.5;

@@ -21,7 +21,7 @@ void SequenceOptions::validate() const {
   c.ge("tags_removed_s", tags_removed_s, 0.0).ge("robots_start_s", robots_start_s, 0.0).ge("target_start_s", target_start_s, 0.0);
   c.ge("robot_speed_mps", robot_speed_mps, 0.0).le("robot_speed_mps", robot_speed_mps, 0.5).gt("heading_gain", heading_gain, 0.0).ge("spacing_gain", spacing_gain, 0.0);
   c.finite("look_at_x_m", look_at_x_m).finite("look_at_y_m", look_at_y_m).gt("spacing_m", spacing_m, 0.0).gt("standoff_m", standoff_m, 0.0);
-  c.ge("noise_sigma_dn", noise_sigma_dn, 0.0);
+  c.ge("noise_sigma_dn", noise_sigma_dn, 0.0).gt("tag_scale_error", tag_scale_error, -0.5).lt("tag_scale_error", tag_scale_error, 0.5);
   c.throw_if_any();
 }
 
@@ -120,7 +120,15 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
     slam.calibrations.push_back(cal);
   }
   slam.init.markers.clear();
-  for (const auto& m : so.markers) slam.init.markers.push_back(KnownMarker{m.id, sim_camera::marker_corners_in_world(m)});
+  Eigen::Vector3d tag_centre = Eigen::Vector3d::Zero();
+  for (const auto& m : so.markers) {
+    for (const auto& p : sim_camera::marker_corners_in_world(m)) tag_centre += p / (4.0 * static_cast<double>(so.markers.size()));
+  }
+  for (const auto& m : so.markers) {
+    KnownMarker km{m.id, sim_camera::marker_corners_in_world(m)};
+    for (auto& p : km.corners_world) p = tag_centre + (1.0 + seq.tag_scale_error) * (p - tag_centre);
+    slam.init.markers.push_back(km);
+  }
   slam.marker_detector.dictionary = so.aruco_dictionary;
   slam.report_observations = true;
   CoSlam coslam(slam);

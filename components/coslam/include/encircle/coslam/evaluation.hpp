@@ -48,6 +48,9 @@ struct SequenceOptions {
   double spacing_m = 0.99;        ///< between neighbours (seed 000 eq. 4: d̂_N for 30°)
   double standoff_m = 2.0;        ///< from the look-at point
   double noise_sigma_dn = 1.5;    ///< sensor noise of the renderer
+  /// The SLAM is told tag coordinates scaled by (1 + this) about their centroid: an initial
+  /// scale error (a mis-measured tag layout) for exercising the scale correction.
+  double tag_scale_error = 0.0;
   std::uint64_t seed = 1;
   /// Throws InvalidArgument naming the field (scope "coslam.sequence").
   void validate() const;
