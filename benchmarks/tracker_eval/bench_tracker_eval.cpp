@@ -5,9 +5,12 @@
 // crossing, two robots seeing each other), 640×480 at 30 Hz, every tracker configuration sees
 // the same frames. Each track's birth pixel is lifted to the 3D point the renderer drew there;
 // in every frame its position is compared with where that point projects (depth-tested):
-// false beyond 2 px (the evaluator's default; the correct tracks' median error is ~0.05 px, so
-// 2 px is 40× the noise floor yet well inside the LK window, where a drifting track ends up
-// within a few frames), near a boundary within 6 px of a moving object (the target, a robot).
+// false beyond 2 px, near a boundary within 6 px of a moving object (the target, a robot).
+// Why 2 px (the evaluator's default): it is CoSLAM's own gate (a new map point is kept only if
+// its reprojection errors are below 2 px; SFU's pixel variance 4 = "2 pixels error",
+// research/slam_anchors.md), so a track beyond it feeds CoSLAM a wrong observation; and it is
+// well above the error of good tracks here (median 0.03 px with a static camera, 0.17 px while
+// orbiting; p90 below 1 px).
 // The false observations, lifetimes and coverage come from feature_tracker::TrackEvaluator;
 // per-track outcomes, tracks on the target and the median error from TrackOutcomeClassifier
 // (the evaluator does not report them), checked to count the same false observations.
@@ -18,14 +21,15 @@
 //
 // Usage: bench_tracker_eval [--scenario orbit|static|two_robots|all] [--frames N] [--seed S]
 //          [--sweep full|basic] [--jobs J] [--dump DIR]
-//   --frames: frames per scenario (default 300 = 10 s at 30 Hz)
+//   --frames: frames per scenario (default 240 = 8 s at 30 Hz; the whole run then takes
+//     about 90 s on 2 shared cores at load 2.5)
 //   --seed: texture and noise seed (default 1)
 //   --sweep basic: off, default, 500 features, JPEG inputs only (default: full, except that
 //     two_robots always runs basic to bound the run time)
 //   --jobs: worker threads over the configurations (default 2; OpenCV itself runs 1 thread,
 //     so the tracker CPU time per frame is the 1-core figure)
 //   --dump DIR: every 50th frame of "off" and "10/30" with tracks drawn (green correct, red
-//     false near a moving object, orange other false, blue on the target)
+//     false near a moving object, orange other false, blue on the target, magenta on a robot)
 // Prints the machine, its load at the start and end of each scenario and the settings.
 #include <algorithm>
 #include <atomic>
@@ -147,7 +151,7 @@ struct Run {
 struct Args {
   std::vector<te::ScenarioKind> scenarios{
       te::ScenarioKind::kOrbit, te::ScenarioKind::kStaticCrossing, te::ScenarioKind::kTwoRobots};
-  int frames = 300;
+  int frames = 240;
   std::uint64_t seed = 1;
   bool full_sweep = true;
   int jobs = 2;
@@ -170,8 +174,13 @@ void draw(const cv::Mat& image, const Run& r, const std::string& path) {
                      ? cv::Scalar(0, 0, 255)
                      : cv::Scalar(0, 140, 255);
       } else {
-        colour =
-            s->birth_surface == te::kSurfaceTarget ? cv::Scalar(255, 80, 0) : cv::Scalar(0, 200, 0);
+        if (s->birth_surface == te::kSurfaceTarget) {
+          colour = cv::Scalar(255, 80, 0);
+        } else if (te::is_dynamic_surface(s->birth_surface)) {
+          colour = cv::Scalar(255, 0, 255);
+        } else {
+          colour = cv::Scalar(0, 200, 0);
+        }
       }
     }
     cv::circle(out, cv::Point2f(t.x_px, t.y_px), 2, colour, -1, cv::LINE_AA);
@@ -394,11 +403,18 @@ int main(int argc, char** argv) {
     } else if (a == "--dump") {
       args.dump = value();
     } else {
-      std::fprintf(stderr,
+      const bool help = a == "--help" || a == "-h";
+      std::fprintf(help ? stdout : stderr,
                    "usage: %s [--scenario orbit|static|two_robots|all] [--frames N] [--seed S] "
-                   "[--sweep full|basic] [--jobs J] [--dump DIR]\n",
+                   "[--sweep full|basic] [--jobs J] [--dump DIR]\n"
+                   "  --frames N   frames per scenario (default 240, 30 Hz)\n"
+                   "  --seed S     texture and noise seed (default 1)\n"
+                   "  --sweep      full: re-check interval x Hamming sweep (orbit, static); basic: "
+                   "off, default, 500 features, JPEG inputs\n"
+                   "  --jobs J     worker threads over the configurations (default 2)\n"
+                   "  --dump DIR   every 50th frame with tracks drawn, as PNG\n",
                    argv[0]);
-      return a == "--help" || a == "-h" ? 0 : 2;
+      return help ? 0 : 2;
     }
   }
   if (args.frames < 2) {
