@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     else if (a == "--sigma" && i + 1 < argc) slam.pixel_sigma_px = std::atof(argv[++i]);
     else if (a == "--speed" && i + 1 < argc) seq.robot_speed_mps = std::atof(argv[++i]);
     else if (a == "--sync") slam.synchronous_ba = true;
+    else if (a == "--features" && i + 1 < argc) slam.tracker.max_features = std::atoi(argv[++i]);
     else if (a == "--tag-scale-error" && i + 1 < argc) seq.tag_scale_error = std::atof(argv[++i]);
     else if (a == "--tags-removed" && i + 1 < argc) seq.tags_removed_s = std::atof(argv[++i]);
     else if (a == "--robots-start" && i + 1 < argc) seq.robots_start_s = std::atof(argv[++i]);

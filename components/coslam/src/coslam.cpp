@@ -781,6 +781,9 @@ void CoSlam::Impl::poll_ba(FrameResult& r, bool wait) {
   const BaResult res = ba->future.get();
   r.ba_applied = apply_ba(res, *ba);
   r.ba_rms_px = res.final_rms_px;
+  r.ba_solve_ms = res.solve_ms;
+  r.ba_cameras = static_cast<int>(ba->camera_of.size());
+  r.ba_points = static_cast<int>(ba->point_of.size());
   ba.reset();
 }
 

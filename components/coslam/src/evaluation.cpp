@@ -68,12 +68,12 @@ double neighbour_speed(const sim::Pose2D& robot, const sim::Pose2D& neighbour, d
   return std::clamp(speed * (1.0 + gain * sign * err), 0.0, 2.0 * speed);
 }
 
-bool all_views_labelled(const PointOutput& p, const std::vector<sim_camera::RenderedFrame>& frames, sim_camera::PixelLabel label) {
+bool all_views_labelled(const PointOutput& p, const std::vector<cv::Mat>& labels, sim_camera::PixelLabel label) {
   int views = 0;
   for (std::size_t c = 0; c < p.uv_px.size(); ++c) {
     const Eigen::Vector2d& uv = p.uv_px[c];
     if (!uv.allFinite()) continue;
-    const cv::Mat& L = frames[c].labels;
+    const cv::Mat& L = labels[c];
     const int u = std::clamp(static_cast<int>(std::lround(uv.x())), 0, L.cols - 1);
     const int v = std::clamp(static_cast<int>(std::lround(uv.y())), 0, L.rows - 1);
     if (static_cast<sim_camera::PixelLabel>(L.at<std::uint8_t>(v, u)) != label) return false;
@@ -84,52 +84,122 @@ bool all_views_labelled(const PointOutput& p, const std::vector<sim_camera::Rend
 
 }  // namespace
 
-EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
-                                const std::function<void(const FrameResult&, const FrameEvaluation&)>& on_frame) {
-  seq.validate();
-  const int nr = seq.num_robots;
+struct SequenceSimulator::Impl {
+  SequenceOptions seq;
   world_sim::WorldOptions wo;
-  wo.robot_names.clear();
-  for (int r = 0; r < nr; ++r) wo.robot_names.push_back("r" + std::to_string(r + 1));
-  wo.placement.look_at = Eigen::Vector2d(seq.look_at_x_m, seq.look_at_y_m);
-  wo.placement.standoff_m = seq.standoff_m;
-  wo.placement.spacing_m = seq.spacing_m;
-  wo.target.start_delay_s = seq.target_start_s;
-  world_sim::World world(wo);
-
+  std::unique_ptr<world_sim::World> world;
   sim_camera::SceneOptions so;
-  so.target = wo.target_model;
-  so.room = wo.room;
-  for (auto& m : so.markers) m.removed_at = Time::from_seconds(seq.tags_removed_s);
-  const sim_camera::Scene scene(so);
+  std::unique_ptr<sim_camera::Scene> scene;
   std::vector<std::unique_ptr<sim_camera::Renderer>> renderers;
+  int frames = 0;
+  int k = 0;
+  double half_fov = 0.0;
+};
+
+SequenceSimulator::SequenceSimulator(const SequenceOptions& seq) : impl_(std::make_unique<Impl>()) {
+  seq.validate();
+  Impl& I = *impl_;
+  I.seq = seq;
+  const int nr = seq.num_robots;
+  I.wo.robot_names.clear();
+  for (int r = 0; r < nr; ++r) I.wo.robot_names.push_back("r" + std::to_string(r + 1));
+  I.wo.placement.look_at = Eigen::Vector2d(seq.look_at_x_m, seq.look_at_y_m);
+  I.wo.placement.standoff_m = seq.standoff_m;
+  I.wo.placement.spacing_m = seq.spacing_m;
+  I.wo.target.start_delay_s = seq.target_start_s;
+  I.world = std::make_unique<world_sim::World>(I.wo);
+  I.so.target = I.wo.target_model;
+  I.so.room = I.wo.room;
+  for (auto& m : I.so.markers) m.removed_at = Time::from_seconds(seq.tags_removed_s);
+  I.scene = std::make_unique<sim_camera::Scene>(I.so);
   for (int r = 0; r < nr; ++r) {
     sim_camera::RendererOptions ro;
-    ro.camera = wo.camera;
+    ro.camera = I.wo.camera;
     ro.colour = false;
     ro.noise_sigma_dn = seq.noise_sigma_dn;
     ro.seed = seq.seed * 1000 + static_cast<std::uint64_t>(r) + 1;
-    renderers.push_back(std::make_unique<sim_camera::Renderer>(scene, ro));
+    I.renderers.push_back(std::make_unique<sim_camera::Renderer>(*I.scene, ro));
   }
+  I.frames = static_cast<int>(std::floor(seq.duration_s * seq.fps));
+  I.half_fov = 0.5 * I.wo.camera.horizontal_fov_rad();
+}
 
-  slam.camera_names = wo.robot_names;
+SequenceSimulator::~SequenceSimulator() = default;
+
+int SequenceSimulator::num_frames() const { return impl_->frames; }
+bool SequenceSimulator::has_next() const { return impl_->k < impl_->frames; }
+double SequenceSimulator::target_radius_m() const { return impl_->wo.target_model.radius_m; }
+double SequenceSimulator::target_height_m() const { return impl_->wo.target_model.height_m; }
+
+void SequenceSimulator::configure(CoSlamOptions& slam) const {
+  const Impl& I = *impl_;
+  const int nr = I.seq.num_robots;
+  slam.camera_names = I.wo.robot_names;
   slam.calibrations.clear();
   for (int r = 0; r < nr; ++r) {
     CameraCalibration cal;
-    cal.intrinsics = Intrinsics{wo.camera.fx_px, wo.camera.fy_px, wo.camera.cx_px, wo.camera.cy_px, wo.camera.width_px, wo.camera.height_px};
+    cal.intrinsics = Intrinsics{I.wo.camera.fx_px, I.wo.camera.fy_px, I.wo.camera.cx_px, I.wo.camera.cy_px, I.wo.camera.width_px, I.wo.camera.height_px};
     slam.calibrations.push_back(cal);
   }
   slam.init.markers.clear();
   Eigen::Vector3d tag_centre = Eigen::Vector3d::Zero();
-  for (const auto& m : so.markers) {
-    for (const auto& p : sim_camera::marker_corners_in_world(m)) tag_centre += p / (4.0 * static_cast<double>(so.markers.size()));
+  for (const auto& m : I.so.markers) {
+    for (const auto& p : sim_camera::marker_corners_in_world(m)) tag_centre += p / (4.0 * static_cast<double>(I.so.markers.size()));
   }
-  for (const auto& m : so.markers) {
+  for (const auto& m : I.so.markers) {
     KnownMarker km{m.id, sim_camera::marker_corners_in_world(m)};
-    for (auto& p : km.corners_world) p = tag_centre + (1.0 + seq.tag_scale_error) * (p - tag_centre);
+    for (auto& p : km.corners_world) p = tag_centre + (1.0 + I.seq.tag_scale_error) * (p - tag_centre);
     slam.init.markers.push_back(km);
   }
-  slam.marker_detector.dictionary = so.aruco_dictionary;
+  slam.marker_detector.dictionary = I.so.aruco_dictionary;
+}
+
+SimulatedFrameSet SequenceSimulator::next() {
+  Impl& I = *impl_;
+  if (I.k >= I.frames) throw std::out_of_range("coslam.SequenceSimulator: no frames left");
+  const SequenceOptions& seq = I.seq;
+  const int nr = seq.num_robots;
+  const double t = I.k / seq.fps;
+  const Time now = Time::from_seconds(t);
+  if (t >= seq.robots_start_s) {
+    const world_sim::GroundTruth gt0 = I.world->truth();
+    for (int r = 0; r < nr; ++r) {
+      auto cmd = orbit_command(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.target.pose, seq.standoff_m,
+                               seq.robot_speed_mps, seq.heading_gain, I.half_fov);
+      if (r > 0) {
+        cmd.v_mps = neighbour_speed(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.robots[static_cast<std::size_t>(r - 1)].pose,
+                                    seq.spacing_m, seq.robot_speed_mps, seq.spacing_gain);
+      }
+      I.world->set_command(I.wo.robot_names[static_cast<std::size_t>(r)], cmd.v_mps, cmd.omega_rad_s, I.world->now());
+    }
+  }
+  I.world->step_to(now);
+  const world_sim::GroundTruth gt = I.world->truth();
+  SimulatedFrameSet out;
+  out.t_s = t;
+  out.input.stamp = now;
+  out.target_xy_m = Eigen::Vector2d(gt.target.pose.x_m, gt.target.pose.y_m);
+  out.target_moving = gt.target.moving;
+  for (int r = 0; r < nr; ++r) {
+    sim_camera::FrameInputs in;
+    in.target = gt.target.pose;
+    for (int o = 0; o < nr; ++o) {
+      if (o != r) in.other_robots.push_back(gt.robots[static_cast<std::size_t>(o)].pose);
+    }
+    sim_camera::RenderedFrame f = I.renderers[static_cast<std::size_t>(r)]->render(gt.robots[static_cast<std::size_t>(r)].T_world_camera, in, now);
+    out.input.cameras.push_back(CameraFrameInput{f.image, now});
+    out.labels.push_back(f.labels);
+    out.T_world_camera_true.push_back(gt.robots[static_cast<std::size_t>(r)].T_world_camera);
+  }
+  ++I.k;
+  return out;
+}
+
+EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
+                                const std::function<void(const FrameResult&, const FrameEvaluation&)>& on_frame) {
+  SequenceSimulator sim(seq);
+  const int nr = seq.num_robots;
+  sim.configure(slam);
   slam.report_observations = true;
   CoSlam coslam(slam);
 
@@ -147,38 +217,14 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
   // Travel over 1 s windows.
   const int window = std::max(1, static_cast<int>(std::lround(seq.fps)));
   std::vector<std::vector<Eigen::Vector3d>> est_track(static_cast<std::size_t>(nr)), true_track(static_cast<std::size_t>(nr));
-  const double half_fov = 0.5 * wo.camera.horizontal_fov_rad();
 
-  const int frames = static_cast<int>(std::floor(seq.duration_s * seq.fps));
-  std::vector<sim_camera::RenderedFrame> rendered(static_cast<std::size_t>(nr));
-  for (int k = 0; k < frames; ++k) {
-    const double t = k / seq.fps;
-    const Time now = Time::from_seconds(t);
-    if (t >= seq.robots_start_s) {
-      const world_sim::GroundTruth gt0 = world.truth();
-      for (int r = 0; r < nr; ++r) {
-        auto cmd = orbit_command(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.target.pose, seq.standoff_m,
-                                 seq.robot_speed_mps, seq.heading_gain, half_fov);
-        if (r > 0) {
-          cmd.v_mps = neighbour_speed(gt0.robots[static_cast<std::size_t>(r)].pose, gt0.robots[static_cast<std::size_t>(r - 1)].pose,
-                                      seq.spacing_m, seq.robot_speed_mps, seq.spacing_gain);
-        }
-        world.set_command(wo.robot_names[static_cast<std::size_t>(r)], cmd.v_mps, cmd.omega_rad_s, world.now());
-      }
-    }
-    world.step_to(now);
-    const world_sim::GroundTruth gt = world.truth();
-    FrameSetInput set;
-    set.stamp = now;
-    for (int r = 0; r < nr; ++r) {
-      sim_camera::FrameInputs in;
-      in.target = gt.target.pose;
-      for (int o = 0; o < nr; ++o) {
-        if (o != r) in.other_robots.push_back(gt.robots[static_cast<std::size_t>(o)].pose);
-      }
-      rendered[static_cast<std::size_t>(r)] = renderers[static_cast<std::size_t>(r)]->render(gt.robots[static_cast<std::size_t>(r)].T_world_camera, in, now);
-      set.cameras.push_back(CameraFrameInput{rendered[static_cast<std::size_t>(r)].image, now});
-    }
+  const int frames = sim.num_frames();
+  std::vector<cv::Mat> labels;
+  while (sim.has_next()) {
+    SimulatedFrameSet fs = sim.next();
+    const double t = fs.t_s;
+    labels = fs.labels;
+    const FrameSetInput& set = fs.input;
     const FrameResult res = coslam.process(set);
 
     FrameEvaluation fe;
@@ -188,10 +234,10 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
     fe.times = res.times;
     fe.counts = res.counts;
     fe.scale = res.scale;
-    fe.target_moving = gt.target.moving;
+    fe.target_moving = fs.target_moving;
     fe.position_error_m.assign(static_cast<std::size_t>(nr), std::nan(""));
     fe.rotation_error_rad.assign(static_cast<std::size_t>(nr), std::nan(""));
-    for (int r = 0; r < nr; ++r) fe.T_world_camera_true.push_back(gt.robots[static_cast<std::size_t>(r)].T_world_camera);
+    fe.T_world_camera_true = fs.T_world_camera_true;
     if (!res.initialized) rep.init_failure = res.init_failure;
     if (res.initialized && !rep.initialized) {
       rep.initialized = true;
@@ -200,7 +246,7 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
     if (res.initialized) {
       for (int r = 0; r < nr; ++r) {
         const CameraOutput& co = res.cameras[static_cast<std::size_t>(r)];
-        const Eigen::Isometry3d& T_true = gt.robots[static_cast<std::size_t>(r)].T_world_camera;
+        const Eigen::Isometry3d& T_true = fs.T_world_camera_true[static_cast<std::size_t>(r)];
         if (co.state != CameraState::kTracking) {
           ++rep.lost_frames[static_cast<std::size_t>(r)];
           continue;
@@ -220,7 +266,7 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
       const CameraOutput& c0 = res.cameras[0];
       const CameraOutput& c1 = res.cameras[1];
       if (c0.state == CameraState::kTracking && c1.state == CameraState::kTracking) {
-        const double dt = (gt.robots[0].T_world_camera.translation() - gt.robots[1].T_world_camera.translation()).norm();
+        const double dt = (fs.T_world_camera_true[0].translation() - fs.T_world_camera_true[1].translation()).norm();
         const double de = (c0.T_world_camera.translation() - c1.T_world_camera.translation()).norm();
         fe.baseline_ratio = de / dt;
         rep.final_baseline_ratio = fe.baseline_ratio;
@@ -233,19 +279,19 @@ EvaluationReport run_evaluation(const SequenceOptions& seq, CoSlamOptions slam,
       // Dynamic points against the renderer's labels, while the target moves.
       fe.dynamic_reported = static_cast<int>(res.dynamic_points.size());
       for (const PointOutput& p : res.dynamic_points) {
-        fe.dynamic_on_target += all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget);
-        const double radial = std::hypot(p.p_world.x() - gt.target.pose.x_m, p.p_world.y() - gt.target.pose.y_m);
-        fe.dynamic_near_target += radial <= wo.target_model.radius_m + 0.1 && p.p_world.z() >= -0.1 &&
-                                  p.p_world.z() <= wo.target_model.height_m + 0.1;
+        fe.dynamic_on_target += all_views_labelled(p, labels, sim_camera::PixelLabel::kTarget);
+        const double radial = (p.p_world.head<2>() - fs.target_xy_m).norm();
+        fe.dynamic_near_target += radial <= sim.target_radius_m() + 0.1 && p.p_world.z() >= -0.1 &&
+                                  p.p_world.z() <= sim.target_height_m() + 0.1;
       }
       for (const PointOutput& p : res.observed_points) {
-        if (!all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget)) continue;
+        if (!all_views_labelled(p, labels, sim_camera::PixelLabel::kTarget)) continue;
         ++fe.target_points;
         fe.target_point_ids.push_back(p.id);
         if (p.point_class == PointClass::kStatic) ++fe.target_static;
         if (p.point_class == PointClass::kUncertain) ++fe.target_uncertain;
       }
-      for (const PointOutput& p : res.dynamic_points) fe.target_dynamic += all_views_labelled(p, rendered, sim_camera::PixelLabel::kTarget);
+      for (const PointOutput& p : res.dynamic_points) fe.target_dynamic += all_views_labelled(p, labels, sim_camera::PixelLabel::kTarget);
       if (fe.target_moving) {
         ++moving_frames;
         dyn_rep += fe.dynamic_reported;

@@ -241,6 +241,9 @@ struct FrameResult {
   bool ba_started = false;
   bool ba_applied = false;
   double ba_rms_px = 0.0;         ///< of the BA applied in this set
+  double ba_solve_ms = 0.0;       ///< wall time that BA took (on the worker, or inline when synchronous)
+  int ba_cameras = 0;             ///< its problem size
+  int ba_points = 0;
   std::optional<ScaleCorrection> scale_correction;  ///< applied in this set
   StageTimes times;
 };

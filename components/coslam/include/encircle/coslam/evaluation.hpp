@@ -25,6 +25,8 @@
 /// Library encircle::coslam_eval (depends on the simulation; the core does not).
 #include <Eigen/Geometry>
 #include <functional>
+#include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -107,6 +109,43 @@ struct EvaluationReport {
   std::string summary() const;
   /// Writes per_frame as CSV (one row per frame set). Throws std::runtime_error on I/O failure.
   void write_csv(const std::string& path) const;
+};
+
+/// One rendered frame set of the sequence with its ground truth.
+struct SimulatedFrameSet {
+  double t_s = 0.0;
+  FrameSetInput input;                            ///< what CoSlam::process takes
+  std::vector<Eigen::Isometry3d> T_world_camera_true;
+  std::vector<cv::Mat> labels;                    ///< per camera, CV_8UC1 sim_camera::PixelLabel
+  Eigen::Vector2d target_xy_m = Eigen::Vector2d::Zero();
+  bool target_moving = false;
+};
+
+/// The scripted sequence without the SLAM: world, scene, renderers and the scripted robots.
+/// The robots are driven from ground truth only, so frames can be rendered ahead (benchmarks).
+class SequenceSimulator {
+ public:
+  /// Validates the options (throws InvalidArgument) and builds the world and the scene.
+  explicit SequenceSimulator(const SequenceOptions& options);
+  ~SequenceSimulator();
+  SequenceSimulator(const SequenceSimulator&) = delete;
+  SequenceSimulator& operator=(const SequenceSimulator&) = delete;
+
+  /// Fills camera names, calibrations, tag coordinates (with tag_scale_error) and the tag
+  /// dictionary into `slam`; everything else is left as given.
+  void configure(CoSlamOptions& slam) const;
+  /// Frame sets in the sequence (duration × fps).
+  int num_frames() const;
+  /// True while frames remain.
+  bool has_next() const;
+  /// Renders the next frame set (throws std::out_of_range after the last).
+  SimulatedFrameSet next();
+  double target_radius_m() const;
+  double target_height_m() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Runs the sequence through a CoSlam configured from `slam` (camera names, calibrations and
