@@ -68,7 +68,8 @@ using encircle::Time;
 namespace {
 
 constexpr int kJpegQualities[] = {50, 75, 90};
-constexpr double kKb = 1000.0;  // kB = 10^3 bytes (as Mbit/s = 10^6 bit/s)
+constexpr double kKb = 1000.0;             // kB = 10^3 bytes (as Mbit/s = 10^6 bit/s)
+constexpr double kFragmentBytes = 1280.0;  // qos/cyclonedds-wifi.xml General/FragmentSize
 
 double load_average() {
   double l = -1.0;
@@ -144,6 +145,9 @@ struct Run {
   ft::TrackEvaluator evaluator;
   te::TrackOutcomeClassifier outcomes;
   std::vector<double> cpu_ms, wall_ms, tracks_bytes;
+  // Estimates (not an IDL type): FeatureTracks plus a sequence of 32-byte BRIEF descriptors
+  // (4-byte length + 32 B each) for the tracks born in the frame / for every live track.
+  std::vector<double> with_new_descriptors, with_all_descriptors, born;
   ft::TrackerFrame last;
   explicit Run(const Config& c) : cfg(c), tracker(c.tracker) {}
 };
@@ -256,6 +260,11 @@ int run_scenario(te::ScenarioKind kind, const Args& args, const sc::Scene& scene
         if (r.cfg.record_bytes) {
           r.tracks_bytes.push_back(static_cast<double>(te::feature_tracks_bytes(
               r.last, "r1", "r1/camera", static_cast<std::uint32_t>(sf.index))));
+          const double n_born = static_cast<double>(r.last.counters.born);
+          r.born.push_back(n_born);
+          r.with_new_descriptors.push_back(r.tracks_bytes.back() + 4.0 + 32.0 * n_born);
+          r.with_all_descriptors.push_back(r.tracks_bytes.back() + 4.0 +
+                                           32.0 * static_cast<double>(r.last.tracks.size()));
         }
       }
     };
@@ -343,12 +352,16 @@ int run_scenario(te::ScenarioKind kind, const Args& args, const sc::Scene& scene
 
   std::printf(
       "\n| stream (serialized sample) | kB / frame median (mean) | Mbit/s at 30 Hz: 1 "
-      "robot | 2 robots | 3 robots |\n|---|---|---|---|---|\n");
+      "robot | 2 robots | 3 robots | datagrams (1280 B fragments) | intact at 5 %% datagram "
+      "loss, best effort |\n|---|---|---|---|---|---|---|\n");
   const auto row = [&](const std::string& name, const std::vector<double>& bytes) {
     const double m = median(bytes);
-    std::printf("| %s | %.1f (%.1f) | %.2f | %.2f | %.2f |\n", name.c_str(), m / kKb,
+    // qos/cyclonedds-wifi.xml: FragmentSize 1280 B, one fragment per datagram; a best-effort
+    // sample survives only if every datagram does (docs/qos.md measured 19.6 % for 32).
+    const double datagrams = std::max(1.0, std::ceil(m / kFragmentBytes));
+    std::printf("| %s | %.1f (%.1f) | %.2f | %.2f | %.2f | %.0f | %.2f |\n", name.c_str(), m / kKb,
                 mean(bytes) / kKb, te::mbit_per_s(m, so.fps, 1), te::mbit_per_s(m, so.fps, 2),
-                te::mbit_per_s(m, so.fps, 3));
+                te::mbit_per_s(m, so.fps, 3), datagrams, std::pow(0.95, datagrams));
   };
   for (int qi = 0; qi < 3; ++qi) {
     row("CompressedImage, JPEG q" + std::to_string(kJpegQualities[qi]) + " (JPEG alone " +
@@ -362,6 +375,11 @@ int run_scenario(te::ScenarioKind kind, const Args& args, const sc::Scene& scene
     std::snprintf(name, sizeof name, "FeatureTracks, max_features %d (%.0f live)",
                   rp->cfg.tracker.max_features, e.mean_live_per_frame);
     row(name, rp->tracks_bytes);
+    std::snprintf(name, sizeof name,
+                  "  + BRIEF of the tracks born in the frame (estimate; %.1f born per frame)",
+                  mean(rp->born));
+    row(name, rp->with_new_descriptors);
+    row("  + BRIEF of every live track (estimate)", rp->with_all_descriptors);
   }
   return status;
 }
