@@ -24,8 +24,9 @@ struct Rig {
   std::unique_ptr<sim_camera::Scene> scene;
   std::vector<std::unique_ptr<sim_camera::Renderer>> renderers;
 
-  explicit Rig(double tags_removed_s = 100.0, std::vector<double> distortion = {}) {
-    wo.robot_names = {"r1", "r2"};
+  explicit Rig(double tags_removed_s = 100.0, std::vector<double> distortion = {}, int robots = 2) {
+    wo.robot_names.clear();
+    for (int r = 0; r < robots; ++r) wo.robot_names.push_back("r" + std::to_string(r + 1));
     wo.placement.look_at = Eigen::Vector2d(0.5, 0.3);
     wo.placement.standoff_m = 2.0;
     wo.placement.spacing_m = 0.99;
@@ -40,7 +41,7 @@ struct Rig {
       }
     }
     scene = std::make_unique<sim_camera::Scene>(so);
-    for (int r = 0; r < 2; ++r) {
+    for (int r = 0; r < robots; ++r) {
       sim_camera::RendererOptions ro;
       ro.colour = false;
       ro.seed = 100 + static_cast<std::uint64_t>(r);
@@ -52,7 +53,7 @@ struct Rig {
   CoSlamOptions options(std::vector<double> distortion = {}) const {
     CoSlamOptions o;
     o.camera_names = wo.robot_names;
-    for (int r = 0; r < 2; ++r) {
+    for (std::size_t r = 0; r < wo.robot_names.size(); ++r) {
       CameraCalibration cal;
       cal.intrinsics = Intrinsics{wo.camera.fx_px, wo.camera.fy_px, wo.camera.cx_px, wo.camera.cy_px, wo.camera.width_px, wo.camera.height_px};
       cal.distortion = distortion;
@@ -68,7 +69,7 @@ struct Rig {
     const world_sim::GroundTruth gt = world->truth();
     FrameSetInput set;
     set.stamp = Time::from_seconds(t_s);
-    for (int r = 0; r < 2; ++r) {
+    for (int r = 0; r < static_cast<int>(wo.robot_names.size()); ++r) {
       sim_camera::FrameInputs in;
       in.target = gt.target.pose;
       const auto f = renderers[static_cast<std::size_t>(r)]->render(gt.robots[static_cast<std::size_t>(r)].T_world_camera, in, set.stamp);
@@ -185,6 +186,92 @@ TEST(CoSlam, ExternalTracksGiveTheSameResult) {
     }
     EXPECT_EQ(ra.counts.num_static, rb.counts.num_static);
   }
+}
+
+TEST(CoSlam, AMissingFrameLeavesThatCameraAsItWas) {
+  // Camera 2 has no image in sets 3–5: it is reported without a frame and keeps its pose;
+  // camera 1 goes on; when camera 2's frames return it tracks again.
+  Rig rig;
+  CoSlam slam(rig.options());
+  Eigen::Isometry3d before = Eigen::Isometry3d::Identity();
+  for (int k = 0; k < 10; ++k) {
+    FrameSetInput set = rig.frame_set(k / 30.0);
+    if (k >= 3 && k <= 5) set.cameras[1].image = cv::Mat();
+    const FrameResult r = slam.process(set);
+    ASSERT_TRUE(r.initialized);
+    if (k == 2) before = r.cameras[1].T_world_camera;
+    if (k >= 3 && k <= 5) {
+      EXPECT_FALSE(r.cameras[1].has_frame);
+      EXPECT_EQ(r.cameras[1].T_world_camera.matrix(), before.matrix());
+      EXPECT_TRUE(r.cameras[0].has_frame);
+      EXPECT_EQ(r.cameras[0].state, CameraState::kTracking);
+    }
+    if (k >= 6) {
+      EXPECT_TRUE(r.cameras[1].has_frame);
+      EXPECT_EQ(r.cameras[1].state, CameraState::kTracking) << "set " << k;
+      EXPECT_LT((r.cameras[1].T_world_camera.translation() - rig.true_pose(1).translation()).norm(), 0.03);
+    }
+  }
+}
+
+TEST(CoSlam, ALostCameraRelocalisesAgainstTheMap) {
+  // Camera 1 sees black frames for a while (every track dies, no pose: lost); when the scene
+  // returns its new tracks are matched to the map by descriptor and PnP puts it back within
+  // 3 cm of the truth.
+  Rig rig;
+  CoSlam slam(rig.options());
+  bool was_lost = false, back = false;
+  for (int k = 0; k < 20; ++k) {
+    FrameSetInput set = rig.frame_set(k / 30.0);
+    if (k >= 5 && k < 10) set.cameras[0].image = cv::Mat(480, 640, CV_8UC1, cv::Scalar(0));
+    const FrameResult r = slam.process(set);
+    ASSERT_TRUE(r.initialized);
+    if (k >= 6 && k < 10) {
+      EXPECT_EQ(r.cameras[0].state, CameraState::kLost) << "set " << k;
+      was_lost = was_lost || r.cameras[0].state == CameraState::kLost;
+    }
+    if (k >= 10 && r.cameras[0].state == CameraState::kTracking) {
+      back = true;
+      EXPECT_LT((r.cameras[0].T_world_camera.translation() - rig.true_pose(0).translation()).norm(), 0.03) << "set " << k;
+    }
+  }
+  EXPECT_TRUE(was_lost);
+  EXPECT_TRUE(back);
+}
+
+TEST(CoSlam, ACameraThatTurnsAwayLeavesTheGroupAndRejoins) {
+  // Three robots; after initialisation robot 3 turns in place 100° away from the others (1 rad/s
+  // for 1.75 s) and back. Turning in place into unmapped space gives no parallax for new points,
+  // so it is lost there (measured: at ≈ 2.3 s; in the last frames before that, with few map
+  // points left, its error grows to 0.26 m — not bounded here, see the README); cameras 1
+  // and 2 keep tracking in group 0 throughout; when robot 3 looks back it relocalises against
+  // the map and rejoins group 0, within 5 cm of the truth.
+  Rig rig(100.0, {}, 3);
+  CoSlam slam(rig.options());
+  bool left = false, rejoined = false;
+  for (int k = 0; k < 180; ++k) {
+    const double t = k / 30.0;
+    if (t >= 0.5 && t < 2.25) rig.world->set_command("r3", 0.0, -1.0, rig.world->now());
+    if (t >= 2.5 && t < 4.25) rig.world->set_command("r3", 0.0, 1.0, rig.world->now());
+    const FrameResult r = slam.process(rig.frame_set(t));
+    ASSERT_TRUE(r.initialized) << r.init_failure;
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_EQ(r.cameras[static_cast<std::size_t>(c)].state, CameraState::kTracking) << "t " << t;
+      EXPECT_EQ(r.cameras[static_cast<std::size_t>(c)].group, 0) << "t " << t;
+    }
+    const CameraOutput& c3 = r.cameras[2];
+    if (c3.state != CameraState::kTracking || c3.group != 0) left = true;
+    // A camera reported as tracking in the group has a good pose.
+    if (c3.state == CameraState::kTracking && c3.group == 0 && t < 1.8) {
+      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.05) << "t " << t;
+    }
+    if (t > 5.0 && c3.state == CameraState::kTracking && c3.group == 0) {
+      rejoined = true;
+      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.05) << "t " << t;
+    }
+  }
+  EXPECT_TRUE(left);
+  EXPECT_TRUE(rejoined);
 }
 
 TEST(CoSlam, LensDistortionIsRemovedAtTheInput) {

@@ -422,7 +422,7 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
     for (std::uint64_t id : cr.order) cr.tracks[id].samples.push_back(TrackSample{frame, cr.tracks[id].uv_px, cr.T_cw});
   }
-  // The first key frame.
+  // The first key frame and the first camera groups.
   views_by_point.clear();
   for (int c = 0; c < nc; ++c) {
     for (std::uint64_t id : cams[static_cast<std::size_t>(c)].order) {
@@ -431,6 +431,7 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
       }
     }
   }
+  group_cameras();
   key_frames(r);
   return true;
 }
