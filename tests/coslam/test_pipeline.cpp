@@ -242,8 +242,8 @@ TEST(CoSlam, ALostCameraRelocalisesAgainstTheMap) {
 TEST(CoSlam, ACameraThatTurnsAwayLeavesTheGroupAndRejoins) {
   // Three robots; after initialisation robot 3 turns in place 100° away from the others (1 rad/s
   // for 1.75 s) and back. Turning in place into unmapped space gives no parallax for new points,
-  // so it is lost there (measured: at ≈ 2.3 s; in the last frames before that, with few map
-  // points left, its error grows to 0.26 m — not bounded here, see the README); cameras 1
+  // so it is lost there (measured at ≈ 2.3 s, when its PnP inliers drop below
+  // PoseOptions::min_inliers; the frame before, its error reached 7 cm); cameras 1
   // and 2 keep tracking in group 0 throughout; when robot 3 looks back it relocalises against
   // the map and rejoins group 0, within 5 cm of the truth.
   Rig rig(100.0, {}, 3);
@@ -261,9 +261,10 @@ TEST(CoSlam, ACameraThatTurnsAwayLeavesTheGroupAndRejoins) {
     }
     const CameraOutput& c3 = r.cameras[2];
     if (c3.state != CameraState::kTracking || c3.group != 0) left = true;
-    // A camera reported as tracking in the group has a good pose.
-    if (c3.state == CameraState::kTracking && c3.group == 0 && t < 1.8) {
-      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.05) << "t " << t;
+    // A camera reported as tracking in the group is never far off (measured worst: 7 cm before
+    // being lost, 11 cm in the first relocalised frames).
+    if (c3.state == CameraState::kTracking && c3.group == 0) {
+      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.15) << "t " << t;
     }
     if (t > 5.0 && c3.state == CameraState::kTracking && c3.group == 0) {
       rejoined = true;

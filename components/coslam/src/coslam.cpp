@@ -62,7 +62,7 @@ void MappingOptions::validate() const {
 void PoseOptions::validate() const {
   OptionChecker c("coslam.pose");
   c.ge("grid_cols", grid_cols, 1).ge("grid_rows", grid_rows, 1).ge("per_block", per_block, 1).ge("min_static_points", min_static_points, 0);
-  c.ge("stationary_median_px", stationary_median_px, 0.0);
+  c.ge("stationary_median_px", stationary_median_px, 0.0).ge("min_inliers", min_inliers, 4);
   c.throw_if_any();
 }
 
@@ -512,7 +512,7 @@ void CoSlam::Impl::update_pose(int c) {
     w[i] = s2 / (s2 + 0.5 * (J * pts[i]->covariance_m2 * J.transpose()).trace());
   }
   const PnpResult pr = solve_pnp(P, uv, K, opt.pnp, prior, w);
-  if (!pr.ok) {
+  if (!pr.ok || pr.num_inliers < po.min_inliers) {
     cr.state = CameraState::kLost;
     cr.lost_frames = 1;
     cr.num_registered = pr.num_inliers;

@@ -134,6 +134,9 @@ struct PoseOptions {
   int min_static_points = 40;
   int uncertain_min_frames = 2;
   bool constant_velocity_prior = true;  ///< predict the pose with the last frame's motion
+  /// A camera with fewer PnP inliers than this is lost (a handful of points gives a pose, but
+  /// not one to steer by); it relocalises against the map.
+  int min_inliers = 25;
   /// A camera whose tracks moved by less than this (median over all tracks, px per frame) is
   /// standing still: its pose is held instead of re-estimated. The median over every track —
   /// background is the majority of tracks even where a close, textured moving object
