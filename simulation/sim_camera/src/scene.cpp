@@ -23,7 +23,8 @@ enum SeedSlot : std::uint64_t {
   kSeedTargetSide,
   kSeedTargetTop,
   kSeedRobotSide,
-  kSeedRobotTop
+  kSeedRobotTop,
+  kSeedBoxes = 100  // + 2·i (side), + 2·i + 1 (top) for static box i
 };
 
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t slot) {
@@ -168,6 +169,10 @@ void SceneOptions::validate() const {
   c.gt("ceiling_texels_per_m", ceiling_texels_per_m, 0.0)
       .gt("target_texels_per_m", target_texels_per_m, 0.0);
   c.gt("robot_texels_per_m", robot_texels_per_m, 0.0);
+  for (const auto& b : boxes) {
+    c.finite("boxes.x_m", b.x_m).finite("boxes.y_m", b.y_m).finite("boxes.yaw_rad", b.yaw_rad);
+    c.in("boxes.side_m", b.side_m, 0.05, 5.0).in("boxes.height_m", b.height_m, 0.05, 5.0);
+  }
   c.in("marker_texels_per_cell", marker_texels_per_cell, 2, 200);
   c.gt("target.height_m", target.height_m, 0.0).gt("target.radius_m", target.radius_m, 0.0);
   c.in("target.faces", target.faces, 3, Surface::kMaxVertices);
@@ -273,6 +278,23 @@ void Scene::build_room() {
         wt, detail::wall_style(), kSeedEast);
   plane(SurfaceKind::kWallWest, Material::kWallWest, {rm.x_min_m, rm.y_min_m, H}, ey, -ez, Y, H, wt,
         detail::wall_style(), kSeedWest);
+  for (std::size_t i = 0; i < options_.boxes.size(); ++i) {
+    const StaticBox& b = options_.boxes[i];
+    const double tpm = options_.robot_texels_per_m;
+    textures_.push_back(std::make_unique<Texture>(detail::make_texture(
+        detail::generate_texture(texture_side(4.0 * b.side_m, tpm), texture_side(b.height_m, tpm), tpm,
+                                 detail::wall_style(), mix_seed(seed, kSeedBoxes + 2 * i)),
+        tpm)));
+    const Texture* side = textures_.back().get();
+    textures_.push_back(std::make_unique<Texture>(detail::make_texture(
+        detail::generate_texture(texture_side(b.side_m, tpm), texture_side(b.side_m, tpm), tpm,
+                                 detail::floor_style(), mix_seed(seed, kSeedBoxes + 2 * i + 1)),
+        tpm)));
+    const Texture* top = textures_.back().get();
+    append_prism(b.x_m, b.y_m, b.yaw_rad, 4, b.side_m / std::sqrt(2.0), b.height_m, kPi / 4.0, side, top,
+                 SurfaceKind::kRobotSide, SurfaceKind::kRobotTop, PixelLabel::kBackground, Material::kWallEast,
+                 -1, static_surfaces_);
+  }
   if (options_.ceiling) {
     plane(SurfaceKind::kCeiling, Material::kCeiling, {rm.x_min_m, rm.y_min_m, H}, ex, ey, X, Y,
           options_.ceiling_texels_per_m, detail::ceiling_style(), kSeedCeiling);

@@ -31,6 +31,7 @@ struct Params {
   double timestamp_jitter_sigma_s = 0.0;
   double markers_removed_at_s = -1.0;  // < 0: never
   std::vector<std::vector<double>> markers;  // [id, x_m, y_m, centre_height_m, yaw_deg, side_m]; empty: defaults
+  std::vector<std::vector<double>> boxes;    // static furniture [x_m, y_m, yaw_deg, side_m, height_m]
   bool frame_truth = false;
   double frame_truth_period_s = 1.0;
   std::int64_t seed = 1;
@@ -65,6 +66,9 @@ struct Params {
         s.markers.push_back(a);
       }
     }
+    for (const auto& b : boxes) {
+      if (b.size() == 5) s.boxes.push_back({b[0], b[1], deg_to_rad(b[2]), b[3], b[4]});
+    }
     if (markers_removed_at_s >= 0) {
       for (auto& m : s.markers) m.removed_at = Time::from_seconds(markers_removed_at_s);
     }
@@ -77,6 +81,7 @@ struct Params {
     for (const auto& m : markers) {
       c.require(m.size() == 6, "markers", "each marker is [id, x_m, y_m, centre_height_m, yaw_deg, side_m]");
     }
+    for (const auto& b : boxes) c.require(b.size() == 5, "boxes", "each box is [x_m, y_m, yaw_deg, side_m, height_m]");
     c.throw_if_any();
     renderer().validate();
     scene().validate();
@@ -101,6 +106,8 @@ class SimCameraComponent : public runtime::Component {
     d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away at this time (< 0: never)");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "AR tags [id, x, y, centre height, facing yaw, side] (DICT_4X4_50; default: four tags in the start area)");
+    d.param("boxes", &Params::boxes, "m, m, deg, m, m",
+            "static textured boxes (furniture) [x, y, yaw, side, height]: near structure for the SLAM");
     d.param("frame_truth", &Params::frame_truth, "", "publish per-pixel labels and depth (costly PNGs)");
     d.param("frame_truth_period_s", &Params::frame_truth_period_s, "s", "frame truth period (0: every frame)").min(0);
     d.param("seed", &Params::seed, "1", "noise / drop / jitter seed (one per camera)").min(0);

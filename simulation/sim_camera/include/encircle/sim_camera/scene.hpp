@@ -85,6 +85,16 @@ struct RobotBoxModel {
   double height_m = 0.50;  ///< with the on-board computers and the camera mast
 };
 
+/// A static textured box (furniture, crates) standing on the floor: near structure for the SLAM,
+/// labelled background (it is part of the static scene).
+struct StaticBox {
+  double x_m = 0.0;         ///< footprint centre, world
+  double y_m = 0.0;
+  double yaw_rad = 0.0;     ///< footprint orientation
+  double side_m = 0.5;      ///< square footprint side
+  double height_m = 0.8;
+};
+
 /// Scene options; every length in metres. Defaults reproduce seed 000 §IV.
 struct SceneOptions {
   sim::Room room;                   ///< x ∈ [-3.5, 6.5], y ∈ [-3.5, 4.5], walls 2.5 m high
@@ -98,6 +108,7 @@ struct SceneOptions {
   sim::TargetModel target;          ///< 0.86 m tall, radius 0.2 m, 8 faces
   RobotBoxModel robot;
   std::vector<ArucoMarker> markers = default_aruco_markers();
+  std::vector<StaticBox> boxes;    ///< static furniture (none by default)
   int aruco_dictionary = 0;        ///< cv::aruco::PREDEFINED_DICTIONARY_NAME, 0 = DICT_4X4_50
   std::uint64_t texture_seed = 1;  ///< seed of every procedural texture
 
