@@ -21,8 +21,8 @@
 //
 // Usage: bench_tracker_eval [--scenario orbit|static|two_robots|all] [--frames N] [--seed S]
 //          [--sweep full|basic] [--jobs J] [--dump DIR]
-//   --frames: frames per scenario (default 240 = 8 s at 30 Hz; the whole run then takes
-//     about 90 s on 2 shared cores at load 2.5)
+//   --frames: frames per scenario (default 240 = 8 s at 30 Hz; the whole run then took 105 s
+//     on the 2 shared cores at load 2.2-3.4, 110 s of CPU)
 //   --seed: texture and noise seed (default 1)
 //   --sweep basic: off, default, 500 features, JPEG inputs only (default: full, except that
 //     two_robots always runs basic to bound the run time)
