@@ -55,17 +55,27 @@ int main(int argc, char** argv) {
   bool sync = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--seconds" && i + 1 < argc) seconds = std::atof(argv[++i]);
-    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else if (a == "--sync") sync = true;
-    else if (a == "--camera-threads" && i + 1 < argc) camera_threads = std::atoi(argv[++i]);
-    else if (a == "--features" && i + 1 < argc) features = std::atoi(argv[++i]);
+    if (a == "--seconds" && i + 1 < argc)
+      seconds = std::atof(argv[++i]);
+    else if (a == "--threads" && i + 1 < argc)
+      threads = std::atoi(argv[++i]);
+    else if (a == "--sync")
+      sync = true;
+    else if (a == "--camera-threads" && i + 1 < argc)
+      camera_threads = std::atoi(argv[++i]);
+    else if (a == "--features" && i + 1 < argc)
+      features = std::atoi(argv[++i]);
     else if (a == "--robots" && i + 1 < argc) {
       robots.clear();
       std::string s = argv[++i];
-      for (std::size_t p = 0; p < s.size(); p = s.find(',', p) == std::string::npos ? s.size() : s.find(',', p) + 1) robots.push_back(std::atoi(s.c_str() + p));
+      for (std::size_t p = 0; p < s.size();
+           p = s.find(',', p) == std::string::npos ? s.size() : s.find(',', p) + 1)
+        robots.push_back(std::atoi(s.c_str() + p));
     } else {
-      std::fprintf(stderr, "usage: %s [--seconds S] [--robots 2,3] [--threads T] [--camera-threads C] [--features N] [--sync]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--seconds S] [--robots 2,3] [--threads T] [--camera-threads C] "
+                   "[--features N] [--sync]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -76,10 +86,14 @@ int main(int argc, char** argv) {
     std::ifstream f("/proc/loadavg");
     std::getline(f, load);
   }
-  std::printf("coslam benchmark: 640x480, scripted sequence %.0f s at 30 Hz (robots orbit from 4 s, target moves from 2 s),\n"
-              "cv::setNumThreads %d, cameras in parallel on %d threads, %d features per camera, BA %s; load average at start: %s\n"
-              "goal: <= 20 ms per 3-camera frame set on 2 cores; frame period 33.3 ms\n\n",
-              seconds, threads, camera_threads, features, sync ? "inline (synchronous)" : "on its worker thread", load.c_str());
+  std::printf(
+      "coslam benchmark: 640x480, scripted sequence %.0f s at 30 Hz (robots orbit from 4 s, target "
+      "moves from 2 s),\n"
+      "cv::setNumThreads %d, cameras in parallel on %d threads, %d features per camera, BA %s; "
+      "load average at start: %s\n"
+      "goal: <= 20 ms per 3-camera frame set on 2 cores; frame period 33.3 ms\n\n",
+      seconds, threads, camera_threads, features,
+      sync ? "inline (synchronous)" : "on its worker thread", load.c_str());
   for (int nr : robots) {
     SequenceOptions seq;
     seq.num_robots = nr;
@@ -101,7 +115,8 @@ int main(int argc, char** argv) {
       const double c0 = cpu_ms();
       const auto t0 = std::chrono::steady_clock::now();
       const FrameResult r = slam.process(s);
-      const double w = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double w =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       const double c = cpu_ms() - c0;
       if (r.initialized_now) {
         init_ms = w;
@@ -122,7 +137,8 @@ int main(int argc, char** argv) {
       over_period += w > 1000.0 / 30.0;
     }
     slam.finish_bundle_adjustment();
-    std::printf("%d cameras: %d frame sets after initialisation (initialisation frame: %.1f ms)\n", nr, n, init_ms);
+    std::printf("%d cameras: %d frame sets after initialisation (initialisation frame: %.1f ms)\n",
+                nr, n, init_ms);
     std::printf("  %-26s %8s %8s\n", "stage (wall, ms)", "median", "p99");
     std::printf("  %-26s %8.2f %8.2f\n", "tracking (all cameras)", trk.q(0.5), trk.q(0.99));
     std::printf("  %-26s %8.2f %8.2f\n", "pose (PnP)", pose.q(0.5), pose.q(0.99));
@@ -131,10 +147,11 @@ int main(int argc, char** argv) {
     std::printf("  %-26s %8.2f %8.2f\n", "key frames / BA launch", kf.q(0.5), kf.q(0.99));
     std::printf("  %-26s %8.2f %8.2f\n", "total per frame set", wall.q(0.5), wall.q(0.99));
     std::printf("  %-26s %8.2f %8.2f\n", "process CPU per frame set", cpu.q(0.5), cpu.q(0.99));
-    std::printf("  frame sets over 20 ms: %d (%.1f %%), over 33.3 ms: %d (%.1f %%)\n", over_goal, 100.0 * over_goal / std::max(1, n),
-                over_period, 100.0 * over_period / std::max(1, n));
-    std::printf("  bundle adjustments applied: %zu, solve median %.1f ms, max %.1f ms (%s)\n\n", ba.v.size(), ba.q(0.5), ba.q(1.0),
-                sync ? "inline" : "worker thread");
+    std::printf("  frame sets over 20 ms: %d (%.1f %%), over 33.3 ms: %d (%.1f %%)\n", over_goal,
+                100.0 * over_goal / std::max(1, n), over_period,
+                100.0 * over_period / std::max(1, n));
+    std::printf("  bundle adjustments applied: %zu, solve median %.1f ms, max %.1f ms (%s)\n\n",
+                ba.v.size(), ba.q(0.5), ba.q(1.0), sync ? "inline" : "worker thread");
   }
   return 0;
 }

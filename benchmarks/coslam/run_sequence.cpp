@@ -16,33 +16,57 @@ int main(int argc, char** argv) {
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--robots" && i + 1 < argc) seq.num_robots = std::atoi(argv[++i]);
-    else if (a == "--duration" && i + 1 < argc) seq.duration_s = std::atof(argv[++i]);
-    else if (a == "--seed" && i + 1 < argc) seq.seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--sigma" && i + 1 < argc) slam.pixel_sigma_px = std::atof(argv[++i]);
-    else if (a == "--speed" && i + 1 < argc) seq.robot_speed_mps = std::atof(argv[++i]);
-    else if (a == "--sync") slam.synchronous_ba = true;
-    else if (a == "--features" && i + 1 < argc) slam.tracker.max_features = std::atoi(argv[++i]);
-    else if (a == "--tag-scale-error" && i + 1 < argc) seq.tag_scale_error = std::atof(argv[++i]);
-    else if (a == "--tags-removed" && i + 1 < argc) seq.tags_removed_s = std::atof(argv[++i]);
-    else if (a == "--robots-start" && i + 1 < argc) seq.robots_start_s = std::atof(argv[++i]);
-    else if (a == "--target-start" && i + 1 < argc) seq.target_start_s = std::atof(argv[++i]);
-    else if (a == "--no-register") slam.mapping.register_points = false;
-    else if (a == "--uncertain-pnp" && i + 1 < argc) slam.pose.uncertain_min_frames = std::atoi(argv[++i]);
-    else if (a == "--confirm" && i + 1 < argc) slam.classifier.frames_to_confirm = std::atoi(argv[++i]);
-    else if (a == "--mask" && i + 1 < argc) slam.mapping.dynamic_mask_radius_px = std::atof(argv[++i]);
-    else if (a == "--no-inter") slam.mapping.inter_camera_interval_frames = 1000000;
-    else if (a == "--no-intra") slam.mapping.max_new_points_per_camera = 0;
-    else if (a == "--no-ba") slam.key_frames.bundle_adjust = false;
-    else if (a == "--csv" && i + 1 < argc) csv = argv[++i];
-    else if (a == "--verbose") verbose = true;
+    if (a == "--robots" && i + 1 < argc)
+      seq.num_robots = std::atoi(argv[++i]);
+    else if (a == "--duration" && i + 1 < argc)
+      seq.duration_s = std::atof(argv[++i]);
+    else if (a == "--seed" && i + 1 < argc)
+      seq.seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--sigma" && i + 1 < argc)
+      slam.pixel_sigma_px = std::atof(argv[++i]);
+    else if (a == "--speed" && i + 1 < argc)
+      seq.robot_speed_mps = std::atof(argv[++i]);
+    else if (a == "--sync")
+      slam.synchronous_ba = true;
+    else if (a == "--features" && i + 1 < argc)
+      slam.tracker.max_features = std::atoi(argv[++i]);
+    else if (a == "--tag-scale-error" && i + 1 < argc)
+      seq.tag_scale_error = std::atof(argv[++i]);
+    else if (a == "--tags-removed" && i + 1 < argc)
+      seq.tags_removed_s = std::atof(argv[++i]);
+    else if (a == "--robots-start" && i + 1 < argc)
+      seq.robots_start_s = std::atof(argv[++i]);
+    else if (a == "--target-start" && i + 1 < argc)
+      seq.target_start_s = std::atof(argv[++i]);
+    else if (a == "--no-register")
+      slam.mapping.register_points = false;
+    else if (a == "--uncertain-pnp" && i + 1 < argc)
+      slam.pose.uncertain_min_frames = std::atoi(argv[++i]);
+    else if (a == "--confirm" && i + 1 < argc)
+      slam.classifier.frames_to_confirm = std::atoi(argv[++i]);
+    else if (a == "--mask" && i + 1 < argc)
+      slam.mapping.dynamic_mask_radius_px = std::atof(argv[++i]);
+    else if (a == "--no-inter")
+      slam.mapping.inter_camera_interval_frames = 1000000;
+    else if (a == "--no-intra")
+      slam.mapping.max_new_points_per_camera = 0;
+    else if (a == "--no-ba")
+      slam.key_frames.bundle_adjust = false;
+    else if (a == "--csv" && i + 1 < argc)
+      csv = argv[++i];
+    else if (a == "--verbose")
+      verbose = true;
     else if (a == "--scale" && i + 1 < argc) {
       const std::string s = argv[++i];
-      slam.scale.signal = s == "camera_height" ? ScaleSignal::kCameraHeight
-                          : s == "target_height" ? ScaleSignal::kTargetHeight : ScaleSignal::kNone;
+      slam.scale.signal = s == "camera_height"   ? ScaleSignal::kCameraHeight
+                          : s == "target_height" ? ScaleSignal::kTargetHeight
+                                                 : ScaleSignal::kNone;
     } else {
-      std::fprintf(stderr, "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
-                           "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] [--verbose]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
+                   "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] "
+                   "[--verbose]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -50,15 +74,19 @@ int main(int argc, char** argv) {
     if (!verbose) return;
     std::printf("t %5.2f init %d", e.t_s, r.initialized ? 1 : 0);
     for (std::size_t c = 0; c < r.cameras.size(); ++c) {
-      std::printf(" | %s %s%s mot %.2f reg %3d rms %.2f err %.3f", r.cameras[c].name.c_str(), to_string(r.cameras[c].state),
-                  r.cameras[c].stationary ? " (still)" : "", r.cameras[c].median_motion_px, r.cameras[c].num_registered,
+      std::printf(" | %s %s%s mot %.2f reg %3d rms %.2f err %.3f", r.cameras[c].name.c_str(),
+                  to_string(r.cameras[c].state), r.cameras[c].stationary ? " (still)" : "",
+                  r.cameras[c].median_motion_px, r.cameras[c].num_registered,
                   r.cameras[c].reprojection_rms_px, e.position_error_m[c]);
     }
-    std::printf(" | S %d D %d U %d F %d new %d reg %d dyn %d/%d tgt %d(s%d u%d d%d) base %.3f scale %.3f %s %.1f ms%s\n",
-                r.counts.num_static, r.counts.num_dynamic, r.counts.num_uncertain, r.counts.num_false, r.new_points,
-                r.registered_points, e.dynamic_on_target, e.dynamic_reported, e.target_points, e.target_static,
-                e.target_uncertain, e.target_dynamic, e.baseline_ratio, r.scale, r.ba_applied ? "BA" : "  ",
-                r.times.total_ms, r.init_failure.empty() ? "" : (" init: " + r.init_failure).c_str());
+    std::printf(
+        " | S %d D %d U %d F %d new %d reg %d dyn %d/%d tgt %d(s%d u%d d%d) base %.3f scale %.3f "
+        "%s %.1f ms%s\n",
+        r.counts.num_static, r.counts.num_dynamic, r.counts.num_uncertain, r.counts.num_false,
+        r.new_points, r.registered_points, e.dynamic_on_target, e.dynamic_reported, e.target_points,
+        e.target_static, e.target_uncertain, e.target_dynamic, e.baseline_ratio, r.scale,
+        r.ba_applied ? "BA" : "  ", r.times.total_ms,
+        r.init_failure.empty() ? "" : (" init: " + r.init_failure).c_str());
   };
   const EvaluationReport rep = run_evaluation(seq, slam, on_frame);
   std::printf("%s", rep.summary().c_str());

@@ -24,8 +24,9 @@ using testing::random_unit;
 constexpr int kNumTrials = 1000;
 
 // Central differences of the cost's residual with respect to both blocks.
-void numeric_jacobians(const detail::ReprojectionCost& cost, const Vector6d& pose, const Eigen::Vector3d& X,
-                       Eigen::Matrix<double, 2, 6>& Jpose, Eigen::Matrix<double, 2, 3>& Jpoint) {
+void numeric_jacobians(const detail::ReprojectionCost& cost, const Vector6d& pose,
+                       const Eigen::Vector3d& X, Eigen::Matrix<double, 2, 6>& Jpose,
+                       Eigen::Matrix<double, 2, 3>& Jpoint) {
   const double h = 1e-6;
   auto eval = [&](const Vector6d& p, const Eigen::Vector3d& x) {
     const double* params[2] = {p.data(), x.data()};
@@ -72,7 +73,9 @@ TEST(ReprojectionCost, AnalyticJacobiansMatchCentralDifferences) {
     Eigen::Matrix<double, 2, 6> Jn;
     Eigen::Matrix<double, 2, 3> Jpn;
     numeric_jacobians(cost, pose, X, Jn, Jpn);
-    EXPECT_LT((Ja - Jn).norm(), kRelTol * Jn.norm()) << "trial " << i << "\nanalytic\n" << Ja << "\nnumeric\n" << Jn;
+    EXPECT_LT((Ja - Jn).norm(), kRelTol * Jn.norm()) << "trial " << i << "\nanalytic\n"
+                                                     << Ja << "\nnumeric\n"
+                                                     << Jn;
     EXPECT_LT((Jb - Jpn).norm(), kRelTol * Jpn.norm()) << "trial " << i;
   }
 }
@@ -117,7 +120,8 @@ TEST(ReprojectionCost, PassesCeresGradientChecker) {
     const ceres::GradientChecker checker(&cost, &manifolds, nd);
     const double* params[2] = {pose.data(), X.data()};
     ceres::GradientChecker::ProbeResults results;
-    EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << "trial " << i << ": " << results.error_log;
+    EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
+        << "trial " << i << ": " << results.error_log;
   }
 }
 
@@ -147,8 +151,8 @@ struct Window {
 };
 
 // Cameras on an arc 4 m from a 2 m cube of points, each seeing every point it can.
-Window make_window(std::mt19937_64& rng, int cameras, int points, double sigma_px, double outlier_ratio,
-                   double pose_noise_m, double point_noise_m) {
+Window make_window(std::mt19937_64& rng, int cameras, int points, double sigma_px,
+                   double outlier_ratio, double pose_noise_m, double point_noise_m) {
   Window w;
   const Intrinsics K;
   std::normal_distribution<double> pix(0.0, sigma_px), pn(0.0, 1.0);
@@ -174,13 +178,15 @@ Window make_window(std::mt19937_64& rng, int cameras, int points, double sigma_p
   }
   for (int p = 0; p < points; ++p) {
     const Eigen::Vector3d X = w.X_true[static_cast<std::size_t>(p)];
-    w.problem.points.push_back(BaPoint{X + point_noise_m * Eigen::Vector3d(pn(rng), pn(rng), pn(rng)), false});
+    w.problem.points.push_back(
+        BaPoint{X + point_noise_m * Eigen::Vector3d(pn(rng), pn(rng), pn(rng)), false});
     for (int c = 0; c < cameras; ++c) {
       const Eigen::Vector3d pc = w.T_true[static_cast<std::size_t>(c)] * X;
       const Eigen::Vector2d uv = K.project(pc);
       if (pc.z() < 0.5 || !K.contains(uv)) continue;
       Eigen::Vector2d obs = uv + Eigen::Vector2d(pix(rng), pix(rng));
-      if (u01(rng) < outlier_ratio) obs += Eigen::Vector2d(20.0 + 30.0 * u01(rng), -20.0 - 30.0 * u01(rng));
+      if (u01(rng) < outlier_ratio)
+        obs += Eigen::Vector2d(20.0 + 30.0 * u01(rng), -20.0 - 30.0 * u01(rng));
       w.problem.observations.push_back(BaObservation{c, p, obs});
     }
   }
@@ -190,7 +196,9 @@ Window make_window(std::mt19937_64& rng, int cameras, int points, double sigma_p
 double max_camera_error_m(const Window& w, const BaResult& r) {
   double e = 0.0;
   for (std::size_t c = 0; c < w.T_true.size(); ++c) {
-    e = std::max(e, (r.T_camera_world[c].inverse().translation() - w.T_true[c].inverse().translation()).norm());
+    e = std::max(
+        e,
+        (r.T_camera_world[c].inverse().translation() - w.T_true[c].inverse().translation()).norm());
   }
   return e;
 }
@@ -224,7 +232,8 @@ TEST(BundleAdjustment, FixedCamerasDoNotMove) {
   const BaResult r = solve_bundle_adjustment(w.problem, BaOptions{.pixel_sigma_px = 0.5});
   ASSERT_TRUE(r.usable);
   for (int c = 0; c < 2; ++c) {
-    EXPECT_EQ(r.T_camera_world[static_cast<std::size_t>(c)].matrix(), w.problem.cameras[static_cast<std::size_t>(c)].T_camera_world.matrix());
+    EXPECT_EQ(r.T_camera_world[static_cast<std::size_t>(c)].matrix(),
+              w.problem.cameras[static_cast<std::size_t>(c)].T_camera_world.matrix());
   }
   EXPECT_NE(r.T_camera_world[2].matrix(), w.problem.cameras[2].T_camera_world.matrix());
 }
@@ -250,7 +259,8 @@ TEST(BundleAdjustment, RobustLossResistsOutliersAndFlagsThem) {
   const Intrinsics K;
   for (std::size_t i = 0; i < w.problem.observations.size(); ++i) {
     const BaObservation& ob = w.problem.observations[i];
-    const Eigen::Vector2d truth = K.project(w.T_true[static_cast<std::size_t>(ob.camera)] * w.X_true[static_cast<std::size_t>(ob.point)]);
+    const Eigen::Vector2d truth = K.project(w.T_true[static_cast<std::size_t>(ob.camera)] *
+                                            w.X_true[static_cast<std::size_t>(ob.point)]);
     if ((ob.uv_px - truth).norm() > 20.0) {
       ++shifted;
       caught += robust.outlier[i];
@@ -281,7 +291,8 @@ TEST(BundleAdjustment, RejectsBadIndices) {
     solve_bundle_adjustment(p);
     FAIL() << "expected a throw";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("observation 0 refers to camera 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("observation 0 refers to camera 1"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -118,7 +118,8 @@ TEST(SequenceOptions, ValidationNamesTheField) {
     seq.validate();
     FAIL();
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("coslam.sequence.num_robots"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("coslam.sequence.num_robots"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -100,7 +100,8 @@ TEST(Projection, Chi2IncludesPointCovariance) {
 TEST(Projection, BehindCameraHasNoResidual) {
   View v{Eigen::Isometry3d::Identity(), Intrinsics{}, Eigen::Vector2d(300, 200)};
   EXPECT_FALSE(reprojection_residual(v, Eigen::Vector3d(0, 0, -1)).has_value());
-  EXPECT_TRUE(std::isinf(reprojection_chi2(v, Eigen::Vector3d(0, 0, -1), Eigen::Matrix3d::Zero(), 1.0)));
+  EXPECT_TRUE(
+      std::isinf(reprojection_chi2(v, Eigen::Vector3d(0, 0, -1), Eigen::Matrix3d::Zero(), 1.0)));
   EXPECT_FALSE(in_front(Eigen::Isometry3d::Identity(), Eigen::Vector3d(0, 0, -1)));
   EXPECT_TRUE(in_front(Eigen::Isometry3d::Identity(), Eigen::Vector3d(0, 0, 1)));
 }
@@ -111,7 +112,8 @@ TEST(Triangulate, StereoPairHandWorked) {
   // Cameras at x = 0 and x = 1 (T_cw of the second translates by −1), point (0.5, 0, 2):
   // u0 = 480.25, u1 = 158.75. Exact observations give the point back.
   const Eigen::Vector3d p(0.5, 0.0, 2.0);
-  const std::vector<View> views{view_of(Eigen::Isometry3d::Identity(), p), view_of(translated(-1, 0, 0), p)};
+  const std::vector<View> views{view_of(Eigen::Isometry3d::Identity(), p),
+                                view_of(translated(-1, 0, 0), p)};
   EXPECT_NEAR(views[0].uv_px.x(), 480.25, 1e-9);
   EXPECT_NEAR(views[1].uv_px.x(), 158.75, 1e-9);
   const auto dlt = triangulate_dlt(views);
@@ -130,7 +132,8 @@ TEST(Triangulate, StereoCovarianceMatchesDisparityFormula) {
   // mid-line. Z = f·b/d with var(d) = 2σ² → σ_Z = √2·σ·Z²/(f·b) = √2·4/643 = 8.798 mm.
   // Y = Z·(v0 + v1)/(2f) → σ_Y = σ·Z/(√2·f) = 2/(√2·643) = 2.199 mm.
   const Eigen::Vector3d p(0.5, 0.0, 2.0);
-  const std::vector<View> views{view_of(Eigen::Isometry3d::Identity(), p), view_of(translated(-1, 0, 0), p)};
+  const std::vector<View> views{view_of(Eigen::Isometry3d::Identity(), p),
+                                view_of(translated(-1, 0, 0), p)};
   const Triangulation t = triangulate(views, TriangulationOptions{.pixel_sigma_px = 1.0});
   ASSERT_TRUE(t.ok());
   constexpr double kRel = 1e-6;
@@ -196,8 +199,9 @@ TEST(Triangulate, PointBehindCamerasIsRejected) {
   // The point (0.5, 0, −2) projects (through the centre) to the same pixels as a point in
   // front would for a camera looking backwards; DLT finds it, cheirality rejects it.
   const Eigen::Vector3d p(0.5, 0.0, -2.0);
-  std::vector<View> views{View{Eigen::Isometry3d::Identity(), Intrinsics{}, Eigen::Vector2d::Zero()},
-                          View{translated(-1, 0, 0), Intrinsics{}, Eigen::Vector2d::Zero()}};
+  std::vector<View> views{
+      View{Eigen::Isometry3d::Identity(), Intrinsics{}, Eigen::Vector2d::Zero()},
+      View{translated(-1, 0, 0), Intrinsics{}, Eigen::Vector2d::Zero()}};
   for (View& v : views) {
     const Eigen::Vector3d pc = v.T_camera_world * p;
     v.uv_px = v.intrinsics.project(pc);  // the formula mirrors points behind the camera
@@ -250,7 +254,8 @@ PnpScene make_pnp_scene(std::mt19937_64& rng, int n, double outlier_ratio, doubl
     s.P.push_back(p);
     const bool out = u01(rng) < outlier_ratio;
     s.outlier.push_back(out);
-    s.uv.push_back(out ? Eigen::Vector2d(px(rng), py(rng)) : K.project(pc) + Eigen::Vector2d(noise(rng), noise(rng)));
+    s.uv.push_back(out ? Eigen::Vector2d(px(rng), py(rng))
+                       : K.project(pc) + Eigen::Vector2d(noise(rng), noise(rng)));
   }
   return s;
 }
@@ -266,7 +271,7 @@ Vector6d pose_error(const Eigen::Isometry3d& est_cw, const Eigen::Isometry3d& tr
 
 TEST(Pnp, RecoversPoseWithThirtyPercentOutliers) {
   constexpr double kSigma = 0.5;
-  constexpr double kPosTol = 0.02;  // m at 3–6 m with 200 points
+  constexpr double kPosTol = 0.02;   // m at 3–6 m with 200 points
   constexpr double kRotTol = 0.005;  // rad
   std::mt19937_64 rng(31);
   int outliers_caught = 0, outliers = 0, inliers_kept = 0, inliers = 0;
@@ -374,13 +379,17 @@ TEST(RobustWeight, HandValues) {
 // ---- Umeyama similarity -----------------------------------------------------------------------
 
 TEST(Similarity, HandWorkedScaleRotationTranslation) {
-  // dst = 2·Rz(90°)·src + (1, 2, 3): (1,0,0) → (1, 4, 3); (0,1,0) → (−1, 2, 3); (0,0,1) → (1, 2, 5).
+  // dst = 2·Rz(90°)·src + (1, 2, 3): (1,0,0) → (1, 4, 3); (0,1,0) → (−1, 2, 3); (0,0,1) → (1, 2,
+  // 5).
   const std::vector<Eigen::Vector3d> src{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   const std::vector<Eigen::Vector3d> dst{{1, 2, 3}, {1, 4, 3}, {-1, 2, 3}, {1, 2, 5}};
   const SimilarityFit f = fit_similarity(src, dst);
   EXPECT_NEAR(f.transform.scale, 2.0, 1e-12);
   EXPECT_LT((f.transform.t - Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
-  EXPECT_LT((f.transform.R - Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix()).norm(), 1e-12);
+  EXPECT_LT(
+      (f.transform.R - Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix())
+          .norm(),
+      1e-12);
   EXPECT_LT(f.rms, 1e-12);
 }
 
@@ -466,7 +475,8 @@ TEST(IntrinsicsValidate, NamesTheBrokenField) {
     K.validate("coslam.cameras[0].intrinsics");
     FAIL() << "expected a throw";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("coslam.cameras[0].intrinsics.fx_px"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("coslam.cameras[0].intrinsics.fx_px"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -37,14 +37,15 @@ PointDescriptor flip_bits(PointDescriptor d, int n, std::mt19937_64& rng) {
 // (−y side): top-left has the smaller x.
 std::vector<KnownMarker> test_markers() {
   const double h = 0.1;
-  const std::vector<Eigen::Vector3d> centres{{0.55, 0.5, 0.3}, {0.95, 0.7, 0.65}, {1.35, 0.5, 0.35}, {0.95, 0.35, 0.14}};
+  const std::vector<Eigen::Vector3d> centres{
+      {0.55, 0.5, 0.3}, {0.95, 0.7, 0.65}, {1.35, 0.5, 0.35}, {0.95, 0.35, 0.14}};
   std::vector<KnownMarker> out;
   for (std::size_t i = 0; i < centres.size(); ++i) {
     const Eigen::Vector3d c = centres[i];
     KnownMarker m;
     m.id = static_cast<int>(i);
-    m.corners_world = {c + Eigen::Vector3d(-h, 0, h), c + Eigen::Vector3d(h, 0, h), c + Eigen::Vector3d(h, 0, -h),
-                       c + Eigen::Vector3d(-h, 0, -h)};
+    m.corners_world = {c + Eigen::Vector3d(-h, 0, h), c + Eigen::Vector3d(h, 0, h),
+                       c + Eigen::Vector3d(h, 0, -h), c + Eigen::Vector3d(-h, 0, -h)};
     out.push_back(m);
   }
   return out;
@@ -58,14 +59,16 @@ struct SyntheticInit {
 
 // Robots 1 m apart on y = −1.92, cameras 0.45 m high aimed at (0.5, 0.3, 0.45): the seed 000
 // start. Scene: 1500 points in the room ahead (floor, walls and clutter), seen with σ = 0.5 px.
-SyntheticInit make_scene(int nc, std::mt19937_64& rng, double sigma_px = 0.5, double wrong_match_ratio = 0.0) {
+SyntheticInit make_scene(int nc, std::mt19937_64& rng, double sigma_px = 0.5,
+                         double wrong_match_ratio = 0.0) {
   SyntheticInit s;
   const Intrinsics K;
   std::normal_distribution<double> noise(0.0, sigma_px), corner_noise(0.0, 0.2);
   std::uniform_real_distribution<double> ux(-3.0, 4.0), uy(0.0, 4.5), uz(0.0, 2.5), u01(0.0, 1.0);
   for (int c = 0; c < nc; ++c) {
     const double x = (c - 0.5 * (nc - 1)) * 1.0;
-    s.T_true.push_back(testing::look_at(Eigen::Vector3d(x, -1.92, 0.45), Eigen::Vector3d(0.5, 0.3, 0.45)));
+    s.T_true.push_back(
+        testing::look_at(Eigen::Vector3d(x, -1.92, 0.45), Eigen::Vector3d(0.5, 0.3, 0.45)));
   }
   std::vector<PointDescriptor> desc;
   for (int i = 0; i < 1500; ++i) {
@@ -101,7 +104,8 @@ SyntheticInit make_scene(int nc, std::mt19937_64& rng, double sigma_px = 0.5, do
     if (c >= 1 && wrong_match_ratio > 0.0) {
       const auto n = cam.features.size();
       std::uniform_int_distribution<std::size_t> pick(0, n - 1);
-      for (std::size_t k = 0; k < static_cast<std::size_t>(wrong_match_ratio * static_cast<double>(n) / 2.0); ++k) {
+      for (std::size_t k = 0;
+           k < static_cast<std::size_t>(wrong_match_ratio * static_cast<double>(n) / 2.0); ++k) {
         std::swap(cam.features[pick(rng)].descriptor, cam.features[pick(rng)].descriptor);
       }
     }
@@ -127,7 +131,8 @@ InitializerOptions options_for_test() {
   return o;
 }
 
-void expect_poses_near_truth(const SyntheticInit& s, const InitResult& r, double pos_tol_m, double rot_tol_rad) {
+void expect_poses_near_truth(const SyntheticInit& s, const InitResult& r, double pos_tol_m,
+                             double rot_tol_rad) {
   for (std::size_t c = 0; c < s.T_true.size(); ++c) {
     const Eigen::Isometry3d e = r.T_camera_world[c].inverse(), t = s.T_true[c].inverse();
     EXPECT_LT((e.translation() - t.translation()).norm(), pos_tol_m) << "camera " << c;
@@ -166,16 +171,20 @@ TEST(Initializer, TwoCamerasRecoverWorldPosesAndScale) {
     expect_poses_near_truth(s, r, 0.025, 0.012);
     for (std::size_t c = 0; c < 2; ++c) {
       rot_sum += so3_log(r.T_camera_world[c].linear().transpose() * s.T_true[c].linear()).norm();
-      const double e = (r.T_camera_world[c].inverse().translation() - s.T_true[c].inverse().translation()).norm();
+      const double e =
+          (r.T_camera_world[c].inverse().translation() - s.T_true[c].inverse().translation())
+              .norm();
       sum_err += e;
       max_err = std::max(max_err, e);
       ++n;
     }
-    const double baseline = (r.T_camera_world[0].inverse().translation() - r.T_camera_world[1].inverse().translation()).norm();
+    const double baseline =
+        (r.T_camera_world[0].inverse().translation() - r.T_camera_world[1].inverse().translation())
+            .norm();
     EXPECT_NEAR(baseline, 1.0, 0.01) << "trial " << trial;
     EXPECT_GT(r.points.size(), 300u);
     EXPECT_LT(mean_point_error(s, r), 0.04);  // points up to 6.5 m: σ_depth ≈ 4 cm there
-    EXPECT_LT(r.ba_final_rms_px, 0.5);         // ≈ σ·√(1/4) = 0.25 px for two-view points
+    EXPECT_LT(r.ba_final_rms_px, 0.5);        // ≈ σ·√(1/4) = 0.25 px for two-view points
   }
   EXPECT_LT(sum_err / n, 0.01);
   EXPECT_LT(max_err, 0.025);
@@ -246,7 +255,8 @@ TEST(Initializer, RejectsBadInput) {
   InitializerOptions o = options_for_test();
   o.markers.clear();
   EXPECT_THROW(initialize_map(s.cameras, o), InvalidArgument);
-  EXPECT_THROW(initialize_map(std::span<const InitCamera>(s.cameras.data(), 1), options_for_test()), InvalidArgument);
+  EXPECT_THROW(initialize_map(std::span<const InitCamera>(s.cameras.data(), 1), options_for_test()),
+               InvalidArgument);
 }
 
 TEST(Descriptors, HammingDistanceHandValues) {
@@ -262,7 +272,8 @@ TEST(Descriptors, HammingDistanceHandValues) {
 TEST(Descriptors, MutualBestMatchesWithRatioTest) {
   // a0 ≈ b1 (2 bits), a1 ≈ b0 (3 bits); a2 is equally close to b2 and b3 (ratio test drops it).
   std::mt19937_64 rng(88);
-  const PointDescriptor d0 = random_descriptor(rng), d1 = random_descriptor(rng), d2 = random_descriptor(rng);
+  const PointDescriptor d0 = random_descriptor(rng), d1 = random_descriptor(rng),
+                        d2 = random_descriptor(rng);
   std::vector<PointDescriptor> a{d0, d1, d2};
   PointDescriptor d2a = d2, d2b = d2;
   d2a[0] ^= 0x03;
@@ -280,7 +291,8 @@ TEST(Markers, DetectsADrawnMarkerAtItsCorners) {
   // OpenCV pixel-centre convention (the square covers pixels 200..319).
   cv::Mat img(480, 640, CV_8UC1, cv::Scalar(255));
   cv::Mat marker;
-  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), 7, 120, marker, 1);
+  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), 7, 120, marker,
+                        1);
   marker.copyTo(img(cv::Rect(200, 150, 120, 120)));
   const auto found = detect_markers(img);
   ASSERT_EQ(found.size(), 1u);

@@ -24,10 +24,12 @@ Eigen::Isometry3d cam_at(double x) {
   return T;
 }
 
-CurrentView see(int camera, const Eigen::Vector3d& p, Eigen::Vector2d shift = Eigen::Vector2d::Zero()) {
+CurrentView see(int camera, const Eigen::Vector3d& p,
+                Eigen::Vector2d shift = Eigen::Vector2d::Zero()) {
   const Intrinsics K;
   const Eigen::Isometry3d T = cam_at(camera);
-  return CurrentView{camera, static_cast<std::uint64_t>(100 + camera), View{T, K, K.project(T * p) + shift}};
+  return CurrentView{camera, static_cast<std::uint64_t>(100 + camera),
+                     View{T, K, K.project(T * p) + shift}};
 }
 
 MapPoint point_at(const Eigen::Vector3d& p, PointClass c, int cameras = 3) {
@@ -61,13 +63,15 @@ TEST(ClassifierOptions, ValidateNamesTheField) {
     o.validate();
     FAIL();
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("coslam.classifier.false_alarm_probability"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("coslam.classifier.false_alarm_probability"),
+              std::string::npos);
   }
 }
 
 TEST(Classify, ExactStaticViewsKeepTheClass) {
   const std::vector<CurrentView> v{see(0, kP), see(1, kP)};
-  const ClassifierDecision d = classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
+  const ClassifierDecision d =
+      classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
   EXPECT_EQ(d.action, Action::kKeep);
   EXPECT_EQ(d.point_class, PointClass::kStatic);
   EXPECT_LT(d.max_view_chi2, 1e-6);
@@ -89,7 +93,8 @@ TEST(Classify, PointMovedForEveryCameraBecomesDynamic) {
   // re-triangulation from this instant fits exactly at kP + (0, −0.05, 0) (y is down).
   const Eigen::Vector3d moved = kP + Eigen::Vector3d(0, -0.05, 0);
   const std::vector<CurrentView> v{see(0, moved), see(1, moved)};
-  const ClassifierDecision d = classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
+  const ClassifierDecision d =
+      classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
   EXPECT_EQ(d.action, Action::kUpdate);
   EXPECT_EQ(d.point_class, PointClass::kDynamic);
   EXPECT_TRUE(d.retriangulated);
@@ -99,8 +104,10 @@ TEST(Classify, PointMovedForEveryCameraBecomesDynamic) {
 TEST(Classify, InconsistentViewsMakeAFalsePoint) {
   // Camera 0 sees the point 16 px up, camera 1 16 px down: 32 px of vertical disparity in a
   // rectified pair (epipolar lines are rows) → no 3D point explains both: false.
-  const std::vector<CurrentView> v{see(0, kP, Eigen::Vector2d(0, -16)), see(1, kP, Eigen::Vector2d(0, 16))};
-  const ClassifierDecision d = classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
+  const std::vector<CurrentView> v{see(0, kP, Eigen::Vector2d(0, -16)),
+                                   see(1, kP, Eigen::Vector2d(0, 16))};
+  const ClassifierDecision d =
+      classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
   EXPECT_EQ(d.action, Action::kDiscard);
   EXPECT_EQ(d.point_class, PointClass::kFalse);
 }
@@ -108,7 +115,8 @@ TEST(Classify, InconsistentViewsMakeAFalsePoint) {
 TEST(Classify, OneSlippedTrackOfThreeIsDropped) {
   // Cameras 0 and 1 agree with the stored position; camera 2's track slipped 10 px vertically.
   const std::vector<CurrentView> v{see(0, kP), see(1, kP), see(2, kP, Eigen::Vector2d(0, 10))};
-  const ClassifierDecision d = classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
+  const ClassifierDecision d =
+      classify_point(point_at(kP, PointClass::kStatic), v, ClassifierOptions{});
   EXPECT_EQ(d.action, Action::kUnlinkView);
   EXPECT_EQ(d.unlink_camera, 2);
   EXPECT_EQ(d.point_class, PointClass::kStatic);
@@ -156,7 +164,8 @@ TEST(MapClassify, UncertainPointIsConfirmedAfterFramesToConfirm) {
   const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, v, 0);
   for (std::uint64_t f = 1; f <= 5; ++f) {
     map.classify({{id, v}}, f);
-    EXPECT_EQ(map.find(id)->point_class, f < 5 ? PointClass::kUncertain : PointClass::kStatic) << "frame " << f;
+    EXPECT_EQ(map.find(id)->point_class, f < 5 ? PointClass::kUncertain : PointClass::kStatic)
+        << "frame " << f;
   }
 }
 
@@ -173,7 +182,8 @@ TEST(MapClassify, ConfirmationNeedsCameraMotion) {
   EXPECT_EQ(map.find(id)->point_class, PointClass::kUncertain);
   Eigen::Isometry3d moved = cam_at(0.06);
   const Intrinsics K;
-  const std::vector<CurrentView> v2{CurrentView{0, 100, View{moved, K, K.project(moved * kP)}}, see(1, kP)};
+  const std::vector<CurrentView> v2{CurrentView{0, 100, View{moved, K, K.project(moved * kP)}},
+                                    see(1, kP)};
   map.classify({{id, v2}}, 11);
   EXPECT_EQ(map.find(id)->point_class, PointClass::kStatic);
 }
@@ -187,7 +197,8 @@ TEST(MapClassify, StoppedDynamicPointReturnsToStatic) {
   const Eigen::Vector3d moved = kP + Eigen::Vector3d(0, -0.05, 0);
   const std::vector<CurrentView> at_p{see(0, kP), see(1, kP)};
   const std::vector<CurrentView> at_moved{see(0, moved), see(1, moved)};
-  const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, at_p, 0, PointClass::kStatic);
+  const std::uint64_t id =
+      map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, at_p, 0, PointClass::kStatic);
   map.classify({{id, at_moved}}, 1);
   ASSERT_EQ(map.find(id)->point_class, PointClass::kDynamic);
   int frame_static = -1;
@@ -201,8 +212,10 @@ TEST(MapClassify, StoppedDynamicPointReturnsToStatic) {
 TEST(MapClassify, FalsePointsAreErasedWithTheirLinks) {
   Map map(2);
   const std::vector<CurrentView> v{see(0, kP), see(1, kP)};
-  const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, v, 0, PointClass::kStatic);
-  const std::vector<CurrentView> bad{see(0, kP, Eigen::Vector2d(0, -16)), see(1, kP, Eigen::Vector2d(0, 16))};
+  const std::uint64_t id =
+      map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, v, 0, PointClass::kStatic);
+  const std::vector<CurrentView> bad{see(0, kP, Eigen::Vector2d(0, -16)),
+                                     see(1, kP, Eigen::Vector2d(0, 16))};
   const ClassCounts c = map.classify({{id, bad}}, 1);
   EXPECT_EQ(c.num_false, 1);
   EXPECT_EQ(map.find(id), nullptr);
@@ -223,7 +236,8 @@ TEST(MapClassify, NoiseFalseAlarmRateIsAboutAlphaPerView) {
   constexpr int kPoints = 20000;
   for (int i = 0; i < kPoints; ++i) {
     const Eigen::Vector3d p = kP + testing::random_point(rng, 0.3);
-    const std::vector<CurrentView> v{see(0, p, Eigen::Vector2d(n(rng), n(rng))), see(1, p, Eigen::Vector2d(n(rng), n(rng)))};
+    const std::vector<CurrentView> v{see(0, p, Eigen::Vector2d(n(rng), n(rng))),
+                                     see(1, p, Eigen::Vector2d(n(rng), n(rng)))};
     const ClassifierDecision d = classify_point(point_at(p, PointClass::kStatic, 2), v, o);
     if (d.action != Action::kKeep) ++failed;
   }
@@ -271,7 +285,8 @@ TEST(MapLinks, TrackLinksMoveAndAreForgotten) {
 
 TEST(MapSamples, FirstSampleIsKeptAndIntervalRespected) {
   Map map(1);
-  const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, std::vector<CurrentView>{see(0, kP)}, 0);
+  const std::uint64_t id = map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8,
+                                         std::vector<CurrentView>{see(0, kP)}, 0);
   MapPoint& p = *map.find(id);
   for (std::uint64_t f = 1; f <= 100; ++f) map.add_sample(p, 0, f, see(0, kP).view, 5, 4);
   // Samples at frames 0 (creation, kept), then every 5th: the newest three are 90, 95, 100.

@@ -55,11 +55,13 @@ struct Rig {
     o.camera_names = wo.robot_names;
     for (std::size_t r = 0; r < wo.robot_names.size(); ++r) {
       CameraCalibration cal;
-      cal.intrinsics = Intrinsics{wo.camera.fx_px, wo.camera.fy_px, wo.camera.cx_px, wo.camera.cy_px, wo.camera.width_px, wo.camera.height_px};
+      cal.intrinsics = Intrinsics{wo.camera.fx_px, wo.camera.fy_px,    wo.camera.cx_px,
+                                  wo.camera.cy_px, wo.camera.width_px, wo.camera.height_px};
       cal.distortion = distortion;
       o.calibrations.push_back(cal);
     }
-    for (const auto& m : scene->options().markers) o.init.markers.push_back(KnownMarker{m.id, sim_camera::marker_corners_in_world(m)});
+    for (const auto& m : scene->options().markers)
+      o.init.markers.push_back(KnownMarker{m.id, sim_camera::marker_corners_in_world(m)});
     o.synchronous_ba = true;
     return o;
   }
@@ -72,13 +74,16 @@ struct Rig {
     for (int r = 0; r < static_cast<int>(wo.robot_names.size()); ++r) {
       sim_camera::FrameInputs in;
       in.target = gt.target.pose;
-      const auto f = renderers[static_cast<std::size_t>(r)]->render(gt.robots[static_cast<std::size_t>(r)].T_world_camera, in, set.stamp);
+      const auto f = renderers[static_cast<std::size_t>(r)]->render(
+          gt.robots[static_cast<std::size_t>(r)].T_world_camera, in, set.stamp);
       set.cameras.push_back(CameraFrameInput{f.image, set.stamp});
     }
     return set;
   }
 
-  Eigen::Isometry3d true_pose(int r) const { return world->truth().robots[static_cast<std::size_t>(r)].T_world_camera; }
+  Eigen::Isometry3d true_pose(int r) const {
+    return world->truth().robots[static_cast<std::size_t>(r)].T_world_camera;
+  }
 };
 
 void expect_throws_naming(const std::function<void()>& f, const std::string& what) {
@@ -150,16 +155,20 @@ TEST(CoSlam, InitialisesFromTheTagsAtTheFirstFrameSet) {
   for (int c = 0; c < 2; ++c) {
     const CameraOutput& co = r.cameras[static_cast<std::size_t>(c)];
     EXPECT_EQ(co.state, CameraState::kTracking);
-    EXPECT_LT((co.T_world_camera.translation() - rig.true_pose(c).translation()).norm(), 0.03) << "camera " << c;
-    EXPECT_LT(Eigen::AngleAxisd(co.T_world_camera.linear().transpose() * rig.true_pose(c).linear()).angle(), deg_to_rad(0.5));
+    EXPECT_LT((co.T_world_camera.translation() - rig.true_pose(c).translation()).norm(), 0.03)
+        << "camera " << c;
+    EXPECT_LT(Eigen::AngleAxisd(co.T_world_camera.linear().transpose() * rig.true_pose(c).linear())
+                  .angle(),
+              deg_to_rad(0.5));
   }
   const auto pts = slam.map_points(PointClass::kStatic);
   EXPECT_GT(pts.size(), 100u);
-  // The map is in the world frame: its points lie inside the room (x ∈ [−3.5, 6.5], y ∈ [−3.5, 4.5], z ∈ [0, 2.5]).
+  // The map is in the world frame: its points lie inside the room (x ∈ [−3.5, 6.5], y ∈
+  // [−3.5, 4.5], z ∈ [0, 2.5]).
   int inside = 0;
   for (const PointOutput& p : pts) {
-    inside += p.p_world.x() > -3.6 && p.p_world.x() < 6.6 && p.p_world.y() > -3.6 && p.p_world.y() < 4.6 &&
-              p.p_world.z() > -0.1 && p.p_world.z() < 2.6;
+    inside += p.p_world.x() > -3.6 && p.p_world.x() < 6.6 && p.p_world.y() > -3.6 &&
+              p.p_world.y() < 4.6 && p.p_world.z() > -0.1 && p.p_world.z() < 2.6;
   }
   EXPECT_GT(inside, static_cast<int>(0.95 * static_cast<double>(pts.size())));
 }
@@ -169,19 +178,23 @@ TEST(CoSlam, ExternalTracksGiveTheSameResult) {
   Rig rig;
   CoSlam a(rig.options()), b(rig.options());
   std::vector<std::unique_ptr<feature_tracker::FeatureTracker>> trackers;
-  for (int c = 0; c < 2; ++c) trackers.push_back(std::make_unique<feature_tracker::FeatureTracker>(rig.options().tracker));
+  for (int c = 0; c < 2; ++c)
+    trackers.push_back(std::make_unique<feature_tracker::FeatureTracker>(rig.options().tracker));
   for (int k = 0; k < 8; ++k) {
     const FrameSetInput set = rig.frame_set(k / 30.0);
     const FrameResult ra = a.process(set);
     std::vector<TrackedCameraInput> in(2);
     for (int c = 0; c < 2; ++c) {
-      auto tf = trackers[static_cast<std::size_t>(c)]->process(set.cameras[static_cast<std::size_t>(c)].image, set.stamp);
-      in[static_cast<std::size_t>(c)] = TrackedCameraInput{true, set.stamp, tf.tracks, tf.lost, set.cameras[static_cast<std::size_t>(c)].image};
+      auto tf = trackers[static_cast<std::size_t>(c)]->process(
+          set.cameras[static_cast<std::size_t>(c)].image, set.stamp);
+      in[static_cast<std::size_t>(c)] = TrackedCameraInput{
+          true, set.stamp, tf.tracks, tf.lost, set.cameras[static_cast<std::size_t>(c)].image};
     }
     const FrameResult rb = b.process_tracked(set.stamp, in);
     ASSERT_EQ(ra.initialized, rb.initialized);
     for (int c = 0; c < 2; ++c) {
-      EXPECT_EQ(ra.cameras[static_cast<std::size_t>(c)].T_world_camera.matrix(), rb.cameras[static_cast<std::size_t>(c)].T_world_camera.matrix())
+      EXPECT_EQ(ra.cameras[static_cast<std::size_t>(c)].T_world_camera.matrix(),
+                rb.cameras[static_cast<std::size_t>(c)].T_world_camera.matrix())
           << "frame " << k << " camera " << c;
     }
     EXPECT_EQ(ra.counts.num_static, rb.counts.num_static);
@@ -209,7 +222,8 @@ TEST(CoSlam, AMissingFrameLeavesThatCameraAsItWas) {
     if (k >= 6) {
       EXPECT_TRUE(r.cameras[1].has_frame);
       EXPECT_EQ(r.cameras[1].state, CameraState::kTracking) << "set " << k;
-      EXPECT_LT((r.cameras[1].T_world_camera.translation() - rig.true_pose(1).translation()).norm(), 0.03);
+      EXPECT_LT((r.cameras[1].T_world_camera.translation() - rig.true_pose(1).translation()).norm(),
+                0.03);
     }
   }
 }
@@ -232,7 +246,9 @@ TEST(CoSlam, ALostCameraRelocalisesAgainstTheMap) {
     }
     if (k >= 10 && r.cameras[0].state == CameraState::kTracking) {
       back = true;
-      EXPECT_LT((r.cameras[0].T_world_camera.translation() - rig.true_pose(0).translation()).norm(), 0.03) << "set " << k;
+      EXPECT_LT((r.cameras[0].T_world_camera.translation() - rig.true_pose(0).translation()).norm(),
+                0.03)
+          << "set " << k;
     }
   }
   EXPECT_TRUE(was_lost);
@@ -264,11 +280,13 @@ TEST(CoSlam, ACameraThatTurnsAwayLeavesTheGroupAndRejoins) {
     // A camera reported as tracking in the group is never far off (measured worst: 7 cm before
     // being lost, 11 cm in the first relocalised frames).
     if (c3.state == CameraState::kTracking && c3.group == 0) {
-      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.15) << "t " << t;
+      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.15)
+          << "t " << t;
     }
     if (t > 5.0 && c3.state == CameraState::kTracking && c3.group == 0) {
       rejoined = true;
-      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.05) << "t " << t;
+      EXPECT_LT((c3.T_world_camera.translation() - rig.true_pose(2).translation()).norm(), 0.05)
+          << "t " << t;
     }
   }
   EXPECT_TRUE(left);
@@ -285,7 +303,10 @@ TEST(CoSlam, LensDistortionIsRemovedAtTheInput) {
   const FrameResult r = slam.process(rig.frame_set(0.0));
   ASSERT_TRUE(r.initialized) << r.init_failure;
   for (int c = 0; c < 2; ++c) {
-    EXPECT_LT((r.cameras[static_cast<std::size_t>(c)].T_world_camera.translation() - rig.true_pose(c).translation()).norm(), 0.03);
+    EXPECT_LT((r.cameras[static_cast<std::size_t>(c)].T_world_camera.translation() -
+               rig.true_pose(c).translation())
+                  .norm(),
+              0.03);
   }
 }
 

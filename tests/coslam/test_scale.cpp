@@ -14,7 +14,8 @@ namespace {
 
 // A map drifted by k: the camera 0.45·k above a floor of 400 points within 4 m, plus 25 %
 // clutter (walls, objects) above half the camera height, 2 mm of noise.
-std::vector<Eigen::Vector3d> drifted_scene(double k, std::mt19937_64& rng, const Eigen::Vector3d& c) {
+std::vector<Eigen::Vector3d> drifted_scene(double k, std::mt19937_64& rng,
+                                           const Eigen::Vector3d& c) {
   std::uniform_real_distribution<double> u(-3.5, 3.5), h(0.5 * 0.45 * k, 2.0);
   std::normal_distribution<double> n(0.0, 0.002);
   std::vector<Eigen::Vector3d> pts;

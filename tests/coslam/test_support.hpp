@@ -11,7 +11,8 @@ namespace encircle::coslam::testing {
 
 /// T_camera_world of a camera at `centre` whose optical axis points at `target`, rolled by
 /// `roll_rad` about that axis (world z up is the reference for "no roll").
-inline Eigen::Isometry3d look_at(const Eigen::Vector3d& centre, const Eigen::Vector3d& target, double roll_rad = 0.0) {
+inline Eigen::Isometry3d look_at(const Eigen::Vector3d& centre, const Eigen::Vector3d& target,
+                                 double roll_rad = 0.0) {
   const Eigen::Vector3d z = (target - centre).normalized();
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   if (std::abs(z.dot(up)) > 0.99) up = Eigen::Vector3d::UnitX();

@@ -17,7 +17,8 @@ Eigen::Matrix3d so3_right_jacobian(const Eigen::Vector3d& w) {
   const Eigen::Matrix3d W = skew(w);
   if (theta < 1e-6) return Eigen::Matrix3d::Identity() - 0.5 * W + (1.0 / 6.0) * W * W;
   const double t2 = theta * theta;
-  return Eigen::Matrix3d::Identity() - (1.0 - std::cos(theta)) / t2 * W + (theta - std::sin(theta)) / (t2 * theta) * W * W;
+  return Eigen::Matrix3d::Identity() - (1.0 - std::cos(theta)) / t2 * W +
+         (theta - std::sin(theta)) / (t2 * theta) * W * W;
 }
 
 Vector6d pose_to_params(const Eigen::Isometry3d& T) {
@@ -41,17 +42,19 @@ void BaProblem::validate() const {
               "camera " + std::to_string(i) + " has a non-finite pose");
   }
   for (std::size_t i = 0; i < points.size(); ++i) {
-    c.require(points[i].p_world.allFinite(), "points", "point " + std::to_string(i) + " is not finite");
+    c.require(points[i].p_world.allFinite(), "points",
+              "point " + std::to_string(i) + " is not finite");
   }
   for (std::size_t i = 0; i < observations.size(); ++i) {
     const BaObservation& o = observations[i];
     const bool ok = o.camera >= 0 && o.camera < static_cast<int>(cameras.size()) && o.point >= 0 &&
                     o.point < static_cast<int>(points.size());
     c.require(ok, "observations",
-              "observation " + std::to_string(i) + " refers to camera " + std::to_string(o.camera) + " / point " +
-                  std::to_string(o.point) + " (have " + std::to_string(cameras.size()) + " / " +
-                  std::to_string(points.size()) + ")");
-    c.require(o.uv_px.allFinite(), "observations", "observation " + std::to_string(i) + " is not finite");
+              "observation " + std::to_string(i) + " refers to camera " + std::to_string(o.camera) +
+                  " / point " + std::to_string(o.point) + " (have " +
+                  std::to_string(cameras.size()) + " / " + std::to_string(points.size()) + ")");
+    c.require(o.uv_px.allFinite(), "observations",
+              "observation " + std::to_string(i) + " is not finite");
   }
   c.throw_if_any();
 }
@@ -61,7 +64,8 @@ void BaOptions::validate() const {
   c.gt("pixel_sigma_px", pixel_sigma_px, 0.0).finite("pixel_sigma_px", pixel_sigma_px);
   c.gt("loss_scale_sigma", loss_scale_sigma, 0.0).ge("max_iterations", max_iterations, 1);
   c.gt("max_solver_time_s", max_solver_time_s, 0.0).ge("num_threads", num_threads, 1);
-  c.gt("outlier_chi2", outlier_chi2, 0.0).ge("min_observations_per_point", min_observations_per_point, 1);
+  c.gt("outlier_chi2", outlier_chi2, 0.0)
+      .ge("min_observations_per_point", min_observations_per_point, 1);
   c.throw_if_any();
 }
 
@@ -77,7 +81,8 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
   for (std::size_t i = 0; i < np; ++i) points[i] = problem.points[i].p_world;
 
   std::vector<int> obs_count(np, 0);
-  for (const BaObservation& o : problem.observations) ++obs_count[static_cast<std::size_t>(o.point)];
+  for (const BaObservation& o : problem.observations)
+    ++obs_count[static_cast<std::size_t>(o.point)];
   res.point_optimised.assign(np, 0);
 
   // The problem owns the costs and the loss; one loss object is shared by every residual
@@ -99,7 +104,8 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
     if (!problem.points[pi].fixed && obs_count[pi] < options.min_observations_per_point) continue;
     // A point behind its camera at the start would make the first evaluation fail.
     if (!((params_to_pose(poses[ci]) * points[pi]).z() > 1e-9)) continue;
-    auto* cost = new detail::ReprojectionCost(problem.cameras[ci].intrinsics, o.uv_px, options.pixel_sigma_px);
+    auto* cost = new detail::ReprojectionCost(problem.cameras[ci].intrinsics, o.uv_px,
+                                              options.pixel_sigma_px);
     cp.AddResidualBlock(cost, loss, poses[ci].data(), points[pi].data());
     used_obs.push_back(static_cast<int>(i));
     camera_used[ci] = 1;
@@ -118,7 +124,8 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
     if (camera_used[i] && problem.cameras[i].fixed) cp.SetParameterBlockConstant(poses[i].data());
   }
   for (std::size_t i = 0; i < np; ++i) {
-    if (problem.points[i].fixed && cp.HasParameterBlock(points[i].data())) cp.SetParameterBlockConstant(points[i].data());
+    if (problem.points[i].fixed && cp.HasParameterBlock(points[i].data()))
+      cp.SetParameterBlockConstant(points[i].data());
   }
   ceres::Problem* solve_problem = &cp;
 
@@ -139,9 +146,11 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
   res.initial_cost = summary.initial_cost;
   res.final_cost = summary.final_cost;
   res.iterations = static_cast<int>(summary.iterations.size());
-  res.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " + summary.message;
+  res.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " +
+                    summary.message;
   if (!res.usable) {
-    for (std::size_t i = 0; i < nc; ++i) poses[i] = pose_to_params(problem.cameras[i].T_camera_world);
+    for (std::size_t i = 0; i < nc; ++i)
+      poses[i] = pose_to_params(problem.cameras[i].T_camera_world);
     points.assign(res.p_world.begin(), res.p_world.end());
   }
   // Reprojection statistics before and after, and the outlier flags.
@@ -172,7 +181,8 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
       if (res.point_optimised[i]) res.p_world[i] = points[i];
     }
   }
-  res.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  res.solve_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <functional>
 #include <numeric>
-#include <string_view>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string_view>
 
 #include "coslam_impl.hpp"
 #include "encircle/core/check.hpp"
@@ -18,7 +18,9 @@ namespace encircle::coslam {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 // Runs f(i) for i in [0, n) on OpenCV's pool when threads > 1 (each index once).
 template <class F>
@@ -27,41 +29,56 @@ void parallel_for_cameras(int n, int threads, F&& f) {
     for (int i = 0; i < n; ++i) f(i);
     return;
   }
-  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
-    for (int i = r.start; i < r.end; ++i) f(i);
-  }, n);
+  cv::parallel_for_(
+      cv::Range(0, n),
+      [&](const cv::Range& r) {
+        for (int i = r.start; i < r.end; ++i) f(i);
+      },
+      n);
 }
 
 }  // namespace
 
 const char* to_string(CameraState s) {
   switch (s) {
-    case CameraState::kUninitialized: return "uninitialized";
-    case CameraState::kTracking: return "tracking";
-    case CameraState::kLost: return "lost";
+    case CameraState::kUninitialized:
+      return "uninitialized";
+    case CameraState::kTracking:
+      return "tracking";
+    case CameraState::kLost:
+      return "lost";
   }
   return "unknown";
 }
 
 void MappingOptions::validate() const {
   OptionChecker c("coslam.mapping");
-  c.ge("inter_camera_interval_frames", inter_camera_interval_frames, 1).in("max_hamming", max_hamming, 1, 256);
+  c.ge("inter_camera_interval_frames", inter_camera_interval_frames, 1)
+      .in("max_hamming", max_hamming, 1, 256);
   c.gt("ratio", ratio, 0.0).le("ratio", ratio, 1.0).ge("min_parallax_rad", min_parallax_rad, 0.0);
   c.gt("min_depth_m", min_depth_m, 0.0).gt("max_depth_m", max_depth_m, min_depth_m);
-  c.ge("min_track_age_frames", min_track_age_frames, 1).ge("track_sample_interval_frames", track_sample_interval_frames, 1);
-  c.ge("max_track_samples", max_track_samples, 2).ge("max_new_points_per_camera", max_new_points_per_camera, 0);
-  c.ge("active_window_frames", active_window_frames, 1).ge("dynamic_search_px", dynamic_search_px, 0.0);
-  c.ge("min_shared_points", min_shared_points, 1).ge("point_sample_interval_frames", point_sample_interval_frames, 1);
+  c.ge("min_track_age_frames", min_track_age_frames, 1)
+      .ge("track_sample_interval_frames", track_sample_interval_frames, 1);
+  c.ge("max_track_samples", max_track_samples, 2)
+      .ge("max_new_points_per_camera", max_new_points_per_camera, 0);
+  c.ge("active_window_frames", active_window_frames, 1)
+      .ge("dynamic_search_px", dynamic_search_px, 0.0);
+  c.ge("min_shared_points", min_shared_points, 1)
+      .ge("point_sample_interval_frames", point_sample_interval_frames, 1);
   c.ge("max_point_samples", max_point_samples, 2).ge("forget_after_frames", forget_after_frames, 1);
   c.ge("min_sample_baseline_m", min_sample_baseline_m, 0.0);
-  c.ge("dynamic_mask_radius_px", dynamic_mask_radius_px, 0.0).ge("refine_interval_frames", refine_interval_frames, 0);
+  c.ge("dynamic_mask_radius_px", dynamic_mask_radius_px, 0.0)
+      .ge("refine_interval_frames", refine_interval_frames, 0);
   c.ge("max_refinements_per_frame", max_refinements_per_frame, 0);
   c.throw_if_any();
 }
 
 void PoseOptions::validate() const {
   OptionChecker c("coslam.pose");
-  c.ge("grid_cols", grid_cols, 1).ge("grid_rows", grid_rows, 1).ge("per_block", per_block, 1).ge("min_static_points", min_static_points, 0);
+  c.ge("grid_cols", grid_cols, 1)
+      .ge("grid_rows", grid_rows, 1)
+      .ge("per_block", per_block, 1)
+      .ge("min_static_points", min_static_points, 0);
   c.ge("stationary_median_px", stationary_median_px, 0.0).ge("min_inliers", min_inliers, 4);
   c.throw_if_any();
 }
@@ -71,7 +88,9 @@ void KeyFrameOptions::validate() const {
   c.ge("min_interval_frames", min_interval_frames, 1).gt("translation_m", translation_m, 0.0);
   c.gt("rotation_rad", rotation_rad, 0.0).in("min_linked_ratio", min_linked_ratio, 0.0, 1.0);
   c.ge("max_interval_frames", max_interval_frames, min_interval_frames);
-  c.ge("window", window, 2).ge("fixed_key_frames", fixed_key_frames, 1).lt("fixed_key_frames", fixed_key_frames, window);
+  c.ge("window", window, 2)
+      .ge("fixed_key_frames", fixed_key_frames, 1)
+      .lt("fixed_key_frames", fixed_key_frames, window);
   c.throw_if_any();
   ba.validate();
 }
@@ -80,17 +99,22 @@ void CoSlamOptions::validate() const {
   OptionChecker c("coslam");
   c.require(!camera_names.empty(), "camera_names", "at least one camera");
   c.require(calibrations.size() == camera_names.size(), "calibrations",
-            std::to_string(calibrations.size()) + " calibrations for " + std::to_string(camera_names.size()) + " cameras");
+            std::to_string(calibrations.size()) + " calibrations for " +
+                std::to_string(camera_names.size()) + " cameras");
   c.gt("pixel_sigma_px", pixel_sigma_px, 0.0).finite("pixel_sigma_px", pixel_sigma_px);
-  c.ge("min_dynamic_frames_to_report", min_dynamic_frames_to_report, 1).ge("relocalize_min_inliers", relocalize_min_inliers, 6);
+  c.ge("min_dynamic_frames_to_report", min_dynamic_frames_to_report, 1)
+      .ge("relocalize_min_inliers", relocalize_min_inliers, 6);
   c.ge("num_threads", num_threads, 1);
   for (std::size_t i = 0; i < calibrations.size(); ++i) {
     const auto n = calibrations[i].distortion.size();
     c.require(n == 0 || n == 4 || n == 5 || n == 8, "calibrations",
-              "camera " + std::to_string(i) + " has " + std::to_string(n) + " distortion coefficients (0, 4, 5 or 8)");
+              "camera " + std::to_string(i) + " has " + std::to_string(n) +
+                  " distortion coefficients (0, 4, 5 or 8)");
   }
   c.throw_if_any();
-  for (std::size_t i = 0; i < calibrations.size(); ++i) calibrations[i].intrinsics.validate("coslam.calibrations[" + std::to_string(i) + "].intrinsics");
+  for (std::size_t i = 0; i < calibrations.size(); ++i)
+    calibrations[i].intrinsics.validate("coslam.calibrations[" + std::to_string(i) +
+                                        "].intrinsics");
   tracker.validate();
   classifier.validate();
   pnp.validate();
@@ -116,7 +140,9 @@ CoSlamOptions propagate_sigma(CoSlamOptions o) {
 }  // namespace
 
 CoSlam::Impl::Impl(CoSlamOptions o)
-    : opt(propagate_sigma(std::move(o))), nc(static_cast<int>(opt.camera_names.size())), map(nc, opt.classifier) {
+    : opt(propagate_sigma(std::move(o))),
+      nc(static_cast<int>(opt.camera_names.size())),
+      map(nc, opt.classifier) {
   cams.resize(static_cast<std::size_t>(nc));
   for (int c = 0; c < nc; ++c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
@@ -127,7 +153,8 @@ CoSlam::Impl::Impl(CoSlamOptions o)
   }
   gate_view = chi2_quantile(2, 1.0 - opt.classifier.false_alarm_probability);
   // Two independent pixel errors project onto the epipolar normal: σ√2; gate at χ²₁(1 − α).
-  epipolar_gate_px = std::sqrt(chi2_quantile(1, 1.0 - opt.classifier.false_alarm_probability)) * std::sqrt(2.0) * opt.pixel_sigma_px;
+  epipolar_gate_px = std::sqrt(chi2_quantile(1, 1.0 - opt.classifier.false_alarm_probability)) *
+                     std::sqrt(2.0) * opt.pixel_sigma_px;
   key_frame_now.assign(static_cast<std::size_t>(nc), 0);
 }
 
@@ -137,9 +164,15 @@ CoSlam::~CoSlam() {
   if (impl_ && impl_->ba && impl_->ba->future.valid()) impl_->ba->future.wait();
 }
 
-const CoSlamOptions& CoSlam::options() const { return impl_->opt; }
-bool CoSlam::initialized() const { return impl_->initialized; }
-const Map& CoSlam::map() const { return impl_->map; }
+const CoSlamOptions& CoSlam::options() const {
+  return impl_->opt;
+}
+bool CoSlam::initialized() const {
+  return impl_->initialized;
+}
+const Map& CoSlam::map() const {
+  return impl_->map;
+}
 
 void CoSlam::finish_bundle_adjustment() {
   FrameResult dummy;
@@ -151,8 +184,8 @@ void CoSlam::finish_bundle_adjustment() {
 FrameResult CoSlam::process(const FrameSetInput& set) {
   Impl& I = *impl_;
   if (static_cast<int>(set.cameras.size()) != I.nc) {
-    throw InvalidArgument("coslam.process: frame set has " + std::to_string(set.cameras.size()) + " cameras, configured " +
-                          std::to_string(I.nc));
+    throw InvalidArgument("coslam.process: frame set has " + std::to_string(set.cameras.size()) +
+                          " cameras, configured " + std::to_string(I.nc));
   }
   bool any = false;
   for (std::size_t c = 0; c < set.cameras.size(); ++c) {
@@ -160,13 +193,14 @@ FrameResult CoSlam::process(const FrameSetInput& set) {
     if (im.empty()) continue;
     any = true;
     if (im.type() != CV_8UC1 && im.type() != CV_8UC3) {
-      throw InvalidArgument("coslam.process: camera " + I.cams[c].name + " image type " + std::to_string(im.type()) +
-                            ": must be CV_8UC1 or CV_8UC3");
+      throw InvalidArgument("coslam.process: camera " + I.cams[c].name + " image type " +
+                            std::to_string(im.type()) + ": must be CV_8UC1 or CV_8UC3");
     }
     const Intrinsics& K = I.cams[c].calibration.intrinsics;
     if (im.cols != K.width_px || im.rows != K.height_px) {
-      throw InvalidArgument("coslam.process: camera " + I.cams[c].name + " image is " + std::to_string(im.cols) + "x" +
-                            std::to_string(im.rows) + ", calibration says " + std::to_string(K.width_px) + "x" +
+      throw InvalidArgument("coslam.process: camera " + I.cams[c].name + " image is " +
+                            std::to_string(im.cols) + "x" + std::to_string(im.rows) +
+                            ", calibration says " + std::to_string(K.width_px) + "x" +
                             std::to_string(K.height_px));
     }
   }
@@ -182,7 +216,8 @@ FrameResult CoSlam::process(const FrameSetInput& set) {
     } else {
       out.grey = in.image;
     }
-    feature_tracker::TrackerFrame tf = I.cams[static_cast<std::size_t>(c)].tracker->process(out.grey, in.stamp);
+    feature_tracker::TrackerFrame tf =
+        I.cams[static_cast<std::size_t>(c)].tracker->process(out.grey, in.stamp);
     out.present = true;
     out.stamp = in.stamp;
     out.tracks = std::move(tf.tracks);
@@ -194,22 +229,26 @@ FrameResult CoSlam::process(const FrameSetInput& set) {
 FrameResult CoSlam::process_tracked(Time stamp, std::span<const TrackedCameraInput> cameras) {
   Impl& I = *impl_;
   if (static_cast<int>(cameras.size()) != I.nc) {
-    throw InvalidArgument("coslam.process_tracked: " + std::to_string(cameras.size()) + " cameras, configured " + std::to_string(I.nc));
+    throw InvalidArgument("coslam.process_tracked: " + std::to_string(cameras.size()) +
+                          " cameras, configured " + std::to_string(I.nc));
   }
   for (std::size_t c = 0; c < cameras.size(); ++c) {
     if (cameras[c].present && (cameras[c].grey.empty() || cameras[c].grey.type() != CV_8UC1)) {
-      throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name + " needs its grey (CV_8UC1) image");
+      throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name +
+                            " needs its grey (CV_8UC1) image");
     }
     for (const auto& t : cameras[c].tracks) {
       if (!std::isfinite(t.x_px) || !std::isfinite(t.y_px)) {
-        throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name + " track " + std::to_string(t.id) + " is not finite");
+        throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name + " track " +
+                              std::to_string(t.id) + " is not finite");
       }
     }
   }
   return I.run(stamp, cameras, 0.0);
 }
 
-FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> inputs, double tracking_ms) {
+FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> inputs,
+                              double tracking_ms) {
   const auto t_start = Clock::now();
   FrameResult r;
   r.stamp = stamp;
@@ -241,12 +280,17 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
     if (!usable(c)) continue;
     for (std::uint64_t id : cr.order) {
       TrackInfo& t = cr.tracks[id];
-      if (!t.samples.empty() && frame < t.samples.back().frame + static_cast<std::uint64_t>(opt.mapping.track_sample_interval_frames)) continue;
-      if (!t.samples.empty() && (t.samples.back().T_camera_world.inverse().translation() - cr.T_cw.inverse().translation()).norm() <
-                                    opt.mapping.min_sample_baseline_m) {
+      if (!t.samples.empty() &&
+          frame < t.samples.back().frame +
+                      static_cast<std::uint64_t>(opt.mapping.track_sample_interval_frames))
+        continue;
+      if (!t.samples.empty() && (t.samples.back().T_camera_world.inverse().translation() -
+                                 cr.T_cw.inverse().translation())
+                                        .norm() < opt.mapping.min_sample_baseline_m) {
         continue;
       }
-      if (static_cast<int>(t.samples.size()) >= opt.mapping.max_track_samples) t.samples.erase(t.samples.begin() + 1);
+      if (static_cast<int>(t.samples.size()) >= opt.mapping.max_track_samples)
+        t.samples.erase(t.samples.begin() + 1);
       t.samples.push_back(TrackSample{frame, t.uv_px, cr.T_cw});
     }
   }
@@ -258,14 +302,16 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
   r.times.classification_ms = ms_since(t0);
 
   t0 = Clock::now();
-  if (frame % static_cast<std::uint64_t>(opt.mapping.inter_camera_interval_frames) == 0) map_inter_camera(r);
+  if (frame % static_cast<std::uint64_t>(opt.mapping.inter_camera_interval_frames) == 0)
+    map_inter_camera(r);
   if (opt.mapping.register_points) register_points(r);
   map_intra_camera(r);
   // Forget long-unseen points.
   if (frame % 30 == 0) {
     std::vector<std::uint64_t> old;
     for (const auto& [id, p] : map.points()) {
-      if (p.last_seen_frame + static_cast<std::uint64_t>(opt.mapping.forget_after_frames) < frame) old.push_back(id);
+      if (p.last_seen_frame + static_cast<std::uint64_t>(opt.mapping.forget_after_frames) < frame)
+        old.push_back(id);
     }
     for (std::uint64_t id : old) map.erase(id);
   }
@@ -314,12 +360,14 @@ void CoSlam::Impl::ingest(int c, const TrackedCameraInput& in) {
   std::vector<Eigen::Vector2d> uv(in.tracks.size());
   const CameraCalibration& cal = cr.calibration;
   if (cal.distortion.empty()) {
-    for (std::size_t i = 0; i < in.tracks.size(); ++i) uv[i] = Eigen::Vector2d(in.tracks[i].x_px, in.tracks[i].y_px);
+    for (std::size_t i = 0; i < in.tracks.size(); ++i)
+      uv[i] = Eigen::Vector2d(in.tracks[i].x_px, in.tracks[i].y_px);
   } else if (!in.tracks.empty()) {
     const Intrinsics& K = cal.intrinsics;
     const cv::Matx33d Kcv(K.fx_px, 0, K.cx_px, 0, K.fy_px, K.cy_px, 0, 0, 1);
     std::vector<cv::Point2f> src(in.tracks.size()), dst;
-    for (std::size_t i = 0; i < in.tracks.size(); ++i) src[i] = {in.tracks[i].x_px, in.tracks[i].y_px};
+    for (std::size_t i = 0; i < in.tracks.size(); ++i)
+      src[i] = {in.tracks[i].x_px, in.tracks[i].y_px};
     cv::undistortPoints(src, dst, Kcv, cal.distortion, cv::noArray(), Kcv);
     for (std::size_t i = 0; i < dst.size(); ++i) uv[i] = Eigen::Vector2d(dst[i].x, dst[i].y);
   }
@@ -365,7 +413,8 @@ const PointDescriptor& CoSlam::Impl::descriptor(int c, std::uint64_t track_id) {
 bool CoSlam::Impl::try_initialize(FrameResult& r) {
   for (int c = 0; c < nc; ++c) {
     if (!cams[static_cast<std::size_t>(c)].present) {
-      r.init_failure = "camera " + cams[static_cast<std::size_t>(c)].name + " has no frame in this set";
+      r.init_failure =
+          "camera " + cams[static_cast<std::size_t>(c)].name + " has no frame in this set";
       return false;
     }
   }
@@ -386,7 +435,8 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
       cam.features.push_back(f);
     }
     for (MarkerObservation m : detect_markers(cr.grey, opt.marker_detector)) {
-      for (auto& p : m.corners_px) p = undistort(c, cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())));
+      for (auto& p : m.corners_px)
+        p = undistort(c, cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())));
       cam.markers.push_back(m);
     }
   }
@@ -411,23 +461,27 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
     for (int c = 0; c < nc; ++c) {
       const std::uint64_t tid = p.track_id[static_cast<std::size_t>(c)];
       if (tid == 0) continue;
-      views.push_back(CurrentView{c, tid, view_of(c, cams[static_cast<std::size_t>(c)].tracks[tid].uv_px)});
+      views.push_back(
+          CurrentView{c, tid, view_of(c, cams[static_cast<std::size_t>(c)].tracks[tid].uv_px)});
     }
-    const std::uint64_t id = map.add_point(p.p_world, p.covariance_m2, views, frame, PointClass::kStatic);
+    const std::uint64_t id =
+        map.add_point(p.p_world, p.covariance_m2, views, frame, PointClass::kStatic);
     MapPoint* mp = map.find(id);
     mp->descriptor = descriptor(views.front().camera, views.front().track_id);
     mp->has_descriptor = true;
   }
   for (int c = 0; c < nc; ++c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-    for (std::uint64_t id : cr.order) cr.tracks[id].samples.push_back(TrackSample{frame, cr.tracks[id].uv_px, cr.T_cw});
+    for (std::uint64_t id : cr.order)
+      cr.tracks[id].samples.push_back(TrackSample{frame, cr.tracks[id].uv_px, cr.T_cw});
   }
   // The first key frame and the first camera groups.
   views_by_point.clear();
   for (int c = 0; c < nc; ++c) {
     for (std::uint64_t id : cams[static_cast<std::size_t>(c)].order) {
       if (const MapPoint* p = map.point_of_track(c, id)) {
-        views_by_point[p->id].push_back(CurrentView{c, id, view_of(c, cams[static_cast<std::size_t>(c)].tracks[id].uv_px)});
+        views_by_point[p->id].push_back(
+            CurrentView{c, id, view_of(c, cams[static_cast<std::size_t>(c)].tracks[id].uv_px)});
       }
     }
   }
@@ -453,7 +507,9 @@ void CoSlam::Impl::update_pose(int c) {
     }
     cr.median_motion_px = 0.0;
     if (motion.size() >= 20) {
-      std::nth_element(motion.begin(), motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2), motion.end());
+      std::nth_element(motion.begin(),
+                       motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2),
+                       motion.end());
       cr.median_motion_px = motion[motion.size() / 2];
       if (cr.median_motion_px < po.stationary_median_px) {
         cr.stationary = true;
@@ -476,15 +532,22 @@ void CoSlam::Impl::update_pose(int c) {
     const MapPoint* p = static_cast<const Map&>(map).point_of_track(c, id);
     if (p == nullptr || p->point_class == PointClass::kDynamic) continue;
     const Eigen::Vector2d& uv = cr.tracks.find(id)->second.uv_px;
-    const int bx = std::clamp(static_cast<int>(uv.x() * po.grid_cols / K.width_px), 0, po.grid_cols - 1);
-    const int by = std::clamp(static_cast<int>(uv.y() * po.grid_rows / K.height_px), 0, po.grid_rows - 1);
-    const bool seasoned = po.uncertain_min_frames >= 0 && p->motion_verified && p->consistent_frames >= po.uncertain_min_frames;
-    (p->point_class == PointClass::kStatic || seasoned ? stat : unc).push_back(Cand{p, uv, by * po.grid_cols + bx});
+    const int bx =
+        std::clamp(static_cast<int>(uv.x() * po.grid_cols / K.width_px), 0, po.grid_cols - 1);
+    const int by =
+        std::clamp(static_cast<int>(uv.y() * po.grid_rows / K.height_px), 0, po.grid_rows - 1);
+    const bool seasoned = po.uncertain_min_frames >= 0 && p->motion_verified &&
+                          p->consistent_frames >= po.uncertain_min_frames;
+    (p->point_class == PointClass::kStatic || seasoned ? stat : unc)
+        .push_back(Cand{p, uv, by * po.grid_cols + bx});
   }
-  if (static_cast<int>(stat.size()) < po.min_static_points) stat.insert(stat.end(), unc.begin(), unc.end());
+  if (static_cast<int>(stat.size()) < po.min_static_points)
+    stat.insert(stat.end(), unc.begin(), unc.end());
   std::sort(stat.begin(), stat.end(), [](const Cand& a, const Cand& b) {
     if (a.p->point_class != b.p->point_class) return a.p->point_class == PointClass::kStatic;
-    return a.p->class_since_frame != b.p->class_since_frame ? a.p->class_since_frame < b.p->class_since_frame : a.p->id < b.p->id;
+    return a.p->class_since_frame != b.p->class_since_frame
+               ? a.p->class_since_frame < b.p->class_since_frame
+               : a.p->id < b.p->id;
   });
   std::vector<int> used(static_cast<std::size_t>(po.grid_cols * po.grid_rows), 0);
   std::vector<Eigen::Vector3d> P;
@@ -499,9 +562,10 @@ void CoSlam::Impl::update_pose(int c) {
   // Constant-velocity prediction: T(t+1) ≈ (T(t)·T(t−1)⁻¹)·T(t).
   // (Re-orthonormalised: Isometry3d::inverse() transposes, so composing poses with a rotation
   // that is orthonormal only to rounding would amplify the defect about 3x per frame.)
-  const Eigen::Isometry3d prior = cr.has_prev && po.constant_velocity_prior
-                                      ? orthonormalized((cr.T_cw * cr.T_cw_prev.inverse()) * cr.T_cw)
-                                      : cr.T_cw;
+  const Eigen::Isometry3d prior =
+      cr.has_prev && po.constant_velocity_prior
+          ? orthonormalized((cr.T_cw * cr.T_cw_prev.inverse()) * cr.T_cw)
+          : cr.T_cw;
   // Weights from each point's own uncertainty projected at the prior (σ² / (σ² + σ_point²)).
   std::vector<double> w(P.size(), 1.0);
   const double s2 = opt.pixel_sigma_px * opt.pixel_sigma_px;
@@ -533,10 +597,13 @@ void CoSlam::Impl::relocalize(int c) {
   // Candidate points: static, with a descriptor, seen recently; newest first, bounded.
   std::vector<const MapPoint*> cand;
   for (const auto& [id, p] : map.points()) {
-    if (p.point_class == PointClass::kStatic && p.has_descriptor && p.last_seen_frame + 300 >= frame) cand.push_back(&p);
+    if (p.point_class == PointClass::kStatic && p.has_descriptor &&
+        p.last_seen_frame + 300 >= frame)
+      cand.push_back(&p);
   }
   std::sort(cand.begin(), cand.end(), [](const MapPoint* a, const MapPoint* b) {
-    return a->last_seen_frame != b->last_seen_frame ? a->last_seen_frame > b->last_seen_frame : a->id < b->id;
+    return a->last_seen_frame != b->last_seen_frame ? a->last_seen_frame > b->last_seen_frame
+                                                    : a->id < b->id;
   });
   if (cand.size() > 3000) cand.resize(3000);
   std::vector<PointDescriptor> pd, td;
@@ -563,7 +630,9 @@ void CoSlam::Impl::relocalize(int c) {
   cr.state = CameraState::kTracking;
   cr.lost_frames = 0;
   for (std::size_t k = 0; k < m.size(); ++k) {
-    if (pr.inliers[k]) map.link(cand[static_cast<std::size_t>(m[k].second)]->id, c, cr.order[static_cast<std::size_t>(m[k].first)]);
+    if (pr.inliers[k])
+      map.link(cand[static_cast<std::size_t>(m[k].second)]->id, c,
+               cr.order[static_cast<std::size_t>(m[k].first)]);
   }
 }
 
@@ -576,7 +645,8 @@ void CoSlam::Impl::classify(FrameResult& r) {
     const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
     for (std::uint64_t id : cr.order) {
       if (const MapPoint* p = map.point_of_track(c, id)) {
-        views_by_point[p->id].push_back(CurrentView{c, id, view_of(c, cr.tracks.find(id)->second.uv_px)});
+        views_by_point[p->id].push_back(
+            CurrentView{c, id, view_of(c, cr.tracks.find(id)->second.uv_px)});
       }
     }
   }
@@ -588,7 +658,8 @@ void CoSlam::Impl::classify(FrameResult& r) {
     MapPoint* p = map.find(id);
     if (p == nullptr) continue;
     // Re-triangulation from the samples as parallax grows.
-    if (mo.refine_interval_frames > 0 && refined < mo.max_refinements_per_frame && p->samples.size() >= 2 &&
+    if (mo.refine_interval_frames > 0 && refined < mo.max_refinements_per_frame &&
+        p->samples.size() >= 2 &&
         (p->point_class == PointClass::kStatic || p->point_class == PointClass::kUncertain) &&
         std::string_view(p->last_decision) != "fit failed" &&
         frame >= p->refined_frame + static_cast<std::uint64_t>(mo.refine_interval_frames)) {
@@ -601,7 +672,8 @@ void CoSlam::Impl::classify(FrameResult& r) {
       for (const CurrentView& v : views) {
         if (p->track_id[static_cast<std::size_t>(v.camera)] == v.track_id) vs.push_back(v.view);
       }
-      const Triangulation t = triangulate(vs, TriangulationOptions{.pixel_sigma_px = opt.pixel_sigma_px});
+      const Triangulation t =
+          triangulate(vs, TriangulationOptions{.pixel_sigma_px = opt.pixel_sigma_px});
       if (t.ok() && t.covariance_m2.trace() < p->covariance_m2.trace()) {
         bool ok = true;
         for (const View& v : vs) {
@@ -617,7 +689,8 @@ void CoSlam::Impl::classify(FrameResult& r) {
     for (const CurrentView& v : views) {
       if (p->track_id[static_cast<std::size_t>(v.camera)] == v.track_id) {
         map.add_sample(*p, v.camera, frame, v.view, opt.mapping.point_sample_interval_frames,
-                       static_cast<std::size_t>(opt.mapping.max_point_samples), opt.mapping.min_sample_baseline_m);
+                       static_cast<std::size_t>(opt.mapping.max_point_samples),
+                       opt.mapping.min_sample_baseline_m);
       }
     }
   }
@@ -631,17 +704,24 @@ void CoSlam::Impl::group_cameras() {
     for (std::size_t a = 0; a < views.size(); ++a) {
       for (std::size_t b = a + 1; b < views.size(); ++b) {
         const int i = views[a].camera, j = views[b].camera;
-        if (p->track_id[static_cast<std::size_t>(i)] == 0 || p->track_id[static_cast<std::size_t>(j)] == 0) continue;
+        if (p->track_id[static_cast<std::size_t>(i)] == 0 ||
+            p->track_id[static_cast<std::size_t>(j)] == 0)
+          continue;
         ++shared[static_cast<std::size_t>(std::min(i, j) * nc + std::max(i, j))];
       }
     }
   }
   std::vector<int> g(static_cast<std::size_t>(nc));
   std::iota(g.begin(), g.end(), 0);
-  std::function<int(int)> root = [&](int x) { return g[static_cast<std::size_t>(x)] == x ? x : g[static_cast<std::size_t>(x)] = root(g[static_cast<std::size_t>(x)]); };
+  std::function<int(int)> root = [&](int x) {
+    return g[static_cast<std::size_t>(x)] == x
+               ? x
+               : g[static_cast<std::size_t>(x)] = root(g[static_cast<std::size_t>(x)]);
+  };
   for (int i = 0; i < nc; ++i) {
     for (int j = i + 1; j < nc; ++j) {
-      if (usable(i) && usable(j) && shared[static_cast<std::size_t>(i * nc + j)] >= opt.mapping.min_shared_points) {
+      if (usable(i) && usable(j) &&
+          shared[static_cast<std::size_t>(i * nc + j)] >= opt.mapping.min_shared_points) {
         const int a = root(i), b = root(j);
         g[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
       }
@@ -668,13 +748,15 @@ void CoSlam::Impl::key_frames(FrameResult& r) {
         break;
       }
       const Eigen::Isometry3d d = cr.T_cw * cr.T_cw_key.inverse();
-      const double moved = (cr.T_cw.inverse().translation() - cr.T_cw_key.inverse().translation()).norm();
+      const double moved =
+          (cr.T_cw.inverse().translation() - cr.T_cw_key.inverse().translation()).norm();
       const double turned = Eigen::AngleAxisd(d.linear()).angle();
       int linked = 0;
       for (std::uint64_t id : cr.order) linked += map.point_of_track(c, id) != nullptr;
       need = moved >= ko.translation_m || turned >= ko.rotation_rad ||
              linked < ko.min_linked_ratio * cr.linked_at_key ||
-             (frame >= last_key_frame + static_cast<std::uint64_t>(ko.max_interval_frames) && moved > 0.2 * ko.translation_m);
+             (frame >= last_key_frame + static_cast<std::uint64_t>(ko.max_interval_frames) &&
+              moved > 0.2 * ko.translation_m);
     }
   }
   if (!need) return;
@@ -719,12 +801,15 @@ void CoSlam::Impl::launch_ba() {
     for (int c = 0; c < nc; ++c) {
       if (!kf.T_cw[static_cast<std::size_t>(c)]) continue;
       const int ci = static_cast<int>(prob.cameras.size());
-      prob.cameras.push_back(BaCamera{*kf.T_cw[static_cast<std::size_t>(c)], cams[static_cast<std::size_t>(c)].calibration.intrinsics,
+      prob.cameras.push_back(BaCamera{*kf.T_cw[static_cast<std::size_t>(c)],
+                                      cams[static_cast<std::size_t>(c)].calibration.intrinsics,
                                       static_cast<int>(k) < opt.key_frames.fixed_key_frames});
       job.camera_of.emplace_back(kf.frame, c);
       for (const auto& [pid, uv] : kf.observations[static_cast<std::size_t>(c)]) {
         const MapPoint* p = map.find(pid);
-        if (p == nullptr || (p->point_class != PointClass::kStatic && p->point_class != PointClass::kUncertain)) continue;
+        if (p == nullptr ||
+            (p->point_class != PointClass::kStatic && p->point_class != PointClass::kUncertain))
+          continue;
         auto [it, inserted] = point_index.try_emplace(pid, static_cast<int>(prob.points.size()));
         if (inserted) {
           prob.points.push_back(BaPoint{p->p_world, false});
@@ -736,7 +821,8 @@ void CoSlam::Impl::launch_ba() {
   }
   if (prob.observations.empty()) return;
   const BaOptions bo = opt.key_frames.ba;
-  job.future = std::async(std::launch::async, [p = std::move(prob), bo]() { return solve_bundle_adjustment(p, bo); });
+  job.future = std::async(std::launch::async,
+                          [p = std::move(prob), bo]() { return solve_bundle_adjustment(p, bo); });
   ba = std::move(job);
 }
 
@@ -767,7 +853,9 @@ bool CoSlam::Impl::apply_ba(const BaResult& res, const BaJob& job) {
   for (std::size_t i = 0; i < job.point_of.size(); ++i) {
     if (!res.point_optimised[i]) continue;
     MapPoint* p = map.find(job.point_of[i]);
-    if (p == nullptr || (p->point_class != PointClass::kStatic && p->point_class != PointClass::kUncertain)) continue;
+    if (p == nullptr ||
+        (p->point_class != PointClass::kStatic && p->point_class != PointClass::kUncertain))
+      continue;
     p->p_world = res.p_world[i];
   }
   return true;
@@ -792,7 +880,9 @@ void CoSlam::Impl::poll_ba(FrameResult& r, bool wait) {
 
 void CoSlam::Impl::correct_scale(FrameResult& r) {
   const ScaleCorrectionOptions& so = opt.scale;
-  if (so.signal == ScaleSignal::kNone || frame % static_cast<std::uint64_t>(so.interval_frames) != 0) return;
+  if (so.signal == ScaleSignal::kNone ||
+      frame % static_cast<std::uint64_t>(so.interval_frames) != 0)
+    return;
   std::vector<double> ratios;
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   int n = 0;
@@ -819,7 +909,8 @@ void CoSlam::Impl::correct_scale(FrameResult& r) {
     std::vector<Eigen::Vector3d> pts;
     for (const auto& [id, views] : views_by_point) {
       const MapPoint* p = map.find(id);
-      if (p != nullptr && p->point_class == PointClass::kDynamic && p->dynamic_stamp_frame == frame) pts.push_back(p->p_world);
+      if (p != nullptr && p->point_class == PointClass::kDynamic && p->dynamic_stamp_frame == frame)
+        pts.push_back(p->p_world);
     }
     const ScaleMeasurement m = measure_scale_from_target(pts, so);
     if (m.ok) ratios.push_back(m.ratio);
@@ -834,7 +925,9 @@ void CoSlam::Impl::correct_scale(FrameResult& r) {
 }
 
 void CoSlam::Impl::apply_scale(double f, const Eigen::Vector3d& pivot) {
-  auto scale_point = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(pivot + f * (p - pivot)); };
+  auto scale_point = [&](const Eigen::Vector3d& p) {
+    return Eigen::Vector3d(pivot + f * (p - pivot));
+  };
   auto scale_pose = [&](const Eigen::Isometry3d& T_cw) {
     Eigen::Isometry3d T_wc = T_cw.inverse();
     T_wc.translation() = scale_point(T_wc.translation());
@@ -892,7 +985,8 @@ void CoSlam::Impl::outputs(FrameResult& r) {
   const Eigen::Vector2d nan(std::nan(""), std::nan(""));
   for (const auto& [id, views] : views_by_point) {
     const MapPoint* p = map.find(id);
-    if (p == nullptr || p->point_class != PointClass::kDynamic || p->dynamic_stamp_frame != frame) continue;
+    if (p == nullptr || p->point_class != PointClass::kDynamic || p->dynamic_stamp_frame != frame)
+      continue;
     if (p->dynamic_frames < opt.min_dynamic_frames_to_report) continue;
     PointOutput o;
     o.id = id;
@@ -907,7 +1001,8 @@ void CoSlam::Impl::outputs(FrameResult& r) {
     }
     r.dynamic_points.push_back(std::move(o));
   }
-  std::sort(r.dynamic_points.begin(), r.dynamic_points.end(), [](const PointOutput& a, const PointOutput& b) { return a.id < b.id; });
+  std::sort(r.dynamic_points.begin(), r.dynamic_points.end(),
+            [](const PointOutput& a, const PointOutput& b) { return a.id < b.id; });
   if (!opt.report_observations) return;
   for (const auto& [id, views] : views_by_point) {
     const MapPoint* p = map.find(id);
@@ -927,7 +1022,8 @@ void CoSlam::Impl::outputs(FrameResult& r) {
     }
     if (o.num_views > 0) r.observed_points.push_back(std::move(o));
   }
-  std::sort(r.observed_points.begin(), r.observed_points.end(), [](const PointOutput& a, const PointOutput& b) { return a.id < b.id; });
+  std::sort(r.observed_points.begin(), r.observed_points.end(),
+            [](const PointOutput& a, const PointOutput& b) { return a.id < b.id; });
 }
 
 std::vector<PointOutput> CoSlam::map_points(PointClass point_class) const {
@@ -942,7 +1038,8 @@ std::vector<PointOutput> CoSlam::map_points(PointClass point_class) const {
     o.num_views = p.num_linked();
     out.push_back(std::move(o));
   }
-  std::sort(out.begin(), out.end(), [](const PointOutput& a, const PointOutput& b) { return a.id < b.id; });
+  std::sort(out.begin(), out.end(),
+            [](const PointOutput& a, const PointOutput& b) { return a.id < b.id; });
   return out;
 }
 

@@ -26,7 +26,8 @@ namespace {
 struct Params {
   std::vector<std::string> cameras{"r1", "r2"};
   std::string frame_set = "rt/slam/frame_set";
-  std::vector<std::vector<double>> markers;  // [id, x, y, centre_height, yaw_deg, side]; empty: defaults
+  std::vector<std::vector<double>>
+      markers;  // [id, x, y, centre_height, yaw_deg, side]; empty: defaults
   double camera_height_m = 0.45;
   double camera_yaw_offset_deg = 90.0;
   double map_period_s = 1.0;
@@ -59,31 +60,47 @@ class CoSlamComponent : public runtime::Component {
   using Options = Params;
 
   static void declare(runtime::ComponentDecl<Options>& d) {
-    d.doc("collaborative visual SLAM (seed 000 §III-A): every robot's pose and the moving target's dynamic "
-          "points from synchronized frame sets; world frame and scale from AR tags");
+    d.doc(
+        "collaborative visual SLAM (seed 000 §III-A): every robot's pose and the moving target's "
+        "dynamic "
+        "points from synchronized frame sets; world frame and scale from AR tags");
     d.param("cameras", &Params::cameras, "", "camera (robot) names, in frame-set order");
     d.param("frame_set", &Params::frame_set, "", "frame set topic");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
-            "AR tags [id, x, y, centre height, facing yaw, side] with known world coordinates (default: the lab's four)");
-    d.param("camera_height_m", &Params::camera_height_m, "m", "optical centre above the floor (mount)").gt(0);
-    d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg", "optical axis relative to the heading");
+            "AR tags [id, x, y, centre height, facing yaw, side] with known world coordinates "
+            "(default: the lab's four)");
+    d.param("camera_height_m", &Params::camera_height_m, "m",
+            "optical centre above the floor (mount)")
+        .gt(0);
+    d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg",
+            "optical axis relative to the heading");
     d.param("map_period_s", &Params::map_period_s, "s", "static map publication period").gt(0);
     d.param("scale_signal", &Params::scale_signal, "", "scale-drift correction signal")
         .choices({"none", "camera_height", "target_height"});
-    d.param("pixel_sigma_px", &Params::core, &O::pixel_sigma_px, "px", "feature position noise σ (all χ² gates)").gt(0);
-    d.param("synchronous_ba", &Params::core, &O::synchronous_ba, "", "bundle adjustment inline (deterministic)");
-    d.param("num_threads", &Params::core, &O::num_threads, "1", "cameras tracked in parallel").range(1, 16);
-    d.param_at<int>("max_features", [](Params& p) -> int& { return p.core.tracker.max_features; }, "1",
-                    "tracks per camera").range(50, 5000);
-    d.param_at<int>("recheck_interval_frames", [](Params& p) -> int& { return p.core.tracker.recheck_interval_frames; },
-                    "frames", "BRIEF re-check period (seed 000 §III-A.2: 10)").min(0);
-    d.param_at<bool>("bundle_adjust", [](Params& p) -> bool& { return p.core.key_frames.bundle_adjust; }, "",
-                     "windowed bundle adjustment");
+    d.param("pixel_sigma_px", &Params::core, &O::pixel_sigma_px, "px",
+            "feature position noise σ (all χ² gates)")
+        .gt(0);
+    d.param("synchronous_ba", &Params::core, &O::synchronous_ba, "",
+            "bundle adjustment inline (deterministic)");
+    d.param("num_threads", &Params::core, &O::num_threads, "1", "cameras tracked in parallel")
+        .range(1, 16);
+    d.param_at<int>(
+         "max_features", [](Params& p) -> int& { return p.core.tracker.max_features; }, "1",
+         "tracks per camera")
+        .range(50, 5000);
+    d.param_at<int>(
+         "recheck_interval_frames",
+         [](Params& p) -> int& { return p.core.tracker.recheck_interval_frames; }, "frames",
+         "BRIEF re-check period (seed 000 §III-A.2: 10)")
+        .min(0);
+    d.param_at<bool>(
+        "bundle_adjust", [](Params& p) -> bool& { return p.core.key_frames.bundle_adjust; }, "",
+        "windowed bundle adjustment");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::FrameSet>("frame_set", o.frame_set, "sensor_stream", "synchronised images");
       for (const auto& c : o.cameras) {
-        p.reads<ros_msg::CameraInfo>("camera_info_" + c, "rt/" + c + "/camera/camera_info", "latched",
-                                     "calibration of " + c);
+        p.reads<ros_msg::CameraInfo>("camera_info_" + c, "rt/" + c + "/camera/camera_info",
+                                     "latched", "calibration of " + c);
         p.writes<ros_msg::PoseWithCovarianceStamped>("pose_" + c, "rt/" + c + "/pose", "state",
                                                      "base pose of " + c + " (world)");
       }
@@ -104,11 +121,14 @@ class CoSlamComponent : public runtime::Component {
     for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
       const std::string c = p_.cameras[i];
       pose_pubs_.push_back(&ctx.publisher<ros_msg::PoseWithCovarianceStamped>("pose_" + c));
-      ctx.subscribe<ros_msg::CameraInfo>("camera_info_" + c, [this, i](const ros_msg::CameraInfo& m,
-                                                                      const runtime::SampleMeta&) { on_info(i, m); });
+      ctx.subscribe<ros_msg::CameraInfo>(
+          "camera_info_" + c,
+          [this, i](const ros_msg::CameraInfo& m, const runtime::SampleMeta&) { on_info(i, m); });
     }
-    ctx.subscribe<msg::FrameSet>("frame_set", [this](const msg::FrameSet& m, const runtime::SampleMeta&) { on_set(m); });
-    ctx.every(seconds_to_duration(p_.map_period_s), [this] { publish_map(); }, "map");
+    ctx.subscribe<msg::FrameSet>(
+        "frame_set", [this](const msg::FrameSet& m, const runtime::SampleMeta&) { on_set(m); });
+    ctx.every(
+        seconds_to_duration(p_.map_period_s), [this] { publish_map(); }, "map");
   }
 
   void on_deactivate() override {
@@ -136,9 +156,11 @@ class CoSlamComponent : public runtime::Component {
     CoSlamOptions o = p_.core;
     o.camera_names = p_.cameras;
     o.calibrations.clear();
-    for (std::size_t i = 0; i < p_.cameras.size(); ++i) o.calibrations.push_back(calibrations_.at(i));
+    for (std::size_t i = 0; i < p_.cameras.size(); ++i)
+      o.calibrations.push_back(calibrations_.at(i));
     o.init.markers.clear();
-    for (const auto& t : sim::ar_tags_from_rows(p_.markers)) o.init.markers.push_back({t.id, sim::ar_tag_corners_in_world(t)});
+    for (const auto& t : sim::ar_tags_from_rows(p_.markers))
+      o.init.markers.push_back({t.id, sim::ar_tag_corners_in_world(t)});
     o.scale.signal = p_.scale_signal == "camera_height"   ? ScaleSignal::kCameraHeight
                      : p_.scale_signal == "target_height" ? ScaleSignal::kTargetHeight
                                                           : ScaleSignal::kNone;
@@ -159,7 +181,8 @@ class CoSlamComponent : public runtime::Component {
       for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
         if (dds::view(f.camera) != p_.cameras[i]) continue;
         const auto data = dds::as_span(f.data);
-        const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U, const_cast<std::uint8_t*>(data.data()));
+        const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
+                            const_cast<std::uint8_t*>(data.data()));
         in.cameras[i].image = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
         in.cameras[i].stamp = dds::from_msg_time(f.header.stamp);
         if (in.cameras[i].image.empty()) ++ctx_.counter("undecodable_images");
@@ -167,10 +190,13 @@ class CoSlamComponent : public runtime::Component {
     }
     const FrameResult r = slam_->process(in);
     ++ctx_.counter("sets");
-    if (r.initialized_now) ctx_.log().info("initialised: world frame and scale from the AR tags (scale {:.4f})", r.scale);
+    if (r.initialized_now)
+      ctx_.log().info("initialised: world frame and scale from the AR tags (scale {:.4f})",
+                      r.scale);
     if (!r.initialized && !r.init_failure.empty()) {
       ++ctx_.counter("init_attempts");
-      if (r.init_failure != last_init_failure_) ctx_.log().info("not initialised yet: {}", r.init_failure);
+      if (r.init_failure != last_init_failure_)
+        ctx_.log().info("not initialised yet: {}", r.init_failure);
       last_init_failure_ = r.init_failure;
     }
     if (r.initialized) publish_poses(r);
@@ -186,8 +212,9 @@ class CoSlamComponent : public runtime::Component {
       const Eigen::Vector3d x_axis = T_world_base.linear().col(0);
       dds::Sample<ros_msg::PoseWithCovarianceStamped> s;
       dds::fill_header(s->header, c.stamp, "world");
-      s->pose.pose = dds::planar_pose(T_world_base.translation().x(), T_world_base.translation().y(),
-                                      std::atan2(x_axis.y(), x_axis.x()));
+      s->pose.pose =
+          dds::planar_pose(T_world_base.translation().x(), T_world_base.translation().y(),
+                           std::atan2(x_axis.y(), x_axis.x()));
       // The camera pose covariance (position m, rotation rad) stands for the base's: the mount is
       // rigid; the lever arm of the camera height adds |t|·δθ, small at these rotation σ.
       for (int a = 0; a < 6; ++a) {
@@ -200,8 +227,10 @@ class CoSlamComponent : public runtime::Component {
   void publish_points(const FrameResult& r) {
     dds::Sample<msg::DynamicPoints> s;
     dds::fill_header(s->header, r.stamp, points_pub_.next_seq(), "world");
-    auto* pts = dds::resize_sequence(s->points, static_cast<std::uint32_t>(r.dynamic_points.size()));
-    for (std::size_t i = 0; i < r.dynamic_points.size(); ++i) fill_point(pts[i], r.dynamic_points[i]);
+    auto* pts =
+        dds::resize_sequence(s->points, static_cast<std::uint32_t>(r.dynamic_points.size()));
+    for (std::size_t i = 0; i < r.dynamic_points.size(); ++i)
+      fill_point(pts[i], r.dynamic_points[i]);
     points_pub_.publish(*s);
     ctx_.counter("dynamic_points") = static_cast<double>(r.dynamic_points.size());
   }
@@ -210,8 +239,9 @@ class CoSlamComponent : public runtime::Component {
     out.id = p.id;
     out.position = dds::to_point(p.p_world);
     const auto& C = p.covariance_m2;
-    const float cov[6] = {static_cast<float>(C(0, 0)), static_cast<float>(C(0, 1)), static_cast<float>(C(0, 2)),
-                          static_cast<float>(C(1, 1)), static_cast<float>(C(1, 2)), static_cast<float>(C(2, 2))};
+    const float cov[6] = {static_cast<float>(C(0, 0)), static_cast<float>(C(0, 1)),
+                          static_cast<float>(C(0, 2)), static_cast<float>(C(1, 1)),
+                          static_cast<float>(C(1, 2)), static_cast<float>(C(2, 2))};
     for (int k = 0; k < 6; ++k) out.covariance[k] = cov[k];
     out.point_class = static_cast<std::uint8_t>(p.point_class);
     out.num_views = static_cast<std::uint16_t>(p.num_views);

@@ -24,10 +24,10 @@ struct TrackSample {
 
 /// What the back-end keeps about one live track of one camera.
 struct TrackInfo {
-  Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();  // undistorted, this frame
+  Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();       // undistorted, this frame
   Eigen::Vector2d prev_uv_px = Eigen::Vector2d::Zero();  // last frame (valid when has_prev_uv)
   bool has_prev_uv = false;
-  cv::Point2f raw_px;                               // image pixel (descriptors)
+  cv::Point2f raw_px;  // image pixel (descriptors)
   std::uint32_t age = 0;
   std::vector<TrackSample> samples;
   PointDescriptor descriptor{};
@@ -53,7 +53,7 @@ struct CameraRuntime {
   int num_registered = 0;
   double rms_px = 0.0;
   int lost_frames = 0;
-  bool stationary = false;     // held this frame: the tracks did not move
+  bool stationary = false;  // held this frame: the tracks did not move
   double median_motion_px = 0.0;
   std::unordered_map<std::uint64_t, TrackInfo> tracks;
   std::vector<std::uint64_t> order;  // live track ids in tracker order (deterministic loops)
@@ -102,7 +102,10 @@ struct CoSlam::Impl {
   const PointDescriptor& descriptor(int c, std::uint64_t track_id);
   Eigen::Vector2d undistort(int c, const cv::Point2f& p) const;
   View view_of(int c, const Eigen::Vector2d& uv) const;
-  bool usable(int c) const { return cams[static_cast<std::size_t>(c)].present && cams[static_cast<std::size_t>(c)].state == CameraState::kTracking; }
+  bool usable(int c) const {
+    return cams[static_cast<std::size_t>(c)].present &&
+           cams[static_cast<std::size_t>(c)].state == CameraState::kTracking;
+  }
 
   CoSlamOptions opt;
   int nc = 0;
@@ -114,7 +117,7 @@ struct CoSlam::Impl {
   std::deque<KeyFrame> key_frames_;
   std::uint64_t last_key_frame = 0;
   std::optional<BaJob> ba;
-  double gate_view = 0.0;     // χ²₂(1 − α)
+  double gate_view = 0.0;  // χ²₂(1 − α)
   double epipolar_gate_px = 0.0;
   std::unordered_map<std::uint64_t, std::vector<CurrentView>> views_by_point;
   std::vector<std::uint8_t> key_frame_now;

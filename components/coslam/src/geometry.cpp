@@ -66,25 +66,28 @@ Eigen::Isometry3d perturb_left(const Eigen::Isometry3d& T, const Vector6d& delta
   return orthonormalized(out);
 }
 
-std::optional<Eigen::Vector2d> reprojection_residual(const View& view, const Eigen::Vector3d& p_world,
+std::optional<Eigen::Vector2d> reprojection_residual(const View& view,
+                                                     const Eigen::Vector3d& p_world,
                                                      double min_depth_m) {
   const Eigen::Vector3d p_c = view.T_camera_world * p_world;
   if (!(p_c.z() > min_depth_m)) return std::nullopt;
   return view.intrinsics.project(p_c) - view.uv_px;
 }
 
-double reprojection_chi2(const View& view, const Eigen::Vector3d& p_world, const Eigen::Matrix3d& cov_world_m2,
-                         double pixel_sigma_px) {
+double reprojection_chi2(const View& view, const Eigen::Vector3d& p_world,
+                         const Eigen::Matrix3d& cov_world_m2, double pixel_sigma_px) {
   const Eigen::Vector3d p_c = view.T_camera_world * p_world;
   if (!(p_c.z() > 1e-9)) return std::numeric_limits<double>::infinity();
   const Eigen::Vector2d e = view.intrinsics.project(p_c) - view.uv_px;
-  const Eigen::Matrix<double, 2, 3> J = projection_jacobian(view.intrinsics, p_c) * view.T_camera_world.linear();
-  const Eigen::Matrix2d S =
-      pixel_sigma_px * pixel_sigma_px * Eigen::Matrix2d::Identity() + J * cov_world_m2 * J.transpose();
+  const Eigen::Matrix<double, 2, 3> J =
+      projection_jacobian(view.intrinsics, p_c) * view.T_camera_world.linear();
+  const Eigen::Matrix2d S = pixel_sigma_px * pixel_sigma_px * Eigen::Matrix2d::Identity() +
+                            J * cov_world_m2 * J.transpose();
   return e.dot(S.inverse() * e);
 }
 
-bool in_front(const Eigen::Isometry3d& T_camera_world, const Eigen::Vector3d& p_world, double min_depth_m) {
+bool in_front(const Eigen::Isometry3d& T_camera_world, const Eigen::Vector3d& p_world,
+              double min_depth_m) {
   return (T_camera_world * p_world).z() > min_depth_m;
 }
 
@@ -111,10 +114,14 @@ void TriangulationOptions::validate() const {
 
 const char* to_string(TriangulationStatus status) {
   switch (status) {
-    case TriangulationStatus::kOk: return "ok";
-    case TriangulationStatus::kTooFewViews: return "too_few_views";
-    case TriangulationStatus::kDegenerate: return "degenerate";
-    case TriangulationStatus::kBehindCamera: return "behind_camera";
+    case TriangulationStatus::kOk:
+      return "ok";
+    case TriangulationStatus::kTooFewViews:
+      return "too_few_views";
+    case TriangulationStatus::kDegenerate:
+      return "degenerate";
+    case TriangulationStatus::kBehindCamera:
+      return "behind_camera";
   }
   return "unknown";
 }
@@ -137,7 +144,8 @@ std::optional<Eigen::Vector3d> triangulate_dlt(std::span<const View> views) {
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
   const Eigen::Vector4d X = svd.matrixV().col(3);
-  if (!X.allFinite() || std::abs(X(3)) < 1e-12 * X.head<3>().norm() || X(3) == 0.0) return std::nullopt;
+  if (!X.allFinite() || std::abs(X(3)) < 1e-12 * X.head<3>().norm() || X(3) == 0.0)
+    return std::nullopt;
   return Eigen::Vector3d(X.head<3>() / X(3));
 }
 
@@ -145,8 +153,9 @@ namespace {
 
 // Normal equations of the point-only reprojection problem at p. Returns false if a view is
 // behind its camera.
-bool point_normal_equations(std::span<const View> views, const Eigen::Vector3d& p, Eigen::Matrix3d& H,
-                            Eigen::Vector3d& g, double& cost, double min_depth) {
+bool point_normal_equations(std::span<const View> views, const Eigen::Vector3d& p,
+                            Eigen::Matrix3d& H, Eigen::Vector3d& g, double& cost,
+                            double min_depth) {
   H.setZero();
   g.setZero();
   cost = 0.0;
@@ -158,7 +167,8 @@ bool point_normal_equations(std::span<const View> views, const Eigen::Vector3d& 
       continue;
     }
     const Eigen::Vector2d r = v.intrinsics.project(p_c) - v.uv_px;
-    const Eigen::Matrix<double, 2, 3> J = projection_jacobian(v.intrinsics, p_c) * v.T_camera_world.linear();
+    const Eigen::Matrix<double, 2, 3> J =
+        projection_jacobian(v.intrinsics, p_c) * v.T_camera_world.linear();
     H.noalias() += J.transpose() * J;
     g.noalias() += J.transpose() * r;
     cost += r.squaredNorm();
@@ -241,8 +251,10 @@ Triangulation triangulate(std::span<const View> views, const TriangulationOption
 double robust_weight(RobustKernel kernel, double r, double k) {
   r = std::abs(r);
   switch (kernel) {
-    case RobustKernel::kNone: return 1.0;
-    case RobustKernel::kHuber: return r <= k ? 1.0 : k / r;
+    case RobustKernel::kNone:
+      return 1.0;
+    case RobustKernel::kHuber:
+      return r <= k ? 1.0 : k / r;
     case RobustKernel::kTukey: {
       if (r >= k) return 0.0;
       const double u = r / k;
@@ -255,9 +267,11 @@ double robust_weight(RobustKernel kernel, double r, double k) {
 void PnpOptions::validate() const {
   OptionChecker c("coslam.pnp");
   c.gt("pixel_sigma_px", pixel_sigma_px, 0.0).finite("pixel_sigma_px", pixel_sigma_px);
-  c.gt("ransac_iterations", ransac_iterations, 0).gt("ransac_threshold_px", ransac_threshold_px, 0.0);
+  c.gt("ransac_iterations", ransac_iterations, 0)
+      .gt("ransac_threshold_px", ransac_threshold_px, 0.0);
   c.gt("ransac_confidence", ransac_confidence, 0.0).lt("ransac_confidence", ransac_confidence, 1.0);
-  c.gt("kernel_threshold_sigma", kernel_threshold_sigma, 0.0).ge("max_iterations", max_iterations, 1);
+  c.gt("kernel_threshold_sigma", kernel_threshold_sigma, 0.0)
+      .ge("max_iterations", max_iterations, 1);
   c.gt("inlier_chi2", inlier_chi2, 0.0).ge("min_inliers", min_inliers, 4);
   c.in("min_prior_inlier_ratio", min_prior_inlier_ratio, 0.0, 1.0);
   c.throw_if_any();
@@ -272,14 +286,18 @@ struct IrlsOutcome {
 };
 
 // IRLS Gauss–Newton over the left perturbation δ = (ω, v) of T_camera_world.
-IrlsOutcome irls_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv, const Intrinsics& K,
-                      const PnpOptions& o, Eigen::Isometry3d T, std::span<const double> wts) {
+IrlsOutcome irls_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv,
+                      const Intrinsics& K, const PnpOptions& o, Eigen::Isometry3d T,
+                      std::span<const double> wts) {
   IrlsOutcome out{T, 0, false};
   const double sigma = o.pixel_sigma_px;
   for (int it = 0; it < o.max_iterations; ++it) {
     // Two Huber iterations first: a redescending kernel needs a start near the basin.
-    const RobustKernel kernel = (it < 2 && o.kernel == RobustKernel::kTukey) ? RobustKernel::kHuber : o.kernel;
-    const double k = kernel == RobustKernel::kHuber && o.kernel == RobustKernel::kTukey ? 1.345 : o.kernel_threshold_sigma;
+    const RobustKernel kernel =
+        (it < 2 && o.kernel == RobustKernel::kTukey) ? RobustKernel::kHuber : o.kernel;
+    const double k = kernel == RobustKernel::kHuber && o.kernel == RobustKernel::kTukey
+                         ? 1.345
+                         : o.kernel_threshold_sigma;
     Matrix6d H = Matrix6d::Zero();
     Vector6d g = Vector6d::Zero();
     int used = 0;
@@ -316,8 +334,9 @@ struct InlierStats {
   double rms_px = 0.0;
 };
 
-InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv, const Intrinsics& K,
-                          const Eigen::Isometry3d& T, double sigma, double gate_chi2, std::span<const double> wts) {
+InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv,
+                          const Intrinsics& K, const Eigen::Isometry3d& T, double sigma,
+                          double gate_chi2, std::span<const double> wts) {
   InlierStats s;
   s.mask.assign(P.size(), 0);
   double sum = 0.0;
@@ -336,7 +355,8 @@ InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Ei
   return s;
 }
 
-std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv,
+std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P,
+                                             std::span<const Eigen::Vector2d> uv,
                                              const Intrinsics& K, const PnpOptions& o) {
   std::vector<cv::Point3d> obj(P.size());
   std::vector<cv::Point2d> img(P.size());
@@ -350,7 +370,8 @@ std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P,
   bool ok = false;
   try {
     ok = cv::solvePnPRansac(obj, img, Kcv, cv::noArray(), rvec, tvec, false, o.ransac_iterations,
-                            static_cast<float>(o.ransac_threshold_px), o.ransac_confidence, inl, cv::SOLVEPNP_EPNP);
+                            static_cast<float>(o.ransac_threshold_px), o.ransac_confidence, inl,
+                            cv::SOLVEPNP_EPNP);
   } catch (const cv::Exception&) {
     return std::nullopt;
   }
@@ -365,14 +386,17 @@ std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P,
 
 }  // namespace
 
-PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Eigen::Vector2d> uv_px,
-                    const Intrinsics& K, const PnpOptions& o, const std::optional<Eigen::Isometry3d>& prior,
+PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world,
+                    std::span<const Eigen::Vector2d> uv_px, const Intrinsics& K,
+                    const PnpOptions& o, const std::optional<Eigen::Isometry3d>& prior,
                     std::span<const double> wts) {
   if (!wts.empty() && wts.size() != p_world.size()) {
-    throw InvalidArgument("coslam.solve_pnp: " + std::to_string(wts.size()) + " weights for " + std::to_string(p_world.size()) + " points");
+    throw InvalidArgument("coslam.solve_pnp: " + std::to_string(wts.size()) + " weights for " +
+                          std::to_string(p_world.size()) + " points");
   }
   for (double w : wts) {
-    if (!(w > 0.0 && w <= 1.0)) throw InvalidArgument("coslam.solve_pnp: weights must be in (0, 1]");
+    if (!(w > 0.0 && w <= 1.0))
+      throw InvalidArgument("coslam.solve_pnp: weights must be in (0, 1]");
   }
   if (p_world.size() != uv_px.size()) {
     throw InvalidArgument("coslam.solve_pnp: " + std::to_string(p_world.size()) + " points but " +
@@ -380,14 +404,17 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
   }
   for (std::size_t i = 0; i < p_world.size(); ++i) {
     if (!p_world[i].allFinite() || !uv_px[i].allFinite()) {
-      throw InvalidArgument("coslam.solve_pnp: correspondence " + std::to_string(i) + " is not finite");
+      throw InvalidArgument("coslam.solve_pnp: correspondence " + std::to_string(i) +
+                            " is not finite");
     }
   }
-  if (prior && !prior->matrix().allFinite()) throw InvalidArgument("coslam.solve_pnp: prior pose is not finite");
+  if (prior && !prior->matrix().allFinite())
+    throw InvalidArgument("coslam.solve_pnp: prior pose is not finite");
   PnpResult res;
   const int n = static_cast<int>(p_world.size());
   if (n < std::max(o.min_inliers, 4)) {
-    res.failure = "too few points: " + std::to_string(n) + " < " + std::to_string(std::max(o.min_inliers, 4));
+    res.failure =
+        "too few points: " + std::to_string(n) + " < " + std::to_string(std::max(o.min_inliers, 4));
     return res;
   }
   const double sigma = o.pixel_sigma_px;
@@ -417,7 +444,8 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
     }
   }
   if (!T) {
-    res.failure = prior ? "no pose: refinement from the prior and RANSAC both failed" : "no pose: RANSAC failed";
+    res.failure = prior ? "no pose: refinement from the prior and RANSAC both failed"
+                        : "no pose: RANSAC failed";
     return res;
   }
   // Final Gauss–Newton polish over the inliers only (no kernel), then the covariance there.
@@ -451,7 +479,8 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Ei
   res.num_inliers = stats.count;
   res.rms_px = stats.rms_px;
   if (stats.count < o.min_inliers) {
-    res.failure = "too few inliers: " + std::to_string(stats.count) + " < " + std::to_string(o.min_inliers);
+    res.failure =
+        "too few inliers: " + std::to_string(stats.count) + " < " + std::to_string(o.min_inliers);
     return res;
   }
   Matrix6d H = Matrix6d::Zero();
@@ -496,7 +525,8 @@ Similarity3 Similarity3::inverse() const {
   return inv;
 }
 
-SimilarityFit fit_similarity(std::span<const Eigen::Vector3d> src, std::span<const Eigen::Vector3d> dst) {
+SimilarityFit fit_similarity(std::span<const Eigen::Vector3d> src,
+                             std::span<const Eigen::Vector3d> dst) {
   if (src.size() != dst.size()) {
     throw InvalidArgument("coslam.fit_similarity: " + std::to_string(src.size()) + " source but " +
                           std::to_string(dst.size()) + " destination points");
@@ -537,7 +567,8 @@ SimilarityFit fit_similarity(std::span<const Eigen::Vector3d> src, std::span<con
 }
 
 double regularized_gamma_p(double a, double x) {
-  if (!(a > 0.0) || !(x >= 0.0)) throw InvalidArgument("coslam.regularized_gamma_p: needs a > 0 and x >= 0");
+  if (!(a > 0.0) || !(x >= 0.0))
+    throw InvalidArgument("coslam.regularized_gamma_p: needs a > 0 and x >= 0");
   if (x == 0.0) return 0.0;
   const double gln = std::lgamma(a);
   if (x < a + 1.0) {
@@ -570,7 +601,8 @@ double regularized_gamma_p(double a, double x) {
 }
 
 double chi2_quantile(int dof, double p) {
-  if (dof < 1) throw InvalidArgument("coslam.chi2_quantile: dof = " + std::to_string(dof) + ": must be >= 1");
+  if (dof < 1)
+    throw InvalidArgument("coslam.chi2_quantile: dof = " + std::to_string(dof) + ": must be >= 1");
   if (!(p > 0.0 && p < 1.0)) throw InvalidArgument("coslam.chi2_quantile: p must be in (0, 1)");
   const double a = 0.5 * dof;
   double lo = 0.0, hi = std::max(1.0, 2.0 * dof);

@@ -9,34 +9,46 @@ namespace encircle::coslam {
 
 const char* to_string(PointClass c) {
   switch (c) {
-    case PointClass::kStatic: return "static";
-    case PointClass::kDynamic: return "dynamic";
-    case PointClass::kFalse: return "false";
-    case PointClass::kUncertain: return "uncertain";
+    case PointClass::kStatic:
+      return "static";
+    case PointClass::kDynamic:
+      return "dynamic";
+    case PointClass::kFalse:
+      return "false";
+    case PointClass::kUncertain:
+      return "uncertain";
   }
   return "unknown";
 }
 
 int MapPoint::num_linked() const {
-  return static_cast<int>(std::count_if(track_id.begin(), track_id.end(), [](std::uint64_t t) { return t != 0; }));
+  return static_cast<int>(
+      std::count_if(track_id.begin(), track_id.end(), [](std::uint64_t t) { return t != 0; }));
 }
 
 void ClassifierOptions::validate() const {
   OptionChecker c("coslam.classifier");
   c.gt("pixel_sigma_px", pixel_sigma_px, 0.0).finite("pixel_sigma_px", pixel_sigma_px);
-  c.gt("false_alarm_probability", false_alarm_probability, 0.0).lt("false_alarm_probability", false_alarm_probability, 0.5);
-  c.gt("max_relative_uncertainty", max_relative_uncertainty, 0.0).ge("min_dynamic_parallax_rad", min_dynamic_parallax_rad, 0.0);
+  c.gt("false_alarm_probability", false_alarm_probability, 0.0)
+      .lt("false_alarm_probability", false_alarm_probability, 0.5);
+  c.gt("max_relative_uncertainty", max_relative_uncertainty, 0.0)
+      .ge("min_dynamic_parallax_rad", min_dynamic_parallax_rad, 0.0);
   c.ge("frames_to_confirm", frames_to_confirm, 0).ge("max_static_failures", max_static_failures, 1);
   c.ge("confirm_baseline_m", confirm_baseline_m, 0.0);
-  c.ge("max_single_view_frames", max_single_view_frames, 0).ge("frames_still_to_static", frames_still_to_static, 1);
+  c.ge("max_single_view_frames", max_single_view_frames, 0)
+      .ge("frames_still_to_static", frames_still_to_static, 1);
   c.throw_if_any();
 }
 
-double ClassifierOptions::view_gate_chi2() const { return chi2_quantile(2, 1.0 - false_alarm_probability); }
+double ClassifierOptions::view_gate_chi2() const {
+  return chi2_quantile(2, 1.0 - false_alarm_probability);
+}
 double ClassifierOptions::fit_gate_chi2(int n) const {
   return chi2_quantile(std::max(1, 2 * n - 3), 1.0 - false_alarm_probability);
 }
-double ClassifierOptions::still_gate_chi2() const { return chi2_quantile(3, 1.0 - false_alarm_probability); }
+double ClassifierOptions::still_gate_chi2() const {
+  return chi2_quantile(3, 1.0 - false_alarm_probability);
+}
 
 namespace {
 
@@ -59,7 +71,9 @@ Gates gates_of(const ClassifierOptions& o) {
   return cached;
 }
 
-double fit_gate(const Gates& g, const ClassifierOptions& o, int n) { return n < 32 ? g.fit[n] : o.fit_gate_chi2(n); }
+double fit_gate(const Gates& g, const ClassifierOptions& o, int n) {
+  return n < 32 ? g.fit[n] : o.fit_gate_chi2(n);
+}
 
 struct DynamicFit {
   bool ok = false;
@@ -68,7 +82,8 @@ struct DynamicFit {
 };
 
 // The dynamic test: re-triangulate from the views at this instant and check the fit.
-DynamicFit dynamic_fit(std::span<const CurrentView> views, const ClassifierOptions& o, const Gates& g) {
+DynamicFit dynamic_fit(std::span<const CurrentView> views, const ClassifierOptions& o,
+                       const Gates& g) {
   DynamicFit f;
   std::vector<View> vs;
   vs.reserve(views.size());
@@ -121,7 +136,8 @@ double confirmation_baseline(const MapPoint& p, std::span<const CurrentView> vie
 // Static hypothesis over time: one position fitting the point's past samples and the current
 // views, each view within the gate and the whole fit within χ²_{2n−3}. Needs parallax between
 // the views (else a moved point fits trivially).
-DynamicFit static_refit(const MapPoint& p, std::span<const CurrentView> views, const ClassifierOptions& o, const Gates& g) {
+DynamicFit static_refit(const MapPoint& p, std::span<const CurrentView> views,
+                        const ClassifierOptions& o, const Gates& g) {
   DynamicFit f;
   std::vector<View> vs;
   for (const PointSample& s : p.samples) vs.push_back(s.view);
@@ -139,15 +155,18 @@ DynamicFit static_refit(const MapPoint& p, std::span<const CurrentView> views, c
   return f;
 }
 
-std::vector<double> static_chi2(const MapPoint& p, std::span<const CurrentView> views, double sigma) {
+std::vector<double> static_chi2(const MapPoint& p, std::span<const CurrentView> views,
+                                double sigma) {
   std::vector<double> d(views.size());
-  for (std::size_t i = 0; i < views.size(); ++i) d[i] = reprojection_chi2(views[i].view, p.p_world, p.covariance_m2, sigma);
+  for (std::size_t i = 0; i < views.size(); ++i)
+    d[i] = reprojection_chi2(views[i].view, p.p_world, p.covariance_m2, sigma);
   return d;
 }
 
 }  // namespace
 
-ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView> views, const ClassifierOptions& o) {
+ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView> views,
+                                  const ClassifierOptions& o) {
   ClassifierDecision d;
   d.point_class = p.point_class;
   d.p_world = p.p_world;
@@ -167,7 +186,8 @@ ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView
     d.max_view_chi2 = *std::max_element(chi.begin(), chi.end());
     if (d.max_view_chi2 <= g.view) {
       d.reason = "static ok";
-      if (p.point_class == PointClass::kUncertain && p.consistent_frames + 1 >= o.frames_to_confirm &&
+      if (p.point_class == PointClass::kUncertain &&
+          p.consistent_frames + 1 >= o.frames_to_confirm &&
           confirmation_baseline(p, views) >= o.confirm_baseline_m) {
         d.action = ClassifierDecision::Action::kUpdate;
         d.point_class = PointClass::kStatic;
@@ -213,7 +233,8 @@ ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView
         return d;
       }
     }
-    if (n == 1 && p.point_class == PointClass::kStatic && p.static_failures + 1 < o.max_static_failures) {
+    if (n == 1 && p.point_class == PointClass::kStatic &&
+        p.static_failures + 1 < o.max_static_failures) {
       d.action = ClassifierDecision::Action::kUnlinkView;
       d.unlink_camera = views[0].camera;
       d.reason = "single view failed";
@@ -277,14 +298,20 @@ ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView
 }
 
 Map::Map(int num_cameras, ClassifierOptions options)
-    : num_cameras_(num_cameras), options_(options), track_to_point_(static_cast<std::size_t>(std::max(0, num_cameras))) {
-  if (num_cameras < 1) throw InvalidArgument("coslam.map: num_cameras = " + std::to_string(num_cameras) + ": must be >= 1");
+    : num_cameras_(num_cameras),
+      options_(options),
+      track_to_point_(static_cast<std::size_t>(std::max(0, num_cameras))) {
+  if (num_cameras < 1)
+    throw InvalidArgument("coslam.map: num_cameras = " + std::to_string(num_cameras) +
+                          ": must be >= 1");
   options_.validate();
 }
 
 std::uint64_t Map::add_point(const Eigen::Vector3d& p_world, const Eigen::Matrix3d& cov,
-                             std::span<const CurrentView> views, std::uint64_t frame, PointClass point_class) {
-  if (!p_world.allFinite() || !cov.allFinite()) throw InvalidArgument("coslam.map.add_point: non-finite point");
+                             std::span<const CurrentView> views, std::uint64_t frame,
+                             PointClass point_class) {
+  if (!p_world.allFinite() || !cov.allFinite())
+    throw InvalidArgument("coslam.map.add_point: non-finite point");
   MapPoint p;
   p.id = next_id_++;
   p.p_world = p_world;
@@ -368,8 +395,8 @@ MapPoint* Map::find(std::uint64_t id) {
   return it == points_.end() ? nullptr : &it->second;
 }
 
-void Map::add_sample(MapPoint& p, int camera, std::uint64_t frame, const View& view, int interval, std::size_t max_samples,
-                     double min_baseline_m) {
+void Map::add_sample(MapPoint& p, int camera, std::uint64_t frame, const View& view, int interval,
+                     std::size_t max_samples, double min_baseline_m) {
   std::uint64_t last = 0;
   const PointSample* last_sample = nullptr;
   for (const PointSample& s : p.samples) {
@@ -384,7 +411,8 @@ void Map::add_sample(MapPoint& p, int camera, std::uint64_t frame, const View& v
     const Eigen::Vector3d c1 = view.T_camera_world.inverse().translation();
     if ((c1 - c0).norm() < min_baseline_m) return;
   }
-  if (p.samples.size() >= max_samples && max_samples >= 2) p.samples.erase(p.samples.begin() + 1);  // keep the first
+  if (p.samples.size() >= max_samples && max_samples >= 2)
+    p.samples.erase(p.samples.begin() + 1);  // keep the first
   p.samples.push_back(PointSample{camera, frame, view});
 }
 
@@ -409,7 +437,8 @@ void Map::apply(MapPoint& p, const ClassifierDecision& d, std::uint64_t frame) {
   if (p.point_class != before) p.class_since_frame = frame;
   // Counters.
   if (p.point_class == PointClass::kStatic || p.point_class == PointClass::kUncertain) {
-    if (d.action == A::kKeep || (d.action == A::kUpdate && before != PointClass::kDynamic)) ++p.consistent_frames;
+    if (d.action == A::kKeep || (d.action == A::kUpdate && before != PointClass::kDynamic))
+      ++p.consistent_frames;
     if (before == PointClass::kDynamic) {
       p.consistent_frames = 0;
       p.dynamic_frames = 0;
@@ -422,7 +451,8 @@ void Map::apply(MapPoint& p, const ClassifierDecision& d, std::uint64_t frame) {
       p.dynamic_stamp_frame = frame;
       const Eigen::Vector3d dp = d.p_world - p.anchor_world;
       const Eigen::Matrix3d S = d.covariance_m2 + p.anchor_covariance_m2;
-      const bool still = p.dynamic_frames > 0 && dp.dot(S.inverse() * dp) <= gates_of(options_).still;
+      const bool still =
+          p.dynamic_frames > 0 && dp.dot(S.inverse() * dp) <= gates_of(options_).still;
       if (still) {
         ++p.still_frames;
       } else {
@@ -437,8 +467,9 @@ void Map::apply(MapPoint& p, const ClassifierDecision& d, std::uint64_t frame) {
   }
 }
 
-ClassCounts Map::classify(const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
-                          std::uint64_t frame) {
+ClassCounts Map::classify(
+    const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
+    std::uint64_t frame) {
   std::vector<std::uint64_t> discard;
   for (const auto& [id, views] : views_by_point) {
     MapPoint* p = find(id);
@@ -463,10 +494,17 @@ ClassCounts Map::counts() const {
   ClassCounts c;
   for (const auto& [id, p] : points_) {
     switch (p.point_class) {
-      case PointClass::kStatic: ++c.num_static; break;
-      case PointClass::kDynamic: ++c.num_dynamic; break;
-      case PointClass::kUncertain: ++c.num_uncertain; break;
-      case PointClass::kFalse: break;
+      case PointClass::kStatic:
+        ++c.num_static;
+        break;
+      case PointClass::kDynamic:
+        ++c.num_dynamic;
+        break;
+      case PointClass::kUncertain:
+        ++c.num_uncertain;
+        break;
+      case PointClass::kFalse:
+        break;
     }
   }
   c.num_false = discarded_total_;

@@ -27,7 +27,8 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
       CameraRuntime& ci = cams[static_cast<std::size_t>(i)];
       CameraRuntime& cj = cams[static_cast<std::size_t>(j)];
       // Cameras of one group, or whose optical axes are within 60° (they may overlap again).
-      const Eigen::Vector3d zi = ci.T_cw.linear().row(2).transpose(), zj = cj.T_cw.linear().row(2).transpose();
+      const Eigen::Vector3d zi = ci.T_cw.linear().row(2).transpose(),
+                            zj = cj.T_cw.linear().row(2).transpose();
       if (ci.group != cj.group && zi.dot(zj) < 0.5) continue;
       std::vector<std::uint64_t> a, b;
       for (std::uint64_t id : ci.order) {
@@ -40,12 +41,15 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
       std::vector<const PointDescriptor*> da(a.size()), db(b.size());
       for (std::size_t k = 0; k < a.size(); ++k) da[k] = &descriptor(i, a[k]);
       for (std::size_t k = 0; k < b.size(); ++k) db[k] = &descriptor(j, b[k]);
-      // Fundamental matrix from the poses: x_jᵀ F x_i = 0, F = K_j⁻ᵀ [t]× R K_i⁻¹ with (R, t) = T_j·T_i⁻¹.
+      // Fundamental matrix from the poses: x_jᵀ F x_i = 0, F = K_j⁻ᵀ [t]× R K_i⁻¹ with (R, t) =
+      // T_j·T_i⁻¹.
       const Eigen::Isometry3d T_ji = cj.T_cw * ci.T_cw.inverse();
       const Eigen::Matrix3d Ki_inv = ci.calibration.intrinsics.matrix().inverse();
       const Eigen::Matrix3d Kj_inv = cj.calibration.intrinsics.matrix().inverse();
-      const Eigen::Matrix3d F = Kj_inv.transpose() * skew(T_ji.translation()) * T_ji.linear() * Ki_inv;
-      std::vector<int> best_of_a(a.size(), -1), best_d_a(a.size(), 1 << 20), second_d_a(a.size(), 1 << 20);
+      const Eigen::Matrix3d F =
+          Kj_inv.transpose() * skew(T_ji.translation()) * T_ji.linear() * Ki_inv;
+      std::vector<int> best_of_a(a.size(), -1), best_d_a(a.size(), 1 << 20),
+          second_d_a(a.size(), 1 << 20);
       std::vector<int> best_of_b(b.size(), -1), best_d_b(b.size(), 1 << 20);
       std::vector<Eigen::Vector3d> xb(b.size());
       for (std::size_t k = 0; k < b.size(); ++k) xb[k] = cj.tracks[b[k]].uv_px.homogeneous();
@@ -71,20 +75,25 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
       }
       for (std::size_t ka = 0; ka < a.size(); ++ka) {
         const int kb = best_of_a[ka];
-        if (kb < 0 || best_d_a[ka] > mo.max_hamming || best_d_a[ka] >= mo.ratio * second_d_a[ka]) continue;
+        if (kb < 0 || best_d_a[ka] > mo.max_hamming || best_d_a[ka] >= mo.ratio * second_d_a[ka])
+          continue;
         if (best_of_b[static_cast<std::size_t>(kb)] != static_cast<int>(ka)) continue;
         const std::uint64_t ta = a[ka], tb = b[static_cast<std::size_t>(kb)];
-        const std::vector<View> vs{view_of(i, ci.tracks[ta].uv_px), view_of(j, cj.tracks[tb].uv_px)};
-        const Triangulation t = triangulate(vs, TriangulationOptions{.pixel_sigma_px = opt.pixel_sigma_px});
+        const std::vector<View> vs{view_of(i, ci.tracks[ta].uv_px),
+                                   view_of(j, cj.tracks[tb].uv_px)};
+        const Triangulation t =
+            triangulate(vs, TriangulationOptions{.pixel_sigma_px = opt.pixel_sigma_px});
         if (!t.ok() || t.parallax_rad < mo.min_parallax_rad) continue;
         bool ok = true;
         for (const View& v : vs) {
           const auto e = reprojection_residual(v, t.p_world);
-          ok = ok && e && e->squaredNorm() / s2 <= gate_view && depth_ok(v, t.p_world, mo.min_depth_m, mo.max_depth_m);
+          ok = ok && e && e->squaredNorm() / s2 <= gate_view &&
+               depth_ok(v, t.p_world, mo.min_depth_m, mo.max_depth_m);
         }
         if (!ok) continue;
         const std::vector<CurrentView> cv{CurrentView{i, ta, vs[0]}, CurrentView{j, tb, vs[1]}};
-        const std::uint64_t id = map.add_point(t.p_world, t.covariance_m2, cv, frame, PointClass::kUncertain);
+        const std::uint64_t id =
+            map.add_point(t.p_world, t.covariance_m2, cv, frame, PointClass::kUncertain);
         MapPoint* p = map.find(id);
         p->descriptor = *da[ka];
         p->has_descriptor = true;
@@ -107,7 +116,8 @@ void CoSlam::Impl::register_points(FrameResult& r) {
     for (std::uint64_t id : cr.order) {
       if (map.point_of_track(c, id) != nullptr) continue;
       const Eigen::Vector2d& uv = cr.tracks[id].uv_px;
-      const int gx = std::clamp(static_cast<int>(uv.x()) / kCell, 0, gw - 1), gy = std::clamp(static_cast<int>(uv.y()) / kCell, 0, gh - 1);
+      const int gx = std::clamp(static_cast<int>(uv.x()) / kCell, 0, gw - 1),
+                gy = std::clamp(static_cast<int>(uv.y()) / kCell, 0, gh - 1);
       grid[static_cast<std::size_t>(gy * gw + gx)].push_back(id);
     }
     // Points in a fixed order (by id) so the greedy assignment is deterministic.
@@ -130,8 +140,10 @@ void CoSlam::Impl::register_points(FrameResult& r) {
       const Eigen::Matrix2d S = J * p.covariance_m2 * J.transpose();
       double radius = std::sqrt(gate_view * (s2 + S.trace()));
       if (p.point_class == PointClass::kDynamic) radius += mo.dynamic_search_px;
-      const int x0 = std::max(0, static_cast<int>((uv.x() - radius) / kCell)), x1 = std::min(gw - 1, static_cast<int>((uv.x() + radius) / kCell));
-      const int y0 = std::max(0, static_cast<int>((uv.y() - radius) / kCell)), y1 = std::min(gh - 1, static_cast<int>((uv.y() + radius) / kCell));
+      const int x0 = std::max(0, static_cast<int>((uv.x() - radius) / kCell)),
+                x1 = std::min(gw - 1, static_cast<int>((uv.x() + radius) / kCell));
+      const int y0 = std::max(0, static_cast<int>((uv.y() - radius) / kCell)),
+                y1 = std::min(gh - 1, static_cast<int>((uv.y() + radius) / kCell));
       int best = 1 << 20, second = 1 << 20;
       std::uint64_t best_id = 0;
       for (int gy = y0; gy <= y1; ++gy) {
@@ -185,7 +197,10 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
       TrackInfo& t = cr.tracks[id];
       if (static_cast<int>(t.age) < mo.min_track_age_frames || t.samples.size() < 2) continue;
       if (map.point_of_track(c, id) != nullptr) continue;
-      if (std::any_of(dyn_px.begin(), dyn_px.end(), [&](const Eigen::Vector2d& d) { return (d - t.uv_px).squaredNorm() < mask2; })) continue;
+      if (std::any_of(dyn_px.begin(), dyn_px.end(), [&](const Eigen::Vector2d& d) {
+            return (d - t.uv_px).squaredNorm() < mask2;
+          }))
+        continue;
       // Quick parallax test between the first sample's ray and the current one.
       const TrackSample& s0 = t.samples.front();
       const Eigen::Isometry3d T_wc0 = s0.T_camera_world.inverse();
@@ -198,7 +213,8 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
         if (s.frame != frame) vs.push_back(View{s.T_camera_world, K, s.uv_px});
       }
       vs.push_back(view_of(c, t.uv_px));
-      const Triangulation tr = triangulate(vs, TriangulationOptions{.pixel_sigma_px = opt.pixel_sigma_px});
+      const Triangulation tr =
+          triangulate(vs, TriangulationOptions{.pixel_sigma_px = opt.pixel_sigma_px});
       if (!tr.ok() || tr.parallax_rad < mo.min_parallax_rad) continue;
       bool ok = depth_ok(vs.back(), tr.p_world, mo.min_depth_m, mo.max_depth_m);
       for (const View& v : vs) {
@@ -207,9 +223,11 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
       }
       if (!ok) continue;
       const std::vector<CurrentView> cv{CurrentView{c, id, vs.back()}};
-      const std::uint64_t pid = map.add_point(tr.p_world, tr.covariance_m2, cv, frame, PointClass::kUncertain);
+      const std::uint64_t pid =
+          map.add_point(tr.p_world, tr.covariance_m2, cv, frame, PointClass::kUncertain);
       MapPoint* p = map.find(pid);
-      p->motion_verified = (T_wc0.translation() - T_wc.translation()).norm() >= opt.classifier.confirm_baseline_m;
+      p->motion_verified =
+          (T_wc0.translation() - T_wc.translation()).norm() >= opt.classifier.confirm_baseline_m;
       p->descriptor = descriptor(c, id);
       p->has_descriptor = true;
       views_by_point[pid] = cv;

@@ -20,7 +20,8 @@ class ReprojectionCost final : public ceres::SizedCostFunction<2, 6, 3> {
   ReprojectionCost(const Intrinsics& K, const Eigen::Vector2d& uv_px, double sigma_px)
       : K_(K), uv_(uv_px), inv_sigma_(1.0 / sigma_px) {}
 
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
     const Eigen::Map<const Eigen::Vector3d> w(parameters[0]);
     const Eigen::Map<const Eigen::Vector3d> t(parameters[0] + 3);
     const Eigen::Map<const Eigen::Vector3d> X(parameters[1]);

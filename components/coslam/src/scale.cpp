@@ -11,9 +11,12 @@ namespace encircle::coslam {
 
 const char* to_string(ScaleSignal s) {
   switch (s) {
-    case ScaleSignal::kNone: return "none";
-    case ScaleSignal::kCameraHeight: return "camera_height";
-    case ScaleSignal::kTargetHeight: return "target_height";
+    case ScaleSignal::kNone:
+      return "none";
+    case ScaleSignal::kCameraHeight:
+      return "camera_height";
+    case ScaleSignal::kTargetHeight:
+      return "target_height";
   }
   return "unknown";
 }
@@ -24,9 +27,13 @@ void ScaleCorrectionOptions::validate() const {
   c.gt("target_coverage", target_coverage, 0.0).le("target_coverage", target_coverage, 1.0);
   c.gt("target_quantile", target_quantile, 0.0).lt("target_quantile", target_quantile, 0.5);
   c.ge("min_target_points", min_target_points, 3).gt("floor_inlier_m", floor_inlier_m, 0.0);
-  c.gt("floor_max_range_m", floor_max_range_m, 0.0).gt("max_floor_tilt_rad", max_floor_tilt_rad, 0.0);
+  c.gt("floor_max_range_m", floor_max_range_m, 0.0)
+      .gt("max_floor_tilt_rad", max_floor_tilt_rad, 0.0);
   c.ge("min_floor_points", min_floor_points, 3).ge("interval_frames", interval_frames, 1);
-  c.gt("gain", gain, 0.0).le("gain", gain, 1.0).gt("max_step", max_step, 0.0).lt("max_step", max_step, 0.5);
+  c.gt("gain", gain, 0.0)
+      .le("gain", gain, 1.0)
+      .gt("max_step", max_step, 0.0)
+      .lt("max_step", max_step, 0.5);
   c.ge("deadband", deadband, 0.0);
   c.throw_if_any();
 }
@@ -50,7 +57,8 @@ bool fit_plane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d& n, doub
 
 }  // namespace
 
-ScaleMeasurement measure_scale_from_floor(const Eigen::Vector3d& c, std::span<const Eigen::Vector3d> points,
+ScaleMeasurement measure_scale_from_floor(const Eigen::Vector3d& c,
+                                          std::span<const Eigen::Vector3d> points,
                                           const ScaleCorrectionOptions& o) {
   ScaleMeasurement m;
   std::vector<Eigen::Vector3d> cand;
@@ -110,7 +118,8 @@ ScaleMeasurement measure_scale_from_floor(const Eigen::Vector3d& c, std::span<co
   return m;
 }
 
-ScaleMeasurement measure_scale_from_target(std::span<const Eigen::Vector3d> pts, const ScaleCorrectionOptions& o) {
+ScaleMeasurement measure_scale_from_target(std::span<const Eigen::Vector3d> pts,
+                                           const ScaleCorrectionOptions& o) {
   ScaleMeasurement m;
   if (static_cast<int>(pts.size()) < o.min_target_points) {
     m.failure = "too few target points: " + std::to_string(pts.size());

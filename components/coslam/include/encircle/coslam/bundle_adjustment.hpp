@@ -66,9 +66,9 @@ struct BaOptions {
   /// Loss scale in σ units (the residual norm where the loss stops being quadratic).
   /// 2.0σ ≈ the SFU/original robust cut-off of 6 px at σ = 2–3 px (research notes §1.3).
   double loss_scale_sigma = 2.0;
-  int max_iterations = 20;     ///< Levenberg–Marquardt iterations
+  int max_iterations = 20;         ///< Levenberg–Marquardt iterations
   double max_solver_time_s = 1.0;  ///< wall-clock cap per solve
-  int num_threads = 1;         ///< Ceres threads (the BA worker competes with tracking for 2 cores)
+  int num_threads = 1;  ///< Ceres threads (the BA worker competes with tracking for 2 cores)
   /// Observations with |r|²/σ² above this after the solve are reported as outliers:
   /// χ²(2) at 0.999 = 13.82.
   double outlier_chi2 = 13.8155;
@@ -82,18 +82,19 @@ struct BaOptions {
 /// The optimised snapshot.
 struct BaResult {
   bool usable = false;  ///< Ceres reported a usable solution
-  std::vector<Eigen::Isometry3d> T_camera_world;  ///< one per BaProblem camera (fixed ones unchanged)
-  std::vector<Eigen::Vector3d> p_world;           ///< one per BaProblem point (left-out ones unchanged)
-  std::vector<std::uint8_t> point_optimised;      ///< 1 when the point was in the problem
-  std::vector<std::uint8_t> outlier;              ///< per observation, by outlier_chi2 after the solve
+  std::vector<Eigen::Isometry3d>
+      T_camera_world;                         ///< one per BaProblem camera (fixed ones unchanged)
+  std::vector<Eigen::Vector3d> p_world;       ///< one per BaProblem point (left-out ones unchanged)
+  std::vector<std::uint8_t> point_optimised;  ///< 1 when the point was in the problem
+  std::vector<std::uint8_t> outlier;          ///< per observation, by outlier_chi2 after the solve
   int num_outliers = 0;
-  double initial_cost = 0.0;  ///< Ceres cost ½Σρ(|r|²) before
-  double final_cost = 0.0;    ///< and after
+  double initial_cost = 0.0;    ///< Ceres cost ½Σρ(|r|²) before
+  double final_cost = 0.0;      ///< and after
   double initial_rms_px = 0.0;  ///< RMS reprojection error (px) over all used observations
   double final_rms_px = 0.0;
   int iterations = 0;
-  double solve_ms = 0.0;       ///< wall time of the solve
-  std::string termination;     ///< Ceres termination type and message
+  double solve_ms = 0.0;    ///< wall time of the solve
+  std::string termination;  ///< Ceres termination type and message
 };
 
 /// Runs the bundle adjustment. Thread-safe (touches nothing but its arguments).

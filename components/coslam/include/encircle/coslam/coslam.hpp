@@ -64,31 +64,32 @@ struct FrameSetInput {
 struct TrackedCameraInput {
   bool present = false;  ///< false = no frame from this camera in the set
   Time stamp;
-  std::vector<feature_tracker::Track> tracks;     ///< live tracks, image (distorted) pixels
-  std::vector<feature_tracker::LostTrack> lost;   ///< tracks that ended
+  std::vector<feature_tracker::Track> tracks;    ///< live tracks, image (distorted) pixels
+  std::vector<feature_tracker::LostTrack> lost;  ///< tracks that ended
   cv::Mat grey;  ///< the image (CV_8UC1): descriptors for matching, markers at initialisation
 };
 
 /// Mapping settings.
 struct MappingOptions {
-  int inter_camera_interval_frames = 1;   ///< match unmapped tracks across cameras every N sets
-  int max_hamming = 60;                   ///< bits of 256 for a cross-camera or registration match
-  double ratio = 0.8;                     ///< best / second-best descriptor distance
-  double min_parallax_rad = 0.035;        ///< new points need rays meeting at ≥ 2°
-  double min_depth_m = 0.2;               ///< new points closer than this are rejected
-  double max_depth_m = 30.0;              ///< or farther
-  int min_track_age_frames = 8;           ///< single-camera points: track at least this old
-  int track_sample_interval_frames = 4;   ///< a track's pose/pixel sample every N frames
-  int max_track_samples = 8;              ///< first + latest samples kept per track
-  int max_new_points_per_camera = 150;    ///< per frame set, single-camera mapping
-  bool register_points = true;            ///< project active points into cameras not seeing them
-  int active_window_frames = 90;          ///< points seen within this many frames are active
-  double dynamic_search_px = 10.0;        ///< extra search radius for dynamic points (motion)
-  int min_shared_points = 5;              ///< cameras sharing this many points form a group
-  int point_sample_interval_frames = 5;   ///< a point's observation history sample every N frames
-  double min_sample_baseline_m = 0.02;    ///< … and only after the camera moved this far (point and track samples)
+  int inter_camera_interval_frames = 1;  ///< match unmapped tracks across cameras every N sets
+  int max_hamming = 60;                  ///< bits of 256 for a cross-camera or registration match
+  double ratio = 0.8;                    ///< best / second-best descriptor distance
+  double min_parallax_rad = 0.035;       ///< new points need rays meeting at ≥ 2°
+  double min_depth_m = 0.2;              ///< new points closer than this are rejected
+  double max_depth_m = 30.0;             ///< or farther
+  int min_track_age_frames = 8;          ///< single-camera points: track at least this old
+  int track_sample_interval_frames = 4;  ///< a track's pose/pixel sample every N frames
+  int max_track_samples = 8;             ///< first + latest samples kept per track
+  int max_new_points_per_camera = 150;   ///< per frame set, single-camera mapping
+  bool register_points = true;           ///< project active points into cameras not seeing them
+  int active_window_frames = 90;         ///< points seen within this many frames are active
+  double dynamic_search_px = 10.0;       ///< extra search radius for dynamic points (motion)
+  int min_shared_points = 5;             ///< cameras sharing this many points form a group
+  int point_sample_interval_frames = 5;  ///< a point's observation history sample every N frames
+  double min_sample_baseline_m =
+      0.02;  ///< … and only after the camera moved this far (point and track samples)
   int max_point_samples = 12;
-  int forget_after_frames = 900;          ///< points unseen this long are dropped (30 s)
+  int forget_after_frames = 900;  ///< points unseen this long are dropped (30 s)
   /// Single-camera mapping skips tracks within this distance of a dynamic point's pixel (the
   /// moving object: a track on it whose motion is along the epipolar direction would triangulate
   /// to a consistent but false static point).
@@ -105,15 +106,15 @@ struct MappingOptions {
 
 /// Key frames and the windowed bundle adjustment.
 struct KeyFrameOptions {
-  int min_interval_frames = 5;        ///< at most one key frame per this many sets
-  double translation_m = 0.15;        ///< a camera moved this far since its last key frame
-  double rotation_rad = 0.0873;       ///< or turned this much (5°, the original's view-angle change)
-  double min_linked_ratio = 0.75;     ///< or keeps fewer than this share of its linked tracks
-  int max_interval_frames = 60;       ///< a key frame at least this often while moving
-  int window = 5;                     ///< BA over the last N key frames (original: 5)
-  int fixed_key_frames = 2;           ///< the oldest ones are held fixed (gauge; original: 2)
+  int min_interval_frames = 5;     ///< at most one key frame per this many sets
+  double translation_m = 0.15;     ///< a camera moved this far since its last key frame
+  double rotation_rad = 0.0873;    ///< or turned this much (5°, the original's view-angle change)
+  double min_linked_ratio = 0.75;  ///< or keeps fewer than this share of its linked tracks
+  int max_interval_frames = 60;    ///< a key frame at least this often while moving
+  int window = 5;                  ///< BA over the last N key frames (original: 5)
+  int fixed_key_frames = 2;        ///< the oldest ones are held fixed (gauge; original: 2)
   bool bundle_adjust = true;
-  BaOptions ba;                       ///< robust loss, iterations
+  BaOptions ba;  ///< robust loss, iterations
   /// Throws InvalidArgument naming the field (scope "coslam.key_frames").
   void validate() const;
 };
@@ -150,8 +151,8 @@ struct PoseOptions {
 
 /// Every setting of the back-end.
 struct CoSlamOptions {
-  std::vector<std::string> camera_names;         ///< one per camera ("r1", "r2", ...)
-  std::vector<CameraCalibration> calibrations;   ///< one per camera
+  std::vector<std::string> camera_names;        ///< one per camera ("r1", "r2", ...)
+  std::vector<CameraCalibration> calibrations;  ///< one per camera
   /// σ of a feature's position, px: propagated into every χ² gate (classification, PnP,
   /// triangulation, BA whitening) at construction; overrides the nested structs' values.
   double pixel_sigma_px = 1.0;
@@ -159,16 +160,16 @@ struct CoSlamOptions {
   ClassifierOptions classifier;
   PnpOptions pnp;
   PoseOptions pose;
-  InitializerOptions init;              ///< markers: the AR tags' world corners (required)
+  InitializerOptions init;  ///< markers: the AR tags' world corners (required)
   MarkerDetectorOptions marker_detector;
   MappingOptions mapping;
   KeyFrameOptions key_frames;
   ScaleCorrectionOptions scale;
-  int min_dynamic_frames_to_report = 2; ///< a dynamic point is output after this many fits
+  int min_dynamic_frames_to_report = 2;  ///< a dynamic point is output after this many fits
   int relocalize_min_inliers = 30;
-  bool synchronous_ba = false;          ///< run the BA inline (deterministic tests)
-  bool report_observations = false;     ///< fill FrameResult::observed_points (evaluation)
-  int num_threads = 2;                  ///< cameras tracked / posed in parallel
+  bool synchronous_ba = false;       ///< run the BA inline (deterministic tests)
+  bool report_observations = false;  ///< fill FrameResult::observed_points (evaluation)
+  int num_threads = 2;               ///< cameras tracked / posed in parallel
 
   /// Throws InvalidArgument naming every broken field (scope "coslam").
   void validate() const;
@@ -188,14 +189,16 @@ const char* to_string(CameraState s);
 struct CameraOutput {
   std::string name;
   CameraState state = CameraState::kUninitialized;
-  bool has_frame = false;      ///< the set carried a frame of this camera
-  int group = -1;              ///< camera group (lowest camera index in it); −1 when not tracking
-  Time stamp;                  ///< capture stamp of the frame the pose refers to
+  bool has_frame = false;  ///< the set carried a frame of this camera
+  int group = -1;          ///< camera group (lowest camera index in it); −1 when not tracking
+  Time stamp;              ///< capture stamp of the frame the pose refers to
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();  ///< optical frame → world
-  Matrix6d covariance = Matrix6d::Zero();  ///< of T_world_camera (position m, rotation rad; PnpResult)
-  int num_features = 0;        ///< live tracks
-  int num_registered = 0;      ///< PnP inliers
-  bool stationary = false;     ///< the camera stood still: pose held (PoseOptions::stationary_median_px)
+  Matrix6d covariance =
+      Matrix6d::Zero();    ///< of T_world_camera (position m, rotation rad; PnpResult)
+  int num_features = 0;    ///< live tracks
+  int num_registered = 0;  ///< PnP inliers
+  bool stationary =
+      false;  ///< the camera stood still: pose held (PoseOptions::stationary_median_px)
   double median_motion_px = 0.0;  ///< median image motion of the tracks since the last frame
   double reprojection_rms_px = 0.0;
   bool key_frame = false;
@@ -210,7 +213,8 @@ struct PointOutput {
   int num_views = 0;  ///< cameras observing it in this frame set
   /// Where it was seen in this set: per camera the undistorted pixel (NaN when not seen).
   std::vector<Eigen::Vector2d> uv_px;
-  const char* decision = "";  ///< reason of its last classification ("static ok", "dynamic fit", ...)
+  const char* decision =
+      "";  ///< reason of its last classification ("static ok", "dynamic fit", ...)
   std::uint64_t created_frame = 0;
 };
 
@@ -221,7 +225,8 @@ struct StageTimes {
   double pose_ms = 0.0;
   double classification_ms = 0.0;
   double mapping_ms = 0.0;
-  double key_frame_ms = 0.0;  ///< key frame bookkeeping, BA launch, and the BA itself when synchronous
+  double key_frame_ms =
+      0.0;  ///< key frame bookkeeping, BA launch, and the BA itself when synchronous
   double scale_ms = 0.0;
   double total_ms = 0.0;
 };
@@ -240,12 +245,12 @@ struct FrameResult {
   std::vector<PointOutput> observed_points;
   ClassCounts counts;
   int new_points = 0;
-  int registered_points = 0;      ///< links made by projection into other cameras
+  int registered_points = 0;  ///< links made by projection into other cameras
   bool ba_started = false;
   bool ba_applied = false;
-  double ba_rms_px = 0.0;         ///< of the BA applied in this set
-  double ba_solve_ms = 0.0;       ///< wall time that BA took (on the worker, or inline when synchronous)
-  int ba_cameras = 0;             ///< its problem size
+  double ba_rms_px = 0.0;    ///< of the BA applied in this set
+  double ba_solve_ms = 0.0;  ///< wall time that BA took (on the worker, or inline when synchronous)
+  int ba_cameras = 0;        ///< its problem size
   int ba_points = 0;
   std::optional<ScaleCorrection> scale_correction;  ///< applied in this set
   StageTimes times;

@@ -47,9 +47,9 @@ struct SequenceOptions {
   double spacing_gain = 2.0;      ///< Table I speed rule: v·(1 ± gain·(d − d̂_N)), per m
   double look_at_x_m = 0.5;       ///< cameras aimed here at the start (tags and target in view)
   double look_at_y_m = 0.3;
-  double spacing_m = 0.99;        ///< between neighbours (seed 000 eq. 4: d̂_N for 30°)
-  double standoff_m = 2.0;        ///< from the look-at point
-  double noise_sigma_dn = 1.5;    ///< sensor noise of the renderer
+  double spacing_m = 0.99;      ///< between neighbours (seed 000 eq. 4: d̂_N for 30°)
+  double standoff_m = 2.0;      ///< from the look-at point
+  double noise_sigma_dn = 1.5;  ///< sensor noise of the renderer
   /// The SLAM is told tag coordinates scaled by (1 + this) about their centroid: an initial
   /// scale error (a mis-measured tag layout) for exercising the scale correction.
   double tag_scale_error = 0.0;
@@ -65,13 +65,14 @@ struct FrameEvaluation {
   std::vector<double> position_error_m;  ///< per robot (NaN before init or when not tracking)
   std::vector<double> rotation_error_rad;
   std::vector<Eigen::Isometry3d> T_world_camera_true;  ///< per robot, ground truth
-  double baseline_ratio = 0.0;    ///< |c0 − c1| estimated / true (0 when unavailable)
+  double baseline_ratio = 0.0;  ///< |c0 − c1| estimated / true (0 when unavailable)
   int dynamic_reported = 0;
-  int dynamic_on_target = 0;      ///< reported dynamic points labelled target in all views
-  int dynamic_near_target = 0;    ///< reported dynamic points within 0.1 m of the true target prism (3D)
-  int target_points = 0;          ///< observed map points labelled target in all views
-  int target_dynamic = 0;         ///< … of which reported dynamic
-  int target_static = 0;          ///< … of which static
+  int dynamic_on_target = 0;  ///< reported dynamic points labelled target in all views
+  int dynamic_near_target =
+      0;                   ///< reported dynamic points within 0.1 m of the true target prism (3D)
+  int target_points = 0;   ///< observed map points labelled target in all views
+  int target_dynamic = 0;  ///< … of which reported dynamic
+  int target_static = 0;   ///< … of which static
   int target_uncertain = 0;
   std::vector<std::uint64_t> target_point_ids;  ///< observed map points labelled target (sorted)
   bool target_moving = false;
@@ -85,23 +86,23 @@ struct FrameEvaluation {
 struct EvaluationReport {
   bool initialized = false;
   double init_time_s = 0.0;
-  std::string init_failure;                 ///< last failure before initialisation
-  std::vector<double> ate_rmse_m;           ///< per robot, frames after init
+  std::string init_failure;        ///< last failure before initialisation
+  std::vector<double> ate_rmse_m;  ///< per robot, frames after init
   std::vector<double> max_position_error_m;
   std::vector<double> mean_rotation_error_deg;
   std::vector<double> final_position_error_m;
-  std::vector<int> lost_frames;             ///< per robot, frames not tracking after init
-  double final_baseline_ratio = 0.0;        ///< at the end of the run
-  double max_baseline_ratio_error = 0.0;    ///< max |ratio − 1| after init
-  double travel_ratio = 0.0;                ///< Σ estimated / Σ true path length of the cameras after init
-  double dynamic_precision = 0.0;           ///< while the target moves (pixel labels, every view)
-  double dynamic_precision_3d = 0.0;        ///< share within 0.1 m of the true target prism
+  std::vector<int> lost_frames;           ///< per robot, frames not tracking after init
+  double final_baseline_ratio = 0.0;      ///< at the end of the run
+  double max_baseline_ratio_error = 0.0;  ///< max |ratio − 1| after init
+  double travel_ratio = 0.0;       ///< Σ estimated / Σ true path length of the cameras after init
+  double dynamic_precision = 0.0;  ///< while the target moves (pixel labels, every view)
+  double dynamic_precision_3d = 0.0;  ///< share within 0.1 m of the true target prism
   double dynamic_recall = 0.0;
-  double target_static_share = 0.0;         ///< target points left static
-  double dynamic_points_per_frame = 0.0;    ///< mean reported while the target moves
-  double median_ms = 0.0;                   ///< processing time per frame set (tracking included)
+  double target_static_share = 0.0;       ///< target points left static
+  double dynamic_points_per_frame = 0.0;  ///< mean reported while the target moves
+  double median_ms = 0.0;                 ///< processing time per frame set (tracking included)
   double p99_ms = 0.0;
-  StageTimes median_stage;                  ///< per-stage medians
+  StageTimes median_stage;  ///< per-stage medians
   int frames = 0;
   std::vector<FrameEvaluation> per_frame;
 
@@ -114,9 +115,9 @@ struct EvaluationReport {
 /// One rendered frame set of the sequence with its ground truth.
 struct SimulatedFrameSet {
   double t_s = 0.0;
-  FrameSetInput input;                            ///< what CoSlam::process takes
+  FrameSetInput input;  ///< what CoSlam::process takes
   std::vector<Eigen::Isometry3d> T_world_camera_true;
-  std::vector<cv::Mat> labels;                    ///< per camera, CV_8UC1 sim_camera::PixelLabel
+  std::vector<cv::Mat> labels;  ///< per camera, CV_8UC1 sim_camera::PixelLabel
   Eigen::Vector2d target_xy_m = Eigen::Vector2d::Zero();
   bool target_moving = false;
 };
@@ -151,7 +152,8 @@ class SequenceSimulator {
 /// Runs the sequence through a CoSlam configured from `slam` (camera names, calibrations and
 /// markers are filled in from the simulation; everything else is taken as given).
 /// `on_frame` (optional) sees every frame result.
-EvaluationReport run_evaluation(const SequenceOptions& sequence, CoSlamOptions slam,
-                                const std::function<void(const FrameResult&, const FrameEvaluation&)>& on_frame = {});
+EvaluationReport run_evaluation(
+    const SequenceOptions& sequence, CoSlamOptions slam,
+    const std::function<void(const FrameResult&, const FrameEvaluation&)>& on_frame = {});
 
 }  // namespace encircle::coslam

@@ -35,7 +35,8 @@ struct Intrinsics {
 
   /// Pixel of a point in the optical frame; valid for p_camera.z() > 0.
   Eigen::Vector2d project(const Eigen::Vector3d& p_camera) const {
-    return {fx_px * p_camera.x() / p_camera.z() + cx_px, fy_px * p_camera.y() / p_camera.z() + cy_px};
+    return {fx_px * p_camera.x() / p_camera.z() + cx_px,
+            fy_px * p_camera.y() / p_camera.z() + cy_px};
   }
   /// Ray through a pixel, scaled to z = 1.
   Eigen::Vector3d ray(const Eigen::Vector2d& uv_px) const {
@@ -53,7 +54,8 @@ struct Intrinsics {
 };
 
 /// 2×3 Jacobian of Intrinsics::project with respect to the point in the optical frame.
-Eigen::Matrix<double, 2, 3> projection_jacobian(const Intrinsics& K, const Eigen::Vector3d& p_camera);
+Eigen::Matrix<double, 2, 3> projection_jacobian(const Intrinsics& K,
+                                                const Eigen::Vector3d& p_camera);
 
 /// Rotation exp map (Rodrigues): the rotation by |w| rad about w / |w|.
 Eigen::Matrix3d so3_exp(const Eigen::Vector3d& w_rad);
@@ -79,17 +81,19 @@ struct View {
 };
 
 /// Projection minus observation, px. nullopt when the point is not in front of the camera.
-std::optional<Eigen::Vector2d> reprojection_residual(const View& view, const Eigen::Vector3d& p_world,
+std::optional<Eigen::Vector2d> reprojection_residual(const View& view,
+                                                     const Eigen::Vector3d& p_world,
                                                      double min_depth_m = 1e-9);
 
 /// Mahalanobis distance² of a view's reprojection residual e under the pixel noise and the
 /// point's uncertainty: d² = eᵀ (σ²·I + J Σ_p Jᵀ)⁻¹ e, J = ∂uv/∂p_world. For a correct point
 /// and Gaussian noise d² ~ χ²(2). Infinite when the point is behind the camera.
-double reprojection_chi2(const View& view, const Eigen::Vector3d& p_world, const Eigen::Matrix3d& cov_world_m2,
-                         double pixel_sigma_px);
+double reprojection_chi2(const View& view, const Eigen::Vector3d& p_world,
+                         const Eigen::Matrix3d& cov_world_m2, double pixel_sigma_px);
 
 /// True when the point lies in front of the camera (depth > min_depth_m): cheirality.
-bool in_front(const Eigen::Isometry3d& T_camera_world, const Eigen::Vector3d& p_world, double min_depth_m = 1e-9);
+bool in_front(const Eigen::Isometry3d& T_camera_world, const Eigen::Vector3d& p_world,
+              double min_depth_m = 1e-9);
 
 /// Largest angle between the viewing rays of a point from the given camera centres, rad.
 double max_parallax_rad(std::span<const View> views, const Eigen::Vector3d& p_world);
@@ -106,9 +110,9 @@ struct TriangulationOptions {
 /// Why a triangulation is unusable.
 enum class TriangulationStatus : std::uint8_t {
   kOk = 0,
-  kTooFewViews,    ///< fewer than two views
-  kDegenerate,     ///< DLT has no finite solution or the normal matrix is singular (no parallax)
-  kBehindCamera,   ///< the refined point is behind (or too close to) at least one camera
+  kTooFewViews,   ///< fewer than two views
+  kDegenerate,    ///< DLT has no finite solution or the normal matrix is singular (no parallax)
+  kBehindCamera,  ///< the refined point is behind (or too close to) at least one camera
 };
 
 /// Short name of a status ("ok", "too_few_views", ...).
@@ -150,18 +154,18 @@ double robust_weight(RobustKernel kernel, double r_sigma, double k_sigma);
 
 /// PnP settings.
 struct PnpOptions {
-  double pixel_sigma_px = 1.0;        ///< σ of the pixel noise (covariance, χ² gates, kernel scale)
-  bool use_ransac = true;             ///< run solvePnPRansac when there is no prior or it fails
-  int ransac_iterations = 100;        ///< cv::solvePnPRansac iterationsCount
-  double ransac_threshold_px = 4.0;   ///< cv::solvePnPRansac reprojectionError
+  double pixel_sigma_px = 1.0;  ///< σ of the pixel noise (covariance, χ² gates, kernel scale)
+  bool use_ransac = true;       ///< run solvePnPRansac when there is no prior or it fails
+  int ransac_iterations = 100;  ///< cv::solvePnPRansac iterationsCount
+  double ransac_threshold_px = 4.0;  ///< cv::solvePnPRansac reprojectionError
   double ransac_confidence = 0.99;
   RobustKernel kernel = RobustKernel::kTukey;
   /// Kernel threshold in σ units (Tukey 4.685 and Huber 1.345 give 95 % Gaussian efficiency).
   double kernel_threshold_sigma = 4.685;
-  int max_iterations = 10;            ///< IRLS Gauss–Newton iterations
+  int max_iterations = 10;  ///< IRLS Gauss–Newton iterations
   /// Inlier gate on |e|²/σ² after refinement: χ²(2) at 0.999 = 13.82 by default.
   double inlier_chi2 = 13.8155;
-  int min_inliers = 8;                ///< fewer inliers: the pose is rejected
+  int min_inliers = 8;  ///< fewer inliers: the pose is rejected
   /// With a prior: if fewer than this fraction of the points are inliers after refining from
   /// the prior, retry from RANSAC (when use_ransac).
   double min_prior_inlier_ratio = 0.5;
@@ -191,8 +195,9 @@ struct PnpResult {
 /// `weights` (optional, one per correspondence, in (0, 1]) scale each correspondence's
 /// information: w = σ² / (σ² + σ_point²) for a point whose own position uncertainty projects to
 /// σ_point px, so an imprecise map point counts less and gets a wider inlier gate (χ²·σ²/w).
-PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world, std::span<const Eigen::Vector2d> uv_px,
-                    const Intrinsics& intrinsics, const PnpOptions& options = {},
+PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world,
+                    std::span<const Eigen::Vector2d> uv_px, const Intrinsics& intrinsics,
+                    const PnpOptions& options = {},
                     const std::optional<Eigen::Isometry3d>& prior = std::nullopt,
                     std::span<const double> weights = {});
 
@@ -206,7 +211,9 @@ struct Similarity3 {
   /// The camera pose T_world_camera mapped by this similarity (centre scaled, axes rotated).
   Eigen::Isometry3d apply_to_pose(const Eigen::Isometry3d& T_src_camera) const;
   /// The covariance of a point mapped by this similarity: s²·R Σ Rᵀ.
-  Eigen::Matrix3d apply_to_covariance(const Eigen::Matrix3d& cov) const { return scale * scale * R * cov * R.transpose(); }
+  Eigen::Matrix3d apply_to_covariance(const Eigen::Matrix3d& cov) const {
+    return scale * scale * R * cov * R.transpose();
+  }
   Similarity3 inverse() const;
 };
 
@@ -221,7 +228,8 @@ struct SimilarityFit {
 /// Umeyama's least-squares similarity (Eigen::umeyama) mapping src onto dst.
 /// Throws InvalidArgument when sizes differ, fewer than 3 pairs, non-finite values, or the
 /// source points are (nearly) collinear.
-SimilarityFit fit_similarity(std::span<const Eigen::Vector3d> src, std::span<const Eigen::Vector3d> dst);
+SimilarityFit fit_similarity(std::span<const Eigen::Vector3d> src,
+                             std::span<const Eigen::Vector3d> dst);
 
 /// Quantile of the χ² distribution with `dof` degrees of freedom: P(X ≤ x) = p.
 /// Used to derive every classification gate from the pixel noise model. Throws InvalidArgument

@@ -56,7 +56,8 @@ struct MarkerDetectorOptions {
 
 /// Detects ArUco markers in a grey (CV_8UC1) or BGR image; corners in image pixels
 /// (not undistorted). Throws InvalidArgument on an empty or unsupported image.
-std::vector<MarkerObservation> detect_markers(const cv::Mat& image, const MarkerDetectorOptions& options = {});
+std::vector<MarkerObservation> detect_markers(const cv::Mat& image,
+                                              const MarkerDetectorOptions& options = {});
 
 /// One feature of one camera at the initialisation instant.
 struct InitFeature {
@@ -74,20 +75,20 @@ struct InitCamera {
 
 /// Initialisation settings.
 struct InitializerOptions {
-  std::vector<KnownMarker> markers;   ///< world coordinates of the tags (required)
-  int min_markers = 2;                ///< tags triangulated in ≥ 2 cameras needed for the fit
-  double max_tag_rms_m = 0.02;        ///< Umeyama residual RMS gate, world metres
-  int max_hamming = 60;               ///< bits of 256: a match must be at least this close
-  double ratio = 0.8;                 ///< best / second-best Hamming distance
-  int min_matches = 40;               ///< per camera pair with camera 0
+  std::vector<KnownMarker> markers;     ///< world coordinates of the tags (required)
+  int min_markers = 2;                  ///< tags triangulated in ≥ 2 cameras needed for the fit
+  double max_tag_rms_m = 0.02;          ///< Umeyama residual RMS gate, world metres
+  int max_hamming = 60;                 ///< bits of 256: a match must be at least this close
+  double ratio = 0.8;                   ///< best / second-best Hamming distance
+  int min_matches = 40;                 ///< per camera pair with camera 0
   double essential_threshold_px = 1.0;  ///< RANSAC epipolar distance (px)
   double essential_confidence = 0.999;
-  double pixel_sigma_px = 1.0;        ///< noise of a feature position
+  double pixel_sigma_px = 1.0;            ///< noise of a feature position
   double false_alarm_probability = 1e-3;  ///< α of the view gates χ²₂(1 − α)
-  double min_parallax_rad = 0.02;     ///< points with less parallax are not mapped (≈ 1.1°)
-  int min_points = 60;                ///< fewer triangulated points: initialisation fails
-  bool bundle_adjust = true;          ///< refine cameras and points before the tag fit
-  BaOptions ba;                       ///< settings of that refinement
+  double min_parallax_rad = 0.02;         ///< points with less parallax are not mapped (≈ 1.1°)
+  int min_points = 60;                    ///< fewer triangulated points: initialisation fails
+  bool bundle_adjust = true;              ///< refine cameras and points before the tag fit
+  BaOptions ba;                           ///< settings of that refinement
 
   /// Throws InvalidArgument naming the field (scope "coslam.init").
   void validate() const;
@@ -103,27 +104,28 @@ struct InitPoint {
 
 /// Diagnostics of one camera pair (0, k).
 struct InitPairStats {
-  int camera = 0;       ///< k
-  int matches = 0;      ///< descriptor matches with camera 0
-  int inliers = 0;      ///< essential-matrix (k = 1) or PnP (k ≥ 2) inliers
+  int camera = 0;   ///< k
+  int matches = 0;  ///< descriptor matches with camera 0
+  int inliers = 0;  ///< essential-matrix (k = 1) or PnP (k ≥ 2) inliers
 };
 
 /// The initial map in the world frame.
 struct InitResult {
   bool ok = false;
-  std::string failure;  ///< why not ok
+  std::string failure;                            ///< why not ok
   std::vector<Eigen::Isometry3d> T_camera_world;  ///< per camera, world frame
   std::vector<InitPoint> points;                  ///< world frame
   Similarity3 map_to_world;                       ///< the tag registration (s: metres per map unit)
   SimilarityFit tag_fit;                          ///< its residuals (world metres)
   std::vector<int> marker_ids_used;
   std::vector<InitPairStats> pairs;
-  double ba_final_rms_px = 0.0;                   ///< after the bundle adjustment (0 if off)
+  double ba_final_rms_px = 0.0;  ///< after the bundle adjustment (0 if off)
 };
 
 /// Matches two descriptor sets: mutual best Hamming distance ≤ max_hamming, best < ratio ×
 /// second best. Returns (index in a, index in b) pairs.
-std::vector<std::pair<int, int>> match_descriptors(std::span<const PointDescriptor> a, std::span<const PointDescriptor> b,
+std::vector<std::pair<int, int>> match_descriptors(std::span<const PointDescriptor> a,
+                                                   std::span<const PointDescriptor> b,
                                                    int max_hamming, double ratio);
 
 /// Hamming distance of two 256-bit descriptors.

@@ -73,11 +73,11 @@ struct MapPoint {
   std::vector<PointSample> samples;     ///< first and recent observations (bounded)
   PointDescriptor descriptor{};         ///< appearance at creation (re-registration)
   bool has_descriptor = false;
-  int consistent_frames = 0;    ///< consecutive frames passing the static test
-  int static_failures = 0;      ///< single-view static-test failures so far
-  int single_view_frames = 0;   ///< dynamic: consecutive frames with fewer than two views
-  int dynamic_frames = 0;       ///< frames classified dynamic with a fresh triangulation
-  int still_frames = 0;         ///< dynamic: consecutive frames within the still gate of `anchor`
+  int consistent_frames = 0;   ///< consecutive frames passing the static test
+  int static_failures = 0;     ///< single-view static-test failures so far
+  int single_view_frames = 0;  ///< dynamic: consecutive frames with fewer than two views
+  int dynamic_frames = 0;      ///< frames classified dynamic with a fresh triangulation
+  int still_frames = 0;        ///< dynamic: consecutive frames within the still gate of `anchor`
   Eigen::Vector3d anchor_world = Eigen::Vector3d::Zero();  ///< dynamic: position still_frames ago
   Eigen::Matrix3d anchor_covariance_m2 = Eigen::Matrix3d::Zero();
   std::uint64_t dynamic_stamp_frame = 0;  ///< dynamic: frame of the last re-triangulation
@@ -93,18 +93,19 @@ struct MapPoint {
 
 /// Thresholds of the classification; the gates derive from σ and α (see the file comment).
 struct ClassifierOptions {
-  double pixel_sigma_px = 1.0;           ///< σ of a tracked feature's position (+ pose error)
-  double false_alarm_probability = 1e-3; ///< α: chance that a correct view fails a gate
-  double max_relative_uncertainty = 0.2; ///< dynamic test: √trace Σ ≤ this × depth (original 0.2)
-  double min_dynamic_parallax_rad = 0.02;///< dynamic test: rays must meet at ≥ this angle
-  int frames_to_confirm = 30;            ///< uncertain → static after this many passing frames (original: 30)
+  double pixel_sigma_px = 1.0;            ///< σ of a tracked feature's position (+ pose error)
+  double false_alarm_probability = 1e-3;  ///< α: chance that a correct view fails a gate
+  double max_relative_uncertainty = 0.2;  ///< dynamic test: √trace Σ ≤ this × depth (original 0.2)
+  double min_dynamic_parallax_rad = 0.02;  ///< dynamic test: rays must meet at ≥ this angle
+  int frames_to_confirm = 30;  ///< uncertain → static after this many passing frames (original: 30)
   /// … and only once a camera observed it consistently from at least this far (m) from where
   /// that camera first saw it: views from one place cannot expose a wrong depth (a false
   /// cross-camera match on repetitive texture triangulates to a consistent wrong point).
   double confirm_baseline_m = 0.05;
-  int max_static_failures = 2;           ///< single-view failures before a static point is false
-  int max_single_view_frames = 5;        ///< dynamic with < 2 views for longer → false
-  int frames_still_to_static = 15;       ///< dynamic → static after standing still this long (original: 50)
+  int max_static_failures = 2;     ///< single-view failures before a static point is false
+  int max_single_view_frames = 5;  ///< dynamic with < 2 views for longer → false
+  int frames_still_to_static =
+      15;  ///< dynamic → static after standing still this long (original: 50)
 
   /// Throws InvalidArgument naming the field (scope "coslam.classifier").
   void validate() const;
@@ -135,10 +136,10 @@ struct ClassifierDecision {
   PointClass point_class = PointClass::kUncertain;  ///< class after the decision
   Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
   Eigen::Matrix3d covariance_m2 = Eigen::Matrix3d::Zero();
-  bool retriangulated = false;   ///< p_world comes from this frame's views
+  bool retriangulated = false;  ///< p_world comes from this frame's views
   int unlink_camera = -1;
-  double max_view_chi2 = 0.0;    ///< worst static-test d² over the views
-  const char* reason = "";       ///< short why ("static ok", "dynamic fit", "fit failed", ...)
+  double max_view_chi2 = 0.0;  ///< worst static-test d² over the views
+  const char* reason = "";     ///< short why ("static ok", "dynamic fit", "fit failed", ...)
 };
 
 /// Classifies one point against its current views (pure: does not modify the point).
@@ -189,13 +190,14 @@ class Map {
   /// at most one sample per camera per `interval_frames`, and only when that camera's centre
   /// moved at least `min_baseline_m` since its last sample: repeated views from one place are
   /// not independent information and would make a re-triangulation overconfident).
-  void add_sample(MapPoint& point, int camera, std::uint64_t frame, const View& view, int interval_frames,
-                  std::size_t max_samples, double min_baseline_m = 0.0);
+  void add_sample(MapPoint& point, int camera, std::uint64_t frame, const View& view,
+                  int interval_frames, std::size_t max_samples, double min_baseline_m = 0.0);
 
   /// Runs classify_point on every point with current views and applies the decisions.
   /// `views_by_point` maps point id → its current views. Returns the counts after the frame.
-  ClassCounts classify(const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
-                       std::uint64_t frame);
+  ClassCounts classify(
+      const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
+      std::uint64_t frame);
 
   /// Counts per class (num_false: total discarded since construction).
   ClassCounts counts() const;

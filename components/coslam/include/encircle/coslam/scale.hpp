@@ -35,19 +35,19 @@ const char* to_string(ScaleSignal s);
 /// Scale-correction settings.
 struct ScaleCorrectionOptions {
   ScaleSignal signal = ScaleSignal::kNone;
-  double camera_height_m = 0.45;   ///< optical centre above the floor (sim::CameraMount)
-  double target_height_m = 0.86;   ///< seed 000 §IV-B
-  double target_coverage = 0.9;    ///< expected (q_hi − q_lo) / height of the target's points
-  double target_quantile = 0.05;   ///< q_lo = this quantile of z, q_hi = 1 − this
+  double camera_height_m = 0.45;  ///< optical centre above the floor (sim::CameraMount)
+  double target_height_m = 0.86;  ///< seed 000 §IV-B
+  double target_coverage = 0.9;   ///< expected (q_hi − q_lo) / height of the target's points
+  double target_quantile = 0.05;  ///< q_lo = this quantile of z, q_hi = 1 − this
   int min_target_points = 15;
-  double floor_inlier_m = 0.02;    ///< plane RANSAC inlier distance
-  double floor_max_range_m = 4.0;  ///< floor points within this horizontal distance of the camera
-  double max_floor_tilt_rad = 0.2; ///< fitted floor normal within this angle of world z
+  double floor_inlier_m = 0.02;     ///< plane RANSAC inlier distance
+  double floor_max_range_m = 4.0;   ///< floor points within this horizontal distance of the camera
+  double max_floor_tilt_rad = 0.2;  ///< fitted floor normal within this angle of world z
   int min_floor_points = 30;
-  int interval_frames = 15;        ///< measure and correct every N frame sets
-  double gain = 0.2;               ///< fraction of the measured log error corrected per update
-  double max_step = 0.01;          ///< at most 1 % per update
-  double deadband = 0.003;         ///< errors below 0.3 % are left alone
+  int interval_frames = 15;  ///< measure and correct every N frame sets
+  double gain = 0.2;         ///< fraction of the measured log error corrected per update
+  double max_step = 0.01;    ///< at most 1 % per update
+  double deadband = 0.003;   ///< errors below 0.3 % are left alone
   /// Throws InvalidArgument naming the field (scope "coslam.scale").
   void validate() const;
 };
@@ -55,8 +55,8 @@ struct ScaleCorrectionOptions {
 /// One measurement of the drift k = estimated / true length.
 struct ScaleMeasurement {
   bool ok = false;
-  double ratio = 1.0;   ///< k
-  int num_points = 0;   ///< inliers (floor) or points used (target)
+  double ratio = 1.0;  ///< k
+  int num_points = 0;  ///< inliers (floor) or points used (target)
   std::string failure;
 };
 
