@@ -12,8 +12,8 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/writer.hpp"
-#include "encircle/runtime/container.hpp"
 #include "encircle/test/dds_test.hpp"
+#include "encircle/test/running_host.hpp"
 
 void encircle_register_component_feature_tracker(encircle::runtime::Registry&);
 
@@ -47,25 +47,9 @@ TEST(FeatureTrackerComponent, TracksFollowTheImageAndKeepTheirIds) {
   runtime::Registry reg;
   encircle_register_component_feature_tracker(reg);
   const int domain = test::unique_domain();
-  const std::string text = "system: t\ndomain: " + std::to_string(domain) + "\ndds_config: " +
-                           std::string(ENCIRCLE_SOURCE_DIR) +
-                           "/qos/cyclonedds-loopback.xml\nhosts:\n  r:\n    components:\n      - type: feature_tracker\n"
-                           "        params: {camera: cam, max_features: 300}\n";
-  auto d = runtime::validate(runtime::load_manifest_string(text, "inline.yaml"), reg);
-  runtime::RunOptions ro;
-  ro.duration = 20s;
-  ro.install_signal_handlers = false;
-  ro.run_dir = ::testing::TempDir();
-  runtime::Container c(d, "r", ro);
-  std::thread run([&] { c.run(); });
-  struct Joiner {
-    runtime::Container& c;
-    std::thread& t;
-    ~Joiner() {
-      c.stop("test done");
-      if (t.joinable()) t.join();
-    }
-  } joiner{c, run};
+  test::RunningHost host(reg, domain,
+                         "      - type: feature_tracker\n"
+                         "        params: {camera: cam, max_features: 300}\n");
 
   dds::Participant p(test::loopback(domain));
   dds::QosProfile sensor;

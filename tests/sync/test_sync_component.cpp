@@ -8,8 +8,8 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/writer.hpp"
-#include "encircle/runtime/container.hpp"
 #include "encircle/test/dds_test.hpp"
+#include "encircle/test/running_host.hpp"
 
 void encircle_register_component_sync(encircle::runtime::Registry&);
 
@@ -40,25 +40,9 @@ TEST(SyncComponent, PairsCamerasAndKeepsGoingWhenOneFallsSilent) {
   runtime::Registry reg;
   encircle_register_component_sync(reg);
   const int domain = test::unique_domain();
-  const std::string text = "system: t\ndomain: " + std::to_string(domain) + "\ndds_config: " +
-                           std::string(ENCIRCLE_SOURCE_DIR) +
-                           "/qos/cyclonedds-loopback.xml\nhosts:\n  base:\n    components:\n      - type: sync\n"
-                           "        params: {cameras: [ca, cb], silence_timeout_s: 0.3, output: rt/test/sets}\n";
-  auto d = runtime::validate(runtime::load_manifest_string(text, "inline.yaml"), reg);
-  runtime::RunOptions ro;
-  ro.duration = 6s;
-  ro.install_signal_handlers = false;
-  ro.run_dir = ::testing::TempDir();
-  runtime::Container c(d, "base", ro);
-  std::thread run([&] { c.run(); });
-  struct Joiner {  // stop and join the container whatever the test's outcome
-    runtime::Container& c;
-    std::thread& t;
-    ~Joiner() {
-      c.stop("test done");
-      if (t.joinable()) t.join();
-    }
-  } joiner{c, run};
+  test::RunningHost host(reg, domain,
+                         "      - type: sync\n"
+                         "        params: {cameras: [ca, cb], silence_timeout_s: 0.3, output: rt/test/sets}\n");
 
   dds::Participant p(test::loopback(domain));
   dds::Writer<ros_msg::CompressedImage> wa(p, "rt/ca/camera/image/compressed", sensor());
