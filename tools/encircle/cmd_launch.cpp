@@ -102,7 +102,7 @@ int run_all(const LaunchArgs& a) {
       codes[host] = code;
       if ((code != 0 || (lockstep && host == master) || !lockstep) && !grace_until) {
         // The run is over (or failed): give the others time to notice and stop cleanly.
-        grace_until = std::chrono::steady_clock::now() + std::chrono::seconds(code == 0 ? 10 : 3);
+        grace_until = std::chrono::steady_clock::now() + std::chrono::seconds(code == 0 ? 30 : 5);
       }
       continue;
     }
@@ -113,11 +113,17 @@ int run_all(const LaunchArgs& a) {
     }
     const auto now = std::chrono::steady_clock::now();
     if (grace_until && now > *grace_until && !terminated) {
-      for (auto& [p, n] : children) kill(p, SIGTERM);
+      for (auto& [p, n] : children) {
+        std::cerr << "launch: host " << n << " did not end by itself: SIGTERM\n";
+        kill(p, SIGTERM);
+      }
       terminated = true;
       grace_until = now + std::chrono::seconds(5);
     } else if (grace_until && now > *grace_until && terminated && !killed) {
-      for (auto& [p, n] : children) kill(p, SIGKILL);
+      for (auto& [p, n] : children) {
+        std::cerr << "launch: host " << n << " ignored SIGTERM: SIGKILL\n";
+        kill(p, SIGKILL);
+      }
       killed = true;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
