@@ -43,6 +43,33 @@ TEST(Evaluation, ShortSequenceMeetsTheMeasuredBounds) {
   EXPECT_GT(rep.dynamic_points_per_frame, 30.0);
 }
 
+TEST(Evaluation, MovingObjectRegionFollowsTheTarget) {
+  // The region (MovingObjectOptions) is the median of the dynamic points: once the target has
+  // moved for a second it is held in every frame set and its centre lies within 0.25 m of the
+  // target's axis: the points sit on the faces the cameras see, 0.2 m from the axis, so the
+  // median is biased towards the cameras (measured: 0.18 m towards them, 0.05 m along the
+  // direction of travel).
+  SequenceOptions seq;
+  seq.duration_s = 8.0;
+  int frames = 0, held = 0, close = 0;
+  SequenceSimulator sim(seq);
+  CoSlamOptions o = deterministic();
+  sim.configure(o);
+  CoSlam slam(o);
+  while (sim.has_next()) {
+    const SimulatedFrameSet fs = sim.next();
+    const FrameResult r = slam.process(fs.input);
+    if (fs.t_s < seq.target_start_s + 1.0) continue;
+    ++frames;
+    if (!r.moving_region_valid) continue;
+    ++held;
+    close += (r.moving_region_xy_m - fs.target_xy_m).norm() < 0.25;
+  }
+  ASSERT_GT(frames, 100);
+  EXPECT_EQ(held, frames);
+  EXPECT_GT(close, frames * 9 / 10);
+}
+
 TEST(Evaluation, StandingCamerasClassifyTheMovingTarget) {
   // Robots never move (held poses): the initialisation error stays (≈ 1 cm), the target's
   // points become dynamic: measured precision 0.88, recall 0.94.

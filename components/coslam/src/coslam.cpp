@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "coslam_impl.hpp"
+#include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
 
 namespace encircle::coslam {
@@ -83,6 +84,15 @@ void PoseOptions::validate() const {
   c.throw_if_any();
 }
 
+void MovingObjectOptions::validate() const {
+  OptionChecker c("coslam.moving_object");
+  c.gt("radius_m", radius_m, 0.0)
+      .ge("height_margin_m", height_margin_m, 0.0)
+      .ge("min_points", min_points, 3);
+  c.ge("hold_s", hold_s, 0.0).gt("velocity_time_constant_s", velocity_time_constant_s, 0.0);
+  c.throw_if_any();
+}
+
 void KeyFrameOptions::validate() const {
   OptionChecker c("coslam.key_frames");
   c.ge("min_interval_frames", min_interval_frames, 1).gt("translation_m", translation_m, 0.0);
@@ -124,6 +134,7 @@ void CoSlamOptions::validate() const {
   mapping.validate();
   key_frames.validate();
   scale.validate();
+  moving_object.validate();
 }
 
 // ---- construction ---------------------------------------------------------------------------
@@ -156,6 +167,7 @@ CoSlam::Impl::Impl(CoSlamOptions o)
   epipolar_gate_px = std::sqrt(chi2_quantile(1, 1.0 - opt.classifier.false_alarm_probability)) *
                      std::sqrt(2.0) * opt.pixel_sigma_px;
   key_frame_now.assign(static_cast<std::size_t>(nc), 0);
+  region_box.assign(static_cast<std::size_t>(nc), {0.0, 0.0, -1.0, -1.0});
 }
 
 CoSlam::CoSlam(CoSlamOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
@@ -299,6 +311,7 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
   t0 = Clock::now();
   classify(r);
   group_cameras();
+  update_moving_region(stamp);
   r.times.classification_ms = ms_since(t0);
 
   t0 = Clock::now();
@@ -531,6 +544,8 @@ void CoSlam::Impl::update_pose(int c) {
   for (std::uint64_t id : cr.order) {
     const MapPoint* p = static_cast<const Map&>(map).point_of_track(c, id);
     if (p == nullptr || p->point_class == PointClass::kDynamic) continue;
+    if (region.contains(p->p_world, opt.moving_object.radius_m, opt.moving_object.height_margin_m))
+      continue;
     const Eigen::Vector2d& uv = cr.tracks.find(id)->second.uv_px;
     const int bx =
         std::clamp(static_cast<int>(uv.x() * po.grid_cols / K.width_px), 0, po.grid_cols - 1);
@@ -594,12 +609,23 @@ void CoSlam::Impl::update_pose(int c) {
 void CoSlam::Impl::relocalize(int c) {
   CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
   ++cr.lost_frames;
-  // Candidate points: static, with a descriptor, seen recently; newest first, bounded.
+  // Candidate points: static or uncertain, with a descriptor, seen recently, and in front of
+  // the camera's last pose within a generous field of view (repetitive texture elsewhere in
+  // the map would defeat the ratio test); newest first, bounded.
+  const Intrinsics& K = cr.calibration.intrinsics;
   std::vector<const MapPoint*> cand;
   for (const auto& [id, p] : map.points()) {
-    if (p.point_class == PointClass::kStatic && p.has_descriptor &&
-        p.last_seen_frame + 300 >= frame)
-      cand.push_back(&p);
+    if (p.point_class == PointClass::kDynamic || p.point_class == PointClass::kFalse ||
+        !p.has_descriptor)
+      continue;
+    if (p.last_seen_frame + 300 < frame) continue;
+    const Eigen::Vector3d pc = cr.T_cw * p.p_world;
+    if (pc.z() < 0.2) continue;
+    const Eigen::Vector2d uv = K.project(pc);
+    if (uv.x() < -0.5 * K.width_px || uv.x() > 1.5 * K.width_px || uv.y() < -0.5 * K.height_px ||
+        uv.y() > 1.5 * K.height_px)
+      continue;
+    cand.push_back(&p);
   }
   std::sort(cand.begin(), cand.end(), [](const MapPoint* a, const MapPoint* b) {
     return a->last_seen_frame != b->last_seen_frame ? a->last_seen_frame > b->last_seen_frame
@@ -609,7 +635,7 @@ void CoSlam::Impl::relocalize(int c) {
   std::vector<PointDescriptor> pd, td;
   for (const MapPoint* p : cand) pd.push_back(p->descriptor);
   for (std::uint64_t id : cr.order) td.push_back(descriptor(c, id));
-  const auto m = match_descriptors(td, pd, opt.mapping.max_hamming, 0.8);
+  const auto m = match_descriptors(td, pd, opt.mapping.max_hamming, 0.9);
   if (static_cast<int>(m.size()) < opt.relocalize_min_inliers) return;
   std::vector<Eigen::Vector3d> P;
   std::vector<Eigen::Vector2d> uv;
@@ -618,7 +644,7 @@ void CoSlam::Impl::relocalize(int c) {
     uv.push_back(cr.tracks[cr.order[static_cast<std::size_t>(ti)]].uv_px);
   }
   PnpOptions po = opt.pnp;
-  po.ransac_iterations = 300;
+  po.ransac_iterations = 500;
   const PnpResult pr = solve_pnp(P, uv, cr.calibration.intrinsics, po);
   if (!pr.ok || pr.num_inliers < opt.relocalize_min_inliers) return;
   cr.T_cw = pr.T_camera_world;
@@ -958,11 +984,102 @@ void CoSlam::Impl::apply_scale(double f, const Eigen::Vector3d& pivot) {
   scale_total *= f;
 }
 
+// ---- the moving object's region ---------------------------------------------------------------
+
+void CoSlam::Impl::update_moving_region(Time stamp) {
+  const MovingObjectOptions& mo = opt.moving_object;
+  if (!mo.enabled) {
+    region.valid = false;
+    return;
+  }
+  std::vector<double> xs, ys, zs;
+  for (const auto& [id, views] : views_by_point) {
+    const MapPoint* p = map.find(id);
+    if (p == nullptr || p->point_class != PointClass::kDynamic || p->dynamic_stamp_frame != frame)
+      continue;
+    // One object: ignore dynamic points far from a held region (they belong to something else
+    // or are false).
+    if (region.valid && (p->p_world.head<2>() - region.centre).norm() > 3.0 * mo.radius_m) continue;
+    xs.push_back(p->p_world.x());
+    ys.push_back(p->p_world.y());
+    zs.push_back(p->p_world.z());
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  if (static_cast<int>(xs.size()) >= mo.min_points) {
+    const Eigen::Vector2d c(median(xs), median(ys));
+    std::sort(zs.begin(), zs.end());
+    const double z_top = zs[std::min(
+        zs.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(zs.size())))];
+    if (region.valid) {
+      const double dt = std::max(1e-3, to_seconds(stamp - region.updated));
+      const double a = std::min(1.0, dt / mo.velocity_time_constant_s);
+      region.velocity =
+          (1.0 - a) * region.velocity +
+          a * (c - region.centre) / std::max(dt, to_seconds(stamp - region.stamp) + 1e-3);
+    } else {
+      region.velocity.setZero();
+    }
+    region.centre = c;
+    region.z_top = z_top;
+    region.updated = stamp;
+    region.stamp = stamp;
+    region.valid = true;
+  } else if (region.valid) {
+    if (to_seconds(stamp - region.updated) > mo.hold_s) {
+      region.valid = false;
+    } else {
+      region.centre += region.velocity * to_seconds(stamp - region.stamp);
+      region.stamp = stamp;
+    }
+  }
+  // Points in the region are held uncertain (never confirmed static there).
+  for (auto& [id, p0] : map.points()) {
+    MapPoint& p = *map.find(id);
+    p.hold_uncertain = region.contains(p.p_world, mo.radius_m, mo.height_margin_m);
+  }
+  // The region's image box per camera (for single-camera mapping).
+  for (int c = 0; c < nc; ++c) {
+    auto& box = region_box[static_cast<std::size_t>(c)];
+    box = {0.0, 0.0, -1.0, -1.0};
+    if (!region.valid || !usable(c)) continue;
+    const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
+    const Intrinsics& K = cr.calibration.intrinsics;
+    double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+    bool any = false;
+    for (int k = 0; k < 8; ++k) {
+      const double a = 2.0 * kPi * k / 8.0;
+      for (double z : {-mo.height_margin_m, region.z_top + mo.height_margin_m}) {
+        const Eigen::Vector3d pw(region.centre.x() + mo.radius_m * std::cos(a),
+                                 region.centre.y() + mo.radius_m * std::sin(a), z);
+        const Eigen::Vector3d pc = cr.T_cw * pw;
+        if (pc.z() < 0.05) continue;
+        const Eigen::Vector2d uv = K.project(pc);
+        u0 = std::min(u0, uv.x());
+        v0 = std::min(v0, uv.y());
+        u1 = std::max(u1, uv.x());
+        v1 = std::max(v1, uv.y());
+        any = true;
+      }
+    }
+    if (any) box = {u0, v0, u1, v1};
+  }
+}
+
+bool CoSlam::Impl::in_region_image(int c, const Eigen::Vector2d& uv) const {
+  const auto& b = region_box[static_cast<std::size_t>(c)];
+  return uv.x() >= b[0] && uv.x() <= b[2] && uv.y() >= b[1] && uv.y() <= b[3];
+}
+
 // ---- outputs --------------------------------------------------------------------------------
 
 void CoSlam::Impl::outputs(FrameResult& r) {
   r.initialized = initialized;
   r.scale = scale_total;
+  r.moving_region_valid = region.valid;
+  r.moving_region_xy_m = region.centre;
   r.cameras.resize(static_cast<std::size_t>(nc));
   for (int c = 0; c < nc; ++c) {
     const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];

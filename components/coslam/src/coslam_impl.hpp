@@ -1,6 +1,7 @@
 #pragma once
 // Private state of CoSlam (src/coslam.cpp: frame loop, initialisation, pose, classification,
 // grouping, key frames and BA, scale; src/mapping.cpp: new points and registration).
+#include <array>
 #include <deque>
 #include <future>
 #include <limits>
@@ -78,6 +79,20 @@ struct BaJob {
   bool stale = false;  // the map was rescaled since the snapshot: discard the result
 };
 
+/// The moving object's region (MovingObjectOptions).
+struct MovingRegion {
+  bool valid = false;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
+  double z_top = 0.0;
+  Time updated;
+  Time stamp;  // of the current centre (updated or extrapolated)
+  bool contains(const Eigen::Vector3d& p, double radius, double margin) const {
+    return valid && (p.head<2>() - centre).norm() <= radius && p.z() <= z_top + margin &&
+           p.z() >= -margin;
+  }
+};
+
 struct CoSlam::Impl {
   explicit Impl(CoSlamOptions o);
 
@@ -96,6 +111,8 @@ struct CoSlam::Impl {
   bool apply_ba(const BaResult& res, const BaJob& job);
   void poll_ba(FrameResult& r, bool wait);
   void correct_scale(FrameResult& r);
+  void update_moving_region(Time stamp);
+  bool in_region_image(int c, const Eigen::Vector2d& uv) const;
   void apply_scale(double factor, const Eigen::Vector3d& pivot);
   void outputs(FrameResult& r);
 
@@ -121,6 +138,9 @@ struct CoSlam::Impl {
   double epipolar_gate_px = 0.0;
   std::unordered_map<std::uint64_t, std::vector<CurrentView>> views_by_point;
   std::vector<std::uint8_t> key_frame_now;
+  MovingRegion region;
+  std::vector<std::array<double, 4>>
+      region_box;  // per camera: projected region (u0, v0, u1, v1); empty box when none
 };
 
 }  // namespace encircle::coslam

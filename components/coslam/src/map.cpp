@@ -186,7 +186,7 @@ ClassifierDecision classify_point(const MapPoint& p, std::span<const CurrentView
     d.max_view_chi2 = *std::max_element(chi.begin(), chi.end());
     if (d.max_view_chi2 <= g.view) {
       d.reason = "static ok";
-      if (p.point_class == PointClass::kUncertain &&
+      if (p.point_class == PointClass::kUncertain && !p.hold_uncertain &&
           p.consistent_frames + 1 >= o.frames_to_confirm &&
           confirmation_baseline(p, views) >= o.confirm_baseline_m) {
         d.action = ClassifierDecision::Action::kUpdate;

@@ -119,6 +119,23 @@ struct KeyFrameOptions {
   void validate() const;
 };
 
+/// The moving object's region (one dominant target, seed 000): a vertical cylinder around the
+/// median of the current dynamic points, carried on at its estimated velocity while they are
+/// missing. Inside it static points do not feed the PnP, single-camera mapping does not run and
+/// new points are not confirmed static — so the target cannot creep back into the static map
+/// when cross-camera matches on it thin out (measured: without it, after ~25 s of orbiting).
+/// The SFU code similarly gated dynamic points by distance to the previous target estimate.
+struct MovingObjectOptions {
+  bool enabled = true;
+  double radius_m = 0.35;  ///< cylinder radius about the centre (target radius 0.2 m + margin)
+  double height_margin_m = 0.2;  ///< above the highest dynamic point (and below the floor)
+  int min_points = 8;            ///< dynamic points needed to update the region
+  double hold_s = 5.0;           ///< extrapolated this long without an update, then dropped
+  double velocity_time_constant_s = 1.0;  ///< low-pass of the centre's velocity
+  /// Throws InvalidArgument naming the field (scope "coslam.moving_object").
+  void validate() const;
+};
+
 /// Which correspondences feed the per-camera PnP.
 struct PoseOptions {
   /// The image is split into cols × rows blocks and at most per_block static points per block
@@ -165,6 +182,7 @@ struct CoSlamOptions {
   MappingOptions mapping;
   KeyFrameOptions key_frames;
   ScaleCorrectionOptions scale;
+  MovingObjectOptions moving_object;
   int min_dynamic_frames_to_report = 2;  ///< a dynamic point is output after this many fits
   int relocalize_min_inliers = 30;
   bool synchronous_ba = false;       ///< run the BA inline (deterministic tests)
@@ -253,6 +271,8 @@ struct FrameResult {
   int ba_cameras = 0;        ///< its problem size
   int ba_points = 0;
   std::optional<ScaleCorrection> scale_correction;  ///< applied in this set
+  bool moving_region_valid = false;                 ///< MovingObjectOptions: a region is held
+  Eigen::Vector2d moving_region_xy_m = Eigen::Vector2d::Zero();  ///< its centre, world
   StageTimes times;
 };
 

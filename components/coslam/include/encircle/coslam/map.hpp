@@ -86,6 +86,9 @@ struct MapPoint {
   /// Triangulated from views of a moving camera (single-camera mapping over a baseline): a
   /// wrong depth would already have failed, unlike a two-camera match seen from one place.
   bool motion_verified = false;
+  /// Set by the pipeline while the point lies in the moving object's region: an uncertain
+  /// point is not confirmed static there.
+  bool hold_uncertain = false;
 
   /// Number of cameras currently linked.
   int num_linked() const;
