@@ -9,6 +9,7 @@ encircle_add_library(NAME metrics_core
     src/recorder.cpp
     src/json.cpp
     src/summary.cpp
+    src/slam.cpp
     src/criteria.cpp
     src/svg.cpp
     src/report.cpp

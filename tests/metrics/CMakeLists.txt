@@ -6,6 +6,7 @@ encircle_add_test(NAME test_metrics
     test_criteria.cpp
     test_svg.cpp
     test_report.cpp
+    test_slam.cpp
   DEPS encircle::metrics_core)
 # Renders a generated report with headless chromium (skipped when chromium is not installed).
 encircle_add_test(NAME test_metrics_render

@@ -1,9 +1,13 @@
 // metrics component: judges a simulated run (seed 000 §IV-C, Figs. 7–9) against ground truth and
 // the system's own estimates.
 //   reads rt/sim/ground_truth (truth), rt/<r>/pose for every robot (state), rt/target/estimate (state)
+//   reads rt/slam/dynamic_points, rt/slam/map_points (state; optional: without a writer — no coslam
+//         nor reference source in the manifest — the SLAM part of the summary is simply absent)
+// The SLAM's outputs are judged against the truth at their own stamps (slam.hpp, README-slam.md).
 // At the end of the run (deactivate) it writes run_dir/metrics.csv, summary.json and report.html.
 #include <map>
 #include <optional>
+#include <vector>
 
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
@@ -82,6 +86,10 @@ class MetricsComponent : public runtime::Component {
         p.reads<ros_msg::PoseWithCovarianceStamped>("pose_" + r, "rt/" + r + "/pose", "state", "estimated pose of " + r);
       }
       p.reads<msg::TargetEstimate>("target", o.target_topic, "state", "target estimate");
+      p.reads<msg::DynamicPoints>("dynamic_points", "rt/slam/dynamic_points", "state",
+                                  "SLAM dynamic points (optional: judged against the target)");
+      p.reads<msg::MapPoints>("map_points", "rt/slam/map_points", "state",
+                              "SLAM static map (optional: target points left static)");
     });
   }
 
@@ -90,9 +98,20 @@ class MetricsComponent : public runtime::Component {
     for (const auto& r : ctx.options<Options>().robots) {
       ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
           "pose_" + r, [this, r](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
-            poses_[r] = sim::Pose2D{m.pose.pose.position.x, m.pose.pose.position.y, dds::yaw_of(m.pose.pose.orientation)};
+            const sim::Pose2D pose{m.pose.pose.position.x, m.pose.pose.position.y,
+                                   dds::yaw_of(m.pose.pose.orientation)};
+            poses_[r] = pose;
+            recorder_.add_slam_pose(r, dds::from_msg_time(m.header.stamp), pose);
           });
     }
+    ctx.subscribe<msg::DynamicPoints>("dynamic_points", [this](const msg::DynamicPoints& m, const runtime::SampleMeta&) {
+      recorder_.add_dynamic_points(dds::from_msg_time(m.header.stamp), positions(m.points));
+      ++ctx_.counter("slam_point_samples");
+    });
+    ctx.subscribe<msg::MapPoints>("map_points", [this](const msg::MapPoints& m, const runtime::SampleMeta&) {
+      recorder_.add_static_map(dds::from_msg_time(m.header.stamp), positions(m.points));
+      ++ctx_.counter("slam_map_samples");
+    });
     ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
       TargetEstimate e;
       e.p_target_in_world = dds::to_eigen(m.position);
@@ -148,11 +167,26 @@ class MetricsComponent : public runtime::Component {
     const Summary summary = recorder_.write(ctx_.run_dir(), rtf);
     ctx_.log().info("wrote {}/metrics.csv and summary.json ({} samples, {:.1f} s simulated, {:.1f}x real time)",
                     ctx_.run_dir(), recorder_.samples().size(), sim, rtf);
+    if (summary.slam.evaluated) {
+      ctx_.log().info("SLAM vs ground truth: ATE {:.3f} m, max |scale ratio - 1| {:.4f}, dynamic precision {:.3f}, "
+                      "recall {:.3f} ({} poses, {} point frames, {} unmatched samples)",
+                      summary.slam.ate_m, summary.slam.scale_error_max, summary.slam.dynamic_precision,
+                      summary.slam.dynamic_recall, summary.slam.poses_evaluated, summary.slam.point_frames,
+                      summary.slam.unmatched_samples);
+    }
     if (ctx_.options<Options>().report) {
       const auto path = write_report(ctx_.run_dir(), ReportOptions{});
       ctx_.log().info("wrote {}", path);
     }
-    (void)summary;
+  }
+
+  template <class Seq>
+  static std::vector<Eigen::Vector3d> positions(const Seq& points) {
+    std::vector<Eigen::Vector3d> out;
+    const auto span = dds::as_span(points);
+    out.reserve(span.size());
+    for (const auto& p : span) out.push_back(dds::to_eigen(p.position));
+    return out;
   }
 
   runtime::Context& ctx_;

@@ -6,8 +6,9 @@
 
 namespace encircle::metrics {
 
-MetricsRecorder::MetricsRecorder(MetricsOptions metrics, SummaryOptions summary)
-    : metrics_(std::move(metrics)), summary_options_(summary) {
+MetricsRecorder::MetricsRecorder(MetricsOptions metrics, SummaryOptions summary,
+                                 SlamEvalOptions slam)
+    : metrics_(std::move(metrics)), summary_options_(summary), slam_(slam, metrics_.target) {
   metrics_.validate();
   summary_options_.validate();
 }
@@ -36,6 +37,7 @@ bool MetricsRecorder::add(const Snapshot& snapshot) {
     }
   }
   samples_.push_back(std::move(m));
+  slam_.add_truth(snapshot);
   return true;
 }
 
@@ -45,16 +47,19 @@ const InstantMetrics& MetricsRecorder::last() const {
 }
 
 MetricsTable MetricsRecorder::table() const {
-  return make_table(samples_);
+  return make_table(samples_, &slam_);
 }
 
 Summary MetricsRecorder::summary(double realtime_factor) const {
-  return summarize(table(), metrics_, summary_options_, realtime_factor);
+  Summary s = summarize(table(), metrics_, summary_options_, realtime_factor);
+  s.slam = summarize_slam(slam_, s.robots, s.settle_time_s);
+  return s;
 }
 
 Summary MetricsRecorder::write(const std::string& run_dir, double realtime_factor) const {
   const MetricsTable t = table();
   Summary s = summarize(t, metrics_, summary_options_, realtime_factor);
+  s.slam = summarize_slam(slam_, s.robots, s.settle_time_s);
   write_metrics_csv(run_dir + "/metrics.csv", t);
   write_summary_json(run_dir + "/summary.json", s);
   return s;

@@ -246,6 +246,93 @@ std::string per_robot_table(const Summary& s) {
   return o + "</table>\n";
 }
 
+/// The SLAM against ground truth (slam.hpp): figures, pose error, scale and dynamic points.
+std::string slam_section(const Columns& c, const Summary& s,
+                         const std::vector<std::string>& robots) {
+  const SlamSummary& sl = s.slam;
+  const auto& t = c("time_s");
+  std::string h = section(
+      "SLAM against ground truth",
+      "Every SLAM sample is compared with the ground truth at its own stamp (no re-alignment: the "
+      "world frame the tags fixed). Target region: within " +
+          fixed(sl.target_margin_m, 2, " m") +
+          " of the cylinder around the target prism; recall and target left static count static "
+          "map points (rt/slam/map_points) in that region above " +
+          fixed(sl.floor_margin_m, 2, " m") +
+          " while the target moves (see simulation/metrics/README-slam.md).");
+  std::string per_robot_ate;
+  for (const auto& r : sl.per_robot) {
+    per_robot_ate += (per_robot_ate.empty() ? "" : ", ") + r.name + " " + fixed(r.ate_m, 3);
+  }
+  h += "<div class=\"row\"><div class=\"col\">";
+  h += key_table({
+      {"ATE (RMS base position error), all robots", fixed(sl.ate_m, 3, " m")},
+      {"ATE per robot", per_robot_ate.empty() ? "—" : per_robot_ate + " m"},
+      {"max position error / mean |yaw error|",
+       fixed(sl.max_position_error_m, 3, " m") + " / " + deg(sl.mean_abs_yaw_error_rad) + " deg"},
+      {"max |scale ratio − 1| after settling / final ratio",
+       fixed(100.0 * sl.scale_error_max, 2, " %") + " / " + fixed(sl.scale_ratio_final, 4)},
+      {"dynamic precision (3D) / recall / target left static",
+       fixed(sl.dynamic_precision, 3) + " / " + fixed(sl.dynamic_recall, 3) + " / " +
+           fixed(100.0 * sl.target_static_share, 1, " %")},
+      {"dynamic points per frame while the target moves", fixed(sl.dynamic_points_per_frame, 1)},
+      {"poses / point frames evaluated, unmatched samples", fixed(sl.poses_evaluated, 0) + " / " +
+                                                                fixed(sl.point_frames, 0) + ", " +
+                                                                fixed(sl.unmatched_samples, 0)},
+  });
+  h += "</div></div>\n<div class=\"row\">";
+  {
+    svg::Plot p("SLAM base position error (ATE over time)", "time (s)", "error (m)");
+    p.id("slam_ate").size(kHalfPlotPx, kErrorPlotHeightPx);
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      p.add({robots[i], t, c("slam_position_error_m_" + robots[i]), style(robot_color(i), 1.3)});
+    }
+    if (std::isfinite(sl.ate_m))
+      p.hline(sl.ate_m, "ATE (RMS) " + fixed(sl.ate_m, 3, " m"), style("#555", 1.0, true));
+    add_phase_lines(p, s);
+    h += figure(p.render());
+  }
+  {
+    svg::Plot p("Scale: estimated / true distance between two robots", "time (s)", "ratio");
+    p.id("slam_scale").size(kHalfPlotPx, kErrorPlotHeightPx);
+    p.hline(1.0, "exact", style(kTruthColor, 1.2, true));
+    p.add({"scale ratio", t, c("slam_scale_ratio"), style(kEstimateColor, 1.4)});
+    add_phase_lines(p, s);
+    h += figure(p.render());
+  }
+  {
+    svg::Plot p("Dynamic points per frame", "time (s)", "points");
+    p.id("slam_points").size(kHalfPlotPx, kErrorPlotHeightPx);
+    svg::Series reported{"reported dynamic", t, c("slam_dynamic_reported"), style("#222", 1.2)};
+    svg::Series near{"dynamic near the target", t, c("slam_dynamic_near_target"),
+                     style(kTruthColor, 1.3)};
+    svg::Series left{"static map points on the target", t, c("slam_static_on_surface"),
+                     style(kLimitColor, 1.2)};
+    reported.step = near.step = left.step = true;
+    p.add(std::move(reported));
+    p.add(std::move(near));
+    if (any_finite(c("slam_static_on_surface"))) p.add(std::move(left));
+    add_phase_lines(p, s);
+    h += figure(p.render());
+  }
+  {
+    svg::Plot p("Dynamic precision per frame (3D)", "time (s)", "precision");
+    p.id("slam_precision").size(kHalfPlotPx, kErrorPlotHeightPx).y_range(0.0, 1.05);
+    svg::Series prec{"near the target / reported", t, c("slam_dynamic_precision"),
+                     style(kEstimateColor, 1.2)};
+    prec.step = true;
+    p.add(std::move(prec));
+    if (std::isfinite(sl.dynamic_precision)) {
+      p.hline(sl.dynamic_precision, "run (target moving) " + fixed(sl.dynamic_precision, 3),
+              style("#555", 1.0, true));
+    }
+    add_phase_lines(p, s);
+    h += figure(p.render());
+  }
+  h += "</div>\n";
+  return h;
+}
+
 constexpr const char* kCss = R"(
 body { font-family: "DejaVu Sans", "Liberation Sans", Arial, sans-serif; margin: 20px 28px;
        color: #222; background: #fafafa; max-width: 1360px; }
@@ -340,6 +427,11 @@ std::string render_report_html(const MetricsTable& table, const Summary& s, cons
        fixed(s.neighbour_error_settle_time_s, 1, " s")},
       {"mean robot / target position error", fixed(s.mean_robot_position_error_m, 3) + " / " +
                                                  fixed(s.mean_target_position_error_m, 3, " m")},
+      {"SLAM ATE / max |scale ratio − 1| / dynamic precision",
+       s.slam.evaluated
+           ? fixed(s.slam.ate_m, 3, " m") + " / " + fixed(100.0 * s.slam.scale_error_max, 2, " %") +
+                 " / " + fixed(s.slam.dynamic_precision, 3)
+           : std::string("no SLAM topics")},
       {"desired radius d̂_T / neighbour angle θ̂_N",
        fixed(s.config.desired_target_distance_m, 2, " m") + " / " +
            deg_label(s.config.desired_neighbour_angle_rad) + " deg"},
@@ -447,6 +539,8 @@ std::string render_report_html(const MetricsTable& table, const Summary& s, cons
     add_phase_lines(p, s);
     h += figure(p.render());
   }
+
+  if (s.slam.evaluated || table.has("slam_scale_ratio")) h += slam_section(c, s, robots);
 
   h += section("Per-robot statistics", "");
   h += per_robot_table(s);

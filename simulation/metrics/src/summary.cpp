@@ -121,6 +121,53 @@ const std::vector<NumberField<RobotSummary>>& robot_fields() {
   return kFields;
 }
 
+constexpr const char* kSlamRule =
+    "SLAM samples are compared with ground truth interpolated at their own stamps. "
+    "slam_ate_m: RMS of |estimated - true base position| (floor plane) of every rt/<r>/pose sample "
+    "from the first on, all robots pooled (per_robot: each robot), no re-alignment; "
+    "slam_scale_error_max: max |estimated / true distance between the first two robots - 1| from "
+    "settle_time_s on; target region: within slam_target_margin_m of the solid cylinder "
+    "circumscribing the target prism; dynamic_precision: dynamic points in the target region / all "
+    "reported, samples while the "
+    "target moves; dynamic_recall = D / (D + S) and target_static_share = S / (D + S), D: dynamic "
+    "points and S: points of the latest rt/slam/map_points map in the target region above "
+    "slam_floor_margin_m, "
+    "summed over dynamic-point samples while the target moves (null without rt/slam/map_points); "
+    "see simulation/metrics/README-slam.md";
+
+const std::vector<NumberField<SlamSummary>>& slam_fields() {
+  using S = SlamSummary;
+  static const std::vector<NumberField<S>> kFields = {
+      {"slam_ate_m", &S::ate_m, false},
+      {"slam_max_position_error_m", &S::max_position_error_m, false},
+      {"slam_mean_abs_yaw_error_rad", &S::mean_abs_yaw_error_rad, false},
+      {"slam_scale_error_max", &S::scale_error_max, false},
+      {"slam_scale_ratio_final", &S::scale_ratio_final, false},
+      {"slam_scale_samples", &S::scale_samples, false},
+      {"dynamic_precision", &S::dynamic_precision, false},
+      {"dynamic_recall", &S::dynamic_recall, false},
+      {"target_static_share", &S::target_static_share, false},
+      {"slam_dynamic_points_per_frame", &S::dynamic_points_per_frame, false},
+      {"slam_poses_evaluated", &S::poses_evaluated, false},
+      {"slam_point_frames", &S::point_frames, false},
+      {"slam_unmatched_samples", &S::unmatched_samples, false},
+      {"slam_target_margin_m", &S::target_margin_m, false},
+      {"slam_floor_margin_m", &S::floor_margin_m, false},
+  };
+  return kFields;
+}
+
+const std::vector<NumberField<SlamRobotSummary>>& slam_robot_fields() {
+  using R = SlamRobotSummary;
+  static const std::vector<NumberField<R>> kFields = {
+      {"slam_ate_m", &R::ate_m, false},
+      {"slam_max_position_error_m", &R::max_position_error_m, false},
+      {"slam_mean_abs_yaw_error_rad", &R::mean_abs_yaw_error_rad, false},
+      {"slam_poses", &R::poses, false},
+  };
+  return kFields;
+}
+
 const std::vector<NumberField<RunConfig>>& config_fields() {
   using C = RunConfig;
   static const std::vector<NumberField<C>> kFields = {
@@ -416,6 +463,12 @@ std::string summary_to_json(const Summary& s) {
   w.key("surround_rule").value(kSurroundRule);
   w.key("settle_rule").value(kSettleRule);
   for (const auto& f : summary_fields()) w.key(f.key).value(s.*f.member);
+  w.key("target_error_mean_m").value(s.mean_target_position_error_m);  // the name
+  if (s.slam.evaluated) {
+    w.key("slam_evaluated").value(true);
+    w.key("slam_rule").value(kSlamRule);
+    for (const auto& f : slam_fields()) w.key(f.key).value(s.slam.*f.member);
+  }
 
   w.key("config").begin_object();
   for (const auto& f : config_fields()) w.key(f.key).value(s.config.*f.member);
@@ -447,6 +500,12 @@ std::string summary_to_json(const Summary& s) {
     w.key(r.name).begin_object();
     w.key("neighbour").value(std::string_view(r.neighbour));
     for (const auto& f : robot_fields()) w.key(f.key).value(r.*f.member);
+    if (s.slam.evaluated) {
+      for (const auto& sr : s.slam.per_robot) {
+        if (sr.name != r.name) continue;
+        for (const auto& f : slam_robot_fields()) w.key(f.key).value(sr.*f.member);
+      }
+    }
     w.end_object();
   }
   w.end_object();
@@ -484,6 +543,10 @@ Summary parse_summary_json(std::string_view text, const std::string& source) {
   s.target_path_completed = rd.boolean(*rd.member(doc, "target_path_completed", true, "summary"),
                                        "target_path_completed");
   rd.numbers(doc, summary_fields(), s, "summary");
+  if (const auto* ev = doc.find("slam_evaluated")) {
+    s.slam.evaluated = rd.boolean(*ev, "slam_evaluated");
+  }
+  if (s.slam.evaluated) rd.numbers(doc, slam_fields(), s.slam, "summary");
 
   if (const auto* cfg = rd.member(doc, "config", false, "summary")) {
     rd.object(*cfg, "'config'");
@@ -521,6 +584,12 @@ Summary parse_summary_json(std::string_view text, const std::string& source) {
     if (const auto* nb = r->find("neighbour")) rs.neighbour = rd.string(*nb, "neighbour");
     rd.numbers(*r, robot_fields(), rs, "per_robot." + name);
     s.per_robot.push_back(std::move(rs));
+    if (s.slam.evaluated) {
+      SlamRobotSummary sr;
+      sr.name = name;
+      rd.numbers(*r, slam_robot_fields(), sr, "per_robot." + name);
+      s.slam.per_robot.push_back(std::move(sr));
+    }
   }
   return s;
 }

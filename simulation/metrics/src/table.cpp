@@ -5,10 +5,12 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "encircle/core/check.hpp"
+#include "encircle/metrics/slam.hpp"
 
 namespace encircle::metrics {
 namespace {
@@ -148,7 +150,46 @@ const std::vector<std::string>& global_columns() {
   return kColumns;
 }
 
+namespace {
+
+/// Row by row, the latest record (by stamp) at most `hold` older than the row's time.
+template <class Record>
+class HeldRecords {
+ public:
+  HeldRecords(std::vector<const Record*> records, Duration hold)
+      : records_(std::move(records)), hold_(hold) {
+    std::stable_sort(records_.begin(), records_.end(),
+                     [](const Record* a, const Record* b) { return a->stamp < b->stamp; });
+  }
+  /// Rows must be asked in increasing time.
+  const Record* at(Time t) {
+    while (next_ < records_.size() && records_[next_]->stamp <= t) ++next_;
+    if (next_ == 0) return nullptr;
+    const Record* r = records_[next_ - 1];
+    return t - r->stamp <= hold_ ? r : nullptr;
+  }
+
+ private:
+  std::vector<const Record*> records_;
+  Duration hold_;
+  std::size_t next_ = 0;
+};
+
+template <class Record>
+std::vector<const Record*> pointers(const std::vector<Record>& v) {
+  std::vector<const Record*> out;
+  for (const auto& r : v) out.push_back(&r);
+  return out;
+}
+
+}  // namespace
+
 MetricsTable make_table(const std::vector<InstantMetrics>& samples) {
+  return make_table(samples, nullptr);
+}
+
+MetricsTable make_table(const std::vector<InstantMetrics>& samples, const SlamEvaluator* slam) {
+  const bool with_slam = slam != nullptr && slam->active();
   std::vector<std::string> names = global_columns();
   std::vector<std::string> robots;
   if (!samples.empty()) {
@@ -156,6 +197,25 @@ MetricsTable make_table(const std::vector<InstantMetrics>& samples) {
   }
   for (const auto& r : robots) {
     for (const auto& stem : robot_column_stems()) names.push_back(stem + "_" + r);
+  }
+  const Duration hold = seconds_to_duration(with_slam ? slam->options().plot_hold_s : 0.0);
+  std::optional<HeldRecords<SlamScaleRecord>> held_scale;
+  std::optional<HeldRecords<SlamPointsRecord>> held_points;
+  std::vector<HeldRecords<SlamPoseRecord>> held_poses;
+  if (with_slam) {
+    for (const auto& c : slam_global_columns()) names.push_back(c);
+    for (const auto& r : robots) {
+      for (const auto& stem : slam_robot_column_stems()) names.push_back(stem + "_" + r);
+    }
+    held_scale.emplace(pointers(slam->scale()), hold);
+    held_points.emplace(pointers(slam->points()), hold);
+    for (const auto& r : robots) {
+      std::vector<const SlamPoseRecord*> mine;
+      for (const auto& p : slam->poses()) {
+        if (p.robot == r) mine.push_back(&p);
+      }
+      held_poses.emplace_back(std::move(mine), hold);
+    }
   }
   MetricsTable table(std::move(names));
   std::vector<double> row;
@@ -201,6 +261,26 @@ MetricsTable make_table(const std::vector<InstantMetrics>& samples) {
                              m->neighbour_error_rad,
                              m->est_neighbour_error_rad,
                              m->controller.neighbour_error_rad});
+    }
+    if (with_slam) {
+      const SlamScaleRecord* sc = held_scale->at(s.stamp);
+      row.push_back(sc ? sc->ratio : kNaN);
+      const SlamPointsRecord* pt = held_points->at(s.stamp);
+      if (pt != nullptr) {
+        row.insert(row.end(),
+                   {static_cast<double>(pt->reported), static_cast<double>(pt->near_target),
+                    static_cast<double>(pt->dynamic_on_surface),
+                    pt->have_static_map ? static_cast<double>(pt->static_on_surface) : kNaN,
+                    pt->reported > 0 ? static_cast<double>(pt->near_target) / pt->reported : kNaN,
+                    pt->target_moving ? 1.0 : 0.0});
+      } else {
+        row.insert(row.end(), {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN});
+      }
+      for (auto& h : held_poses) {
+        const SlamPoseRecord* p = h.at(s.stamp);
+        row.push_back(p ? p->position_error_m : kNaN);
+        row.push_back(p ? p->yaw_error_rad : kNaN);
+      }
     }
     table.add_row(row);
   }

@@ -1,15 +1,18 @@
 #pragma once
 /// @file
 /// MetricsRecorder: the object the runtime binds to topics. Feed it one Snapshot per ground-truth
-/// sample (with the latest estimates received); at the end of the run it writes metrics.csv and
-/// summary.json into the run directory.
+/// sample (with the latest estimates received) and, when the run has a SLAM, its stamped outputs
+/// (add_slam_pose, add_dynamic_points, add_static_map: judged against the truth at their stamps,
+/// slam.hpp); at the end of the run it writes metrics.csv and summary.json into the run directory.
 ///
 /// Threading: not thread-safe; call from one thread (the component's executor).
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "encircle/metrics/instant.hpp"
+#include "encircle/metrics/slam.hpp"
 #include "encircle/metrics/summary.hpp"
 #include "encircle/metrics/table.hpp"
 
@@ -19,13 +22,28 @@ namespace encircle::metrics {
 class MetricsRecorder {
  public:
   /// Validates both options (throws InvalidArgument naming the field).
-  explicit MetricsRecorder(MetricsOptions metrics = {}, SummaryOptions summary = {});
+  explicit MetricsRecorder(MetricsOptions metrics = {}, SummaryOptions summary = {},
+                           SlamEvalOptions slam = {});
 
   /// Computes and stores the metrics of one instant. A stamp not after the previous one is a
   /// duplicate or late sample: it is dropped (counted in dropped_samples()) and false returned.
   /// Throws InvalidArgument on a malformed snapshot, or when the robot set differs from the first
   /// sample's.
   bool add(const Snapshot& snapshot);
+
+  /// The SLAM's base pose of `robot` at `stamp` (rt/<r>/pose header stamp).
+  void add_slam_pose(const std::string& robot, Time stamp, const sim::Pose2D& base_estimate) {
+    slam_.add_pose(robot, stamp, base_estimate);
+  }
+  /// A rt/slam/dynamic_points sample (its header stamp: the frame set's).
+  void add_dynamic_points(Time stamp, std::vector<Eigen::Vector3d> points_in_world) {
+    slam_.add_dynamic_points(stamp, std::move(points_in_world));
+  }
+  /// A rt/slam/map_points sample (the static map).
+  void add_static_map(Time stamp, std::vector<Eigen::Vector3d> points_in_world) {
+    slam_.add_static_map(stamp, std::move(points_in_world));
+  }
+  const SlamEvaluator& slam() const { return slam_; }
 
   /// The most recent metrics; throws std::logic_error before the first add().
   const InstantMetrics& last() const;
@@ -44,6 +62,7 @@ class MetricsRecorder {
  private:
   MetricsOptions metrics_;
   SummaryOptions summary_options_;
+  SlamEvaluator slam_;
   std::vector<InstantMetrics> samples_;
   std::vector<std::string> robots_;
   std::size_t dropped_ = 0;

@@ -67,6 +67,38 @@ struct RobotSummary {
   double max_position_error_m = kNaN;
 };
 
+/// SLAM statistics of one robot (slam.hpp; counts stored as doubles for the JSON tables).
+struct SlamRobotSummary {
+  std::string name;
+  double poses = 0.0;   ///< rt/<r>/pose samples matched to truth
+  double ate_m = kNaN;  ///< RMS base position error, floor plane, from the first pose
+  double max_position_error_m = kNaN;
+  double mean_abs_yaw_error_rad = kNaN;
+};
+
+/// The SLAM against ground truth (slam.hpp); `evaluated` is false — and summary.json has none
+/// of these keys — when the run had no SLAM topics (no rt/slam/dynamic_points nor
+/// rt/slam/map_points sample).
+struct SlamSummary {
+  bool evaluated = false;
+  double poses_evaluated = 0.0;
+  double point_frames = 0.0;       ///< dynamic-point samples taken while the target moved
+  double unmatched_samples = 0.0;  ///< SLAM samples no ground truth covered
+  double ate_m = kNaN;             ///< all robots' pose errors pooled (RMS)
+  double max_position_error_m = kNaN;
+  double mean_abs_yaw_error_rad = kNaN;
+  double scale_error_max = kNaN;  ///< max |ratio − 1| from settle_time_s on
+  double scale_ratio_final = kNaN;
+  double scale_samples = 0.0;
+  double dynamic_precision = kNaN;  ///< 3D: reported dynamic points near the target / reported
+  double dynamic_recall = kNaN;     ///< null without rt/slam/map_points
+  double target_static_share = kNaN;
+  double dynamic_points_per_frame = kNaN;   ///< mean reported while the target moved
+  double target_margin_m = kNaN;            ///< echo of SlamEvalOptions::target_margin_m
+  double floor_margin_m = kNaN;             ///< echo of SlamEvalOptions::floor_margin_m
+  std::vector<SlamRobotSummary> per_robot;  ///< in Summary::robots order
+};
+
 /// The settings a run was measured with (echoed into summary.json for the report).
 struct RunConfig {
   double desired_ratio = kNaN;
@@ -125,6 +157,7 @@ struct Summary {
   double mean_target_position_error_m = kNaN;
   double max_target_position_error_m = kNaN;
   double realtime_factor = kNaN;  ///< simulated time / wall time, given by the caller
+  SlamSummary slam;  ///< filled by summarize_slam() (MetricsRecorder does); summarize() leaves it
   RunConfig config;
   std::vector<RobotSummary> per_robot;  ///< in `robots` order
 };
@@ -134,7 +167,10 @@ struct Summary {
 Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
                   const SummaryOptions& options, double realtime_factor);
 
-/// summary.json text (UTF-8, two-space indented).
+/// summary.json text (UTF-8, two-space indented). "target_error_mean_m" repeats
+/// mean_target_position_error_m under the name; the SLAM keys (slam_*, dynamic_precision,
+/// dynamic_recall, target_static_share, per_robot.<r>.slam_*) are written only when
+/// summary.slam.evaluated.
 std::string summary_to_json(const Summary& summary);
 /// Writes summary.json. Throws std::runtime_error naming the path when it cannot be written.
 void write_summary_json(const std::string& path, const Summary& summary);

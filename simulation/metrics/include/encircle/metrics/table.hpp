@@ -9,7 +9,7 @@
 /// target_path_completed, est_target_x_m, est_target_y_m, est_target_z_m, est_target_state,
 /// target_position_error_m, cameras_seeing_target, min_robot_robot_distance_m,
 /// min_robot_target_distance_m, min_robot_wall_distance_m. Per robot (suffix `_<robot>`): see
-/// robot_column_stems().
+/// robot_column_stems(). Runs with SLAM topics add the columns of slam.hpp after these.
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -55,9 +55,14 @@ const std::vector<std::string>& robot_column_stems();
 /// The global columns, in file order.
 const std::vector<std::string>& global_columns();
 
+class SlamEvaluator;
+
 /// The table of a run: one row per InstantMetrics, robots named as in the first sample.
 /// Throws InvalidArgument when a later sample has a different robot set.
 MetricsTable make_table(const std::vector<InstantMetrics>& samples);
+/// The same with the SLAM columns (slam.hpp: slam_global_columns(), slam_robot_column_stems())
+/// appended when `slam` is non-null and active.
+MetricsTable make_table(const std::vector<InstantMetrics>& samples, const SlamEvaluator* slam);
 
 /// Writes the table as CSV. Throws std::runtime_error naming the path when it cannot be written.
 void write_metrics_csv(const std::string& path, const MetricsTable& table);
