@@ -17,7 +17,19 @@ encircle_add_library(NAME coslam_core
 
 # encircle::coslam_eval — the evaluation against ground truth on a rendered, scripted sequence
 # (world_sim + sim_camera, no DDS). Kept out of the core so the core does not depend on the
-# simulation.
+# simulation; built only when those folders are part of the build (simulation/ is configured
+# after components/, so this tests the folder list, not the targets).
+set(_coslam_sim_ok ON)
+foreach(_dir sim_camera world_sim)
+  if(NOT EXISTS "${PROJECT_SOURCE_DIR}/simulation/${_dir}/CMakeLists.txt" OR
+     (ENCIRCLE_ONLY_DIRS AND NOT _dir IN_LIST ENCIRCLE_ONLY_DIRS))
+    set(_coslam_sim_ok OFF)
+  endif()
+endforeach()
+if(NOT _coslam_sim_ok)
+  message(STATUS "coslam: simulation folders not in the build; encircle::coslam_eval skipped")
+  return()
+endif()
 encircle_add_library(NAME coslam_eval
   SOURCES src/evaluation.cpp
   PUBLIC_DEPS encircle::coslam_core

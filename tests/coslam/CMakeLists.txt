@@ -12,6 +12,9 @@ if(TARGET test_coslam)
 endif()
 
 # The pipeline on rendered frames and the evaluation against ground truth (simulation in the loop).
+if(NOT TARGET encircle::coslam_eval)
+  return()
+endif()
 encircle_add_test(NAME test_coslam_sim
   SOURCES
     test_pipeline.cpp
