@@ -9,6 +9,9 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <thread>
+
+#include <signal.h>
 
 #include "encircle/metrics/criteria.hpp"
 #include "encircle/metrics/summary.hpp"
@@ -77,6 +80,36 @@ std::string read_file(const std::string& p) {
 }
 
 }  // namespace
+
+// SIGTERM to `launch --all` reaches every host: each deactivates its components first (the
+// controllers publish a zero command, metrics writes its files) and exits 0.
+TEST(LaunchAll, SigtermStopsEveryHostCleanly) {
+  const auto m = variant("sim-two-robots.yaml", {{"rate: 0 ", "rate: 1 "}}, "realtime.yaml");
+  const fs::path dir = fs::path(::testing::TempDir()) / "sigterm_run";
+  fs::remove_all(dir);
+  std::vector<std::string> args = {ENCIRCLE_EXE, "--log-level", "warn", "launch", m, "--all", "--run-dir", dir.string(),
+                                   "--domain", std::to_string(test::unique_domain())};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, ENCIRCLE_EXE, nullptr, nullptr, argv.data(), environ), 0);
+  // Let the run get going in real time (rate 1), then terminate the launcher.
+  std::this_thread::sleep_for(std::chrono::seconds(6));
+  kill(pid, SIGTERM);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st)) << "launcher killed by a signal";
+  EXPECT_EQ(WEXITSTATUS(st), 0);
+  const std::string launch = read_file((dir / "launch.json").string());
+  for (const char* h : {"\"sim\": 0", "\"base\": 0", "\"r1\": 0", "\"r2\": 0"}) {
+    EXPECT_NE(launch.find(h), std::string::npos) << h << " in " << launch;
+  }
+  // metrics wrote its outputs on deactivation, and covered a few seconds of the run.
+  const auto s = metrics::read_summary_json((dir / "summary.json").string());
+  EXPECT_GT(s.duration_s, 1.0);
+  EXPECT_LT(s.duration_s, 30.0);
+}
 
 TEST(ClosedLoop, TwoRobotsPaperRunMeetsTheSuccessCriteria) {
   const auto dir = launch(kDeploy + "sim-two-robots.yaml", "a");
