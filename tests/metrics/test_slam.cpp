@@ -209,20 +209,21 @@ TEST(SlamEvaluator, PointsWhileTheTargetStandsAreNotCounted) {
 }
 
 TEST(SlamEvaluator, RecallAndTargetLeftStaticFromTheStaticMap) {
-  // At t = 0.5 s: dynamic points in the surface band (above 0.05 m, within 0.1 m): radial 0.2 at
-  // z 0.4 and 0.6, radial 0.25 at z 0.3 → D = 3; one dynamic point at z = 0.02 is floor (not
-  // counted in D, but near the target for precision). Latest static map (t = 0.3 s): two points on
-  // the target's side (S = 2), one floor point beside its base (z 0.01, excluded), one far away.
-  // recall = 3/5 = 0.6, target left static = 2/5 = 0.4. A newer map (t = 0.7 s) is not used.
+  // Dynamic points at t = 0.7 s in the surface band (above 0.05 m, within 0.1 m of the target
+  // then): radial 0.2 at z 0.4 and 0.6, radial 0.25 at z 0.3 → D = 3; one at z = 0.02 is floor
+  // (not in D, but near the target for precision). Latest static map (t = 0.6 s, the target
+  // moving since 0 — more than the 0.5 s grace): two points on the target's side where it was at
+  // 0.6 s (S = 2), one floor point beside its base (z 0.01, excluded), one far away.
+  // recall = 3/5 = 0.6, target left static = 2/5 = 0.4. A newer map (t = 0.9 s) is not used.
   World w;
   SlamEvaluator e({}, sim::TargetModel{});
   add_truth(e, w, 0.0, 1.0);
-  const sim::Pose2D tgt = w.target(0.5);
-  e.add_static_map(at_s(0.3), {around(tgt, 0.2, 0.5), around(tgt, 0.18, 0.7),
-                               around(tgt, 0.25, 0.01), around(tgt, 3.0, 0.5)});
-  e.add_static_map(at_s(0.7), {around(tgt, 0.2, 0.5)});
-  e.add_dynamic_points(at_s(0.5), {around(tgt, 0.2, 0.4), around(tgt, 0.2, 0.6),
-                                   around(tgt, 0.25, 0.3), around(tgt, 0.2, 0.02)});
+  const sim::Pose2D at_map = w.target(0.6), now = w.target(0.7);
+  e.add_static_map(at_s(0.6), {around(at_map, 0.2, 0.5), around(at_map, 0.18, 0.7),
+                               around(at_map, 0.25, 0.01), around(at_map, 3.0, 0.5)});
+  e.add_static_map(at_s(0.9), {around(now, 0.2, 0.5)});
+  e.add_dynamic_points(at_s(0.7), {around(now, 0.2, 0.4), around(now, 0.2, 0.6),
+                                   around(now, 0.25, 0.3), around(now, 0.2, 0.02)});
   ASSERT_EQ(e.points().size(), 1u);
   const SlamPointsRecord& r = e.points()[0];
   EXPECT_TRUE(r.have_static_map);
@@ -233,6 +234,33 @@ TEST(SlamEvaluator, RecallAndTargetLeftStaticFromTheStaticMap) {
   const SlamSummary s = summarize_slam(e, {"r1", "r2"}, 0.0);
   EXPECT_NEAR(s.dynamic_recall, 0.6, kTol);
   EXPECT_NEAR(s.target_static_share, 0.4, kTol);
+}
+
+TEST(SlamEvaluator, MapTakenAsTheTargetStartsIsNotCountedAsLeftStatic) {
+  // The target parks until 1 s, then drives. A map at 1.2 s still holds the parked target's
+  // points (correct a moment ago): moving for 0.2 s < 0.5 s grace, so the frame at 1.3 s has no
+  // usable map and stays out of the recall; the map at 1.6 s (moving 0.6 s) counts.
+  World parked;
+  parked.target_mps = 0.0;
+  World driving;  // from (2, 1) at 1 s
+  SlamEvaluator e({}, sim::TargetModel{});
+  for (int k = 0; k < 200; ++k) {
+    const double t = k * 0.01;
+    Snapshot s = parked.at(t);
+    if (t > 1.0) s.target_truth = driving.target(t - 1.0);
+    e.add_truth(s);
+  }
+  const sim::Pose2D parked_at = parked.target(0.0);
+  e.add_static_map(at_s(1.2), {around(parked_at, 0.2, 0.5)});
+  e.add_dynamic_points(at_s(1.3), {around(driving.target(0.3), 0.2, 0.5)});
+  e.add_static_map(at_s(1.6), {around(driving.target(0.6), 0.2, 0.5)});
+  e.add_dynamic_points(at_s(1.7), {around(driving.target(0.7), 0.2, 0.5)});
+  ASSERT_EQ(e.points().size(), 2u);
+  EXPECT_FALSE(e.points()[0].have_static_map);
+  EXPECT_TRUE(e.points()[1].have_static_map);
+  EXPECT_EQ(e.points()[1].static_on_surface, 1);
+  const SlamSummary s = summarize_slam(e, {"r1", "r2"}, 0.0);
+  EXPECT_NEAR(s.dynamic_recall, 0.5, kTol);  // D = 1, S = 1 at 1.7 s only
 }
 
 TEST(SlamEvaluator, NoSlamTopicsIsNotEvaluated) {
@@ -279,7 +307,7 @@ MetricsRecorder recorded_run() {
                              {around(tgt, 0.2, 0.4), around(tgt, 0.2, 0.6), around(tgt, 1.0, 0.4)});
       ++frame;
     }
-    if (k % 100 == 50) rec.add_static_map(at_s(t), {around(w.target(t), 0.2, 0.5)});
+    if (k % 100 == 50) rec.add_static_map(at_s(t), {around(w.target(t), 0.2, 0.5)});  // 1 Hz
   }
   return rec;
 }

@@ -40,6 +40,8 @@ void SlamEvalOptions::validate() const {
       .finite("floor_margin_m", floor_margin_m)
       .ge("moving_speed_mps", moving_speed_mps, 0.0)
       .finite("moving_speed_mps", moving_speed_mps)
+      .ge("moving_grace_s", moving_grace_s, 0.0)
+      .finite("moving_grace_s", moving_grace_s)
       .gt("truth_history_s", truth_history_s, 0.0)
       .gt("max_truth_gap_s", max_truth_gap_s, 0.0)
       .finite("max_truth_gap_s", max_truth_gap_s)
@@ -189,7 +191,9 @@ void SlamEvaluator::add_static_map(Time stamp, std::vector<Eigen::Vector3d> poin
   active_ = true;
   map_received_ = true;
   std::erase_if(points, [](const Eigen::Vector3d& p) { return !p.allFinite(); });
-  StaticMap m{stamp, std::move(points)};
+  StaticMap m;
+  m.stamp = stamp;
+  m.points = std::move(points);
   const auto pos = std::upper_bound(maps_.begin(), maps_.end(), stamp,
                                     [](Time v, const StaticMap& q) { return v < q.stamp; });
   maps_.insert(pos, std::move(m));
@@ -251,18 +255,35 @@ void SlamEvaluator::evaluate_points(const PendingPoints& p, const TruthState& tr
     if (in_surface_band(q, truth.target)) ++r.dynamic_on_surface;
   }
   // The newest static map published at or before the sample.
-  const StaticMap* map = nullptr;
-  for (const auto& m : maps_) {
+  StaticMap* map = nullptr;
+  for (auto& m : maps_) {
     if (m.stamp <= p.stamp) map = &m;
   }
   if (map != nullptr) {
-    r.have_static_map = true;
+    evaluate_map(*map);
     r.static_map_points = map->points.size();
-    for (const auto& q : map->points) {
-      if (in_surface_band(q, truth.target)) ++r.static_on_surface;
+    if (map->usable) {
+      r.have_static_map = true;
+      r.static_on_surface = map->on_surface;
     }
   }
   points_.push_back(r);
+}
+
+void SlamEvaluator::evaluate_map(StaticMap& map) const {
+  if (map.evaluated) return;
+  map.evaluated = true;
+  const auto moving = [&](const std::optional<TruthState>& t) {
+    return t && std::isfinite(t->target_speed_mps) &&
+           t->target_speed_mps > options_.moving_speed_mps;
+  };
+  const auto now = truth_.at(map.stamp);
+  map.usable =
+      moving(now) && moving(truth_.at(map.stamp - seconds_to_duration(options_.moving_grace_s)));
+  if (!map.usable) return;
+  for (const auto& q : map.points) {
+    if (in_surface_band(q, now->target)) ++map.on_surface;
+  }
 }
 
 // ---- summary -----------------------------------------------------------------------------

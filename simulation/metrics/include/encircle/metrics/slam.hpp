@@ -22,15 +22,20 @@
 ///   dynamic-point samples taken while the target moves (truth speed > moving_speed_mps).
 /// - recall and target left static (3D, needs rt/slam/map_points): the target surface band is the
 ///   target region above floor_margin_m (floor points next to the target's base are not target).
-///   For every dynamic-point sample while the target moves, D = its dynamic points in the band,
-///   S = points of the latest static map (stamp ≤ the sample's) in the band — static map points
-///   the target stands on at that instant, i.e. target points wrongly left static. recall =
-///   ΣD / Σ(D + S), target_static_share = ΣS / Σ(D + S) = 1 − recall. Limits versus the pixel
-///   labels of the offline evaluation (coslam_eval, encircle slam): uncertain points are not
-///   published (the labels count them in the denominator), a target point left static stays where
-///   it was triangulated and is counted only while the target still covers that place, the map
-///   arrives at 1 Hz (a point is counted up to a second late), and background points inside the
-///   band (rare: the target is 0.4 m wide) count as target.
+///   For every dynamic-point sample while the target moves, D = its dynamic points in the band
+///   around the target at the sample's stamp, S = points of the latest static map (stamp t_m ≤
+///   the sample's) in the band around the target at t_m — static map points the target stood on
+///   when the map was taken, i.e. target points wrongly left static. A map counts only if the
+///   target had been moving for moving_grace_s when it was taken (a target point cannot be seen
+///   moving before it moved a few mm; without the grace a map taken as the target starts would
+///   count the whole parked target as left static until the next map, a second later); samples
+///   without such a map do not enter the recall. recall = ΣD / Σ(D + S), target_static_share =
+///   ΣS / Σ(D + S) = 1 − recall. Limits versus the pixel labels of the offline evaluation
+///   (coslam_eval, encircle slam): uncertain points are not published (the labels count them in
+///   the denominator), a target point left static stays where it was triangulated and is counted
+///   only while the target still covers that place, the map arrives at 1 Hz (its S is repeated for
+///   every sample until the next map), and background points inside the band (rare: the target
+///   is 0.4 m wide) count as target.
 /// Pure C++: no DDS.
 #include <cstddef>
 #include <cstdint>
@@ -55,6 +60,7 @@ struct SlamEvalOptions {
   double target_margin_m = 0.1;      ///< a point this close to the target cylinder is on the target
   double floor_margin_m = 0.05;      ///< recall / left static: points below this height are floor
   double moving_speed_mps = 0.01;    ///< the target moves above this true speed
+  double moving_grace_s = 0.5;       ///< a static map counts once the target moved this long
   double truth_history_s = 5.0;      ///< ground truth kept for matching stamps (≥ SLAM latency)
   double max_truth_gap_s = 0.25;     ///< truth samples bracketing a stamp at most this far apart
   double pair_tolerance_s = 0.05;    ///< two robots' poses this close in time give a scale sample
@@ -120,11 +126,11 @@ struct SlamScaleRecord {
 struct SlamPointsRecord {
   Time stamp;
   bool target_moving = false;
-  int reported = 0;            ///< dynamic points in the sample
-  int near_target = 0;         ///< … in the target region (precision numerator)
-  int dynamic_on_surface = 0;  ///< … in the surface band (D)
-  bool have_static_map = false;
-  int static_on_surface = 0;  ///< latest static map's points in the surface band (S)
+  int reported = 0;              ///< dynamic points in the sample
+  int near_target = 0;           ///< … in the target region (precision numerator)
+  int dynamic_on_surface = 0;    ///< … in the surface band (D)
+  bool have_static_map = false;  ///< a map taken while the target moved (see the file comment)
+  int static_on_surface = 0;     ///< that map's points in the surface band at its stamp (S)
   std::size_t static_map_points = 0;
 };
 
@@ -171,10 +177,14 @@ class SlamEvaluator {
   struct StaticMap {
     Time stamp;
     std::vector<Eigen::Vector3d> points;
+    bool evaluated = false;  ///< on_surface and usable computed (once truth covers the stamp)
+    bool usable = false;     ///< the target had been moving for moving_grace_s
+    int on_surface = 0;
   };
   bool in_surface_band(const Eigen::Vector3d& p, const sim::Pose2D& target) const;
   void evaluate_pose(const PendingPose& p, const TruthState& truth);
   void evaluate_points(const PendingPoints& p, const TruthState& truth);
+  void evaluate_map(StaticMap& map) const;
   void drain();
 
   SlamEvalOptions options_;
