@@ -334,6 +334,29 @@ TEST(OfflineInputs, DefaultTagRowsAreTheRenderedScenesTags) {
   }
 }
 
+TEST(OfflineInputs, MarkerRowsFileIsParsedAndErrorsNameTheLine) {
+  const fs::path d = temp_dir("markers");
+  std::ofstream(d / "tags.txt") << "# id x y h yaw side\n"
+                                   "0, 0.55, 0.50, 0.30, -90, 0.2\n"
+                                   "\n"
+                                   "1 0.95 0.70 0.65 -90 0.2  # second\n";
+  const auto rows = read_marker_rows(d / "tags.txt");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1], (std::vector<double>{1, 0.95, 0.70, 0.65, -90, 0.2}));
+  std::ofstream(d / "bad.txt") << "0 0.55 0.50 0.30 -90 0.2\n1 0.95 0.70\n";
+  try {
+    read_marker_rows(d / "bad.txt");
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.txt':2: expected 6 numbers"), std::string::npos)
+        << e.what();
+  }
+  std::ofstream(d / "word.txt") << "0 0.55 x 0.30 -90 0.2\n";
+  EXPECT_THROW(read_marker_rows(d / "word.txt"), InvalidArgument);
+  EXPECT_THROW(read_marker_rows(d / "none.txt"), InvalidArgument);
+  fs::remove_all(d);
+}
+
 TEST(OfflineInputs, SameRecordingGivesTheSameOutput) {
   const fs::path d = temp_dir("determinism");
   Spec spec;

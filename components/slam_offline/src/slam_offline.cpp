@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -180,6 +181,44 @@ void OfflineSlamOptions::validate() const {
   }
   c.throw_if_any();
   evaluation.validate();
+}
+
+std::vector<std::vector<double>> read_marker_rows(const std::filesystem::path& path) {
+  std::ifstream f(path);
+  if (!f) throw InvalidArgument("markers file '" + path.string() + "': cannot be read");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(f, line)) {
+    ++line_no;
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    for (char& c : line) {
+      if (c == ',' || c == '\t' || c == '\r') c = ' ';
+    }
+    std::istringstream in(line);
+    std::vector<double> row;
+    std::string word;
+    while (in >> word) {
+      double v = 0.0;
+      const auto res = std::from_chars(word.data(), word.data() + word.size(), v);
+      if (res.ec != std::errc() || res.ptr != word.data() + word.size() || !std::isfinite(v)) {
+        throw InvalidArgument(fmt::format("markers file '{}':{}: '{}' is not a number",
+                                          path.string(), line_no, word));
+      }
+      row.push_back(v);
+    }
+    if (row.empty()) continue;
+    if (row.size() != 6 || row[5] <= 0.0) {
+      throw InvalidArgument(
+          fmt::format("markers file '{}':{}: expected 6 numbers [id x_m y_m centre_height_m "
+                      "yaw_deg side_m > 0], "
+                      "got {}",
+                      path.string(), line_no, row.size()));
+    }
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InvalidArgument("markers file '" + path.string() + "': no tag rows");
+  return rows;
 }
 
 std::string OfflineSlamResult::summary_text() const {

@@ -127,6 +127,12 @@ struct OfflineSlamResult {
   std::string summary_text() const;
 };
 
+/// AR tag rows from a text file (`encircle slam --markers-file`): one tag per line, six numbers
+/// `id x_m y_m centre_height_m yaw_deg side_m` separated by spaces or commas, `#` starts a
+/// comment, blank lines are skipped. Throws InvalidArgument naming file:line for a malformed row
+/// and when the file cannot be read or holds no row.
+std::vector<std::vector<double>> read_marker_rows(const std::filesystem::path& path);
+
 /// Runs CoSLAM over the recording and writes the outputs. Throws OfflineError for a recording
 /// that cannot be used (named), InvalidArgument for invalid options, std::runtime_error when an
 /// output cannot be written. Damage inside a readable recording is not an error: see `damage`.
