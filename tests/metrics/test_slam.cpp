@@ -159,9 +159,11 @@ TEST(SlamEvaluator, ScaleRatioOfAKnownScaleError) {
   EXPECT_NEAR(e.scale()[1].ratio, 1.02, kTol);
   const SlamSummary s = summarize_slam(e, {"r1", "r2"}, 1.0);
   EXPECT_NEAR(s.scale_error_max, 0.02, kTol);
+  EXPECT_NEAR(s.scale_error_mean, 0.02, kTol);  // the one sample after settling
   EXPECT_NEAR(s.scale_ratio_final, 1.02, kTol);
   EXPECT_EQ(s.scale_samples, 1.0);
   EXPECT_NEAR(summarize_slam(e, {"r1", "r2"}, 0.0).scale_error_max, 0.10, kTol);
+  EXPECT_NEAR(summarize_slam(e, {"r1", "r2"}, 0.0).scale_error_mean, 0.06, kTol);  // (0.1 + 0.02)/2
 }
 
 TEST(SlamEvaluator, PosesTooFarApartInTimeGiveNoScaleSample) {

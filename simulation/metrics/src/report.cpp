@@ -270,8 +270,9 @@ std::string slam_section(const Columns& c, const Summary& s,
       {"ATE per robot", per_robot_ate.empty() ? "—" : per_robot_ate + " m"},
       {"max position error / mean |yaw error|",
        fixed(sl.max_position_error_m, 3, " m") + " / " + deg(sl.mean_abs_yaw_error_rad) + " deg"},
-      {"max |scale ratio − 1| after settling / final ratio",
-       fixed(100.0 * sl.scale_error_max, 2, " %") + " / " + fixed(sl.scale_ratio_final, 4)},
+      {"max / mean |scale ratio − 1| after settling, final ratio",
+       fixed(100.0 * sl.scale_error_max, 2, " %") + " / " +
+           fixed(100.0 * sl.scale_error_mean, 2, " %") + ", " + fixed(sl.scale_ratio_final, 4)},
       {"dynamic precision (3D) / recall / target left static",
        fixed(sl.dynamic_precision, 3) + " / " + fixed(sl.dynamic_recall, 3) + " / " +
            fixed(100.0 * sl.target_static_share, 1, " %")},
@@ -303,6 +304,13 @@ std::string slam_section(const Columns& c, const Summary& s,
   {
     svg::Plot p("Dynamic points per frame", "time (s)", "points");
     p.id("slam_points").size(kHalfPlotPx, kErrorPlotHeightPx);
+    double top = 0.0;  // counts: the axis starts at 0
+    for (const char* col : {"slam_dynamic_reported", "slam_static_on_surface"}) {
+      for (double v : c(col)) {
+        if (std::isfinite(v)) top = std::max(top, v);
+      }
+    }
+    p.y_range(0.0, top > 0.0 ? 1.08 * top : 1.0);
     svg::Series reported{"reported dynamic", t, c("slam_dynamic_reported"), style("#222", 1.2)};
     svg::Series near{"dynamic near the target", t, c("slam_dynamic_near_target"),
                      style(kTruthColor, 1.3)};

@@ -330,12 +330,15 @@ SlamSummary summarize_slam(const SlamEvaluator& e, const std::vector<std::string
     s.mean_abs_yaw_error_rad = sum_yaw / static_cast<double>(n);
   }
 
+  double scale_sum = 0.0;
   for (const auto& sc : e.scale()) {
     if (sc.stamp.seconds() < settle_time_s) continue;
     const double err = std::abs(sc.ratio - 1.0);
     if (!(s.scale_error_max >= err)) s.scale_error_max = err;
+    scale_sum += err;
     s.scale_samples += 1.0;
   }
+  if (s.scale_samples > 0.0) s.scale_error_mean = scale_sum / s.scale_samples;
   if (!e.scale().empty()) {
     // The record with the latest stamp (records are in evaluation order).
     const auto last = std::max_element(

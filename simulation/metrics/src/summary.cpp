@@ -142,6 +142,7 @@ const std::vector<NumberField<SlamSummary>>& slam_fields() {
       {"slam_max_position_error_m", &S::max_position_error_m, false},
       {"slam_mean_abs_yaw_error_rad", &S::mean_abs_yaw_error_rad, false},
       {"slam_scale_error_max", &S::scale_error_max, false},
+      {"slam_scale_error_mean", &S::scale_error_mean, false},
       {"slam_scale_ratio_final", &S::scale_ratio_final, false},
       {"slam_scale_samples", &S::scale_samples, false},
       {"dynamic_precision", &S::dynamic_precision, false},

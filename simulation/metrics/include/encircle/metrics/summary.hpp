@@ -87,7 +87,8 @@ struct SlamSummary {
   double ate_m = kNaN;             ///< all robots' pose errors pooled (RMS)
   double max_position_error_m = kNaN;
   double mean_abs_yaw_error_rad = kNaN;
-  double scale_error_max = kNaN;  ///< max |ratio − 1| from settle_time_s on
+  double scale_error_max = kNaN;   ///< max |ratio − 1| from settle_time_s on
+  double scale_error_mean = kNaN;  ///< mean |ratio − 1| from settle_time_s on (less noise-bound)
   double scale_ratio_final = kNaN;
   double scale_samples = 0.0;
   double dynamic_precision = kNaN;  ///< 3D: reported dynamic points near the target / reported
