@@ -209,6 +209,33 @@ TEST(MapClassify, StoppedDynamicPointReturnsToStatic) {
   EXPECT_EQ(frame_static, 11);
 }
 
+TEST(MapClassify, StoppedPointOnTheMovingObjectStaysDynamic) {
+  // As above, but the point is inside the moving object's region (the predicate): it never
+  // returns to static; a predicate that rejects its position leaves the rule as it was.
+  ClassifierOptions o;
+  o.frames_still_to_static = 10;
+  const Eigen::Vector3d moved = kP + Eigen::Vector3d(0, -0.05, 0);
+  const std::vector<CurrentView> at_p{see(0, kP), see(1, kP)};
+  const std::vector<CurrentView> at_moved{see(0, moved), see(1, moved)};
+  for (const bool inside : {true, false}) {
+    Map map(2, o);
+    const std::uint64_t id =
+        map.add_point(kP, Eigen::Matrix3d::Identity() * 1e-8, at_p, 0, PointClass::kStatic);
+    int calls = 0;
+    const auto on_object = [&](const Eigen::Vector3d& p) {
+      ++calls;
+      EXPECT_NEAR((p - moved).norm(), 0.0, 1e-3);
+      return inside;
+    };
+    map.classify({{id, at_moved}}, 1, on_object);
+    ASSERT_EQ(map.find(id)->point_class, PointClass::kDynamic);
+    for (int f = 2; f < 30; ++f) map.classify({{id, at_moved}}, static_cast<std::uint64_t>(f), on_object);
+    EXPECT_EQ(map.find(id)->point_class, inside ? PointClass::kDynamic : PointClass::kStatic)
+        << "inside " << inside;
+    EXPECT_GE(calls, 1);
+  }
+}
+
 TEST(MapClassify, FalsePointsAreErasedWithTheirLinks) {
   Map map(2);
   const std::vector<CurrentView> v{see(0, kP), see(1, kP)};

@@ -676,7 +676,14 @@ void CoSlam::Impl::classify(FrameResult& r) {
       }
     }
   }
-  r.counts = map.classify(views_by_point, frame);
+  const MovingObjectOptions& mob = opt.moving_object;
+  std::function<bool(const Eigen::Vector3d&)> on_object;
+  if (mob.enabled && mob.keep_still_points_dynamic && region.valid) {
+    on_object = [&](const Eigen::Vector3d& p) {
+      return region.contains(p, mob.radius_m, mob.height_margin_m);
+    };
+  }
+  r.counts = map.classify(views_by_point, frame, on_object);
   const MappingOptions& mo = opt.mapping;
   int refined = 0;
   const double s2 = opt.pixel_sigma_px * opt.pixel_sigma_px;

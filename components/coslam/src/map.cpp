@@ -469,13 +469,19 @@ void Map::apply(MapPoint& p, const ClassifierDecision& d, std::uint64_t frame) {
 
 ClassCounts Map::classify(
     const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
-    std::uint64_t frame) {
+    std::uint64_t frame, const std::function<bool(const Eigen::Vector3d&)>& on_moving_object) {
   std::vector<std::uint64_t> discard;
   for (const auto& [id, views] : views_by_point) {
     MapPoint* p = find(id);
     if (p == nullptr || views.empty()) continue;
     p->last_seen_frame = frame;
-    const ClassifierDecision d = classify_point(*p, views, options_);
+    ClassifierDecision d = classify_point(*p, views, options_);
+    if (on_moving_object && p->point_class == PointClass::kDynamic &&
+        d.action == ClassifierDecision::Action::kUpdate && d.point_class == PointClass::kStatic &&
+        on_moving_object(d.p_world)) {
+      d.point_class = PointClass::kDynamic;
+      d.reason = "still on the moving object";
+    }
     p->last_decision = d.reason;
     if (d.action == ClassifierDecision::Action::kDiscard) {
       discard.push_back(id);

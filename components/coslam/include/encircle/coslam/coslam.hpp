@@ -132,6 +132,12 @@ struct MovingObjectOptions {
   int min_points = 8;            ///< dynamic points needed to update the region
   double hold_s = 5.0;           ///< extrapolated this long without an update, then dropped
   double velocity_time_constant_s = 1.0;  ///< low-pass of the centre's velocity
+  /// Dynamic points that stop moving inside the region stay dynamic (ClassifierOptions::
+  /// frames_still_to_static applies outside it): when the target stops, its points are still
+  /// the target. Measured without it: the target halts at the end of the paper's path, within
+  /// 1 s its points turn static, the few false dynamic points left pull target_estimator away
+  /// and a camera loses the target 2 s later.
+  bool keep_still_points_dynamic = true;
   /// Throws InvalidArgument naming the field (scope "coslam.moving_object").
   void validate() const;
 };

@@ -30,6 +30,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <unordered_map>
@@ -198,9 +199,12 @@ class Map {
 
   /// Runs classify_point on every point with current views and applies the decisions.
   /// `views_by_point` maps point id → its current views. Returns the counts after the frame.
+  /// `on_moving_object` (optional): a dynamic point that stopped moving where it returns true
+  /// stays dynamic (the tracked object stopped; it is still the object, not scenery).
   ClassCounts classify(
       const std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
-      std::uint64_t frame);
+      std::uint64_t frame,
+      const std::function<bool(const Eigen::Vector3d&)>& on_moving_object = {});
 
   /// Counts per class (num_false: total discarded since construction).
   ClassCounts counts() const;
