@@ -5,6 +5,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -173,4 +174,31 @@ TEST(ClosedLoop, WithoutPosesTheRobotsNeverMove) {
     }
   }
   EXPECT_GE(checked, 4);
+}
+
+// The closed loop on SLAM alone (issue 6): rendered cameras -> sync -> coslam ->
+// target_estimator -> controllers, no ground truth in the loop, over the first 40 s of the paper
+// run (initialisation on the tags, tags removed at 8 s, the robots surround the moving target at
+// about 11 s, settled from about 21 s). Bounds from the measured run (seed 1; 2 vCPU, Release):
+// ATE 0.047 m, scale error max 0.047, dynamic precision 0.73 and recall 0.89, target error
+// 0.10 m, mean |ratio error| 0.023; each bound about twice the measured error (or its complement).
+TEST(ClosedLoopOnSlam, TwoRobotsFirst40sMeetTheCriteriaAndAccuracyBounds) {
+  const auto dir = launch(kDeploy + "sim-two-robots-coslam.yaml", "slam", {"--duration", "40"});
+  const auto s = metrics::read_summary_json(dir + "/summary.json");
+  ASSERT_TRUE(s.slam.evaluated) << "no SLAM topics in the run";
+  EXPECT_GE(s.duration_s, 39.0);
+  // The paper's criteria that apply to a partial run.
+  ASSERT_FALSE(std::isnan(s.surround_time_s)) << "the robots never surrounded the target";
+  EXPECT_LT(s.surround_time_s, 20.0);
+  EXPECT_GE(s.frac_time_target_seen_by_2plus, 1.0);
+  EXPECT_GE(s.min_robot_robot_distance_m, 0.5);
+  EXPECT_GE(s.min_robot_target_distance_m, 0.5);
+  EXPECT_LT(s.mean_abs_ratio_error, 0.05);
+  // SLAM accuracy against ground truth (no re-alignment after the tags fixed the world frame).
+  EXPECT_LT(s.slam.ate_m, 0.10);
+  EXPECT_LT(s.slam.scale_error_max, 0.10);
+  EXPECT_GT(s.slam.dynamic_precision, 0.5);
+  EXPECT_GT(s.slam.dynamic_recall, 0.75);
+  EXPECT_LT(s.mean_target_position_error_m, 0.20);
+  for (const auto& r : s.slam.per_robot) EXPECT_GT(r.poses, 1000.0) << r.name << ": poses published";
 }

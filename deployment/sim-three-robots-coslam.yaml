@@ -1,0 +1,70 @@
+# The closed loop on SLAM alone with three robots (seed 000 §IV: "two or three robots"):
+# rendered cameras -> sync -> coslam -> target_estimator -> orbit controllers -> simulated
+# robots, no ground truth in the loop (world_sim's reference source is off; only sim_camera, to
+# render, and metrics, to judge, read ground truth). Each robot keeps 30° to its closest
+# neighbour (chosen dynamically, seed 000 §III-B.3). The AR tags stand until t = 8 s.
+system: sim-three-robots-coslam
+domain: 16
+clock:
+  mode: lockstep
+  step: 10ms
+  rate: 0
+  master: sim
+  tick_timeout: 120s
+hosts:
+  sim:
+    components:
+      - type: world_sim
+        name: world
+        params:
+          robots: [r1, r2, r3]
+          truth_period_s: 0.01        # cameras capture at ground-truth instants
+          reference: false            # CoSLAM, not ground truth, publishes poses and points
+          target_start_delay_s: 5     # the target waits while CoSLAM initialises
+          look_at: [0.95, 0.5]        # all cameras start on the AR tags
+          seed: 1
+      - type: sim_camera
+        name: r1_camera
+        params: {robot: r1, seed: 11, markers_removed_at_s: 8}
+      - type: sim_camera
+        name: r2_camera
+        params: {robot: r2, seed: 12, markers_removed_at_s: 8}
+      - type: sim_camera
+        name: r3_camera
+        params: {robot: r3, seed: 13, markers_removed_at_s: 8}
+  base:
+    components:
+      - type: sync
+        name: sync
+        params:
+          cameras: [r1, r2, r3]
+          inter_message_lower_bound_s: 0.025
+      - type: coslam
+        name: coslam
+        params:
+          cameras: [r1, r2, r3]
+          synchronous_ba: true        # deterministic runs; real time uses the worker thread
+      - type: target_estimator
+        name: target_estimator
+        params:
+          robots: [r1, r2, r3]
+          surface_offset_m: 0.13
+      - type: metrics
+        name: metrics
+        params:
+          robots: [r1, r2, r3]
+  r1:
+    components:
+      - type: orbit_controller
+        name: r1_controller
+        params: {robot: r1, neighbours: [r2, r3]}
+  r2:
+    components:
+      - type: orbit_controller
+        name: r2_controller
+        params: {robot: r2, neighbours: [r1, r3]}
+  r3:
+    components:
+      - type: orbit_controller
+        name: r3_controller
+        params: {robot: r3, neighbours: [r1, r2]}
