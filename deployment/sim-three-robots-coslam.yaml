@@ -44,6 +44,7 @@ hosts:
         params:
           cameras: [r1, r2, r3]
           synchronous_ba: true        # deterministic runs; real time uses the worker thread
+          scale_signal: camera_height # scale-drift correction: known camera height over the floor plane
       - type: target_estimator
         name: target_estimator
         params:

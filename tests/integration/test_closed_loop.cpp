@@ -179,9 +179,11 @@ TEST(ClosedLoop, WithoutPosesTheRobotsNeverMove) {
 // The closed loop on SLAM alone (issue 6): rendered cameras -> sync -> coslam ->
 // target_estimator -> controllers, no ground truth in the loop, over the first 40 s of the paper
 // run (initialisation on the tags, tags removed at 8 s, the robots surround the moving target at
-// about 11 s, settled from about 21 s). Bounds from the measured run (seed 1; 2 vCPU, Release):
-// ATE 0.047 m, scale error max 0.047, dynamic precision 0.73 and recall 0.89, target error
-// 0.10 m, mean |ratio error| 0.023; each bound about twice the measured error (or its complement).
+// about 11 s, settled from about 21 s), scale corrected from the camera height as shipped.
+// Bounds from the measured run (seed 1; 2 vCPU, Release): ATE 0.065 m, scale error max 0.041,
+// dynamic precision 0.73 and recall 0.97, target error 0.095 m, mean |ratio error| 0.033 —
+// identical on a second run (lockstep clock, synchronous BA). The bounds (about twice the
+// errors) catch a SLAM that loses the map or the target, not a change in the third decimal.
 TEST(ClosedLoopOnSlam, TwoRobotsFirst40sMeetTheCriteriaAndAccuracyBounds) {
   const auto dir = launch(kDeploy + "sim-two-robots-coslam.yaml", "slam", {"--duration", "40"});
   const auto s = metrics::read_summary_json(dir + "/summary.json");
@@ -195,10 +197,10 @@ TEST(ClosedLoopOnSlam, TwoRobotsFirst40sMeetTheCriteriaAndAccuracyBounds) {
   EXPECT_GE(s.min_robot_target_distance_m, 0.5);
   EXPECT_LT(s.mean_abs_ratio_error, 0.05);
   // SLAM accuracy against ground truth (no re-alignment after the tags fixed the world frame).
-  EXPECT_LT(s.slam.ate_m, 0.10);
+  EXPECT_LT(s.slam.ate_m, 0.13);
   EXPECT_LT(s.slam.scale_error_max, 0.10);
   EXPECT_GT(s.slam.dynamic_precision, 0.5);
-  EXPECT_GT(s.slam.dynamic_recall, 0.75);
+  EXPECT_GT(s.slam.dynamic_recall, 0.85);
   EXPECT_LT(s.mean_target_position_error_m, 0.20);
   for (const auto& r : s.slam.per_robot) EXPECT_GT(r.poses, 1000.0) << r.name << ": poses published";
 }
