@@ -7,12 +7,19 @@
 //   writes rt/slam/status                encircle::msg::SlamStatus (state)
 // The back-end is built once every camera's calibration has arrived; frame sets before that are
 // counted and skipped. Robot base poses are the camera poses composed with the known mount.
+// Bad input is counted and skipped, never fatal: an invalid camera_info is refused (CoSLAM waits
+// for a valid one); an image that does not decode or whose size disagrees with its camera_info
+// leaves that camera out of the set; a set with no usable image is dropped.
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 
+#include "encircle/core/check.hpp"
 #include "encircle/coslam/coslam.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
@@ -148,8 +155,34 @@ class CoSlamComponent : public runtime::Component {
     bool all_zero = true;
     for (double v : cal.distortion) all_zero = all_zero && v == 0.0;
     if (all_zero) cal.distortion.clear();
+    // A bad calibration is refused (CoSLAM waits for a good one), never fatal: the camera
+    // component may republish a corrected one.
+    const std::string& name = p_.cameras[i];
+    try {
+      cal.intrinsics.validate("coslam: camera_info[" + name + "]");
+      for (double v : cal.distortion) {
+        if (!std::isfinite(v))
+          throw InvalidArgument("coslam: camera_info[" + name + "].d: distortion not finite");
+      }
+    } catch (const InvalidArgument& e) {
+      ++ctx_.counter("bad_camera_info");
+      ctx_.log().error("{} (refused; waiting for a valid one)", e.what());
+      return;
+    }
+    if (slam_) {
+      const CameraCalibration& used = calibrations_.at(i);
+      if (used.intrinsics.fx_px != cal.intrinsics.fx_px ||
+          used.intrinsics.width_px != cal.intrinsics.width_px ||
+          used.intrinsics.height_px != cal.intrinsics.height_px) {
+        ++ctx_.counter("calibration_changes_ignored");
+        ctx_.log().warn(
+            "coslam: camera_info of {} changed after CoSLAM started; the first one stays in use",
+            name);
+      }
+      return;
+    }
     calibrations_[i] = cal;
-    if (!slam_ && calibrations_.size() == p_.cameras.size()) build();
+    if (calibrations_.size() == p_.cameras.size()) build();
   }
 
   void build() {
@@ -183,10 +216,31 @@ class CoSlamComponent : public runtime::Component {
         const auto data = dds::as_span(f.data);
         const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
                             const_cast<std::uint8_t*>(data.data()));
-        in.cameras[i].image = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+        cv::Mat image = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
         in.cameras[i].stamp = dds::from_msg_time(f.header.stamp);
-        if (in.cameras[i].image.empty()) ++ctx_.counter("undecodable_images");
+        if (image.empty()) {
+          ++ctx_.counter("undecodable_images");
+          warn_once(i, "undecodable",
+                    "an image of " + p_.cameras[i] + " does not decode (" +
+                        std::to_string(data.size()) + " bytes): camera skipped in that set");
+        } else if (const Intrinsics& K = calibrations_.at(i).intrinsics;
+                   image.cols != K.width_px || image.rows != K.height_px) {
+          // The camera is missing from this set rather than CoSLAM failing on it.
+          ++ctx_.counter("image_size_mismatches");
+          warn_once(i, "size",
+                    "an image of " + p_.cameras[i] + " is " + std::to_string(image.cols) + "x" +
+                        std::to_string(image.rows) + ", its camera_info says " +
+                        std::to_string(K.width_px) + "x" + std::to_string(K.height_px) +
+                        ": camera skipped in that set");
+          image = cv::Mat();
+        }
+        in.cameras[i].image = image;
       }
+    }
+    if (std::none_of(in.cameras.begin(), in.cameras.end(),
+                     [](const CameraFrameInput& c) { return !c.image.empty(); })) {
+      ++ctx_.counter("sets_without_images");
+      return;
     }
     const FrameResult r = slam_->process(in);
     ++ctx_.counter("sets");
@@ -202,6 +256,12 @@ class CoSlamComponent : public runtime::Component {
     if (r.initialized) publish_poses(r);
     publish_points(r);
     publish_status(r);
+  }
+
+  // Logs a kind of input problem once per camera (the counters keep the totals).
+  void warn_once(std::size_t camera, const std::string& kind, const std::string& text) {
+    if (warned_.insert(kind + "/" + std::to_string(camera)).second)
+      ctx_.log().warn("coslam: {}", text);
   }
 
   void publish_poses(const FrameResult& r) {
@@ -292,6 +352,7 @@ class CoSlamComponent : public runtime::Component {
   runtime::Publisher<msg::MapPoints>& map_pub_;
   runtime::Publisher<msg::SlamStatus>& status_pub_;
   std::string last_init_failure_;
+  std::set<std::string> warned_;
 };
 
 }  // namespace
