@@ -50,7 +50,9 @@ struct Params {
     r.seed = static_cast<std::uint64_t>(seed);
     return r;
   }
-  SceneOptions scene() const {
+  /// `start`: the run's start on the component's clock (0 in lockstep; the wall time at
+  /// construction in wall mode); markers_removed_at_s counts from it, as world_sim's times do.
+  SceneOptions scene(Time start = Time{0}) const {
     SceneOptions s;
     s.texture_seed = static_cast<std::uint64_t>(texture_seed);
     if (!markers.empty()) {
@@ -70,7 +72,7 @@ struct Params {
       if (b.size() == 5) s.boxes.push_back({b[0], b[1], deg_to_rad(b[2]), b[3], b[4]});
     }
     if (markers_removed_at_s >= 0) {
-      for (auto& m : s.markers) m.removed_at = Time::from_seconds(markers_removed_at_s);
+      for (auto& m : s.markers) m.removed_at = start + seconds_to_duration(markers_removed_at_s);
     }
     return s;
   }
@@ -103,7 +105,7 @@ class SimCameraComponent : public runtime::Component {
     d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)").min(0);
     d.param("frame_drop_probability", &Params::frame_drop_probability, "1", "frames dropped at random").range(0, 1);
     d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s", "stamp jitter σ").min(0);
-    d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away at this time (< 0: never)");
+    d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away this long after the run starts (< 0: never)");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "AR tags [id, x, y, centre height, facing yaw, side] (DICT_4X4_50; default: four tags in the start area)");
     d.param("boxes", &Params::boxes, "m, m, deg, m, m",
@@ -124,7 +126,7 @@ class SimCameraComponent : public runtime::Component {
   explicit SimCameraComponent(runtime::Context& ctx)
       : ctx_(ctx),
         p_(ctx.options<Options>()),
-        scene_(std::make_unique<Scene>(p_.scene())),
+        scene_(std::make_unique<Scene>(p_.scene(ctx.clock().now()))),
         renderer_(std::make_unique<Renderer>(*scene_, p_.renderer())),
         period_(seconds_to_duration(1.0 / p_.fps)),
         image_pub_(ctx.publisher<ros_msg::CompressedImage>("image")),
