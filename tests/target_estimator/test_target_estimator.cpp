@@ -21,7 +21,9 @@ constexpr double kTolM = 1e-6;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Time at(double s) { return Time::from_seconds(s); }
+Time at(double s) {
+  return Time::from_seconds(s);
+}
 
 // Points on the side of an upright cylinder standing on z = 0 at (x, y): `rings` evenly spaced
 // heights from 0 to height_m, `per_ring` evenly spaced angles. Rotationally symmetric about the
@@ -78,6 +80,33 @@ TEST(TargetEstimator, NeedsMinPoints) {
   const auto& b = est.update(eleven, at(1.1));
   EXPECT_EQ(b.outcome, BatchOutcome::kAccepted) << b.reason;
   EXPECT_EQ(b.num_points_used, 11u);
+}
+
+TEST(TargetEstimator, AcquiringNeedsMinPointsToAcquireKeepingOnlyMinPoints) {
+  // min_points_to_acquire = 40, min_points = 11: a 30-point batch (5 rings x 6) cannot acquire
+  // the target; 40 points (5 x 8) do; once TRACKING, 30 points keep it; after LOST, 30 points
+  // cannot re-acquire it.
+  TargetEstimatorOptions o;
+  o.min_points_to_acquire = 40;
+  TargetEstimator est(o);
+  const auto& a = est.update(cylinder(0, 0), at(1.0));
+  EXPECT_EQ(a.outcome, BatchOutcome::kTooFewAfterGate) << a.reason;
+  EXPECT_EQ(a.state, TargetState::kNeverSeen);
+  EXPECT_NE(a.reason.find("need 40"), std::string::npos) << a.reason;
+  const auto& b = est.update(cylinder(0, 0, 0.86, 0.2, 5, 8), at(1.1));
+  EXPECT_EQ(b.outcome, BatchOutcome::kAccepted) << b.reason;
+  EXPECT_EQ(b.state, TargetState::kTracking);
+  const auto& c = est.update(cylinder(0.01, 0, 0.86, 0.2, 5, 6), at(1.2));
+  EXPECT_EQ(c.outcome, BatchOutcome::kAccepted) << c.reason;
+  EXPECT_EQ(est.tick(at(5.0)).state, TargetState::kLost);
+  const auto& d = est.update(cylinder(0.02, 0), at(5.1));
+  EXPECT_EQ(d.outcome, BatchOutcome::kTooFewAfterGate) << d.reason;
+  EXPECT_EQ(d.state, TargetState::kLost);
+  // Below min_points it means min_points: the SFU rule is unchanged.
+  o.min_points_to_acquire = 3;
+  TargetEstimator sfu(o);
+  EXPECT_EQ(sfu.update(cylinder(0, 0, 0.86, 0.2, 2, 5), at(1.0)).outcome,
+            BatchOutcome::kTooFewFinitePoints);
 }
 
 TEST(TargetEstimator, NonFinitePointsAreCountedAndNotUsed) {
@@ -151,8 +180,8 @@ TEST(TargetEstimator, FortyPercentOutliersWhileTrackingAreGatedByTravel) {
 
 TEST(TargetEstimator, JumpBeyondTheTravelGateIsDiscarded) {
   // Tracking at (0, 0) at t = 1. At t = 1.1 the whole cloud is 1.5 m away: the gate is
-  // 1.0 · 0.1 + 0.6 = 0.7 m, the nearest point is 1.5 − 0.47 > 0.7 m away: all gated out, the estimate
-  // stays at (0, 0) and the state TRACKING.
+  // 1.0 · 0.1 + 0.6 = 0.7 m, the nearest point is 1.5 − 0.47 > 0.7 m away: all gated out, the
+  // estimate stays at (0, 0) and the state TRACKING.
   TargetEstimator est;
   est.update(cylinder(0, 0), at(1.0));
   const auto& e = est.update(cylinder(1.5, 0), at(1.1));
@@ -173,8 +202,8 @@ TEST(TargetEstimator, GateGrowsWithElapsedTime) {
 }
 
 TEST(TargetEstimator, GoesLostAfterTheTimeoutAndReportsTheLastEstimateAsStale) {
-  // Tracking at (0, 0) at t = 1; nothing passes the gates afterwards. lost_timeout_s = 2: at t = 2.9
-  // still TRACKING (age 1.9 s), at t = 3.1 LOST with the last position, marked stale, and a
+  // Tracking at (0, 0) at t = 1; nothing passes the gates afterwards. lost_timeout_s = 2: at t
+  // = 2.9 still TRACKING (age 1.9 s), at t = 3.1 LOST with the last position, marked stale, and a
   // covariance grown by (1.0 m/s · 2.1 s)² = 4.41 m² on x and y.
   TargetEstimator est;
   const Eigen::Matrix3d cov0 = est.update(cylinder(0, 0), at(1.0)).position_covariance_m2;
@@ -288,11 +317,13 @@ TEST(TargetEstimator, VelocityOfAConstantVelocityTarget) {
 }
 
 TEST(TargetEstimator, CovarianceIsSymmetricPositiveAndShrinksWithMorePoints) {
-  // Same cylinder, 3 vs 12 points per ring (15 vs 60 points): similar scatter S, Σ = S/n + σ_min² I,
-  // so the 60-point covariance is smaller.
+  // Same cylinder, 3 vs 12 points per ring (15 vs 60 points): similar scatter S, Σ = S/n + σ_min²
+  // I, so the 60-point covariance is smaller.
   TargetEstimator few, many;
-  const Eigen::Matrix3d a = few.update(cylinder(0, 0, 0.86, 0.2, 5, 3), at(1.0)).position_covariance_m2;
-  const Eigen::Matrix3d b = many.update(cylinder(0, 0, 0.86, 0.2, 5, 12), at(1.0)).position_covariance_m2;
+  const Eigen::Matrix3d a =
+      few.update(cylinder(0, 0, 0.86, 0.2, 5, 3), at(1.0)).position_covariance_m2;
+  const Eigen::Matrix3d b =
+      many.update(cylinder(0, 0, 0.86, 0.2, 5, 12), at(1.0)).position_covariance_m2;
   for (const Eigen::Matrix3d& c : {a, b}) {
     EXPECT_NEAR((c - c.transpose()).norm(), 0.0, 1e-15);
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
@@ -368,7 +399,8 @@ TEST(TargetEstimatorOptions, ValidateNamesEveryBrokenField) {
   } catch (const InvalidArgument& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("target_estimator.min_points = 0"), std::string::npos) << what;
-    EXPECT_NE(what.find("target_estimator.position_time_constant_s = -1"), std::string::npos) << what;
+    EXPECT_NE(what.find("target_estimator.position_time_constant_s = -1"), std::string::npos)
+        << what;
   }
   EXPECT_THROW(TargetEstimator{o}, InvalidArgument);
 }
@@ -404,7 +436,8 @@ TEST(TargetEstimatorBias, SurfaceOffsetMovesTheEstimateAwayFromTheCameras) {
   EXPECT_LT(std::abs(eb.position_world_m.y()), std::abs(ea.position_world_m.y()));
   // No viewpoints: no correction.
   TargetEstimator c(corrected);
-  EXPECT_NEAR(c.update(pts, Time::from_seconds(1.0)).position_world_m.y(), ea.position_world_m.y(), 1e-12);
+  EXPECT_NEAR(c.update(pts, Time::from_seconds(1.0)).position_world_m.y(), ea.position_world_m.y(),
+              1e-12);
   // A negative offset is rejected, naming the field.
   TargetEstimatorOptions bad;
   bad.surface_offset_m = -1.0;

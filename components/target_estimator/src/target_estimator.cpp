@@ -11,29 +11,39 @@ namespace encircle::target_estimator {
 
 const char* to_string(TargetState s) {
   switch (s) {
-    case TargetState::kNeverSeen: return "NEVER_SEEN";
-    case TargetState::kTracking: return "TRACKING";
-    case TargetState::kLost: return "LOST";
+    case TargetState::kNeverSeen:
+      return "NEVER_SEEN";
+    case TargetState::kTracking:
+      return "TRACKING";
+    case TargetState::kLost:
+      return "LOST";
   }
   return "?";
 }
 
 const char* to_string(BatchOutcome o) {
   switch (o) {
-    case BatchOutcome::kTick: return "tick";
-    case BatchOutcome::kAccepted: return "accepted";
-    case BatchOutcome::kOutOfOrder: return "out_of_order";
-    case BatchOutcome::kTooFewFinitePoints: return "too_few_finite_points";
-    case BatchOutcome::kTooFewAfterGate: return "too_few_after_gate";
+    case BatchOutcome::kTick:
+      return "tick";
+    case BatchOutcome::kAccepted:
+      return "accepted";
+    case BatchOutcome::kOutOfOrder:
+      return "out_of_order";
+    case BatchOutcome::kTooFewFinitePoints:
+      return "too_few_finite_points";
+    case BatchOutcome::kTooFewAfterGate:
+      return "too_few_after_gate";
   }
   return "?";
 }
 
 void TargetEstimatorOptions::validate() const {
   OptionChecker c("target_estimator");
-  c.gt("max_target_speed_mps", max_target_speed_mps, 0.0).finite("max_target_speed_mps", max_target_speed_mps);
+  c.gt("max_target_speed_mps", max_target_speed_mps, 0.0)
+      .finite("max_target_speed_mps", max_target_speed_mps);
   c.ge("gate_margin_m", gate_margin_m, 0.0).finite("gate_margin_m", gate_margin_m);
-  c.gt("initial_gate_radius_m", initial_gate_radius_m, 0.0).finite("initial_gate_radius_m", initial_gate_radius_m);
+  c.gt("initial_gate_radius_m", initial_gate_radius_m, 0.0)
+      .finite("initial_gate_radius_m", initial_gate_radius_m);
   c.ge("min_points", min_points, std::size_t{1});
   c.gt("position_time_constant_s", position_time_constant_s, 0.0)
       .finite("position_time_constant_s", position_time_constant_s);
@@ -44,7 +54,8 @@ void TargetEstimatorOptions::validate() const {
   c.gt("lost_timeout_s", lost_timeout_s, 0.0).finite("lost_timeout_s", lost_timeout_s);
   c.gt("velocity_window_s", velocity_window_s, 0.0).finite("velocity_window_s", velocity_window_s);
   c.in("surface_offset_m", surface_offset_m, 0.0, 5.0);
-  c.gt("min_position_sigma_m", min_position_sigma_m, 0.0).finite("min_position_sigma_m", min_position_sigma_m);
+  c.gt("min_position_sigma_m", min_position_sigma_m, 0.0)
+      .finite("min_position_sigma_m", min_position_sigma_m);
   c.ge("process_speed_sigma_mps", process_speed_sigma_mps, 0.0)
       .finite("process_speed_sigma_mps", process_speed_sigma_mps);
   c.throw_if_any();
@@ -53,7 +64,8 @@ void TargetEstimatorOptions::validate() const {
 
 double quantile(std::vector<double>& values, double q) {
   if (values.empty()) throw InvalidArgument("quantile: values is empty");
-  if (!(q >= 0.0 && q <= 1.0)) throw InvalidArgument(fmt::format("quantile: q = {}: must be in [0, 1]", q));
+  if (!(q >= 0.0 && q <= 1.0))
+    throw InvalidArgument(fmt::format("quantile: q = {}: must be in [0, 1]", q));
   std::sort(values.begin(), values.end());
   const double pos = q * static_cast<double>(values.size() - 1);
   const auto lo = static_cast<std::size_t>(std::floor(pos));
@@ -102,7 +114,8 @@ void TargetEstimator::refresh_outputs(Time now) {
 
 void TargetEstimator::update_velocity() {
   const Time newest = window_.back().stamp;
-  while (!window_.empty() && to_seconds(newest - window_.front().stamp) > options_.velocity_window_s) {
+  while (!window_.empty() &&
+         to_seconds(newest - window_.front().stamp) > options_.velocity_window_s) {
     window_.pop_front();
   }
   const double span_s = to_seconds(window_.back().stamp - window_.front().stamp);
@@ -145,11 +158,13 @@ const TargetEstimate& TargetEstimator::tick(Time now) {
   return estimate_;
 }
 
-const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> points_world_m, Time stamp) {
+const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> points_world_m,
+                                              Time stamp) {
   return update(points_world_m, stamp, {});
 }
 
-const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> points_world_m, Time stamp,
+const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> points_world_m,
+                                              Time stamp,
                                               std::span<const Eigen::Vector2d> viewpoints_world_m) {
   TargetEstimate& e = estimate_;
   e.num_points_received = points_world_m.size();
@@ -161,8 +176,9 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
   e.median_iterations = 0;
   if (last_batch_stamp_ && stamp <= *last_batch_stamp_) {
     e.outcome = BatchOutcome::kOutOfOrder;
-    e.reason = fmt::format("batch stamp {:.6f} s is not newer than the previous batch's {:.6f} s: ignored",
-                           stamp.seconds(), last_batch_stamp_->seconds());
+    e.reason =
+        fmt::format("batch stamp {:.6f} s is not newer than the previous batch's {:.6f} s: ignored",
+                    stamp.seconds(), last_batch_stamp_->seconds());
     return e;
   }
   last_batch_stamp_ = stamp;
@@ -190,17 +206,21 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
     e.initial_gate = true;
   } else {
     centre = e.position_world_m;
-    e.gate_radius_m = options_.max_target_speed_mps * to_seconds(stamp - e.last_observed) + options_.gate_margin_m;
+    e.gate_radius_m = options_.max_target_speed_mps * to_seconds(stamp - e.last_observed) +
+                      options_.gate_margin_m;
   }
   used_.clear();
   for (const auto& p : finite_) {
     if ((p - centre).norm() <= e.gate_radius_m) used_.push_back(p);
   }
   e.num_points_gated_out = finite_.size() - used_.size();
-  if (used_.size() < options_.min_points) {
+  const std::size_t needed =
+      reinit ? std::max(options_.min_points, options_.min_points_to_acquire) : options_.min_points;
+  if (used_.size() < needed) {
     e.outcome = BatchOutcome::kTooFewAfterGate;
-    e.reason = fmt::format("{} of {} finite points within the {} gate of {:.2f} m: need {}", used_.size(),
-                           finite_.size(), reinit ? "initial" : "travel", e.gate_radius_m, options_.min_points);
+    e.reason =
+        fmt::format("{} of {} finite points within the {} gate of {:.2f} m: need {}", used_.size(),
+                    finite_.size(), reinit ? "initial" : "travel", e.gate_radius_m, needed);
     refresh_outputs(stamp);
     return e;
   }
@@ -221,7 +241,8 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
   if (used_.size() > 1) scatter /= (n - 1.0);
   const double sigma2_min = options_.min_position_sigma_m * options_.min_position_sigma_m;
   const Eigen::Matrix3d cov_meas = scatter / n + sigma2_min * Eigen::Matrix3d::Identity();
-  const double height_m = std::max(0.0, quantile(z_, options_.height_percentile) - options_.floor_z_m);
+  const double height_m =
+      std::max(0.0, quantile(z_, options_.height_percentile) - options_.floor_z_m);
   e.measured_height_m = height_m;
 
   // Visible-surface bias: move the measurement away from the cameras (see surface_offset_m).
@@ -255,18 +276,20 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
     Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
     const double step_m = options_.process_speed_sigma_mps * dt_s;
     q(0, 0) = q(1, 1) = step_m * step_m;
-    filter_covariance_ = (1.0 - a_pos) * (1.0 - a_pos) * (filter_covariance_ + q) + a_pos * a_pos * cov_meas;
+    filter_covariance_ =
+        (1.0 - a_pos) * (1.0 - a_pos) * (filter_covariance_ + q) + a_pos * a_pos * cov_meas;
   }
   e.state = TargetState::kTracking;
   e.last_observed = stamp;
-  e.position_world_m = Eigen::Vector3d(filtered_xy_.x(), filtered_xy_.y(), options_.floor_z_m + 0.5 * filtered_height_m_);
+  e.position_world_m = Eigen::Vector3d(filtered_xy_.x(), filtered_xy_.y(),
+                                       options_.floor_z_m + 0.5 * filtered_height_m_);
   e.height_m = filtered_height_m_;
   window_.push_back({stamp, e.position_world_m});
   update_velocity();
   e.outcome = BatchOutcome::kAccepted;
-  e.reason = fmt::format("{} of {} points used ({} non-finite, {} outside the {} gate of {:.2f} m)", e.num_points_used,
-                         e.num_points_received, e.num_points_nonfinite, e.num_points_gated_out,
-                         reinit ? "initial" : "travel", e.gate_radius_m);
+  e.reason = fmt::format("{} of {} points used ({} non-finite, {} outside the {} gate of {:.2f} m)",
+                         e.num_points_used, e.num_points_received, e.num_points_nonfinite,
+                         e.num_points_gated_out, reinit ? "initial" : "travel", e.gate_radius_m);
   refresh_outputs(stamp);
   return e;
 }

@@ -56,6 +56,9 @@ class TargetEstimatorComponent : public runtime::Component {
     d.param("initial_gate_radius_m", &Params::est, &E::initial_gate_radius_m, "m",
             "gate around the batch median when there is no trustworthy estimate").gt(0);
     d.param("min_points", &Params::est, &E::min_points, "1", "points needed after the gate (SFU: > 10)").min(1);
+    d.param("min_points_to_acquire", &Params::est, &E::min_points_to_acquire, "1",
+            "points needed after the initial gate to (re)acquire the target (below min_points: min_points)")
+        .min(0);
     d.param("position_time_constant_s", &Params::est, &E::position_time_constant_s, "s", "low-pass τ of the position").min(0);
     d.param("height_time_constant_s", &Params::est, &E::height_time_constant_s, "s", "low-pass τ of the height").min(0);
     d.param("height_percentile", &Params::est, &E::height_percentile, "1", "quantile of z taken as the target's top").range(0.5, 1);

@@ -15,7 +15,9 @@
 ///     keep points within initial_gate_radius_m of the geometric median of the whole batch — robust
 ///     while fewer than half of the points are outliers.
 ///  3. At least min_points must survive (the SFU code required more than 10 "certain dynamic"
-///     points), else the batch is rejected and the estimate is not changed.
+///     points), else the batch is rejected and the estimate is not changed. NEVER_SEEN or LOST,
+///     at least min_points_to_acquire must (hysteresis: a target is harder to acquire than to
+///     keep, so a handful of false dynamic points cannot start the robots).
 ///  4. Geometric median of the survivors (Weiszfeld / Vardi–Zhang, geometric_median.hpp).
 ///  5. Height: the height_percentile quantile of the survivors' z (linear interpolation between
 ///     order statistics) minus floor_z_m. Robust to a few stray high points; it reads low by
@@ -80,6 +82,11 @@ struct TargetEstimatorOptions {
   double gate_margin_m = 0.6;             ///< travel gate slack (target extent + point noise)
   double initial_gate_radius_m = 0.75;    ///< gate around the batch median with no trustworthy estimate
   std::size_t min_points = 11;            ///< points needed after the gate (SFU: more than 10)
+  /// Points needed after the initial gate to (re)acquire a target (NEVER_SEEN / LOST); values
+  /// below min_points mean min_points (the default: the SFU rule). CoSLAM's first dynamic points, before the
+  /// target has separated from the static map, include false ones in batches of up to ~35: the
+  /// CoSLAM manifests set 40 (docs/results.md, "wall clock").
+  std::size_t min_points_to_acquire = 0;
   double position_time_constant_s = 0.5;  ///< low-pass τ of the horizontal position
   double height_time_constant_s = 2.0;    ///< low-pass τ of the height
   double height_percentile = 0.95;        ///< quantile of the points' z taken as the target's top
