@@ -83,9 +83,9 @@ struct TargetEstimatorOptions {
   double initial_gate_radius_m = 0.75;    ///< gate around the batch median with no trustworthy estimate
   std::size_t min_points = 11;            ///< points needed after the gate (SFU: more than 10)
   /// Points needed after the initial gate to (re)acquire a target (NEVER_SEEN / LOST); values
-  /// below min_points mean min_points (the default: the SFU rule). CoSLAM's first dynamic points, before the
-  /// target has separated from the static map, include false ones in batches of up to ~35: the
-  /// CoSLAM manifests set 40 (docs/results.md, "wall clock").
+  /// below min_points mean min_points (the default: the SFU rule). Tried at 40 in the CoSLAM
+  /// manifests against false first dynamic points (docs/results.md): not adopted, the three-robot
+  /// run failed with it.
   std::size_t min_points_to_acquire = 0;
   double position_time_constant_s = 0.5;  ///< low-pass τ of the horizontal position
   double height_time_constant_s = 2.0;    ///< low-pass τ of the height
