@@ -13,7 +13,7 @@ encircle_add_library(NAME tracker_eval
     src/bandwidth.cpp
   PUBLIC_DEPS encircle::feature_tracker_core encircle::sim_camera_core encircle::world_sim_core
     opencv_core
-  PRIVATE_DEPS encircle::dds opencv_imgproc)
+  PRIVATE_DEPS encircle::dds encircle::feature_tracker_msg opencv_imgproc)
 
 add_executable(bench_tracker_eval bench_tracker_eval.cpp)
 target_link_libraries(bench_tracker_eval PRIVATE encircle::tracker_eval opencv_imgproc

@@ -15,5 +15,8 @@ encircle_add_library(NAME feature_tracker_core
     src/offline.cpp
   PUBLIC_DEPS encircle::core opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_features2d opencv_video opencv_videoio opencv_imgcodecs fmt::fmt)
-# Component binding (DDS) is added below by the runtime integration.
-encircle_add_component(NAME feature_tracker SOURCES src/feature_tracker_component.cpp DEPS encircle::feature_tracker_core opencv_imgcodecs)
+# TrackerFrame -> msg::FeatureTracks (DDS side), for the component and the bandwidth figures.
+encircle_add_library(NAME feature_tracker_msg SOURCES src/to_msg.cpp
+  PUBLIC_DEPS encircle::feature_tracker_core encircle::dds)
+# Component binding (DDS).
+encircle_add_component(NAME feature_tracker SOURCES src/feature_tracker_component.cpp DEPS encircle::feature_tracker_msg opencv_imgcodecs)

@@ -8,6 +8,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/feature_tracker/to_msg.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
 #include "encircle/runtime/registry.hpp"
 
@@ -89,36 +90,26 @@ class FeatureTrackerComponent : public runtime::Component {
  private:
   void on_image(const ros_msg::CompressedImage& m) {
     const auto data = dds::as_span(m.data);
-    const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U, const_cast<std::uint8_t*>(data.data()));
+    const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
+                        const_cast<std::uint8_t*>(data.data()));
     const cv::Mat grey = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
     if (grey.empty()) {
       ++ctx_.counter("undecodable_images");
-      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", data.size(), dds::view(m.format));
+      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", data.size(),
+                      dds::view(m.format));
       return;
     }
     const Time stamp = dds::from_msg_time(m.header.stamp);
     const TrackerFrame f = tracker_.process(grey, stamp);
     dds::Sample<msg::FeatureTracks> s;
-    dds::fill_header(s->header, stamp, pub_.next_seq(), dds::view(m.header.frame_id));
-    dds::set_string(s->camera, ctx_.options<Options>().camera);
-    s->width = static_cast<std::uint32_t>(f.width_px);
-    s->height = static_cast<std::uint32_t>(f.height_px);
-    s->image_seq = static_cast<std::uint32_t>(f.frame_index);
-    auto* out = dds::resize_sequence(s->features, static_cast<std::uint32_t>(f.tracks.size()));
-    for (std::size_t i = 0; i < f.tracks.size(); ++i) {
-      out[i].id = f.tracks[i].id;
-      out[i].x = f.tracks[i].x_px;
-      out[i].y = f.tracks[i].y_px;
-      out[i].age = f.tracks[i].age_frames;
-      out[i].status = static_cast<std::uint8_t>(f.tracks[i].status);
-    }
+    to_msg(f, ctx_.options<Options>().camera, dds::view(m.header.frame_id), pub_.next_seq(), *s);
     pub_.publish(*s);
     ++ctx_.counter("frames");
     ctx_.counter("tracks") = static_cast<double>(f.tracks.size());
     ctx_.counter("track_ms") = f.times.total_ms;
     ctx_.counter("image_bytes_per_frame") = static_cast<double>(data.size());
-    ctx_.counter("tracks_bytes_per_frame") =
-        static_cast<double>(dds::serialize(&encircle_msg_FeatureTracks_desc, &*s).size());
+    ctx_.counter("tracks_bytes_per_frame") = static_cast<double>(
+        dds::serialize(dds::TypeSupport<msg::FeatureTracks>::descriptor(), &*s).size());
   }
 
   runtime::Context& ctx_;

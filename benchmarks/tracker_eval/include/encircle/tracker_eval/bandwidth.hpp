@@ -16,7 +16,7 @@
 namespace encircle::tracker_eval {
 
 /// Serialized size of the FeatureTracks sample that the feature_tracker component builds for
-/// this frame (components/feature_tracker/src/feature_tracker_component.cpp, same fields).
+/// this frame (feature_tracker::to_msg, the conversion the component uses).
 std::size_t feature_tracks_bytes(const feature_tracker::TrackerFrame& frame,
                                  const std::string& camera, const std::string& frame_id,
                                  std::uint32_t seq);
