@@ -1,0 +1,6 @@
+# nbv_planner: seed 001 §10-12 — Kalman fusion of stereo triangulations per target, the next best
+# view by gradient descent on the fused trace (relative stage, then the world), realised on a
+# holonomic body, a Create with a pan servo, or a Create alone. The core knows no DDS.
+encircle_add_library(NAME nbv_core
+  SOURCES src/fusion.cpp src/nbv.cpp src/realise.cpp src/stereo_rig.cpp
+  PUBLIC_DEPS encircle::core encircle::stereo_core Eigen3::Eigen)

@@ -1,0 +1,109 @@
+#pragma once
+/// @file
+/// Kalman fusion of stereo triangulations of one target (seed 001 §10: "with each iteration of
+/// the algorithm, observations are fused using a Kalman filter"), in information form
+/// (research/nbv_hw_anchors.md §1.4, re-derived in components/nbv_planner/README.md):
+///   the target's position is observed directly (H = I) with covariance R (the stereo model's
+///   full 3×3 world covariance), so with Y = P⁻¹ and y = Y·x
+///     Y⁺ = Y + R⁻¹,   y⁺ = y + R⁻¹·z,   P⁺ = (Y⁺)⁻¹,  x⁺ = P⁺·y⁺
+///   — identical to the gain form x⁺ = x + K(z − x), K = P(P + R)⁻¹, P⁺ = (I − K)P.
+/// Moving targets: a random-walk prediction between updates, P⁻ = P + q·Δt·I (F = I), with q the
+/// process noise intensity in m²/s (0: a static target, the seed's case).
+/// Gating: the innovation ν = z − x with S = P + R gives d² = νᵀS⁻¹ν (Mahalanobis, χ²₃ for a
+/// consistent filter); an observation with d² above the gate is refused (counted), and after
+/// `reinit_after_gated` refusals in a row the filter restarts from the observation (the old
+/// estimate was the outlier, e.g. a first view that matched the wrong ball).
+/// Bad input — a non-finite observation or covariance, a covariance that is not symmetric
+/// positive definite (singular), a stamp before the last update — is refused with a reason and
+/// never changes the estimate, so no NaN can leave the filter.
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "encircle/core/time.hpp"
+
+namespace encircle::nbv {
+
+/// Options of one target's filter.
+struct FusionOptions {
+  double process_noise_m2_per_s = 0.0;  ///< q: random-walk intensity (0: static target)
+  bool gate = true;                     ///< refuse observations beyond gate_chi2
+  double gate_chi2 = 16.27;             ///< d² limit: χ²₃ quantile 0.999
+  int reinit_after_gated = 3;           ///< refusals in a row that restart the filter (0: never)
+  /// A covariance whose smallest eigenvalue is below this (m²), or whose condition number
+  /// exceeds max_condition, is singular for the filter.
+  double min_eigenvalue_m2 = 1e-14;
+  double max_condition = 1e12;
+
+  /// Throws encircle::InvalidArgument naming every broken rule (scope "fusion").
+  void validate() const;
+};
+
+/// What became of an observation handed to TargetFilter::update().
+enum class UpdateResult : std::uint8_t {
+  kInitialised,         ///< first observation: the estimate is the observation
+  kFused,               ///< fused
+  kGated,               ///< refused: d² above the gate (estimate unchanged)
+  kReinitialised,       ///< refused reinit_after_gated times in a row: restarted from it
+  kNotFinite,           ///< refused: NaN or infinite position or covariance
+  kSingularCovariance,  ///< refused: covariance not symmetric positive definite
+  kOutOfOrder,          ///< refused: stamped before the last update
+};
+const char* to_string(UpdateResult r);
+/// True for the results that changed the estimate.
+inline bool accepted(UpdateResult r) {
+  return r == UpdateResult::kInitialised || r == UpdateResult::kFused ||
+         r == UpdateResult::kReinitialised;
+}
+
+/// Why a covariance cannot be used, or empty: finite, symmetric (relative 1e-9), positive
+/// definite with eigenvalues ≥ min_eigenvalue and condition ≤ max_condition.
+std::string covariance_problem(const Eigen::Matrix3d& cov, const FusionOptions& o);
+
+/// One target's fused position. Not thread-safe.
+class TargetFilter {
+ public:
+  /// Validates the options (throws encircle::InvalidArgument).
+  explicit TargetFilter(FusionOptions options = {});
+
+  /// Fuses an observation z (world, m) with covariance R (m²) stamped `stamp` (when the view was
+  /// taken). The prediction to `stamp` runs first (moving targets).
+  UpdateResult update(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp);
+
+  bool initialised() const { return initialised_; }
+  /// Fused position (world, m); zero before the first observation.
+  const Eigen::Vector3d& position() const { return x_; }
+  /// Fused covariance at the last update (m²).
+  const Eigen::Matrix3d& covariance() const { return P_; }
+  /// The covariance predicted to `t` (P + q·(t − last update)·I); = covariance() for q = 0.
+  Eigen::Matrix3d predicted_covariance(Time t) const;
+  /// Information matrix Y = P⁻¹ at the last update.
+  const Eigen::Matrix3d& information() const { return Y_; }
+  /// d² of the last observation handed in (NaN before the second, or for refused bad input).
+  double last_mahalanobis_sq() const { return last_d2_; }
+  Time last_update() const { return stamp_; }
+  /// Observations that changed the estimate (initialisation, fusion, reinitialisation).
+  std::uint32_t updates() const { return updates_; }
+  int gated_in_a_row() const { return gated_in_a_row_; }
+  const FusionOptions& options() const { return o_; }
+
+ private:
+  void reset_to(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp);
+  FusionOptions o_;
+  bool initialised_ = false;
+  Eigen::Vector3d x_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d P_ = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d Y_ = Eigen::Matrix3d::Zero();
+  Time stamp_{0};
+  double last_d2_;
+  std::uint32_t updates_ = 0;
+  int gated_in_a_row_ = 0;
+};
+
+/// Normalised estimation error squared of an estimate against the truth:
+/// (x − x_true)ᵀ P⁻¹ (x − x_true) — χ²₃-distributed for a consistent filter (mean 3).
+/// NaN when P is not positive definite.
+double nees(const Eigen::Vector3d& x, const Eigen::Matrix3d& P, const Eigen::Vector3d& x_true);
+
+}  // namespace encircle::nbv

@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// The planner's RigModel on the stereo core (components/stereo — the one triangulation and
+/// covariance model of the project): Σ(q) and ∂Σ/∂q_k from stereo::relative_covariance_derivatives
+/// with the detection noise of each target's kind, and visibility from stereo::project into both
+/// rectified images with a margin. The planner predicts the covariance of views it has not taken
+/// with the same model the triangulation gives the views it has.
+#include <Eigen/Core>
+#include <map>
+#include <string>
+
+#include "encircle/nbv/nbv.hpp"
+#include "encircle/stereo/covariance.hpp"
+
+namespace encircle::nbv {
+
+/// A rectified stereo pair as the planner needs it, with its covariance model.
+struct StereoRig {
+  double f_px = 700.0;   ///< rectified focal length
+  double cx_px = 319.5;  ///< rectified principal point
+  double cy_px = 239.5;
+  int width_px = 640;  ///< rectified image size
+  int height_px = 480;
+  double baseline_m = 0.20;
+  double margin_px = 20.0;  ///< a target counts as in view this far inside both images
+  stereo::CovarianceModel covariance;
+  /// Detection noise per kind (stereo::TargetKind as uint8); kinds not listed have none.
+  std::map<std::uint8_t, stereo::DetectionNoise> detection;
+
+  /// The isotropic pose covariance of the model in the rig frame.
+  stereo::PoseCovariance pose_covariance() const { return covariance.pose_covariance(); }
+  /// Throws encircle::InvalidArgument naming every broken rule (scope "stereo_rig").
+  void validate() const;
+  /// True when q (rig frame) projects into both rectified images, margin_px inside the edges.
+  bool in_view(const Eigen::Vector3d& q_rig_m) const;
+};
+
+/// The RigModel of a stereo rig (copies the rig).
+RigModel stereo_rig_model(const StereoRig& rig);
+
+}  // namespace encircle::nbv

@@ -1,0 +1,141 @@
+#include "encircle/nbv/fusion.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+
+#include "encircle/core/check.hpp"
+
+namespace encircle::nbv {
+
+const char* to_string(UpdateResult r) {
+  switch (r) {
+    case UpdateResult::kInitialised:
+      return "initialised";
+    case UpdateResult::kFused:
+      return "fused";
+    case UpdateResult::kGated:
+      return "gated";
+    case UpdateResult::kReinitialised:
+      return "reinitialised";
+    case UpdateResult::kNotFinite:
+      return "not_finite";
+    case UpdateResult::kSingularCovariance:
+      return "singular_covariance";
+    case UpdateResult::kOutOfOrder:
+      return "out_of_order";
+  }
+  return "?";
+}
+
+void FusionOptions::validate() const {
+  OptionChecker c("fusion");
+  c.ge("process_noise_m2_per_s", process_noise_m2_per_s, 0.0);
+  c.gt("gate_chi2", gate_chi2, 0.0);
+  c.ge("reinit_after_gated", reinit_after_gated, 0);
+  c.gt("min_eigenvalue_m2", min_eigenvalue_m2, 0.0);
+  c.gt("max_condition", max_condition, 1.0);
+  c.throw_if_any();
+}
+
+std::string covariance_problem(const Eigen::Matrix3d& cov, const FusionOptions& o) {
+  if (!cov.allFinite()) return "not finite";
+  const double scale = cov.cwiseAbs().maxCoeff();
+  if (!(scale > 0.0)) return "zero";
+  if ((cov - cov.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) return "not symmetric";
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov, Eigen::EigenvaluesOnly);
+  if (es.info() != Eigen::Success) return "eigen decomposition failed";
+  const double lo = es.eigenvalues()(0), hi = es.eigenvalues()(2);
+  if (!(lo >= o.min_eigenvalue_m2))
+    return "singular (smallest eigenvalue " + std::to_string(lo) + " m^2)";
+  if (hi / lo > o.max_condition)
+    return "singular (condition number " + std::to_string(hi / lo) + ")";
+  return {};
+}
+
+namespace {
+Eigen::Matrix3d symmetric(const Eigen::Matrix3d& m) {
+  return 0.5 * (m + m.transpose());
+}
+Eigen::Matrix3d inverse_spd(const Eigen::Matrix3d& m) {
+  return symmetric(m.ldlt().solve(Eigen::Matrix3d::Identity()));
+}
+}  // namespace
+
+TargetFilter::TargetFilter(FusionOptions options)
+    : o_(options), last_d2_(std::numeric_limits<double>::quiet_NaN()) {
+  o_.validate();
+}
+
+Eigen::Matrix3d TargetFilter::predicted_covariance(Time t) const {
+  const double dt = std::max(0.0, to_seconds(t - stamp_));
+  return P_ + o_.process_noise_m2_per_s * dt * Eigen::Matrix3d::Identity();
+}
+
+void TargetFilter::reset_to(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp) {
+  initialised_ = true;
+  x_ = z;
+  P_ = symmetric(R);
+  Y_ = inverse_spd(P_);
+  stamp_ = stamp;
+  ++updates_;
+  gated_in_a_row_ = 0;
+}
+
+UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp) {
+  if (!z.allFinite() || !R.allFinite()) {
+    last_d2_ = std::numeric_limits<double>::quiet_NaN();
+    return UpdateResult::kNotFinite;
+  }
+  if (!covariance_problem(R, o_).empty()) {
+    last_d2_ = std::numeric_limits<double>::quiet_NaN();
+    return UpdateResult::kSingularCovariance;
+  }
+  if (!initialised_) {
+    reset_to(z, R, stamp);
+    return UpdateResult::kInitialised;
+  }
+  if (stamp < stamp_) return UpdateResult::kOutOfOrder;
+
+  // Prediction (random walk, F = I): P⁻ = P + q·Δt·I.
+  const Eigen::Matrix3d P_pred = predicted_covariance(stamp);
+  const Eigen::Vector3d nu = z - x_;
+  const Eigen::Matrix3d S = P_pred + R;
+  last_d2_ = nu.dot(S.ldlt().solve(nu));
+  if (o_.gate && !(last_d2_ <= o_.gate_chi2)) {
+    ++gated_in_a_row_;
+    if (o_.reinit_after_gated > 0 && gated_in_a_row_ >= o_.reinit_after_gated) {
+      reset_to(z, R, stamp);
+      return UpdateResult::kReinitialised;
+    }
+    return UpdateResult::kGated;
+  }
+  // Information form: Y⁺ = P⁻⁻¹ + R⁻¹, y⁺ = P⁻⁻¹x + R⁻¹z.
+  const Eigen::Matrix3d Y_pred = inverse_spd(P_pred);
+  const Eigen::Matrix3d R_inv = inverse_spd(R);
+  const Eigen::Matrix3d Y_new = symmetric(Y_pred + R_inv);
+  const Eigen::Vector3d y_new = Y_pred * x_ + R_inv * z;
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(Y_new);
+  const Eigen::Vector3d x_new = ldlt.solve(y_new);
+  const Eigen::Matrix3d P_new = symmetric(ldlt.solve(Eigen::Matrix3d::Identity()));
+  if (!x_new.allFinite() || !P_new.allFinite()) return UpdateResult::kSingularCovariance;
+  x_ = x_new;
+  P_ = P_new;
+  Y_ = Y_new;
+  stamp_ = stamp;
+  ++updates_;
+  gated_in_a_row_ = 0;
+  return UpdateResult::kFused;
+}
+
+double nees(const Eigen::Vector3d& x, const Eigen::Matrix3d& P, const Eigen::Vector3d& x_true) {
+  const Eigen::LLT<Eigen::Matrix3d> llt(symmetric(P));
+  if (llt.info() != Eigen::Success || !x.allFinite() || !x_true.allFinite()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  const Eigen::Vector3d e = x - x_true;
+  return e.dot(llt.solve(e));
+}
+
+}  // namespace encircle::nbv

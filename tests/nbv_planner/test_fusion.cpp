@@ -1,0 +1,209 @@
+// Kalman fusion of triangulations (seed 001 §10; information form, research/nbv_hw_anchors.md
+// §1.4): equivalence with the gain form, hand-worked fusions, consistency (NEES ~ χ²₃) by Monte
+// Carlo, gating, process noise, and every bad input refused without touching the estimate.
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "encircle/core/check.hpp"
+#include "encircle/nbv/fusion.hpp"
+#include "encircle/test/errors.hpp"
+
+using namespace encircle;
+using namespace encircle::nbv;
+
+namespace {
+
+const Time kT0 = Time::from_seconds(10.0);
+
+Eigen::Matrix3d random_spd(std::mt19937& rng, double lo_m, double hi_m) {
+  std::uniform_real_distribution<double> s(lo_m, hi_m), a(-1.0, 1.0);
+  const Eigen::Matrix3d Q =
+      Eigen::Quaterniond(Eigen::Vector4d(a(rng), a(rng), a(rng), a(rng)).normalized())
+          .toRotationMatrix();
+  const Eigen::Vector3d sd(s(rng), s(rng), s(rng));
+  return Q * sd.cwiseAbs2().asDiagonal() * Q.transpose();
+}
+
+Eigen::Vector3d sample(std::mt19937& rng, const Eigen::Vector3d& mean, const Eigen::Matrix3d& cov) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Matrix3d L = cov.llt().matrixL();
+  return mean + L * Eigen::Vector3d(n(rng), n(rng), n(rng));
+}
+
+}  // namespace
+
+// Information form = gain form: x⁺ = x + K(z − x), K = P(P + R)⁻¹, P⁺ = (I − K)P, over 1000
+// random pairs of covariances (0.1 mm to 5 cm standard deviations).
+TEST(Fusion, InformationFormEqualsGainForm) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  FusionOptions o;
+  o.gate = false;
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Eigen::Matrix3d P = random_spd(rng, 1e-4, 0.05), R = random_spd(rng, 1e-4, 0.05);
+    const Eigen::Vector3d x(u(rng), u(rng), u(rng)), z(u(rng), u(rng), u(rng));
+    TargetFilter f(o);
+    ASSERT_EQ(f.update(x, P, kT0), UpdateResult::kInitialised);
+    ASSERT_EQ(f.update(z, R, kT0), UpdateResult::kFused);
+    const Eigen::Matrix3d K = P * (P + R).inverse();
+    const Eigen::Vector3d x_gain = x + K * (z - x);
+    const Eigen::Matrix3d P_gain = (Eigen::Matrix3d::Identity() - K) * P;
+    EXPECT_LT((f.position() - x_gain).norm(), 1e-9) << trial;
+    EXPECT_LT((f.covariance() - P_gain).norm(), 1e-9 * P_gain.norm()) << trial;
+    EXPECT_LT((f.information() * f.covariance() - Eigen::Matrix3d::Identity()).norm(), 1e-8);
+  }
+}
+
+// Two views with the same covariance R = diag(4, 1, 9)·1e-4 m² at z1 = (1, 2, 3) and
+// z2 = (1.02, 2, 3): the mean (1.01, 2, 3) with P = R/2; d² of the second = 0.02²/(2·4e-4) = 0.5.
+TEST(Fusion, EqualCovariancesAverage) {
+  const Eigen::Matrix3d R = Eigen::Vector3d(4e-4, 1e-4, 9e-4).asDiagonal();
+  TargetFilter f;
+  EXPECT_EQ(f.update({1.0, 2.0, 3.0}, R, kT0), UpdateResult::kInitialised);
+  EXPECT_EQ(f.update({1.02, 2.0, 3.0}, R, kT0 + std::chrono::seconds(1)), UpdateResult::kFused);
+  EXPECT_LT((f.position() - Eigen::Vector3d(1.01, 2.0, 3.0)).norm(), 1e-12);
+  EXPECT_LT((f.covariance() - R / 2).norm(), 1e-15);
+  EXPECT_NEAR(f.last_mahalanobis_sq(), 0.5, 1e-12);
+  EXPECT_EQ(f.updates(), 2u);
+}
+
+// Seed 001 §10: two views 90° apart, each long in depth (σ_l = 3 cm) and narrow across
+// (σ_w = 2 mm), fuse to an error "circular, equal to the width": per axis
+// 1/(1/σ_l² + 1/σ_w²) = 1/(1111.1 + 250000) = 3.98230e-6 m² (σ = 1.9956 mm), and σ_w²/2 on the
+// shared narrow axis.
+TEST(Fusion, PerpendicularViewsFuseToTheWidth) {
+  const double l2 = 0.03 * 0.03, w2 = 0.002 * 0.002;
+  TargetFilter f;
+  f.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(l2, w2, w2).asDiagonal(), kT0);
+  f.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(w2, l2, w2).asDiagonal(), kT0);
+  const double across = 1.0 / (1.0 / l2 + 1.0 / w2);
+  EXPECT_NEAR(f.covariance()(0, 0), across, 1e-18);
+  EXPECT_NEAR(f.covariance()(1, 1), across, 1e-18);
+  EXPECT_NEAR(f.covariance()(2, 2), w2 / 2, 1e-18);
+  EXPECT_NEAR(std::sqrt(across), 1.9956e-3, 1e-7);
+}
+
+// Consistency: observations drawn from their stated covariances give a fused NEES with mean 3
+// (χ²₃). 4000 runs of 6 views each: the mean of 4000 χ²₃ has standard deviation √(6/4000) = 0.039,
+// so [2.85, 3.15] is ±3.9σ. The d² of the innovations is χ²₃ too, so the default gate (the χ²₃
+// 0.999 quantile, 16.27) refuses 0.1 % of good observations: 20 of 20000 expected, [5, 45] is
+// ±5.6σ of a Poisson count.
+TEST(Fusion, ConsistentWithTheStatedCovariances) {
+  std::mt19937 rng(11);
+  const Eigen::Vector3d truth(0.5, -1.0, 2.5);
+  FusionOptions o;
+  o.gate = false;
+  double nees_sum = 0.0, d2_sum = 0.0;
+  int d2_count = 0, beyond_gate = 0;
+  const int kRuns = 4000;
+  for (int run = 0; run < kRuns; ++run) {
+    TargetFilter f(o);
+    for (int view = 0; view < 6; ++view) {
+      const Eigen::Matrix3d R = random_spd(rng, 2e-4, 0.03);
+      const auto r = f.update(sample(rng, truth, R), R, kT0);
+      ASSERT_TRUE(accepted(r)) << to_string(r);
+      if (view > 0) {
+        d2_sum += f.last_mahalanobis_sq(), ++d2_count;
+        beyond_gate += f.last_mahalanobis_sq() > FusionOptions{}.gate_chi2;
+      }
+    }
+    nees_sum += nees(f.position(), f.covariance(), truth);
+  }
+  EXPECT_GT(nees_sum / kRuns, 2.85);
+  EXPECT_LT(nees_sum / kRuns, 3.15);
+  EXPECT_NEAR(d2_sum / d2_count, 3.0, 0.1);  // 20000 samples: σ of the mean 0.017
+  EXPECT_GE(beyond_gate, 5);
+  EXPECT_LE(beyond_gate, 45);
+}
+
+// An observation 10σ away (d² = 100 > 16.27) is refused and the estimate kept; the third in a row
+// restarts the filter from it (reinit_after_gated = 3).
+TEST(Fusion, GatesOutliersThenReinitialises) {
+  const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 1e-6;  // σ = 1 mm
+  TargetFilter f;
+  f.update({0.0, 0.0, 2.0}, R, kT0);
+  const Eigen::Vector3d far(0.0, 0.0, 2.0 + 10.0 * std::sqrt(2e-6));  // 10σ of S = 2R
+  EXPECT_EQ(f.update(far, R, kT0), UpdateResult::kGated);
+  EXPECT_NEAR(f.last_mahalanobis_sq(), 100.0, 1e-6);
+  EXPECT_EQ(f.position(), Eigen::Vector3d(0.0, 0.0, 2.0));
+  EXPECT_EQ(f.update(far, R, kT0), UpdateResult::kGated);
+  EXPECT_EQ(f.update(far, R, kT0), UpdateResult::kReinitialised);
+  EXPECT_EQ(f.position(), far);
+  EXPECT_EQ(f.covariance(), R);
+  // gate off: fused instead
+  FusionOptions o;
+  o.gate = false;
+  TargetFilter g(o);
+  g.update({0.0, 0.0, 2.0}, R, kT0);
+  EXPECT_EQ(g.update(far, R, kT0), UpdateResult::kFused);
+}
+
+// Random walk q = 1e-4 m²/s: 2 s after an update with P = 1e-4·I the prediction is 3e-4·I; fusing
+// an observation with R = 3e-4·I then halves it (1.5e-4·I) and averages the positions.
+TEST(Fusion, ProcessNoiseGrowsTheCovarianceBetweenViews) {
+  FusionOptions o;
+  o.process_noise_m2_per_s = 1e-4;
+  TargetFilter f(o);
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  f.update({1.0, 0.0, 0.0}, 1e-4 * I, kT0);
+  const Time t = kT0 + std::chrono::seconds(2);
+  EXPECT_LT((f.predicted_covariance(t) - 3e-4 * I).norm(), 1e-18);
+  EXPECT_EQ(f.update({1.01, 0.0, 0.0}, 3e-4 * I, t), UpdateResult::kFused);
+  EXPECT_LT((f.covariance() - 1.5e-4 * I).norm(), 1e-16);
+  EXPECT_NEAR(f.position().x(), 1.005, 1e-12);
+}
+
+// Bad input is refused with its reason and leaves the estimate as it was (no NaN can get in).
+TEST(Fusion, BadInputIsRefusedAndChangesNothing) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 1e-4;
+  TargetFilter f;
+  // a singular first observation does not initialise
+  Eigen::Matrix3d rank2 = R;
+  rank2(2, 2) = 0.0;
+  EXPECT_EQ(f.update({0, 0, 1}, rank2, kT0), UpdateResult::kSingularCovariance);
+  EXPECT_FALSE(f.initialised());
+  ASSERT_EQ(f.update({0, 0, 1}, R, kT0), UpdateResult::kInitialised);
+  const Eigen::Vector3d x = f.position();
+  const Eigen::Matrix3d P = f.covariance();
+  Eigen::Matrix3d asym = R;
+  asym(0, 1) = 1e-5;
+  Eigen::Matrix3d nan_cov = R;
+  nan_cov(1, 1) = nan;
+  Eigen::Matrix3d ill = R;
+  ill(0, 0) = 1e-17;  // eigenvalue below 1e-14 m²
+  EXPECT_EQ(f.update({nan, 0, 1}, R, kT0), UpdateResult::kNotFinite);
+  EXPECT_EQ(f.update({0, 0, 1}, nan_cov, kT0), UpdateResult::kNotFinite);
+  EXPECT_EQ(f.update({0, 0, 1}, rank2, kT0), UpdateResult::kSingularCovariance);
+  EXPECT_EQ(f.update({0, 0, 1}, asym, kT0), UpdateResult::kSingularCovariance);
+  EXPECT_EQ(f.update({0, 0, 1}, ill, kT0), UpdateResult::kSingularCovariance);
+  EXPECT_EQ(f.update({0, 0, 1}, -R, kT0), UpdateResult::kSingularCovariance);
+  EXPECT_EQ(f.update({0, 0, 1}, R, kT0 - std::chrono::seconds(1)), UpdateResult::kOutOfOrder);
+  EXPECT_EQ(f.position(), x);
+  EXPECT_EQ(f.covariance(), P);
+  EXPECT_EQ(f.updates(), 1u);
+  EXPECT_EQ(covariance_problem(asym, FusionOptions{}), "not symmetric");
+  EXPECT_EQ(covariance_problem(nan_cov, FusionOptions{}), "not finite");
+  EXPECT_NE(covariance_problem(rank2, FusionOptions{}).find("singular"), std::string::npos);
+}
+
+// P = diag(1e-4, 4e-4, 1e-6), error (1 cm, 2 cm, 1 mm): 1 + 1 + 1 = 3. A singular P gives NaN.
+TEST(Fusion, NeesHandWorked) {
+  const Eigen::Matrix3d P = Eigen::Vector3d(1e-4, 4e-4, 1e-6).asDiagonal();
+  EXPECT_NEAR(nees({0.01, 0.02, 0.001}, P, Eigen::Vector3d::Zero()), 3.0, 1e-9);
+  EXPECT_TRUE(
+      std::isnan(nees(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero(), Eigen::Vector3d::Ones())));
+}
+
+TEST(Fusion, OptionsValidateNamesTheField) {
+  FusionOptions o;
+  o.process_noise_m2_per_s = -1.0;
+  o.gate_chi2 = 0.0;
+  const std::string e = test::error_of([&] { o.validate(); });
+  EXPECT_NE(e.find("fusion.process_noise_m2_per_s = -1: must be >= 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("fusion.gate_chi2 = 0: must be > 0"), std::string::npos) << e;
+}
