@@ -21,6 +21,7 @@
 #include "encircle/test/component_host.hpp"
 #include "encircle/test/dds_test.hpp"
 #include "encircle/test/domain.hpp"
+#include "encircle/test/status.hpp"
 
 void encircle_register_component_create_base(encircle::runtime::Registry&);
 
@@ -61,6 +62,7 @@ struct Rig {
   std::unique_ptr<test::ComponentHost> host;
   dds::Participant p{test::loopback(domain)};
   dds::Writer<ros_msg::Twist> cmd{p, "rt/rb/cmd_vel", command_qos()};
+  test::StatusMonitor status{p, "create_base"};
 
   explicit Rig(create_base::oi::Model m)
       : fake(create_base::FakeCreateOptions{m, link, 2000, 2600}) {
@@ -171,6 +173,13 @@ TEST(CreateBaseComponent, UnplugReplugNothingMovesUntilAFreshCommand) {
         return disconnected_seen;
       },
       3000ms));
+  // Not fatal: DEGRADED on the status, naming what is missing, while it keeps reopening.
+  EXPECT_TRUE(r.status.wait_until(
+      [&](const test::ComponentStatusView& v) {
+        return v.state == encircle_msg_STATE_DEGRADED &&
+               v.last_error.find(r.link) != std::string::npos;
+      },
+      "to report DEGRADED naming the device"));
   for (int i = 0; i < 5; ++i) {  // commands while unplugged go nowhere
     r.send(0.3);
     std::this_thread::sleep_for(20ms);
@@ -183,6 +192,11 @@ TEST(CreateBaseComponent, UnplugReplugNothingMovesUntilAFreshCommand) {
         return r.fake.snapshot().commands > commands_before + 3 && r.fake.snapshot().streaming;
       },
       3000ms));
+  EXPECT_TRUE(r.status.wait_until(
+      [](const test::ComponentStatusView& v) {
+        return v.state == encircle_msg_STATE_ACTIVE && v.last_error.empty();
+      },
+      "to report ACTIVE again once the robot streams"));
   std::this_thread::sleep_for(200ms);
   EXPECT_TRUE(r.fake.snapshot().wheels.is_zero()) << "moved without a fresh command";
   r.send(0.15);

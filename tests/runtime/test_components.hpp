@@ -15,6 +15,8 @@ struct TickerOptions {
   int count = 3;
   std::string label;
   int stop_after = 0;  // request the end of the run after this many ticks (0 = never)
+  int degraded_from = 0;   // report DEGRADED from this tick (0 = never) ...
+  int degraded_until = 0;  // ... until this one
   void validate() const {
     OptionChecker c("ticker");
     c.gt("period_s", period_s, 0.0);
@@ -34,6 +36,8 @@ class Ticker : public runtime::Component {
     d.param("count", &Options::count, "1", "a bounded integer").range(0, 10);
     d.param("label", &Options::label, "", "free text");
     d.param("stop_after", &Options::stop_after, "1", "ticks before requesting stop").min(0);
+    d.param("degraded_from", &Options::degraded_from, "1", "first tick reported DEGRADED (0 = never)").min(0);
+    d.param("degraded_until", &Options::degraded_until, "1", "first tick ACTIVE again").min(0);
     d.ports([](const Options& o, runtime::PortSet& p) { p.writes<msg::Header>("out", o.topic, "state"); });
   }
   explicit Ticker(runtime::Context& ctx) : ctx_(ctx), pub_(ctx.publisher<msg::Header>("out")) {
@@ -43,6 +47,12 @@ class Ticker : public runtime::Component {
       dds::fill_header(*h, ctx_.clock().now(), pub_.next_seq(), "world");
       pub_.publish(*h);
       const int n = static_cast<int>(++ctx_.counter("ticks"));
+      const auto& opt = ctx_.options<Options>();
+      if (opt.degraded_from > 0 && n >= opt.degraded_from && n < opt.degraded_until) {
+        ctx_.set_degraded("device unplugged since tick " + std::to_string(opt.degraded_from));
+      } else {
+        ctx_.clear_degraded();
+      }
       if (ctx_.options<Options>().stop_after > 0 && n >= ctx_.options<Options>().stop_after) {
         ctx_.request_stop("ticked enough");
       }

@@ -85,6 +85,33 @@ TEST(Lifecycle, ComponentStopRequestEndsTheRun) {
   EXPECT_LT(res.wall_seconds, 10.0);
 }
 
+// A component reporting a non-fatal condition (Context::set_degraded) is DEGRADED on the status
+// with the reason as last_error, published at once (ticks 20-40 of a 10 ms ticker last 0.2 s:
+// the once-a-second status alone would miss them), keeps running, returns to ACTIVE by itself,
+// and the run still exits 0.
+TEST(Lifecycle, DegradedIsPublishedAtOnceAndClearsWithoutStopping) {
+  const int domain = test::unique_domain();
+  auto d = deploy(header(domain) +
+                  "hosts:\n  a:\n    components:\n      - {type: ticker, name: dev, params: {degraded_from: 20, "
+                  "degraded_until: 40}}\n");
+  dds::Participant obs(test::loopback(domain));
+  test::StatusMonitor status(obs, "dev");
+  Container c(d, "a", quiet(30));
+  RunResult res;
+  std::thread host([&] { res = c.run(); });
+  ASSERT_TRUE(status.wait_until([](const test::ComponentStatusView& v) { return v.state == encircle_msg_STATE_DEGRADED; },
+                                "to report DEGRADED"));
+  EXPECT_EQ(status.last().last_error, "device unplugged since tick 20");
+  EXPECT_EQ(status.last().counter("ticks"), 20.0);  // published in the executor pass of tick 20
+  ASSERT_TRUE(status.wait_until([](const test::ComponentStatusView& v) { return v.state == encircle_msg_STATE_ACTIVE; },
+                                "to report ACTIVE again"));
+  EXPECT_EQ(status.last().last_error, "");
+  EXPECT_EQ(status.last().counter("ticks"), 40.0);  // at once, not at the next once-a-second status
+  c.stop("test done");
+  host.join();
+  EXPECT_EQ(res.exit_code, 0) << res.reason;
+}
+
 // Two containers (as two hosts) in lockstep: the ticker on the master writes at t = k·10 ms; the
 // relay on the other host sees each sample exactly one tick later and re-publishes it then, so
 // the relayed source timestamps are stamp + 10 ms, every time, with nothing lost.

@@ -71,7 +71,7 @@ TEST(Params, ValidateRunsAfterParsing) {
 TEST(Params, DescribeListsDefaultsUnitsAndRules) {
   const auto reg = test::test_registry();
   const auto specs = reg.find("ticker")->describe();
-  ASSERT_EQ(specs.size(), 5u);
+  ASSERT_EQ(specs.size(), 7u);  // period_s, topic, count, label, stop_after, degraded_from, degraded_until
   EXPECT_EQ(specs[0].name, "period_s");
   EXPECT_EQ(specs[0].unit, "s");
   EXPECT_EQ(specs[0].default_text, "0.01");

@@ -28,6 +28,7 @@ const char* state_text(int s) {
     case encircle_msg_STATE_ACTIVE: return "active";
     case encircle_msg_STATE_FINALIZED: return "finalized";
     case encircle_msg_STATE_ERROR: return "ERROR";
+    case encircle_msg_STATE_DEGRADED: return "DEGRADED";  // active, recovering by itself
   }
   return "?";
 }

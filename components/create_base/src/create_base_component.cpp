@@ -4,9 +4,10 @@
 //   writes rt/<robot>/base/state   encircle::msg::BaseState (state)  — 10 Hz and on every change
 // The rules (watchdog on the receive clock, hazards, reconnection) are the core's
 // (base_controller.hpp); this file moves bytes and samples. A device that cannot be opened or
-// disappears is a status condition (counters, BaseState.connected/detail, a warning), reopened
-// every reconnect_period_s without leaving ACTIVE; deactivation sends a zero Drive Direct and
-// Start (the OI returns to Passive) — SIGTERM goes through deactivation.
+// disappears is a status condition (DEGRADED with the reason on rt/encircle/status, counters,
+// BaseState.connected/detail, a warning), reopened every reconnect_period_s without stopping;
+// deactivation sends a zero Drive Direct and Start (the OI returns to Passive) — SIGTERM goes
+// through deactivation.
 #include <array>
 
 #include "encircle/core/angles.hpp"
@@ -195,6 +196,9 @@ class CreateBaseComponent : public runtime::Component {
       last_state_ = core_.drive_state();
       last_detail_ = core_.detail();
     }
+    // No device, no sensor data or the wrong OI mode: DEGRADED on the status with the reason (the
+    // adapter keeps reopening / re-requesting by itself); ACTIVE again once the robot answers.
+    ctx_.set_degraded(core_.error());
     sync_counters();
   }
 

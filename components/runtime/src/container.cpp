@@ -65,6 +65,7 @@ struct Container::Impl {
     std::unique_ptr<Component> comp;
     std::uint8_t state = encircle_msg_STATE_UNCONFIGURED;
     std::string last_error;
+    std::string degraded_published;  // Context::degraded() as of the last status published
   };
   std::vector<Instance> instances;
   std::unique_ptr<dds::Writer<msg::ComponentStatus>> status_writer;
@@ -135,15 +136,18 @@ struct Container::Impl {
     publish_status(in);
   }
 
-  void publish_status(const Instance& in) {
+  void publish_status(Instance& in) {
     if (!status_writer) return;
+    // An active component reporting a non-fatal condition (Context::set_degraded) is DEGRADED.
+    const bool degraded = in.state == encircle_msg_STATE_ACTIVE && !in.ctx->degraded().empty();
+    in.degraded_published = in.ctx->degraded();
     dds::Sample<msg::ComponentStatus> s;
     dds::fill_header(s->header, clock->now(), status_seq++, "");
     dds::set_string(s->host, host);
     dds::set_string(s->component, in.ctx->name());
     dds::set_string(s->type, in.ctx->type());
-    s->state = in.state;
-    dds::set_string(s->last_error, in.last_error);
+    s->state = degraded ? encircle_msg_STATE_DEGRADED : in.state;
+    dds::set_string(s->last_error, degraded ? in.ctx->degraded() : in.last_error);
     std::vector<std::pair<std::string, double>> counters(in.ctx->counters().begin(), in.ctx->counters().end());
     for (const auto& p : in.ctx->ports()) {
       if (p->reader) counters.emplace_back("in." + p->decl.port, static_cast<double>(p->delivered));
@@ -163,9 +167,15 @@ struct Container::Impl {
 
   void publish_status_if_due() {
     const Time now = wall_now();
-    if (now < next_status_wall) return;
+    if (now < next_status_wall) {
+      // A degraded condition that appeared, changed or cleared is published at once.
+      for (auto& in : instances) {
+        if (in.ctx->degraded() != in.degraded_published) publish_status(in);
+      }
+      return;
+    }
     next_status_wall = now + std::chrono::seconds(1);
-    for (const auto& in : instances) publish_status(in);
+    for (auto& in : instances) publish_status(in);
   }
 
   void drain_events() {
@@ -237,7 +247,7 @@ struct Container::Impl {
         in.ctx->log().info("active ({} ports, {} timers)", in.ctx->ports().size(), in.ctx->timers().size());
       }
     }
-    for (const auto& in : instances) publish_status(in);
+    for (auto& in : instances) publish_status(in);
   }
 
   void teardown() {

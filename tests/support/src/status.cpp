@@ -30,6 +30,8 @@ std::string state_name(int state) {
       return "FINALIZED";
     case encircle_msg_STATE_ERROR:
       return "ERROR";
+    case encircle_msg_STATE_DEGRADED:
+      return "DEGRADED";
     case -1:
       return "(no status yet)";
     default:

@@ -132,6 +132,16 @@ class Context {
   /// Asks the container to end the run (e.g. the target path is complete).
   void request_stop(const std::string& reason);
 
+  /// Reports a non-fatal condition (a device unplugged and being reopened, a device not
+  /// answering): while active, the status shows STATE_DEGRADED with `why` as last_error, published
+  /// at once when `why` changes; callbacks and timers keep running. An empty `why` is
+  /// clear_degraded(). Call from the component's own callbacks, timers and hooks.
+  void set_degraded(const std::string& why) { degraded_ = why; }
+  /// The condition is over: the status shows ACTIVE again.
+  void clear_degraded() { degraded_.clear(); }
+  /// The condition reported, empty when none.
+  const std::string& degraded() const { return degraded_; }
+
   // ---- used by the runtime ----
   void add_port(const PortDecl& decl, const std::string& topic, const dds::QosProfile& qos);
   std::vector<std::unique_ptr<PortRuntime>>& ports() { return ports_; }
@@ -160,6 +170,7 @@ class Context {
   std::vector<Timer> timers_;
   std::map<std::string, double> counters_;
   std::string stop_reason_;
+  std::string degraded_;
 };
 
 }  // namespace encircle::runtime

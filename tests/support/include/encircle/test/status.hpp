@@ -18,7 +18,7 @@
 
 namespace encircle::test {
 
-/// "UNCONFIGURED", "INACTIVE", "ACTIVE", "FINALIZED", "ERROR", or the number.
+/// "UNCONFIGURED", "INACTIVE", "ACTIVE", "FINALIZED", "ERROR", "DEGRADED", or the number.
 std::string state_name(int state);
 
 /// The latest status of one component.
