@@ -4,3 +4,11 @@
 encircle_add_library(NAME pan_servo_core
   SOURCES src/maestro.cpp src/pan_core.cpp
   PUBLIC_DEPS encircle::core)
+
+# The fake controller (a thread on a pseudo-terminal): tests, benchmarks and `encircle fake maestro`.
+encircle_add_library(NAME pan_servo_fake
+  SOURCES src/fake_maestro.cpp
+  PUBLIC_DEPS encircle::pan_servo_core encircle::serial Threads::Threads)
+
+encircle_add_component(NAME pan_servo SOURCES src/pan_servo_component.cpp
+  DEPS encircle::pan_servo_core encircle::serial)
