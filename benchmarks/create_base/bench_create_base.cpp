@@ -1,7 +1,9 @@
 // Command-to-serial latency of create_base: a cmd_vel sample written by another participant on
 // loopback DDS → the adapter's callback → Drive Direct bytes read by the fake robot on the pty.
 // Prints p50/p99/max over N commands with alternating speeds (so every command changes the
-// wheels and is sent). Usage: bench_create_base [N=400] [model=create2]
+// wheels and is sent), then the watchdog: K times, commands at 20 Hz for 0.3 s then silence,
+// the time from the last command to the zero Drive Direct (bound: command_timeout_s 0.5 s + one
+// 15 ms serial period). Usage: bench_create_base [N=400] [model=create2] [K=20]
 #include <unistd.h>
 
 #include <algorithm>
@@ -20,6 +22,7 @@
 #include "encircle/runtime/container.hpp"
 #include "encircle/runtime/manifest.hpp"
 #include "encircle/runtime/registry.hpp"
+#include "encircle/test/domain.hpp"
 
 void encircle_register_component_create_base(encircle::runtime::Registry&);
 
@@ -30,17 +33,20 @@ using Clock = std::chrono::steady_clock;
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 400;
   const std::string model = argc > 2 ? argv[2] : "create2";
+  const int k_watchdog = argc > 3 ? std::atoi(argv[3]) : 20;
   const std::string link = "/tmp/encircle_bench_create_" + std::to_string(::getpid());
   create_base::FakeCreate fake({create_base::oi::model_from_string(model), link, 2000, 2600});
   std::mutex mu;
-  std::vector<Clock::time_point> arrivals;
+  std::vector<Clock::time_point> arrivals, zeros;
   fake.set_drive_listener([&](const create_base::WheelSpeeds& w, Clock::time_point t) {
     std::lock_guard lk(mu);
-    if (!w.is_zero()) arrivals.push_back(t);
+    (w.is_zero() ? zeros : arrivals).push_back(t);
   });
   runtime::Registry reg;
   encircle_register_component_create_base(reg);
-  const int domain = 200 + ::getpid() % 30;
+  // A domain no test or other run holds (the tests' lock files): the tests use rt/rb/cmd_vel too.
+  const test::DomainLease lease = test::acquire_domain();
+  const int domain = lease.id();
   const std::string cfg = std::string(ENCIRCLE_SOURCE_DIR) + "/qos/cyclonedds-loopback.xml";
   auto dep = runtime::validate(
       runtime::load_manifest_string("system: bench\ndomain: " + std::to_string(domain) +
@@ -94,9 +100,42 @@ int main(int argc, char** argv) {
       lat_ms.push_back(std::chrono::duration<double, std::milli>(got - sent).count());
     std::this_thread::sleep_for(20ms);
   }
+  // The watchdog: silence after a burst of commands, zero Drive Direct expected 0.5 s later.
+  std::this_thread::sleep_for(600ms);
+  std::vector<double> stop_s;
+  for (int k = 0; k < k_watchdog; ++k) {
+    Clock::time_point last{};
+    for (int i = 0; i < 6; ++i) {
+      ros_msg::Twist t{};
+      t.linear.x = 0.1 + 0.01 * (i % 2);
+      cmd.write(t);
+      last = Clock::now();
+      std::this_thread::sleep_for(50ms);
+    }
+    std::size_t zeros_before;
+    {
+      std::lock_guard lk(mu);
+      zeros_before = zeros.size();
+    }
+    Clock::time_point zero{};
+    while (Clock::now() - last < 2s && zero == Clock::time_point{}) {
+      std::this_thread::sleep_for(1ms);
+      std::lock_guard lk(mu);
+      for (std::size_t z = zeros_before; z < zeros.size(); ++z) {
+        if (zeros[z] > last) {
+          zero = zeros[z];
+          break;
+        }
+      }
+    }
+    if (zero != Clock::time_point{})
+      stop_s.push_back(std::chrono::duration<double>(zero - last).count());
+    std::this_thread::sleep_for(100ms);
+  }
   container.stop("bench done");
   host.join();
   std::sort(lat_ms.begin(), lat_ms.end());
+  std::sort(stop_s.begin(), stop_s.end());
   auto pct = [&](double f) {
     return lat_ms.empty()
                ? 0.0
@@ -114,12 +153,23 @@ int main(int argc, char** argv) {
       "create_base command-to-serial latency (%s, cmd_vel on loopback DDS -> Drive Direct read by "
       "the fake on the pty)\n",
       model.c_str());
-  std::printf("machine: %s, %u hardware threads (shared)\n", cpu.c_str(),
-              std::thread::hardware_concurrency());
+  std::string load = "unknown";
+  std::ifstream la("/proc/loadavg");
+  std::getline(la, load);
+  std::printf("machine: %s, %u hardware threads (shared), load average %s\n", cpu.c_str(),
+              std::thread::hardware_concurrency(), load.c_str());
   std::printf("commands %d, delivered %zu, p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", n,
               lat_ms.size(), pct(0.5), pct(0.99), lat_ms.empty() ? 0.0 : lat_ms.back());
   std::printf(
-      "baseline: none before (first measurement); the fake reads the pty in <=5 ms slices, "
-      "so the figure includes up to one poll wake-up\n");
-  return lat_ms.size() == static_cast<std::size_t>(n) ? 0 : 1;
+      "baseline: none before (first measurement); the fake's thread wakes on the first byte "
+      "(poll on the pty), so this is DDS + executor + write + pty\n");
+  std::printf(
+      "watchdog: %d bursts, zero Drive Direct after the last command min %.3f s, p50 %.3f s, max "
+      "%.3f s (rule: 0.5 s on the receive clock + one 15 ms serial period = 0.515 s)\n",
+      k_watchdog, stop_s.empty() ? 0.0 : stop_s.front(),
+      stop_s.empty() ? 0.0 : stop_s[stop_s.size() / 2], stop_s.empty() ? 0.0 : stop_s.back());
+  return lat_ms.size() == static_cast<std::size_t>(n) &&
+                 stop_s.size() == static_cast<std::size_t>(k_watchdog)
+             ? 0
+             : 1;
 }
