@@ -1,6 +1,7 @@
 // encircle fake create [--model create1|create2] [--link PATH]: a fake robot on a pseudo-terminal,
-// printing the device path to give the adapter (docs/hardware.md "Testing without the robot").
-// The `fake` parent command is shared with other device fakes (each cmd file adds its own).
+// printing the device path to give the adapter (docs/hardware.md "Testing each adapter without the
+// robot"). The `fake` parent command is shared with other device fakes (each cmd file adds its
+// own).
 #include <atomic>
 #include <csignal>
 #include <iostream>
@@ -17,15 +18,6 @@ void on_signal(int) {
   g_stop = true;
 }
 
-/// The `fake` subcommand, created by whichever device fake registers first.
-CLI::App* fake_parent(CLI::App& root) {
-  for (auto* f : root.get_subcommands([](CLI::App* a) { return a->get_name() == "fake"; }))
-    return f;
-  auto* f = root.add_subcommand("fake", "device fakes for testing adapters without the hardware");
-  f->require_subcommand(1);
-  return f;
-}
-
 void wait_for_signal(const std::function<void()>& every_second) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -37,7 +29,7 @@ void wait_for_signal(const std::function<void()>& every_second) {
 }
 
 void setup(CLI::App& root, int& exit_code) {
-  auto* cmd = fake_parent(root)->add_subcommand(
+  auto* cmd = fake_command(root)->add_subcommand(
       "create", "a fake iRobot Create (Open Interface) on a pseudo-terminal");
   auto model = std::make_shared<std::string>("create1");
   auto link = std::make_shared<std::string>();

@@ -20,17 +20,8 @@ void on_signal(int) {
   g_stop = true;
 }
 
-/// The `fake` subcommand, created by whichever device fake registers first (cmd_fake.cpp too).
-CLI::App* fake_parent(CLI::App& root) {
-  for (auto* f : root.get_subcommands([](CLI::App* a) { return a->get_name() == "fake"; }))
-    return f;
-  auto* f = root.add_subcommand("fake", "device fakes for testing adapters without the hardware");
-  f->require_subcommand(1);
-  return f;
-}
-
 void setup(CLI::App& root, int& exit_code) {
-  auto* cmd = fake_parent(root)->add_subcommand(
+  auto* cmd = fake_command(root)->add_subcommand(
       "maestro", "a fake Pololu Maestro servo controller (compact protocol) on a pseudo-terminal");
   auto o = std::make_shared<pan_servo::FakeMaestroOptions>();
   auto home = std::make_shared<std::string>("off");
