@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -66,11 +67,19 @@ ComponentHost::ComponentHost(const runtime::Registry& registry, int domain,
                                 inline_manifest(domain, components, options.clock), "inline.yaml"),
                             registry)),
       options_(std::move(options)) {
-  if (options_.run_dir.empty()) options_.run_dir = test_run_dir();
+  if (options_.run_dir.empty()) {
+    options_.run_dir = test_run_dir();
+    owns_run_dir_ = true;
+  }
 }
 
 ComponentHost::~ComponentHost() {
   stop();
+  container_.reset();  // its logs close before the directory goes
+  if (owns_run_dir_ && std::getenv("ENCIRCLE_KEEP_TEST_OUTPUT") == nullptr) {
+    std::error_code ignored;
+    std::filesystem::remove_all(options_.run_dir, ignored);
+  }
 }
 
 runtime::RunResult ComponentHost::run() {

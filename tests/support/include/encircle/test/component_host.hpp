@@ -58,7 +58,8 @@ class ComponentHost {
  public:
   ComponentHost(const runtime::Registry& registry, int domain, const std::string& components,
                 HostOptions options = {});
-  /// Stops a started host and joins it.
+  /// Stops a started host and joins it; removes the run directory test_run_dir() made for it
+  /// (kept when ENCIRCLE_KEEP_TEST_OUTPUT is set).
   ~ComponentHost();
   ComponentHost(const ComponentHost&) = delete;
   ComponentHost& operator=(const ComponentHost&) = delete;
@@ -81,6 +82,7 @@ class ComponentHost {
   std::optional<runtime::Container> container_;
   runtime::RunResult result_;
   std::thread thread_;
+  bool owns_run_dir_ = false;
 };
 
 }  // namespace encircle::test
