@@ -17,6 +17,7 @@
 #include "encircle/runtime/overrides.hpp"
 #include "encircle/test/component_host.hpp"
 #include "encircle/test/dds_test.hpp"
+#include "encircle/test/wait.hpp"
 
 using namespace encircle;
 using namespace std::chrono_literals;
@@ -69,6 +70,11 @@ TEST_P(RobotHost, RunsAgainstTheFakeCreate) {
   for (const auto& s : images.take()) n_images += dds::as_span(s.data.data).size() > 0 ? 1 : 0;
   EXPECT_GT(n_odom, 10u) << "odometry at rest from the Create's sensor stream";
   EXPECT_GT(n_images, 10u);
+  // The adapter's last bytes (zero Drive Direct, Start = Passive) may still be in the pty when the
+  // host returns; the fake reads them on its own thread.
+  EXPECT_TRUE(
+      test::wait_until([&] { return fake.snapshot().mode == create_base::oi::OiMode::kPassive; },
+                       "the fake Create in Passive after shutdown", std::chrono::seconds(2)));
   const auto st = fake.snapshot();
   EXPECT_EQ(st.violations, 0u) << st.last_violation;
   EXPECT_GT(st.frames_sent, 10u);
