@@ -2,5 +2,5 @@
 # view by gradient descent on the fused trace (relative stage, then the world), realised on a
 # holonomic body, a Create with a pan servo, or a Create alone. The core knows no DDS.
 encircle_add_library(NAME nbv_core
-  SOURCES src/fusion.cpp src/nbv.cpp src/realise.cpp src/stereo_rig.cpp
+  SOURCES src/fusion.cpp src/nbv.cpp src/planner.cpp src/realise.cpp src/stereo_rig.cpp
   PUBLIC_DEPS encircle::core encircle::stereo_core Eigen3::Eigen)
