@@ -7,6 +7,8 @@ encircle_add_library(NAME world_sim_core
     src/target_path.cpp
     src/world.cpp
     src/reference_source.cpp
+    src/pan_joint.cpp
+    src/holonomic_body.cpp
   PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen)
 
 # Component binding (DDS) is added below by the runtime integration.

@@ -4,6 +4,7 @@ encircle_add_test(NAME test_world_sim
     test_target_path.cpp
     test_world.cpp
     test_reference_source.cpp
+    test_pan_and_holonomic.cpp
   DEPS encircle::world_sim_core)
 
 # The binding on topics, through the harness: command freshness on the receive clock (a writer's

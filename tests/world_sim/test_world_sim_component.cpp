@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -14,6 +15,7 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/writer.hpp"
+#include "encircle/runtime/clock.hpp"
 #include "encircle/test/harness.hpp"
 
 void encircle_register_component_world_sim(encircle::runtime::Registry&);
@@ -207,4 +209,80 @@ TEST_F(WorldSimOnTopics, CommandsAreSaturatedAndBadOnesStopTheRobot) {
   EXPECT_EQ(status_.last().state, encircle_msg_STATE_ACTIVE);
   EXPECT_EQ(status_.last().last_error, "");
   EXPECT_EQ(host_.stop().exit_code, 0);
+}
+
+// Seed 001 §11-12 on topics: r1 a holonomic camera body taking rt/r1/goal_pose, r2 a unicycle
+// with its camera on a pan joint (rt/r2/pan/command -> rt/r2/pan/state). The body reaches the
+// goal (x, y, lift, heading) and its camera follows (0.45 m + lift up, looking heading + 90°);
+// the joint reaches the commanded angle and reports it, connected; a NaN pan command and a lift
+// beyond max_lift_m are refused, counted, and the previous goals kept.
+TEST(WorldSimBodiesOnTopics, HolonomicBodyAndPanJoint) {
+  runtime::Registry reg = test::registry_with({encircle_register_component_world_sim});
+  const int domain = test::unique_domain();
+  dds::Participant p(test::loopback(domain));
+  test::StatusMonitor status(p, "world");
+  test::ComponentHost host(reg, domain,
+                           world(", holonomic: [r1], pan: [r2], holonomic_speed_mps: 1.0,\n"
+                                 "           holonomic_yaw_rate_deg_s: 180, pan_rate_deg_s: 180,\n"
+                                 "           pan_accel_deg_s2: 720"));
+  host.start();
+  dds::Writer<ros_msg::PoseStamped> goal(p, "rt/r1/goal_pose", test::profile("state"));
+  dds::Writer<msg::PanCommand> pan(p, "rt/r2/pan/command", test::profile("command"));
+  dds::Reader<msg::PanState> pan_state(p, "rt/r2/pan/state", test::observer_of("state"));
+  dds::Reader<msg::GroundTruth> truth(p, "rt/sim/ground_truth", test::observer_of("truth"));
+  ASSERT_TRUE(test::readers_matched(goal));
+  ASSERT_TRUE(test::readers_matched(pan));
+  ASSERT_TRUE(test::writers_matched(pan_state));
+
+  const auto send_goal = [&](double x, double y, double lift, double yaw) {
+    dds::Sample<ros_msg::PoseStamped> s;
+    dds::fill_header(s->header, runtime::wall_now(), "world");
+    s->pose = dds::planar_pose(x, y, yaw);
+    s->pose.position.z = lift;
+    goal.write(*s);
+  };
+  const auto send_pan = [&](double angle) {
+    dds::Sample<msg::PanCommand> s;
+    dds::fill_header(s->header, runtime::wall_now(), 0, "r2/pan");
+    s->angle_rad = angle;
+    pan.write(*s);
+  };
+  std::optional<Eigen::Isometry3d> camera;
+  std::optional<double> angle;
+  bool connected = false;
+  const auto take = [&] {
+    test::drain(truth, [&](const auto& s) {
+      for (const auto& r : dds::as_span(s.data.robots)) {
+        if (dds::view(r.name) == "r1") camera = dds::to_eigen(r.camera_pose);
+      }
+    });
+    test::drain(pan_state, [&](const auto& s) {
+      angle = s.data.angle_rad;
+      connected = s.data.connected;
+    });
+  };
+  ASSERT_TRUE(test::wait_until(
+      [&] {
+        send_goal(0.3, -1.5, 0.2, kPi / 2);
+        send_pan(-kPi / 4);
+        std::this_thread::sleep_for(50ms);
+        take();
+        return camera && angle &&
+               (camera->translation() - Eigen::Vector3d(0.3, -1.5, 0.65)).norm() < 1e-6 &&
+               std::abs(*angle + kPi / 4) < 1e-9;
+      },
+      "r1's camera at (0.3, -1.5, 0.65) and r2's pan at -45°"));
+  // Heading 90° + mount 90°: the optical axis looks along -x.
+  EXPECT_NEAR(camera->linear().col(2).x(), -1.0, 1e-9);
+  EXPECT_TRUE(connected);
+
+  send_pan(std::nan(""));
+  send_goal(0.0, 0.0, 5.0, 0.0);  // lift beyond max_lift_m (1 m)
+  ASSERT_TRUE(status.wait_for_counter("pan_commands_refused", 1));
+  ASSERT_TRUE(status.wait_for_counter("pose_commands_refused", 1));
+  std::this_thread::sleep_for(200ms);
+  take();
+  EXPECT_NEAR((camera->translation() - Eigen::Vector3d(0.3, -1.5, 0.65)).norm(), 0.0, 1e-6);
+  EXPECT_NEAR(*angle, -kPi / 4, 1e-9);
+  EXPECT_EQ(status.last().last_error, "");
 }

@@ -54,10 +54,18 @@ void WorldOptions::validate() const {
             "placement.explicit_poses",
             "has " + std::to_string(placement.explicit_poses.size()) + " poses for " +
                 std::to_string(robot_names.size()) + " robots");
+  for (const auto* list : {&holonomic_robots, &pan_robots}) {
+    for (const auto& n : *list) {
+      c.require(seen.count(n) == 1, list == &holonomic_robots ? "holonomic_robots" : "pan_robots",
+                "'" + n + "' is not one of robot_names");
+    }
+  }
   c.throw_if_any();
   limits.validate();
   target.validate();
   placement.validate();
+  holonomic.validate();
+  pan.validate();
 }
 
 std::vector<sim::Pose2D> initial_robot_poses(const WorldOptions& o, const sim::Pose2D& target_start) {
@@ -108,7 +116,18 @@ World::World(WorldOptions options)
       now_(options_.start_time) {
   if (step_.count() <= 0) throw InvalidArgument("world_sim.step_s: rounds to 0 ns");
   const auto poses = initial_robot_poses(options_, path_.start_pose());
-  for (const auto& p : poses) robots_.push_back(Robot{p, {}, {}, std::nullopt, std::nullopt, false});
+  const auto listed = [](const std::vector<std::string>& names, const std::string& n) {
+    return std::find(names.begin(), names.end(), n) != names.end();
+  };
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const auto& p = poses[i];
+    Robot r{p, {}, {}, std::nullopt, std::nullopt, false, std::nullopt, std::nullopt};
+    if (listed(options_.holonomic_robots, options_.robot_names[i])) {
+      r.body.emplace(options_.holonomic, p.x_m, p.y_m, p.yaw_rad);
+    }
+    if (listed(options_.pan_robots, options_.robot_names[i])) r.pan.emplace(options_.pan, 0.0);
+    robots_.push_back(std::move(r));
+  }
   diagnostics_.robots.resize(robots_.size());
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     diagnostics_.robots[i].min_wall_clearance_m =
@@ -123,10 +142,44 @@ int World::robot_index(std::string_view name) const {
   return -1;
 }
 
+World::Robot& World::robot_named(std::string_view name, const char* what) {
+  const int idx = robot_index(name);
+  if (idx < 0) throw InvalidArgument(std::string("world_sim.") + what + ": unknown robot '" + std::string(name) + "'");
+  return robots_[static_cast<std::size_t>(idx)];
+}
+
+PoseCommandStatus World::set_pose_command(std::string_view robot, double x_m, double y_m, double lift_m,
+                                          double yaw_rad) {
+  Robot& r = robot_named(robot, "set_pose_command");
+  if (!r.body) {
+    throw InvalidArgument("world_sim.set_pose_command: robot '" + std::string(robot) +
+                          "' is not holonomic (it takes velocity commands)");
+  }
+  RobotCounters& k = diagnostics_.robots[static_cast<std::size_t>(robot_index(robot))];
+  const auto status = r.body->command(x_m, y_m, lift_m, yaw_rad);
+  ++(status == PoseCommandStatus::kAccepted ? k.pose_commands_accepted : k.pose_commands_refused);
+  return status;
+}
+
+PanCommandStatus World::set_pan_command(std::string_view robot, double angle_rad, double max_speed_rad_s) {
+  Robot& r = robot_named(robot, "set_pan_command");
+  if (!r.pan) {
+    throw InvalidArgument("world_sim.set_pan_command: robot '" + std::string(robot) + "' has no pan joint");
+  }
+  RobotCounters& k = diagnostics_.robots[static_cast<std::size_t>(robot_index(robot))];
+  const auto status = r.pan->command(angle_rad, max_speed_rad_s);
+  ++(status == PanCommandStatus::kAccepted ? k.pan_commands_accepted : k.pan_commands_refused);
+  return status;
+}
+
 CommandStatus World::set_command(std::string_view robot, double v_mps, double omega_rad_s, Time stamp) {
   const int idx = robot_index(robot);
   if (idx < 0) throw InvalidArgument("world_sim.set_command: unknown robot '" + std::string(robot) + "'");
   Robot& r = robots_[static_cast<std::size_t>(idx)];
+  if (r.body) {
+    throw InvalidArgument("world_sim.set_command: robot '" + std::string(robot) +
+                          "' is holonomic (it takes pose commands)");
+  }
   RobotCounters& k = diagnostics_.robots[static_cast<std::size_t>(idx)];
   if (r.last_command_stamp && stamp < *r.last_command_stamp) {
     ++k.commands_out_of_order;
@@ -161,10 +214,20 @@ void World::step() {
     RobotCounters& k = diagnostics_.robots[i];
     // A stale command is never executed (the base adapter does the same): decelerate to a stop.
     r.command_fresh = r.command_stamp && to_seconds(now_ - *r.command_stamp) <= timeout;
-    if (!r.command_fresh) ++k.stale_steps;
-    const Twist2D target = r.command_fresh ? r.command : Twist2D{};
-    r.velocity = accelerate_towards(r.velocity, target, options_.limits, dt);
-    r.pose = integrate_unicycle(r.pose, r.velocity, dt);
+    if (r.pan) r.pan->step(dt);
+    if (r.body) {
+      // A holonomic body has no velocity command to go stale: it holds its last pose goal.
+      r.command_fresh = true;
+      r.body->step(dt);
+      r.pose = {r.body->x_m(), r.body->y_m(), r.body->yaw_rad()};
+      const double c = std::cos(r.pose.yaw_rad), sn = std::sin(r.pose.yaw_rad);
+      r.velocity = {c * r.body->vx_mps() + sn * r.body->vy_mps(), r.body->yaw_rate_rad_s()};
+    } else {
+      if (!r.command_fresh) ++k.stale_steps;
+      const Twist2D target = r.command_fresh ? r.command : Twist2D{};
+      r.velocity = accelerate_towards(r.velocity, target, options_.limits, dt);
+      r.pose = integrate_unicycle(r.pose, r.velocity, dt);
+    }
     if (options_.walls_block_robots) {
       // The body cannot pass a wall: hold it at the wall (its wheels keep turning).
       r.pose.x_m = std::clamp(r.pose.x_m, std::min(room.x_min_m + r_body, 0.5 * (room.x_min_m + room.x_max_m)),
@@ -175,6 +238,8 @@ void World::step() {
     const double clearance = room.distance_to_walls_m(r.pose.x_m, r.pose.y_m) - r_body;
     if (clearance <= 1e-12) ++k.wall_contact_steps;
     k.min_wall_clearance_m = std::min(k.min_wall_clearance_m, clearance);
+    // Held at a wall: the body stays where the wall let it be (its goal is kept).
+    if (r.body) r.body->place(r.pose.x_m, r.pose.y_m);
   }
   now_ += step_;
   ++diagnostics_.steps;
@@ -204,7 +269,21 @@ GroundTruth World::truth() const {
     RobotTruth rt;
     rt.name = options_.robot_names[i];
     rt.pose = r.pose;
-    rt.T_world_camera = sim::camera_pose_in_world(r.pose, options_.mount);
+    sim::CameraMount mount = options_.mount;
+    if (r.pan) {
+      rt.has_pan = true;
+      rt.pan_rad = r.pan->angle_rad();
+      rt.pan_target_rad = r.pan->target_rad();
+      rt.pan_rate_rad_s = r.pan->rate_rad_s();
+      rt.pan_moving = r.pan->moving();
+      mount.yaw_offset_rad += rt.pan_rad;
+    }
+    rt.T_world_camera = sim::camera_pose_in_world(r.pose, mount);
+    if (r.body) {
+      rt.holonomic = true;
+      rt.lift_m = r.body->lift_m();
+      rt.T_world_camera.translation().z() += rt.lift_m;
+    }
     rt.velocity = r.velocity;
     rt.command_fresh = r.command_fresh;
     rt.wall_clearance_m = options_.room.distance_to_walls_m(r.pose.x_m, r.pose.y_m) - options_.robot_radius_m;

@@ -3,11 +3,21 @@
 //   writes rt/sim/ground_truth        encircle::msg::GroundTruth (truth)
 //   writes rt/<r>/pose                PoseWithCovarianceStamped  (state) — reference pose source
 //   writes rt/slam/dynamic_points     encircle::msg::DynamicPoints (state) — reference pose source
+//   reads  rt/<r>/goal_pose           geometry_msgs/PoseStamped (state) — holonomic bodies
+//                                     instead of cmd_vel (seed 001 §11): x, y on the floor, z = lift
+//   reads  rt/<r>/pan/command         encircle::msg::PanCommand (command) — robots with a pan joint
+//   writes rt/<r>/pan/state           encircle::msg::PanState (state)     — (seed 001 §12)
+//   writes rt/<r>/pose                PoseWithCovarianceStamped (state) — mocap pose source
+//   writes rt/<r>/camera/pose         PoseWithCovarianceStamped (state) — mocap on the camera rig
 // The reference pose source stands in for CoSLAM (seed 000 §III-A) until it runs: disable it with
-// reference: false when a real SLAM publishes those topics.
+// reference: false when a real SLAM publishes those topics. The mocap pose source (mocap: true)
+// stands in for OptiTrack (seed 001 §4): the true base pose and the true camera pose (optical
+// frame, through mount, pan and lift) at mocap_period_s, with Gaussian noise of the given sigmas.
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
+#include <random>
 
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
@@ -63,6 +73,29 @@ struct WorldSimParams {
   double outlier_fraction = 0.05;
   double dropout_probability = 0.0;
   double scale_drift_per_s = 0.0;
+  // holonomic camera bodies and pan joints (seed 001 §11-12)
+  std::vector<std::string> holonomic;
+  double holonomic_speed_mps = 0.5;
+  double holonomic_yaw_rate_deg_s = 60.0;
+  double min_lift_m = -0.3;
+  double max_lift_m = 1.0;
+  std::vector<std::string> pan;
+  double pan_min_deg = -180.0;
+  double pan_max_deg = 180.0;
+  double pan_rate_deg_s = 90.0;
+  double pan_accel_deg_s2 = 180.0;
+  double camera_yaw_offset_deg = 90.0;
+  // mocap pose source (seed 001 §4)
+  bool mocap = false;
+  double mocap_period_s = 0.01;
+  double mocap_position_sigma_m = 0.0;
+  double mocap_angle_sigma_deg = 0.0;
+  std::vector<double> room;  // [x_min, x_max, y_min, y_max] m; empty: the default room
+
+  bool is_holonomic(const std::string& r) const {
+    return std::find(holonomic.begin(), holonomic.end(), r) != holonomic.end();
+  }
+  bool has_pan(const std::string& r) const { return std::find(pan.begin(), pan.end(), r) != pan.end(); }
 
   /// Checks this struct, then the core's own option rules (so a manifest is rejected before
   /// anything runs).
@@ -99,6 +132,23 @@ WorldOptions world_options(const WorldSimParams& p, Time start) {
   for (const auto& ip : p.initial_poses) o.placement.explicit_poses.push_back({ip[0], ip[1], deg_to_rad(ip[2])});
   if (p.look_at.size() == 2) o.placement.look_at = Eigen::Vector2d(p.look_at[0], p.look_at[1]);
   o.start_time = start;
+  o.mount.yaw_offset_rad = deg_to_rad(p.camera_yaw_offset_deg);
+  o.holonomic_robots = p.holonomic;
+  o.holonomic.max_speed_mps = p.holonomic_speed_mps;
+  o.holonomic.max_yaw_rate_rad_s = deg_to_rad(p.holonomic_yaw_rate_deg_s);
+  o.holonomic.min_lift_m = p.min_lift_m;
+  o.holonomic.max_lift_m = p.max_lift_m;
+  o.pan_robots = p.pan;
+  o.pan.min_angle_rad = deg_to_rad(p.pan_min_deg);
+  o.pan.max_angle_rad = deg_to_rad(p.pan_max_deg);
+  o.pan.max_rate_rad_s = deg_to_rad(p.pan_rate_deg_s);
+  o.pan.max_accel_rad_s2 = deg_to_rad(p.pan_accel_deg_s2);
+  if (p.room.size() == 4) {
+    o.room.x_min_m = p.room[0];
+    o.room.x_max_m = p.room[1];
+    o.room.y_min_m = p.room[2];
+    o.room.y_max_m = p.room[3];
+  }
   return o;
 }
 
@@ -124,6 +174,8 @@ void WorldSimParams::validate() const {
   for (const auto& p : initial_poses) c.require(p.size() == 3, "initial_poses", "each entry is [x_m, y_m, yaw_deg]");
   c.require(truth_period_s >= step_s, "truth_period_s", "must be >= step_s");
   c.require(look_at.empty() || look_at.size() == 2, "look_at", "is [x_m, y_m] or empty");
+  c.require(room.empty() || room.size() == 4, "room", "is [x_min_m, x_max_m, y_min_m, y_max_m] or empty");
+  c.require(!(mocap && reference), "mocap", "and reference both publish rt/<r>/pose: enable one of them");
   c.throw_if_any();
   const WorldOptions w = world_options(*this, Time{0});
   w.validate();
@@ -177,9 +229,40 @@ class WorldSimComponent : public runtime::Component {
     d.param("outlier_fraction", &Options::outlier_fraction, "1", "fraction of points that are outliers").range(0, 1);
     d.param("dropout_probability", &Options::dropout_probability, "1", "probability of a frame without points").range(0, 1);
     d.param("scale_drift_per_s", &Options::scale_drift_per_s, "1/s", "SLAM scale drift rate (s(t) = 1 + rate·t)").range(-0.1, 0.1);
+    d.param("holonomic", &Options::holonomic, "", "robots that are holonomic camera bodies taking rt/<r>/goal_pose (seed 001 §11)");
+    d.param("holonomic_speed_mps", &Options::holonomic_speed_mps, "m/s", "holonomic body speed limit").gt(0);
+    d.param("holonomic_yaw_rate_deg_s", &Options::holonomic_yaw_rate_deg_s, "deg/s", "holonomic body turn-rate limit").gt(0);
+    d.param("min_lift_m", &Options::min_lift_m, "m", "holonomic body: lowest commanded lift (goal z)").range(-10, 0);
+    d.param("max_lift_m", &Options::max_lift_m, "m", "holonomic body: highest commanded lift (goal z)").range(0, 10);
+    d.param("pan", &Options::pan, "", "robots whose camera sits on a pan joint, on rt/<r>/pan/* (seed 001 §12)");
+    d.param("pan_min_deg", &Options::pan_min_deg, "deg", "pan commands below are refused");
+    d.param("pan_max_deg", &Options::pan_max_deg, "deg", "pan commands above are refused");
+    d.param("pan_rate_deg_s", &Options::pan_rate_deg_s, "deg/s", "pan joint speed limit").gt(0);
+    d.param("pan_accel_deg_s2", &Options::pan_accel_deg_s2, "deg/s^2", "pan joint acceleration limit").gt(0);
+    d.param("camera_yaw_offset_deg", &Options::camera_yaw_offset_deg, "deg", "camera (pan zero) relative to the heading (seed 000: 90)");
+    d.param("mocap", &Options::mocap, "", "publish rt/<r>/pose and rt/<r>/camera/pose from truth (OptiTrack stand-in)");
+    d.param("mocap_period_s", &Options::mocap_period_s, "s", "mocap pose period (OptiTrack: 100 Hz)").gt(0);
+    d.param("mocap_position_sigma_m", &Options::mocap_position_sigma_m, "m", "mocap position noise per axis").min(0);
+    d.param("mocap_angle_sigma_deg", &Options::mocap_angle_sigma_deg, "deg", "mocap orientation noise per axis").min(0);
+    d.param("room", &Options::room, "m", "[x_min, x_max, y_min, y_max] of the walls (default: the lab room)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       for (const auto& r : o.robots) {
-        p.reads<ros_msg::Twist>("cmd_vel_" + r, "rt/" + r + "/cmd_vel", "command", "velocity command of " + r);
+        if (o.is_holonomic(r)) {
+          p.reads<ros_msg::PoseStamped>("goal_pose_" + r, "rt/" + r + "/goal_pose", "state",
+                                        "pose command of the holonomic body " + r);
+        } else {
+          p.reads<ros_msg::Twist>("cmd_vel_" + r, "rt/" + r + "/cmd_vel", "command", "velocity command of " + r);
+        }
+        if (o.has_pan(r)) {
+          p.reads<msg::PanCommand>("pan_command_" + r, "rt/" + r + "/pan/command", "command", "pan joint command of " + r);
+          p.writes<msg::PanState>("pan_state_" + r, "rt/" + r + "/pan/state", "state", "pan joint state of " + r);
+        }
+        if (o.mocap) {
+          p.writes<ros_msg::PoseWithCovarianceStamped>("mocap_pose_" + r, "rt/" + r + "/pose", "state",
+                                                       "mocap pose of " + r + " (world frame)");
+          p.writes<ros_msg::PoseWithCovarianceStamped>("mocap_camera_" + r, "rt/" + r + "/camera/pose", "state",
+                                                       "mocap pose of " + r + "'s camera optical frame (world)");
+        }
       }
       p.writes<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth");
       if (o.reference) {
@@ -198,9 +281,25 @@ class WorldSimComponent : public runtime::Component {
         world_(world_options(p_, ctx.clock().now())),
         truth_pub_(ctx.publisher<msg::GroundTruth>("ground_truth")) {
     for (const auto& r : p_.robots) {
-      ctx.subscribe<ros_msg::Twist>("cmd_vel_" + r, [this, r](const ros_msg::Twist& t, const runtime::SampleMeta& m) {
-        on_command(r, t, m);
-      });
+      if (p_.is_holonomic(r)) {
+        ctx.subscribe<ros_msg::PoseStamped>("goal_pose_" + r, [this, r](const ros_msg::PoseStamped& g, const runtime::SampleMeta&) {
+          on_pose_command(r, g);
+        });
+      } else {
+        ctx.subscribe<ros_msg::Twist>("cmd_vel_" + r, [this, r](const ros_msg::Twist& t, const runtime::SampleMeta& m) {
+          on_command(r, t, m);
+        });
+      }
+      if (p_.has_pan(r)) {
+        ctx.subscribe<msg::PanCommand>("pan_command_" + r, [this, r](const msg::PanCommand& c, const runtime::SampleMeta&) {
+          on_pan_command(r, c);
+        });
+        pan_pubs_[r] = &ctx.publisher<msg::PanState>("pan_state_" + r);
+      }
+      if (p_.mocap) {
+        mocap_pubs_[r] = {&ctx.publisher<ros_msg::PoseWithCovarianceStamped>("mocap_pose_" + r),
+                          &ctx.publisher<ros_msg::PoseWithCovarianceStamped>("mocap_camera_" + r)};
+      }
     }
     if (p_.reference) {
       reference_ = std::make_unique<ReferenceSource>(reference_options(p_), static_cast<std::uint64_t>(p_.seed));
@@ -224,6 +323,29 @@ class WorldSimComponent : public runtime::Component {
     }
   }
 
+  void on_pose_command(const std::string& robot, const ros_msg::PoseStamped& g) {
+    const auto& q = g.pose.orientation;
+    const auto status = world_.set_pose_command(robot, g.pose.position.x, g.pose.position.y, g.pose.position.z,
+                                                dds::yaw_of(q));
+    ++ctx_.counter("pose_commands");
+    if (status != PoseCommandStatus::kAccepted) {
+      ++ctx_.counter("pose_commands_refused");
+      ctx_.log().warn("{}: pose command ({}, {}, {}) refused ({}): previous goal kept", robot, g.pose.position.x,
+                      g.pose.position.y, g.pose.position.z,
+                      status == PoseCommandStatus::kRefusedNonFinite ? "not finite" : "lift beyond limits");
+    }
+  }
+
+  void on_pan_command(const std::string& robot, const msg::PanCommand& c) {
+    const auto status = world_.set_pan_command(robot, c.angle_rad, c.max_speed_rad_s);
+    ++ctx_.counter("pan_commands");
+    if (status != PanCommandStatus::kAccepted) {
+      ++ctx_.counter("pan_commands_refused");
+      ctx_.log().warn("{}: pan command {} rad refused ({}): previous target kept", robot, c.angle_rad,
+                      status == PanCommandStatus::kRefusedNonFinite ? "not finite" : "beyond the limits");
+    }
+  }
+
   void step() {
     const Time now = ctx_.clock().now();
     world_.step_to(now);
@@ -232,6 +354,11 @@ class WorldSimComponent : public runtime::Component {
       publish_truth(gt);
       next_truth_ = now + seconds_to_duration(p_.truth_period_s);
       update_robot_counters();
+      publish_pan_states(gt);
+    }
+    if (p_.mocap && now >= next_mocap_) {
+      publish_mocap(gt);
+      next_mocap_ = now + seconds_to_duration(p_.mocap_period_s);
     }
     if (reference_) publish_reference(reference_->sample(gt, now));
     if (gt.target.path_completed && p_.stop_when_path_completed) {
@@ -255,6 +382,54 @@ class WorldSimComponent : public runtime::Component {
       ctx_.counter(r + ".commands_saturated") = static_cast<double>(k[i].commands_saturated);
       ctx_.counter(r + ".commands_out_of_order") = static_cast<double>(k[i].commands_out_of_order);
       ctx_.counter(r + ".wall_contact_steps") = static_cast<double>(k[i].wall_contact_steps);
+      if (p_.is_holonomic(r)) ctx_.counter(r + ".pose_commands_refused") = static_cast<double>(k[i].pose_commands_refused);
+      if (p_.has_pan(r)) ctx_.counter(r + ".pan_commands_refused") = static_cast<double>(k[i].pan_commands_refused);
+    }
+  }
+
+  void publish_pan_states(const GroundTruth& gt) {
+    for (const auto& r : gt.robots) {
+      if (!r.has_pan) continue;
+      auto& pub = *pan_pubs_.at(r.name);
+      dds::Sample<msg::PanState> s;
+      dds::fill_header(s->header, gt.stamp, pub.next_seq(), r.name + "/pan");
+      s->angle_rad = r.pan_rad;
+      s->target_rad = r.pan_target_rad;
+      s->moving = r.pan_moving;
+      s->connected = true;  // a simulated joint always answers
+      s->errors = 0;
+      dds::set_string(s->detail, "");
+      pub.publish(*s);
+    }
+  }
+
+  /// The mocap stand-in: true poses plus Gaussian noise (position per axis, orientation as a small
+  /// rotation about a random axis per axis), with the noise's covariance.
+  void publish_mocap(const GroundTruth& gt) {
+    const double ps = p_.mocap_position_sigma_m, as = deg_to_rad(p_.mocap_angle_sigma_deg);
+    const auto noisy = [&](Eigen::Isometry3d T) {
+      std::normal_distribution<double> n(0.0, 1.0);
+      const Eigen::Vector3d dp(n(rng_) * ps, n(rng_) * ps, n(rng_) * ps);
+      const Eigen::Vector3d da(n(rng_) * as, n(rng_) * as, n(rng_) * as);
+      T.translation() += dp;
+      if (da.norm() > 0.0) T.linear() = Eigen::AngleAxisd(da.norm(), da.normalized()).toRotationMatrix() * T.linear();
+      return T;
+    };
+    for (const auto& r : gt.robots) {
+      auto [base_pub, camera_pub] = mocap_pubs_.at(r.name);
+      Eigen::Isometry3d T_base = Eigen::Isometry3d::Identity();
+      T_base.linear() = Eigen::AngleAxisd(r.pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      T_base.translation() = Eigen::Vector3d(r.pose.x_m, r.pose.y_m, r.lift_m);
+      for (auto [pub, T] : {std::pair{base_pub, noisy(T_base)}, std::pair{camera_pub, noisy(r.T_world_camera)}}) {
+        dds::Sample<ros_msg::PoseWithCovarianceStamped> s;
+        dds::fill_header(s->header, gt.stamp, "world");
+        s->pose.pose = dds::to_pose(T);
+        for (int i = 0; i < 3; ++i) {
+          s->pose.covariance[i * 7] = std::max(ps * ps, 1e-12);
+          s->pose.covariance[21 + i * 7] = std::max(as * as, 1e-12);
+        }
+        pub->publish(*s);
+      }
     }
   }
 
@@ -269,6 +444,7 @@ class WorldSimComponent : public runtime::Component {
       robots[i].camera_pose = dds::to_pose(r.T_world_camera);
       robots[i].velocity.linear.x = r.velocity.v_mps;
       robots[i].velocity.angular.z = r.velocity.omega_rad_s;
+      robots[i].pose.position.z = r.lift_m;
     }
     s->target_pose = dds::planar_pose(gt.target.pose.x_m, gt.target.pose.y_m, gt.target.pose.yaw_rad);
     s->target_velocity = {gt.target.velocity_mps.x(), gt.target.velocity_mps.y(), 0.0};
@@ -316,7 +492,13 @@ class WorldSimComponent : public runtime::Component {
   std::unique_ptr<ReferenceSource> reference_;
   std::map<std::string, runtime::Publisher<ros_msg::PoseWithCovarianceStamped>*> pose_pubs_;
   runtime::Publisher<msg::DynamicPoints>* points_pub_ = nullptr;
+  std::map<std::string, runtime::Publisher<msg::PanState>*> pan_pubs_;
+  std::map<std::string, std::pair<runtime::Publisher<ros_msg::PoseWithCovarianceStamped>*,
+                                  runtime::Publisher<ros_msg::PoseWithCovarianceStamped>*>>
+      mocap_pubs_;
+  std::mt19937_64 rng_{static_cast<std::uint64_t>(p_.seed) * 7919u + 17u};
   Time next_truth_{INT64_MIN};
+  Time next_mocap_{INT64_MIN};
   std::optional<Time> completed_at_;
 };
 

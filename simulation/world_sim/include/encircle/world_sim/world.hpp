@@ -13,6 +13,8 @@
 
 #include "encircle/core/time.hpp"
 #include "encircle/sim/geometry.hpp"
+#include "encircle/world_sim/holonomic_body.hpp"
+#include "encircle/world_sim/pan_joint.hpp"
 #include "encircle/world_sim/target_path.hpp"
 #include "encircle/world_sim/unicycle.hpp"
 
@@ -58,6 +60,14 @@ struct WorldOptions {
   TargetPathOptions target;
   PlacementOptions placement;
   Time start_time{0};  ///< simulation time of the first state
+  /// Robots (of robot_names) that are holonomic camera bodies (seed 001 §11) taking pose commands
+  /// (set_pose_command) instead of unicycles taking velocities.
+  std::vector<std::string> holonomic_robots;
+  HolonomicLimits holonomic;
+  /// Robots (of robot_names) whose camera sits on a pan joint (seed 001 §12): the camera looks
+  /// mount.yaw_offset_rad + the pan angle from the heading.
+  std::vector<std::string> pan_robots;
+  PanJointLimits pan;
 
   /// Throws encircle::InvalidArgument naming every broken rule (scope "world_sim").
   void validate() const;
@@ -83,6 +93,13 @@ struct RobotTruth {
   double nearest_robot_distance_m = 0.0;///< base centre to the nearest other robot (inf if alone)
   bool sees_whole_target = false;       ///< sim::sees_whole_target for this camera
   double target_image_height_px = 0.0;  ///< sim::target_image_height_px (seed 000 Fig. 8)
+  bool holonomic = false;               ///< a holonomic body (pose commands)
+  double lift_m = 0.0;                  ///< holonomic body: height above its nominal one
+  bool has_pan = false;                 ///< the camera sits on a pan joint
+  double pan_rad = 0.0;                 ///< pan angle (CCW, 0 = the mount's direction)
+  double pan_target_rad = 0.0;          ///< commanded pan angle
+  double pan_rate_rad_s = 0.0;
+  bool pan_moving = false;
 };
 
 /// The target in the ground-truth snapshot.
@@ -116,6 +133,10 @@ struct RobotCounters {
   std::uint64_t stale_steps = 0;         ///< steps without a fresh command (stopping or stopped)
   std::uint64_t wall_contact_steps = 0;  ///< steps that ended touching a wall
   double min_wall_clearance_m = 0.0;     ///< smallest wall_clearance_m seen
+  std::uint64_t pose_commands_accepted = 0;  ///< holonomic bodies
+  std::uint64_t pose_commands_refused = 0;   ///< not finite, or a lift beyond the limits
+  std::uint64_t pan_commands_accepted = 0;
+  std::uint64_t pan_commands_refused = 0;    ///< not finite, or beyond the angle limits
 };
 
 /// World counters since start.
@@ -137,6 +158,17 @@ class World {
   /// robot decelerate (within the acceleration limits) to a stop. Throws encircle::InvalidArgument
   /// for an unknown robot name (a wiring error, not data).
   CommandStatus set_command(std::string_view robot, double v_mps, double omega_rad_s, Time stamp);
+
+  /// Hands a holonomic body its next pose: floor position, lift and heading of the body (the
+  /// camera follows through the mount). Throws encircle::InvalidArgument for an unknown robot or
+  /// one that is not holonomic (wiring errors); refuses non-finite poses and lifts beyond the
+  /// limits (counted), keeping the previous goal.
+  PoseCommandStatus set_pose_command(std::string_view robot, double x_m, double y_m, double lift_m,
+                                     double yaw_rad);
+  /// Hands a robot's pan joint its target angle (rad) and speed limit (rad/s, 0: the joint's).
+  /// Throws encircle::InvalidArgument for an unknown robot or one without a pan joint; refuses
+  /// (counted) non-finite angles and angles beyond the limits, keeping the previous target.
+  PanCommandStatus set_pan_command(std::string_view robot, double angle_rad, double max_speed_rad_s = 0.0);
 
   /// Advances in fixed steps of step_s while now() + step_s ≤ t; returns the number of steps.
   /// now() therefore stays on the step grid (start_time + k·step_s); t < now() does nothing.
@@ -163,7 +195,10 @@ class World {
     std::optional<Time> command_stamp;       // none: never commanded, or rejected
     std::optional<Time> last_command_stamp;  // newest stamp handed in (ordering)
     bool command_fresh = false;
+    std::optional<HolonomicBody> body;       // holonomic bodies only
+    std::optional<PanJoint> pan;             // robots with a pan joint only
   };
+  Robot& robot_named(std::string_view name, const char* what);
   WorldOptions options_;
   TargetPath path_;
   Duration step_;
