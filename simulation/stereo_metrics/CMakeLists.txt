@@ -1,0 +1,7 @@
+# stereo_metrics — what a stereo next-best-view run is judged by (issue 11, seed 001 §11-13): per
+# iteration the fused error and NEES of every target against ground truth, the single-view errors,
+# targets in view and distances; summary.json and stereo_metrics.csv. The orbit's metrics
+# (simulation/metrics) are untouched. The core knows no DDS.
+encircle_add_library(NAME stereo_metrics_core
+  SOURCES src/stereo_metrics.cpp
+  PUBLIC_DEPS encircle::core encircle::io Eigen3::Eigen)

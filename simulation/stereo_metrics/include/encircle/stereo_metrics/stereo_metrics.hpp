@@ -1,0 +1,127 @@
+#pragma once
+/// @file
+/// What a stereo next-best-view run is judged by (issue 11, seed 001 §11-13) from ground truth:
+/// per NBV iteration the fused error of each target and its NEES, the single-view errors of the
+/// views that were fused, whether the true targets were inside both images, and how close the
+/// rig came. Plain C++ (no DDS); the stereo_metrics component feeds it and writes the files.
+///
+/// Summary (summary.json, the keys issue 11 names):
+///  - nbv_iterations: fused iterations;
+///  - target_error_final_m: the worst target's fused error at the last iteration;
+///  - iterations_to_sub_mm: the first iteration after which every target stays under 1 mm
+///    (null if never);
+///  - fused_over_mean_measurement_max: over iterations ≥ 2, the worst target's fused error
+///    divided by the mean single-view error of its views fused so far (seed 001 Fig. 12's spike
+///    is this ratio above 1);
+///  - fused_nees_mean: (x̂ − x)ᵀ P⁻¹ (x̂ − x) of the fused estimates, mean over targets and
+///    iterations (χ²₃: 3 for a consistent filter; its 95 % band over N samples is
+///    chi2_band_95(N));
+///  - single_view_error_at_3m_m: mean single-view error of targets 2.5–3.5 m from the rig (every
+///    triangulation, fused or not; null if none);
+///  - targets_in_view_fraction: fraction of ground-truth samples with every true target inside
+///    both images;
+///  - min_distance_to_target_m: the smallest rig-to-target distance over the samples.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace encircle::stereo_metrics {
+
+/// The rectified pair, for the in-view test (pixels relative to the image, OpenCV convention).
+struct RigGeometry {
+  double f_px = 700.0;
+  double cx_px = 319.5;
+  double cy_px = 239.5;
+  int width_px = 640;
+  int height_px = 480;
+  double baseline_m = 0.20;
+  /// Throws encircle::InvalidArgument naming the field (scope "stereo_metrics").
+  void validate() const;
+  /// True when q (rig frame: x right along the baseline, y down, z forward; origin at the
+  /// baseline's middle) projects inside both images.
+  bool in_both_images(const Eigen::Vector3d& q_rig_m) const;
+};
+
+/// One row of the per-iteration table (stereo_metrics.csv).
+struct IterationRow {
+  int iteration = 0;
+  std::string target_id;
+  double fused_error_m = 0.0;
+  double measurement_error_m = 0.0;       ///< of the view fused at this iteration (NaN: none)
+  double mean_measurement_error_m = 0.0;  ///< of the views fused so far
+  double nees = 0.0;
+  double fused_sigma_m = 0.0;  ///< √tr P
+  double distance_m = 0.0;     ///< rig to the true target at the view (NaN: unknown)
+};
+
+/// The summary (see the file brief); optional = null in JSON.
+struct StereoSummary {
+  int nbv_iterations = 0;
+  std::optional<double> target_error_final_m;
+  std::optional<int> iterations_to_sub_mm;
+  std::optional<double> fused_over_mean_measurement_max;
+  std::optional<double> fused_nees_mean;
+  int fused_nees_samples = 0;
+  std::optional<double> single_view_error_at_3m_m;
+  int single_views_at_3m = 0;
+  std::optional<double> targets_in_view_fraction;
+  std::optional<double> min_distance_to_target_m;
+  int truth_samples = 0;
+  int unknown_targets = 0;  ///< estimates of ids without a truth (not judged)
+};
+
+/// The 95 % two-sided band of the mean of n χ²₃ samples (normal approximation of χ²_{3n}/n:
+/// 3 ± 1.96·√(6/n)). n ≥ 1.
+std::pair<double, double> chi2_band_95(int n);
+
+/// Accumulates one run. Not thread-safe.
+class StereoRunMetrics {
+ public:
+  /// `truth`: target id → true world position (m). Throws InvalidArgument when empty or not
+  /// finite, or for a bad rig.
+  StereoRunMetrics(std::map<std::string, Eigen::Vector3d> truth, RigGeometry rig);
+
+  /// A triangulation of `id` (world) in the targets message `seq`, seen from T_world_rig.
+  void add_measurement(std::uint32_t seq, const std::string& id, const Eigen::Vector3d& p_world,
+                       const Eigen::Isometry3d& T_world_rig);
+  /// A fused iteration: the estimates after fusing the targets message `observation_seq`.
+  struct Fused {
+    std::string id;
+    Eigen::Vector3d x_world = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d P_world = Eigen::Matrix3d::Identity();
+  };
+  void add_iteration(int iteration, std::uint32_t observation_seq, const std::vector<Fused>& fused);
+  /// A ground-truth pose of the rig (every target's visibility and distance).
+  void add_truth_pose(const Eigen::Isometry3d& T_world_rig);
+
+  StereoSummary summary() const;
+  const std::vector<IterationRow>& rows() const { return rows_; }
+  /// Writes dir/summary.json and dir/stereo_metrics.csv. Throws io::FileError naming the path.
+  void write(const std::filesystem::path& dir) const;
+
+ private:
+  std::map<std::string, Eigen::Vector3d> truth_;
+  RigGeometry rig_;
+  // seq -> id -> (error, distance)
+  std::map<std::uint32_t, std::map<std::string, std::pair<double, double>>> measurements_;
+  double error_3m_sum_ = 0.0;
+  int error_3m_n_ = 0;
+  std::map<std::string, std::pair<double, int>> fused_measurement_sum_;  // id -> (sum, n)
+  std::vector<IterationRow> rows_;
+  std::map<int, double> worst_by_iteration_;
+  double ratio_max_ = -1.0;
+  double nees_sum_ = 0.0;
+  int nees_n_ = 0;
+  int truth_samples_ = 0;
+  int truth_all_in_view_ = 0;
+  double min_distance_ = -1.0;
+  int unknown_ = 0;
+  int last_iteration_ = 0;
+};
+
+}  // namespace encircle::stereo_metrics
