@@ -2,14 +2,11 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
-#include <condition_variable>
 #include <mutex>
-#include <thread>
 
 #include "encircle/create_base/odometry.hpp"
-#include "encircle/serial/pty.hpp"
+#include "encircle/serial/fake_device.hpp"
 
 namespace encircle::create_base {
 namespace {
@@ -66,7 +63,6 @@ std::int16_t s16(const std::uint8_t* d) {
 
 struct FakeCreate::Impl {
   FakeCreateOptions o;
-  serial::PseudoTerminal pty;
   mutable std::mutex mu;
   FakeCreateSnapshot snap;
   oi::Sensors sensors;
@@ -74,15 +70,11 @@ struct FakeCreate::Impl {
   std::vector<std::uint8_t> pending;  // bytes of an incomplete command
   double dist_acc_mm = 0, angle_acc_deg = 0, left_counts = 0, right_counts = 0;
   DriveListener listener;
-  std::atomic<bool> stop{false};
-  std::thread thread;
-  // Only the fake's thread touches the pty: other threads queue requests.
-  oi::Bytes to_inject;
-  int plug_request = 0;  // +1 replug, -1 unplug, 0 none
-  std::uint64_t plug_done = 0, plug_asked = 0;
-  std::condition_variable plug_cv;
+  // Declared last: destroyed (its thread joined) before the state its hooks use.
+  serial::FakeDeviceLoop loop;
 
-  explicit Impl(const FakeCreateOptions& opt) : o(opt), pty(opt.link_path) {
+  explicit Impl(const FakeCreateOptions& opt)
+      : o(opt), loop(opt.link_path, std::chrono::milliseconds(15), mu) {
     sensors.charge_mah = static_cast<std::uint16_t>(o.battery_charge_mah);
     sensors.capacity_mah = static_cast<std::uint16_t>(o.battery_capacity_mah);
     sensors.voltage_mv = 15600;
@@ -173,7 +165,7 @@ struct FakeCreate::Impl {
             d.assign(static_cast<std::size_t>(std::max(1, oi::packet_size(id, o.model))), 0);
           reply.insert(reply.end(), d.begin(), d.end());
         }
-        pty.write_all(reply, 50ms);
+        loop.write(reply, 50ms);
         break;
       }
       default:
@@ -244,82 +236,39 @@ struct FakeCreate::Impl {
         static_cast<long long>(std::floor(std::abs(right_counts))) & 0xFFFF);
     sensors.oi_mode = static_cast<std::uint8_t>(snap.mode);
     const oi::Bytes f = oi::encode_stream_frame(stream_ids, sensors, o.model);
-    if (pty.write_all(f, 20ms).ok()) ++snap.frames_sent;
+    if (loop.write(f, 20ms).ok()) ++snap.frames_sent;
   }
 
-  void requests() {
-    std::lock_guard lk(mu);
-    if (plug_request != 0) {
-      if (plug_request < 0) {
-        pty.unplug();
-      } else {
-        pty.replug();
-        pending.clear();
-      }
-      plug_request = 0;
-      ++plug_done;
-      plug_cv.notify_all();
-    }
-    if (!to_inject.empty() && pty.is_open()) pty.write_all(to_inject, 50ms);
-    to_inject.clear();
-  }
-
-  void run() {
-    auto next = Clock::now();
-    std::array<std::uint8_t, 512> buf{};
-    while (!stop) {
-      next += 15ms;
-      // Read commands until the next stream slot (in slices, to serve requests promptly).
-      for (;;) {
-        requests();
-        const auto left = next - Clock::now();
-        if (left <= Clock::duration::zero()) break;
-        if (!pty.is_open()) {
-          std::this_thread::sleep_for(std::min<Clock::duration>(left, 5ms));
-          continue;
-        }
-        const auto slice = std::min<Clock::duration>(left, 5ms);
-        const serial::IoResult r = pty.read_some(buf, std::chrono::duration_cast<Duration>(slice));
-        if (r.ok()) {
-          const auto arrival = Clock::now();
-          std::lock_guard lk(mu);
-          snap.bytes_received += r.bytes;
-          parse(buf.data(), r.bytes, arrival);
-        }
-      }
-      std::lock_guard lk(mu);
-      if (!pty.is_open()) continue;
-      integrate(0.015);
-      safety();
-      if (snap.streaming && snap.mode != oi::OiMode::kOff) send_frame();
-    }
-  }
-
-  void plug(int request) {
-    std::unique_lock lk(mu);
-    plug_request = request;
-    const auto want = ++plug_asked;
-    plug_cv.wait_for(lk, 2s, [&] { return plug_done >= want; });
+  serial::FakeDeviceLoop::Hooks hooks() {
+    return {[this](std::span<const std::uint8_t> b, serial::FakeDeviceLoop::Clock::time_point t) {
+              snap.bytes_received += b.size();
+              parse(b.data(), b.size(), t);
+            },
+            [this] {
+              integrate(0.015);
+              safety();
+              if (snap.streaming && snap.mode != oi::OiMode::kOff) send_frame();
+            },
+            [this] { pending.clear(); }};
   }
 };
 
 FakeCreate::FakeCreate(const FakeCreateOptions& o) : impl_(std::make_unique<Impl>(o)) {
-  impl_->thread = std::thread([this] { impl_->run(); });
+  impl_->loop.start(impl_->hooks());
 }
 
 FakeCreate::~FakeCreate() {
-  impl_->stop = true;
-  if (impl_->thread.joinable()) impl_->thread.join();
+  impl_->loop.stop();
 }
 
 std::string FakeCreate::path() const {
-  return impl_->pty.path();
+  return impl_->loop.path();
 }
 
 FakeCreateSnapshot FakeCreate::snapshot() const {
   std::lock_guard lk(impl_->mu);  // the pty is only opened/closed under this lock
   FakeCreateSnapshot s = impl_->snap;
-  s.plugged = impl_->pty.is_open();
+  s.plugged = impl_->loop.plugged();
   return s;
 }
 
@@ -340,17 +289,16 @@ void FakeCreate::set_cliff(bool front_left) {
 }
 
 void FakeCreate::inject(const oi::Bytes& bytes) {
-  std::lock_guard lk(impl_->mu);
-  impl_->to_inject.insert(impl_->to_inject.end(), bytes.begin(), bytes.end());
+  impl_->loop.inject(bytes);
 }
 
 // A robot whose cable is pulled keeps its OI mode and its last Drive Direct (the adapter's job is
 // to send a zero as soon as it is back).
 void FakeCreate::unplug() {
-  impl_->plug(-1);
+  impl_->loop.unplug();
 }
 void FakeCreate::replug() {
-  impl_->plug(+1);
+  impl_->loop.replug();
 }
 
 void FakeCreate::set_drive_listener(DriveListener l) {

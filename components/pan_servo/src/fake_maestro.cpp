@@ -2,16 +2,13 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <mutex>
-#include <thread>
 #include <utility>
 
 #include "encircle/core/check.hpp"
-#include "encircle/serial/pty.hpp"
+#include "encircle/serial/fake_device.hpp"
 
 namespace encircle::pan_servo {
 namespace {
@@ -66,7 +63,6 @@ struct FakeMaestro::Impl {
   };
 
   FakeMaestroOptions o;
-  serial::PseudoTerminal pty;
   mutable std::mutex mu;
   std::vector<Channel> ch;
   FakeMaestroSnapshot snap;
@@ -75,19 +71,14 @@ struct FakeMaestro::Impl {
   bool skipping = false;   // inside a Pololu-protocol (0xAA) packet
   bool muted = false;
   TargetListener listener;
-  std::atomic<bool> stop{false};
-  std::thread thread;
-  // Only the fake's thread touches the pty: other threads queue requests.
-  maestro::Bytes to_inject;
-  int plug_request = 0;  // +1 replug, -1 unplug
-  std::uint64_t plug_done = 0, plug_asked = 0;
-  std::condition_variable plug_cv;
+  // Declared last: destroyed (its thread joined) before the state its hooks use.
+  serial::FakeDeviceLoop loop;
 
   static const FakeMaestroOptions& validated(const FakeMaestroOptions& opt) {
     opt.validate();
     return opt;
   }
-  explicit Impl(const FakeMaestroOptions& opt) : o(validated(opt)), pty(opt.link_path) {
+  explicit Impl(const FakeMaestroOptions& opt) : o(validated(opt)), loop(opt.link_path, kTick, mu) {
     power_up();
   }
 
@@ -143,7 +134,7 @@ struct FakeMaestro::Impl {
   void reply(std::initializer_list<std::uint8_t> bytes) {
     if (muted) return;
     ++snap.queries_answered;
-    pty.write_all(maestro::Bytes(bytes), 50ms);
+    loop.write(maestro::Bytes(bytes), 50ms);
   }
 
   // One complete command in `pending` (command byte first, CRC byte last in CRC mode).
@@ -287,78 +278,32 @@ struct FakeMaestro::Impl {
     }
   }
 
-  void requests() {
-    std::lock_guard lk(mu);
-    if (plug_request != 0) {
-      if (plug_request < 0) {
-        pty.unplug();
-      } else {
-        pty.replug();
-        power_up();
-      }
-      plug_request = 0;
-      ++plug_done;
-      plug_cv.notify_all();
-    }
-    if (!to_inject.empty() && pty.is_open()) pty.write_all(to_inject, 50ms);
-    to_inject.clear();
-  }
-
-  void run() {
-    auto next = Clock::now();
-    std::array<std::uint8_t, 256> buf{};
-    while (!stop) {
-      next += kTick;
-      for (;;) {
-        requests();
-        const auto left = next - Clock::now();
-        if (left <= Clock::duration::zero()) break;
-        if (!pty.is_open()) {
-          std::this_thread::sleep_for(std::min<Clock::duration>(left, 5ms));
-          continue;
-        }
-        const auto slice = std::min<Clock::duration>(left, 5ms);
-        const serial::IoResult r = pty.read_some(buf, std::chrono::duration_cast<Duration>(slice));
-        if (r.ok()) {
-          const auto arrival = Clock::now();
-          std::lock_guard lk(mu);
-          snap.bytes_received += r.bytes;
-          parse(buf.data(), r.bytes, arrival);
-        }
-      }
-      std::lock_guard lk(mu);
-      if (pty.is_open()) move();
-      // A late thread (a loaded machine) catches up one tick at a time, never in a burst.
-      if (Clock::now() - next > 10 * kTick) next = Clock::now();
-    }
-  }
-
-  void plug(int request) {
-    std::unique_lock lk(mu);
-    plug_request = request;
-    const auto want = ++plug_asked;
-    plug_cv.wait_for(lk, 2s, [&] { return plug_done >= want; });
+  serial::FakeDeviceLoop::Hooks hooks() {
+    return {[this](std::span<const std::uint8_t> b, serial::FakeDeviceLoop::Clock::time_point t) {
+              snap.bytes_received += b.size();
+              parse(b.data(), b.size(), t);
+            },
+            [this] { move(); }, [this] { power_up(); }};
   }
 };
 
 FakeMaestro::FakeMaestro(const FakeMaestroOptions& o) : impl_(std::make_unique<Impl>(o)) {
-  impl_->thread = std::thread([this] { impl_->run(); });
+  impl_->loop.start(impl_->hooks());
 }
 
 FakeMaestro::~FakeMaestro() {
-  impl_->stop = true;
-  if (impl_->thread.joinable()) impl_->thread.join();
+  impl_->loop.stop();
 }
 
 std::string FakeMaestro::path() const {
-  return impl_->pty.path();
+  return impl_->loop.path();
 }
 
 FakeMaestroSnapshot FakeMaestro::snapshot() const {
   std::lock_guard lk(impl_->mu);
   FakeMaestroSnapshot s = impl_->snap;
   for (const auto& c : impl_->ch) s.channels.push_back(c.c);
-  s.plugged = impl_->pty.is_open();
+  s.plugged = impl_->loop.plugged();
   return s;
 }
 
@@ -373,8 +318,7 @@ void FakeMaestro::raise_errors(std::uint16_t bits) {
 }
 
 void FakeMaestro::inject(const maestro::Bytes& bytes) {
-  std::lock_guard lk(impl_->mu);
-  impl_->to_inject.insert(impl_->to_inject.end(), bytes.begin(), bytes.end());
+  impl_->loop.inject(bytes);
 }
 
 void FakeMaestro::set_muted(bool muted) {
@@ -383,10 +327,10 @@ void FakeMaestro::set_muted(bool muted) {
 }
 
 void FakeMaestro::unplug() {
-  impl_->plug(-1);
+  impl_->loop.unplug();
 }
 void FakeMaestro::replug() {
-  impl_->plug(+1);
+  impl_->loop.replug();
 }
 
 void FakeMaestro::set_target_listener(TargetListener l) {
