@@ -1,9 +1,14 @@
 # One folder per benchmarked component; each has its own CMakeLists.txt.
 # (Globbed here rather than with encircle_add_subdirectories(benchmarks): that helper globs
 # relative to the calling folder, so from benchmarks/ it would look in benchmarks/benchmarks.)
+# common/ (what several benchmarks share) first and always, also under ENCIRCLE_ONLY_DIRS.
+add_subdirectory(common)
 file(GLOB children RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/*")
 list(SORT children)
 foreach(child ${children})
+  if(child STREQUAL "common")
+    continue()
+  endif()
   if(ENCIRCLE_ONLY_DIRS AND NOT child IN_LIST ENCIRCLE_ONLY_DIRS)
     continue()
   endif()

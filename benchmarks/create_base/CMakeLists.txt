@@ -6,6 +6,6 @@ if(NOT ENCIRCLE_BUILD_TESTS)
 endif()
 add_executable(bench_create_base bench_create_base.cpp)
 target_link_libraries(bench_create_base PRIVATE encircle::create_base_component encircle::create_base_fake
-  encircle::runtime encircle::test_support)
+  encircle::runtime encircle::test_support encircle::bench_common)
 target_compile_definitions(bench_create_base PRIVATE ENCIRCLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 encircle_set_warnings(bench_create_base)

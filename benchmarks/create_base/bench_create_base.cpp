@@ -10,11 +10,10 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <mutex>
 #include <thread>
 #include <vector>
 
+#include "encircle/bench/command_latency.hpp"
 #include "encircle/create_base/fake_create.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/participant.hpp"
@@ -36,11 +35,9 @@ int main(int argc, char** argv) {
   const int k_watchdog = argc > 3 ? std::atoi(argv[3]) : 20;
   const std::string link = "/tmp/encircle_bench_create_" + std::to_string(::getpid());
   create_base::FakeCreate fake({create_base::oi::model_from_string(model), link, 2000, 2600});
-  std::mutex mu;
-  std::vector<Clock::time_point> arrivals, zeros;
+  bench::ArrivalLog arrivals, zeros;
   fake.set_drive_listener([&](const create_base::WheelSpeeds& w, Clock::time_point t) {
-    std::lock_guard lk(mu);
-    (w.is_zero() ? zeros : arrivals).push_back(t);
+    (w.is_zero() ? zeros : arrivals).add(t);
   });
   runtime::Registry reg;
   encircle_register_component_create_base(reg);
@@ -74,32 +71,14 @@ int main(int argc, char** argv) {
   dds::Writer<ros_msg::Twist> cmd(p, "rt/rb/cmd_vel", q);
   cmd.wait_for_readers(1, 10s);
   std::this_thread::sleep_for(1s);  // the adapter opens the pty, the robot reaches Safe and streams
-  std::vector<double> lat_ms;
-  for (int i = 0; i < n; ++i) {
-    ros_msg::Twist t{};
-    t.linear.x = (i % 2 == 0) ? 0.1 : 0.2;
-    std::size_t before;
-    {
-      std::lock_guard lk(mu);
-      before = arrivals.size();
-    }
-    const auto sent = Clock::now();
-    cmd.write(t);
-    Clock::time_point got{};
-    while (Clock::now() - sent < 200ms) {
-      {
-        std::lock_guard lk(mu);
-        if (arrivals.size() > before) {
-          got = arrivals[before];
-          break;
-        }
-      }
-      std::this_thread::sleep_for(100us);
-    }
-    if (got != Clock::time_point{})
-      lat_ms.push_back(std::chrono::duration<double, std::milli>(got - sent).count());
-    std::this_thread::sleep_for(20ms);
-  }
+  const std::vector<double> lat_ms = bench::command_latencies_ms(
+      n,
+      [&](int i) {
+        ros_msg::Twist t{};
+        t.linear.x = (i % 2 == 0) ? 0.1 : 0.2;
+        cmd.write(t);
+      },
+      arrivals);
   // The watchdog: silence after a burst of commands, zero Drive Direct expected 0.5 s later.
   std::this_thread::sleep_for(600ms);
   std::vector<double> stop_s;
@@ -112,54 +91,23 @@ int main(int argc, char** argv) {
       last = Clock::now();
       std::this_thread::sleep_for(50ms);
     }
-    std::size_t zeros_before;
-    {
-      std::lock_guard lk(mu);
-      zeros_before = zeros.size();
-    }
+    const std::size_t zeros_before = zeros.size();
     Clock::time_point zero{};
-    while (Clock::now() - last < 2s && zero == Clock::time_point{}) {
+    while (Clock::now() - last < 2s && !zeros.first_after(zeros_before, last, zero))
       std::this_thread::sleep_for(1ms);
-      std::lock_guard lk(mu);
-      for (std::size_t z = zeros_before; z < zeros.size(); ++z) {
-        if (zeros[z] > last) {
-          zero = zeros[z];
-          break;
-        }
-      }
-    }
     if (zero != Clock::time_point{})
       stop_s.push_back(std::chrono::duration<double>(zero - last).count());
     std::this_thread::sleep_for(100ms);
   }
   container.stop("bench done");
   host.join();
-  std::sort(lat_ms.begin(), lat_ms.end());
   std::sort(stop_s.begin(), stop_s.end());
-  auto pct = [&](double f) {
-    return lat_ms.empty()
-               ? 0.0
-               : lat_ms[std::min(lat_ms.size() - 1, static_cast<std::size_t>(f * lat_ms.size()))];
-  };
-  std::string cpu = "unknown";
-  std::ifstream ci("/proc/cpuinfo");
-  for (std::string line; std::getline(ci, line);) {
-    if (line.rfind("model name", 0) == 0) {
-      cpu = line.substr(line.find(':') + 2);
-      break;
-    }
-  }
   std::printf(
       "create_base command-to-serial latency (%s, cmd_vel on loopback DDS -> Drive Direct read by "
       "the fake on the pty)\n",
       model.c_str());
-  std::string load = "unknown";
-  std::ifstream la("/proc/loadavg");
-  std::getline(la, load);
-  std::printf("machine: %s, %u hardware threads (shared), load average %s\n", cpu.c_str(),
-              std::thread::hardware_concurrency(), load.c_str());
-  std::printf("commands %d, delivered %zu, p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", n,
-              lat_ms.size(), pct(0.5), pct(0.99), lat_ms.empty() ? 0.0 : lat_ms.back());
+  std::printf("machine: %s\n", bench::machine_line().c_str());
+  bench::print_latencies(n, lat_ms);
   std::printf(
       "baseline: none before (first measurement); the fake's thread wakes on the first byte "
       "(poll on the pty), so this is DDS + executor + write + pty\n");

@@ -3,14 +3,12 @@
 // p50/p99/max over N commands with alternating angles. Usage: bench_pan_servo [N=400]
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
-#include <mutex>
 #include <thread>
 #include <vector>
 
+#include "encircle/bench/command_latency.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/participant.hpp"
 #include "encircle/dds/writer.hpp"
@@ -32,12 +30,8 @@ int main(int argc, char** argv) {
   pan_servo::FakeMaestroOptions fo;
   fo.link_path = link;
   pan_servo::FakeMaestro fake(fo);
-  std::mutex mu;
-  std::vector<Clock::time_point> arrivals;
-  fake.set_target_listener([&](int, int, Clock::time_point t) {
-    std::lock_guard lk(mu);
-    arrivals.push_back(t);
-  });
+  bench::ArrivalLog arrivals;
+  fake.set_target_listener([&](int, int, Clock::time_point t) { arrivals.add(t); });
   runtime::Registry reg;
   encircle_register_component_pan_servo(reg);
   const test::DomainLease lease = test::acquire_domain();
@@ -68,57 +62,21 @@ int main(int argc, char** argv) {
   dds::Writer<msg::PanCommand> cmd(p, "rt/rb/pan/command", q);
   cmd.wait_for_readers(1, 10s);
   std::this_thread::sleep_for(1s);  // the adapter opens the pty and sets the channel's limits
-  std::vector<double> lat_ms;
-  for (int i = 0; i < n; ++i) {
-    msg::PanCommand c{};
-    c.angle_rad = (i % 2 == 0) ? 0.1 : 0.2;
-    std::size_t before;
-    {
-      std::lock_guard lk(mu);
-      before = arrivals.size();
-    }
-    const auto sent = Clock::now();
-    cmd.write(c);
-    Clock::time_point got{};
-    while (Clock::now() - sent < 200ms) {
-      {
-        std::lock_guard lk(mu);
-        if (arrivals.size() > before) {
-          got = arrivals[before];
-          break;
-        }
-      }
-      std::this_thread::sleep_for(100us);
-    }
-    if (got != Clock::time_point{})
-      lat_ms.push_back(std::chrono::duration<double, std::milli>(got - sent).count());
-    std::this_thread::sleep_for(20ms);
-  }
+  const std::vector<double> lat_ms = bench::command_latencies_ms(
+      n,
+      [&](int i) {
+        msg::PanCommand c{};
+        c.angle_rad = (i % 2 == 0) ? 0.1 : 0.2;
+        cmd.write(c);
+      },
+      arrivals);
   container.stop("bench done");
   host.join();
-  std::sort(lat_ms.begin(), lat_ms.end());
-  auto pct = [&](double f) {
-    return lat_ms.empty()
-               ? 0.0
-               : lat_ms[std::min(lat_ms.size() - 1, static_cast<std::size_t>(f * lat_ms.size()))];
-  };
-  std::string cpu = "unknown", load = "unknown";
-  std::ifstream ci("/proc/cpuinfo");
-  for (std::string line; std::getline(ci, line);) {
-    if (line.rfind("model name", 0) == 0) {
-      cpu = line.substr(line.find(':') + 2);
-      break;
-    }
-  }
-  std::ifstream la("/proc/loadavg");
-  std::getline(la, load);
   std::printf(
       "pan_servo command-to-serial latency (PanCommand on loopback DDS -> Set Target read by the "
       "fake Maestro on the pty)\n");
-  std::printf("machine: %s, %u hardware threads (shared), load average %s\n", cpu.c_str(),
-              std::thread::hardware_concurrency(), load.c_str());
-  std::printf("commands %d, delivered %zu, p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", n,
-              lat_ms.size(), pct(0.5), pct(0.99), lat_ms.empty() ? 0.0 : lat_ms.back());
+  std::printf("machine: %s\n", bench::machine_line().c_str());
+  bench::print_latencies(n, lat_ms);
   std::printf(
       "baseline: bench_create_base (the same path, cmd_vel -> Drive Direct); the fake's thread "
       "wakes on the first byte (poll on the pty), so this is DDS + executor + write + pty\n");
