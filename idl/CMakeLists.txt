@@ -24,6 +24,7 @@ foreach(idl ${ENCIRCLE_IDL_FILES})
 endforeach()
 add_library(encircle_msgs STATIC ${sources} ${headers})
 add_library(encircle::msgs ALIAS encircle_msgs)
+encircle_set_layer(encircle_msgs robot)  # the topic contract: shared by every layer
 set_target_properties(encircle_msgs PROPERTIES EXPORT_NAME msgs POSITION_INDEPENDENT_CODE ON)
 target_include_directories(encircle_msgs PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/gen>

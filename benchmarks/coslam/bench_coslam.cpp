@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "encircle/core/quantile.hpp"
-#include "encircle/coslam/evaluation.hpp"
+#include "encircle/coslam_eval/evaluation.hpp"
 
 namespace {
 

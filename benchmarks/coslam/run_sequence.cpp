@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "encircle/coslam/evaluation.hpp"
+#include "encircle/coslam_eval/evaluation.hpp"
 
 int main(int argc, char** argv) {
   using namespace encircle::coslam;

@@ -83,17 +83,17 @@ int main(int argc, char** argv) {
   // Typical views: a robot on the 1.92 m orbit (seed 000 §IV-B) looking at the target, which
   // stands on the rectangle; two neighbours 30° away on the same circle.
   const double radius = 1.92;
-  const sim::CameraMount mount;
+  const geometry::CameraMount mount;
   const auto view = [&](int k, FrameInputs& in) {
     const double phi = -kPi / 2 + 2.0 * kPi * k / frames;  // once around the target
-    const sim::Pose2D target{1.5, 0.2 * std::sin(0.05 * k), 0.1 * k};
+    const geometry::Pose2D target{1.5, 0.2 * std::sin(0.05 * k), 0.1 * k};
     const auto robot_at = [&](double a) {
-      return sim::Pose2D{target.x_m + radius * std::cos(a), target.y_m + radius * std::sin(a),
-                         a + kPi / 2};
+      return geometry::Pose2D{target.x_m + radius * std::cos(a), target.y_m + radius * std::sin(a),
+                              a + kPi / 2};
     };
     in.target = target;
     in.other_robots = {robot_at(phi - deg_to_rad(30)), robot_at(phi + deg_to_rad(30))};
-    return sim::camera_pose_in_world(robot_at(phi), mount);
+    return geometry::camera_pose_in_world(robot_at(phi), mount);
   };
 
   for (int colour = 1; colour >= 0; --colour) {

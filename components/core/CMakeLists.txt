@@ -3,6 +3,7 @@
 add_library(encircle_core INTERFACE)
 add_library(encircle::core ALIAS encircle_core)
 set_target_properties(encircle_core PROPERTIES EXPORT_NAME core)
+encircle_set_layer(encircle_core robot)
 target_compile_features(encircle_core INTERFACE cxx_std_20)
 target_include_directories(encircle_core INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -8,3 +8,7 @@ encircle_add_library(NAME dds EXPORTED
 target_compile_definitions(encircle_dds PRIVATE
   ENCIRCLE_SOURCE_QOS_DIR="${PROJECT_SOURCE_DIR}/qos"
   ENCIRCLE_INSTALLED_QOS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/encircle/qos")
+
+# The DDS edge of the geometry vocabulary: sensor_msgs/CameraInfo <-> geometry::CameraModel.
+encircle_add_library(NAME dds_geometry SOURCES src/camera_info.cpp
+  PUBLIC_DEPS encircle::dds encircle::geometry)

@@ -14,7 +14,7 @@ encircle_add_library(NAME feature_tracker_core
 # ground-truth track evaluator (evaluation.hpp), the synthetic occlusion scene it is tested on
 # (occlusion_scene.hpp) and the offline tool core behind `encircle track` (offline.hpp: video
 # file or image folder → CSV).
-encircle_add_library(NAME feature_tracker_eval
+encircle_add_library(NAME feature_tracker_eval LAYER evaluation
   SOURCES
     src/evaluation.cpp
     src/occlusion_scene.cpp

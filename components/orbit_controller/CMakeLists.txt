@@ -2,7 +2,7 @@
 # last-known-position recovery. The core knows no DDS.
 encircle_add_library(NAME orbit_controller_core
   SOURCES src/pid.cpp src/orbit_law.cpp src/orbit_controller.cpp
-  PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen
+  PUBLIC_DEPS encircle::core encircle::geometry Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)
 
 # Component binding (DDS) is added below by the runtime integration.

@@ -19,6 +19,6 @@ encircle_add_library(NAME metrics_core
     # report: report.html with inline SVG plots
     src/svg.cpp
     src/report.cpp
-  PUBLIC_DEPS encircle::core encircle::io encircle::sim_common Eigen3::Eigen)
+  PUBLIC_DEPS encircle::core encircle::io encircle::geometry Eigen3::Eigen)
 # Component binding (DDS) is added below by the runtime integration.
 encircle_add_component(NAME metrics SOURCES src/metrics_component.cpp DEPS encircle::metrics_core)

@@ -7,7 +7,8 @@ encircle_add_library(NAME sim_camera_core
     src/texture.cpp
     src/renderer.cpp
     src/encoding.cpp
-  PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen opencv_core
+  PUBLIC_DEPS encircle::core encircle::geometry Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_aruco)
 # Component binding (DDS) is added below by the runtime integration.
-encircle_add_component(NAME sim_camera SOURCES src/sim_camera_component.cpp DEPS encircle::sim_camera_core)
+encircle_add_component(NAME sim_camera SOURCES src/sim_camera_component.cpp
+  DEPS encircle::sim_camera_core encircle::dds_geometry)

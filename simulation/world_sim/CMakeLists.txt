@@ -9,7 +9,7 @@ encircle_add_library(NAME world_sim_core
     src/reference_source.cpp
     src/pan_joint.cpp
     src/holonomic_body.cpp
-  PUBLIC_DEPS encircle::core encircle::sim_common Eigen3::Eigen)
+  PUBLIC_DEPS encircle::core encircle::geometry Eigen3::Eigen)
 
 # Component binding (DDS) is added below by the runtime integration.
 encircle_add_component(NAME world_sim SOURCES src/world_sim_component.cpp DEPS encircle::world_sim_core)

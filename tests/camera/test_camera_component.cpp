@@ -10,11 +10,11 @@
 #include <thread>
 
 #include "camera_test_utils.hpp"
-#include "encircle/camera/calibration.hpp"
 #include "encircle/camera/jpeg.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/reader.hpp"
+#include "encircle/geometry/camera_info_yaml.hpp"
 #include "encircle/test/harness.hpp"
 
 // Defined by ENCIRCLE_REGISTER_COMPONENT(camera, ...) in camera_component.cpp.
@@ -77,8 +77,8 @@ void take_the_run(test::StatusMonitor& status, dds::Reader<ros_msg::CompressedIm
 }
 
 void write_calibration(const std::string& path, int w, int h) {
-  std::ofstream(path) << camera::to_yaml(
-      camera::pinhole_calibration(w, h, 60.0, 61.0, 32.0, 24.0, "r1_cam"));
+  std::ofstream(path) << geometry::calibration_to_yaml(
+      geometry::CameraModel::pinhole(w, h, 60.0, 61.0, 32.0, 24.0, "r1_cam"));
 }
 
 }  // namespace

@@ -58,8 +58,8 @@ TEST(ReprojectionCost, AnalyticJacobiansMatchCentralDifferences) {
     const Eigen::Isometry3d T = random_camera(rng);
     const Eigen::Vector3d X = random_point(rng);
     const Vector6d pose = pose_to_params(T);
-    const Intrinsics K;
-    const Eigen::Vector2d uv = K.project(T * X) + Eigen::Vector2d(3.0, -2.0);
+    const geometry::CameraModel& K = testing::kCamera;
+    const Eigen::Vector2d uv = K.project_ideal(T * X) + Eigen::Vector2d(3.0, -2.0);
     const detail::ReprojectionCost cost(K, uv, 0.7);
     const double* params[2] = {pose.data(), X.data()};
     Eigen::Vector2d r;
@@ -89,7 +89,7 @@ TEST(ReprojectionCost, JacobianIsCorrectNearZeroRotation) {
     pose.head<3>() = 1e-8 * random_unit(rng);
     pose.tail<3>() = Eigen::Vector3d(0.1, -0.2, 3.0);
     const Eigen::Vector3d X = random_point(rng);
-    const detail::ReprojectionCost cost(Intrinsics{}, Eigen::Vector2d(300, 200), 1.0);
+    const detail::ReprojectionCost cost(testing::kCamera, Eigen::Vector2d(300, 200), 1.0);
     const double* params[2] = {pose.data(), X.data()};
     Eigen::Vector2d r;
     Eigen::Matrix<double, 2, 6, Eigen::RowMajor> Ja;
@@ -115,7 +115,8 @@ TEST(ReprojectionCost, PassesCeresGradientChecker) {
     const Eigen::Isometry3d T = random_camera(rng);
     const Eigen::Vector3d X = random_point(rng);
     const Vector6d pose = pose_to_params(T);
-    const detail::ReprojectionCost cost(Intrinsics{}, Intrinsics{}.project(T * X), 1.0);
+    const detail::ReprojectionCost cost(testing::kCamera, testing::kCamera.project_ideal(T * X),
+                                        1.0);
     const std::vector<const ceres::Manifold*> manifolds{nullptr, nullptr};
     const ceres::GradientChecker checker(&cost, &manifolds, nd);
     const double* params[2] = {pose.data(), X.data()};
@@ -128,7 +129,7 @@ TEST(ReprojectionCost, PassesCeresGradientChecker) {
 TEST(ReprojectionCost, PointBehindCameraFailsEvaluation) {
   const Vector6d pose = Vector6d::Zero();
   const Eigen::Vector3d X(0, 0, -1);
-  const detail::ReprojectionCost cost(Intrinsics{}, Eigen::Vector2d(300, 200), 1.0);
+  const detail::ReprojectionCost cost(testing::kCamera, Eigen::Vector2d(300, 200), 1.0);
   const double* params[2] = {pose.data(), X.data()};
   Eigen::Vector2d r;
   EXPECT_FALSE(cost.Evaluate(params, r.data(), nullptr));
@@ -154,7 +155,7 @@ struct Window {
 Window make_window(std::mt19937_64& rng, int cameras, int points, double sigma_px,
                    double outlier_ratio, double pose_noise_m, double point_noise_m) {
   Window w;
-  const Intrinsics K;
+  const geometry::CameraModel& K = testing::kCamera;
   std::normal_distribution<double> pix(0.0, sigma_px), pn(0.0, 1.0);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   for (int c = 0; c < cameras; ++c) {
@@ -182,7 +183,7 @@ Window make_window(std::mt19937_64& rng, int cameras, int points, double sigma_p
         BaPoint{X + point_noise_m * Eigen::Vector3d(pn(rng), pn(rng), pn(rng)), false});
     for (int c = 0; c < cameras; ++c) {
       const Eigen::Vector3d pc = w.T_true[static_cast<std::size_t>(c)] * X;
-      const Eigen::Vector2d uv = K.project(pc);
+      const Eigen::Vector2d uv = K.project_ideal(pc);
       if (pc.z() < 0.5 || !K.contains(uv)) continue;
       Eigen::Vector2d obs = uv + Eigen::Vector2d(pix(rng), pix(rng));
       if (u01(rng) < outlier_ratio)
@@ -256,11 +257,11 @@ TEST(BundleAdjustment, RobustLossResistsOutliersAndFlagsThem) {
   EXPECT_LT(max_camera_error_m(w, robust), max_camera_error_m(w, plain));
   // Flagged observations are the shifted ones: count those whose residual to the truth is > 20 px.
   int shifted = 0, caught = 0;
-  const Intrinsics K;
+  const geometry::CameraModel& K = testing::kCamera;
   for (std::size_t i = 0; i < w.problem.observations.size(); ++i) {
     const BaObservation& ob = w.problem.observations[i];
-    const Eigen::Vector2d truth = K.project(w.T_true[static_cast<std::size_t>(ob.camera)] *
-                                            w.X_true[static_cast<std::size_t>(ob.point)]);
+    const Eigen::Vector2d truth = K.project_ideal(w.T_true[static_cast<std::size_t>(ob.camera)] *
+                                                  w.X_true[static_cast<std::size_t>(ob.point)]);
     if ((ob.uv_px - truth).norm() > 20.0) {
       ++shifted;
       caught += robust.outlier[i];
@@ -273,7 +274,7 @@ TEST(BundleAdjustment, RobustLossResistsOutliersAndFlagsThem) {
 
 TEST(BundleAdjustment, SingleObservationPointsAreLeftOut) {
   BaProblem p;
-  p.cameras.push_back(BaCamera{Eigen::Isometry3d::Identity(), Intrinsics{}, true});
+  p.cameras.push_back(BaCamera{Eigen::Isometry3d::Identity(), geometry::CameraModel{}, true});
   p.points.push_back(BaPoint{Eigen::Vector3d(0, 0, 2), false});
   p.observations.push_back(BaObservation{0, 0, Eigen::Vector2d(330, 240)});
   const BaResult r = solve_bundle_adjustment(p);

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "encircle/core/check.hpp"
-#include "encircle/coslam/evaluation.hpp"
+#include "encircle/coslam_eval/evaluation.hpp"
 
 namespace encircle::coslam {
 namespace {

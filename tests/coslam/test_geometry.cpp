@@ -27,8 +27,9 @@ Eigen::Isometry3d translated(double x, double y, double z) {
   return T;
 }
 
-View view_of(const Eigen::Isometry3d& T_cw, const Eigen::Vector3d& p, const Intrinsics& K = {}) {
-  return View{T_cw, K, K.project(T_cw * p)};
+View view_of(const Eigen::Isometry3d& T_cw, const Eigen::Vector3d& p,
+             const geometry::CameraModel& K = testing::kCamera) {
+  return View{T_cw, &K, K.project_ideal(T_cw * p)};
 }
 
 // ---- χ² quantiles -----------------------------------------------------------------------------
@@ -75,8 +76,8 @@ TEST(So3, ExpOfQuarterTurnAboutZ) {
 TEST(Projection, ResidualAndChi2HandWorked) {
   // Camera at the origin, point (0.5, 0, 2): u = 643·0.25 + 319.5 = 480.25, v = 239.5.
   // Observed at (477.25, 243.5): residual (3, −4), |e|² = 25; σ = 1 px, no point covariance → 25.
-  const Intrinsics K;
-  View v{Eigen::Isometry3d::Identity(), K, Eigen::Vector2d(477.25, 243.5)};
+  const geometry::CameraModel& K = testing::kCamera;
+  View v{Eigen::Isometry3d::Identity(), &K, Eigen::Vector2d(477.25, 243.5)};
   const Eigen::Vector3d p(0.5, 0.0, 2.0);
   const auto e = reprojection_residual(v, p);
   ASSERT_TRUE(e.has_value());
@@ -90,15 +91,15 @@ TEST(Projection, ResidualAndChi2HandWorked) {
 TEST(Projection, Chi2IncludesPointCovariance) {
   // Point (0, 0, 2) seen at the principal point shifted 3 px in u. An x variance of
   // (3·2/643)² m² maps to 3² px² in u (∂u/∂x = f/z = 321.5): S_uu = 1 + 9 = 10, d² = 9/10.
-  const Intrinsics K;
-  View v{Eigen::Isometry3d::Identity(), K, Eigen::Vector2d(319.5 - 3.0, 239.5)};
+  const geometry::CameraModel& K = testing::kCamera;
+  View v{Eigen::Isometry3d::Identity(), &K, Eigen::Vector2d(319.5 - 3.0, 239.5)};
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   cov(0, 0) = std::pow(3.0 * 2.0 / 643.0, 2);
   EXPECT_NEAR(reprojection_chi2(v, Eigen::Vector3d(0, 0, 2), cov, 1.0), 0.9, 1e-9);
 }
 
 TEST(Projection, BehindCameraHasNoResidual) {
-  View v{Eigen::Isometry3d::Identity(), Intrinsics{}, Eigen::Vector2d(300, 200)};
+  View v{Eigen::Isometry3d::Identity(), &testing::kCamera, Eigen::Vector2d(300, 200)};
   EXPECT_FALSE(reprojection_residual(v, Eigen::Vector3d(0, 0, -1)).has_value());
   EXPECT_TRUE(
       std::isinf(reprojection_chi2(v, Eigen::Vector3d(0, 0, -1), Eigen::Matrix3d::Zero(), 1.0)));
@@ -200,11 +201,11 @@ TEST(Triangulate, PointBehindCamerasIsRejected) {
   // front would for a camera looking backwards; DLT finds it, cheirality rejects it.
   const Eigen::Vector3d p(0.5, 0.0, -2.0);
   std::vector<View> views{
-      View{Eigen::Isometry3d::Identity(), Intrinsics{}, Eigen::Vector2d::Zero()},
-      View{translated(-1, 0, 0), Intrinsics{}, Eigen::Vector2d::Zero()}};
+      View{Eigen::Isometry3d::Identity(), &testing::kCamera, Eigen::Vector2d::Zero()},
+      View{translated(-1, 0, 0), &testing::kCamera, Eigen::Vector2d::Zero()}};
   for (View& v : views) {
     const Eigen::Vector3d pc = v.T_camera_world * p;
-    v.uv_px = v.intrinsics.project(pc);  // the formula mirrors points behind the camera
+    v.uv_px = v.camera->project_ideal(pc);  // the formula mirrors points behind the camera
   }
   const Triangulation t = triangulate(views);
   EXPECT_EQ(t.status, TriangulationStatus::kBehindCamera);
@@ -243,19 +244,19 @@ struct PnpScene {
 
 PnpScene make_pnp_scene(std::mt19937_64& rng, int n, double outlier_ratio, double sigma) {
   PnpScene s;
-  const Intrinsics K;
+  const geometry::CameraModel& K = testing::kCamera;
   s.T_cw = random_camera(rng);
   std::normal_distribution<double> noise(0.0, sigma);
   std::uniform_real_distribution<double> u01(0.0, 1.0), px(0.0, 640.0), py(0.0, 480.0);
   while (static_cast<int>(s.P.size()) < n) {
     const Eigen::Vector3d p = random_point(rng);
     const Eigen::Vector3d pc = s.T_cw * p;
-    if (pc.z() < 0.5 || !K.contains(K.project(pc))) continue;
+    if (pc.z() < 0.5 || !K.contains(K.project_ideal(pc))) continue;
     s.P.push_back(p);
     const bool out = u01(rng) < outlier_ratio;
     s.outlier.push_back(out);
     s.uv.push_back(out ? Eigen::Vector2d(px(rng), py(rng))
-                       : K.project(pc) + Eigen::Vector2d(noise(rng), noise(rng)));
+                       : K.project_ideal(pc) + Eigen::Vector2d(noise(rng), noise(rng)));
   }
   return s;
 }
@@ -277,7 +278,8 @@ TEST(Pnp, RecoversPoseWithThirtyPercentOutliers) {
   int outliers_caught = 0, outliers = 0, inliers_kept = 0, inliers = 0;
   for (int i = 0; i < 200; ++i) {
     const PnpScene s = make_pnp_scene(rng, 200, 0.3, kSigma);
-    const PnpResult r = solve_pnp(s.P, s.uv, Intrinsics{}, PnpOptions{.pixel_sigma_px = kSigma});
+    const PnpResult r =
+        solve_pnp(s.P, s.uv, geometry::CameraModel{}, PnpOptions{.pixel_sigma_px = kSigma});
     ASSERT_TRUE(r.ok) << "trial " << i << ": " << r.failure;
     const Vector6d e = pose_error(r.T_camera_world, s.T_cw);
     EXPECT_LT(e.head<3>().norm(), kPosTol) << "trial " << i;
@@ -307,7 +309,8 @@ TEST(Pnp, CovarianceIsConsistentWithTheErrors) {
   constexpr int kTrials = 300;
   for (int i = 0; i < kTrials; ++i) {
     const PnpScene s = make_pnp_scene(rng, 60, 0.0, kSigma);
-    const PnpResult r = solve_pnp(s.P, s.uv, Intrinsics{}, PnpOptions{.pixel_sigma_px = kSigma});
+    const PnpResult r =
+        solve_pnp(s.P, s.uv, geometry::CameraModel{}, PnpOptions{.pixel_sigma_px = kSigma});
     ASSERT_TRUE(r.ok) << r.failure;
     const Vector6d e = pose_error(r.T_camera_world, s.T_cw);
     sum += e.dot(r.covariance.inverse() * e);
@@ -327,7 +330,7 @@ TEST(Pnp, RefinesFromAPriorWithoutRansac) {
     const Eigen::Isometry3d prior = perturb_left(s.T_cw, d);
     PnpOptions o{.pixel_sigma_px = kSigma};
     o.use_ransac = false;
-    const PnpResult r = solve_pnp(s.P, s.uv, Intrinsics{}, o, prior);
+    const PnpResult r = solve_pnp(s.P, s.uv, geometry::CameraModel{}, o, prior);
     ASSERT_TRUE(r.ok) << r.failure;
     EXPECT_FALSE(r.used_ransac);
     EXPECT_LT(pose_error(r.T_camera_world, s.T_cw).head<3>().norm(), 0.02);
@@ -339,7 +342,8 @@ TEST(Pnp, BadPriorFallsBackToRansac) {
   const PnpScene s = make_pnp_scene(rng, 150, 0.1, 0.5);
   Eigen::Isometry3d prior = s.T_cw;
   prior.linear() = so3_exp(Eigen::Vector3d(0, 2.5, 0)) * prior.linear();  // 143° off
-  const PnpResult r = solve_pnp(s.P, s.uv, Intrinsics{}, PnpOptions{.pixel_sigma_px = 0.5}, prior);
+  const PnpResult r =
+      solve_pnp(s.P, s.uv, geometry::CameraModel{}, PnpOptions{.pixel_sigma_px = 0.5}, prior);
   ASSERT_TRUE(r.ok) << r.failure;
   EXPECT_TRUE(r.used_ransac);
   EXPECT_LT(pose_error(r.T_camera_world, s.T_cw).head<3>().norm(), 0.02);
@@ -348,7 +352,7 @@ TEST(Pnp, BadPriorFallsBackToRansac) {
 TEST(Pnp, TooFewPointsFailsWithReason) {
   std::mt19937_64 rng(35);
   const PnpScene s = make_pnp_scene(rng, 5, 0.0, 0.5);
-  const PnpResult r = solve_pnp(s.P, s.uv, Intrinsics{});
+  const PnpResult r = solve_pnp(s.P, s.uv, geometry::CameraModel{});
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.failure.find("too few points"), std::string::npos) << r.failure;
 }
@@ -356,15 +360,15 @@ TEST(Pnp, TooFewPointsFailsWithReason) {
 TEST(Pnp, AllOutliersFails) {
   std::mt19937_64 rng(36);
   const PnpScene s = make_pnp_scene(rng, 100, 1.0, 0.5);
-  EXPECT_FALSE(solve_pnp(s.P, s.uv, Intrinsics{}).ok);
+  EXPECT_FALSE(solve_pnp(s.P, s.uv, geometry::CameraModel{}).ok);
 }
 
 TEST(Pnp, RejectsMismatchedOrNonFiniteInput) {
   std::vector<Eigen::Vector3d> P(10, Eigen::Vector3d(0, 0, 2));
   std::vector<Eigen::Vector2d> uv(9, Eigen::Vector2d(300, 200));
-  EXPECT_THROW(solve_pnp(P, uv, Intrinsics{}), InvalidArgument);
+  EXPECT_THROW(solve_pnp(P, uv, geometry::CameraModel{}), InvalidArgument);
   uv.emplace_back(std::nan(""), 0.0);
-  EXPECT_THROW(solve_pnp(P, uv, Intrinsics{}), InvalidArgument);
+  EXPECT_THROW(solve_pnp(P, uv, geometry::CameraModel{}), InvalidArgument);
 }
 
 TEST(RobustWeight, HandValues) {
@@ -468,16 +472,11 @@ TEST(Similarity, RejectsCollinearAndTooFewPoints) {
   EXPECT_THROW(fit_similarity(three, two), InvalidArgument);
 }
 
-TEST(IntrinsicsValidate, NamesTheBrokenField) {
-  Intrinsics K;
-  K.fx_px = -1.0;
-  try {
-    K.validate("coslam.cameras[0].intrinsics");
-    FAIL() << "expected a throw";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("coslam.cameras[0].intrinsics.fx_px"), std::string::npos)
-        << e.what();
-  }
+TEST(Triangulate, ViewWithoutACameraIsAnError) {
+  std::vector<View> views{view_of(Eigen::Isometry3d::Identity(), Eigen::Vector3d(0, 0, 2)),
+                          view_of(translated(-1, 0, 0), Eigen::Vector3d(0, 0, 2))};
+  views[1].camera = nullptr;
+  EXPECT_THROW(triangulate(views), InvalidArgument);
 }
 
 }  // namespace

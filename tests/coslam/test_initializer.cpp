@@ -62,7 +62,7 @@ struct SyntheticInit {
 SyntheticInit make_scene(int nc, std::mt19937_64& rng, double sigma_px = 0.5,
                          double wrong_match_ratio = 0.0) {
   SyntheticInit s;
-  const Intrinsics K;
+  const geometry::CameraModel& K = testing::kCamera;
   std::normal_distribution<double> noise(0.0, sigma_px), corner_noise(0.0, 0.2);
   std::uniform_real_distribution<double> ux(-3.0, 4.0), uy(0.0, 4.5), uz(0.0, 2.5), u01(0.0, 1.0);
   for (int c = 0; c < nc; ++c) {
@@ -80,11 +80,11 @@ SyntheticInit make_scene(int nc, std::mt19937_64& rng, double sigma_px = 0.5,
   s.cameras.resize(static_cast<std::size_t>(nc));
   for (int c = 0; c < nc; ++c) {
     InitCamera& cam = s.cameras[static_cast<std::size_t>(c)];
-    cam.intrinsics = K;
+    cam.camera = K;
     for (std::size_t i = 0; i < s.X_true.size(); ++i) {
       const Eigen::Vector3d pc = s.T_true[static_cast<std::size_t>(c)] * s.X_true[i];
       if (pc.z() < 0.3) continue;
-      const Eigen::Vector2d uv = K.project(pc);
+      const Eigen::Vector2d uv = K.project_ideal(pc);
       if (!K.contains(uv, 5.0)) continue;
       InitFeature f;
       f.track_id = i + 1;
@@ -115,7 +115,8 @@ SyntheticInit make_scene(int nc, std::mt19937_64& rng, double sigma_px = 0.5,
       bool inside = true;
       for (std::size_t k = 0; k < 4; ++k) {
         const Eigen::Vector3d pc = s.T_true[static_cast<std::size_t>(c)] * km.corners_world[k];
-        mo.corners_px[k] = K.project(pc) + Eigen::Vector2d(corner_noise(rng), corner_noise(rng));
+        mo.corners_px[k] =
+            K.project_ideal(pc) + Eigen::Vector2d(corner_noise(rng), corner_noise(rng));
         inside = inside && pc.z() > 0 && K.contains(mo.corners_px[k]);
       }
       if (inside) cam.markers.push_back(mo);

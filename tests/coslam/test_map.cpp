@@ -26,10 +26,10 @@ Eigen::Isometry3d cam_at(double x) {
 
 CurrentView see(int camera, const Eigen::Vector3d& p,
                 Eigen::Vector2d shift = Eigen::Vector2d::Zero()) {
-  const Intrinsics K;
+  const geometry::CameraModel& K = testing::kCamera;
   const Eigen::Isometry3d T = cam_at(camera);
   return CurrentView{camera, static_cast<std::uint64_t>(100 + camera),
-                     View{T, K, K.project(T * p) + shift}};
+                     View{T, &K, K.project_ideal(T * p) + shift}};
 }
 
 MapPoint point_at(const Eigen::Vector3d& p, PointClass c, int cameras = 3) {
@@ -181,9 +181,9 @@ TEST(MapClassify, ConfirmationNeedsCameraMotion) {
   for (std::uint64_t f = 1; f <= 10; ++f) map.classify({{id, v}}, f);
   EXPECT_EQ(map.find(id)->point_class, PointClass::kUncertain);
   Eigen::Isometry3d moved = cam_at(0.06);
-  const Intrinsics K;
-  const std::vector<CurrentView> v2{CurrentView{0, 100, View{moved, K, K.project(moved * kP)}},
-                                    see(1, kP)};
+  const geometry::CameraModel& K = testing::kCamera;
+  const std::vector<CurrentView> v2{
+      CurrentView{0, 100, View{moved, &K, K.project_ideal(moved * kP)}}, see(1, kP)};
   map.classify({{id, v2}}, 11);
   EXPECT_EQ(map.find(id)->point_class, PointClass::kStatic);
 }

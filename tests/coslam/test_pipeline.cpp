@@ -45,7 +45,7 @@ struct Rig {
       sim_camera::RendererOptions ro;
       ro.colour = false;
       ro.seed = 100 + static_cast<std::uint64_t>(r);
-      ro.distortion = distortion;
+      ro.camera.set_distortion(geometry::DistortionModel::kPlumbBob, distortion);
       renderers.push_back(std::make_unique<sim_camera::Renderer>(*scene, ro));
     }
   }
@@ -54,10 +54,8 @@ struct Rig {
     CoSlamOptions o;
     o.camera_names = wo.robot_names;
     for (std::size_t r = 0; r < wo.robot_names.size(); ++r) {
-      CameraCalibration cal;
-      cal.intrinsics = Intrinsics{wo.camera.fx_px, wo.camera.fy_px,    wo.camera.cx_px,
-                                  wo.camera.cy_px, wo.camera.width_px, wo.camera.height_px};
-      cal.distortion = distortion;
+      geometry::CameraModel cal = wo.camera;
+      cal.set_distortion(geometry::DistortionModel::kPlumbBob, distortion);
       o.calibrations.push_back(cal);
     }
     for (const auto& m : scene->options().markers)
@@ -104,8 +102,8 @@ TEST(CoSlamOptions, ValidationNamesTheField) {
   o.calibrations.pop_back();
   expect_throws_naming([&] { CoSlam s(o); }, "coslam.calibrations");
   o = rig.options();
-  o.calibrations[1].distortion = {0.1, 0.2, 0.3};
-  expect_throws_naming([&] { CoSlam s(o); }, "3 distortion coefficients");
+  o.calibrations[1].k[2] = 700.0;  // principal point outside the 640-pixel-wide image
+  expect_throws_naming([&] { CoSlam s(o); }, "coslam.calibrations[1].k: cx = k[2] = 700");
   o = rig.options();
   o.init.markers.clear();
   expect_throws_naming([&] { CoSlam s(o); }, "coslam.init.markers");

@@ -9,6 +9,10 @@
 
 namespace encircle::coslam::testing {
 
+/// The seed 000 camera (640×480, f = 643 px, c = (319.5, 239.5)) for views: a View keeps a
+/// pointer to its model, so tests point it here.
+inline const geometry::CameraModel kCamera{};
+
 /// T_camera_world of a camera at `centre` whose optical axis points at `target`, rolled by
 /// `roll_rad` about that axis (world z up is the reference for "no roll").
 inline Eigen::Isometry3d look_at(const Eigen::Vector3d& centre, const Eigen::Vector3d& target,

@@ -21,7 +21,7 @@ struct SyntheticRunOptions {
 };
 
 /// Target base pose on the rectangle (0,0) → (3,0) → (3,1) → (0,1) → (0,0) at 0.06 m/s.
-inline sim::Pose2D rectangle_target(double t_s) {
+inline geometry::Pose2D rectangle_target(double t_s) {
   const double kSpeed = 0.06, kPerimeter = 8.0;
   double s = std::min(kSpeed * t_s, kPerimeter);
   if (s < 3.0) return {s, 0.0, 0.0};
@@ -63,9 +63,9 @@ inline std::vector<Snapshot> synthetic_run(const SyntheticRunOptions& o, const M
                       s.target_truth.y_m + radius * std::sin(phi),
                       wrap_angle(phi + kPi / 2 + yaw_off)};
       r.base_estimate =
-          sim::Pose2D{scale * r.base_truth.x_m + 0.02 * noise(rng),
-                      scale * r.base_truth.y_m + 0.02 * noise(rng),
-                      wrap_angle(r.base_truth.yaw_rad + deg_to_rad(1.0) * noise(rng))};
+          geometry::Pose2D{scale * r.base_truth.x_m + 0.02 * noise(rng),
+                           scale * r.base_truth.y_m + 0.02 * noise(rng),
+                           wrap_angle(r.base_truth.yaw_rad + deg_to_rad(1.0) * noise(rng))};
       s.robots.push_back(r);
     }
     out.push_back(std::move(s));

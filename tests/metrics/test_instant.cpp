@@ -25,7 +25,7 @@ RobotSnapshot robot(const std::string& name, double x, double y, double yaw) {
   return r;
 }
 
-Snapshot one_robot(double x, double y, double yaw, sim::Pose2D target = {0.0, 0.0, 0.0}) {
+Snapshot one_robot(double x, double y, double yaw, geometry::Pose2D target = {0.0, 0.0, 0.0}) {
   Snapshot s;
   s.stamp = Time::from_seconds(1.0);
   s.robots.push_back(robot("r1", x, y, yaw));
@@ -88,7 +88,7 @@ TEST(InstantMetrics, EstimatedRatioUsesDepthAlongTheOpticalAxis) {
   // +y: its depth along the axis is still d̂_T (the 0.5 m offset is sideways), so the estimated
   // ratio is 643 · 0.86 / d̂_T / 480 = 0.6, although the distance is sqrt(d̂_T² + 0.5²) m.
   Snapshot s = one_robot(0.0, -kDesiredDistanceM, 0.0);
-  s.robots[0].base_estimate = sim::Pose2D{0.0, -kDesiredDistanceM, 0.0};
+  s.robots[0].base_estimate = geometry::Pose2D{0.0, -kDesiredDistanceM, 0.0};
   s.target_estimate = TargetEstimate{{0.5, 0.0, 0.43}, 0.86, TargetTrack::kTracking};
   const InstantMetrics m = compute_instant(s, MetricsOptions{});
   EXPECT_NEAR(m.robots[0].est_ratio, 0.6, kRatioTol);
@@ -101,7 +101,7 @@ TEST(InstantMetrics, EstimatedRatioUsesDepthAlongTheOpticalAxis) {
 TEST(InstantMetrics, EstimatedRatioUsesTheEstimatedHeightWhenAsked) {
   // H = 0.43 m estimated (half the truth) at depth d̂_T → ratio 0.3 → error −0.3.
   Snapshot s = one_robot(0.0, -kDesiredDistanceM, 0.0);
-  s.robots[0].base_estimate = sim::Pose2D{0.0, -kDesiredDistanceM, 0.0};
+  s.robots[0].base_estimate = geometry::Pose2D{0.0, -kDesiredDistanceM, 0.0};
   s.target_estimate = TargetEstimate{{0.0, 0.0, 0.43}, 0.43, TargetTrack::kTracking};
   MetricsOptions o;
   o.use_estimated_target_height = true;
@@ -112,7 +112,7 @@ TEST(InstantMetrics, EstimatedRatioUsesTheEstimatedHeightWhenAsked) {
 
 TEST(InstantMetrics, NoEstimateGivesNaNEstimateMetrics) {
   Snapshot s = one_robot(0.0, -1.92, 0.0);
-  s.robots[0].base_estimate = sim::Pose2D{0.0, -1.92, 0.0};
+  s.robots[0].base_estimate = geometry::Pose2D{0.0, -1.92, 0.0};
   s.target_estimate = TargetEstimate{};  // kNeverSeen
   const InstantMetrics m = compute_instant(s, MetricsOptions{});
   EXPECT_TRUE(std::isnan(m.robots[0].est_yaw_error_rad));
@@ -204,9 +204,9 @@ TEST(InstantMetrics, EstimatedNeighbourErrorUsesEstimates) {
   Snapshot s = pair_around_target(30.0, 2.0);
   const double a = deg_to_rad(30.0);
   s.robots[0].base_estimate =
-      sim::Pose2D{2.0 * std::cos(-kPi / 2 - a), 2.0 * std::sin(-kPi / 2 - a), 0.0};
+      geometry::Pose2D{2.0 * std::cos(-kPi / 2 - a), 2.0 * std::sin(-kPi / 2 - a), 0.0};
   s.robots[1].base_estimate =
-      sim::Pose2D{2.0 * std::cos(-kPi / 2 + a), 2.0 * std::sin(-kPi / 2 + a), 0.0};
+      geometry::Pose2D{2.0 * std::cos(-kPi / 2 + a), 2.0 * std::sin(-kPi / 2 + a), 0.0};
   s.target_estimate = TargetEstimate{{0.0, 0.0, 0.43}, 0.86, TargetTrack::kTracking};
   const InstantMetrics m = compute_instant(s, MetricsOptions{});
   EXPECT_NEAR(m.robots[0].neighbour_error_rad, 0.0, kAngleTol);
@@ -232,7 +232,7 @@ TEST(InstantMetrics, ClosestApproaches) {
   Snapshot s;
   s.robots = {robot("r1", 0.0, -2.0, 0.0), robot("r2", 3.0, 2.0, 0.0)};
   MetricsOptions o;
-  o.room = sim::Room{-5.0, 5.0, -5.0, 5.0};
+  o.room = geometry::Room{-5.0, 5.0, -5.0, 5.0};
   const InstantMetrics m = compute_instant(s, o);
   EXPECT_NEAR(m.min_robot_robot_distance_m, 5.0, kDistTol);
   EXPECT_NEAR(m.min_robot_target_distance_m, 2.0, kDistTol);
@@ -251,7 +251,7 @@ TEST(InstantMetrics, OneRobotHasNoRobotRobotDistanceAndNoRoomNoWallDistance) {
 TEST(InstantMetrics, OutsideTheRoomIsNegativeWallDistance) {
   // (6, −2) in [−5, 5]²: 1 m beyond the wall x = 5.
   MetricsOptions o;
-  o.room = sim::Room{-5.0, 5.0, -5.0, 5.0};
+  o.room = geometry::Room{-5.0, 5.0, -5.0, 5.0};
   EXPECT_NEAR(compute_instant(one_robot(6.0, -2.0, 0.0), o).robots[0].wall_distance_m, -1.0,
               kDistTol);
 }
@@ -359,7 +359,7 @@ TEST(InstantMetricsValidation, UnknownAssignedNeighbourIsRejected) {
 TEST(InstantMetricsValidation, OptionsNameTheBrokenField) {
   MetricsOptions o;
   o.desired_ratio = 1.4;
-  o.room = sim::Room{1.0, 0.0, -1.0, 1.0};
+  o.room = geometry::Room{1.0, 0.0, -1.0, 1.0};
   try {
     o.validate();
     FAIL() << "expected InvalidArgument";

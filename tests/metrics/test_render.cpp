@@ -71,7 +71,7 @@ TEST(ReportRender, ChromiumShowsAPageWithPlots) {
   }
   const auto dir = temp_dir("plots");
   MetricsOptions o;
-  o.room = sim::Room{};  // world_sim's default room
+  o.room = geometry::Room{};  // world_sim's default room
   o.neighbour_of = {{"r1", "r2"}, {"r2", "r1"}, {"r3", "r2"}};
   MetricsRecorder rec(o);
   for (const auto& s : testing::synthetic_run(testing::SyntheticRunOptions{}, o)) rec.add(s);

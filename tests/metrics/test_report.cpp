@@ -27,7 +27,7 @@ std::string make_run(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   MetricsOptions o;
-  o.room = sim::Room{};  // world_sim's default room
+  o.room = geometry::Room{};  // world_sim's default room
   o.neighbour_of = {{"r1", "r2"}, {"r2", "r1"}, {"r3", "r2"}};
   MetricsRecorder rec(o);
   for (const auto& s : testing::synthetic_run(testing::SyntheticRunOptions{}, o)) rec.add(s);

@@ -22,9 +22,9 @@ constexpr double kTol = 1e-9;
 struct World {
   double v1_mps = 0.0;
   double target_mps = 0.06;
-  sim::Pose2D r1(double t) const { return {v1_mps * t, 0.0, 0.0}; }
-  sim::Pose2D r2(double) const { return {1.0, 0.0, 0.0}; }
-  sim::Pose2D target(double t) const { return {2.0 + target_mps * t, 1.0, 0.0}; }
+  geometry::Pose2D r1(double t) const { return {v1_mps * t, 0.0, 0.0}; }
+  geometry::Pose2D r2(double) const { return {1.0, 0.0, 0.0}; }
+  geometry::Pose2D target(double t) const { return {2.0 + target_mps * t, 1.0, 0.0}; }
   Snapshot at(double t) const {
     Snapshot s;
     s.stamp = Time::from_seconds(t);
@@ -44,14 +44,14 @@ Time at_s(double t) {
 }
 
 /// A point at radius `radial_m` from the target axis (towards +x) and height z.
-Eigen::Vector3d around(const sim::Pose2D& target, double radial_m, double z_m) {
+Eigen::Vector3d around(const geometry::Pose2D& target, double radial_m, double z_m) {
   return {target.x_m + radial_m, target.y_m, z_m};
 }
 
 TEST(SlamDistance, ToTheTargetCylinderByHand) {
   // Target at (1, 2), r = 0.2, H = 0.86.
-  const sim::TargetModel m;
-  const sim::Pose2D tgt{1.0, 2.0, 0.3};
+  const geometry::TargetModel m;
+  const geometry::Pose2D tgt{1.0, 2.0, 0.3};
   EXPECT_NEAR(distance_to_target_m({1.5, 2.0, 0.4}, tgt, m), 0.3, kTol);   // 0.5 − 0.2 sideways
   EXPECT_NEAR(distance_to_target_m({1.0, 2.0, 1.0}, tgt, m), 0.14, kTol);  // 1.0 − 0.86 above
   EXPECT_NEAR(distance_to_target_m({1.5, 2.0, 1.26}, tgt, m), 0.5, kTol);  // hypot(0.3, 0.4)
@@ -93,7 +93,7 @@ TEST(SlamEvaluator, AteIsTheRmsOfKnownOffsets) {
   // r1 errors 0.03 (x) and 0.04 (y): ATE = √((0.03² + 0.04²)/2) = √0.00125 = 0.035355;
   // r2 0.05 twice: ATE 0.05; pooled √((0.0009 + 0.0016 + 0.0025 + 0.0025)/4) = √0.001875.
   World w;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 1.0);
   e.add_pose("r1", at_s(0.2), {0.03, 0.0, 0.0});
   e.add_pose("r1", at_s(0.4), {0.0, 0.04, 0.0});
@@ -117,7 +117,7 @@ TEST(SlamEvaluator, PoseIsJudgedAtItsOwnStampNotOnArrival) {
   // 0.3 · 0.065 = 0.0195 m.
   World w;
   w.v1_mps = 0.3;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 0.11);
   e.add_pose("r1", at_s(0.035), w.r1(0.035));
   ASSERT_EQ(e.poses().size(), 1u);
@@ -128,7 +128,7 @@ TEST(SlamEvaluator, PoseAheadOfTheTruthWaitsAndTooOldIsUnmatched) {
   World w;
   SlamEvalOptions o;
   o.truth_history_s = 1.0;
-  SlamEvaluator e(o, sim::TargetModel{});
+  SlamEvaluator e(o, geometry::TargetModel{});
   add_truth(e, w, 0.0, 2.0);                     // keeps [≈0.99, 1.99]
   e.add_pose("r1", at_s(2.5), {0.1, 0.0, 0.0});  // no truth yet: waits
   EXPECT_EQ(e.poses().size(), 0u);
@@ -147,7 +147,7 @@ TEST(SlamEvaluator, ScaleRatioOfAKnownScaleError) {
   // Robots 1 m apart; estimates 1.10 m apart before settling (t = 1 s) and 1.02 m after:
   // ratios 1.10 and 1.02, max |ratio − 1| after settling = 0.02, final ratio 1.02.
   World w;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 2.0);
   e.add_pose("r1", at_s(0.5), {0.0, 0.0, 0.0});
   e.add_pose("r2", at_s(0.51), {1.10, 0.0, 0.0});
@@ -169,7 +169,7 @@ TEST(SlamEvaluator, ScaleRatioOfAKnownScaleError) {
 
 TEST(SlamEvaluator, PosesTooFarApartInTimeGiveNoScaleSample) {
   World w;
-  SlamEvaluator e({}, sim::TargetModel{});  // pair tolerance 0.05 s
+  SlamEvaluator e({}, geometry::TargetModel{});  // pair tolerance 0.05 s
   add_truth(e, w, 0.0, 1.0);
   e.add_pose("r1", at_s(0.2), {0.0, 0.0, 0.0});
   e.add_pose("r2", at_s(0.3), {1.0, 0.0, 0.0});
@@ -181,9 +181,9 @@ TEST(SlamEvaluator, PrecisionCountsPointsNearThePrism) {
   // outside (radial 0.25: within the 0.1 m margin), one 0.15 m outside (radial 0.35), one 0.14 m
   // above its top (z = 1.0): 4 of 6 near the target, precision 2/3.
   World w;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 1.0);
-  const sim::Pose2D tgt = w.target(0.5);
+  const geometry::Pose2D tgt = w.target(0.5);
   e.add_dynamic_points(at_s(0.5),
                        {around(tgt, 0.2, 0.2), around(tgt, 0.2, 0.4), around(tgt, 0.2, 0.8),
                         around(tgt, 0.25, 0.4), around(tgt, 0.35, 0.4), around(tgt, 0.0, 1.0)});
@@ -201,7 +201,7 @@ TEST(SlamEvaluator, PrecisionCountsPointsNearThePrism) {
 TEST(SlamEvaluator, PointsWhileTheTargetStandsAreNotCounted) {
   World w;
   w.target_mps = 0.0;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 1.0);
   e.add_dynamic_points(at_s(0.5), {around(w.target(0.5), 1.0, 0.4)});
   ASSERT_EQ(e.points().size(), 1u);
@@ -219,9 +219,9 @@ TEST(SlamEvaluator, RecallAndTargetLeftStaticFromTheStaticMap) {
   // 0.6 s (S = 2), one floor point beside its base (z 0.01, excluded), one far away.
   // recall = 3/5 = 0.6, target left static = 2/5 = 0.4. A newer map (t = 0.9 s) is not used.
   World w;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 1.0);
-  const sim::Pose2D at_map = w.target(0.6), now = w.target(0.7);
+  const geometry::Pose2D at_map = w.target(0.6), now = w.target(0.7);
   e.add_static_map(at_s(0.6), {around(at_map, 0.2, 0.5), around(at_map, 0.18, 0.7),
                                around(at_map, 0.25, 0.01), around(at_map, 3.0, 0.5)});
   e.add_static_map(at_s(0.9), {around(now, 0.2, 0.5)});
@@ -246,14 +246,14 @@ TEST(SlamEvaluator, MapTakenAsTheTargetStartsIsNotCountedAsLeftStatic) {
   World parked;
   parked.target_mps = 0.0;
   World driving;  // from (2, 1) at 1 s
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   for (int k = 0; k < 200; ++k) {
     const double t = k * 0.01;
     Snapshot s = parked.at(t);
     if (t > 1.0) s.target_truth = driving.target(t - 1.0);
     e.add_truth(s);
   }
-  const sim::Pose2D parked_at = parked.target(0.0);
+  const geometry::Pose2D parked_at = parked.target(0.0);
   e.add_static_map(at_s(1.2), {around(parked_at, 0.2, 0.5)});
   e.add_dynamic_points(at_s(1.3), {around(driving.target(0.3), 0.2, 0.5)});
   e.add_static_map(at_s(1.6), {around(driving.target(0.6), 0.2, 0.5)});
@@ -268,7 +268,7 @@ TEST(SlamEvaluator, MapTakenAsTheTargetStartsIsNotCountedAsLeftStatic) {
 
 TEST(SlamEvaluator, NoSlamTopicsIsNotEvaluated) {
   World w;
-  SlamEvaluator e({}, sim::TargetModel{});
+  SlamEvaluator e({}, geometry::TargetModel{});
   add_truth(e, w, 0.0, 1.0);
   e.add_pose("r1", at_s(0.5), {0.0, 0.0, 0.0});  // poses alone (e.g. mocap) are not a SLAM
   EXPECT_FALSE(e.active());
@@ -301,11 +301,11 @@ MetricsRecorder recorded_run() {
     rec.add(w.at(t));
     const double tf = frame / 30.0;
     if (tf <= t) {  // a frame set captured at tf, published now
-      sim::Pose2D p1 = w.r1(tf);
+      geometry::Pose2D p1 = w.r1(tf);
       p1.x_m += 0.02;
       rec.add_slam_pose("r1", at_s(tf), p1);
       rec.add_slam_pose("r2", at_s(tf), w.r2(tf));
-      const sim::Pose2D tgt = w.target(tf);
+      const geometry::Pose2D tgt = w.target(tf);
       rec.add_dynamic_points(at_s(tf),
                              {around(tgt, 0.2, 0.4), around(tgt, 0.2, 0.6), around(tgt, 1.0, 0.4)});
       ++frame;

@@ -2,7 +2,7 @@
 // A small closed-loop kinematic simulation for the orbit controller tests: unicycle robots
 // integrated exactly at physics_hz, controllers stepped at control_hz with a zero-order hold,
 // a target moving along a path, and the seed 000 metrics measured with the shared simulation
-// geometry (encircle/sim/geometry.hpp): the target's image-height ratio, whole-target visibility,
+// geometry (components/geometry): the target's image-height ratio, whole-target visibility,
 // robot–robot and robot–target distances, neighbour angle error.
 #include <algorithm>
 #include <cmath>
@@ -13,8 +13,11 @@
 #include <vector>
 
 #include "encircle/core/angles.hpp"
+#include "encircle/geometry/camera_model.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
+#include "encircle/geometry/target.hpp"
 #include "encircle/orbit_controller/orbit_controller.hpp"
-#include "encircle/sim/geometry.hpp"
 #include "encircle/target_estimator/target_estimator.hpp"
 
 namespace encircle::orbit_controller::testing {
@@ -95,10 +98,10 @@ struct SimResult {
   double mean_neighbour_error_deg = 0.0;
   int stops = 0;                      ///< STOPPED commands
   double mean_estimate_error_m = 0.0; ///< |estimate − true centre| on the floor (estimator in the loop)
-  std::vector<sim::Pose2D> final_poses;
+  std::vector<geometry::Pose2D> final_poses;
 };
 
-inline void integrate_unicycle(sim::Pose2D& p, double v, double w, double dt) {
+inline void integrate_unicycle(geometry::Pose2D& p, double v, double w, double dt) {
   if (std::abs(w) < 1e-9) {
     p.x_m += v * dt * std::cos(p.yaw_rad);
     p.y_m += v * dt * std::sin(p.yaw_rad);
@@ -111,15 +114,15 @@ inline void integrate_unicycle(sim::Pose2D& p, double v, double w, double dt) {
 }
 
 inline SimResult run_closed_loop(const SimConfig& cfg) {
-  const sim::PinholeCamera& cam = cfg.options.camera;
-  const sim::CameraMount& mount = cfg.options.mount;
-  const sim::TargetModel model{.height_m = cfg.options.target_height_m};
+  const geometry::CameraModel& cam = cfg.options.camera;
+  const geometry::CameraMount& mount = cfg.options.mount;
+  const geometry::TargetModel model{.height_m = cfg.options.target_height_m};
   std::mt19937 rng(cfg.seed);
   std::normal_distribution<double> noise(0.0, 1.0);
 
   const std::size_t n = cfg.robots.size();
   std::vector<std::unique_ptr<OrbitController>> ctrl;
-  std::vector<sim::Pose2D> pose(n);
+  std::vector<geometry::Pose2D> pose(n);
   std::vector<double> v(n, 0.0), w(n, 0.0);
   const Eigen::Vector2d t0 = cfg.target_path(0.0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -133,7 +136,7 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
   }
   // Pose history for latency (ring of physics steps).
   const int latency_steps = static_cast<int>(std::lround(cfg.pose_latency_s * cfg.physics_hz));
-  std::vector<std::vector<sim::Pose2D>> history;
+  std::vector<std::vector<geometry::Pose2D>> history;
 
   target_estimator::TargetEstimator estimator(cfg.estimator.options);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -155,7 +158,7 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
       const Eigen::Vector2d c = cfg.target_path(t);
       std::vector<Eigen::Vector3d> points;
       for (std::size_t i = 0; i < n; ++i) {
-        const Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(pose[i], mount);
+        const Eigen::Isometry3d T_world_camera = geometry::camera_pose_in_world(pose[i], mount);
         const Eigen::Isometry3d T_camera_world = T_world_camera.inverse();
         int made = 0;
         for (int attempt = 0; attempt < 50 * cfg.estimator.points_per_camera && made < cfg.estimator.points_per_camera;
@@ -165,7 +168,7 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
           const Eigen::Vector3d p(c.x() + model.radius_m * normal.x(), c.y() + model.radius_m * normal.y(),
                                   model.height_m * uniform(rng));
           if (normal.dot(T_world_camera.translation() - p) <= 0.0) continue;  // faces away
-          if (!cam.sees(T_camera_world * p)) continue;
+          if (!cam.sees_ideal(T_camera_world * p)) continue;
           points.push_back(p + cfg.estimator.noise_m * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
           ++made;
         }
@@ -185,11 +188,12 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
     if (k % per_control == 0) {
       const Eigen::Vector2d target = cfg.target_path(t);
       const Eigen::Vector2d target_next = cfg.target_path(t + 0.1);
-      const sim::Pose2D target_pose{target.x(), target.y(),
-                                    std::atan2(target_next.y() - target.y(), target_next.x() - target.x())};
+      const geometry::Pose2D target_pose{
+          target.x(), target.y(),
+          std::atan2(target_next.y() - target.y(), target_next.x() - target.x())};
       const std::size_t seen_index = history.size() - 1 - std::min<std::size_t>(latency_steps, history.size() - 1);
       const double seen_t = (static_cast<double>(seen_index)) * dt;
-      std::vector<sim::Pose2D> seen = history[seen_index];
+      std::vector<geometry::Pose2D> seen = history[seen_index];
       for (auto& p : seen) {
         p.x_m += cfg.pose_noise_m * noise(rng);
         p.y_m += cfg.pose_noise_m * noise(rng);
@@ -216,9 +220,11 @@ inline SimResult run_closed_loop(const SimConfig& cfg) {
         if (cmd.mode == OrbitMode::kStopped) ++r.stops;
 
         // Metrics from the true poses.
-        const Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(pose[i], mount);
-        const double ratio = sim::target_image_height_px(cam, T_world_camera, target_pose, model) / cam.height_px;
-        if (!sim::sees_whole_target(cam, T_world_camera, target_pose, model)) {
+        const Eigen::Isometry3d T_world_camera = geometry::camera_pose_in_world(pose[i], mount);
+        const double ratio =
+            geometry::target_image_height_px(cam, T_world_camera, target_pose, model) /
+            cam.height_px;
+        if (!geometry::sees_whole_target(cam, T_world_camera, target_pose, model)) {
           if (r.frames_target_not_whole == 0) r.first_not_whole_s = t;
           ++r.frames_target_not_whole;
         }

@@ -14,7 +14,7 @@
 namespace encircle::orbit_controller {
 namespace {
 
-using sim::Pose2D;
+using geometry::Pose2D;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kTol = 1e-9;
 

@@ -29,15 +29,15 @@ struct View {
 
 // Views that together show every kind of surface.
 std::vector<View> plane_views() {
-  const sim::Pose2D target{1.5, 0.0, 0.3};
+  const geometry::Pose2D target{1.5, 0.0, 0.3};
   FrameInputs with_target;
   with_target.target = target;
   FrameInputs with_robot = with_target;
   with_robot.other_robots = {{1.5, -0.9, 0.2}};
   return {
       {"orbit_south",
-       sim::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2 - 0.3),
-                                 sim::CameraMount{}),
+       geometry::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2 - 0.3),
+                                      geometry::CameraMount{}),
        with_target},
       {"from_north", look_at({1.0, 2.5, 0.45}, {1.0, 0.0, 0.45}), with_target},
       {"east_wall", look_at({0.0, 0.5, 0.45}, {6.5, 0.5, 0.8}), with_target},
@@ -137,7 +137,7 @@ TEST(SimCameraGeometry, EveryPixelShowsItsSurfaceTextureAtTheAnalyticTexel) {
   Renderer r(test_scene(), clean_options());
   for (const auto& view : views) {
     FrameInputs in;
-    if (view.target) in.target = sim::Pose2D{1.5, 0.0, 0.3};
+    if (view.target) in.target = geometry::Pose2D{1.5, 0.0, 0.3};
     const RenderedFrame f = r.render(view.T_world_camera, in, Time::from_seconds(1.0));
     std::vector<double> err, err_shifted;
     for (int v = 1; v < 479; ++v) {
@@ -216,7 +216,7 @@ TEST(SimCameraGeometry, TextureLandsAtThePredictedPixelInTwoDifferentViews) {
       {SurfaceKind::kMarkerFront, {0.95, 0.7, 0.65}, {0.95, -0.3, 0.5}, {1.6, -1.5, 0.45}},
   };
   FrameInputs in;
-  in.target = sim::Pose2D{1.5, 0.0, kPi / 8};
+  in.target = geometry::Pose2D{1.5, 0.0, kPi / 8};
   Renderer r(test_scene(), clean_options());
   for (const auto& c : cases) {
     const RenderedFrame a = r.render(look_at(c.eye_a, c.p_world), in, Time::from_seconds(1.0));
@@ -261,7 +261,7 @@ TEST(SimCameraGeometry, TargetInFrontOfWallOwnsLabelsAndDepth) {
   // the frontal plane y = 4.5: depth 6.4 m.
   Renderer r(test_scene(), clean_options());
   FrameInputs in;
-  in.target = sim::Pose2D{1.5, 0.0, kPi / 8};
+  in.target = geometry::Pose2D{1.5, 0.0, kPi / 8};
   const RenderedFrame f =
       r.render(look_at({1.5, -1.9, 0.45}, {1.5, 0.0, 0.45}), in, Time::from_seconds(1.0));
   constexpr double kDepthTol = 1e-4;

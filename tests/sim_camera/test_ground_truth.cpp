@@ -16,15 +16,15 @@ using test::clean_options;
 using test::look_at;
 using test::test_scene;
 
-const sim::Pose2D kTarget{1.5, 0.0, 0.3};
+const geometry::Pose2D kTarget{1.5, 0.0, 0.3};
 FrameInputs with_target() {
   FrameInputs in;
   in.target = kTarget;
   return in;
 }
 Eigen::Isometry3d typical_view() {
-  return sim::camera_pose_in_world(test::orbit_robot(kTarget, 1.92, -kPi / 2 - 0.2),
-                                   sim::CameraMount{});
+  return geometry::camera_pose_in_world(test::orbit_robot(kTarget, 1.92, -kPi / 2 - 0.2),
+                                        geometry::CameraMount{});
 }
 
 TEST(SimCameraGroundTruth, PixelTruthRoundTripsThroughProjection) {
@@ -93,13 +93,15 @@ TEST(SimCameraGroundTruth, DepthPngHoldsMillimetresAndLabelsPngTheLabels) {
 
 TEST(SimCameraGroundTruth, IntrinsicsDescribeTheCameraForCameraInfo) {
   RendererOptions o;
-  o.distortion = {-0.1, 0.02, 0.0, 0.0};
+  o.camera.set_distortion(geometry::DistortionModel::kPlumbBob,
+                          std::vector<double>{-0.1, 0.02, 0.0, 0.0});
   Renderer r(test_scene(), o);
-  const CameraIntrinsics k = r.intrinsics();
+  const geometry::CameraModel& k = r.camera();
   EXPECT_EQ(k.width_px, 640);
   EXPECT_EQ(k.height_px, 480);
-  EXPECT_EQ(k.distortion_model, "plumb_bob");
-  EXPECT_EQ(k.d, (std::vector<double>{-0.1, 0.02, 0.0, 0.0, 0.0}));
+  EXPECT_EQ(k.distortion_model, geometry::DistortionModel::kPlumbBob);
+  EXPECT_EQ(std::vector<double>(k.distortion().begin(), k.distortion().end()),
+            (std::vector<double>{-0.1, 0.02, 0.0, 0.0, 0.0}));
   EXPECT_EQ(k.k, (std::array<double, 9>{643, 0, 319.5, 0, 643, 239.5, 0, 0, 1}));
   EXPECT_EQ(k.p, (std::array<double, 12>{643, 0, 319.5, 0, 0, 643, 239.5, 0, 0, 0, 1, 0}));
   EXPECT_EQ(k.r, (std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}));
@@ -109,7 +111,8 @@ TEST(SimCameraGroundTruth, DistortedProjectionMatchesOpenCv) {
   // 1000 seeded random points in front of the camera: project_camera_point equals
   // cv::projectPoints with the same K and D within 1e-6 px, and pixel_ray inverts it.
   RendererOptions o;
-  o.distortion = {-0.28, 0.09, 0.0012, -0.0007, -0.01};
+  const std::vector<double> d{-0.28, 0.09, 0.0012, -0.0007, -0.01};
+  o.camera.set_distortion(geometry::DistortionModel::kPlumbBob, d);
   Renderer r(test_scene(), o);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> xy(-0.45, 0.45), z(0.3, 8.0);
@@ -119,8 +122,7 @@ TEST(SimCameraGroundTruth, DistortedProjectionMatchesOpenCv) {
     pts.emplace_back(xy(rng) * zz, 0.75 * xy(rng) * zz, zz);
   }
   std::vector<cv::Point2d> cv_uv;
-  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), r.camera_matrix(), o.distortion,
-                    cv_uv);
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), r.camera_matrix(), d, cv_uv);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const auto uv = r.project_camera_point({pts[i].x, pts[i].y, pts[i].z});
     ASSERT_TRUE(uv);
@@ -137,11 +139,12 @@ TEST(SimCameraGroundTruth, DistortedFramesKeepExactGeometry) {
   // exact ray cast through distorted pixels, and ArUco corners land on the distorted
   // projections of the marker corners within 1 px.
   RendererOptions o = clean_options(true);
-  o.distortion = {-0.25, 0.07, 0.0, 0.0, 0.0};
+  o.camera.set_distortion(geometry::DistortionModel::kPlumbBob,
+                          std::vector<double>{-0.25, 0.07, 0.0, 0.0, 0.0});
   Renderer r(test_scene(), o);
   const Eigen::Isometry3d T = look_at({0.95, -1.5, 0.45}, {0.95, 0.5, 0.45});
   FrameInputs in;
-  in.target = sim::Pose2D{2.0, -0.2, 0.0};  // at the right edge, clear of the markers
+  in.target = geometry::Pose2D{2.0, -0.2, 0.0};  // at the right edge, clear of the markers
   const RenderedFrame f = r.render(T, in, Time::from_seconds(1.0));
   int checked = 0, mismatches = 0;
   for (int v = 2; v < 480; v += 6) {

@@ -60,14 +60,11 @@ TEST(SimCameraOptions, RendererOptionsNameTheBrokenField) {
   check([](RendererOptions& o) { o.noise_sigma_dn = -1; }, "noise_sigma_dn");
   check([](RendererOptions& o) { o.frame_drop_probability = 1.5; }, "frame_drop_probability");
   check([](RendererOptions& o) { o.near_plane_m = 0; }, "near_plane_m");
-  check([](RendererOptions& o) { o.camera.fx_px = std::numeric_limits<double>::quiet_NaN(); },
-        "camera.fx_px");
-  check([](RendererOptions& o) { o.distortion = {0.1, 0.2, 0.3}; }, "distortion");
-  check(
-      [](RendererOptions& o) {
-        o.distortion = {-2.0, 0.0, 0.0, 0.0, 0.0};
-      },
-      "distortion");  // not invertible
+  check([](RendererOptions& o) { o.camera.k[0] = std::numeric_limits<double>::quiet_NaN(); },
+        "sim_camera.renderer.camera.k[0] = nan: must be finite");
+  check([](RendererOptions& o) { o.camera.d[6] = 0.3; }, "sim_camera.renderer.camera.d[6]");
+  check([](RendererOptions& o) { o.camera.d[0] = -2.0; },
+        "sim_camera.renderer.camera.d: the distortion cannot be inverted");
   check([](RendererOptions& o) { o.exposure_gain_amplitude = 1.0; }, "exposure_gain_amplitude");
 }
 
@@ -86,7 +83,7 @@ TEST(SimCameraOptions, RenderRefusesBadPosesAndInputs) {
             }).find("T_world_camera"),
             std::string::npos);
   FrameInputs in;
-  in.target = sim::Pose2D{std::numeric_limits<double>::infinity(), 0.0, 0.0};
+  in.target = geometry::Pose2D{std::numeric_limits<double>::infinity(), 0.0, 0.0};
   EXPECT_NE(encircle::test::error_of<InvalidArgument>([&] {
               r.render(Eigen::Isometry3d::Identity(), in, Time{});
             }).find("target"),

@@ -15,10 +15,11 @@ using test::clean_options;
 using test::look_at;
 using test::test_scene;
 
-const sim::Pose2D kTarget{1.5, 0.0, 0.3};
+const geometry::Pose2D kTarget{1.5, 0.0, 0.3};
 
 Eigen::Isometry3d typical_view() {
-  return sim::camera_pose_in_world(test::orbit_robot(kTarget, 1.92, -kPi / 2), sim::CameraMount{});
+  return geometry::camera_pose_in_world(test::orbit_robot(kTarget, 1.92, -kPi / 2),
+                                        geometry::CameraMount{});
 }
 FrameInputs typical_inputs() {
   FrameInputs in;

@@ -21,8 +21,9 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/writer.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
 #include "encircle/runtime/clock.hpp"
-#include "encircle/sim/geometry.hpp"
 #include "encircle/test/harness.hpp"
 
 void encircle_register_component_sim_camera(encircle::runtime::Registry&);
@@ -51,8 +52,9 @@ TEST(SimCameraComponent, WallClockTagsAreRemovedRelativeToTheStart) {
   const Time active = status.last().entered.at(encircle_msg_STATE_ACTIVE);
 
   // The robot 2 m in front of the tags, its camera (90° left of the heading) facing them.
-  const sim::Pose2D base{0.95, -1.5, 0.0};
-  const Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(base, sim::CameraMount{});
+  const geometry::Pose2D base{0.95, -1.5, 0.0};
+  const Eigen::Isometry3d T_world_camera =
+      geometry::camera_pose_in_world(base, geometry::CameraMount{});
   std::uint32_t seq = 0;
   const auto send_truth = [&](Time stamp) {
     dds::Sample<msg::GroundTruth> g;

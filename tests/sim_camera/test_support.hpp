@@ -5,7 +5,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/pose.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
 
@@ -48,7 +48,8 @@ inline Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector
 
 /// Base pose of a robot on a circle of `radius` around `target` at polar angle `angle_rad`,
 /// heading so that its side camera (90° CCW) looks at the target.
-inline sim::Pose2D orbit_robot(const sim::Pose2D& target, double radius, double angle_rad) {
+inline geometry::Pose2D orbit_robot(const geometry::Pose2D& target, double radius,
+                                    double angle_rad) {
   return {target.x_m + radius * std::cos(angle_rad), target.y_m + radius * std::sin(angle_rad),
           angle_rad + kPi / 2};
 }

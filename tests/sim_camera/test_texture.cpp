@@ -21,14 +21,15 @@ TEST(SimCameraTexture, FastFindsAThousandCornersSpreadOverTypicalViews) {
   // corners, and each cell of a 4×4 grid holds ≥ 15 of them (no empty region).
   constexpr int kMinCorners = 1000, kMinPerCell = 15;
   Renderer r(test_scene(), RendererOptions{});
-  const sim::Pose2D target{1.5, 0.5, 0.7};
+  const geometry::Pose2D target{1.5, 0.5, 0.7};
   for (int k = 0; k < 8; ++k) {
     const double angle = -kPi / 2 + 2 * kPi * k / 8;
     FrameInputs in;
     in.target = target;
-    const RenderedFrame f = r.render(
-        sim::camera_pose_in_world(test::orbit_robot(target, 1.92, angle), sim::CameraMount{}), in,
-        Time::from_seconds(1.0 + k));
+    const RenderedFrame f =
+        r.render(geometry::camera_pose_in_world(test::orbit_robot(target, 1.92, angle),
+                                                geometry::CameraMount{}),
+                 in, Time::from_seconds(1.0 + k));
     std::vector<cv::KeyPoint> kps;
     cv::FAST(test::to_grey(f.image), kps, 20, true);
     EXPECT_GE(static_cast<int>(kps.size()), kMinCorners) << "view " << k;
@@ -45,12 +46,13 @@ TEST(SimCameraTexture, FastFindsAThousandCornersSpreadOverTypicalViews) {
 TEST(SimCameraTexture, TargetCarriesItsOwnCorners) {
   // The target must give dynamic points: ≥ 100 FAST corners inside its label at 1.92 m.
   Renderer r(test_scene(), RendererOptions{});
-  const sim::Pose2D target{1.5, 0.0, 0.0};
+  const geometry::Pose2D target{1.5, 0.0, 0.0};
   FrameInputs in;
   in.target = target;
-  const RenderedFrame f = r.render(
-      sim::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2), sim::CameraMount{}), in,
-      Time::from_seconds(1.0));
+  const RenderedFrame f =
+      r.render(geometry::camera_pose_in_world(test::orbit_robot(target, 1.92, -kPi / 2),
+                                              geometry::CameraMount{}),
+               in, Time::from_seconds(1.0));
   std::vector<cv::KeyPoint> kps;
   cv::FAST(test::to_grey(f.image), kps, 20, true);
   int on_target = 0;

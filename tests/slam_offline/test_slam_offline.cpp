@@ -13,13 +13,16 @@
 
 #include "encircle/bag/bag_writer.hpp"
 #include "encircle/core/check.hpp"
-#include "encircle/coslam/evaluation.hpp"
+#include "encircle/coslam_eval/evaluation.hpp"
+#include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/geometry/ar_tag.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
 #include "encircle/introspection/type_registry.hpp"
-#include "encircle/sim/geometry.hpp"
 #include "encircle/slam_offline/slam_offline.hpp"
 
 namespace encircle::slam_offline {
@@ -84,7 +87,7 @@ int make_recording(const fs::path& path, const Spec& spec, coslam::CoSlamOptions
   const std::vector<std::string> names = co.camera_names;
   const std::size_t n = names.size();
   const Eigen::Isometry3d T_camera_base =
-      sim::camera_pose_in_world(sim::Pose2D{}, sim::CameraMount{}).inverse();
+      geometry::camera_pose_in_world(geometry::Pose2D{}, geometry::CameraMount{}).inverse();
 
   bag::BagWriter w(path);
   const bag::ChannelId gt_ch = channel<msg::GroundTruth>(w, "rt/sim/ground_truth");
@@ -97,14 +100,9 @@ int make_recording(const fs::path& path, const Spec& spec, coslam::CoSlamOptions
   }
   if (spec.camera_info) {
     for (std::size_t i = 0; i < n; ++i) {
-      const auto& K = co.calibrations[i].intrinsics;
       dds::Sample<ros_msg::CameraInfo> info;
       dds::fill_header(info->header, Time{0}, names[i] + "/camera");
-      info->width = static_cast<std::uint32_t>(K.width_px);
-      info->height = static_cast<std::uint32_t>(K.height_px);
-      dds::set_string(info->distortion_model, "plumb_bob");
-      const double k[9] = {K.fx_px, 0, K.cx_px, 0, K.fy_px, K.cy_px, 0, 0, 1};
-      for (int a = 0; a < 9; ++a) info->k[a] = k[a];
+      dds::to_camera_info(co.calibrations[i], *info);
       write(w, info_ch[i], Time{0}, info);
     }
   }
@@ -320,15 +318,16 @@ TEST_F(OfflineRun, TruncatedRecordingProcessesTheReadablePartAndReportsTheDamage
 }
 
 TEST(OfflineInputs, DefaultTagRowsAreTheRenderedScenesTags) {
-  // `encircle slam` without a markers file uses sim::default_ar_tags(): the tags sim_camera draws.
+  // `encircle slam` without a markers file uses geometry::default_ar_tags(): the tags sim_camera
+  // draws.
   coslam::SequenceSimulator sim(sequence(1.0));
   coslam::CoSlamOptions co;
   sim.configure(co);
-  const auto tags = sim::ar_tags_from_rows({});
+  const auto tags = geometry::ar_tags_from_rows({});
   ASSERT_EQ(co.init.markers.size(), tags.size());
   for (std::size_t i = 0; i < tags.size(); ++i) {
     EXPECT_EQ(co.init.markers[i].id, tags[i].id);
-    const auto corners = sim::ar_tag_corners_in_world(tags[i]);
+    const auto corners = geometry::ar_tag_corners_in_world(tags[i]);
     for (int k = 0; k < 4; ++k) {
       EXPECT_LT((co.init.markers[i].corners_world[static_cast<std::size_t>(k)] -
                  corners[static_cast<std::size_t>(k)])

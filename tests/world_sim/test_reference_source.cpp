@@ -18,10 +18,12 @@ constexpr double kTol = 1e-12;
 Time at_s(double s) { return Time::from_seconds(s); }
 
 // Yaw that points the side camera (90° CCW of the heading) from (x, y) at the origin.
-sim::Pose2D aimed_at_origin(double x, double y) { return {x, y, std::atan2(-y, -x) - kPi / 2.0}; }
+geometry::Pose2D aimed_at_origin(double x, double y) {
+  return {x, y, std::atan2(-y, -x) - kPi / 2.0};
+}
 
 // A world with robots at `poses` and the target standing at the origin, heading +x.
-GroundTruth truth_for(const std::vector<sim::Pose2D>& poses) {
+GroundTruth truth_for(const std::vector<geometry::Pose2D>& poses) {
   WorldOptions o;
   o.robot_names.clear();
   for (std::size_t i = 0; i < poses.size(); ++i) o.robot_names.push_back(std::string("r").append(std::to_string(i + 1)));  // (GCC 12 -Wrestrict false positive on "r" + s)
@@ -72,7 +74,7 @@ int views_of(const GroundTruth& g, const Eigen::Vector3d& p) {
   int views = 0;
   for (const auto& r : g.robots) {
     const bool facing = normal.dot(r.T_world_camera.translation() - p) > 0.0;
-    if (facing && g.camera.sees(r.T_world_camera.inverse() * p)) ++views;
+    if (facing && g.camera.sees_ideal(r.T_world_camera.inverse() * p)) ++views;
   }
   return views;
 }
@@ -180,7 +182,7 @@ TEST(ReferenceSource, PoseNoiseMatchesSigma) {
     sy += std::pow(p.pose.y_m - truth.y_m, 2);
     syaw += std::pow(angle_diff(p.pose.yaw_rad, truth.yaw_rad), 2);
     // The camera pose is the shared mount applied to the noisy base.
-    EXPECT_TRUE(p.T_world_camera.isApprox(sim::camera_pose_in_world(p.pose, g.mount), 1e-12));
+    EXPECT_TRUE(p.T_world_camera.isApprox(geometry::camera_pose_in_world(p.pose, g.mount), 1e-12));
   }
   const double n = static_cast<double>(out.poses.size());
   EXPECT_NEAR(std::sqrt(sx / n), 0.05, 0.05 * 0.05);

@@ -14,13 +14,13 @@ constexpr double kTol = 1e-9;  // closed-form positions on a polyline
 
 TEST(RectanglePath, LengthAndCompletionTime) {
   // 2·(3 + 1) = 8 m at 0.06 m/s: completed after 8 / 0.06 = 133.333 s.
-  const TargetPath path({}, sim::Room{});
+  const TargetPath path({}, geometry::Room{});
   EXPECT_NEAR(path.length_m(), 8.0, kTol);
   EXPECT_NEAR(path.completion_time_s(), 8.0 / 0.06, kTol);
 }
 
 TEST(RectanglePath, CompletesAt133sAndStops) {
-  const TargetPath path({}, sim::Room{});
+  const TargetPath path({}, geometry::Room{});
   // t = 133.3 s: s = 7.998 m, on the last side (0, 1) → (0, 0), at (0, 0.002), still moving.
   const TargetState before = path.at(133.3);
   EXPECT_FALSE(before.completed);
@@ -41,7 +41,7 @@ TEST(RectanglePath, CompletesAt133sAndStops) {
 
 TEST(RectanglePath, CornersAndSidesInTheDocumentedOrder) {
   // Counter-clockwise (0,0) → (3,0) → (3,1) → (0,1) → (0,0) at 0.06 m/s.
-  const TargetPath path({}, sim::Room{});
+  const TargetPath path({}, geometry::Room{});
   struct Case {
     double s_m, x, y, yaw;
   };
@@ -64,7 +64,7 @@ TEST(RectanglePath, ClockwiseTurnsRight) {
   // Clockwise: (0,0) → (3,0) → (3,−1); at s = 3.5 m the target is at (3, −0.5) heading −y.
   TargetPathOptions o;
   o.rectangle_counter_clockwise = false;
-  const TargetState st = TargetPath(o, sim::Room{}).at(3.5 / 0.06);
+  const TargetState st = TargetPath(o, geometry::Room{}).at(3.5 / 0.06);
   EXPECT_NEAR(st.pose.x_m, 3.0, kTol);
   EXPECT_NEAR(st.pose.y_m, -0.5, kTol);
   EXPECT_NEAR(st.pose.yaw_rad, -kPi / 2, kTol);
@@ -74,7 +74,7 @@ TEST(RectanglePath, StartPoseIsConfigurable) {
   // Start (1, 1) heading +y: first side to (1, 4), then left (CCW) to (0, 4).
   TargetPathOptions o;
   o.start = {1.0, 1.0, kPi / 2};
-  const TargetPath path(o, sim::Room{});
+  const TargetPath path(o, geometry::Room{});
   const TargetState st = path.at(3.5 / 0.06);
   EXPECT_NEAR(st.pose.x_m, 0.5, kTol);
   EXPECT_NEAR(st.pose.y_m, 4.0, kTol);
@@ -84,7 +84,7 @@ TEST(RectanglePath, StartDelayHoldsTheTargetStill) {
   // Delay 10 s: at 5 s still at the start, not moving; at 35 s it has driven 25 s: s = 1.5 m.
   TargetPathOptions o;
   o.start_delay_s = 10.0;
-  const TargetPath path(o, sim::Room{});
+  const TargetPath path(o, geometry::Room{});
   const TargetState early = path.at(5.0);
   EXPECT_FALSE(early.moving);
   EXPECT_FALSE(early.completed);
@@ -99,7 +99,7 @@ TEST(RectanglePath, LapsRepeatThePath) {
   // Two laps: 16 m, completed at 266.67 s; halfway (8 m) the target is back at the start, moving.
   TargetPathOptions o;
   o.laps = 2;
-  const TargetPath path(o, sim::Room{});
+  const TargetPath path(o, geometry::Room{});
   EXPECT_NEAR(path.length_m(), 16.0, kTol);
   const TargetState half = path.at(8.0 / 0.06 + 1e-6);
   EXPECT_TRUE(half.moving);
@@ -110,7 +110,7 @@ TEST(RectanglePath, LapsRepeatThePath) {
 TEST(RectanglePath, PathOutsideTheRoomIsRejected) {
   TargetPathOptions o;
   o.rectangle_length_m = 20.0;  // (20, 0) is beyond x_max = 6.5
-  EXPECT_THROW(TargetPath(o, sim::Room{}), InvalidArgument);
+  EXPECT_THROW(TargetPath(o, geometry::Room{}), InvalidArgument);
 }
 
 TEST(TargetPathOptions, ValidateNamesTheField) {
@@ -128,7 +128,7 @@ TEST(FigureEightPath, StaysInItsFootprintAndTheRoom) {
   // x = 1.5 + 1.5 sin φ ∈ [0, 3], y = 0.5 + 0.5 sin 2φ ∈ [0, 1].
   TargetPathOptions o;
   o.kind = TargetPathKind::kFigureEight;
-  const sim::Room room;
+  const geometry::Room room;
   const TargetPath path(o, room);
   const double t_end = path.completion_time_s();
   for (double t = 0.0; t <= t_end + 1.0; t += 0.1) {
@@ -147,7 +147,7 @@ TEST(FigureEightPath, ConstantSpeedAndCrossesTheCentreAtHalfLap) {
   // The two lobes are mirror images, so half the length brings it back to the centre (1.5, 0.5).
   TargetPathOptions o;
   o.kind = TargetPathKind::kFigureEight;
-  const TargetPath path(o, sim::Room{});
+  const TargetPath path(o, geometry::Room{});
   for (double t = 0.0; t + 1.0 < path.completion_time_s(); t += 1.0) {
     const TargetState a = path.at(t), b = path.at(t + 1.0);
     const double chord = std::hypot(b.pose.x_m - a.pose.x_m, b.pose.y_m - a.pose.y_m);
@@ -164,7 +164,7 @@ TEST(FigureEightPath, ConstantSpeedAndCrossesTheCentreAtHalfLap) {
 TEST(RandomWalkPath, StaysInsideTheWallMarginForManySeeds) {
   // Room x ∈ [−3.5, 6.5], y ∈ [−3.5, 4.5], margin 2.5 → walk in x ∈ [−1, 4], y ∈ [−1, 2]. A long
   // walk (100 m) bounces many times.
-  const sim::Room room;
+  const geometry::Room room;
   for (std::uint64_t seed = 1; seed <= 50; ++seed) {
     TargetPathOptions o;
     o.kind = TargetPathKind::kRandomWalk;
@@ -185,9 +185,9 @@ TEST(RandomWalkPath, StaysInsideTheWallMarginForManySeeds) {
 TEST(RandomWalkPath, SeedDeterminesThePath) {
   TargetPathOptions o;
   o.kind = TargetPathKind::kRandomWalk;
-  const TargetPath a(o, sim::Room{}), b(o, sim::Room{});
+  const TargetPath a(o, geometry::Room{}), b(o, geometry::Room{});
   o.random_walk_seed = 2;
-  const TargetPath c(o, sim::Room{});
+  const TargetPath c(o, geometry::Room{});
   ASSERT_EQ(a.vertices().size(), b.vertices().size());
   for (std::size_t i = 0; i < a.vertices().size(); ++i) EXPECT_EQ(a.vertices()[i], b.vertices()[i]);
   EXPECT_NE(a.at(60.0).pose.x_m, c.at(60.0).pose.x_m);
@@ -197,14 +197,14 @@ TEST(RandomWalkPath, StartTooCloseToAWallIsRejected) {
   TargetPathOptions o;
   o.kind = TargetPathKind::kRandomWalk;
   o.start = {5.0, 0.0, 0.0};  // walk region ends at x = 4
-  EXPECT_THROW(TargetPath(o, sim::Room{}), InvalidArgument);
+  EXPECT_THROW(TargetPath(o, geometry::Room{}), InvalidArgument);
 }
 
 TEST(StationaryPath, NeverMovesNorCompletes) {
   TargetPathOptions o;
   o.kind = TargetPathKind::kStationary;
   o.start = {1.0, 2.0, 0.3};
-  const TargetPath path(o, sim::Room{});
+  const TargetPath path(o, geometry::Room{});
   const TargetState st = path.at(1e5);
   EXPECT_FALSE(st.moving);
   EXPECT_FALSE(st.completed);

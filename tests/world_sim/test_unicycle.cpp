@@ -14,14 +14,14 @@ constexpr double kExactTol = 1e-12;   // exact formulas: rounding only
 constexpr double kStepsTol = 1e-11;   // hundreds of exact steps: accumulated rounding
 constexpr int kNumTrials = 1000;
 
-sim::Pose2D drive(sim::Pose2D p, Twist2D tw, double dt_s, int steps) {
+geometry::Pose2D drive(geometry::Pose2D p, geometry::Twist2D tw, double dt_s, int steps) {
   for (int i = 0; i < steps; ++i) p = integrate_unicycle(p, tw, dt_s);
   return p;
 }
 
 TEST(Unicycle, StraightLineIsExact) {
   // v = 0.5 m/s, ω = 0 for 100 steps of 10 ms = 1 s from the origin heading +x: x = 0.5 m, y = 0.
-  const sim::Pose2D p = drive({0.0, 0.0, 0.0}, {0.5, 0.0}, 0.01, 100);
+  const geometry::Pose2D p = drive({0.0, 0.0, 0.0}, {0.5, 0.0}, 0.01, 100);
   EXPECT_NEAR(p.x_m, 0.5, kStepsTol);
   EXPECT_NEAR(p.y_m, 0.0, kStepsTol);
   EXPECT_NEAR(p.yaw_rad, 0.0, kExactTol);
@@ -31,7 +31,7 @@ TEST(Unicycle, ArcIsExactNotEuler) {
   // v = 0.25 m/s, ω = 0.5 rad/s: radius r = 0.5 m, centre (0, 0.5). After 2 s, θ = 1 rad:
   // x = r·sin 1 = 0.42073549, y = r·(1 − cos 1) = 0.22984885. Euler with 10 ms steps would be off
   // by about r·θ·ω·dt/2 ≈ 1e-3 m, so 1e-11 only passes for exact arcs.
-  const sim::Pose2D p = drive({0.0, 0.0, 0.0}, {0.25, 0.5}, 0.01, 200);
+  const geometry::Pose2D p = drive({0.0, 0.0, 0.0}, {0.25, 0.5}, 0.01, 200);
   EXPECT_NEAR(p.x_m, 0.5 * std::sin(1.0), kStepsTol);
   EXPECT_NEAR(p.y_m, 0.5 * (1.0 - std::cos(1.0)), kStepsTol);
   EXPECT_NEAR(p.yaw_rad, 1.0, kStepsTol);
@@ -40,7 +40,7 @@ TEST(Unicycle, ArcIsExactNotEuler) {
 TEST(Unicycle, ArcFromRotatedStart) {
   // Same arc starting at (1, 2) heading +y: the displacement (0.4207, 0.2298) rotated by +90°
   // is (−0.2298, 0.4207), so the end is (0.77015115, 2.42073549), heading π/2 + 1.
-  const sim::Pose2D p = drive({1.0, 2.0, kPi / 2.0}, {0.25, 0.5}, 0.01, 200);
+  const geometry::Pose2D p = drive({1.0, 2.0, kPi / 2.0}, {0.25, 0.5}, 0.01, 200);
   EXPECT_NEAR(p.x_m, 1.0 - 0.5 * (1.0 - std::cos(1.0)), kStepsTol);
   EXPECT_NEAR(p.y_m, 2.0 + 0.5 * std::sin(1.0), kStepsTol);
   EXPECT_NEAR(p.yaw_rad, kPi / 2.0 + 1.0, kStepsTol);
@@ -48,7 +48,7 @@ TEST(Unicycle, ArcFromRotatedStart) {
 
 TEST(Unicycle, TurnInPlaceDoesNotTranslate) {
   // v = 0, ω = 1 rad/s for 1 s: position unchanged, yaw 1 rad.
-  const sim::Pose2D p = drive({0.3, -0.4, 0.2}, {0.0, 1.0}, 0.01, 100);
+  const geometry::Pose2D p = drive({0.3, -0.4, 0.2}, {0.0, 1.0}, 0.01, 100);
   EXPECT_NEAR(p.x_m, 0.3, kExactTol);
   EXPECT_NEAR(p.y_m, -0.4, kExactTol);
   EXPECT_NEAR(p.yaw_rad, 1.2, kStepsTol);
@@ -60,15 +60,15 @@ TEST(Unicycle, PropertyStepsComposeAndReverse) {
   std::uniform_real_distribution<double> pos(-3.0, 3.0), ang(-kPi, kPi), v(-0.5, 0.5), w(-2.0, 2.0),
       dt(1e-4, 0.5);
   for (int i = 0; i < kNumTrials; ++i) {
-    const sim::Pose2D p0{pos(rng), pos(rng), ang(rng)};
-    const Twist2D tw{v(rng), w(rng)};
+    const geometry::Pose2D p0{pos(rng), pos(rng), ang(rng)};
+    const geometry::Twist2D tw{v(rng), w(rng)};
     const double dt1 = dt(rng), dt2 = dt(rng);
-    const sim::Pose2D one = integrate_unicycle(p0, tw, dt1 + dt2);
-    const sim::Pose2D two = integrate_unicycle(integrate_unicycle(p0, tw, dt1), tw, dt2);
+    const geometry::Pose2D one = integrate_unicycle(p0, tw, dt1 + dt2);
+    const geometry::Pose2D two = integrate_unicycle(integrate_unicycle(p0, tw, dt1), tw, dt2);
     EXPECT_NEAR(one.x_m, two.x_m, kStepsTol);
     EXPECT_NEAR(one.y_m, two.y_m, kStepsTol);
     EXPECT_NEAR(angle_diff(one.yaw_rad, two.yaw_rad), 0.0, kStepsTol);
-    const sim::Pose2D back = integrate_unicycle(one, {-tw.v_mps, -tw.omega_rad_s}, dt1 + dt2);
+    const geometry::Pose2D back = integrate_unicycle(one, {-tw.v_mps, -tw.omega_rad_s}, dt1 + dt2);
     EXPECT_NEAR(back.x_m, p0.x_m, kStepsTol);
     EXPECT_NEAR(back.y_m, p0.y_m, kStepsTol);
     EXPECT_NEAR(angle_diff(back.yaw_rad, p0.yaw_rad), 0.0, kStepsTol);
@@ -78,10 +78,10 @@ TEST(Unicycle, PropertyStepsComposeAndReverse) {
 TEST(Limits, SpeedAndTurnRateAreClipped) {
   // Create defaults: |v| ≤ 0.5, |ω| ≤ 2. (0.8, 0) → (0.5, 0); (0, −3) → (0, −2) (wheels 0.26 m/s: ok).
   const UnicycleLimits lim;
-  const Twist2D a = saturate_twist({0.8, 0.0}, lim);
+  const geometry::Twist2D a = saturate_twist({0.8, 0.0}, lim);
   EXPECT_DOUBLE_EQ(a.v_mps, 0.5);
   EXPECT_DOUBLE_EQ(a.omega_rad_s, 0.0);
-  const Twist2D b = saturate_twist({0.0, -3.0}, lim);
+  const geometry::Twist2D b = saturate_twist({0.0, -3.0}, lim);
   EXPECT_DOUBLE_EQ(b.v_mps, 0.0);
   EXPECT_DOUBLE_EQ(b.omega_rad_s, -2.0);
 }
@@ -90,7 +90,7 @@ TEST(Limits, WheelSpeedScalesKeepingCurvature) {
   // (0.5, 1.0): faster wheel 0.5 + 1.0·0.13 = 0.63 > 0.5 → scale k = 0.5/0.63 = 0.79365:
   // (0.39683, 0.79365); curvature ω/v = 2 1/m kept; faster wheel exactly 0.5 m/s.
   const UnicycleLimits lim;
-  const Twist2D t = saturate_twist({0.5, 1.0}, lim);
+  const geometry::Twist2D t = saturate_twist({0.5, 1.0}, lim);
   EXPECT_NEAR(t.v_mps, 0.5 * 0.5 / 0.63, kExactTol);
   EXPECT_NEAR(t.omega_rad_s, 1.0 * 0.5 / 0.63, kExactTol);
   EXPECT_NEAR(t.omega_rad_s / t.v_mps, 2.0, kExactTol);
@@ -102,7 +102,7 @@ TEST(Limits, PropertySaturatedTwistIsWithinEveryLimit) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> v(-3.0, 3.0), w(-10.0, 10.0);
   for (int i = 0; i < kNumTrials; ++i) {
-    const Twist2D t = saturate_twist({v(rng), w(rng)}, lim);
+    const geometry::Twist2D t = saturate_twist({v(rng), w(rng)}, lim);
     EXPECT_LE(std::abs(t.v_mps), lim.max_speed_mps + kExactTol);
     EXPECT_LE(std::abs(t.omega_rad_s), lim.max_omega_rad_s + kExactTol);
     EXPECT_LE(std::abs(t.v_mps) + std::abs(t.omega_rad_s) * 0.5 * lim.wheel_base_m,
@@ -113,7 +113,7 @@ TEST(Limits, PropertySaturatedTwistIsWithinEveryLimit) {
 TEST(Limits, AccelerationRampsFromRest) {
   // a = 0.5 m/s², dt = 10 ms: +0.005 m/s per step; 0.3 m/s is reached after exactly 60 steps.
   const UnicycleLimits lim;
-  Twist2D cur{};
+  geometry::Twist2D cur{};
   for (int i = 0; i < 10; ++i) cur = accelerate_towards(cur, {0.3, 0.0}, lim, 0.01);
   EXPECT_NEAR(cur.v_mps, 0.05, kExactTol);
   for (int i = 10; i < 60; ++i) cur = accelerate_towards(cur, {0.3, 0.0}, lim, 0.01);
@@ -126,7 +126,7 @@ TEST(Limits, AccelerationMovesAlongTheSegment) {
   // From rest to (0.2, 1.0): fractions 0.005/0.2 = 0.025 (linear) and 0.02/1.0 = 0.02 (angular):
   // the smaller wins, so the step is (0.004, 0.02): ω at its limit, v proportionally less.
   const UnicycleLimits lim;
-  const Twist2D t = accelerate_towards({}, {0.2, 1.0}, lim, 0.01);
+  const geometry::Twist2D t = accelerate_towards({}, {0.2, 1.0}, lim, 0.01);
   EXPECT_NEAR(t.v_mps, 0.004, kExactTol);
   EXPECT_NEAR(t.omega_rad_s, 0.02, kExactTol);
 }
@@ -136,10 +136,10 @@ TEST(Limits, PropertyAccelerationStepsRespectLimitsAndWheels) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> v(-0.6, 0.6), w(-3.0, 3.0), dt(1e-3, 0.1);
   for (int i = 0; i < kNumTrials; ++i) {
-    const Twist2D cur = saturate_twist({v(rng), w(rng)}, lim);
-    const Twist2D tgt = saturate_twist({v(rng), w(rng)}, lim);
+    const geometry::Twist2D cur = saturate_twist({v(rng), w(rng)}, lim);
+    const geometry::Twist2D tgt = saturate_twist({v(rng), w(rng)}, lim);
     const double h = dt(rng);
-    const Twist2D nxt = accelerate_towards(cur, tgt, lim, h);
+    const geometry::Twist2D nxt = accelerate_towards(cur, tgt, lim, h);
     EXPECT_LE(std::abs(nxt.v_mps - cur.v_mps), lim.max_linear_accel_mps2 * h + kExactTol);
     EXPECT_LE(std::abs(nxt.omega_rad_s - cur.omega_rad_s), lim.max_angular_accel_rad_s2 * h + kExactTol);
     EXPECT_LE(std::abs(nxt.v_mps) + std::abs(nxt.omega_rad_s) * 0.5 * lim.wheel_base_m,

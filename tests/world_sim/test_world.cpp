@@ -16,7 +16,7 @@ constexpr double kTol = 1e-9;
 Time at_s(double s) { return Time::from_seconds(s); }
 
 // One robot at `pose`, the target standing at the origin.
-WorldOptions one_robot(sim::Pose2D pose) {
+WorldOptions one_robot(geometry::Pose2D pose) {
   WorldOptions o;
   o.robot_names = {"r1"};
   o.placement.explicit_poses = {pose};
@@ -243,12 +243,13 @@ TEST(World, TargetStaysInTheRoomOnEveryPath) {
 }
 
 TEST(World, TruthIsConsistentWithSharedGeometry) {
-  // Camera poses come from sim::camera_pose_in_world; distances are floor-plane centre distances.
+  // Camera poses come from geometry::camera_pose_in_world; distances are floor-plane centre
+  // distances.
   const World w(WorldOptions{});
   const GroundTruth g = w.truth();
   const double dN = 2.0 * (643.0 * 0.86 / 288.0) * std::sin(deg_to_rad(15.0));
   for (const auto& r : g.robots) {
-    EXPECT_TRUE(r.T_world_camera.isApprox(sim::camera_pose_in_world(r.pose, g.mount), 1e-12));
+    EXPECT_TRUE(r.T_world_camera.isApprox(geometry::camera_pose_in_world(r.pose, g.mount), 1e-12));
     EXPECT_NEAR(r.distance_to_target_m, std::hypot(r.pose.x_m, r.pose.y_m), kTol);
     EXPECT_NEAR(r.nearest_robot_distance_m, dN, kTol);
     EXPECT_GT(r.target_image_height_px, 0.0);

@@ -1,6 +1,6 @@
 // encircle slam RECORDING --out DIR: CoSLAM on a recording (the original CoSLAM's offline use on
 // pre-recorded sequences), writing poses, dynamic points and the static map, and, when the
-// recording holds the simulation's ground truth, the evaluation (components/slam_offline).
+// recording holds the simulation's ground truth, the evaluation (evaluation/slam_offline).
 #include <unistd.h>
 
 #include <cstdio>

@@ -13,12 +13,12 @@ using feature_tracker::SurfacePoint;
 using sim_camera::PixelLabel;
 
 // Body frame of a planar pose: x along the heading, y to its left, z up.
-Eigen::Vector3d world_to_body(const sim::Pose2D& pose, const Eigen::Vector3d& p_world) {
+Eigen::Vector3d world_to_body(const geometry::Pose2D& pose, const Eigen::Vector3d& p_world) {
   const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
   const double dx = p_world.x() - pose.x_m, dy = p_world.y() - pose.y_m;
   return {c * dx + s * dy, -s * dx + c * dy, p_world.z()};
 }
-Eigen::Vector3d body_to_world(const sim::Pose2D& pose, const Eigen::Vector3d& p_body) {
+Eigen::Vector3d body_to_world(const geometry::Pose2D& pose, const Eigen::Vector3d& p_body) {
   const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
   return {pose.x_m + c * p_body.x() - s * p_body.y(), pose.y_m + s * p_body.x() + c * p_body.y(),
           p_body.z()};

@@ -51,8 +51,8 @@ sim_camera::SceneOptions scenario_scene_options(std::uint64_t texture_seed) {
   return s;
 }
 
-world_sim::Twist2D orbit_command(const sim::Pose2D& robot, const world_sim::TargetTruth& target,
-                                 double radius_m, double speed_mps) {
+geometry::Twist2D orbit_command(const geometry::Pose2D& robot, const world_sim::TargetTruth& target,
+                                double radius_m, double speed_mps) {
   // Gains: heading error → turn rate, 2 /s; radial error → heading offset, atan(1.5 · e) (a
   // 0.1 m error turns the robot 8.5° inwards). Smooth enough at 30 Hz; the evaluation only
   // needs the target in view and an orbit-like camera motion, not a tuned controller.
@@ -67,7 +67,7 @@ world_sim::Twist2D orbit_command(const sim::Pose2D& robot, const world_sim::Targ
   const double err = angle_diff(heading_des, robot.yaw_rad);
   const double c = std::cos(robot.yaw_rad), s = std::sin(robot.yaw_rad);
   const double v_target_along = target.velocity_mps.x() * c + target.velocity_mps.y() * s;
-  world_sim::Twist2D cmd;
+  geometry::Twist2D cmd;
   cmd.v_mps = speed_mps + v_target_along;
   cmd.omega_rad_s = cmd.v_mps / radius_m + kHeadingGainPerS * err;
   return cmd;
@@ -86,20 +86,20 @@ world_sim::WorldOptions world_options(const ScenarioOptions& o) {
       w.robot_names = {"r1"};
       // Target on the seed 000 §IV-B rectangle from (0, 0) heading +x; the robot on the orbit
       // below it, heading +x, camera looking +y at the target.
-      w.placement.explicit_poses = {sim::Pose2D{0.0, -R, 0.0}};
+      w.placement.explicit_poses = {geometry::Pose2D{0.0, -R, 0.0}};
       break;
     case ScenarioKind::kStaticCrossing:
       w.robot_names = {"r1"};
-      w.target.start = sim::Pose2D{o.crossing_start_x_m, 0.0, 0.0};
-      w.placement.explicit_poses = {sim::Pose2D{0.0, -R, 0.0}};
+      w.target.start = geometry::Pose2D{o.crossing_start_x_m, 0.0, 0.0};
+      w.placement.explicit_poses = {geometry::Pose2D{0.0, -R, 0.0}};
       break;
     case ScenarioKind::kTwoRobots: {
       w.robot_names = {"r1", "r2"};
       const double a0 = -kPi / 2.0;
       const double a1 = a0 + o.two_robot_separation_rad;
       w.placement.explicit_poses = {
-          sim::Pose2D{R * std::cos(a0), R * std::sin(a0), a0 + kPi / 2.0},
-          sim::Pose2D{R * std::cos(a1), R * std::sin(a1), wrap_angle(a1 + kPi / 2.0)}};
+          geometry::Pose2D{R * std::cos(a0), R * std::sin(a0), a0 + kPi / 2.0},
+          geometry::Pose2D{R * std::cos(a1), R * std::sin(a1), wrap_angle(a1 + kPi / 2.0)}};
       break;
     }
   }

@@ -1,4 +1,5 @@
-// camera component: binds the camera core (camera.hpp, calibration.hpp) to topics, one per robot.
+// camera component: binds the camera core (camera.hpp) and its calibration file (geometry::
+// load_calibration, a ROS camera_info YAML) to topics, one per robot.
 //   writes rt/<robot>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream)
 //   writes rt/<robot>/camera/camera_info       sensor_msgs/CameraInfo      (latched; only with a
 //   calibration file)
@@ -15,10 +16,11 @@
 #include <optional>
 #include <span>
 
-#include "encircle/camera/calibration.hpp"
 #include "encircle/camera/camera.hpp"
+#include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/camera_info_yaml.hpp"
 #include "encircle/runtime/registry.hpp"
 
 namespace encircle::camera {
@@ -167,13 +169,13 @@ class CameraComponent : public runtime::Component {
     CameraOptions o = p_.core_options();
     if (!p_.calibration_file.empty()) {
       calibration_ =
-          load_calibration(p_.calibration_file);  // CalibrationError names file, line, key
+          geometry::load_calibration(p_.calibration_file);  // CalibrationError: file, line, key
       o.expected_width_px = calibration_->width_px;
       o.expected_height_px = calibration_->height_px;
       ctx_.log().info("calibration {} ('{}'): {}x{}, fx = {:.1f} px, fy = {:.1f} px, {}",
                       p_.calibration_file, calibration_->camera_name, calibration_->width_px,
                       calibration_->height_px, calibration_->fx_px(), calibration_->fy_px(),
-                      calibration_->distortion_model);
+                      geometry::to_string(calibration_->distortion_model));
     }
     const runtime::Clock& clock = ctx_.clock();
     camera_ = std::make_unique<Camera>(o, [&clock] { return clock.now(); });
@@ -231,16 +233,9 @@ class CameraComponent : public runtime::Component {
 
   void publish_camera_info() {
     if (!info_pub_ || !calibration_) return;
-    const CameraCalibration& c = *calibration_;
     dds::Sample<ros_msg::CameraInfo> s;
     dds::fill_header(s->header, ctx_.clock().now(), frame_id_);
-    s->width = static_cast<std::uint32_t>(c.width_px);
-    s->height = static_cast<std::uint32_t>(c.height_px);
-    dds::set_string(s->distortion_model, c.distortion_model);
-    dds::assign_sequence(s->d, std::span<const double>(c.d));
-    for (std::size_t i = 0; i < 9; ++i) s->k[i] = c.k[i];
-    for (std::size_t i = 0; i < 9; ++i) s->r[i] = c.r[i];
-    for (std::size_t i = 0; i < 12; ++i) s->p[i] = c.p[i];
+    dds::to_camera_info(*calibration_, *s);
     info_pub_->publish(*s);
   }
 
@@ -286,7 +281,7 @@ class CameraComponent : public runtime::Component {
   std::string frame_id_;
   runtime::Publisher<ros_msg::CompressedImage>& image_pub_;
   runtime::Publisher<ros_msg::CameraInfo>* info_pub_ = nullptr;
-  std::optional<CameraCalibration> calibration_;
+  std::optional<geometry::CameraModel> calibration_;
   std::unique_ptr<Camera> camera_;
   bool timer_added_ = false;
   bool ended_ = false;

@@ -104,8 +104,8 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
     if (!problem.points[pi].fixed && obs_count[pi] < options.min_observations_per_point) continue;
     // A point behind its camera at the start would make the first evaluation fail.
     if (!((params_to_pose(poses[ci]) * points[pi]).z() > 1e-9)) continue;
-    auto* cost = new detail::ReprojectionCost(problem.cameras[ci].intrinsics, o.uv_px,
-                                              options.pixel_sigma_px);
+    auto* cost =
+        new detail::ReprojectionCost(problem.cameras[ci].camera, o.uv_px, options.pixel_sigma_px);
     cp.AddResidualBlock(cost, loss, poses[ci].data(), points[pi].data());
     used_obs.push_back(static_cast<int>(i));
     camera_used[ci] = 1;
@@ -158,11 +158,11 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
   for (int oi : used_obs) {
     const BaObservation& o = problem.observations[static_cast<std::size_t>(oi)];
     const auto pi = static_cast<std::size_t>(o.point), ci = static_cast<std::size_t>(o.camera);
-    const Intrinsics& K = problem.cameras[ci].intrinsics;
+    const geometry::CameraModel& K = problem.cameras[ci].camera;
     const Eigen::Vector3d p0 = problem.cameras[ci].T_camera_world * problem.points[pi].p_world;
-    sum0 += (K.project(p0) - o.uv_px).squaredNorm();
+    sum0 += (K.project_ideal(p0) - o.uv_px).squaredNorm();
     const Eigen::Vector3d p1 = params_to_pose(poses[ci]) * points[pi];
-    const double e2 = p1.z() > 1e-9 ? (K.project(p1) - o.uv_px).squaredNorm() : 1e12;
+    const double e2 = p1.z() > 1e-9 ? (K.project_ideal(p1) - o.uv_px).squaredNorm() : 1e12;
     sum1 += e2;
     if (e2 / (options.pixel_sigma_px * options.pixel_sigma_px) > options.outlier_chi2) {
       res.outlier[static_cast<std::size_t>(oi)] = 1;

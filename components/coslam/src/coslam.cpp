@@ -115,16 +115,9 @@ void CoSlamOptions::validate() const {
   c.ge("min_dynamic_frames_to_report", min_dynamic_frames_to_report, 1)
       .ge("relocalize_min_inliers", relocalize_min_inliers, 6);
   c.ge("num_threads", num_threads, 1);
-  for (std::size_t i = 0; i < calibrations.size(); ++i) {
-    const auto n = calibrations[i].distortion.size();
-    c.require(n == 0 || n == 4 || n == 5 || n == 8, "calibrations",
-              "camera " + std::to_string(i) + " has " + std::to_string(n) +
-                  " distortion coefficients (0, 4, 5 or 8)");
-  }
   c.throw_if_any();
   for (std::size_t i = 0; i < calibrations.size(); ++i)
-    calibrations[i].intrinsics.validate("coslam.calibrations[" + std::to_string(i) +
-                                        "].intrinsics");
+    calibrations[i].validate("coslam.calibrations[" + std::to_string(i) + "]");
   tracker.validate();
   classifier.validate();
   pnp.validate();
@@ -140,12 +133,22 @@ void CoSlamOptions::validate() const {
 // ---- construction ---------------------------------------------------------------------------
 
 namespace {
+// Deterministic runs (synchronous_ba) do not cap a bundle adjustment by wall time: a cap makes
+// the result depend on the machine's load (measured: the lockstep CoSLAM manifests diverged from
+// their baseline after 5-40 s of simulation on a 2-core machine at load 15-20, and matched it
+// byte for byte without the cap). The iteration limit still bounds every solve.
+constexpr double kNoWallClockCapS = 1e9;
+
 CoSlamOptions propagate_sigma(CoSlamOptions o) {
   o.validate();
   o.classifier.pixel_sigma_px = o.pixel_sigma_px;
   o.pnp.pixel_sigma_px = o.pixel_sigma_px;
   o.init.pixel_sigma_px = o.pixel_sigma_px;
   o.key_frames.ba.pixel_sigma_px = o.pixel_sigma_px;
+  if (o.synchronous_ba) {
+    o.init.ba.max_solver_time_s = kNoWallClockCapS;
+    o.key_frames.ba.max_solver_time_s = kNoWallClockCapS;
+  }
   return o;
 }
 }  // namespace
@@ -158,7 +161,8 @@ CoSlam::Impl::Impl(CoSlamOptions o)
   for (int c = 0; c < nc; ++c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
     cr.name = opt.camera_names[static_cast<std::size_t>(c)];
-    cr.calibration = opt.calibrations[static_cast<std::size_t>(c)];
+    cr.camera = opt.calibrations[static_cast<std::size_t>(c)];
+    cr.ideal = cr.camera.ideal();
     cr.tracker = std::make_unique<feature_tracker::FeatureTracker>(opt.tracker);
     cr.brief = std::make_unique<feature_tracker::BriefExtractor>(opt.tracker.brief);
   }
@@ -208,7 +212,7 @@ FrameResult CoSlam::process(const FrameSetInput& set) {
       throw InvalidArgument("coslam.process: camera " + I.cams[c].name + " image type " +
                             std::to_string(im.type()) + ": must be CV_8UC1 or CV_8UC3");
     }
-    const Intrinsics& K = I.cams[c].calibration.intrinsics;
+    const geometry::CameraModel& K = I.cams[c].camera;
     if (im.cols != K.width_px || im.rows != K.height_px) {
       throw InvalidArgument("coslam.process: camera " + I.cams[c].name + " image is " +
                             std::to_string(im.cols) + "x" + std::to_string(im.rows) +
@@ -344,19 +348,9 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
   return r;
 }
 
-Eigen::Vector2d CoSlam::Impl::undistort(int c, const cv::Point2f& p) const {
-  const CameraCalibration& cal = cams[static_cast<std::size_t>(c)].calibration;
-  if (cal.distortion.empty()) return {p.x, p.y};
-  const Intrinsics& K = cal.intrinsics;
-  const cv::Matx33d Kcv(K.fx_px, 0, K.cx_px, 0, K.fy_px, K.cy_px, 0, 0, 1);
-  std::vector<cv::Point2f> src{p}, dst;
-  cv::undistortPoints(src, dst, Kcv, cal.distortion, cv::noArray(), Kcv);
-  return {dst[0].x, dst[0].y};
-}
-
 View CoSlam::Impl::view_of(int c, const Eigen::Vector2d& uv) const {
   const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-  return View{cr.T_cw, cr.calibration.intrinsics, uv};
+  return View{cr.T_cw, &cr.ideal, uv};
 }
 
 void CoSlam::Impl::ingest(int c, const TrackedCameraInput& in) {
@@ -369,26 +363,18 @@ void CoSlam::Impl::ingest(int c, const TrackedCameraInput& in) {
     cr.tracks.erase(l.id);
     map.on_track_lost(c, l.id);
   }
-  // Undistort all positions at once.
-  std::vector<Eigen::Vector2d> uv(in.tracks.size());
-  const CameraCalibration& cal = cr.calibration;
-  if (cal.distortion.empty()) {
-    for (std::size_t i = 0; i < in.tracks.size(); ++i)
-      uv[i] = Eigen::Vector2d(in.tracks[i].x_px, in.tracks[i].y_px);
-  } else if (!in.tracks.empty()) {
-    const Intrinsics& K = cal.intrinsics;
-    const cv::Matx33d Kcv(K.fx_px, 0, K.cx_px, 0, K.fy_px, K.cy_px, 0, 0, 1);
-    std::vector<cv::Point2f> src(in.tracks.size()), dst;
-    for (std::size_t i = 0; i < in.tracks.size(); ++i)
-      src[i] = {in.tracks[i].x_px, in.tracks[i].y_px};
-    cv::undistortPoints(src, dst, Kcv, cal.distortion, cv::noArray(), Kcv);
-    for (std::size_t i = 0; i < dst.size(); ++i) uv[i] = Eigen::Vector2d(dst[i].x, dst[i].y);
-  }
+  // Undistort all positions at once into the ideal model (the identity without distortion). A
+  // position the lens model cannot invert (NaN) drops its track: it is unlinked below.
+  std::vector<Eigen::Vector2d> raw(in.tracks.size());
+  for (std::size_t i = 0; i < in.tracks.size(); ++i)
+    raw[i] = Eigen::Vector2d(in.tracks[i].x_px, in.tracks[i].y_px);
+  const std::vector<Eigen::Vector2d> uv = cr.camera.undistort_px(raw);
   std::unordered_map<std::uint64_t, TrackInfo> next;
   next.reserve(in.tracks.size() * 2);
   cr.order.clear();
   for (std::size_t i = 0; i < in.tracks.size(); ++i) {
     const auto& t = in.tracks[i];
+    if (!uv[i].allFinite()) continue;
     auto it = cr.tracks.find(t.id);
     const bool existed = it != cr.tracks.end();
     TrackInfo info = existed ? std::move(it->second) : TrackInfo{};
@@ -439,7 +425,7 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
   for (int c = 0; c < nc; ++c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
     InitCamera& cam = ic[static_cast<std::size_t>(c)];
-    cam.intrinsics = cr.calibration.intrinsics;
+    cam.camera = cr.ideal;
     for (std::uint64_t id : cr.order) {
       InitFeature f;
       f.track_id = id;
@@ -448,9 +434,15 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
       cam.features.push_back(f);
     }
     for (MarkerObservation m : detect_markers(cr.grey, opt.marker_detector)) {
-      for (auto& p : m.corners_px)
-        p = undistort(c, cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())));
-      cam.markers.push_back(m);
+      // Corners into the ideal model like the tracks; a marker with a corner the lens model
+      // cannot invert is left out.
+      bool ok = true;
+      for (auto& p : m.corners_px) {
+        const auto ideal = cr.camera.undistort_px(p);
+        ok = ok && ideal.has_value();
+        if (ideal) p = *ideal;
+      }
+      if (ok) cam.markers.push_back(m);
     }
   }
   const InitResult res = initialize_map(ic, opt.init);
@@ -508,7 +500,7 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
 void CoSlam::Impl::update_pose(int c) {
   CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
   const PoseOptions& po = opt.pose;
-  const Intrinsics& K = cr.calibration.intrinsics;
+  const geometry::CameraModel& K = cr.ideal;
   // Standing still? Median image motion of every track that existed in the last frame.
   cr.stationary = false;
   {
@@ -612,7 +604,7 @@ void CoSlam::Impl::relocalize(int c) {
   // Candidate points: static or uncertain, with a descriptor, seen recently, and in front of
   // the camera's last pose within a generous field of view (repetitive texture elsewhere in
   // the map would defeat the ratio test); newest first, bounded.
-  const Intrinsics& K = cr.calibration.intrinsics;
+  const geometry::CameraModel& K = cr.ideal;
   std::vector<const MapPoint*> cand;
   for (const auto& [id, p] : map.points()) {
     if (p.point_class == PointClass::kDynamic || p.point_class == PointClass::kFalse ||
@@ -621,7 +613,7 @@ void CoSlam::Impl::relocalize(int c) {
     if (p.last_seen_frame + 300 < frame) continue;
     const Eigen::Vector3d pc = cr.T_cw * p.p_world;
     if (pc.z() < 0.2) continue;
-    const Eigen::Vector2d uv = K.project(pc);
+    const Eigen::Vector2d uv = K.project_ideal(pc);
     if (uv.x() < -0.5 * K.width_px || uv.x() > 1.5 * K.width_px || uv.y() < -0.5 * K.height_px ||
         uv.y() > 1.5 * K.height_px)
       continue;
@@ -645,7 +637,7 @@ void CoSlam::Impl::relocalize(int c) {
   }
   PnpOptions po = opt.pnp;
   po.ransac_iterations = 500;
-  const PnpResult pr = solve_pnp(P, uv, cr.calibration.intrinsics, po);
+  const PnpResult pr = solve_pnp(P, uv, cr.ideal, po);
   if (!pr.ok || pr.num_inliers < opt.relocalize_min_inliers) return;
   cr.T_cw = pr.T_camera_world;
   cr.T_cw_prev = cr.T_cw;
@@ -835,7 +827,7 @@ void CoSlam::Impl::launch_ba() {
       if (!kf.T_cw[static_cast<std::size_t>(c)]) continue;
       const int ci = static_cast<int>(prob.cameras.size());
       prob.cameras.push_back(BaCamera{*kf.T_cw[static_cast<std::size_t>(c)],
-                                      cams[static_cast<std::size_t>(c)].calibration.intrinsics,
+                                      cams[static_cast<std::size_t>(c)].ideal,
                                       static_cast<int>(k) < opt.key_frames.fixed_key_frames});
       job.camera_of.emplace_back(kf.frame, c);
       for (const auto& [pid, uv] : kf.observations[static_cast<std::size_t>(c)]) {
@@ -1053,7 +1045,7 @@ void CoSlam::Impl::update_moving_region(Time stamp) {
     box = {0.0, 0.0, -1.0, -1.0};
     if (!region.valid || !usable(c)) continue;
     const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-    const Intrinsics& K = cr.calibration.intrinsics;
+    const geometry::CameraModel& K = cr.ideal;
     double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
     bool any = false;
     for (int k = 0; k < 8; ++k) {
@@ -1063,7 +1055,7 @@ void CoSlam::Impl::update_moving_region(Time stamp) {
                                  region.centre.y() + mo.radius_m * std::sin(a), z);
         const Eigen::Vector3d pc = cr.T_cw * pw;
         if (pc.z() < 0.05) continue;
-        const Eigen::Vector2d uv = K.project(pc);
+        const Eigen::Vector2d uv = K.project_ideal(pc);
         u0 = std::min(u0, uv.x());
         v0 = std::min(v0, uv.y());
         u1 = std::max(u1, uv.x());

@@ -21,11 +21,14 @@
 
 #include "encircle/core/check.hpp"
 #include "encircle/coslam/coslam.hpp"
+#include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/ar_tag.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
 #include "encircle/runtime/registry.hpp"
-#include "encircle/sim/geometry.hpp"
 
 namespace encircle::coslam {
 namespace {
@@ -47,13 +50,13 @@ struct Params {
     c.gt("map_period_s", map_period_s, 0.0);
     c.throw_if_any();
     try {
-      (void)sim::ar_tags_from_rows(markers);
+      (void)geometry::ar_tags_from_rows(markers);
     } catch (const std::invalid_argument& e) {
       throw InvalidArgument(std::string("coslam.markers: ") + e.what());
     }
   }
-  sim::CameraMount mount() const {
-    sim::CameraMount m;
+  geometry::CameraMount mount() const {
+    geometry::CameraMount m;
     m.height_m = camera_height_m;
     m.yaw_offset_rad = deg_to_rad(camera_yaw_offset_deg);
     return m;
@@ -124,7 +127,7 @@ class CoSlamComponent : public runtime::Component {
         map_pub_(ctx.publisher<msg::MapPoints>("map_points")),
         status_pub_(ctx.publisher<msg::SlamStatus>("status")) {
     // T_base_camera from the mount (the camera's pose for a robot at the origin).
-    T_camera_base_ = sim::camera_pose_in_world(sim::Pose2D{}, p_.mount()).inverse();
+    T_camera_base_ = geometry::camera_pose_in_base(p_.mount()).inverse();
     for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
       const std::string c = p_.cameras[i];
       pose_pubs_.push_back(&ctx.publisher<ros_msg::PoseWithCovarianceStamped>("pose_" + c));
@@ -144,36 +147,19 @@ class CoSlamComponent : public runtime::Component {
 
  private:
   void on_info(std::size_t i, const ros_msg::CameraInfo& m) {
-    CameraCalibration cal;
-    cal.intrinsics.fx_px = m.k[0];
-    cal.intrinsics.fy_px = m.k[4];
-    cal.intrinsics.cx_px = m.k[2];
-    cal.intrinsics.cy_px = m.k[5];
-    cal.intrinsics.width_px = static_cast<int>(m.width);
-    cal.intrinsics.height_px = static_cast<int>(m.height);
-    for (double v : dds::as_span(m.d)) cal.distortion.push_back(v);
-    bool all_zero = true;
-    for (double v : cal.distortion) all_zero = all_zero && v == 0.0;
-    if (all_zero) cal.distortion.clear();
     // A bad calibration is refused (CoSLAM waits for a good one), never fatal: the camera
     // component may republish a corrected one.
     const std::string& name = p_.cameras[i];
+    geometry::CameraModel cal;
     try {
-      cal.intrinsics.validate("coslam: camera_info[" + name + "]");
-      for (double v : cal.distortion) {
-        if (!std::isfinite(v))
-          throw InvalidArgument("coslam: camera_info[" + name + "].d: distortion not finite");
-      }
+      cal = dds::camera_model_from(m, "coslam: camera_info[" + name + "]");
     } catch (const InvalidArgument& e) {
       ++ctx_.counter("bad_camera_info");
       ctx_.log().error("{} (refused; waiting for a valid one)", e.what());
       return;
     }
     if (slam_) {
-      const CameraCalibration& used = calibrations_.at(i);
-      if (used.intrinsics.fx_px != cal.intrinsics.fx_px ||
-          used.intrinsics.width_px != cal.intrinsics.width_px ||
-          used.intrinsics.height_px != cal.intrinsics.height_px) {
+      if (calibrations_.at(i) != cal) {
         ++ctx_.counter("calibration_changes_ignored");
         ctx_.log().warn(
             "coslam: camera_info of {} changed after CoSLAM started; the first one stays in use",
@@ -192,8 +178,8 @@ class CoSlamComponent : public runtime::Component {
     for (std::size_t i = 0; i < p_.cameras.size(); ++i)
       o.calibrations.push_back(calibrations_.at(i));
     o.init.markers.clear();
-    for (const auto& t : sim::ar_tags_from_rows(p_.markers))
-      o.init.markers.push_back({t.id, sim::ar_tag_corners_in_world(t)});
+    for (const auto& t : geometry::ar_tags_from_rows(p_.markers))
+      o.init.markers.push_back({t.id, geometry::ar_tag_corners_in_world(t)});
     o.scale.signal = p_.scale_signal == "camera_height"   ? ScaleSignal::kCameraHeight
                      : p_.scale_signal == "target_height" ? ScaleSignal::kTargetHeight
                                                           : ScaleSignal::kNone;
@@ -223,7 +209,7 @@ class CoSlamComponent : public runtime::Component {
           warn_once(i, "undecodable",
                     "an image of " + p_.cameras[i] + " does not decode (" +
                         std::to_string(data.size()) + " bytes): camera skipped in that set");
-        } else if (const Intrinsics& K = calibrations_.at(i).intrinsics;
+        } else if (const geometry::CameraModel& K = calibrations_.at(i);
                    image.cols != K.width_px || image.rows != K.height_px) {
           // The camera is missing from this set rather than CoSLAM failing on it.
           ++ctx_.counter("image_size_mismatches");
@@ -345,7 +331,7 @@ class CoSlamComponent : public runtime::Component {
   runtime::Context& ctx_;
   const Options& p_;
   Eigen::Isometry3d T_camera_base_;
-  std::map<std::size_t, CameraCalibration> calibrations_;
+  std::map<std::size_t, geometry::CameraModel> calibrations_;
   std::unique_ptr<CoSlam> slam_;
   std::vector<runtime::Publisher<ros_msg::PoseWithCovarianceStamped>*> pose_pubs_;
   runtime::Publisher<msg::DynamicPoints>& points_pub_;

@@ -38,7 +38,8 @@ struct TrackInfo {
 /// Per-camera runtime state.
 struct CameraRuntime {
   std::string name;
-  CameraCalibration calibration;
+  geometry::CameraModel camera;  // as calibrated (raw image pixels)
+  geometry::CameraModel ideal;   // camera.ideal(): the undistorted pixels every View is in
   std::unique_ptr<feature_tracker::FeatureTracker> tracker;
   std::unique_ptr<feature_tracker::BriefExtractor> brief;
   std::uint64_t brief_frame = std::numeric_limits<std::uint64_t>::max();
@@ -117,7 +118,6 @@ struct CoSlam::Impl {
   void outputs(FrameResult& r);
 
   const PointDescriptor& descriptor(int c, std::uint64_t track_id);
-  Eigen::Vector2d undistort(int c, const cv::Point2f& p) const;
   View view_of(int c, const Eigen::Vector2d& uv) const;
   bool usable(int c) const {
     return cams[static_cast<std::size_t>(c)].present &&

@@ -13,24 +13,12 @@
 
 namespace encircle::coslam {
 
-Eigen::Matrix3d Intrinsics::matrix() const {
-  Eigen::Matrix3d K;
-  K << fx_px, 0.0, cx_px, 0.0, fy_px, cy_px, 0.0, 0.0, 1.0;
-  return K;
-}
-
-void Intrinsics::validate(const std::string& scope) const {
-  OptionChecker c(scope);
-  c.gt("fx_px", fx_px, 0.0).gt("fy_px", fy_px, 0.0).finite("fx_px", fx_px).finite("fy_px", fy_px);
-  c.finite("cx_px", cx_px).finite("cy_px", cy_px);
-  c.gt("width_px", width_px, 0).gt("height_px", height_px, 0);
-  c.throw_if_any();
-}
-
-Eigen::Matrix<double, 2, 3> projection_jacobian(const Intrinsics& K, const Eigen::Vector3d& p) {
+Eigen::Matrix<double, 2, 3> projection_jacobian(const geometry::CameraModel& K,
+                                                const Eigen::Vector3d& p) {
   const double iz = 1.0 / p.z();
+  const double fx = K.fx_px(), fy = K.fy_px();
   Eigen::Matrix<double, 2, 3> J;
-  J << K.fx_px * iz, 0.0, -K.fx_px * p.x() * iz * iz, 0.0, K.fy_px * iz, -K.fy_px * p.y() * iz * iz;
+  J << fx * iz, 0.0, -fx * p.x() * iz * iz, 0.0, fy * iz, -fy * p.y() * iz * iz;
   return J;
 }
 
@@ -71,16 +59,16 @@ std::optional<Eigen::Vector2d> reprojection_residual(const View& view,
                                                      double min_depth_m) {
   const Eigen::Vector3d p_c = view.T_camera_world * p_world;
   if (!(p_c.z() > min_depth_m)) return std::nullopt;
-  return view.intrinsics.project(p_c) - view.uv_px;
+  return view.camera->project_ideal(p_c) - view.uv_px;
 }
 
 double reprojection_chi2(const View& view, const Eigen::Vector3d& p_world,
                          const Eigen::Matrix3d& cov_world_m2, double pixel_sigma_px) {
   const Eigen::Vector3d p_c = view.T_camera_world * p_world;
   if (!(p_c.z() > 1e-9)) return std::numeric_limits<double>::infinity();
-  const Eigen::Vector2d e = view.intrinsics.project(p_c) - view.uv_px;
+  const Eigen::Vector2d e = view.camera->project_ideal(p_c) - view.uv_px;
   const Eigen::Matrix<double, 2, 3> J =
-      projection_jacobian(view.intrinsics, p_c) * view.T_camera_world.linear();
+      projection_jacobian(*view.camera, p_c) * view.T_camera_world.linear();
   const Eigen::Matrix2d S = pixel_sigma_px * pixel_sigma_px * Eigen::Matrix2d::Identity() +
                             J * cov_world_m2 * J.transpose();
   return e.dot(S.inverse() * e);
@@ -130,7 +118,7 @@ std::optional<Eigen::Vector3d> triangulate_dlt(std::span<const View> views) {
   if (views.size() < 2) return std::nullopt;
   Eigen::MatrixXd A(2 * views.size(), 4);
   for (std::size_t i = 0; i < views.size(); ++i) {
-    const Eigen::Vector3d x = views[i].intrinsics.ray(views[i].uv_px);
+    const Eigen::Vector3d x = views[i].camera->ray_ideal(views[i].uv_px);
     Eigen::Matrix<double, 3, 4> P;
     P.leftCols<3>() = views[i].T_camera_world.linear();
     P.col(3) = views[i].T_camera_world.translation();
@@ -166,9 +154,9 @@ bool point_normal_equations(std::span<const View> views, const Eigen::Vector3d& 
       all_front = false;
       continue;
     }
-    const Eigen::Vector2d r = v.intrinsics.project(p_c) - v.uv_px;
+    const Eigen::Vector2d r = v.camera->project_ideal(p_c) - v.uv_px;
     const Eigen::Matrix<double, 2, 3> J =
-        projection_jacobian(v.intrinsics, p_c) * v.T_camera_world.linear();
+        projection_jacobian(*v.camera, p_c) * v.T_camera_world.linear();
     H.noalias() += J.transpose() * J;
     g.noalias() += J.transpose() * r;
     cost += r.squaredNorm();
@@ -181,6 +169,7 @@ bool point_normal_equations(std::span<const View> views, const Eigen::Vector3d& 
 Triangulation triangulate(std::span<const View> views, const TriangulationOptions& options) {
   Triangulation out;
   for (const View& v : views) {
+    if (v.camera == nullptr) throw InvalidArgument("coslam.triangulate: a view without a camera");
     if (!v.uv_px.allFinite() || !v.T_camera_world.matrix().allFinite()) {
       throw InvalidArgument("coslam.triangulate: non-finite observation or camera pose");
     }
@@ -229,7 +218,7 @@ Triangulation triangulate(std::span<const View> views, const TriangulationOption
   }
   double max_err = 0.0;
   for (const View& v : views) {
-    max_err = std::max(max_err, (v.intrinsics.project(v.T_camera_world * p) - v.uv_px).norm());
+    max_err = std::max(max_err, (v.camera->project_ideal(v.T_camera_world * p) - v.uv_px).norm());
   }
   out.max_error_px = max_err;
   out.rms_px = std::sqrt(cost / (2.0 * static_cast<double>(views.size())));
@@ -287,7 +276,7 @@ struct IrlsOutcome {
 
 // IRLS Gauss–Newton over the left perturbation δ = (ω, v) of T_camera_world.
 IrlsOutcome irls_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv,
-                      const Intrinsics& K, const PnpOptions& o, Eigen::Isometry3d T,
+                      const geometry::CameraModel& K, const PnpOptions& o, Eigen::Isometry3d T,
                       std::span<const double> wts) {
   IrlsOutcome out{T, 0, false};
   const double sigma = o.pixel_sigma_px;
@@ -304,7 +293,7 @@ IrlsOutcome irls_pose(std::span<const Eigen::Vector3d> P, std::span<const Eigen:
     for (std::size_t i = 0; i < P.size(); ++i) {
       const Eigen::Vector3d p_c = T * P[i];
       if (!(p_c.z() > 1e-6)) continue;
-      const Eigen::Vector2d r = K.project(p_c) - uv[i];
+      const Eigen::Vector2d r = K.project_ideal(p_c) - uv[i];
       const double wi = wts.empty() ? 1.0 : wts[i];
       const double w = wi * robust_weight(kernel, r.norm() * std::sqrt(wi) / sigma, k);
       if (w <= 0.0) continue;
@@ -335,7 +324,7 @@ struct InlierStats {
 };
 
 InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Eigen::Vector2d> uv,
-                          const Intrinsics& K, const Eigen::Isometry3d& T, double sigma,
+                          const geometry::CameraModel& K, const Eigen::Isometry3d& T, double sigma,
                           double gate_chi2, std::span<const double> wts) {
   InlierStats s;
   s.mask.assign(P.size(), 0);
@@ -343,7 +332,7 @@ InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Ei
   for (std::size_t i = 0; i < P.size(); ++i) {
     const Eigen::Vector3d p_c = T * P[i];
     if (!(p_c.z() > 1e-6)) continue;
-    const double e2 = (K.project(p_c) - uv[i]).squaredNorm();
+    const double e2 = (K.project_ideal(p_c) - uv[i]).squaredNorm();
     const double wi = wts.empty() ? 1.0 : wts[i];
     if (e2 * wi / (sigma * sigma) <= gate_chi2) {
       s.mask[i] = 1;
@@ -357,14 +346,14 @@ InlierStats count_inliers(std::span<const Eigen::Vector3d> P, std::span<const Ei
 
 std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P,
                                              std::span<const Eigen::Vector2d> uv,
-                                             const Intrinsics& K, const PnpOptions& o) {
+                                             const geometry::CameraModel& K, const PnpOptions& o) {
   std::vector<cv::Point3d> obj(P.size());
   std::vector<cv::Point2d> img(P.size());
   for (std::size_t i = 0; i < P.size(); ++i) {
     obj[i] = {P[i].x(), P[i].y(), P[i].z()};
     img[i] = {uv[i].x(), uv[i].y()};
   }
-  const cv::Matx33d Kcv(K.fx_px, 0, K.cx_px, 0, K.fy_px, K.cy_px, 0, 0, 1);
+  const cv::Matx33d Kcv(K.fx_px(), 0, K.cx_px(), 0, K.fy_px(), K.cy_px(), 0, 0, 1);
   cv::Mat rvec, tvec;
   std::vector<int> inl;
   bool ok = false;
@@ -387,7 +376,7 @@ std::optional<Eigen::Isometry3d> ransac_pose(std::span<const Eigen::Vector3d> P,
 }  // namespace
 
 PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world,
-                    std::span<const Eigen::Vector2d> uv_px, const Intrinsics& K,
+                    std::span<const Eigen::Vector2d> uv_px, const geometry::CameraModel& K,
                     const PnpOptions& o, const std::optional<Eigen::Isometry3d>& prior,
                     std::span<const double> wts) {
   if (!wts.empty() && wts.size() != p_world.size()) {

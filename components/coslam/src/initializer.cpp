@@ -153,7 +153,7 @@ InitResult initialize_map(std::span<const InitCamera> cameras, const Initializer
   if (cameras.size() < 2)
     throw InvalidArgument("coslam.initialize_map: needs at least two cameras");
   for (std::size_t c = 0; c < cameras.size(); ++c) {
-    cameras[c].intrinsics.validate("coslam.init.cameras[" + std::to_string(c) + "].intrinsics");
+    cameras[c].camera.validate("coslam.init.cameras[" + std::to_string(c) + "].camera");
     for (const InitFeature& f : cameras[c].features) {
       if (!f.uv_px.allFinite())
         throw InvalidArgument("coslam.initialize_map: camera " + std::to_string(c) +
@@ -188,16 +188,16 @@ InitResult initialize_map(std::span<const InitCamera> cameras, const Initializer
     return fail(res, "cameras 0 and 1 share too few matches: " + std::to_string(m01.size()) +
                          " < " + std::to_string(o.min_matches));
   }
-  const Intrinsics& K0 = cameras[0].intrinsics;
-  const Intrinsics& K1 = cameras[1].intrinsics;
+  const geometry::CameraModel& K0 = cameras[0].camera;
+  const geometry::CameraModel& K1 = cameras[1].camera;
   std::vector<cv::Point2d> n0, n1;
   for (const auto& [a, b] : m01) {
-    const Eigen::Vector3d r0 = K0.ray(cameras[0].features[static_cast<std::size_t>(a)].uv_px);
-    const Eigen::Vector3d r1 = K1.ray(cameras[1].features[static_cast<std::size_t>(b)].uv_px);
+    const Eigen::Vector3d r0 = K0.ray_ideal(cameras[0].features[static_cast<std::size_t>(a)].uv_px);
+    const Eigen::Vector3d r1 = K1.ray_ideal(cameras[1].features[static_cast<std::size_t>(b)].uv_px);
     n0.emplace_back(r0.x(), r0.y());
     n1.emplace_back(r1.x(), r1.y());
   }
-  const double f_mean = 0.25 * (K0.fx_px + K0.fy_px + K1.fx_px + K1.fy_px);
+  const double f_mean = 0.25 * (K0.fx_px() + K0.fy_px() + K1.fx_px() + K1.fy_px());
   cv::Mat inlier_mask;
   const cv::Mat E =
       cv::findEssentialMat(n0, n1, 1.0, cv::Point2d(0, 0), cv::RANSAC, o.essential_confidence,
@@ -225,7 +225,7 @@ InitResult initialize_map(std::span<const InitCamera> cameras, const Initializer
 
   auto view_of = [&](int cam, int feat) {
     return View{
-        T[static_cast<std::size_t>(cam)], cameras[static_cast<std::size_t>(cam)].intrinsics,
+        T[static_cast<std::size_t>(cam)], &cameras[static_cast<std::size_t>(cam)].camera,
         cameras[static_cast<std::size_t>(cam)].features[static_cast<std::size_t>(feat)].uv_px};
   };
   auto views_pass = [&](std::span<const View> vs, const Eigen::Vector3d& p) {
@@ -266,7 +266,7 @@ InitResult initialize_map(std::span<const InitCamera> cameras, const Initializer
     po.pixel_sigma_px = o.pixel_sigma_px;
     po.ransac_threshold_px = 4.0 * o.pixel_sigma_px;
     po.ransac_iterations = 300;
-    const PnpResult pr = solve_pnp(P, uv, cameras[static_cast<std::size_t>(k)].intrinsics, po);
+    const PnpResult pr = solve_pnp(P, uv, cameras[static_cast<std::size_t>(k)].camera, po);
     res.pairs[static_cast<std::size_t>(k - 1)].inliers = pr.num_inliers;
     if (!pr.ok)
       return fail(res, "camera " + std::to_string(k) + " could not be registered: " + pr.failure);
@@ -333,7 +333,7 @@ InitResult initialize_map(std::span<const InitCamera> cameras, const Initializer
     BaProblem bp;
     for (int c = 0; c < nc; ++c)
       bp.cameras.push_back(BaCamera{T[static_cast<std::size_t>(c)],
-                                    cameras[static_cast<std::size_t>(c)].intrinsics, c == 0});
+                                    cameras[static_cast<std::size_t>(c)].camera, c == 0});
     for (const Track& tk : tracks) {
       const int pi = static_cast<int>(bp.points.size());
       bp.points.push_back(BaPoint{tk.p, false});
@@ -398,7 +398,7 @@ InitResult initialize_map(std::span<const InitCamera> cameras, const Initializer
       std::vector<View> vs;
       for (const auto& [c, mo] : seen)
         vs.push_back(View{T[static_cast<std::size_t>(c)],
-                          cameras[static_cast<std::size_t>(c)].intrinsics, mo->corners_px[k]});
+                          &cameras[static_cast<std::size_t>(c)].camera, mo->corners_px[k]});
       const Triangulation tr = triangulate(vs, topt);
       if (!tr.ok()) break;
       corners_map.push_back(tr.p_world);

@@ -102,7 +102,7 @@ DynamicFit dynamic_fit(std::span<const CurrentView> views, const ClassifierOptio
   for (const View& v : vs) {
     const Eigen::Vector3d pc = v.T_camera_world * f.t.p_world;
     min_depth = std::min(min_depth, pc.z());
-    if ((v.intrinsics.project(pc) - v.uv_px).squaredNorm() / s2 > g.view) {
+    if ((v.camera->project_ideal(pc) - v.uv_px).squaredNorm() / s2 > g.view) {
       f.reason = "view error";
       return f;
     }

@@ -44,8 +44,8 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
       // Fundamental matrix from the poses: x_jᵀ F x_i = 0, F = K_j⁻ᵀ [t]× R K_i⁻¹ with (R, t) =
       // T_j·T_i⁻¹.
       const Eigen::Isometry3d T_ji = cj.T_cw * ci.T_cw.inverse();
-      const Eigen::Matrix3d Ki_inv = ci.calibration.intrinsics.matrix().inverse();
-      const Eigen::Matrix3d Kj_inv = cj.calibration.intrinsics.matrix().inverse();
+      const Eigen::Matrix3d Ki_inv = ci.ideal.camera_matrix().inverse();
+      const Eigen::Matrix3d Kj_inv = cj.ideal.camera_matrix().inverse();
       const Eigen::Matrix3d F =
           Kj_inv.transpose() * skew(T_ji.translation()) * T_ji.linear() * Ki_inv;
       std::vector<int> best_of_a(a.size(), -1), best_d_a(a.size(), 1 << 20),
@@ -110,7 +110,7 @@ void CoSlam::Impl::register_points(FrameResult& r) {
   for (int c = 0; c < nc; ++c) {
     if (!usable(c)) continue;
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-    const Intrinsics& K = cr.calibration.intrinsics;
+    const geometry::CameraModel& K = cr.ideal;
     const int gw = K.width_px / kCell + 1, gh = K.height_px / kCell + 1;
     std::vector<std::vector<std::uint64_t>> grid(static_cast<std::size_t>(gw * gh));
     for (std::uint64_t id : cr.order) {
@@ -134,7 +134,7 @@ void CoSlam::Impl::register_points(FrameResult& r) {
       const MapPoint& p = *map.find(pid);
       const Eigen::Vector3d pc = cr.T_cw * p.p_world;
       if (pc.z() < mo.min_depth_m || pc.z() > mo.max_depth_m) continue;
-      const Eigen::Vector2d uv = K.project(pc);
+      const Eigen::Vector2d uv = K.project_ideal(pc);
       if (!K.contains(uv, 8.0)) continue;
       const Eigen::Matrix<double, 2, 3> J = projection_jacobian(K, pc) * cr.T_cw.linear();
       const Eigen::Matrix2d S = J * p.covariance_m2 * J.transpose();
@@ -177,7 +177,7 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
   for (int c = 0; c < nc; ++c) {
     if (!usable(c)) continue;
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-    const Intrinsics& K = cr.calibration.intrinsics;
+    const geometry::CameraModel& K = cr.ideal;
     const Eigen::Isometry3d T_wc = cr.T_cw.inverse();
     // Where the moving object is in this camera: every dynamic point re-triangulated within the
     // last second, projected with this camera's pose (also where this camera itself has no
@@ -187,7 +187,7 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
       if (p.point_class != PointClass::kDynamic || p.dynamic_stamp_frame + 30 < frame) continue;
       const Eigen::Vector3d pc = cr.T_cw * p.p_world;
       if (pc.z() <= mo.min_depth_m) continue;
-      const Eigen::Vector2d uv = K.project(pc);
+      const Eigen::Vector2d uv = K.project_ideal(pc);
       if (K.contains(uv, -mo.dynamic_mask_radius_px)) dyn_px.push_back(uv);
     }
     const double mask2 = mo.dynamic_mask_radius_px * mo.dynamic_mask_radius_px;
@@ -205,13 +205,13 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
       // Quick parallax test between the first sample's ray and the current one.
       const TrackSample& s0 = t.samples.front();
       const Eigen::Isometry3d T_wc0 = s0.T_camera_world.inverse();
-      const Eigen::Vector3d r0 = (T_wc0.linear() * K.ray(s0.uv_px)).normalized();
-      const Eigen::Vector3d r1 = (T_wc.linear() * K.ray(t.uv_px)).normalized();
+      const Eigen::Vector3d r0 = (T_wc0.linear() * K.ray_ideal(s0.uv_px)).normalized();
+      const Eigen::Vector3d r1 = (T_wc.linear() * K.ray_ideal(t.uv_px)).normalized();
       if (r0.dot(r1) > cos_min) continue;
       if ((T_wc0.translation() - T_wc.translation()).norm() < 1e-3) continue;
       std::vector<View> vs;
       for (const TrackSample& s : t.samples) {
-        if (s.frame != frame) vs.push_back(View{s.T_camera_world, K, s.uv_px});
+        if (s.frame != frame) vs.push_back(View{s.T_camera_world, &K, s.uv_px});
       }
       vs.push_back(view_of(c, t.uv_px));
       const Triangulation tr =

@@ -17,8 +17,9 @@ namespace encircle::coslam::detail {
 ///   ∂r/∂ω = J_π · (−R·[X]×·J_r(ω)) / σ,   ∂r/∂t = J_π / σ,   ∂r/∂X = J_π · R / σ.
 class ReprojectionCost final : public ceres::SizedCostFunction<2, 6, 3> {
  public:
-  ReprojectionCost(const Intrinsics& K, const Eigen::Vector2d& uv_px, double sigma_px)
-      : K_(K), uv_(uv_px), inv_sigma_(1.0 / sigma_px) {}
+  /// `K` (the ideal model of the observation) must outlive the cost (the BaProblem owns it).
+  ReprojectionCost(const geometry::CameraModel& K, const Eigen::Vector2d& uv_px, double sigma_px)
+      : K_(&K), uv_(uv_px), inv_sigma_(1.0 / sigma_px) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -28,11 +29,11 @@ class ReprojectionCost final : public ceres::SizedCostFunction<2, 6, 3> {
     const Eigen::Matrix3d R = so3_exp(w);
     const Eigen::Vector3d p_c = R * X + t;
     if (!(p_c.z() > 1e-9)) return false;  // behind the camera: Ceres rejects the step
-    const Eigen::Vector2d uv = K_.project(p_c);
+    const Eigen::Vector2d uv = K_->project_ideal(p_c);
     residuals[0] = (uv.x() - uv_.x()) * inv_sigma_;
     residuals[1] = (uv.y() - uv_.y()) * inv_sigma_;
     if (jacobians == nullptr) return true;
-    const Eigen::Matrix<double, 2, 3> Jp = projection_jacobian(K_, p_c) * inv_sigma_;
+    const Eigen::Matrix<double, 2, 3> Jp = projection_jacobian(*K_, p_c) * inv_sigma_;
     if (jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> J(jacobians[0]);
       J.leftCols<3>() = Jp * (-R * skew(X) * so3_right_jacobian(w));
@@ -46,7 +47,7 @@ class ReprojectionCost final : public ceres::SizedCostFunction<2, 6, 3> {
   }
 
  private:
-  Intrinsics K_;
+  const geometry::CameraModel* K_;
   Eigen::Vector2d uv_;
   double inv_sigma_;
 };

@@ -37,10 +37,6 @@ const char* to_string(OrbitReason r) {
 
 void OrbitOptions::validate() const {
   OptionChecker c("orbit_controller");
-  c.gt("camera.fy_px", camera.fy_px, 0.0).finite("camera.fy_px", camera.fy_px);
-  c.gt("camera.fx_px", camera.fx_px, 0.0).finite("camera.fx_px", camera.fx_px);
-  c.gt("camera.width_px", camera.width_px, 0);
-  c.gt("camera.height_px", camera.height_px, 0);
   c.finite("mount.yaw_offset_rad", mount.yaw_offset_rad)
       .require(std::abs(mount.yaw_offset_rad) > 0.0 && std::abs(mount.yaw_offset_rad) < kPi,
                "mount.yaw_offset_rad", "must be in (-pi, 0) or (0, pi): the camera must look sideways");
@@ -80,12 +76,14 @@ void OrbitOptions::validate() const {
   c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name",
             "= \"" + neighbour_name + "\": must not be self_name");
   c.throw_if_any();
+  camera.validate("orbit_controller.camera");
   yaw_pid.validate("orbit_controller.yaw_pid");
   speed_pid.validate("orbit_controller.speed_pid");
 }
 
 double OrbitOptions::desired_distance_m(double height_m) const {
-  return orbit_controller::desired_target_distance_m(camera.fy_px, height_m, desired_ratio * camera.height_px);
+  return orbit_controller::desired_target_distance_m(camera.fy_px(), height_m,
+                                                     desired_ratio * camera.height_px);
 }
 
 namespace {
@@ -95,7 +93,7 @@ PidGains with_output_limit(PidGains g, double limit) {
   return g;
 }
 
-bool finite_pose(const sim::Pose2D& p) {
+bool finite_pose(const geometry::Pose2D& p) {
   return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad);
 }
 
@@ -128,8 +126,8 @@ OrbitCommand OrbitController::stop(OrbitReason reason, std::string detail, Orbit
   return cmd;
 }
 
-void OrbitController::choose_neighbour(const OrbitInputs& inputs, const sim::Pose2D& own, Time now,
-                                       OrbitDiagnostics& diag) {
+void OrbitController::choose_neighbour(const OrbitInputs& inputs, const geometry::Pose2D& own,
+                                       Time now, OrbitDiagnostics& diag) {
   NeighbourDiagnostics& nd = diag.neighbour;
   const Eigen::Vector2d p_own(own.x_m, own.y_m);
   auto usable = [&](const StampedPose2D& sp, std::string& why) {
@@ -223,7 +221,7 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
 
   // ---- freshness: STOP on anything missing, non-finite or stale ----
   if (!inputs.own) return stop(OrbitReason::kNoOwnPose, "no own pose received", diag);
-  const sim::Pose2D& own = inputs.own->pose;
+  const geometry::Pose2D& own = inputs.own->pose;
   if (!finite_pose(own)) {
     return stop(OrbitReason::kOwnPoseNotFinite,
                 fmt::format("own pose ({}, {}, {}) is not finite", own.x_m, own.y_m, own.yaw_rad), diag);
@@ -288,7 +286,7 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
     diag.height_from_estimate = true;
   }
   diag.desired_distance_m = options_.desired_distance_m(diag.target_height_used_m);            // eq. 3
-  diag.predicted_ratio = options_.camera.fy_px * diag.target_height_used_m /
+  diag.predicted_ratio = options_.camera.fy_px() * diag.target_height_used_m /
                          (diag.distance_optical_m * options_.camera.height_px);
   diag.rho = blend_weight(diag.desired_distance_m, diag.distance_optical_m, options_.rho_min, options_.rho_gain);  // eq. 2
   diag.theta_desired_unclamped_rad = desired_yaw_rad(diag.theta_target_rad, diag.theta_orbit_rad, diag.rho);  // eq. 1

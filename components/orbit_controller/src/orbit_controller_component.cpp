@@ -30,7 +30,8 @@ struct Params {
   OrbitOptions options() const {
     OrbitOptions o = core;
     o.self_name = robot;
-    o.camera.fx_px = o.camera.fy_px = fx_px;
+    o.camera = geometry::CameraModel::pinhole(o.camera.width_px, o.camera.height_px, fx_px, fx_px,
+                                              o.camera.cx_px(), o.camera.cy_px());
     o.mount.yaw_offset_rad = deg_to_rad(camera_yaw_offset_deg);
     o.fov_margin_rad = deg_to_rad(fov_margin_deg);
     o.neighbour_angle_rad = deg_to_rad(neighbour_angle_deg);
@@ -51,7 +52,7 @@ struct Params {
   }
 };
 
-sim::Pose2D planar(const ros_msg::PoseWithCovarianceStamped& m) {
+geometry::Pose2D planar(const ros_msg::PoseWithCovarianceStamped& m) {
   return {m.pose.pose.position.x, m.pose.pose.position.y, dds::yaw_of(m.pose.pose.orientation)};
 }
 

@@ -11,7 +11,7 @@ namespace encircle::metrics {
 namespace {
 
 constexpr double kDegenerateDistanceM = 1e-9;
-constexpr double kMinDepthM = 1e-6;  // same cut as sim::target_image_height_px
+constexpr double kMinDepthM = 1e-6;  // same cut as geometry::target_image_height_px
 
 bool safe_name(const std::string& s) {
   if (s.empty()) return false;
@@ -23,7 +23,7 @@ bool safe_name(const std::string& s) {
   return true;
 }
 
-bool finite_pose(const sim::Pose2D& p) {
+bool finite_pose(const geometry::Pose2D& p) {
   return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad);
 }
 
@@ -61,7 +61,7 @@ void validate_snapshot(const Snapshot& s, const MetricsOptions& o) {
   }
 }
 
-Eigen::Vector2d xy(const sim::Pose2D& p) {
+Eigen::Vector2d xy(const geometry::Pose2D& p) {
   return {p.x_m, p.y_m};
 }
 
@@ -74,11 +74,7 @@ void keep_min(double& acc, double v) {
 
 void MetricsOptions::validate() const {
   OptionChecker c("metrics");
-  c.gt("camera.width_px", camera.width_px, 0)
-      .gt("camera.height_px", camera.height_px, 0)
-      .gt("camera.fx_px", camera.fx_px, 0.0)
-      .gt("camera.fy_px", camera.fy_px, 0.0)
-      .gt("target.height_m", target.height_m, 0.0)
+  c.gt("target.height_m", target.height_m, 0.0)
       .ge("target.radius_m", target.radius_m, 0.0)
       .ge("target.faces", target.faces, 3)
       .finite("mount.yaw_offset_rad", mount.yaw_offset_rad)
@@ -101,6 +97,7 @@ void MetricsOptions::validate() const {
               "room", "y_min_m < y_max_m (finite) required");
   }
   c.throw_if_any();
+  camera.validate("metrics.camera");
 }
 
 double yaw_error_rad(const Eigen::Isometry3d& T_world_camera, const Eigen::Vector3d& p_in_world) {
@@ -111,11 +108,12 @@ double yaw_error_rad(const Eigen::Isometry3d& T_world_camera, const Eigen::Vecto
   return angle_diff(std::atan2(d.y(), d.x()), std::atan2(axis.y(), axis.x()));
 }
 
-double ratio_from_depth(const sim::PinholeCamera& camera, const Eigen::Isometry3d& T_world_camera,
+double ratio_from_depth(const geometry::CameraModel& camera,
+                        const Eigen::Isometry3d& T_world_camera,
                         const Eigen::Vector3d& p_centre_in_world, double target_height_m) {
   const double depth_m = (T_world_camera.inverse() * p_centre_in_world).z();
   if (depth_m <= kMinDepthM) return 0.0;
-  return camera.fy_px * target_height_m / depth_m / camera.height_px;
+  return camera.fy_px() * target_height_m / depth_m / camera.height_px;
 }
 
 double subtended_angle_rad(const Eigen::Vector2d& centre, const Eigen::Vector2d& a,
@@ -161,12 +159,12 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
     if (r.controller) m.controller = *r.controller;
 
     // Ground truth: seed 000 Figs. 7-8 green curves.
-    const Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(r.base_truth, o.mount);
+    const Eigen::Isometry3d T_world_camera = geometry::camera_pose_in_world(r.base_truth, o.mount);
     m.sees_whole_target =
-        sim::sees_whole_target(o.camera, T_world_camera, s.target_truth, o.target);
+        geometry::sees_whole_target(o.camera, T_world_camera, s.target_truth, o.target);
     if (m.sees_whole_target) ++out.cameras_seeing_target;
     m.yaw_error_rad = yaw_error_rad(T_world_camera, target_centre);
-    m.ratio = sim::target_image_height_px(o.camera, T_world_camera, s.target_truth, o.target) /
+    m.ratio = geometry::target_image_height_px(o.camera, T_world_camera, s.target_truth, o.target) /
               o.camera.height_px;
     m.ratio_error = m.ratio - o.desired_ratio;
     m.target_distance_m = (xy(r.base_truth) - target_xy).norm();
@@ -177,7 +175,7 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
       m.base_estimate = *r.base_estimate;
       m.position_error_m = (xy(*r.base_estimate) - xy(r.base_truth)).norm();
       if (have_est_target) {
-        const Eigen::Isometry3d T_est = sim::camera_pose_in_world(*r.base_estimate, o.mount);
+        const Eigen::Isometry3d T_est = geometry::camera_pose_in_world(*r.base_estimate, o.mount);
         m.est_yaw_error_rad = yaw_error_rad(T_est, est_centre);
         m.est_ratio = ratio_from_depth(o.camera, T_est, est_centre, est_height_m);
         m.est_ratio_error = m.est_ratio - o.desired_ratio;

@@ -1,7 +1,8 @@
 // metrics component: judges a simulated run (seed 000 §IV-C, Figs. 7–9) against ground truth and
 // the system's own estimates.
-//   reads rt/sim/ground_truth (truth), rt/<r>/pose for every robot (state), rt/target/estimate (state)
-//   reads rt/slam/dynamic_points, rt/slam/map_points (state; optional: without a writer — no coslam
+//   reads rt/sim/ground_truth (truth), rt/<r>/pose for every robot (state), rt/target/estimate
+//   (state) reads rt/slam/dynamic_points, rt/slam/map_points (state; optional: without a writer —
+//   no coslam
 //         nor reference source in the manifest — the SLAM part of the summary is simply absent)
 // The SLAM's outputs are judged against the truth at their own stamps (slam.hpp, README-slam.md).
 // At the end of the run (deactivate) it writes run_dir/metrics.csv, summary.json and report.html.
@@ -40,14 +41,15 @@ struct Params {
 
   MetricsOptions metrics() const {
     MetricsOptions m;
-    m.camera.fx_px = m.camera.fy_px = fx_px;
+    m.camera = geometry::CameraModel::pinhole(m.camera.width_px, m.camera.height_px, fx_px, fx_px,
+                                              m.camera.cx_px(), m.camera.cy_px());
     m.mount.height_m = camera_height_m;
     m.target.height_m = target_height_m;
     m.target.radius_m = target_radius_m;
     m.desired_ratio = desired_ratio;
     m.desired_neighbour_angle_rad = deg_to_rad(neighbour_angle_deg);
     for (std::size_t i = 0; i < neighbours.size() && i < robots.size(); ++i) m.neighbour_of[robots[i]] = neighbours[i];
-    m.room = sim::Room{};
+    m.room = geometry::Room{};
     return m;
   }
   SummaryOptions summary() const {
@@ -102,7 +104,7 @@ class MetricsComponent : public runtime::Component {
     for (const auto& r : ctx.options<Options>().robots) {
       ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
           "pose_" + r, [this, r](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
-            const sim::Pose2D pose{m.pose.pose.position.x, m.pose.pose.position.y,
+            const geometry::Pose2D pose{m.pose.pose.position.x, m.pose.pose.position.y,
                                    dds::yaw_of(m.pose.pose.orientation)};
             if (!std::isfinite(pose.x_m) || !std::isfinite(pose.y_m) || !std::isfinite(pose.yaw_rad)) {
               // Bad input is skipped and counted: a non-finite pose would make every later
@@ -210,7 +212,7 @@ class MetricsComponent : public runtime::Component {
 
   runtime::Context& ctx_;
   MetricsRecorder recorder_;
-  std::map<std::string, sim::Pose2D> poses_;
+  std::map<std::string, geometry::Pose2D> poses_;
   std::optional<TargetEstimate> target_;
   std::optional<Time> first_sim_;
   Time last_sim_{0};

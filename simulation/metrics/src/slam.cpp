@@ -17,16 +17,16 @@ const SlamEvalOptions& validated(const SlamEvalOptions& o) {
   return o;
 }
 
-bool finite_pose(const sim::Pose2D& p) {
+bool finite_pose(const geometry::Pose2D& p) {
   return std::isfinite(p.x_m) && std::isfinite(p.y_m) && std::isfinite(p.yaw_rad);
 }
 
-sim::Pose2D lerp(const sim::Pose2D& a, const sim::Pose2D& b, double f) {
+geometry::Pose2D lerp(const geometry::Pose2D& a, const geometry::Pose2D& b, double f) {
   return {a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m),
           blend_angles(b.yaw_rad, a.yaw_rad, f)};
 }
 
-double planar_distance(const sim::Pose2D& a, const sim::Pose2D& b) {
+double planar_distance(const geometry::Pose2D& a, const geometry::Pose2D& b) {
   return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m);
 }
 
@@ -54,15 +54,15 @@ void SlamEvalOptions::validate() const {
   c.throw_if_any();
 }
 
-double distance_to_target_m(const Eigen::Vector3d& p, const sim::Pose2D& target,
-                            const sim::TargetModel& model) {
+double distance_to_target_m(const Eigen::Vector3d& p, const geometry::Pose2D& target,
+                            const geometry::TargetModel& model) {
   const double radial = std::hypot(p.x() - target.x_m, p.y() - target.y_m);
   const double out_r = std::max(0.0, radial - model.radius_m);
   const double out_z = std::max({0.0, p.z() - model.height_m, -p.z()});
   return std::hypot(out_r, out_z);
 }
 
-const sim::Pose2D* TruthState::robot(const std::string& name) const {
+const geometry::Pose2D* TruthState::robot(const std::string& name) const {
   for (const auto& [n, pose] : robots) {
     if (n == name) return &pose;
   }
@@ -120,7 +120,7 @@ std::optional<TruthState> TruthHistory::at(Time t) const {
   out.target = lerp(a.target, b.target, f);
   out.target_speed_mps = b.target_speed_mps;  // the speed over [a, b]
   for (const auto& [name, pose_b] : b.robots) {
-    if (const sim::Pose2D* pose_a = a.robot(name)) {
+    if (const geometry::Pose2D* pose_a = a.robot(name)) {
       out.robots.emplace_back(name, lerp(*pose_a, pose_b, f));
     }
   }
@@ -129,7 +129,7 @@ std::optional<TruthState> TruthHistory::at(Time t) const {
 
 // ---- SlamEvaluator -----------------------------------------------------------------------
 
-SlamEvaluator::SlamEvaluator(SlamEvalOptions options, sim::TargetModel target)
+SlamEvaluator::SlamEvaluator(SlamEvalOptions options, geometry::TargetModel target)
     : options_(validated(options)),
       target_(target),
       truth_(seconds_to_duration(std::min(options.truth_history_s, 1e9)),
@@ -168,7 +168,8 @@ void SlamEvaluator::drain() {
   }
 }
 
-void SlamEvaluator::add_pose(const std::string& robot, Time stamp, const sim::Pose2D& estimate) {
+void SlamEvaluator::add_pose(const std::string& robot, Time stamp,
+                             const geometry::Pose2D& estimate) {
   if (!finite_pose(estimate)) return;
   PendingPose p{robot, stamp, estimate};
   const auto pos = std::upper_bound(pending_poses_.begin(), pending_poses_.end(), stamp,
@@ -200,13 +201,14 @@ void SlamEvaluator::add_static_map(Time stamp, std::vector<Eigen::Vector3d> poin
   while (maps_.size() > kMapsKept) maps_.pop_front();
 }
 
-bool SlamEvaluator::in_surface_band(const Eigen::Vector3d& p, const sim::Pose2D& target) const {
+bool SlamEvaluator::in_surface_band(const Eigen::Vector3d& p,
+                                    const geometry::Pose2D& target) const {
   return p.z() >= options_.floor_margin_m &&
          distance_to_target_m(p, target, target_) <= options_.target_margin_m;
 }
 
 void SlamEvaluator::evaluate_pose(const PendingPose& p, const TruthState& truth) {
-  const sim::Pose2D* true_base = truth.robot(p.robot);
+  const geometry::Pose2D* true_base = truth.robot(p.robot);
   if (true_base == nullptr) {
     ++unmatched_;
     return;

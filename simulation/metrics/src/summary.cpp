@@ -221,7 +221,7 @@ Summary summarize(const MetricsTable& table, const MetricsOptions& metrics,
       2.0 * c.desired_target_distance_m * std::sin(0.5 * metrics.desired_neighbour_angle_rad);
   c.horizontal_fov_rad = metrics.camera.horizontal_fov_rad();
   c.camera_yaw_offset_rad = metrics.mount.yaw_offset_rad;
-  c.focal_px = metrics.camera.fy_px;
+  c.focal_px = metrics.camera.fy_px();
   c.image_height_px = metrics.camera.height_px;
   c.target_height_m = metrics.target.height_m;
   c.target_radius_m = metrics.target.radius_m;

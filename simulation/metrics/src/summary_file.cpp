@@ -220,7 +220,7 @@ std::string summary_to_json(const Summary& s) {
   Json config = Json::object();
   config_numbers(s.config, Put{config});
   if (s.config.has_room) {
-    const sim::Room& room = s.config.room;
+    const geometry::Room& room = s.config.room;
     config["room"] = {{"x_min_m", io::json_number(room.x_min_m)},
                       {"x_max_m", io::json_number(room.x_max_m)},
                       {"y_min_m", io::json_number(room.y_min_m)},

@@ -44,35 +44,6 @@ constexpr std::uint64_t kStreamTiming = 0x74696d696e67ull;    // "timing"
 constexpr std::uint64_t kStreamNoise = 0x6e6f697365ull;       // "noise"
 constexpr std::uint64_t kStreamExposure = 0x6578706f7375ull;  // "exposu"
 
-// Plumb-bob (Brown–Conrady) distortion of normalised coordinates: k1 k2 p1 p2 [k3].
-Eigen::Vector2d distort(const std::vector<double>& d, const Eigen::Vector2d& p) {
-  const double k1 = d[0], k2 = d[1], p1 = d[2], p2 = d[3], k3 = d.size() > 4 ? d[4] : 0.0;
-  const double x = p.x(), y = p.y(), r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
-          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
-}
-
-// Inverse of distort() by Newton's method with a numeric Jacobian; nullopt if it does not converge.
-std::optional<Eigen::Vector2d> undistort(const std::vector<double>& d,
-                                         const Eigen::Vector2d& target) {
-  Eigen::Vector2d p = target;
-  for (int it = 0; it < 30; ++it) {
-    const Eigen::Vector2d err = distort(d, p) - target;
-    if (err.norm() < 1e-13) return p;
-    constexpr double h = 1e-7;
-    Eigen::Matrix2d J;
-    J.col(0) =
-        (distort(d, p + Eigen::Vector2d(h, 0)) - distort(d, p - Eigen::Vector2d(h, 0))) / (2 * h);
-    J.col(1) =
-        (distort(d, p + Eigen::Vector2d(0, h)) - distort(d, p - Eigen::Vector2d(0, h))) / (2 * h);
-    if (std::abs(J.determinant()) < 1e-12) return std::nullopt;
-    p -= J.inverse() * err;
-  }
-  if ((distort(d, p) - target).norm() < 1e-10) return p;
-  return std::nullopt;
-}
-
 // CPU time of the calling thread, ms (the diagnostics measure cost, not the neighbours' load).
 double thread_cpu_ms() {
   timespec ts{};
@@ -124,13 +95,6 @@ void RendererOptions::validate() const {
   OptionChecker c("sim_camera.renderer");
   c.in("camera.width_px", camera.width_px, 1, 8192)
       .in("camera.height_px", camera.height_px, 1, 8192);
-  c.gt("camera.fx_px", camera.fx_px, 0.0).gt("camera.fy_px", camera.fy_px, 0.0);
-  c.finite("camera.fx_px", camera.fx_px).finite("camera.fy_px", camera.fy_px);
-  c.finite("camera.cx_px", camera.cx_px).finite("camera.cy_px", camera.cy_px);
-  c.require(distortion.empty() || distortion.size() == 4 || distortion.size() == 5, "distortion",
-            "must have 0, 4 or 5 coefficients (plumb_bob k1 k2 p1 p2 [k3]), has " +
-                std::to_string(distortion.size()));
-  for (double d : distortion) c.finite("distortion", d);
   c.gt("near_plane_m", near_plane_m, 0.0).finite("near_plane_m", near_plane_m);
   c.in("texture_lod_bias", texture_lod_bias, -4.0, 4.0);
   c.in("noise_sigma_dn", noise_sigma_dn, 0.0, 25.0);
@@ -144,49 +108,51 @@ void RendererOptions::validate() const {
   c.in("frame_drop_probability", frame_drop_probability, 0.0, 1.0);
   c.in("timestamp_jitter_sigma_s", timestamp_jitter_sigma_s, 0.0, 1.0);
   c.throw_if_any();
+  camera.validate("sim_camera.renderer.camera");
 }
 
 Renderer::Renderer(const Scene& scene, RendererOptions options)
     : scene_(&scene), options_(std::move(options)) {
   options_.validate();
   const auto& cam = options_.camera;
-  distorted_ = std::any_of(options_.distortion.begin(), options_.distortion.end(),
-                           [](double d) { return d != 0.0; });
+  distorted_ = cam.has_distortion();
   canvas_camera_ = cam;
   if (distorted_) {
     // The raster is an ideal pinhole image large enough to hold every output pixel's
     // undistorted position; the output is resampled from it through a fixed map.
     distort_map_x_.create(cam.height_px, cam.width_px, CV_32FC1);
     distort_map_y_.create(cam.height_px, cam.width_px, CV_32FC1);
-    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
     std::vector<Eigen::Vector2d> ideal(static_cast<std::size_t>(cam.width_px) * cam.height_px);
     for (int v = 0; v < cam.height_px; ++v) {
-      for (int u = 0; u < cam.width_px; ++u) {
-        const Eigen::Vector2d xd((u - cam.cx_px) / cam.fx_px, (v - cam.cy_px) / cam.fy_px);
-        const auto xu = undistort(options_.distortion, xd);
-        if (!xu) {
-          throw InvalidArgument("sim_camera.renderer.distortion: cannot be inverted at pixel (" +
-                                std::to_string(u) + ", " + std::to_string(v) +
-                                "): too strong for this image size");
-        }
-        const Eigen::Vector2d p(cam.fx_px * xu->x() + cam.cx_px, cam.fy_px * xu->y() + cam.cy_px);
-        ideal[static_cast<std::size_t>(v) * cam.width_px + u] = p;
-        umin = std::min(umin, p.x()), umax = std::max(umax, p.x());
-        vmin = std::min(vmin, p.y()), vmax = std::max(vmax, p.y());
+      for (int u = 0; u < cam.width_px; ++u)
+        ideal[static_cast<std::size_t>(v) * cam.width_px + u] = Eigen::Vector2d(u, v);
+    }
+    ideal = cam.undistort_px(ideal);  // raw pixel -> ideal pixel; NaN where not invertible
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    for (std::size_t i = 0; i < ideal.size(); ++i) {
+      const Eigen::Vector2d& p = ideal[i];
+      if (!p.allFinite()) {
+        throw InvalidArgument(
+            "sim_camera.renderer.camera.d: the distortion cannot be inverted "
+            "at pixel (" +
+            std::to_string(i % static_cast<std::size_t>(cam.width_px)) + ", " +
+            std::to_string(i / static_cast<std::size_t>(cam.width_px)) +
+            "): too strong for this image size");
       }
+      umin = std::min(umin, p.x()), umax = std::max(umax, p.x());
+      vmin = std::min(vmin, p.y()), vmax = std::max(vmax, p.y());
     }
     constexpr int kMargin = 2;
     const double sx = kMargin - std::floor(umin), sy = kMargin - std::floor(vmin);
     const double w = std::ceil(umax) + sx + kMargin + 1, h = std::ceil(vmax) + sy + kMargin + 1;
     if (w > 4.0 * cam.width_px || h > 4.0 * cam.height_px) {
-      throw InvalidArgument("sim_camera.renderer.distortion: the undistorted image would be " +
+      throw InvalidArgument("sim_camera.renderer.camera.d: the undistorted image would be " +
                             std::to_string(w) + "x" + std::to_string(h) +
                             " px (more than 4x the image): too strong");
     }
-    canvas_camera_.width_px = static_cast<int>(w);
-    canvas_camera_.height_px = static_cast<int>(h);
-    canvas_camera_.cx_px = cam.cx_px + sx;
-    canvas_camera_.cy_px = cam.cy_px + sy;
+    canvas_camera_ =
+        geometry::CameraModel::pinhole(static_cast<int>(w), static_cast<int>(h), cam.fx_px(),
+                                       cam.fy_px(), cam.cx_px() + sx, cam.cy_px() + sy);
     for (int v = 0; v < cam.height_px; ++v) {
       for (int u = 0; u < cam.width_px; ++u) {
         const auto& p = ideal[static_cast<std::size_t>(v) * cam.width_px + u];
@@ -293,7 +259,7 @@ void Renderer::rasterise(const Eigen::Isometry3d& T_world_camera,
                          const std::vector<Surface>& surfaces, RenderDiagnostics& diag) {
   const auto& cam = canvas_camera_;
   const int W = cam.width_px, H = cam.height_px;
-  const double fx = cam.fx_px, fy = cam.fy_px, cx = cam.cx_px, cy = cam.cy_px;
+  const double fx = cam.fx_px(), fy = cam.fy_px(), cx = cam.cx_px(), cy = cam.cy_px();
   Eigen::Matrix3d K;
   K << fx, 0, cx, 0, fy, cy, 0, 0, 1;
   const Eigen::Isometry3d T_cw = T_world_camera.inverse();
@@ -647,24 +613,16 @@ std::vector<std::uint8_t> Renderer::encode(const RenderedFrame& frame) const {
 
 std::optional<Eigen::Vector2d> Renderer::project_camera_point(const Eigen::Vector3d& p) const {
   if (!(p.z() > options_.near_plane_m)) return std::nullopt;
-  Eigen::Vector2d xn(p.x() / p.z(), p.y() / p.z());
-  if (distorted_) xn = distort(options_.distortion, xn);
-  const auto& cam = options_.camera;
-  return Eigen::Vector2d(cam.fx_px * xn.x() + cam.cx_px, cam.fy_px * xn.y() + cam.cy_px);
+  return options_.camera.project(p);
 }
 
 Eigen::Vector3d Renderer::pixel_ray(double u_px, double v_px) const {
-  const auto& cam = options_.camera;
-  Eigen::Vector2d xn((u_px - cam.cx_px) / cam.fx_px, (v_px - cam.cy_px) / cam.fy_px);
-  if (distorted_) {
-    const auto xu = undistort(options_.distortion, xn);
-    if (!xu) {
-      throw InvalidArgument("sim_camera.pixel_ray: cannot undistort pixel (" +
-                            std::to_string(u_px) + ", " + std::to_string(v_px) + ")");
-    }
-    xn = *xu;
+  const auto ray = options_.camera.ray({u_px, v_px});
+  if (!ray) {
+    throw InvalidArgument("sim_camera.pixel_ray: cannot undistort pixel (" + std::to_string(u_px) +
+                          ", " + std::to_string(v_px) + ")");
   }
-  return {xn.x(), xn.y(), 1.0};
+  return *ray;
 }
 
 ProjectedPoint Renderer::project(const RenderedFrame& frame, const Eigen::Vector3d& p_world,
@@ -725,22 +683,9 @@ std::optional<SurfaceHit> Renderer::raycast(const RenderedFrame& frame, double u
                         options_.near_plane_m);
 }
 
-CameraIntrinsics Renderer::intrinsics() const {
-  const auto& cam = options_.camera;
-  CameraIntrinsics out;
-  out.width_px = cam.width_px;
-  out.height_px = cam.height_px;
-  out.d = options_.distortion;
-  out.d.resize(5, 0.0);
-  out.k = {cam.fx_px, 0, cam.cx_px, 0, cam.fy_px, cam.cy_px, 0, 0, 1};
-  out.r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  out.p = {cam.fx_px, 0, cam.cx_px, 0, 0, cam.fy_px, cam.cy_px, 0, 0, 0, 1, 0};
-  return out;
-}
-
 cv::Matx33d Renderer::camera_matrix() const {
   const auto& cam = options_.camera;
-  return {cam.fx_px, 0, cam.cx_px, 0, cam.fy_px, cam.cy_px, 0, 0, 1};
+  return {cam.fx_px(), 0, cam.cx_px(), 0, cam.fy_px(), cam.cy_px(), 0, 0, 1};
 }
 
 }  // namespace encircle::sim_camera

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "encircle/core/check.hpp"
+#include "encircle/geometry/ar_tag.hpp"
 #include "texture.hpp"
 
 namespace encircle::sim_camera {
@@ -62,7 +63,7 @@ Surface quad(SurfaceKind kind, PixelLabel label, Material material, const Eigen:
   return s;
 }
 
-void check_pose(const sim::Pose2D& p, const std::string& what) {
+void check_pose(const geometry::Pose2D& p, const std::string& what) {
   if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.yaw_rad)) {
     throw InvalidArgument("sim_camera.scene: " + what + " pose (" + std::to_string(p.x_m) + ", " +
                           std::to_string(p.y_m) + ", " + std::to_string(p.yaw_rad) +
@@ -141,12 +142,13 @@ const char* to_string(SurfaceKind kind) {
 }
 
 std::array<Eigen::Vector3d, 4> marker_corners_in_world(const ArucoMarker& m) {
-  return sim::ar_tag_corners_in_world(sim::ArTag{m.id, m.x_m, m.y_m, m.centre_height_m, m.yaw_rad, m.side_m});
+  return geometry::ar_tag_corners_in_world(
+      geometry::ArTag{m.id, m.x_m, m.y_m, m.centre_height_m, m.yaw_rad, m.side_m});
 }
 
 std::vector<ArucoMarker> default_aruco_markers() {
   std::vector<ArucoMarker> out;
-  for (const auto& t : sim::default_ar_tags()) {
+  for (const auto& t : geometry::default_ar_tags()) {
     ArucoMarker m;
     m.id = t.id;
     m.x_m = t.x_m;

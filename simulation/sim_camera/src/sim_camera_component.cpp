@@ -9,9 +9,11 @@
 #include <memory>
 #include <optional>
 
+#include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/ar_tag.hpp"
 #include "encircle/runtime/registry.hpp"
 #include "encircle/sim_camera/encoding.hpp"
 #include "encircle/sim_camera/renderer.hpp"
@@ -40,7 +42,8 @@ struct Params {
 
   RendererOptions renderer() const {
     RendererOptions r;
-    r.camera.fx_px = r.camera.fy_px = fx_px;
+    r.camera = geometry::CameraModel::pinhole(r.camera.width_px, r.camera.height_px, fx_px, fx_px,
+                                              r.camera.cx_px(), r.camera.cy_px());
     r.colour = colour;
     r.noise_sigma_dn = noise_sigma_dn;
     r.exposure_time_s = exposure_time_s;
@@ -57,7 +60,7 @@ struct Params {
     s.texture_seed = static_cast<std::uint64_t>(texture_seed);
     if (!markers.empty()) {
       s.markers.clear();
-      for (const auto& t : sim::ar_tags_from_rows(markers)) {
+      for (const auto& t : geometry::ar_tags_from_rows(markers)) {
         ArucoMarker a;
         a.id = t.id;
         a.x_m = t.x_m;
@@ -142,16 +145,9 @@ class SimCameraComponent : public runtime::Component {
 
  private:
   void publish_camera_info() {
-    const CameraIntrinsics in = renderer_->intrinsics();
     dds::Sample<ros_msg::CameraInfo> s;
     dds::fill_header(s->header, ctx_.clock().now(), frame_id_);
-    s->width = static_cast<std::uint32_t>(in.width_px);
-    s->height = static_cast<std::uint32_t>(in.height_px);
-    dds::set_string(s->distortion_model, in.distortion_model);
-    dds::assign_sequence(s->d, std::span<const double>(in.d));
-    for (int i = 0; i < 9; ++i) s->k[i] = in.k[i], s->r[i] = in.r[i];
-    for (int i = 0; i < 12; ++i) s->p[i] = in.p[i];
-    s->binning_x = s->binning_y = 1;
+    dds::to_camera_info(renderer_->camera(), *s);
     info_pub_.publish(*s);
   }
 
@@ -172,7 +168,8 @@ class SimCameraComponent : public runtime::Component {
     if (!T_world_camera) {
       throw std::runtime_error("ground truth has no robot '" + p_.robot + "'");
     }
-    in.target = sim::Pose2D{g.target_pose.position.x, g.target_pose.position.y, dds::yaw_of(g.target_pose.orientation)};
+    in.target = geometry::Pose2D{g.target_pose.position.x, g.target_pose.position.y,
+                                 dds::yaw_of(g.target_pose.orientation)};
     if (previous_) in.previous = FrameInputs::Previous{previous_->T_world_camera, previous_->time};
     const RenderedFrame f = renderer_->render(*T_world_camera, in, t);
     previous_ = PreviousFrame{*T_world_camera, t};

@@ -43,8 +43,8 @@ struct Face {
   Eigen::Vector3d normal;
 };
 
-std::vector<Face> target_faces(const sim::Pose2D& pose, const sim::TargetModel& m) {
-  const auto corners = sim::target_corners(pose, m);  // bottom ring first
+std::vector<Face> target_faces(const geometry::Pose2D& pose, const geometry::TargetModel& m) {
+  const auto corners = geometry::target_corners(pose, m);  // bottom ring first
   std::vector<Face> faces;
   faces.reserve(static_cast<std::size_t>(m.faces));
   for (int i = 0; i < m.faces; ++i) {
@@ -89,10 +89,10 @@ ReferenceSource::Frame ReferenceSource::acquire(const GroundTruth& truth) {
 
   // Robot poses: noise in the true metric frame, then the drifting scale (seed 000 §IV-C).
   for (const auto& r : truth.robots) {
-    sim::Pose2D noisy{r.pose.x_m + options_.pose_position_sigma_m * gauss(rng_),
-                      r.pose.y_m + options_.pose_position_sigma_m * gauss(rng_),
-                      wrap_angle(r.pose.yaw_rad + options_.pose_yaw_sigma_rad * gauss(rng_))};
-    Eigen::Isometry3d T_world_camera = sim::camera_pose_in_world(noisy, truth.mount);
+    geometry::Pose2D noisy{r.pose.x_m + options_.pose_position_sigma_m * gauss(rng_),
+                           r.pose.y_m + options_.pose_position_sigma_m * gauss(rng_),
+                           wrap_angle(r.pose.yaw_rad + options_.pose_yaw_sigma_rad * gauss(rng_))};
+    Eigen::Isometry3d T_world_camera = geometry::camera_pose_in_world(noisy, truth.mount);
     T_world_camera.translation() = apply_scale(T_world_camera.translation(), s);
     const Eigen::Vector3d base = apply_scale(Eigen::Vector3d(noisy.x_m, noisy.y_m, 0.0), s);
     noisy.x_m = base.x();
@@ -113,7 +113,9 @@ ReferenceSource::Frame ReferenceSource::acquire(const GroundTruth& truth) {
   auto count_views = [&](const Face& f, const Eigen::Vector3d& p) {
     int n = 0;
     for (const auto& v : views) {
-      if (faces_camera(f, v) && truth.camera.sees(v.T_camera_world * p, options_.fov_margin_px)) ++n;
+      if (faces_camera(f, v) &&
+          truth.camera.sees_ideal(v.T_camera_world * p, options_.fov_margin_px))
+        ++n;
     }
     return n;
   };
@@ -134,7 +136,8 @@ ReferenceSource::Frame ReferenceSource::acquire(const GroundTruth& truth) {
         const Eigen::Vector3d p = face_point(f, u, h * height);
         int n = 0;
         for (std::size_t c = 0; c < views.size(); ++c) {
-          if (faces_camera(f, views[c]) && truth.camera.sees(views[c].T_camera_world * p, options_.fov_margin_px)) {
+          if (faces_camera(f, views[c]) &&
+              truth.camera.sees_ideal(views[c].T_camera_world * p, options_.fov_margin_px)) {
             camera_sees[c] = true;
             ++n;
           }
@@ -183,7 +186,7 @@ ReferenceSource::Frame ReferenceSource::acquire(const GroundTruth& truth) {
     if (!done) ++diagnostics_.point_attempts_failed;
   }
   // Outliers: uniform in the room (floor to wall top), away from the target.
-  const sim::Room& room = truth.room;
+  const geometry::Room& room = truth.room;
   const Eigen::Vector2d axis(truth.target.pose.x_m, truth.target.pose.y_m);
   for (int i = 0; i < n_out; ++i) {
     for (int attempt = 0; attempt < 100; ++attempt) {

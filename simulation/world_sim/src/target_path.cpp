@@ -56,7 +56,7 @@ std::vector<Eigen::Vector2d> figure_eight_lap(const TargetPathOptions& o) {
 }
 
 // Heading random walk that bounces off the region's edges like a billiard ball.
-std::vector<Eigen::Vector2d> random_walk(const TargetPathOptions& o, const sim::Room& room) {
+std::vector<Eigen::Vector2d> random_walk(const TargetPathOptions& o, const geometry::Room& room) {
   const double m = o.random_walk_wall_margin_m;
   const double x_lo = room.x_min_m + m, x_hi = room.x_max_m - m;
   const double y_lo = room.y_min_m + m, y_hi = room.y_max_m - m;
@@ -97,7 +97,8 @@ std::vector<Eigen::Vector2d> random_walk(const TargetPathOptions& o, const sim::
 
 }  // namespace
 
-TargetPath::TargetPath(const TargetPathOptions& options, const sim::Room& room) : options_(options) {
+TargetPath::TargetPath(const TargetPathOptions& options, const geometry::Room& room)
+    : options_(options) {
   options_.validate();
   std::vector<Eigen::Vector2d> lap;
   switch (options_.kind) {
@@ -134,7 +135,7 @@ double segment_heading(const std::vector<Eigen::Vector2d>& v, std::size_t k, dou
 }
 }  // namespace
 
-sim::Pose2D TargetPath::start_pose() const {
+geometry::Pose2D TargetPath::start_pose() const {
   return {vertices_[0].x(), vertices_[0].y(), segment_heading(vertices_, 0, options_.start.yaw_rad)};
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
 
 namespace encircle::world_sim {
@@ -25,9 +26,10 @@ void UnicycleLimits::validate() const {
   c.throw_if_any();
 }
 
-Twist2D saturate_twist(const Twist2D& command, const UnicycleLimits& limits) {
-  Twist2D out{std::clamp(command.v_mps, -limits.max_speed_mps, limits.max_speed_mps),
-              std::clamp(command.omega_rad_s, -limits.max_omega_rad_s, limits.max_omega_rad_s)};
+geometry::Twist2D saturate_twist(const geometry::Twist2D& command, const UnicycleLimits& limits) {
+  geometry::Twist2D out{
+      std::clamp(command.v_mps, -limits.max_speed_mps, limits.max_speed_mps),
+      std::clamp(command.omega_rad_s, -limits.max_omega_rad_s, limits.max_omega_rad_s)};
   // Differential drive: wheel speeds v ± ω·b/2, so the faster wheel runs at |v| + |ω|·b/2.
   const double wheel = std::abs(out.v_mps) + std::abs(out.omega_rad_s) * 0.5 * limits.wheel_base_m;
   if (wheel > limits.max_wheel_speed_mps) {
@@ -38,8 +40,9 @@ Twist2D saturate_twist(const Twist2D& command, const UnicycleLimits& limits) {
   return out;
 }
 
-Twist2D accelerate_towards(const Twist2D& current, const Twist2D& target, const UnicycleLimits& limits,
-                           double dt_s) {
+geometry::Twist2D accelerate_towards(const geometry::Twist2D& current,
+                                     const geometry::Twist2D& target, const UnicycleLimits& limits,
+                                     double dt_s) {
   const double dv = target.v_mps - current.v_mps;
   const double dw = target.omega_rad_s - current.omega_rad_s;
   double fraction = 1.0;
@@ -49,7 +52,8 @@ Twist2D accelerate_towards(const Twist2D& current, const Twist2D& target, const 
   return {current.v_mps + fraction * dv, current.omega_rad_s + fraction * dw};
 }
 
-sim::Pose2D integrate_unicycle(const sim::Pose2D& pose, const Twist2D& twist, double dt_s) {
+geometry::Pose2D integrate_unicycle(const geometry::Pose2D& pose, const geometry::Twist2D& twist,
+                                    double dt_s) {
   // The arc formula rewritten with sin a − sin b = 2 cos((a+b)/2) sin((a−b)/2) (and the same for
   // cos): the chord has length v·dt·sinc(dθ/2) along the mean heading θ + dθ/2. Same result, and
   // well conditioned as ω → 0 (no v/ω).

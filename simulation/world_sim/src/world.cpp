@@ -39,11 +39,8 @@ void WorldOptions::validate() const {
   c.finite("room.y_min_m", room.y_min_m).finite("room.y_max_m", room.y_max_m);
   c.require(room.x_min_m < room.x_max_m, "room", "x_min_m must be < x_max_m");
   c.require(room.y_min_m < room.y_max_m, "room", "y_min_m must be < y_max_m");
-  c.gt("room.wall_height_m", room.wall_height_m, 0.0).finite("room.wall_height_m", room.wall_height_m);
-  c.gt("camera.width_px", camera.width_px, 0).gt("camera.height_px", camera.height_px, 0);
-  c.gt("camera.fx_px", camera.fx_px, 0.0).gt("camera.fy_px", camera.fy_px, 0.0);
-  c.finite("camera.fx_px", camera.fx_px).finite("camera.fy_px", camera.fy_px);
-  c.finite("camera.cx_px", camera.cx_px).finite("camera.cy_px", camera.cy_px);
+  c.gt("room.wall_height_m", room.wall_height_m, 0.0)
+      .finite("room.wall_height_m", room.wall_height_m);
   c.finite("mount.yaw_offset_rad", mount.yaw_offset_rad).finite("mount.height_m", mount.height_m);
   c.finite("mount.forward_m", mount.forward_m).finite("mount.left_m", mount.left_m);
   c.finite("mount.pitch_up_rad", mount.pitch_up_rad);
@@ -61,6 +58,7 @@ void WorldOptions::validate() const {
     }
   }
   c.throw_if_any();
+  camera.validate("world_sim.camera");
   limits.validate();
   target.validate();
   placement.validate();
@@ -68,16 +66,17 @@ void WorldOptions::validate() const {
   pan.validate();
 }
 
-std::vector<sim::Pose2D> initial_robot_poses(const WorldOptions& o, const sim::Pose2D& target_start) {
+std::vector<geometry::Pose2D> initial_robot_poses(const WorldOptions& o,
+                                                  const geometry::Pose2D& target_start) {
   const std::size_t n = o.robot_names.size();
-  std::vector<sim::Pose2D> poses;
+  std::vector<geometry::Pose2D> poses;
   if (!o.placement.explicit_poses.empty()) {
     poses = o.placement.explicit_poses;
   } else {
     const PlacementOptions& p = o.placement;
     // seed 000 eq. 3 (d̂_T = f·H_T/h_D) and eq. 4 (d̂_N = 2·d̂_T·sin(θ_N/2)).
-    const double standoff =
-        p.standoff_m.value_or(sim::desired_target_distance_m(o.camera, o.target_model.height_m, p.desired_ratio));
+    const double standoff = p.standoff_m.value_or(
+        geometry::desired_target_distance_m(o.camera, o.target_model.height_m, p.desired_ratio));
     const double spacing = p.spacing_m.value_or(2.0 * standoff * std::sin(0.5 * p.neighbour_angle_rad));
     const Eigen::Vector2d look = p.look_at.value_or(Eigen::Vector2d(target_start.x_m, target_start.y_m));
     const Eigen::Vector2d along(std::cos(p.line_heading_rad), std::sin(p.line_heading_rad));
@@ -193,7 +192,7 @@ CommandStatus World::set_command(std::string_view robot, double v_mps, double om
     ++k.commands_rejected_nonfinite;
     return CommandStatus::kRejectedNonFinite;
   }
-  const Twist2D asked{v_mps, omega_rad_s};
+  const geometry::Twist2D asked{v_mps, omega_rad_s};
   r.command = saturate_twist(asked, options_.limits);
   r.command_stamp = stamp;
   ++k.commands_accepted;
@@ -208,7 +207,7 @@ void World::step() {
   const double dt = to_seconds(step_);
   const double timeout = options_.command_timeout_s;
   const double r_body = options_.robot_radius_m;
-  const sim::Room& room = options_.room;
+  const geometry::Room& room = options_.room;
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     Robot& r = robots_[i];
     RobotCounters& k = diagnostics_.robots[i];
@@ -224,7 +223,7 @@ void World::step() {
       r.velocity = {c * r.body->vx_mps() + sn * r.body->vy_mps(), r.body->yaw_rate_rad_s()};
     } else {
       if (!r.command_fresh) ++k.stale_steps;
-      const Twist2D target = r.command_fresh ? r.command : Twist2D{};
+      const geometry::Twist2D target = r.command_fresh ? r.command : geometry::Twist2D{};
       r.velocity = accelerate_towards(r.velocity, target, options_.limits, dt);
       r.pose = integrate_unicycle(r.pose, r.velocity, dt);
     }
@@ -269,7 +268,7 @@ GroundTruth World::truth() const {
     RobotTruth rt;
     rt.name = options_.robot_names[i];
     rt.pose = r.pose;
-    sim::CameraMount mount = options_.mount;
+    geometry::CameraMount mount = options_.mount;
     if (r.pan) {
       rt.has_pan = true;
       rt.pan_rad = r.pan->angle_rad();
@@ -278,7 +277,7 @@ GroundTruth World::truth() const {
       rt.pan_moving = r.pan->moving();
       mount.yaw_offset_rad += rt.pan_rad;
     }
-    rt.T_world_camera = sim::camera_pose_in_world(r.pose, mount);
+    rt.T_world_camera = geometry::camera_pose_in_world(r.pose, mount);
     if (r.body) {
       rt.holonomic = true;
       rt.lift_m = r.body->lift_m();
@@ -294,9 +293,10 @@ GroundTruth World::truth() const {
       rt.nearest_robot_distance_m = std::min(
           rt.nearest_robot_distance_m, std::hypot(r.pose.x_m - robots_[j].pose.x_m, r.pose.y_m - robots_[j].pose.y_m));
     }
-    rt.sees_whole_target = sim::sees_whole_target(options_.camera, rt.T_world_camera, ts.pose, options_.target_model);
-    rt.target_image_height_px =
-        sim::target_image_height_px(options_.camera, rt.T_world_camera, ts.pose, options_.target_model);
+    rt.sees_whole_target = geometry::sees_whole_target(options_.camera, rt.T_world_camera, ts.pose,
+                                                       options_.target_model);
+    rt.target_image_height_px = geometry::target_image_height_px(options_.camera, rt.T_world_camera,
+                                                                 ts.pose, options_.target_model);
     if (rt.sees_whole_target) ++g.num_cameras_seeing_whole_target;
     g.robots.push_back(std::move(rt));
   }

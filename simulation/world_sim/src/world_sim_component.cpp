@@ -125,7 +125,8 @@ WorldOptions world_options(const WorldSimParams& p, Time start) {
   o.target.random_walk_seed = static_cast<std::uint64_t>(p.random_walk_seed);
   o.target_model.height_m = p.target_height_m;
   o.target_model.radius_m = p.target_radius_m;
-  o.camera.fx_px = o.camera.fy_px = p.fx_px;
+  o.camera = geometry::CameraModel::pinhole(o.camera.width_px, o.camera.height_px, p.fx_px, p.fx_px,
+                                            o.camera.cx_px(), o.camera.cy_px());
   o.mount.height_m = p.camera_height_m;
   o.placement.desired_ratio = p.desired_ratio;
   o.placement.neighbour_angle_rad = deg_to_rad(p.neighbour_angle_deg);

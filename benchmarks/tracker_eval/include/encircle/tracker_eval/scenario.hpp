@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "encircle/core/time.hpp"
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/pose.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
 #include "encircle/world_sim/world.hpp"
@@ -103,7 +103,7 @@ class RenderedScenario {
 /// Unicycle command that keeps a robot on a counter-clockwise orbit of `radius_m` around the
 /// target with its left-looking camera on it: heading along the tangent, turned inwards by the
 /// radial error, feed-forward ω = v / R, plus the target's speed along the heading.
-world_sim::Twist2D orbit_command(const sim::Pose2D& robot, const world_sim::TargetTruth& target,
-                                 double radius_m, double speed_mps);
+geometry::Twist2D orbit_command(const geometry::Pose2D& robot, const world_sim::TargetTruth& target,
+                                double radius_m, double speed_mps);
 
 }  // namespace encircle::tracker_eval

@@ -25,8 +25,8 @@ namespace encircle::coslam {
 /// A camera of the problem.
 struct BaCamera {
   Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
-  Intrinsics intrinsics;
-  bool fixed = false;  ///< held constant (gauge / old key frames)
+  geometry::CameraModel camera;  ///< the ideal model its observations are in (a copy: a snapshot)
+  bool fixed = false;            ///< held constant (gauge / old key frames)
 };
 
 /// A 3D point of the problem.
@@ -66,8 +66,9 @@ struct BaOptions {
   /// Loss scale in σ units (the residual norm where the loss stops being quadratic).
   /// 2.0σ ≈ the SFU/original robust cut-off of 6 px at σ = 2–3 px (research notes §1.3).
   double loss_scale_sigma = 2.0;
-  int max_iterations = 20;         ///< Levenberg–Marquardt iterations
-  double max_solver_time_s = 1.0;  ///< wall-clock cap per solve
+  int max_iterations = 20;  ///< Levenberg–Marquardt iterations
+  double max_solver_time_s =
+      1.0;              ///< wall-clock cap per solve (lifted by CoSlamOptions::synchronous_ba)
   int num_threads = 1;  ///< Ceres threads (the BA worker competes with tracking for 2 cores)
   /// Observations with |r|²/σ² above this after the solve are reported as outliers:
   /// χ²(2) at 0.999 = 13.82.

@@ -6,7 +6,8 @@
 ///
 /// Per frame set, in order (research/slam_anchors.md §1.2 lists the original's loop):
 ///  1. feature tracking per camera (feature_tracker core: FAST + KLT + BRIEF re-check,
-///     seed 000 §III-A.2), cameras in parallel; tracks are undistorted;
+///     seed 000 §III-A.2), cameras in parallel; tracks are undistorted (CameraModel::undistort_px)
+///     into each camera's ideal model, which every later stage works in;
 ///  2. until initialised: ArUco detection and multi-camera initialisation (initializer.hpp);
 ///  3. pose of every tracking camera by robust PnP on its tracks linked to static points, from
 ///     a constant-velocity prediction (lost cameras relocalise by descriptor matching);
@@ -41,12 +42,6 @@
 #include "encircle/feature_tracker/tracker.hpp"
 
 namespace encircle::coslam {
-
-/// Calibration of one camera, as CameraInfo carries it.
-struct CameraCalibration {
-  Intrinsics intrinsics;
-  std::vector<double> distortion;  ///< plumb_bob k1 k2 p1 p2 [k3]; empty = none
-};
 
 /// One camera's frame in a set.
 struct CameraFrameInput {
@@ -174,8 +169,10 @@ struct PoseOptions {
 
 /// Every setting of the back-end.
 struct CoSlamOptions {
-  std::vector<std::string> camera_names;        ///< one per camera ("r1", "r2", ...)
-  std::vector<CameraCalibration> calibrations;  ///< one per camera
+  std::vector<std::string> camera_names;  ///< one per camera ("r1", "r2", ...)
+  /// One per camera: the camera as calibrated (its camera_info: dds::camera_model_from). Tracks
+  /// and marker corners are undistorted at the input into each camera's ideal() model.
+  std::vector<geometry::CameraModel> calibrations;
   /// σ of a feature's position, px: propagated into every χ² gate (classification, PnP,
   /// triangulation, BA whitening) at construction; overrides the nested structs' values.
   double pixel_sigma_px = 1.0;
@@ -191,7 +188,9 @@ struct CoSlamOptions {
   MovingObjectOptions moving_object;
   int min_dynamic_frames_to_report = 2;  ///< a dynamic point is output after this many fits
   int relocalize_min_inliers = 30;
-  bool synchronous_ba = false;       ///< run the BA inline (deterministic tests)
+  /// Run the BA inline, without its wall-clock cap (BaOptions::max_solver_time_s), so that a run
+  /// does not depend on the machine's speed or load (deterministic tests and lockstep runs).
+  bool synchronous_ba = false;
   bool report_observations = false;  ///< fill FrameResult::observed_points (evaluation)
   int num_threads = 2;               ///< cameras tracked / posed in parallel
 

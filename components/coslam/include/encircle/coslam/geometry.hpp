@@ -7,10 +7,12 @@
 /// with a Huber or Tukey kernel, with the pose covariance), and similarity registration
 /// (Umeyama) of marker corners from the map frame to the world frame (seed 000 §III-A.1).
 ///
-/// Conventions: pixel coordinates are OpenCV's ((0, 0) is the centre of the top-left pixel);
-/// the camera optical frame has z forward, x right, y down. `T_camera_world` maps world points
-/// into the camera frame (p_c = R·p_w + t); `T_world_camera` is its inverse (the camera's pose).
-/// Pixel noise is isotropic Gaussian with standard deviation σ (px) per coordinate.
+/// Conventions (components/geometry/README.md): pixel coordinates are OpenCV's ((0, 0) is the
+/// centre of the top-left pixel) and ideal (undistorted: geometry::CameraModel::project_ideal
+/// of the camera's ideal() model); the camera optical frame has z forward, x right, y down.
+/// `T_camera_world` maps world points into the camera frame (p_c = R·p_w + t); `T_world_camera` is
+/// its inverse (the camera's pose). Pixel noise is isotropic Gaussian with standard deviation σ
+/// (px) per coordinate.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -19,42 +21,15 @@
 #include <string>
 #include <vector>
 
+#include "encircle/geometry/camera_model.hpp"
+
 namespace encircle::coslam {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-/// Ideal pinhole intrinsics, px (undistorted coordinates; distortion is removed at the input).
-struct Intrinsics {
-  double fx_px = 643.0;
-  double fy_px = 643.0;
-  double cx_px = 319.5;
-  double cy_px = 239.5;
-  int width_px = 640;
-  int height_px = 480;
-
-  /// Pixel of a point in the optical frame; valid for p_camera.z() > 0.
-  Eigen::Vector2d project(const Eigen::Vector3d& p_camera) const {
-    return {fx_px * p_camera.x() / p_camera.z() + cx_px,
-            fy_px * p_camera.y() / p_camera.z() + cy_px};
-  }
-  /// Ray through a pixel, scaled to z = 1.
-  Eigen::Vector3d ray(const Eigen::Vector2d& uv_px) const {
-    return {(uv_px.x() - cx_px) / fx_px, (uv_px.y() - cy_px) / fy_px, 1.0};
-  }
-  /// The 3×3 camera matrix K.
-  Eigen::Matrix3d matrix() const;
-  /// True when the pixel lies inside the image (with a margin).
-  bool contains(const Eigen::Vector2d& uv_px, double margin_px = 0.0) const {
-    return uv_px.x() >= -0.5 + margin_px && uv_px.x() <= width_px - 0.5 - margin_px &&
-           uv_px.y() >= -0.5 + margin_px && uv_px.y() <= height_px - 0.5 - margin_px;
-  }
-  /// Throws InvalidArgument naming the field (scope e.g. "coslam.cameras[1].intrinsics").
-  void validate(const std::string& scope = "coslam.intrinsics") const;
-};
-
-/// 2×3 Jacobian of Intrinsics::project with respect to the point in the optical frame.
-Eigen::Matrix<double, 2, 3> projection_jacobian(const Intrinsics& K,
+/// 2×3 Jacobian of CameraModel::project_ideal with respect to the point in the optical frame.
+Eigen::Matrix<double, 2, 3> projection_jacobian(const geometry::CameraModel& camera,
                                                 const Eigen::Vector3d& p_camera);
 
 /// Rotation exp map (Rodrigues): the rotation by |w| rad about w / |w|.
@@ -76,7 +51,10 @@ Eigen::Isometry3d perturb_left(const Eigen::Isometry3d& T, const Vector6d& delta
 /// One observation of a 3D point: the camera that saw it and where.
 struct View {
   Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
-  Intrinsics intrinsics;
+  /// The ideal (undistorted) model uv_px is in. Not owned: it outlives the view (the pipeline's
+  /// per-camera models, an InitCamera, a test's local); views are copied into map points, so
+  /// this is a pointer, not a copy of the model.
+  const geometry::CameraModel* camera = nullptr;
   Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();
 };
 
@@ -139,7 +117,7 @@ struct Triangulation {
 std::optional<Eigen::Vector3d> triangulate_dlt(std::span<const View> views);
 
 /// DLT followed by Gauss–Newton on the pixel reprojection error, with covariance and fit.
-/// Throws InvalidArgument on a non-finite observation.
+/// Throws InvalidArgument on a non-finite observation or a view without a camera.
 Triangulation triangulate(std::span<const View> views, const TriangulationOptions& options = {});
 
 /// Robust kernel for iteratively reweighted least squares.
@@ -196,7 +174,7 @@ struct PnpResult {
 /// information: w = σ² / (σ² + σ_point²) for a point whose own position uncertainty projects to
 /// σ_point px, so an imprecise map point counts less and gets a wider inlier gate (χ²·σ²/w).
 PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world,
-                    std::span<const Eigen::Vector2d> uv_px, const Intrinsics& intrinsics,
+                    std::span<const Eigen::Vector2d> uv_px, const geometry::CameraModel& camera,
                     const PnpOptions& options = {},
                     const std::optional<Eigen::Isometry3d>& prior = std::nullopt,
                     std::span<const double> weights = {});

@@ -68,7 +68,7 @@ struct InitFeature {
 
 /// What the initialiser gets from one camera.
 struct InitCamera {
-  Intrinsics intrinsics;
+  geometry::CameraModel camera;  ///< the ideal (undistorted) model of the pixels below
   std::vector<InitFeature> features;
   std::vector<MarkerObservation> markers;  ///< undistorted corners
 };

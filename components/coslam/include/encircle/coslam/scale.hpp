@@ -35,7 +35,7 @@ const char* to_string(ScaleSignal s);
 /// Scale-correction settings.
 struct ScaleCorrectionOptions {
   ScaleSignal signal = ScaleSignal::kNone;
-  double camera_height_m = 0.45;  ///< optical centre above the floor (sim::CameraMount)
+  double camera_height_m = 0.45;  ///< optical centre above the floor (geometry::CameraMount)
   double target_height_m = 0.86;  ///< seed 000 §IV-B
   double target_coverage = 0.9;   ///< expected (q_hi − q_lo) / height of the target's points
   double target_quantile = 0.05;  ///< q_lo = this quantile of z, q_hi = 1 − this

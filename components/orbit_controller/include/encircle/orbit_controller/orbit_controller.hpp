@@ -1,37 +1,43 @@
 #pragma once
 /// @file
-/// Orbit controller of one robot (seed 000 §III-B): keep the target in the side camera's view at the
-/// distance that gives the desired image height, orbiting it counter-clockwise, and keep the spacing
-/// to a neighbour. Plain C++; the DDS binding feeds step() from rt/<r>/pose, rt/target/estimate and
-/// the neighbours' poses, and writes OrbitCommand::{v_mps, omega_rad_s} to rt/<r>/cmd_vel.
+/// Orbit controller of one robot (seed 000 §III-B): keep the target in the side camera's view at
+/// the distance that gives the desired image height, orbiting it counter-clockwise, and keep the
+/// spacing to a neighbour. Plain C++; the DDS binding feeds step() from rt/<r>/pose,
+/// rt/target/estimate and the neighbours' poses, and writes OrbitCommand::{v_mps, omega_rad_s} to
+/// rt/<r>/cmd_vel.
 ///
 /// One step (all angles world polar angles, CCW from +x):
 ///  - camera centre c = robot position + the mount offsets; θ_T = polar angle of target − c.
-///  - θ_O = θ_T − mount.yaw_offset_rad: the heading that puts the target on the optical axis. With the
+///  - θ_O = θ_T − mount.yaw_offset_rad: the heading that puts the target on the optical axis. With
+///  the
 ///    camera 90° CCW from the heading (default) the target is on the robot's left and the robot
 ///    circles it counter-clockwise.
 ///  - d_T = distance from the camera to the target along the optical axis (the image depth Z, which
 ///    is what sets the image height: h = f·H_T/Z); if the target is behind the image plane
 ///    (Z < min_depth_m) the planar distance is used instead (flagged depth_fallback). The camera is
 ///    taken as level: mount.pitch_up_rad and height_m do not enter (Z is the horizontal depth).
-///  - d̂_T = f·H_T/h_D with h_D = desired_ratio · image height (eq. 3); f = camera.fy_px; H_T a priori
+///  - d̂_T = f·H_T/h_D with h_D = desired_ratio · image height (eq. 3); f = camera.fy_px(); H_T a
+///  priori
 ///    or from the estimate (use_estimated_height).
-///  - ρ (eq. 2, with rho_gain and lower clamp rho_min), θ_D = ρ·θ_T + (1 − ρ)·θ_O (eq. 1), then the FOV clamp
+///  - ρ (eq. 2, with rho_gain and lower clamp rho_min), θ_D = ρ·θ_T + (1 − ρ)·θ_O (eq. 1), then the
+///  FOV clamp
 ///    θ_O ± (θ_FOV/2 − fov_margin_rad) (§III-B.2), θ_FOV = camera.horizontal_fov_rad().
-///  - ω = yaw PID on wrap(θ_D − yaw), clamped to ±max_omega_rad_s (and the angular acceleration limit).
+///  - ω = yaw PID on wrap(θ_D − yaw), clamped to ±max_omega_rad_s (and the angular acceleration
+///  limit).
 ///  - v: ORBITING: Table I with the neighbour (orbit_law.hpp), nominal without one; RECOVERING:
-///    recovery_speed_mps. Scaled by max(0, cos(yaw error)) (slow_down_with_yaw_error) so a robot that
-///    faces the wrong way turns before it drives. The velocity PID then moves the commanded speed
-///    toward it: v ← v + Δt·PID(v_desired − v) (the PID's output is an acceleration, clamped to
-///    max_accel_mps2), so Table I changes are smoothed (seed 000 §III-B.3); v ∈ [min, max].
+///    recovery_speed_mps. Scaled by max(0, cos(yaw error)) (slow_down_with_yaw_error) so a robot
+///    that faces the wrong way turns before it drives. The velocity PID then moves the commanded
+///    speed toward it: v ← v + Δt·PID(v_desired − v) (the PID's output is an acceleration, clamped
+///    to max_accel_mps2), so Table I changes are smoothed (seed 000 §III-B.3); v ∈ [min, max].
 /// Modes:
 ///  - ORBITING: target TRACKING and fresh.
 ///  - RECOVERING: target LOST (the estimator stopped seeing it; seed 000 §III-B.2 "use the target's
 ///    last known position"): the same law about the last known position, at recovery_speed_mps and
 ///    without the neighbour rule. It turns the camera onto that position (the FOV clamp keeps it
-///    within the view), approaches it while farther than d̂_T, and circles it at d̂_T: the camera keeps
-///    looking where the target was last seen.
-///  - STOPPED (v = ω = 0, PIDs reset) when the own pose or the target estimate is missing, non-finite,
+///    within the view), approaches it while farther than d̂_T, and circles it at d̂_T: the camera
+///    keeps looking where the target was last seen.
+///  - STOPPED (v = ω = 0, PIDs reset) when the own pose or the target estimate is missing,
+///  non-finite,
 ///    older than its deadline or stamped in the future beyond future_tolerance_s, or the target was
 ///    never seen. `reason` and `detail` say which.
 /// Time: Δt = now − previous step's now. Δt ≤ 0 integrates nothing; a step back in time or a gap
@@ -45,15 +51,17 @@
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/time.hpp"
+#include "encircle/geometry/camera_model.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
 #include "encircle/orbit_controller/orbit_law.hpp"
 #include "encircle/orbit_controller/pid.hpp"
-#include "encircle/sim/geometry.hpp"
 
 namespace encircle::orbit_controller {
 
 /// A planar pose in world and the time it refers to.
 struct StampedPose2D {
-  sim::Pose2D pose;
+  geometry::Pose2D pose;
   Time stamp;
 };
 
@@ -79,8 +87,8 @@ struct OrbitInputs {
 /// §IV-B: 0.3 m/s, H_T = 0.86 m a priori, ratio 0.6, neighbours 30° apart) on the simulated camera.
 struct OrbitOptions {
   // ---- geometry ----
-  sim::PinholeCamera camera;                      ///< f = fy_px, image height, horizontal FOV
-  sim::CameraMount mount;                         ///< yaw offset (+π/2: left, CCW orbit) and position
+  geometry::CameraModel camera;  ///< f = fy_px, image height, horizontal FOV
+  geometry::CameraMount mount;   ///< yaw offset (+π/2: left, CCW orbit) and position
   double desired_ratio = 0.6;                     ///< h_D / image height (seed 000 §IV-B)
   double target_height_m = 0.86;                  ///< H_T a priori (seed 000 §IV-B)
   bool use_estimated_height = false;              ///< use TargetObservation::height_m when plausible
@@ -236,7 +244,8 @@ class OrbitController {
 
  private:
   OrbitCommand stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag);
-  void choose_neighbour(const OrbitInputs& inputs, const sim::Pose2D& own, Time now, OrbitDiagnostics& diag);
+  void choose_neighbour(const OrbitInputs& inputs, const geometry::Pose2D& own, Time now,
+                        OrbitDiagnostics& diag);
 
   OrbitOptions options_;
   Pid yaw_pid_;

@@ -11,9 +11,9 @@
 ///   (the camera must turn CCW). The target centre is at half the target height; its height does
 ///   not enter the yaw error (robots are planar).
 /// - ratio = target image height / image height (seed 000 Fig. 8); ratio error = ratio − desired.
-///   Truth: sim::target_image_height_px. Estimate: f·H / d_T with d_T the estimated depth of the
-///   estimated target centre along the estimated optical axis (seed 000 eq. 3 inverted). A target
-///   behind the camera has ratio 0.
+///   Truth: geometry::target_image_height_px. Estimate: f·H / d_T with d_T the estimated depth of
+///   the estimated target centre along the estimated optical axis (seed 000 eq. 3 inverted). A
+///   target behind the camera has ratio 0.
 /// - neighbour angle = angle subtended at the target centre by the robot and its neighbour (base
 ///   centres, floor plane), in [0, π]; neighbour error = angle − θ̂_N (seed 000 §III-B.3, eq. 4).
 /// - NaN marks "not available" (no estimate yet, no neighbour, no room bounds).
@@ -28,7 +28,11 @@
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/time.hpp"
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/camera_model.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
+#include "encircle/geometry/room.hpp"
+#include "encircle/geometry/target.hpp"
 
 namespace encircle::metrics {
 
@@ -57,9 +61,10 @@ struct ControllerDiagnostics {
 
 /// One robot at an instant: ground truth and what the system believes.
 struct RobotSnapshot {
-  std::string name;                          ///< robot name, [A-Za-z0-9_.-]+ ("r1")
-  sim::Pose2D base_truth;                    ///< base pose in world (ground truth)
-  std::optional<sim::Pose2D> base_estimate;  ///< base pose as the robot believes it (rt/<r>/pose)
+  std::string name;             ///< robot name, [A-Za-z0-9_.-]+ ("r1")
+  geometry::Pose2D base_truth;  ///< base pose in world (ground truth)
+  std::optional<geometry::Pose2D>
+      base_estimate;  ///< base pose as the robot believes it (rt/<r>/pose)
   std::optional<ControllerDiagnostics> controller;  ///< what its orbit controller reported
 };
 
@@ -67,7 +72,7 @@ struct RobotSnapshot {
 struct Snapshot {
   Time stamp;                                     ///< simulation time of the ground truth
   std::vector<RobotSnapshot> robots;              ///< at least one; names unique
-  sim::Pose2D target_truth;                       ///< target base centre on the floor
+  geometry::Pose2D target_truth;                  ///< target base centre on the floor
   std::optional<TargetEstimate> target_estimate;  ///< absent or kNeverSeen: no estimate yet
   double target_path_progress = 0.0;              ///< [0, 1] of the configured path
   bool target_path_completed = false;
@@ -75,10 +80,10 @@ struct Snapshot {
 
 /// How the metrics see the world; defaults reproduce seed 000 §IV-B.
 struct MetricsOptions {
-  sim::PinholeCamera camera;   ///< every robot's camera
-  sim::CameraMount mount;      ///< every robot's camera mount
-  sim::TargetModel target;     ///< truth model; height_m is also the a priori H for the estimate
-  double desired_ratio = 0.6;  ///< h_D / image height (seed 000 §IV-B)
+  geometry::CameraModel camera;  ///< every robot's camera
+  geometry::CameraMount mount;   ///< every robot's camera mount
+  geometry::TargetModel target;  ///< truth model; height_m is also the a priori H for the estimate
+  double desired_ratio = 0.6;    ///< h_D / image height (seed 000 §IV-B)
   double desired_neighbour_angle_rad = deg_to_rad(30.0);  ///< θ̂_N (seed 000 §IV-B)
   /// A priori neighbour of each robot (robot -> neighbour), as in seed 000 §IV-B.
   std::map<std::string, std::string> neighbour_of;
@@ -87,12 +92,12 @@ struct MetricsOptions {
   bool closest_neighbour_fallback = true;
   /// Estimate ratio uses the estimated target height when it is > 0 (else target.height_m).
   bool use_estimated_target_height = false;
-  std::optional<sim::Room> room;  ///< walls for the robot–wall distance; none: NaN
+  std::optional<geometry::Room> room;  ///< walls for the robot–wall distance; none: NaN
   /// Throws InvalidArgument naming every broken field.
   void validate() const;
   /// d̂_T, m (seed 000 eq. 3).
   double desired_target_distance_m() const {
-    return sim::desired_target_distance_m(camera, target.height_m, desired_ratio);
+    return geometry::desired_target_distance_m(camera, target.height_m, desired_ratio);
   }
 };
 
@@ -100,10 +105,10 @@ struct MetricsOptions {
 struct RobotMetrics {
   std::string name;
   std::string neighbour;  ///< name of the neighbour used; empty when none
-  sim::Pose2D base_truth;
-  sim::Pose2D base_estimate{kNaN, kNaN, kNaN};
+  geometry::Pose2D base_truth;
+  geometry::Pose2D base_estimate{kNaN, kNaN, kNaN};
   double position_error_m = kNaN;   ///< |estimated − true base position|, floor plane
-  bool sees_whole_target = false;   ///< ground truth (sim::sees_whole_target)
+  bool sees_whole_target = false;   ///< ground truth (geometry::sees_whole_target)
   double target_distance_m = kNaN;  ///< true base centre to true target centre, floor plane
   double wall_distance_m = kNaN;    ///< base centre to the closest wall; < 0 outside the room
   double yaw_error_rad = kNaN;
@@ -123,7 +128,7 @@ struct RobotMetrics {
 struct InstantMetrics {
   Time stamp;
   std::vector<RobotMetrics> robots;  ///< in the snapshot's order
-  sim::Pose2D target_truth;
+  geometry::Pose2D target_truth;
   Eigen::Vector3d est_target_in_world{kNaN, kNaN, kNaN};  ///< m; NaN when no estimate
   TargetTrack est_target_state = TargetTrack::kNeverSeen;
   double target_position_error_m = kNaN;      ///< floor plane, estimate vs truth centre
@@ -141,7 +146,8 @@ double yaw_error_rad(const Eigen::Isometry3d& T_world_camera, const Eigen::Vecto
 
 /// Ratio f·H / d / image height for a target of height H whose centre lies at depth d along the
 /// optical axis; 0 when the centre is behind the camera.
-double ratio_from_depth(const sim::PinholeCamera& camera, const Eigen::Isometry3d& T_world_camera,
+double ratio_from_depth(const geometry::CameraModel& camera,
+                        const Eigen::Isometry3d& T_world_camera,
                         const Eigen::Vector3d& p_centre_in_world, double target_height_m);
 
 /// Angle subtended at `centre` by points a and b (floor plane), rad in [0, π]; NaN if degenerate.

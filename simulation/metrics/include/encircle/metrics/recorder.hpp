@@ -32,7 +32,7 @@ class MetricsRecorder {
   bool add(const Snapshot& snapshot);
 
   /// The SLAM's base pose of `robot` at `stamp` (rt/<r>/pose header stamp).
-  void add_slam_pose(const std::string& robot, Time stamp, const sim::Pose2D& base_estimate) {
+  void add_slam_pose(const std::string& robot, Time stamp, const geometry::Pose2D& base_estimate) {
     slam_.add_pose(robot, stamp, base_estimate);
   }
   /// A rt/slam/dynamic_points sample (its header stamp: the frame set's).

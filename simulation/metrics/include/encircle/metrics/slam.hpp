@@ -49,9 +49,10 @@
 #include <Eigen/Core>
 
 #include "encircle/core/time.hpp"
+#include "encircle/geometry/pose.hpp"
+#include "encircle/geometry/target.hpp"
 #include "encircle/metrics/instant.hpp"
 #include "encircle/metrics/summary.hpp"
-#include "encircle/sim/geometry.hpp"
 
 namespace encircle::metrics {
 
@@ -72,17 +73,17 @@ struct SlamEvalOptions {
 
 /// Distance from a point to the solid upright cylinder circumscribing the target prism at `target`
 /// (radius model.radius_m, 0 ≤ z ≤ model.height_m), m; 0 inside.
-double distance_to_target_m(const Eigen::Vector3d& p_in_world, const sim::Pose2D& target,
-                            const sim::TargetModel& model);
+double distance_to_target_m(const Eigen::Vector3d& p_in_world, const geometry::Pose2D& target,
+                            const geometry::TargetModel& model);
 
 /// Ground truth at one instant.
 struct TruthState {
   Time stamp;
-  std::vector<std::pair<std::string, sim::Pose2D>> robots;  ///< base poses, snapshot order
-  sim::Pose2D target;
+  std::vector<std::pair<std::string, geometry::Pose2D>> robots;  ///< base poses, snapshot order
+  geometry::Pose2D target;
   double target_speed_mps = kNaN;  ///< over the truth interval containing the stamp
   /// The robot's base pose, or nullptr.
-  const sim::Pose2D* robot(const std::string& name) const;
+  const geometry::Pose2D* robot(const std::string& name) const;
 };
 
 /// Ground truth over a sliding window of time, interpolated at any stamp inside it.
@@ -108,8 +109,8 @@ class TruthHistory {
 struct SlamPoseRecord {
   std::string robot;
   Time stamp;
-  sim::Pose2D estimate;
-  sim::Pose2D truth;
+  geometry::Pose2D estimate;
+  geometry::Pose2D truth;
   double position_error_m = kNaN;  ///< floor plane
   double yaw_error_rad = kNaN;     ///< estimate − truth, wrapped to (−π, π]
 };
@@ -140,12 +141,12 @@ struct SlamPointsRecord {
 class SlamEvaluator {
  public:
   /// Validates the options (throws InvalidArgument).
-  SlamEvaluator(SlamEvalOptions options, sim::TargetModel target);
+  SlamEvaluator(SlamEvalOptions options, geometry::TargetModel target);
 
   /// Adds a ground-truth sample and evaluates every waiting sample it now covers.
   void add_truth(const Snapshot& snapshot);
   /// A base pose the SLAM estimated for `robot` at `stamp` (rt/<r>/pose). Non-finite: ignored.
-  void add_pose(const std::string& robot, Time stamp, const sim::Pose2D& base_estimate);
+  void add_pose(const std::string& robot, Time stamp, const geometry::Pose2D& base_estimate);
   /// A dynamic-point sample (rt/slam/dynamic_points); non-finite points are ignored.
   void add_dynamic_points(Time stamp, std::vector<Eigen::Vector3d> points_in_world);
   /// A static-map sample (rt/slam/map_points); non-finite points are ignored.
@@ -162,13 +163,13 @@ class SlamEvaluator {
   /// Samples still waiting for truth.
   std::size_t pending() const { return pending_poses_.size() + pending_points_.size(); }
   const SlamEvalOptions& options() const { return options_; }
-  const sim::TargetModel& target_model() const { return target_; }
+  const geometry::TargetModel& target_model() const { return target_; }
 
  private:
   struct PendingPose {
     std::string robot;
     Time stamp;
-    sim::Pose2D estimate;
+    geometry::Pose2D estimate;
   };
   struct PendingPoints {
     Time stamp;
@@ -181,14 +182,14 @@ class SlamEvaluator {
     bool usable = false;     ///< the target had been moving for moving_grace_s
     int on_surface = 0;
   };
-  bool in_surface_band(const Eigen::Vector3d& p, const sim::Pose2D& target) const;
+  bool in_surface_band(const Eigen::Vector3d& p, const geometry::Pose2D& target) const;
   void evaluate_pose(const PendingPose& p, const TruthState& truth);
   void evaluate_points(const PendingPoints& p, const TruthState& truth);
   void evaluate_map(StaticMap& map) const;
   void drain();
 
   SlamEvalOptions options_;
-  sim::TargetModel target_;
+  geometry::TargetModel target_;
   TruthHistory truth_;
   std::vector<std::string> pair_;  ///< the first two robots of the first truth sample
   std::deque<PendingPose> pending_poses_;

@@ -124,7 +124,7 @@ struct RunConfig {
   double surround_hold_s = kNaN;
   double neighbour_band_rad = kNaN;
   bool has_room = false;
-  sim::Room room;
+  geometry::Room room;
   std::map<std::string, std::string> neighbour_of;
   bool closest_neighbour_fallback = true;
 };

@@ -17,16 +17,18 @@
 #include <vector>
 
 #include "encircle/core/time.hpp"
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/camera_model.hpp"
+#include "encircle/geometry/camera_mount.hpp"
 #include "encircle/sim_camera/scene.hpp"
 
 namespace encircle::sim_camera {
 
 /// Renderer options. Realism knobs are off by default except mild sensor noise.
 struct RendererOptions {
-  sim::PinholeCamera camera;       ///< 640×480, fx = fy = 643 px, c = (319.5, 239.5)
-  std::vector<double> distortion;  ///< plumb_bob k1 k2 p1 p2 [k3]; empty = no distortion
-  bool colour = true;              ///< BGR8 output (grey texture × per-material tint), else MONO8
+  /// The camera as calibrated, lens distortion included (any ROS model); what camera_info
+  /// publishes. Default: 640×480, fx = fy = 643 px, c = (319.5, 239.5), no distortion.
+  geometry::CameraModel camera;
+  bool colour = true;             ///< BGR8 output (grey texture × per-material tint), else MONO8
   double near_plane_m = 0.02;     ///< surfaces are clipped at this depth (in 3D, before projecting)
   double texture_lod_bias = 0.5;  ///< mip level = floor(log2(texels per pixel) + bias)
   double noise_sigma_dn = 1.5;    ///< Gaussian sensor noise, grey levels (0 = off, max 25)
@@ -43,17 +45,6 @@ struct RendererOptions {
 
   /// Throws InvalidArgument naming every broken rule ("sim_camera.renderer.jpeg_quality = 0: ...").
   void validate() const;
-};
-
-/// Calibration as published on rt/<r>/camera/camera_info (sensor_msgs CameraInfo layout).
-struct CameraIntrinsics {
-  int width_px = 0;
-  int height_px = 0;
-  std::string distortion_model = "plumb_bob";
-  std::vector<double> d;       ///< k1 k2 p1 p2 k3 (zeros when undistorted)
-  std::array<double, 9> k{};   ///< row-major intrinsic matrix, px
-  std::array<double, 9> r{};   ///< identity (monocular)
-  std::array<double, 12> p{};  ///< [K | 0], row-major
 };
 
 /// Camera exposure at one instant: image = gain · radiance + offset.
@@ -121,7 +112,7 @@ class Renderer {
   Renderer(const Scene& scene, RendererOptions options);
 
   /// Renders the view from T_world_camera (camera optical frame -> world; see
-  /// sim::camera_pose_in_world) at time t. A dropped frame (frame_drop_probability) is not
+  /// geometry::camera_pose_in_world) at time t. A dropped frame (frame_drop_probability) is not
   /// rendered: its `dropped` is true and its images are empty. Throws InvalidArgument on a
   /// non-finite or non-rigid pose or non-finite inputs.
   RenderedFrame render(const Eigen::Isometry3d& T_world_camera, const FrameInputs& inputs, Time t);
@@ -152,8 +143,8 @@ class Renderer {
   /// surfaces (no rasterisation involved). nullopt when nothing is hit beyond the near plane.
   std::optional<SurfaceHit> raycast(const RenderedFrame& frame, double u_px, double v_px) const;
 
-  /// Calibration for CameraInfo.
-  CameraIntrinsics intrinsics() const;
+  /// The camera model (what rt/<r>/camera/camera_info carries: dds::to_camera_info).
+  const geometry::CameraModel& camera() const { return options_.camera; }
   /// K as a 3×3 matrix (CV_64F).
   cv::Matx33d camera_matrix() const;
   const RendererOptions& options() const { return options_; }
@@ -169,7 +160,7 @@ class Renderer {
   const Scene* scene_;
   RendererOptions options_;
   bool distorted_ = false;
-  sim::PinholeCamera canvas_camera_;       // ideal pinhole of the raster (larger when distorted)
+  geometry::CameraModel canvas_camera_;    // ideal pinhole of the raster (larger when distorted)
   cv::Mat distort_map_x_, distort_map_y_;  // output pixel -> canvas pixel (CV_32FC1)
   std::vector<std::int16_t> noise_q8_;     // σ·N(0, 1) samples in 8.8 fixed point, exact moments
   double gain_phase_rad_ = 0.0;

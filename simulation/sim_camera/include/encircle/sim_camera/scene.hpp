@@ -20,7 +20,9 @@
 #include <vector>
 
 #include "encircle/core/time.hpp"
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/pose.hpp"
+#include "encircle/geometry/room.hpp"
+#include "encircle/geometry/target.hpp"
 
 namespace encircle::sim_camera {
 
@@ -97,7 +99,7 @@ struct StaticBox {
 
 /// Scene options; every length in metres. Defaults reproduce seed 000 §IV.
 struct SceneOptions {
-  sim::Room room;                   ///< x ∈ [-3.5, 6.5], y ∈ [-3.5, 4.5], walls 2.5 m high
+  geometry::Room room;              ///< x ∈ [-3.5, 6.5], y ∈ [-3.5, 4.5], walls 2.5 m high
   bool ceiling = true;              ///< close the room with a textured ceiling at wall height
   double floor_texels_per_m = 400;  ///< the floor is seen from 1.2 m (bottom image row)
   double wall_texels_per_m = 250;
@@ -105,7 +107,7 @@ struct SceneOptions {
   double target_texels_per_m = 800;
   double robot_texels_per_m = 400;
   int marker_texels_per_cell = 20;  ///< marker cell = side / 6 (4×4 bits + black border)
-  sim::TargetModel target;          ///< 0.86 m tall, radius 0.2 m, 8 faces
+  geometry::TargetModel target;     ///< 0.86 m tall, radius 0.2 m, 8 faces
   RobotBoxModel robot;
   std::vector<ArucoMarker> markers = default_aruco_markers();
   std::vector<StaticBox> boxes;    ///< static furniture (none by default)
@@ -174,9 +176,10 @@ struct Surface {
 
 /// What is in the scene at one instant besides the static room.
 struct FrameInputs {
-  std::optional<sim::Pose2D> target;      ///< nullopt: no target drawn
-  std::vector<sim::Pose2D> other_robots;  ///< drawn as boxes; the camera's own robot is harmless
-                                          ///< (seen from inside, its one-sided box is culled)
+  std::optional<geometry::Pose2D> target;  ///< nullopt: no target drawn
+  std::vector<geometry::Pose2D>
+      other_robots;  ///< drawn as boxes; the camera's own robot is harmless
+                     ///< (seen from inside, its one-sided box is culled)
   /// The camera's pose and time at the previous frame (for motion blur); nullopt: no blur.
   struct Previous {
     Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();

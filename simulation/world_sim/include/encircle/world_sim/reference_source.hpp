@@ -51,7 +51,7 @@ struct ReferenceOptions {
 struct ReferencePose {
   std::string robot;
   Time stamp;                          ///< acquisition time
-  sim::Pose2D pose;                    ///< base, noisy, scaled about the drift origin
+  geometry::Pose2D pose;               ///< base, noisy, scaled about the drift origin
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();  ///< camera from the noisy base, scaled
 };
 

@@ -7,7 +7,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/pose.hpp"
+#include "encircle/geometry/room.hpp"
 
 namespace encircle::world_sim {
 
@@ -26,7 +27,7 @@ struct TargetPathOptions {
   double start_delay_s = 0.0;  ///< stands still at the start this long after the world starts
   /// Start pose of the rectangle and the random walk. Default: the rectangle's corners are
   /// (0,0), (3,0), (3,1), (0,1), driven in that (counter-clockwise) order from (0,0) heading +x.
-  sim::Pose2D start{0.0, 0.0, 0.0};
+  geometry::Pose2D start{0.0, 0.0, 0.0};
   int laps = 1;  ///< closed paths (rectangle, figure eight): times around
 
   double rectangle_length_m = 3.0;    ///< first side, along the start heading
@@ -54,7 +55,7 @@ struct TargetPathOptions {
 
 /// The target's state at an instant.
 struct TargetState {
-  sim::Pose2D pose;                      ///< base centre on the floor; yaw = direction of travel
+  geometry::Pose2D pose;                   ///< base centre on the floor; yaw = direction of travel
   Eigen::Vector2d velocity_mps{0.0, 0.0};  ///< world frame
   double progress = 0.0;                 ///< travelled / path length, in [0, 1]
   bool completed = false;                ///< the whole path has been driven; the target stands
@@ -66,7 +67,7 @@ class TargetPath {
  public:
   /// Builds the path; throws encircle::InvalidArgument on bad options or when the path (or the
   /// random walk's region) does not fit in the room.
-  TargetPath(const TargetPathOptions& options, const sim::Room& room);
+  TargetPath(const TargetPathOptions& options, const geometry::Room& room);
 
   /// State `elapsed_s` after the world started (before start_delay_s: at the start, still).
   TargetState at(double elapsed_s) const;
@@ -76,7 +77,7 @@ class TargetPath {
   /// Time from world start until the path is completed, s (infinite for a stationary target).
   double completion_time_s() const;
   /// Where the target starts (before it moves).
-  sim::Pose2D start_pose() const;
+  geometry::Pose2D start_pose() const;
   /// The polyline (one lap repeated `laps` times for closed paths), world frame.
   const std::vector<Eigen::Vector2d>& vertices() const { return vertices_; }
 

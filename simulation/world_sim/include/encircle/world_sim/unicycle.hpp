@@ -3,7 +3,7 @@
 /// Ground-robot kinematics of the simulated iRobot Create 1 (seed 000 §IV-A): a unicycle whose
 /// commands (v, ω) are saturated by the speed, wheel-speed and turn-rate limits of a differential
 /// drive and rate-limited by acceleration limits, integrated exactly over a step (an arc, not Euler).
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/pose.hpp"
 
 namespace encircle::world_sim {
 
@@ -22,26 +22,22 @@ struct UnicycleLimits {
   void validate() const;
 };
 
-/// A body-frame velocity: forward speed (m/s) and turn rate (rad/s, CCW positive).
-struct Twist2D {
-  double v_mps = 0.0;
-  double omega_rad_s = 0.0;
-};
-
 /// Saturates a command to the speed, turn-rate and wheel-speed limits. When the wheel-speed limit
 /// binds, v and ω are scaled by the same factor, so the commanded curvature ω/v is kept (the arc
 /// the controller asked for is driven, only slower). Inputs must be finite.
-Twist2D saturate_twist(const Twist2D& command, const UnicycleLimits& limits);
+geometry::Twist2D saturate_twist(const geometry::Twist2D& command, const UnicycleLimits& limits);
 
 /// One acceleration-limited step from `current` towards `target` (both within the saturation
 /// limits) over dt_s: the velocity moves along the straight segment current → target, by the
 /// largest fraction for which |Δv| ≤ a_max·dt and |Δω| ≤ α_max·dt. The set allowed by
 /// saturate_twist() is convex, so every intermediate velocity also satisfies the wheel limits.
-Twist2D accelerate_towards(const Twist2D& current, const Twist2D& target, const UnicycleLimits& limits,
-                           double dt_s);
+geometry::Twist2D accelerate_towards(const geometry::Twist2D& current,
+                                     const geometry::Twist2D& target, const UnicycleLimits& limits,
+                                     double dt_s);
 
 /// Exact unicycle motion for dt_s at constant (v, ω): an arc of radius v/ω (a straight line for
 /// ω = 0). x' = x + v/ω·(sin(θ+ωdt) − sin θ), y' = y − v/ω·(cos(θ+ωdt) − cos θ), θ' = θ + ωdt.
-sim::Pose2D integrate_unicycle(const sim::Pose2D& pose, const Twist2D& twist, double dt_s);
+geometry::Pose2D integrate_unicycle(const geometry::Pose2D& pose, const geometry::Twist2D& twist,
+                                    double dt_s);
 
 }  // namespace encircle::world_sim

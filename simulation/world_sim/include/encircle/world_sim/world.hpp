@@ -12,7 +12,11 @@
 #include <vector>
 
 #include "encircle/core/time.hpp"
-#include "encircle/sim/geometry.hpp"
+#include "encircle/geometry/camera_model.hpp"
+#include "encircle/geometry/camera_mount.hpp"
+#include "encircle/geometry/pose.hpp"
+#include "encircle/geometry/room.hpp"
+#include "encircle/geometry/target.hpp"
 #include "encircle/world_sim/holonomic_body.hpp"
 #include "encircle/world_sim/pan_joint.hpp"
 #include "encircle/world_sim/target_path.hpp"
@@ -27,7 +31,7 @@ namespace encircle::world_sim {
 /// (90° CCW of the heading) looking at the origin.
 struct PlacementOptions {
   /// One pose per robot, in robot order; when non-empty, used as given and the rest is ignored.
-  std::vector<sim::Pose2D> explicit_poses;
+  std::vector<geometry::Pose2D> explicit_poses;
   /// Point the cameras look at; default: the target's start position.
   std::optional<Eigen::Vector2d> look_at;
   /// Desired target height / image height: sets d̂_T = f·H_T / (ratio·h_img) (seed 000 eq. 3).
@@ -53,10 +57,10 @@ struct WorldOptions {
   double command_timeout_s = 0.5;  ///< a command older than this is not executed: the robot stops
   double robot_radius_m = 0.17;    ///< body radius (Create 1: 0.34 m diameter), for wall contact
   bool walls_block_robots = true;  ///< true: a robot touching a wall is held at the wall
-  sim::Room room;
-  sim::PinholeCamera camera;  ///< every robot's camera
-  sim::CameraMount mount;     ///< every robot's camera mount
-  sim::TargetModel target_model;
+  geometry::Room room;
+  geometry::CameraModel camera;  ///< every robot's camera
+  geometry::CameraMount mount;   ///< every robot's camera mount
+  geometry::TargetModel target_model;
   TargetPathOptions target;
   PlacementOptions placement;
   Time start_time{0};  ///< simulation time of the first state
@@ -84,15 +88,15 @@ enum class CommandStatus {
 /// One robot in the ground-truth snapshot.
 struct RobotTruth {
   std::string name;
-  sim::Pose2D pose;                     ///< base in world (z = 0 plane)
+  geometry::Pose2D pose;  ///< base in world (z = 0 plane)
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();  ///< optical frame → world
-  Twist2D velocity;                     ///< body frame: the wheel velocity being driven
+  geometry::Twist2D velocity;           ///< body frame: the wheel velocity being driven
   bool command_fresh = false;           ///< a fresh command is being executed (else: stopping)
   double wall_clearance_m = 0.0;        ///< body edge to the nearest wall (≤ 0: touching)
   double distance_to_target_m = 0.0;   ///< base centre to target axis, floor plane
   double nearest_robot_distance_m = 0.0;///< base centre to the nearest other robot (inf if alone)
-  bool sees_whole_target = false;       ///< sim::sees_whole_target for this camera
-  double target_image_height_px = 0.0;  ///< sim::target_image_height_px (seed 000 Fig. 8)
+  bool sees_whole_target = false;       ///< geometry::sees_whole_target for this camera
+  double target_image_height_px = 0.0;  ///< geometry::target_image_height_px (seed 000 Fig. 8)
   bool holonomic = false;               ///< a holonomic body (pose commands)
   double lift_m = 0.0;                  ///< holonomic body: height above its nominal one
   bool has_pan = false;                 ///< the camera sits on a pan joint
@@ -104,7 +108,7 @@ struct RobotTruth {
 
 /// The target in the ground-truth snapshot.
 struct TargetTruth {
-  sim::Pose2D pose;                        ///< base centre on the floor, yaw = direction of travel
+  geometry::Pose2D pose;                   ///< base centre on the floor, yaw = direction of travel
   Eigen::Vector2d velocity_mps{0.0, 0.0};  ///< world frame
   double path_progress = 0.0;              ///< [0, 1]
   bool path_completed = false;
@@ -117,10 +121,10 @@ struct GroundTruth {
   Time stamp;
   std::vector<RobotTruth> robots;  ///< in WorldOptions::robot_names order
   TargetTruth target;
-  sim::TargetModel target_model;   ///< height and radius of the target
-  sim::Room room;
-  sim::PinholeCamera camera;
-  sim::CameraMount mount;
+  geometry::TargetModel target_model;  ///< height and radius of the target
+  geometry::Room room;
+  geometry::CameraModel camera;
+  geometry::CameraMount mount;
   int num_cameras_seeing_whole_target = 0;  ///< must never drop below 2 (design.md metrics)
 };
 
@@ -189,9 +193,9 @@ class World {
 
  private:
   struct Robot {
-    sim::Pose2D pose;
-    Twist2D velocity;
-    Twist2D command;                // already saturated
+    geometry::Pose2D pose;
+    geometry::Twist2D velocity;
+    geometry::Twist2D command;               // already saturated
     std::optional<Time> command_stamp;       // none: never commanded, or rejected
     std::optional<Time> last_command_stamp;  // newest stamp handed in (ordering)
     bool command_fresh = false;
@@ -209,6 +213,7 @@ class World {
 
 /// Initial robot poses for these options (PlacementOptions), given where the target starts.
 /// Throws encircle::InvalidArgument when a robot would start outside the room or in a wall.
-std::vector<sim::Pose2D> initial_robot_poses(const WorldOptions& options, const sim::Pose2D& target_start);
+std::vector<geometry::Pose2D> initial_robot_poses(const WorldOptions& options,
+                                                  const geometry::Pose2D& target_start);
 
 }  // namespace encircle::world_sim

@@ -1,0 +1,7 @@
+set(deps encircle::robot_mid)
+if(PROBE_CASE STREQUAL "direct")
+  list(APPEND deps encircle::sim_lib)
+elseif(PROBE_CASE STREQUAL "evaluation")
+  list(APPEND deps encircle::eval_lib)
+endif()
+encircle_add_library(NAME robot_lib SOURCES ../probe.cpp PUBLIC_DEPS ${deps})
