@@ -50,6 +50,9 @@ using TargetEstimate = encircle_msg_TargetEstimate;
 using CameraSlamState = encircle_msg_CameraSlamState;
 using SlamStatus = encircle_msg_SlamStatus;
 using StereoTarget = encircle_msg_StereoTarget;
+using StereoObservation = encircle_msg_StereoObservation;
+using StereoObservations = encircle_msg_StereoObservations;
+using StereoTargets = encircle_msg_StereoTargets;
 using PanCommand = encircle_msg_PanCommand;
 using PanState = encircle_msg_PanState;
 using BaseState = encircle_msg_BaseState;
@@ -93,6 +96,9 @@ ENCIRCLE_DDS_TYPE(encircle_msg_TargetEstimate)
 ENCIRCLE_DDS_TYPE(encircle_msg_CameraSlamState)
 ENCIRCLE_DDS_TYPE(encircle_msg_SlamStatus)
 ENCIRCLE_DDS_TYPE(encircle_msg_StereoTarget)
+ENCIRCLE_DDS_TYPE(encircle_msg_StereoObservation)
+ENCIRCLE_DDS_TYPE(encircle_msg_StereoObservations)
+ENCIRCLE_DDS_TYPE(encircle_msg_StereoTargets)
 ENCIRCLE_DDS_TYPE(encircle_msg_PanCommand)
 ENCIRCLE_DDS_TYPE(encircle_msg_PanState)
 ENCIRCLE_DDS_TYPE(encircle_msg_BaseState)
