@@ -1,0 +1,101 @@
+// Seed 001 §11's simulation through the real deployment (`encircle launch --all`, lockstep):
+// deployment/sim-stereo-nbv-1.yaml (1 target) and sim-stereo-nbv.yaml (3 targets) — projected
+// targets rounded to pixel centres, stereo_target's triangulation, nbv_planner's fusion and next
+// views, world_sim's holonomic body — judged by stereo_metrics' summary.json: every target under
+// 1 mm within 20 iterations (the seed's claim), every target inside both images at every
+// ground-truth sample, no closer than the planner's 0.6 m, and the same figures on a second run;
+// and the Create with a pan servo (seed 001 §12) on the same projected targets.
+#include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "encircle/io/json.hpp"
+#include "encircle/test/domain.hpp"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using namespace encircle;
+
+namespace {
+
+const std::string kDeploy = std::string(ENCIRCLE_SOURCE_DIR) + "/deployment/";
+
+/// Runs `encircle launch MANIFEST --all` on a domain of its own; returns the run directory.
+std::string launch(const std::string& manifest, const std::string& tag, int index) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("stereo_nbv_" + tag);
+  fs::remove_all(dir);
+  std::vector<std::string> args = {ENCIRCLE_EXE,
+                                   "--log-level",
+                                   "warn",
+                                   "launch",
+                                   kDeploy + manifest,
+                                   "--all",
+                                   "--run-dir",
+                                   dir.string(),
+                                   "--domain",
+                                   std::to_string(test::unique_domain(index))};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, ENCIRCLE_EXE, nullptr, nullptr, argv.data(), environ), 0);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "launch exit status " << st;
+  return dir.string();
+}
+
+std::string text_of(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void expect_seed_claim(const io::Json& s, int targets) {
+  EXPECT_EQ(s["targets"], targets);
+  ASSERT_FALSE(s["iterations_to_sub_mm"].is_null()) << "never stayed under 1 mm";
+  EXPECT_LE(s["iterations_to_sub_mm"].get<int>(), 20);
+  EXPECT_GE(s["nbv_iterations"].get<int>(), s["iterations_to_sub_mm"].get<int>());
+  EXPECT_LT(s["target_error_final_m"].get<double>(), 1e-3);
+  EXPECT_EQ(s["targets_in_view_fraction"].get<double>(), 1.0);
+  EXPECT_GE(s["min_distance_to_target_m"].get<double>(), 0.6);
+  EXPECT_GT(s["truth_samples"].get<int>(), 100);
+  // Quantization at ~3 m: centimetres (σ_z = √2·0.29·z²/(b f) ≈ 2.6 cm at 3 m).
+  EXPECT_GT(s["single_view_error_at_3m_m"].get<double>(), 5e-3);
+}
+
+}  // namespace
+
+TEST(StereoNbv, OneTargetUnderAMillimetreWithin20IterationsAndDeterministic) {
+  const std::string a = launch("sim-stereo-nbv-1.yaml", "1a", 0);
+  const io::Json s = io::read_json_file(fs::path(a) / "summary.json");
+  expect_seed_claim(s, 1);
+  const std::string b = launch("sim-stereo-nbv-1.yaml", "1b", 1);
+  EXPECT_EQ(text_of(fs::path(a) / "stereo_metrics.csv"),
+            text_of(fs::path(b) / "stereo_metrics.csv"));
+}
+
+TEST(StereoNbv, ThreeTargetsUnderAMillimetreWithin20Iterations) {
+  const std::string a = launch("sim-stereo-nbv.yaml", "3", 0);
+  expect_seed_claim(io::read_json_file(fs::path(a) / "summary.json"), 3);
+}
+
+// Seed 001 §12's realisation (sim-stereo-nbv-create-projected.yaml): the Create drives to each
+// view's floor position (goto_controller) while the pan joint points the rig — every target
+// stays inside both images, and the fused error ends under 1 mm within the 30 views.
+TEST(StereoNbv, CreateWithPanServoRealisesTheViews) {
+  const std::string a = launch("sim-stereo-nbv-create-projected.yaml", "create", 0);
+  const io::Json s = io::read_json_file(fs::path(a) / "summary.json");
+  EXPECT_EQ(s["targets"], 3);
+  EXPECT_EQ(s["targets_in_view_fraction"].get<double>(), 1.0);
+  EXPECT_GE(s["min_distance_to_target_m"].get<double>(), 0.6);
+  ASSERT_FALSE(s["iterations_to_sub_mm"].is_null()) << "never stayed under 1 mm";
+  EXPECT_LE(s["iterations_to_sub_mm"].get<int>(), 30);
+  EXPECT_LT(s["target_error_final_m"].get<double>(), 1e-3);
+}
