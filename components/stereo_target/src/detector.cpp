@@ -145,7 +145,12 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
                 cv::Scalar(h.hue_high, h.saturation_high, h.value_high), mask2_);
     cv::bitwise_or(mask_, mask2_, mask_);
   }
-  const int n = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+  // Connected components of the mask's non-zero bounding box only (a full-image pass is 2 ms per
+  // colour at 640×480; a colour that is not in view costs a boundingRect).
+  const cv::Rect box = cv::boundingRect(mask_);
+  if (box.area() == 0) return false;
+  const int n =
+      cv::connectedComponentsWithStats(mask_(box), labels_, stats_, centroids_, 8, CV_32S);
   struct Candidate {
     int label;
     int area;
@@ -154,8 +159,8 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
   for (int i = 1; i < n; ++i) {
     const int area = stats_.at<int>(i, cv::CC_STAT_AREA);
     if (area < options_.min_area_px) continue;
-    const double cy = centroids_.at<double>(i, 1) + row0;
-    const double cx = centroids_.at<double>(i, 0);
+    const double cy = centroids_.at<double>(i, 1) + row0 + box.y;
+    const double cx = centroids_.at<double>(i, 0) + box.x;
     const double r_eq = std::sqrt(area / CV_PI);
     if (r_eq < 0.5 * options_.min_radius_px || r_eq > options_.max_radius_px) continue;
     // Row constraint (right image): the centroid within the tolerance plus the perspective shift.
@@ -176,9 +181,13 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
     const int w = stats_.at<int>(cand.label, cv::CC_STAT_WIDTH);
     const int hh = stats_.at<int>(cand.label, cv::CC_STAT_HEIGHT);
     const int pad = 4 + static_cast<int>(std::sqrt(cand.area / CV_PI));
-    const cv::Rect roi = cv::Rect(x0 - pad, y0 - pad, w + 2 * pad, hh + 2 * pad) &
-                         cv::Rect(0, 0, mask_.cols, mask_.rows);
-    cv::Mat blob = (labels_(roi) == cand.label);  // 8U 0/255
+    // The blob with `pad` px of background all round (also where it touches the box's edge).
+    const cv::Rect want(x0 - pad, y0 - pad, w + 2 * pad, hh + 2 * pad);
+    const cv::Rect roi = want & cv::Rect(0, 0, labels_.cols, labels_.rows);
+    cv::Mat blob = cv::Mat::zeros(want.size(), CV_8UC1);
+    cv::Mat inner = blob(cv::Rect(roi.x - want.x, roi.y - want.y, roi.width, roi.height));
+    cv::Mat part = (labels_(roi) == cand.label);  // 8U 0/255
+    part.copyTo(inner);                           // same size and type: written in place
     const double r_eq = std::sqrt(cand.area / CV_PI);
     const cv::Moments m = cv::moments(blob, true);
     if (m.m00 <= 0.0) continue;
@@ -214,7 +223,7 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
       if (fill < 0.55 || aspect > 1.6) continue;
     }
     // Centre: the blob's centroid (OpenCV pixel centres), corrected for perspective.
-    Eigen::Vector2d c(bx + roi.x, by + roi.y + row0);
+    Eigen::Vector2d c(bx + want.x + box.x, by + want.y + box.y + row0);
     if (options_.perspective_correction) {
       const Eigen::Vector2d rel(c.x() - pp.cx_px, c.y() - pp.cy_px);
       const double rho = rel.norm();
