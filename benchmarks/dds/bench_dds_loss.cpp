@@ -159,7 +159,7 @@ void send_stream(Writer<T>& w, const StreamDef& def, Time t0, int n, SendCount& 
   for (int i = 0; i < n; ++i) {
     const Time due = t0 + i * period;
     sleep_until_wall(due);
-    if (Time{dds_time()} > due + period) {
+    if (dds::cyclone_now() > due + period) {
       ++c.skipped;
       continue;
     }
@@ -245,7 +245,7 @@ class Rx {
     for (;;) {
       auto samples = reader_.take();
       if (samples.raw_count() == 0) return;
-      const Time now{dds_time()};
+      const Time now = dds::cyclone_now();
       for (const auto& x : samples) {
         const Time stamp = from_msg_time(x.data.header.stamp);
         const double i_real =
@@ -324,7 +324,7 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
       return out;
     }
   }
-  const Time t0 = Time{dds_time()} + 300ms;
+  const Time t0 = dds::cyclone_now() + 300ms;
   ri.set_t0(t0);
   rp.set_t0(t0);
   rc.set_t0(t0);
@@ -336,13 +336,13 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
   const Time end = stream_end + 1500ms;  // late (retransmitted) samples still count
   Time next_age = t0 + 200ms;
   bool snapshot_taken = false;
-  for (Time now{dds_time()}; now < end; now = Time{dds_time()}) {
+  for (Time now = dds::cyclone_now(); now < end; now = dds::cyclone_now()) {
     const Time wake = std::min(next_age, end);
     ws.wait(std::max(Duration{0}, wake - now));
     ri.drain(out.streams[kImage]);
     rp.drain(out.streams[kPose]);
     rc.drain(out.streams[kCommand]);
-    now = Time{dds_time()};
+    now = dds::cyclone_now();
     if (now >= next_age && now < stream_end) {
       const Time newest[3] = {ri.newest_stamp(), rp.newest_stamp(), rc.newest_stamp()};
       for (int k = 0; k < 3; ++k)

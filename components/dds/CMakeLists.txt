@@ -2,7 +2,8 @@
 # compatibility check. Domain code uses this, never raw dds_* calls.
 encircle_add_library(NAME dds EXPORTED
   SOURCES src/error.cpp src/qos.cpp src/qos_profiles.cpp src/participant.cpp src/endpoint.cpp
-          src/status.cpp src/waitset.cpp src/serialized.cpp src/msg.cpp src/discovery.cpp
+          src/status.cpp src/waitset.cpp src/serialized.cpp src/loan.cpp src/owned_sample.cpp src/msg.cpp
+          src/discovery.cpp
   PUBLIC_DEPS encircle::core encircle::msgs CycloneDDS::ddsc Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
 target_compile_definitions(encircle_dds PRIVATE

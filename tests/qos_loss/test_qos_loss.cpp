@@ -176,9 +176,7 @@ TEST(LossEmulation, BestEffortLosesPlausibleFractionByGapsReliableDeliversAllInO
 
   // Why the seq is needed: Cyclone 0.10.2's SAMPLE_LOST status stays 0 under network loss (it
   // counts samples the reader cache rejects, not datagrams that never arrived).
-  dds_sample_lost_status_t st{};
-  ASSERT_EQ(dds_get_sample_lost_status(be.handle(), &st), DDS_RETCODE_OK);
-  EXPECT_EQ(st.total_count, 0u)
+  EXPECT_EQ(be.sample_lost().total_count, 0)
       << "Cyclone now reports network loss as SAMPLE_LOST: the seq check could use it";
 }
 

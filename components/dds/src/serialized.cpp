@@ -67,22 +67,6 @@ void deserialize(const dds_topic_descriptor_t* desc, std::span<const std::uint8_
   dds_istream_fini(&is);
 }
 
-OwnedSample::OwnedSample(const dds_topic_descriptor_t* desc) : desc_(desc), sample_(dds_alloc(desc->m_size)) {
-  std::memset(sample_, 0, desc->m_size);
-}
-
-OwnedSample::~OwnedSample() {
-  if (sample_ != nullptr) dds_sample_free(sample_, desc_, DDS_FREE_ALL);
-}
-
-OwnedSample::OwnedSample(OwnedSample&& o) noexcept : desc_(o.desc_), sample_(o.sample_) { o.sample_ = nullptr; }
-
-OwnedSample OwnedSample::from_cdr(const dds_topic_descriptor_t* desc, std::span<const std::uint8_t> bytes) {
-  OwnedSample s(desc);
-  deserialize(desc, bytes, s.get());
-  return s;
-}
-
 SerializedReader::SerializedReader(Participant& p, const std::string& topic, const std::string& type_name,
                                    const QosProfile& qos)
     : core_(p, require_type(type_name, topic), topic, qos) {}
@@ -115,22 +99,14 @@ SerializedWriter::SerializedWriter(Participant& p, const std::string& topic, con
     : desc_(require_type(type_name, topic)), core_(p, desc_, topic, qos) {}
 
 void SerializedWriter::write(std::span<const std::uint8_t> bytes, std::optional<Time> ts) {
-  void* sample = dds_alloc(desc_->m_size);
-  std::memset(sample, 0, desc_->m_size);
+  OwnedSample sample(desc_);
   try {
-    deserialize(desc_, bytes, sample);
+    deserialize(desc_, bytes, sample.get());
   } catch (const std::invalid_argument& e) {
-    dds_sample_free(sample, desc_, DDS_FREE_ALL);
     throw std::invalid_argument(core_.topic() + ": " + e.what());
   }
-  try {
-    if (ts) core_.write_raw(sample, *ts);
-    else core_.write_raw(sample);
-  } catch (...) {
-    dds_sample_free(sample, desc_, DDS_FREE_ALL);
-    throw;
-  }
-  dds_sample_free(sample, desc_, DDS_FREE_ALL);
+  if (ts) core_.write_raw(sample.get(), *ts);
+  else core_.write_raw(sample.get());
 }
 
 }  // namespace encircle::dds

@@ -6,6 +6,10 @@
 
 namespace encircle::dds {
 
+Time cyclone_now() {
+  return Time{dds_time()};
+}
+
 GuardCondition::GuardCondition(Participant& p) {
   const dds_entity_t g = dds_create_guardcondition(p.handle());
   check(g, "dds_create_guardcondition", "participant");
@@ -25,7 +29,8 @@ WaitSet::WaitSet(Participant& p) {
 }
 
 void WaitSet::attach(dds_entity_t e, dds_attach_t token) {
-  check(dds_waitset_attach(ws_.get(), e, token), "dds_waitset_attach", "entity " + std::to_string(e));
+  check(dds_waitset_attach(ws_.get(), e, token), "dds_waitset_attach",
+        "entity " + std::to_string(e));
 }
 
 void WaitSet::detach(dds_entity_t e) {
@@ -33,7 +38,8 @@ void WaitSet::detach(dds_entity_t e) {
 }
 
 namespace {
-std::vector<dds_attach_t> collect(dds_entity_t ws, dds_return_t n, const std::array<dds_attach_t, 256>& xs) {
+std::vector<dds_attach_t> collect(dds_entity_t ws, dds_return_t n,
+                                  const std::array<dds_attach_t, 256>& xs) {
   check(n, "dds_waitset_wait", "waitset");
   std::vector<dds_attach_t> out;
   const int m = n < static_cast<int>(xs.size()) ? n : static_cast<int>(xs.size());
@@ -59,6 +65,8 @@ std::vector<dds_attach_t> WaitSet::wait_until(dds_time_t abs) {
   return collect(ws_.get(), dds_waitset_wait_until(ws_.get(), xs.data(), xs.size(), abs), xs);
 }
 
-void WaitSet::wake() { check(dds_waitset_set_trigger(ws_.get(), true), "dds_waitset_set_trigger", "waitset"); }
+void WaitSet::wake() {
+  check(dds_waitset_set_trigger(ws_.get(), true), "dds_waitset_set_trigger", "waitset");
+}
 
 }  // namespace encircle::dds

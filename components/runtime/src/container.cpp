@@ -4,47 +4,43 @@
 #include <signal.h>
 
 #include <algorithm>
-#include <array>
-#include <cstring>
 #include <filesystem>
 #include <map>
-#include <mutex>
 #include <set>
 #include <thread>
 
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/error.hpp"
+#include "encircle/dds/loan.hpp"
 #include "encircle/dds/msg.hpp"
-#include "encircle/dds/reader.hpp"
-#include "encircle/dds/serialized.hpp"
 #include "encircle/dds/waitset.hpp"
 #include "encircle/dds/writer.hpp"
+#include "encircle/runtime/clock_master.hpp"
+#include "encircle/runtime/lockstep_client.hpp"
 #include "port_runtime.hpp"
 
 namespace encircle::runtime {
 namespace {
 
-constexpr const char* kClockTopic = "rt/clock";                 // ROS 2 tools' view of sim time
-constexpr const char* kTickTopic = "rt/encircle/lockstep";      // the lockstep protocol's ticks
-constexpr const char* kAckTopic = "rt/encircle/clock_ack";
 constexpr const char* kStatusTopic = "rt/encircle/status";
 
-// Framework-internal QoS of the lockstep protocol: every tick and every ack must arrive.
-dds::QosProfile lockstep_protocol_qos() {
-  dds::QosProfile q;
-  q.name = "lockstep_protocol";
-  q.reliability = dds::Reliability::kReliable;
-  q.max_blocking_time = std::chrono::seconds(10);
-  q.history = dds::HistoryKind::kKeepAll;
-  return q;
-}
+// Every component's status goes out at this period (and on every change of state).
+constexpr Duration kStatusPeriod = std::chrono::seconds(1);
+// Without an "event" profile in the manifest: reliable, and deep enough for every component of a
+// host to report a burst of changes before a late reader catches up.
+constexpr int kStatusDepth = 100;
+// At teardown the final statuses get this long to reach their readers.
+constexpr Duration kFinalStatusDelivery = std::chrono::milliseconds(500);
+// Wall mode: the executor wakes at least this often (stop requests, status, events) when no
+// timer is due sooner.
+constexpr Duration kWallMaxIdle = std::chrono::milliseconds(100);
 
 dds::QosProfile status_qos(const dds::QosProfileSet& profiles) {
   if (profiles.contains("event")) return profiles.get("event");
   dds::QosProfile q;
   q.reliability = dds::Reliability::kReliable;
   q.history = dds::HistoryKind::kKeepLast;
-  q.depth = 100;
+  q.depth = kStatusDepth;
   return q;
 }
 
@@ -52,7 +48,7 @@ std::atomic<Container*> g_signal_target{nullptr};
 
 }  // namespace
 
-struct Container::Impl {
+struct Container::Impl final : lockstep::LockstepHost {
   const Deployment& dep;
   std::string host;
   RunOptions opt;
@@ -73,38 +69,28 @@ struct Container::Impl {
   Time next_status_wall{0};
 
   std::unique_ptr<dds::WaitSet> waitset;
-  std::mutex stop_mu;
-  std::atomic<bool> stop_flag{false};
-  std::string stop_reason;
+  lockstep::StopRequest stop;
 
   // lockstep
-  std::unique_ptr<dds::Reader<msg::LockstepTick>> tick_reader;
-  std::unique_ptr<dds::Writer<msg::ClockAck>> ack_writer;
+  std::unique_ptr<lockstep::LockstepClient> lockstep_client;
   std::thread coordinator;
   std::atomic<bool> coordinator_failed{false};
   std::string coordinator_error;
   RunResult result;
 
-  Impl(const Deployment& d, std::string h, RunOptions o) : dep(d), host(std::move(h)), opt(std::move(o)) {}
+  Impl(const Deployment& d, std::string h, RunOptions o)
+      : dep(d), host(std::move(h)), opt(std::move(o)) {
+    stop.on_request([this] {
+      if (waitset) waitset->wake();
+    });
+  }
 
   const Logger& log() const {
     static const Logger l("container");
     return l;
   }
 
-  void request_stop(const std::string& reason) {
-    {
-      std::lock_guard lk(stop_mu);
-      if (stop_reason.empty()) stop_reason = reason;
-    }
-    stop_flag = true;
-    if (waitset) waitset->wake();
-  }
-
-  std::string current_stop_reason() {
-    std::lock_guard lk(stop_mu);
-    return stop_reason;
-  }
+  void request_stop(const std::string& reason) { stop.request(reason); }
 
   // ---------------------------------------------------------------- lifecycle with error capture
   template <class F>
@@ -148,10 +134,12 @@ struct Container::Impl {
     dds::set_string(s->type, in.ctx->type());
     s->state = degraded ? encircle_msg_STATE_DEGRADED : in.state;
     dds::set_string(s->last_error, degraded ? in.ctx->degraded() : in.last_error);
-    std::vector<std::pair<std::string, double>> counters(in.ctx->counters().begin(), in.ctx->counters().end());
+    std::vector<std::pair<std::string, double>> counters(in.ctx->counters().begin(),
+                                                         in.ctx->counters().end());
     for (const auto& p : in.ctx->ports()) {
       if (p->reader) counters.emplace_back("in." + p->decl.port, static_cast<double>(p->delivered));
-      if (p->writer) counters.emplace_back("out." + p->decl.port, static_cast<double>(p->writer->written()));
+      if (p->writer)
+        counters.emplace_back("out." + p->decl.port, static_cast<double>(p->writer->written()));
     }
     auto* buf = dds::resize_sequence(s->counters, static_cast<std::uint32_t>(counters.size()));
     for (std::size_t i = 0; i < counters.size(); ++i) {
@@ -174,7 +162,7 @@ struct Container::Impl {
       }
       return;
     }
-    next_status_wall = now + std::chrono::seconds(1);
+    next_status_wall = now + kStatusPeriod;
     for (auto& in : instances) publish_status(in);
   }
 
@@ -199,23 +187,24 @@ struct Container::Impl {
   // ---------------------------------------------------------------------------------- setup
   void setup() {
     const Manifest& m = dep.manifest;
-    participant = std::make_unique<dds::Participant>(
-        dds::ParticipantOptions{static_cast<dds_domainid_t>(m.domain), m.dds_config, m.extra_dds_config});
+    participant = std::make_unique<dds::Participant>(dds::ParticipantOptions{
+        static_cast<dds_domainid_t>(m.domain), m.dds_config, m.extra_dds_config});
     clock = std::make_unique<Clock>(m.clock.mode, m.clock.wall_offset);
     waitset = std::make_unique<dds::WaitSet>(*participant);
-    status_writer = std::make_unique<dds::Writer<msg::ComponentStatus>>(*participant, kStatusTopic, status_qos(dep.profiles));
+    status_writer = std::make_unique<dds::Writer<msg::ComponentStatus>>(*participant, kStatusTopic,
+                                                                        status_qos(dep.profiles));
     const bool lockstep = m.clock.mode == ClockMode::kLockstep;
-    if (lockstep) {
-      tick_reader = std::make_unique<dds::Reader<msg::LockstepTick>>(*participant, kTickTopic, lockstep_protocol_qos());
-      ack_writer = std::make_unique<dds::Writer<msg::ClockAck>>(*participant, kAckTopic, lockstep_protocol_qos());
-    }
+    if (lockstep)
+      lockstep_client = std::make_unique<lockstep::LockstepClient>(*participant, host, m.clock);
     auto it = dep.components.find(host);
-    if (it == dep.components.end()) throw std::runtime_error("host '" + host + "' is not in the manifest");
+    if (it == dep.components.end())
+      throw std::runtime_error("host '" + host + "' is not in the manifest");
     std::filesystem::create_directories(opt.run_dir);
     for (const auto& rc : it->second) {
       Instance in;
       in.rc = &rc;
-      in.ctx = std::make_unique<Context>(host, rc.spec->name, rc.spec->type, rc.options, *clock, *participant, opt.run_dir);
+      in.ctx = std::make_unique<Context>(host, rc.spec->name, rc.spec->type, rc.options, *clock,
+                                         *participant, opt.run_dir);
       const auto decls = rc.type->ports(rc.options);
       for (std::size_t i = 0; i < rc.ports.size(); ++i) {
         const auto& rp = rc.ports[i];
@@ -223,9 +212,11 @@ struct Container::Impl {
         auto& pr = *in.ctx->ports().back();
         pr.wire_qos = lockstep ? lockstep_qos(rp.qos) : rp.qos;
         if (rp.direction == PortDirection::kWrite) {
-          pr.writer = std::make_unique<dds::WriterCore>(*participant, rp.descriptor, rp.topic, pr.wire_qos);
+          pr.writer =
+              std::make_unique<dds::WriterCore>(*participant, rp.descriptor, rp.topic, pr.wire_qos);
         } else {
-          pr.reader = std::make_unique<dds::ReaderCore>(*participant, rp.descriptor, rp.topic, pr.wire_qos);
+          pr.reader =
+              std::make_unique<dds::ReaderCore>(*participant, rp.descriptor, rp.topic, pr.wire_qos);
         }
       }
       instances.push_back(std::move(in));
@@ -238,13 +229,15 @@ struct Container::Impl {
     }
     for (auto& in : instances) {
       if (!in.comp || in.state == encircle_msg_STATE_ERROR) continue;
-      if (guarded(in, "configure", [&] { in.comp->on_configure(); })) in.state = encircle_msg_STATE_INACTIVE;
+      if (guarded(in, "configure", [&] { in.comp->on_configure(); }))
+        in.state = encircle_msg_STATE_INACTIVE;
     }
     for (auto& in : instances) {
       if (in.state != encircle_msg_STATE_INACTIVE) continue;
       if (guarded(in, "activate", [&] { in.comp->on_activate(); })) {
         in.state = encircle_msg_STATE_ACTIVE;
-        in.ctx->log().info("active ({} ports, {} timers)", in.ctx->ports().size(), in.ctx->timers().size());
+        in.ctx->log().info("active ({} ports, {} timers)", in.ctx->ports().size(),
+                           in.ctx->timers().size());
       }
     }
     for (auto& in : instances) publish_status(in);
@@ -254,17 +247,19 @@ struct Container::Impl {
     for (auto it = instances.rbegin(); it != instances.rend(); ++it) {
       auto& in = *it;
       if (in.state == encircle_msg_STATE_ACTIVE) {
-        if (guarded(in, "deactivate", [&] { in.comp->on_deactivate(); })) in.state = encircle_msg_STATE_INACTIVE;
+        if (guarded(in, "deactivate", [&] { in.comp->on_deactivate(); }))
+          in.state = encircle_msg_STATE_INACTIVE;
       }
     }
     for (auto it = instances.rbegin(); it != instances.rend(); ++it) {
       auto& in = *it;
       if (in.state == encircle_msg_STATE_INACTIVE) {
-        if (guarded(in, "cleanup", [&] { in.comp->on_cleanup(); })) in.state = encircle_msg_STATE_FINALIZED;
+        if (guarded(in, "cleanup", [&] { in.comp->on_cleanup(); }))
+          in.state = encircle_msg_STATE_FINALIZED;
       }
       publish_status(in);
     }
-    if (status_writer) status_writer->wait_for_acks(std::chrono::milliseconds(500));
+    if (status_writer) status_writer->wait_for_acks(kFinalStatusDelivery);
     for (auto it = instances.rbegin(); it != instances.rend(); ++it) it->comp.reset();
   }
 
@@ -281,86 +276,69 @@ struct Container::Impl {
   }
 
   // --------------------------------------------------------------------------------- delivery
+  void run_callbacks(Instance& in, PortRuntime& p, const void* sample, const SampleMeta& meta) {
+    for (auto& cb : p.callbacks) {
+      guarded(in, ("callback on " + p.topic).c_str(), [&] { cb(sample, meta); });
+    }
+    ++p.delivered;
+  }
+
   // Wall mode: deliver straight from the loan.
   void deliver_now(Instance& in, PortRuntime& p) {
-    std::array<void*, 64> buf{};
-    std::array<dds_sample_info_t, 64> info{};
     for (;;) {
-      buf.fill(nullptr);
-      const dds_return_t n = dds_take(p.reader->handle(), buf.data(), info.data(), buf.size(), buf.size());
-      if (n < 0) {
-        fail(in, "dds_take(" + p.topic + "): " + dds::retcode_text(n));
+      try {
+        const dds::Loan loan(*p.reader);
+        for (std::int32_t i = 0; i < loan.raw_count() && in.state == encircle_msg_STATE_ACTIVE;
+             ++i) {
+          if (!loan.valid(i)) continue;
+          ++p.received;
+          run_callbacks(in, p, loan.sample(i),
+                        SampleMeta{loan.info(i).source_timestamp, clock->now()});
+        }
+        if (!loan.full()) return;
+      } catch (const dds::DdsError& e) {
+        fail(in, e.what());
         return;
       }
-      for (dds_return_t i = 0; i < n && in.state == encircle_msg_STATE_ACTIVE; ++i) {
-        if (!info[i].valid_data) continue;
-        ++p.received;
-        const SampleMeta meta{Time{info[i].source_timestamp}, clock->now()};
-        for (auto& cb : p.callbacks) {
-          guarded(in, ("callback on " + p.topic).c_str(), [&] { cb(buf[i], meta); });
-        }
-        ++p.delivered;
-      }
-      if (n > 0) dds_return_loan(p.reader->handle(), buf.data(), n);
-      if (n < static_cast<dds_return_t>(buf.size())) return;
     }
   }
+
+  // Takes and drops what a reader holds (an inactive component's port), so that its read
+  // condition stops triggering.
+  static void drain(PortRuntime& p) { const dds::Loan loan(*p.reader); }
 
   // Lockstep, phase 1: take everything the reader holds into owned copies (counted, so the
   // executor knows when every sample written up to the previous tick has arrived).
   void take_into_held(Instance& in, PortRuntime& p) {
-    const auto* desc = p.decl.descriptor;
-    std::array<void*, 64> buf{};
-    std::array<dds_sample_info_t, 64> info{};
     for (;;) {
-      buf.fill(nullptr);
-      const dds_return_t n = dds_take(p.reader->handle(), buf.data(), info.data(), buf.size(), buf.size());
-      if (n < 0) {
-        fail(in, "dds_take(" + p.topic + "): " + dds::retcode_text(n));
+      try {
+        const dds::Loan loan(*p.reader);
+        for (std::int32_t i = 0; i < loan.raw_count(); ++i) {
+          if (!loan.valid(i)) continue;
+          ++p.received;
+          p.held.push(dds::OwnedSample(p.decl.descriptor, loan.sample(i)),
+                      loan.info(i).source_timestamp);
+        }
+        if (!loan.full()) return;
+      } catch (const dds::DdsError& e) {
+        fail(in, e.what());
         return;
       }
-      for (dds_return_t i = 0; i < n; ++i) {
-        if (!info[i].valid_data) continue;
-        ++p.received;
-        HeldSample h;
-        h.desc = desc;
-        h.sample = dds_alloc(desc->m_size);
-        std::memset(h.sample, 0, desc->m_size);
-        const auto bytes = dds::serialize(desc, buf[i]);
-        dds::deserialize(desc, bytes, h.sample);
-        h.meta.source_timestamp = Time{info[i].source_timestamp};
-        p.held.push_back(std::move(h));
-      }
-      if (n > 0) dds_return_loan(p.reader->handle(), buf.data(), n);
-      if (n < static_cast<dds_return_t>(buf.size())) return;
     }
   }
 
-  // Lockstep, phase 2: deliver only samples written before `now` (a sample written during tick t
-  // becomes visible at the next tick, whatever the process layout), honouring the configured
-  // keep_last depth at delivery.
+  // Lockstep, phase 2: deliver only samples written before `now` (lockstep::HeldSamples), with the
+  // configured keep_last depth applied at delivery.
   void deliver_held(Instance& in, PortRuntime& p, Time now) {
-    if (p.held.empty()) return;
-    std::stable_sort(p.held.begin(), p.held.end(), [](const HeldSample& a, const HeldSample& b) {
-      return a.meta.source_timestamp < b.meta.source_timestamp;
-    });
-    std::size_t visible = 0;
-    while (visible < p.held.size() && p.held[visible].meta.source_timestamp < now) ++visible;
-    std::size_t first = 0;
-    if (p.declared_qos.history == dds::HistoryKind::kKeepLast &&
-        visible > static_cast<std::size_t>(p.declared_qos.depth)) {
-      first = visible - static_cast<std::size_t>(p.declared_qos.depth);
-      p.dropped_history += first;
+    std::optional<std::size_t> keep_last;
+    if (p.declared_qos.history == dds::HistoryKind::kKeepLast) {
+      keep_last = static_cast<std::size_t>(p.declared_qos.depth);
     }
-    for (std::size_t i = first; i < visible && in.state == encircle_msg_STATE_ACTIVE; ++i) {
-      auto& h = p.held[i];
-      h.meta.received = now;
-      for (auto& cb : p.callbacks) {
-        guarded(in, ("callback on " + p.topic).c_str(), [&] { cb(h.sample, h.meta); });
-      }
-      ++p.delivered;
+    const auto visible = p.held.release(now, keep_last);
+    for (const auto& h : visible) {
+      if (in.state != encircle_msg_STATE_ACTIVE) break;
+      run_callbacks(in, p, h.sample.get(), SampleMeta{h.source_timestamp, now});
     }
-    p.held.erase(p.held.begin(), p.held.begin() + static_cast<std::ptrdiff_t>(visible));
   }
 
   void run_timers(Instance& in, Time now) {
@@ -377,7 +355,8 @@ struct Container::Impl {
     Time next{INT64_MAX};
     for (const auto& in : instances) {
       if (in.state != encircle_msg_STATE_ACTIVE) continue;
-      for (const auto& t : in.ctx->timers()) next = std::min(next, t.next_due.ns == 0 ? clock->now() : t.next_due);
+      for (const auto& t : in.ctx->timers())
+        next = std::min(next, t.next_due.ns == 0 ? clock->now() : t.next_due);
     }
     return next;
   }
@@ -389,13 +368,14 @@ struct Container::Impl {
       auto& ports = instances[i].ctx->ports();
       for (std::size_t j = 0; j < ports.size(); ++j) {
         if (!ports[j]->reader || ports[j]->callbacks.empty()) continue;
-        waitset->attach(ports[j]->reader->read_condition(), static_cast<dds_attach_t>(tokens.size()));
+        waitset->attach(ports[j]->reader->read_condition(),
+                        static_cast<dds_attach_t>(tokens.size()));
         tokens.emplace_back(i, j);
       }
     }
     const Time start = clock->now();
     for (;;) {
-      if (stop_flag) break;
+      if (stop.requested()) break;
       const Time now = clock->now();
       if (opt.duration && now - start >= *opt.duration) {
         request_stop("duration reached");
@@ -405,7 +385,7 @@ struct Container::Impl {
         request_stop(r);
         break;
       }
-      Time wake = std::min(next_timer_due(), now + std::chrono::milliseconds(100));
+      Time wake = std::min(next_timer_due(), now + kWallMaxIdle);
       if (opt.duration) wake = std::min(wake, start + *opt.duration);
       const Duration timeout = std::max(Duration{0}, wake - now);
       auto fired = waitset->wait(timeout);
@@ -414,12 +394,7 @@ struct Container::Impl {
         const auto [i, j] = tokens.at(static_cast<std::size_t>(tok));
         auto& in = instances[i];
         if (in.state != encircle_msg_STATE_ACTIVE) {
-          // Drain so the read condition stops triggering.
-          auto& p = *in.ctx->ports()[j];
-          std::array<void*, 64> buf{};
-          std::array<dds_sample_info_t, 64> info{};
-          const auto n = dds_take(p.reader->handle(), buf.data(), info.data(), 64, 64);
-          if (n > 0) dds_return_loan(p.reader->handle(), buf.data(), n);
+          drain(*in.ctx->ports()[j]);
           continue;
         }
         deliver_now(in, *in.ctx->ports()[j]);
@@ -432,29 +407,64 @@ struct Container::Impl {
     result.sim_seconds = to_seconds(clock->now() - start);
   }
 
-  // -------------------------------------------------------------------------- lockstep client
-  std::string unmatched_ports() {
+  // ---------------------------------------------------------- lockstep: what the client drives
+  std::string unmatched_ports() override {
     std::string out;
     for (const auto& in : instances) {
       std::size_t k = 0;
       for (const auto& p : in.ctx->ports()) {
         const auto& rp = in.rc->ports[k++];
         const int want = dep.expected_matches(rp);
-        const int have = p->writer ? p->writer->matched().current_count : p->reader->matched().current_count;
+        const int have =
+            p->writer ? p->writer->matched().current_count : p->reader->matched().current_count;
         if (have < want) {
-          out += (out.empty() ? "" : "; ") + in.ctx->name() + "." + p->decl.port + " (" + p->topic + "): " +
-                 std::to_string(have) + "/" + std::to_string(want) + (p->writer ? " readers" : " writers");
+          out += (out.empty() ? "" : "; ") + in.ctx->name() + "." + p->decl.port + " (" + p->topic +
+                 "): " + std::to_string(have) + "/" + std::to_string(want) +
+                 (p->writer ? " readers" : " writers");
         }
       }
     }
-    if (tick_reader->matched().current_count < 1) out += std::string(out.empty() ? "" : "; ") + "clock master";
-    if (ack_writer->matched().current_count < 1) out += std::string(out.empty() ? "" : "; ") + "clock master (acks)";
     return out;
   }
 
+  std::vector<const dds::ReaderCore*> readers() override {
+    std::vector<const dds::ReaderCore*> out;
+    for (auto& in : instances) {
+      for (auto& p : in.ctx->ports()) {
+        if (p->reader) out.push_back(p->reader.get());
+      }
+    }
+    return out;
+  }
+
+  // Per topic, the fewest samples any of this host's ports on it has received.
+  lockstep::TopicCounts take_inputs() override {
+    lockstep::TopicCounts received;
+    for (auto& in : instances) {
+      for (auto& p : in.ctx->ports()) {
+        if (!p->reader) continue;
+        take_into_held(in, *p);
+        auto [it, fresh] = received.emplace(p->topic, p->received);
+        if (!fresh) it->second = std::min(it->second, p->received);
+      }
+    }
+    return received;
+  }
+
+  void run_tick(Time t) override {
+    clock->set_sim_time(t);
+    for (auto& in : instances) {
+      for (auto& p : in.ctx->ports()) {
+        if (p->reader) deliver_held(in, *p, t);
+      }
+      if (in.state == encircle_msg_STATE_ACTIVE) run_timers(in, t);
+    }
+    drain_events();
+  }
+
   /// Cumulative samples written by this host, per topic.
-  std::map<std::string, std::uint64_t> written_counts() const {
-    std::map<std::string, std::uint64_t> w;
+  lockstep::TopicCounts written() override {
+    lockstep::TopicCounts w;
     for (const auto& in : instances) {
       for (const auto& p : in.ctx->ports()) {
         if (p->writer) w[p->topic] += p->writer->written();
@@ -463,260 +473,35 @@ struct Container::Impl {
     return w;
   }
 
-  void send_ack(std::uint8_t state, std::uint64_t tick, Time t, const std::string& detail) {
-    dds::Sample<msg::ClockAck> a;
-    dds::set_string(a->client, host);
-    a->tick = tick;
-    a->time = dds::to_msg_time(t);
-    a->state = state;
-    dds::set_string(a->detail, detail);
-    const auto w = written_counts();
-    auto* buf = dds::resize_sequence(a->written, static_cast<std::uint32_t>(w.size()));
-    std::size_t i = 0;
-    for (const auto& [topic, n] : w) {
-      dds::set_string(buf[i].topic, topic);
-      buf[i++].count = n;
-    }
-    ack_writer->write(*a);
+  std::string end_of_run(Time t) override {
+    std::string reason = component_stop_request();
+    if (reason.empty() && opt.duration && t - Time{0} >= *opt.duration) reason = "duration reached";
+    return reason;
   }
 
-  /// Waits until every read port holds all samples the deployment wrote on its topic up to the
-  /// previous tick (from the tick's cumulative counts); false on timeout.
-  bool await_inputs(const std::map<std::string, std::uint64_t>& expected, dds::WaitSet& ws, Duration timeout,
-                    std::string& missing) {
-    const Time start = steady_now();
-    for (;;) {
-      missing.clear();
-      for (auto& in : instances) {
-        for (auto& p : in.ctx->ports()) {
-          if (!p->reader) continue;
-          take_into_held(in, *p);
-          auto it = expected.find(p->topic);
-          if (it != expected.end() && p->received < it->second) {
-            missing += (missing.empty() ? "" : "; ") + p->topic + " " + std::to_string(p->received) + "/" +
-                       std::to_string(it->second);
-          }
-        }
-      }
-      if (missing.empty()) return true;
-      if (steady_now() - start > timeout || stop_flag) return false;
-      ws.wait(std::chrono::milliseconds(5));
-    }
-  }
+  void idle() override { publish_status_if_due(); }
 
   void spin_lockstep() {
-    const ClockSpec& cs = dep.manifest.clock;
-    // 1. Join: every endpoint matched with its peers in the deployment.
-    const Time join_start = steady_now();
-    Time last_report = join_start;
-    for (;;) {
-      if (stop_flag) return;
-      const std::string missing = unmatched_ports();
-      if (missing.empty()) break;
-      const Time now = steady_now();
-      if (now - join_start > cs.join_timeout) {
-        result.exit_code = 2;
-        request_stop("join timeout after " + std::to_string(to_seconds(cs.join_timeout)) + " s, unmatched: " + missing);
-        log().error("{}", current_stop_reason());
-        return;
-      }
-      if (now - last_report > std::chrono::seconds(5)) {
-        log().info("waiting for peers: {}", missing);
-        last_report = now;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    log().info("{}: all endpoints matched; ready for the clock", host);
-    send_ack(encircle_msg_CLOCK_CLIENT_READY, 0, Time{0}, "");
-
-    // 2. Ticks.
-    dds::WaitSet tick_ws(*participant);
-    tick_ws.attach(tick_reader->read_condition(), 1);
-    dds::WaitSet data_ws(*participant);
-    dds_attach_t token = 0;
-    for (auto& in : instances) {
-      for (auto& p : in.ctx->ports()) {
-        if (p->reader) data_ws.attach(p->reader->read_condition(), token++);
-      }
-    }
-    std::uint64_t ticks = 0;
-    Time last_tick_wall = steady_now();
-    Time t{0};
-    bool leaving = false;
-    while (!leaving) {
-      if (stop_flag) {
-        send_ack(encircle_msg_CLOCK_CLIENT_LEAVING, ticks, t, current_stop_reason());
-        break;
-      }
-      tick_ws.wait(std::chrono::milliseconds(200));
-      struct Tick {
-        std::uint64_t k;
-        Time time;
-        std::map<std::string, std::uint64_t> written;
-      };
-      std::vector<Tick> pending;
-      for (const auto& s : tick_reader->take()) {
-        Tick tk{s.data.tick, dds::from_msg_time(s.data.time), {}};
-        for (const auto& c : dds::as_span(s.data.written)) tk.written[std::string(dds::view(c.topic))] = c.count;
-        pending.push_back(std::move(tk));
-      }
-      if (pending.empty()) {
-        if (tick_reader->matched().current_count == 0) {
-          request_stop("clock master left");
-          break;
-        }
-        if (steady_now() - last_tick_wall > cs.tick_timeout + cs.join_timeout) {
-          result.exit_code = 2;
-          request_stop("no clock tick for " + std::to_string(to_seconds(steady_now() - last_tick_wall)) + " s");
-          break;
-        }
-        continue;
-      }
-      last_tick_wall = steady_now();
-      for (const auto& tk : pending) {
-        std::string missing;
-        if (!await_inputs(tk.written, data_ws, cs.tick_timeout, missing)) {
-          result.exit_code = 2;
-          request_stop("tick " + std::to_string(tk.k) + ": inputs written at the previous tick did not arrive within " +
-                       std::to_string(to_seconds(cs.tick_timeout)) + " s: " + missing);
-          log().error("{}", current_stop_reason());
-          send_ack(encircle_msg_CLOCK_CLIENT_LEAVING, ticks, tk.time, current_stop_reason());
-          leaving = true;
-          break;
-        }
-        t = tk.time;
-        clock->set_sim_time(t);
-        for (auto& in : instances) {
-          for (auto& p : in.ctx->ports()) {
-            if (p->reader) deliver_held(in, *p, t);
-          }
-          if (in.state == encircle_msg_STATE_ACTIVE) run_timers(in, t);
-        }
-        drain_events();
-        ++ticks;
-        std::string reason = component_stop_request();
-        if (reason.empty() && opt.duration && t - Time{0} >= *opt.duration) reason = "duration reached";
-        if (reason.empty() && stop_flag) reason = current_stop_reason();
-        if (!reason.empty()) {
-          request_stop(reason);
-          send_ack(encircle_msg_CLOCK_CLIENT_LEAVING, ticks, t, reason);
-          leaving = true;
-          break;
-        }
-        send_ack(encircle_msg_CLOCK_CLIENT_TICK_DONE, ticks, t, "");
-      }
-      publish_status_if_due();
-    }
-    result.ticks = ticks;
-    result.sim_seconds = t.seconds();
+    const auto r = lockstep_client->run(*this, stop);
+    if (r.failed) result.exit_code = 2;
+    result.ticks = r.ticks;
+    result.sim_seconds = r.last.seconds();
   }
 
   // ------------------------------------------------------------------- lockstep coordinator
   void coordinate() {
-    const ClockSpec& cs = dep.manifest.clock;
     try {
-      dds::Writer<msg::LockstepTick> tick_writer(*participant, kTickTopic, lockstep_protocol_qos());
-      dds::QosProfile ros_clock_qos;  // best effort keep last 1, for ROS 2 tools (use_sim_time)
-      dds::Writer<ros_msg::Clock> clock_writer(*participant, kClockTopic, ros_clock_qos);
-      dds::Reader<msg::ClockAck> acks(*participant, kAckTopic, lockstep_protocol_qos());
       std::set<std::string> hosts;
       for (const auto& h : dep.manifest.hosts) hosts.insert(h.name);
-      std::map<std::string, std::int64_t> done;  // host -> last finished tick time (ns), -1 = ready
-      std::map<std::string, std::map<std::string, std::uint64_t>> written;  // host -> topic -> count
-      std::string leaving_reason;
-      auto pump = [&] {
-        for (const auto& s : acks.take()) {
-          const std::string c(dds::view(s.data.client));
-          if (!hosts.count(c)) continue;
-          if (s.data.state == encircle_msg_CLOCK_CLIENT_READY) {
-            done.emplace(c, -1);
-            continue;
-          }
-          done[c] = dds::from_msg_time(s.data.time).ns;
-          auto& w = written[c];
-          for (const auto& tc : dds::as_span(s.data.written)) w[std::string(dds::view(tc.topic))] = tc.count;
-          if (s.data.state == encircle_msg_CLOCK_CLIENT_LEAVING && leaving_reason.empty()) {
-            leaving_reason = c + " left: " + std::string(dds::view(s.data.detail));
-          }
-        }
-      };
-      auto missing = [&](std::int64_t at_least) {
-        std::string m;
-        for (const auto& h : hosts) {
-          auto it = done.find(h);
-          if (it == done.end() || it->second < at_least) m += (m.empty() ? "" : ", ") + h;
-        }
-        return m;
-      };
-      // Join.
-      const Time join_start = steady_now();
-      Time last_report = join_start;
-      while (!missing(-1).empty()) {
-        if (stop_flag) return;
-        if (!leaving_reason.empty()) throw std::runtime_error("while joining, " + leaving_reason);
-        if (steady_now() - join_start > cs.join_timeout) {
-          throw std::runtime_error("hosts did not join within " + std::to_string(to_seconds(cs.join_timeout)) +
-                                   " s: " + missing(-1));
-        }
-        if (steady_now() - last_report > std::chrono::seconds(5)) {
-          log().info("clock master waiting for hosts: {}", missing(-1));
-          last_report = steady_now();
-        }
-        acks.wait_for_data(std::chrono::milliseconds(50));
-        pump();
-      }
-      if (!tick_writer.wait_for_readers(static_cast<int>(hosts.size()), cs.join_timeout)) {
-        throw std::runtime_error("not every host's tick reader matched");
-      }
-      log().info("clock master: {} hosts joined; step {} ms, rate {}", hosts.size(), to_seconds(cs.step) * 1e3,
-                 cs.rate == 0 ? std::string("max") : std::to_string(cs.rate));
-      const Time wall_start = steady_now();
-      for (std::int64_t k = 0;; ++k) {
-        const Time t{k * cs.step.count()};
-        if (cs.rate > 0) {
-          const Time due = wall_start + seconds_to_duration(t.seconds() / cs.rate);
-          const Duration wait = due - steady_now();
-          if (wait.count() > 0) std::this_thread::sleep_for(wait);
-        }
-        std::map<std::string, std::uint64_t> totals;
-        for (const auto& [h, w] : written) {
-          for (const auto& [topic, n] : w) totals[topic] += n;
-        }
-        dds::Sample<msg::LockstepTick> tick;
-        tick->tick = static_cast<std::uint64_t>(k);
-        tick->time = dds::to_msg_time(t);
-        auto* buf = dds::resize_sequence(tick->written, static_cast<std::uint32_t>(totals.size()));
-        std::size_t i = 0;
-        for (const auto& [topic, n] : totals) {
-          dds::set_string(buf[i].topic, topic);
-          buf[i++].count = n;
-        }
-        tick_writer.write(*tick);
-        ros_msg::Clock c{dds::to_msg_time(t)};
-        clock_writer.write(c);
-        const Time tick_start = steady_now();
-        while (!missing(t.ns).empty()) {
-          if (stop_flag && leaving_reason.empty()) leaving_reason = current_stop_reason();
-          if (steady_now() - tick_start > cs.tick_timeout) {
-            throw std::runtime_error("tick at t = " + std::to_string(t.seconds()) + " s: no answer within " +
-                                     std::to_string(to_seconds(cs.tick_timeout)) + " s from " + missing(t.ns));
-          }
-          acks.wait_for_data(std::chrono::milliseconds(20));
-          pump();
-          if (!leaving_reason.empty() && acks.matched().current_count < static_cast<int>(hosts.size())) break;
-        }
-        if (!leaving_reason.empty()) {
-          log().info("clock master: ending the run at t = {:.3f} s ({})", t.seconds(), leaving_reason);
-          break;
-        }
-      }
-      tick_writer.wait_for_acks(std::chrono::seconds(1));
+      lockstep::ClockMaster master(*participant, dep.manifest.clock, std::move(hosts));
+      master.run(stop);
     } catch (const std::exception& e) {
       coordinator_failed = true;
       coordinator_error = e.what();
       log().error("clock master: {}", e.what());
     }
-    request_stop(coordinator_failed ? "clock master failed: " + coordinator_error : "clock master ended the run");
+    request_stop(coordinator_failed ? "clock master failed: " + coordinator_error
+                                    : "clock master ended the run");
   }
 };
 
@@ -730,7 +515,9 @@ Container::~Container() {
   }
 }
 
-void Container::stop(const std::string& reason) { impl_->request_stop(reason); }
+void Container::stop(const std::string& reason) {
+  impl_->request_stop(reason);
+}
 
 RunResult Container::run() {
   Impl& I = *impl_;
@@ -757,7 +544,8 @@ RunResult Container::run() {
   try {
     I.setup();
     if (I.dep.manifest.clock.mode == ClockMode::kLockstep) {
-      if (I.dep.manifest.clock.master == I.host) I.coordinator = std::thread([&I] { I.coordinate(); });
+      if (I.dep.manifest.clock.master == I.host)
+        I.coordinator = std::thread([&I] { I.coordinate(); });
       I.spin_lockstep();
     } else {
       I.spin_wall();
@@ -777,7 +565,7 @@ RunResult Container::run() {
     I.log().error("teardown: {}", e.what());
   }
   if (I.result.exit_code == 0 && I.any_error()) I.result.exit_code = 1;
-  I.result.reason = I.current_stop_reason();
+  I.result.reason = I.stop.reason();
   I.result.wall_seconds = to_seconds(steady_now() - wall_start);
   if (I.opt.install_signal_handlers) {
     g_signal_target = nullptr;

@@ -53,9 +53,12 @@ class ReaderCore {
              const QosProfile& qos);
 
   MatchedStatus matched() const { return subscription_matched(reader_.get()); }
-  IncompatibleQosStatus incompatible_qos() const { return requested_incompatible_qos(reader_.get()); }
+  IncompatibleQosStatus incompatible_qos() const {
+    return requested_incompatible_qos(reader_.get());
+  }
   DeadlineMissedStatus deadline_missed() const { return requested_deadline_missed(reader_.get()); }
   LivelinessChangedStatus liveliness() const { return liveliness_changed(reader_.get()); }
+  SampleLostStatus sample_lost() const { return dds::sample_lost(reader_.get()); }
   /// Blocks until at least n writers are matched or the timeout passes; true if matched.
   bool wait_for_writers(int n, Duration timeout) const;
   /// Blocks until a sample is available or the timeout passes; true if data is available.

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Endpoint status snapshots (matched, incompatible QoS with the policy's name, deadline,
-/// liveliness) read from Cyclone on demand.
+/// liveliness, sample lost) read from Cyclone on demand.
 #include <dds/dds.h>
 
 #include <cstdint>
@@ -20,6 +20,11 @@ struct IncompatibleQosStatus {
 struct DeadlineMissedStatus {
   std::int32_t total_count = 0;
 };
+/// Samples the reader lost (Cyclone 0.10 counts samples its reader cache rejected, not datagrams
+/// that never arrived: see tests/qos_loss).
+struct SampleLostStatus {
+  std::int32_t total_count = 0;
+};
 struct LivelinessChangedStatus {
   std::int32_t alive_count = 0;
   std::int32_t not_alive_count = 0;
@@ -32,5 +37,6 @@ IncompatibleQosStatus requested_incompatible_qos(dds_entity_t reader);
 DeadlineMissedStatus offered_deadline_missed(dds_entity_t writer);
 DeadlineMissedStatus requested_deadline_missed(dds_entity_t reader);
 LivelinessChangedStatus liveliness_changed(dds_entity_t reader);
+SampleLostStatus sample_lost(dds_entity_t reader);
 
 }  // namespace encircle::dds

@@ -11,6 +11,10 @@
 
 namespace encircle::dds {
 
+/// Cyclone's wall clock (dds_time(), ns since the UNIX epoch): the clock of WaitSet::wait_until
+/// and of the source timestamps Cyclone stamps.
+Time cyclone_now();
+
 /// A guard condition: set() wakes every waitset it is attached to.
 class GuardCondition {
  public:

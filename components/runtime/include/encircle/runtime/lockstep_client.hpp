@@ -1,0 +1,74 @@
+#pragma once
+/// @file
+/// A container's side of the lockstep protocol (docs/architecture.md, "Time"): join once every
+/// endpoint matched its peers, then for each tick wait until every sample written up to the
+/// previous tick has arrived, run the tick, and ack with this host's written counts.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "encircle/dds/endpoint.hpp"
+#include "encircle/dds/participant.hpp"
+#include "encircle/dds/waitset.hpp"
+#include "encircle/runtime/lockstep.hpp"
+#include "encircle/runtime/manifest.hpp"
+
+namespace encircle::runtime::lockstep {
+
+/// What the lockstep client drives: one host's executor (the container, or a fake in tests).
+/// Called on the client's thread only.
+class LockstepHost {
+ public:
+  virtual ~LockstepHost() = default;
+  /// Endpoints that have fewer peers than the deployment says ("" when all are matched).
+  virtual std::string unmatched_ports() = 0;
+  /// The readers whose samples the ticks count (attached to the client's waitset).
+  virtual std::vector<const dds::ReaderCore*> readers() = 0;
+  /// Takes everything the readers hold into the executor's queues; returns the samples received
+  /// so far, per topic.
+  virtual TopicCounts take_inputs() = 0;
+  /// Runs the tick at simulation time t: delivers the samples written before t, runs due timers.
+  virtual void run_tick(Time t) = 0;
+  /// Samples this host has written so far, per topic.
+  virtual TopicCounts written() = 0;
+  /// Non-empty when the run must end after the tick at time t (a component's request, duration).
+  virtual std::string end_of_run(Time t) = 0;
+  /// Between ticks (status publishing).
+  virtual void idle() {}
+};
+
+/// How a lockstep client's run ended.
+struct ClientResult {
+  bool failed = false;      ///< join timeout, missing inputs, or the master silent too long
+  std::uint64_t ticks = 0;  ///< ticks run
+  Time last{0};             ///< simulation time of the last tick run
+};
+
+/// Owns the tick reader and the ack writer of one host.
+class LockstepClient {
+ public:
+  LockstepClient(dds::Participant& participant, std::string host, const ClockSpec& spec);
+  ~LockstepClient();
+  LockstepClient(const LockstepClient&) = delete;
+  LockstepClient& operator=(const LockstepClient&) = delete;
+
+  /// Whom the client still waits for before joining: the host's unmatched endpoints and the
+  /// clock master's ("" when matched).
+  std::string unmatched(LockstepHost& host) const;
+  /// Joins and follows the master's ticks until the run ends. Every reason to end goes through
+  /// `stop` (the first one wins); the master learns it from a LEAVING ack.
+  ClientResult run(LockstepHost& host, StopRequest& stop);
+
+ private:
+  struct Endpoints;
+  void ack(Ack::State state, std::uint64_t tick, Time t, const std::string& detail,
+           LockstepHost& host);
+  bool await_inputs(const TopicCounts& expected, LockstepHost& host, dds::WaitSet& ws,
+                    const StopRequest& stop, std::string& missing);
+  std::string host_;
+  ClockSpec spec_;
+  dds::Participant& participant_;
+  std::unique_ptr<Endpoints> ep_;
+};
+
+}  // namespace encircle::runtime::lockstep

@@ -1,0 +1,191 @@
+// The lockstep protocol's pieces on their own: the visibility rule of held samples, the clock
+// master's ack ledger, and a clock master driving two clients whose executors are fakes (no
+// components, no container), over DDS on a domain of the test's own.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/runtime/clock_master.hpp"
+#include "encircle/runtime/lockstep_client.hpp"
+#include "encircle/test/dds_test.hpp"
+
+using namespace encircle;
+using namespace encircle::runtime;
+using namespace encircle::runtime::lockstep;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+dds::OwnedSample header(std::uint32_t seq) {
+  dds::Sample<msg::Header> h;
+  h->seq = seq;
+  return dds::OwnedSample(dds::TypeSupport<msg::Header>::descriptor(), &h.get());
+}
+
+std::uint32_t seq_of(const HeldSamples::Held& h) {
+  return static_cast<const msg::Header*>(h.sample.get())->seq;
+}
+
+}  // namespace
+
+// Samples stamped 10, 20, 20, 30 ms. At t = 20 ms only the one written before 20 ms is visible;
+// at t = 30 ms the two stamped 20 ms (in arrival order); the one stamped 30 ms stays held.
+TEST(HeldSamples, ASampleBecomesVisibleAtTheFirstTickAfterItsTimestamp) {
+  HeldSamples h;
+  h.push(header(3), Time{30 * kMs});
+  h.push(header(1), Time{20 * kMs});
+  h.push(header(0), Time{10 * kMs});
+  h.push(header(2), Time{20 * kMs});
+  auto a = h.release(Time{20 * kMs}, std::nullopt);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(seq_of(a[0]), 0u);
+  auto b = h.release(Time{30 * kMs}, std::nullopt);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(seq_of(b[0]), 1u);  // same timestamp: arrival order kept
+  EXPECT_EQ(seq_of(b[1]), 2u);
+  EXPECT_EQ(h.size(), 1u);
+  EXPECT_EQ(h.superseded(), 0u);
+}
+
+// Five samples visible at once with keep_last 2: the newest two are delivered, three superseded.
+TEST(HeldSamples, KeepLastDepthDeliversOnlyTheNewest) {
+  HeldSamples h;
+  for (std::uint32_t i = 0; i < 5; ++i) h.push(header(i), Time{static_cast<std::int64_t>(i) * kMs});
+  const auto out = h.release(Time{10 * kMs}, std::size_t{2});
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(seq_of(out[0]), 3u);
+  EXPECT_EQ(seq_of(out[1]), 4u);
+  EXPECT_EQ(h.superseded(), 3u);
+  EXPECT_TRUE(h.empty());
+}
+
+TEST(AckLedger, TracksJoinTicksAndWrittenTotals) {
+  AckLedger l({"a", "b"});
+  EXPECT_EQ(l.not_ready(), "a, b");
+  l.record(Ack{"a", Ack::State::kReady, 0, Time{0}, "", {}});
+  l.record(Ack{"intruder", Ack::State::kReady, 0, Time{0}, "", {}});  // not a host: ignored
+  EXPECT_EQ(l.not_ready(), "b");
+  l.record(Ack{"b", Ack::State::kReady, 0, Time{0}, "", {}});
+  EXPECT_EQ(l.not_ready(), "");
+  EXPECT_EQ(l.not_done(Time{0}), "a, b");
+  l.record(Ack{"a", Ack::State::kTickDone, 1, Time{0}, "", {{"rt/x", 2}, {"rt/y", 1}}});
+  l.record(Ack{"b", Ack::State::kTickDone, 1, Time{0}, "", {{"rt/x", 3}}});
+  EXPECT_EQ(l.not_done(Time{0}), "");
+  EXPECT_EQ(l.not_done(Time{10 * kMs}), "a, b");
+  // Counts are cumulative per host: a later ack replaces the host's count, totals add hosts.
+  l.record(Ack{"a", Ack::State::kTickDone, 2, Time{10 * kMs}, "", {{"rt/x", 4}}});
+  EXPECT_EQ(l.totals(), (TopicCounts{{"rt/x", 7}, {"rt/y", 1}}));
+  EXPECT_EQ(l.not_done(Time{10 * kMs}), "b");
+  EXPECT_EQ(l.leaving_reason(), "");
+  l.record(Ack{"b", Ack::State::kLeaving, 2, Time{10 * kMs}, "done", {}});
+  l.record(Ack{"a", Ack::State::kLeaving, 3, Time{20 * kMs}, "later", {}});
+  EXPECT_EQ(l.leaving_reason(), "b left: done");  // the first one to leave
+}
+
+namespace {
+
+/// An executor without components: writes one sample per tick on rt/x (host "w"), or reads rt/x
+/// and reports as received whatever `received` says (host "r").
+struct FakeHost : LockstepHost {
+  std::string name;
+  std::atomic<std::uint64_t>* shared = nullptr;  // w: written so far; r: what arrived
+  bool writes = false;
+  bool starve = false;  // r: never report anything as received
+  Time end_at{INT64_MAX};
+  std::vector<std::int64_t> ticks_ms;
+
+  std::string unmatched_ports() override { return ""; }
+  std::vector<const dds::ReaderCore*> readers() override { return {}; }
+  TopicCounts take_inputs() override {
+    if (writes) return {};
+    return {{"rt/x", starve ? 0 : shared->load()}};
+  }
+  void run_tick(Time t) override {
+    ticks_ms.push_back(t.ns / kMs);
+    if (writes) ++*shared;
+  }
+  TopicCounts written() override {
+    if (!writes) return {};
+    return {{"rt/x", shared->load()}};
+  }
+  std::string end_of_run(Time t) override { return t >= end_at ? "duration reached" : ""; }
+};
+
+ClockSpec spec(Duration tick_timeout) {
+  ClockSpec s;
+  s.mode = ClockMode::kLockstep;
+  s.step = 10ms;
+  s.master = "w";
+  s.join_timeout = 20s;
+  s.tick_timeout = tick_timeout;
+  return s;
+}
+
+struct Outcome {
+  ClientResult w, r;
+  StopRequest stop_w, stop_r, stop_master;
+  std::string master_error;
+};
+
+void run(Outcome& out, FakeHost& w, FakeHost& r, const ClockSpec& s, int domain) {
+  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)),
+      pr(test::loopback(domain));
+  LockstepClient cw(pw, "w", s), cr(pr, "r", s);
+  std::thread tw([&] { out.w = cw.run(w, out.stop_w); });
+  std::thread tr([&] { out.r = cr.run(r, out.stop_r); });
+  {
+    ClockMaster m(pm, s, {"w", "r"});
+    try {
+      m.run(out.stop_master);
+    } catch (const std::exception& e) {
+      out.master_error = e.what();
+    }
+  }  // the master's writers go: a client still waiting sees "clock master left"
+  tw.join();
+  tr.join();
+}
+
+}  // namespace
+
+// The writer ends the run after the tick at 100 ms: both hosts ran ticks 0, 10, ..., 100 ms, in
+// order, the reader never lacked an input the ticks announced, and the master ended cleanly.
+TEST(ClockMaster, DrivesTwoClientsTickByTickUntilOneLeaves) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{100 * kMs};
+  r.name = "r", r.shared = &written;
+  Outcome out;
+  run(out, w, r, spec(20s), test::unique_domain());
+  EXPECT_EQ(out.master_error, "");
+  EXPECT_FALSE(out.w.failed);
+  EXPECT_FALSE(out.r.failed);
+  std::vector<std::int64_t> expected;
+  for (int k = 0; k <= 10; ++k) expected.push_back(10 * k);
+  EXPECT_EQ(w.ticks_ms, expected);
+  EXPECT_EQ(r.ticks_ms, expected);
+  EXPECT_EQ(out.w.ticks, 11u);
+  EXPECT_EQ(out.stop_w.reason(), "duration reached");
+  EXPECT_EQ(written.load(), 11u);
+}
+
+// The reader's inputs never arrive: the tick after the writer's first sample announces rt/x = 1,
+// the reader gives up after the tick timeout naming the topic and the counts, and leaves.
+TEST(ClockMaster, AClientWhoseInputsDoNotArriveFailsNamingTheTopic) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true;
+  r.name = "r", r.shared = &written, r.starve = true;
+  Outcome out;
+  run(out, w, r, spec(1s), test::unique_domain());
+  EXPECT_TRUE(out.r.failed);
+  EXPECT_NE(out.stop_r.reason().find("tick 1: inputs written at the previous tick did not arrive"),
+            std::string::npos)
+      << out.stop_r.reason();
+  EXPECT_NE(out.stop_r.reason().find("rt/x 0/1"), std::string::npos) << out.stop_r.reason();
+  EXPECT_EQ(r.ticks_ms, std::vector<std::int64_t>{0});
+}
