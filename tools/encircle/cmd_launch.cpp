@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "cli.hpp"
@@ -47,13 +48,16 @@ int run_host(const LaunchArgs& a) {
   if (a.duration_s >= 0) ro.duration = encircle::seconds_to_duration(a.duration_s);
   encircle::runtime::Container c(*d, a.host, ro);
   const auto r = c.run();
-  encircle::runtime::Logger("launch").info("{}: ended after {:.2f} s system time, {:.2f} s wall ({}), exit {}",
-                                            a.host, r.sim_seconds, r.wall_seconds, r.reason, r.exit_code);
+  encircle::runtime::Logger("launch").info(
+      "{}: ended after {:.2f} s system time, {:.2f} s wall ({}), exit {}", a.host, r.sim_seconds,
+      r.wall_seconds, r.reason, r.exit_code);
   return r.exit_code;
 }
 
 volatile sig_atomic_t g_forward = 0;
-void on_signal(int sig) { g_forward = sig; }
+void on_signal(int sig) {
+  g_forward = sig;
+}
 
 int run_all(const LaunchArgs& a) {
   auto d = encircle::cli::load_deployment(a.manifest, true, a.overrides);
@@ -67,8 +71,8 @@ int run_all(const LaunchArgs& a) {
   sigaction(SIGTERM, &sa, nullptr);
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& h : d->manifest.hosts) {
-    std::vector<std::string> args = {self, "--log-level", a.log_level, "launch", a.manifest, "--host", h.name,
-                                     "--run-dir", a.run_dir};
+    std::vector<std::string> args = {self,     "--log-level", a.log_level, "launch", a.manifest,
+                                     "--host", h.name,        "--run-dir", a.run_dir};
     if (a.duration_s >= 0) {
       args.push_back("--duration");
       args.push_back(std::to_string(a.duration_s));
@@ -132,32 +136,40 @@ int run_all(const LaunchArgs& a) {
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int worst = 0;
-  std::ofstream out(a.run_dir + "/launch.json");
-  out << "{\n  \"manifest\": \"" << a.manifest << "\",\n  \"wall_seconds\": " << wall << ",\n  \"hosts\": {";
-  bool first = true;
+  // launch.json: keys in this order (ordered_json), hosts by name, two-space indent.
+  nlohmann::ordered_json j;
+  j["manifest"] = a.manifest;
+  j["wall_seconds"] = wall;
+  j["hosts"] = nlohmann::ordered_json::object();
   for (const auto& [h, c] : codes) {
-    out << (first ? "\n" : ",\n") << "    \"" << h << "\": " << c;
-    first = false;
+    j["hosts"][h] = c;
     worst = std::max(worst, c);
     if (c != 0) std::cerr << "launch: host " << h << " exited with " << c << "\n";
   }
-  out << "\n  }\n}\n";
+  std::ofstream(a.run_dir + "/launch.json") << j.dump(2) << "\n";
   return worst;
 }
 
 void setup(CLI::App& root, int& exit_code) {
   auto a = std::make_shared<LaunchArgs>();
-  auto* cmd = root.add_subcommand("launch", "run a deployment: one host here (--host) or every host (--all)");
-  cmd->add_option("manifest", a->manifest, "deployment manifest (YAML)")->required()->check(CLI::ExistingFile);
+  auto* cmd = root.add_subcommand("launch",
+                                  "run a deployment: one host here (--host) or every host (--all)");
+  cmd->add_option("manifest", a->manifest, "deployment manifest (YAML)")
+      ->required()
+      ->check(CLI::ExistingFile);
   auto* host = cmd->add_option("--host", a->host, "run this host's components in this process");
-  auto* all = cmd->add_flag("--all", a->all, "run every host of the manifest on this machine, one process each");
+  auto* all = cmd->add_flag("--all", a->all,
+                            "run every host of the manifest on this machine, one process each");
   host->excludes(all);
-  cmd->add_option("--duration", a->duration_s, "end the run after this many seconds of system time")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--duration", a->duration_s, "end the run after this many seconds of system time")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--run-dir", a->run_dir, "where components write outputs and logs");
-  cmd->add_option("--domain", a->domain, "use this DDS domain instead of the manifest's")->check(CLI::Range(0, 230));
+  cmd->add_option("--domain", a->domain, "use this DDS domain instead of the manifest's")
+      ->check(CLI::Range(0, 230));
   a->overrides.add(cmd);
   cmd->callback([a, &exit_code] {
-    if (a->host.empty() && !a->all) throw CLI::ValidationError("launch", "give --host NAME or --all");
+    if (a->host.empty() && !a->all)
+      throw CLI::ValidationError("launch", "give --host NAME or --all");
     a->log_level = encircle::cli::log_level();
     exit_code = a->all ? run_all(*a) : run_host(*a);
   });
