@@ -6,6 +6,11 @@ encircle_add_library(NAME bag EXPORTED
     src/mcap.cpp
     src/bag_writer.cpp
     src/bag_reader.cpp
+    src/reader_file.cpp
+    src/reader_records.cpp
+    src/reader_index.cpp
+    src/reader_recovery.cpp
+    src/message_cursor.cpp
   PUBLIC_DEPS encircle::core
   PRIVATE_DEPS encircle::introspection)
 # zstd chunk compression when Debian's libzstd-dev is installed (it is on the dev machines);

@@ -209,7 +209,8 @@ TEST_F(BagTest, InfoFromTheSummaryCountsEveryTopic) {
   EXPECT_EQ(info.duration.count(), 598 * kMs);
 }
 
-TEST_F(BagTest, FormattedInfoListsTopicsAndDamage) {
+// The info of a cut recording (its text form is recorder::format_bag_info, tests/recorder).
+TEST_F(BagTest, InfoOfACutFileListsTopicsAndDamage) {
   // 3 messages on "a" at 0, 0.5, 1 s: 2 intervals in 1 s = 2 Hz.
   {
     BagWriter w(file());
@@ -221,14 +222,16 @@ TEST_F(BagTest, FormattedInfoListsTopicsAndDamage) {
   }
   const auto bytes = read_file(file());
   write_file(file("cut.mcap"), bytes, bytes.size() - 1);
-  const std::string text = format_info(BagReader(file("cut.mcap")).info());
-  EXPECT_NE(text.find("indexed:     no: read by linear scan"), std::string::npos) << text;
-  EXPECT_NE(text.find("duration:    1.000 s"), std::string::npos) << text;
-  EXPECT_NE(text.find("messages:    3\n"), std::string::npos) << text;
-  EXPECT_NE(text.find("       3 msgs     2.000 Hz  builtin_interfaces::msg::dds_::Time_  [state]"),
-            std::string::npos)
-      << text;
-  EXPECT_NE(text.find("damage:\n  at byte "), std::string::npos) << text;
+  const BagInfo info = BagReader(file("cut.mcap")).info();
+  EXPECT_FALSE(info.has_summary);  // read by linear scan
+  EXPECT_EQ(info.duration, Duration(1000 * kMs));
+  EXPECT_EQ(info.message_count, 3u);
+  ASSERT_EQ(info.topics.size(), 1u);
+  EXPECT_EQ(info.topics[0].message_count, 3u);
+  EXPECT_DOUBLE_EQ(info.topics[0].rate_hz, 2.0);
+  EXPECT_EQ(info.topics[0].dds_type_name, "builtin_interfaces::msg::dds_::Time_");
+  EXPECT_EQ(info.topics[0].qos_profile, "state");
+  EXPECT_FALSE(info.damage.empty());
 }
 
 TEST_F(BagTest, ChannelMetadataAndSchemasMakeTheFileSelfDescribing) {

@@ -36,7 +36,7 @@ struct TopicInfo {
   double rate_hz = 0.0;  ///< (count - 1) / (last - first); 0 with fewer than 2 messages
 };
 
-/// What `encircle bag info` prints.
+/// What `encircle bag info` prints (as text: recorder::format_bag_info).
 struct BagInfo {
   std::filesystem::path path;
   std::uint64_t file_size = 0;
@@ -53,10 +53,6 @@ struct BagInfo {
   std::vector<TopicInfo> topics;  ///< sorted by topic
   std::vector<Damage> damage;
 };
-
-/// BagInfo as the text `encircle bag info` prints (rosbag-info style: one line per field, one per
-/// topic, then every damage with its byte offset).
-std::string format_info(const BagInfo& info);
 
 /// Which messages a cursor returns.
 struct MessageFilter {
