@@ -4,7 +4,9 @@
 encircle_add_library(NAME introspection EXPORTED
   SOURCES
     src/types.cpp
+    src/idl_lexer.cpp
     src/idl_parser.cpp
+    src/type_registry.cpp
     src/schema_idl.cpp
     src/cdr.cpp
     src/json.cpp
