@@ -432,6 +432,9 @@ TEST(CameraDevice, MissingDeviceIsRetried) {
     seen.insert(seen.end(), r.events.begin(), r.events.end());
     std::this_thread::sleep_for(5ms);
   }
+  // The device thread may have made every retry between two polls: collect what it queued since.
+  const auto last = cam.poll(kT0);
+  seen.insert(seen.end(), last.events.begin(), last.events.end());
   const auto s = cam.stats();
   EXPECT_GE(s.open_failures, 4u);  // the first open + at least 3 retries
   EXPECT_EQ(s.source_losses, 1u);
