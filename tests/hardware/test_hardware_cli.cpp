@@ -128,7 +128,9 @@ TEST(HardwareCli, PubTypesFromTheReaderAndNamesBadFields) {
   const int domain = test::unique_domain();
   const std::string topic = test::unique_topic("cmd_vel");
   dds::Participant p(test::loopback(domain));
-  dds::Reader<ros_msg::Twist> r(p, topic, test::keep_all(dds::Reliability::kBestEffort));
+  // Reliable (pub's writer is): a best-effort reader loses a sample written before it has matched
+  // the writer back, which a loaded machine makes likely within pub's 200 ms grace.
+  dds::Reader<ros_msg::Twist> r(p, topic, test::keep_all(dds::Reliability::kReliable));
   const std::string d = std::to_string(domain);
   Child pub({ENCIRCLE_EXE, "pub", topic, "{linear: {x: 0.1}, angular: {z: -0.3}}", "--domain", d,
              "--rate", "20", "--count", "3", "--wait", "10"},
