@@ -9,6 +9,7 @@ encircle_add_library(NAME coslam_core
     src/map.cpp
     src/initializer.cpp
     src/scale.cpp
+    src/moving_region.cpp
     src/coslam.cpp
     src/mapping.cpp
   PUBLIC_DEPS encircle::core encircle::geometry encircle::feature_tracker_core Eigen3::Eigen opencv_core

@@ -5,6 +5,7 @@ encircle_add_test(NAME test_coslam
     test_map.cpp
     test_initializer.cpp
     test_scale.cpp
+    test_moving_region.cpp
   DEPS encircle::coslam_core Ceres::ceres opencv_core opencv_aruco)
 # The BA Jacobian tests check the private cost function directly.
 if(TARGET test_coslam)

@@ -84,15 +84,6 @@ void PoseOptions::validate() const {
   c.throw_if_any();
 }
 
-void MovingObjectOptions::validate() const {
-  OptionChecker c("coslam.moving_object");
-  c.gt("radius_m", radius_m, 0.0)
-      .ge("height_margin_m", height_margin_m, 0.0)
-      .ge("min_points", min_points, 3);
-  c.ge("hold_s", hold_s, 0.0).gt("velocity_time_constant_s", velocity_time_constant_s, 0.0);
-  c.throw_if_any();
-}
-
 void KeyFrameOptions::validate() const {
   OptionChecker c("coslam.key_frames");
   c.ge("min_interval_frames", min_interval_frames, 1).gt("translation_m", translation_m, 0.0);
@@ -156,7 +147,8 @@ CoSlamOptions propagate_sigma(CoSlamOptions o) {
 CoSlam::Impl::Impl(CoSlamOptions o)
     : opt(propagate_sigma(std::move(o))),
       nc(static_cast<int>(opt.camera_names.size())),
-      map(nc, opt.classifier) {
+      map(nc, opt.classifier),
+      region(opt.moving_object) {
   cams.resize(static_cast<std::size_t>(nc));
   for (int c = 0; c < nc; ++c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
@@ -171,7 +163,7 @@ CoSlam::Impl::Impl(CoSlamOptions o)
   epipolar_gate_px = std::sqrt(chi2_quantile(1, 1.0 - opt.classifier.false_alarm_probability)) *
                      std::sqrt(2.0) * opt.pixel_sigma_px;
   key_frame_now.assign(static_cast<std::size_t>(nc), 0);
-  region_box.assign(static_cast<std::size_t>(nc), {0.0, 0.0, -1.0, -1.0});
+  region_box.assign(static_cast<std::size_t>(nc), RegionImageBox{});
 }
 
 CoSlam::CoSlam(CoSlamOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
@@ -536,8 +528,7 @@ void CoSlam::Impl::update_pose(int c) {
   for (std::uint64_t id : cr.order) {
     const MapPoint* p = static_cast<const Map&>(map).point_of_track(c, id);
     if (p == nullptr || p->point_class == PointClass::kDynamic) continue;
-    if (region.contains(p->p_world, opt.moving_object.radius_m, opt.moving_object.height_margin_m))
-      continue;
+    if (region.contains(p->p_world)) continue;
     const Eigen::Vector2d& uv = cr.tracks.find(id)->second.uv_px;
     const int bx =
         std::clamp(static_cast<int>(uv.x() * po.grid_cols / K.width_px), 0, po.grid_cols - 1);
@@ -670,10 +661,8 @@ void CoSlam::Impl::classify(FrameResult& r) {
   }
   const MovingObjectOptions& mob = opt.moving_object;
   std::function<bool(const Eigen::Vector3d&)> on_object;
-  if (mob.enabled && mob.keep_still_points_dynamic && region.valid) {
-    on_object = [&](const Eigen::Vector3d& p) {
-      return region.contains(p, mob.radius_m, mob.height_margin_m);
-    };
+  if (mob.enabled && mob.keep_still_points_dynamic && region.valid()) {
+    on_object = [&](const Eigen::Vector3d& p) { return region.contains(p); };
   }
   r.counts = map.classify(views_by_point, frame, on_object);
   const MappingOptions& mo = opt.mapping;
@@ -986,90 +975,26 @@ void CoSlam::Impl::apply_scale(double f, const Eigen::Vector3d& pivot) {
 // ---- the moving object's region ---------------------------------------------------------------
 
 void CoSlam::Impl::update_moving_region(Time stamp) {
-  const MovingObjectOptions& mo = opt.moving_object;
-  if (!mo.enabled) {
-    region.valid = false;
-    return;
-  }
-  std::vector<double> xs, ys, zs;
+  if (!opt.moving_object.enabled) return;
+  std::vector<Eigen::Vector3d> dynamic_points;
   for (const auto& [id, views] : views_by_point) {
     const MapPoint* p = map.find(id);
     if (p == nullptr || p->point_class != PointClass::kDynamic || p->dynamic_stamp_frame != frame)
       continue;
-    // One object: ignore dynamic points far from a held region (they belong to something else
-    // or are false).
-    if (region.valid && (p->p_world.head<2>() - region.centre).norm() > 3.0 * mo.radius_m) continue;
-    xs.push_back(p->p_world.x());
-    ys.push_back(p->p_world.y());
-    zs.push_back(p->p_world.z());
+    dynamic_points.push_back(p->p_world);
   }
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
-  if (static_cast<int>(xs.size()) >= mo.min_points) {
-    const Eigen::Vector2d c(median(xs), median(ys));
-    std::sort(zs.begin(), zs.end());
-    const double z_top = zs[std::min(
-        zs.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(zs.size())))];
-    if (region.valid) {
-      const double dt = std::max(1e-3, to_seconds(stamp - region.updated));
-      const double a = std::min(1.0, dt / mo.velocity_time_constant_s);
-      region.velocity =
-          (1.0 - a) * region.velocity +
-          a * (c - region.centre) / std::max(dt, to_seconds(stamp - region.stamp) + 1e-3);
-    } else {
-      region.velocity.setZero();
-    }
-    region.centre = c;
-    region.z_top = z_top;
-    region.updated = stamp;
-    region.stamp = stamp;
-    region.valid = true;
-  } else if (region.valid) {
-    if (to_seconds(stamp - region.updated) > mo.hold_s) {
-      region.valid = false;
-    } else {
-      region.centre += region.velocity * to_seconds(stamp - region.stamp);
-      region.stamp = stamp;
-    }
-  }
+  region.update(stamp, dynamic_points);
   // Points in the region are held uncertain (never confirmed static there).
   for (auto& [id, p0] : map.points()) {
     MapPoint& p = *map.find(id);
-    p.hold_uncertain = region.contains(p.p_world, mo.radius_m, mo.height_margin_m);
+    p.hold_uncertain = region.contains(p.p_world);
   }
   // The region's image box per camera (for single-camera mapping).
   for (int c = 0; c < nc; ++c) {
-    auto& box = region_box[static_cast<std::size_t>(c)];
-    box = {0.0, 0.0, -1.0, -1.0};
-    if (!region.valid || !usable(c)) continue;
     const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-    const geometry::CameraModel& K = cr.ideal;
-    double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
-    bool any = false;
-    for (int k = 0; k < 8; ++k) {
-      const double a = 2.0 * kPi * k / 8.0;
-      for (double z : {-mo.height_margin_m, region.z_top + mo.height_margin_m}) {
-        const Eigen::Vector3d pw(region.centre.x() + mo.radius_m * std::cos(a),
-                                 region.centre.y() + mo.radius_m * std::sin(a), z);
-        const Eigen::Vector3d pc = cr.T_cw * pw;
-        if (pc.z() < 0.05) continue;
-        const Eigen::Vector2d uv = K.project_ideal(pc);
-        u0 = std::min(u0, uv.x());
-        v0 = std::min(v0, uv.y());
-        u1 = std::max(u1, uv.x());
-        v1 = std::max(v1, uv.y());
-        any = true;
-      }
-    }
-    if (any) box = {u0, v0, u1, v1};
+    region_box[static_cast<std::size_t>(c)] =
+        usable(c) ? region.image_box(cr.T_cw, cr.ideal) : RegionImageBox{};
   }
-}
-
-bool CoSlam::Impl::in_region_image(int c, const Eigen::Vector2d& uv) const {
-  const auto& b = region_box[static_cast<std::size_t>(c)];
-  return uv.x() >= b[0] && uv.x() <= b[2] && uv.y() >= b[1] && uv.y() <= b[3];
 }
 
 // ---- outputs --------------------------------------------------------------------------------
@@ -1077,8 +1002,8 @@ bool CoSlam::Impl::in_region_image(int c, const Eigen::Vector2d& uv) const {
 void CoSlam::Impl::outputs(FrameResult& r) {
   r.initialized = initialized;
   r.scale = scale_total;
-  r.moving_region_valid = region.valid;
-  r.moving_region_xy_m = region.centre;
+  r.moving_region_valid = region.valid();
+  r.moving_region_xy_m = region.centre();
   r.cameras.resize(static_cast<std::size_t>(nc));
   for (int c = 0; c < nc; ++c) {
     const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];

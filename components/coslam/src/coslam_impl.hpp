@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "encircle/coslam/coslam.hpp"
+#include "encircle/coslam/moving_region.hpp"
 #include "encircle/feature_tracker/brief.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
 
@@ -80,20 +81,6 @@ struct BaJob {
   bool stale = false;  // the map was rescaled since the snapshot: discard the result
 };
 
-/// The moving object's region (MovingObjectOptions).
-struct MovingRegion {
-  bool valid = false;
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
-  double z_top = 0.0;
-  Time updated;
-  Time stamp;  // of the current centre (updated or extrapolated)
-  bool contains(const Eigen::Vector3d& p, double radius, double margin) const {
-    return valid && (p.head<2>() - centre).norm() <= radius && p.z() <= z_top + margin &&
-           p.z() >= -margin;
-  }
-};
-
 struct CoSlam::Impl {
   explicit Impl(CoSlamOptions o);
 
@@ -113,7 +100,6 @@ struct CoSlam::Impl {
   void poll_ba(FrameResult& r, bool wait);
   void correct_scale(FrameResult& r);
   void update_moving_region(Time stamp);
-  bool in_region_image(int c, const Eigen::Vector2d& uv) const;
   void apply_scale(double factor, const Eigen::Vector3d& pivot);
   void outputs(FrameResult& r);
 
@@ -139,8 +125,7 @@ struct CoSlam::Impl {
   std::unordered_map<std::uint64_t, std::vector<CurrentView>> views_by_point;
   std::vector<std::uint8_t> key_frame_now;
   MovingRegion region;
-  std::vector<std::array<double, 4>>
-      region_box;  // per camera: projected region (u0, v0, u1, v1); empty box when none
+  std::vector<RegionImageBox> region_box;  // per camera, this frame (empty when none)
 };
 
 }  // namespace encircle::coslam

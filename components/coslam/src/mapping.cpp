@@ -201,7 +201,7 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
             return (d - t.uv_px).squaredNorm() < mask2;
           }))
         continue;
-      if (in_region_image(c, t.uv_px)) continue;
+      if (region_box[static_cast<std::size_t>(c)].contains(t.uv_px)) continue;
       // Quick parallax test between the first sample's ray and the current one.
       const TrackSample& s0 = t.samples.front();
       const Eigen::Isometry3d T_wc0 = s0.T_camera_world.inverse();

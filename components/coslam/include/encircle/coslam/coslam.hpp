@@ -37,6 +37,7 @@
 #include "encircle/coslam/geometry.hpp"
 #include "encircle/coslam/initializer.hpp"
 #include "encircle/coslam/map.hpp"
+#include "encircle/coslam/moving_region.hpp"
 #include "encircle/coslam/scale.hpp"
 #include "encircle/feature_tracker/options.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
@@ -114,28 +115,7 @@ struct KeyFrameOptions {
   void validate() const;
 };
 
-/// The moving object's region (one dominant target, seed 000): a vertical cylinder around the
-/// median of the current dynamic points, carried on at its estimated velocity while they are
-/// missing. Inside it static points do not feed the PnP, single-camera mapping does not run and
-/// new points are not confirmed static — so the target cannot creep back into the static map
-/// when cross-camera matches on it thin out (measured: without it, after ~25 s of orbiting).
-/// The SFU code similarly gated dynamic points by distance to the previous target estimate.
-struct MovingObjectOptions {
-  bool enabled = true;
-  double radius_m = 0.35;  ///< cylinder radius about the centre (target radius 0.2 m + margin)
-  double height_margin_m = 0.2;  ///< above the highest dynamic point (and below the floor)
-  int min_points = 8;            ///< dynamic points needed to update the region
-  double hold_s = 5.0;           ///< extrapolated this long without an update, then dropped
-  double velocity_time_constant_s = 1.0;  ///< low-pass of the centre's velocity
-  /// Dynamic points that stop moving inside the region stay dynamic (ClassifierOptions::
-  /// frames_still_to_static applies outside it): when the target stops, its points are still
-  /// the target. Measured without it: the target halts at the end of the paper's path, within
-  /// 1 s its points turn static, the few false dynamic points left pull target_estimator away
-  /// and a camera loses the target 2 s later.
-  bool keep_still_points_dynamic = true;
-  /// Throws InvalidArgument naming the field (scope "coslam.moving_object").
-  void validate() const;
-};
+// MovingObjectOptions (the moving object's region) is in moving_region.hpp, beside the class.
 
 /// Which correspondences feed the per-camera PnP.
 struct PoseOptions {
