@@ -8,4 +8,4 @@ encircle_add_library(NAME stereo_projector_core
   PUBLIC_DEPS encircle::core encircle::stereo_core Eigen3::Eigen)
 
 encircle_add_component(NAME stereo_projector SOURCES src/stereo_projector_component.cpp
-  DEPS encircle::stereo_projector_core)
+  DEPS encircle::stereo_projector_core encircle::geometry)

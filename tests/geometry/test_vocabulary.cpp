@@ -12,6 +12,7 @@
 #include "encircle/geometry/pose.hpp"
 #include "encircle/geometry/room.hpp"
 #include "encircle/geometry/target.hpp"
+#include "encircle/geometry/transform.hpp"
 
 using namespace encircle;
 using namespace encircle::geometry;
@@ -188,4 +189,31 @@ TEST(ArTag, BadRowsNameTheRowAndTheRule) {
             "tag row 0: id = -1: must be a whole number >= 0");
   EXPECT_EQ(error_of_rows({{3, 1, 2, 0.5, 0, 0.2}, {4, 1, 2, 0.5, 0, 0.2}, {3, 0, 0, 1, 0, 0.2}}),
             "tag rows 0 and 2: both have id 3");
+}
+
+TEST(Transform, XyzRpyIsFixedAxisRollPitchYaw) {
+  EXPECT_TRUE(isometry_from_xyz_rpy({}).isApprox(Eigen::Isometry3d::Identity(), kTol));
+  // yaw 90°: x -> y; then the translation.
+  const std::vector<double> yaw{1.0, 2.0, 0.5, 0.0, 0.0, M_PI / 2};
+  const Eigen::Vector3d p = isometry_from_xyz_rpy(yaw) * Eigen::Vector3d(1, 0, 0);
+  EXPECT_NEAR(p.x(), 1.0, kTol);
+  EXPECT_NEAR(p.y(), 3.0, kTol);
+  EXPECT_NEAR(p.z(), 0.5, kTol);
+  // roll then pitch then yaw about the fixed axes: R = Rz(yaw) Ry(pitch) Rx(roll). With roll 90°
+  // and pitch 90°, y -> z (roll), then z -> x (pitch).
+  const std::vector<double> rp{0, 0, 0, M_PI / 2, M_PI / 2, 0.0};
+  const Eigen::Vector3d q = isometry_from_xyz_rpy(rp).linear() * Eigen::Vector3d(0, 1, 0);
+  EXPECT_NEAR(q.x(), 1.0, kTol);
+  EXPECT_NEAR(q.y(), 0.0, kTol);
+  EXPECT_NEAR(q.z(), 0.0, kTol);
+}
+
+TEST(Transform, WrongLengthNamesTheOption) {
+  const std::vector<double> five{0, 0, 0, 0, 0};
+  try {
+    isometry_from_xyz_rpy(five, "pose_offset");
+    FAIL() << "no error";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "pose_offset: [x, y, z, roll, pitch, yaw] has 6 values, got 5");
+  }
 }

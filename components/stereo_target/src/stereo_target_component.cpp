@@ -29,6 +29,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/transform.hpp"
 #include "encircle/runtime/registry.hpp"
 #include "encircle/stereo_target/detector.hpp"
 #include "encircle/stereo_target/pair_targets.hpp"
@@ -134,17 +135,6 @@ struct Params {
     detector().validate();
   }
 };
-
-Eigen::Isometry3d offset_of(const std::vector<double>& v) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (v.size() != 6) return T;
-  T.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
-  T.linear() = (Eigen::AngleAxisd(v[5], Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(v[4], Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(v[3], Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  return T;
-}
 
 // The rectified intrinsics of the pair from its two CameraInfo (ROS stereo convention: both P
 // share f, cx, cy; the right P[3] = −f·b).
@@ -342,7 +332,7 @@ class StereoTargetComponent : public runtime::Component {
   explicit StereoTargetComponent(runtime::Context& ctx)
       : ctx_(ctx),
         o_(ctx.options<Options>()),
-        T_body_rig_(offset_of(o_.pose_offset)),
+        T_body_rig_(geometry::isometry_from_xyz_rpy(o_.pose_offset, "pose_offset")),
         poses_(seconds_to_duration(o_.pose_history_s)),
         targets_pub_(ctx.publisher<msg::StereoTargets>("targets")),
         target_pub_(ctx.publisher<msg::StereoTarget>("target")) {

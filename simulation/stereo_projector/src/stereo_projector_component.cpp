@@ -13,6 +13,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/transform.hpp"
 #include "encircle/runtime/registry.hpp"
 #include "encircle/stereo_projector/projector.hpp"
 
@@ -74,17 +75,6 @@ struct Params {
   }
 };
 
-Eigen::Isometry3d offset_of(const std::vector<double>& v) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (v.size() != 6) return T;
-  T.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
-  T.linear() = (Eigen::AngleAxisd(v[5], Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(v[4], Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(v[3], Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  return T;
-}
-
 class StereoProjectorComponent : public runtime::Component {
  public:
   using Options = Params;
@@ -143,7 +133,7 @@ class StereoProjectorComponent : public runtime::Component {
         o_(ctx.options<Options>()),
         robot_(o_.robot.empty() ? o_.rig : o_.robot),
         targets_(o_.true_targets()),
-        T_camera_rig_(offset_of(o_.rig_offset)),
+        T_camera_rig_(geometry::isometry_from_xyz_rpy(o_.rig_offset, "rig_offset")),
         rng_(static_cast<std::uint64_t>(o_.seed)),
         pub_(ctx.publisher<msg::StereoObservations>("observations")) {
     ctx.subscribe<msg::GroundTruth>(
