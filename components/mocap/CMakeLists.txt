@@ -7,6 +7,7 @@ encircle_add_library(NAME mocap_core
     src/mocap_frames.cpp
     src/udp_socket.cpp
     src/natnet_client.cpp
-  PUBLIC_DEPS encircle::core Eigen3::Eigen)
+  PUBLIC_DEPS encircle::core Eigen3::Eigen
+  PRIVATE_DEPS encircle::geometry)
 
 encircle_add_component(NAME mocap SOURCES src/mocap_component.cpp DEPS encircle::mocap_core)

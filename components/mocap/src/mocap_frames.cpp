@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "encircle/geometry/transform.hpp"
+
 namespace encircle::mocap {
 
 std::optional<UpAxis> parse_up_axis(std::string_view s) {
@@ -77,13 +79,8 @@ natnet::RigidBodySample motive_sample_from_world(std::int32_t id,
 }
 
 Eigen::Isometry3d offset_transform(const Eigen::Vector3d& xyz_m, const Eigen::Vector3d& rpy_rad) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(rpy_rad.z(), Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(rpy_rad.y(), Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(rpy_rad.x(), Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  T.translation() = xyz_m;
-  return T;
+  const double v[6] = {xyz_m.x(), xyz_m.y(), xyz_m.z(), rpy_rad.x(), rpy_rad.y(), rpy_rad.z()};
+  return geometry::isometry_from_xyz_rpy(v, "offset");
 }
 
 Duration ServerClockMapper::ticks_to_duration(std::uint64_t ticks, std::uint64_t hz) {
