@@ -37,9 +37,9 @@ TEST(Evaluation, ShortSequenceMeetsTheMeasuredBounds) {
   }
   EXPECT_LT(rep.max_baseline_ratio_error, 0.03);
   EXPECT_NEAR(rep.travel_ratio, 1.0, 0.03);
-  EXPECT_GT(rep.dynamic_precision, 0.65);
-  EXPECT_GT(rep.dynamic_recall, 0.85);
-  EXPECT_LT(rep.target_static_share, 0.06);
+  EXPECT_GT(rep.dynamic_precision_labels, 0.65);
+  EXPECT_GT(rep.dynamic_recall_labels, 0.85);
+  EXPECT_LT(rep.target_static_share_labels, 0.06);
   EXPECT_GT(rep.dynamic_points_per_frame, 30.0);
 }
 
@@ -79,8 +79,8 @@ TEST(Evaluation, StandingCamerasClassifyTheMovingTarget) {
   const EvaluationReport rep = run_evaluation(seq, deterministic());
   ASSERT_TRUE(rep.initialized);
   for (double e : rep.ate_rmse_m) EXPECT_LT(e, 0.02);
-  EXPECT_GT(rep.dynamic_precision, 0.8);
-  EXPECT_GT(rep.dynamic_recall, 0.85);
+  EXPECT_GT(rep.dynamic_precision_labels, 0.8);
+  EXPECT_GT(rep.dynamic_recall_labels, 0.85);
 }
 
 TEST(Evaluation, CameraHeightCorrectsAnInitialScaleError) {

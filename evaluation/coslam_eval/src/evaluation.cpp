@@ -8,6 +8,7 @@
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
+#include "encircle/core/quantile.hpp"
 #include "encircle/geometry/pose.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
@@ -40,16 +41,14 @@ void SequenceOptions::validate() const {
 
 namespace {
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
+// Frame-time figures are order statistics (core/quantile.hpp's kSample rule: the median of an
+// even count is the upper middle value); an empty run reports 0.
 double quantile_of(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  return quantile_in_place(std::span<double>(v), q, QuantileRule::kSample);
+}
+double median_of(std::vector<double> v) {
+  return quantile_of(std::move(v), 0.5);
 }
 
 // Seed 000 eqs. 1–2 on ground truth: blend the tangent (target on the camera side, i.e. the
@@ -357,12 +356,13 @@ EvaluationReport run_evaluation(
     }
   }
   rep.travel_ratio = true_len > 0.0 ? est_len / true_len : 0.0;
-  rep.dynamic_precision =
+  rep.dynamic_precision_labels =
       dyn_rep > 0 ? static_cast<double>(dyn_tp) / static_cast<double>(dyn_rep) : 0.0;
-  rep.dynamic_precision_3d =
+  rep.dynamic_precision =
       dyn_rep > 0 ? static_cast<double>(dyn_near) / static_cast<double>(dyn_rep) : 0.0;
-  rep.dynamic_recall = tgt > 0 ? static_cast<double>(tgt_dyn) / static_cast<double>(tgt) : 0.0;
-  rep.target_static_share =
+  rep.dynamic_recall_labels =
+      tgt > 0 ? static_cast<double>(tgt_dyn) / static_cast<double>(tgt) : 0.0;
+  rep.target_static_share_labels =
       tgt > 0 ? static_cast<double>(tgt_static) / static_cast<double>(tgt) : 0.0;
   rep.dynamic_points_per_frame =
       moving_frames > 0 ? static_cast<double>(dyn_rep) / static_cast<double>(moving_frames) : 0.0;
@@ -401,9 +401,9 @@ std::string EvaluationReport::summary() const {
   }
   os << "scale: final baseline ratio " << final_baseline_ratio << ", max |ratio - 1| "
      << max_baseline_ratio_error << ", travel ratio (1 s windows) " << travel_ratio << "\n";
-  os << "dynamic points (target moving): precision " << dynamic_precision
-     << " (labels; 3D within 0.1 m of the target: " << dynamic_precision_3d << "), recall "
-     << dynamic_recall << ", target points left static " << target_static_share
+  os << "dynamic points (target moving): precision " << dynamic_precision_labels
+     << " (labels; 3D within 0.1 m of the target: " << dynamic_precision << "), recall "
+     << dynamic_recall_labels << ", target points left static " << target_static_share_labels
      << ", reported per frame " << dynamic_points_per_frame << "\n";
   os << "time per frame set: median " << median_ms << " ms, p99 " << p99_ms << " ms (tracking "
      << median_stage.tracking_ms << ", pose " << median_stage.pose_ms << ", classify "

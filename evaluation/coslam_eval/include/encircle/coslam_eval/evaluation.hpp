@@ -94,13 +94,17 @@ struct EvaluationReport {
   std::vector<int> lost_frames;           ///< per robot, frames not tracking after init
   double final_baseline_ratio = 0.0;      ///< at the end of the run
   double max_baseline_ratio_error = 0.0;  ///< max |ratio − 1| after init
-  double travel_ratio = 0.0;       ///< Σ estimated / Σ true path length of the cameras after init
-  double dynamic_precision = 0.0;  ///< while the target moves (pixel labels, every view)
-  double dynamic_precision_3d = 0.0;  ///< share within 0.1 m of the true target prism
-  double dynamic_recall = 0.0;
-  double target_static_share = 0.0;       ///< target points left static
-  double dynamic_points_per_frame = 0.0;  ///< mean reported while the target moves
-  double median_ms = 0.0;                 ///< processing time per frame set (tracking included)
+  double travel_ratio = 0.0;  ///< Σ estimated / Σ true path length of the cameras after init
+  // Two measures of the classification, named apart (docs/results.md, "Dynamic points"): the
+  // *_labels figures judge each reported point by the rendered pixel label under its projection
+  // in every view (the CoSLAM evaluation's measure); dynamic_precision is the run summary's 3-D
+  // measure (metrics/slam.cpp), the share of reported points within 0.1 m of the true target.
+  double dynamic_precision_labels = 0.0;  ///< while the target moves: reported points on the target
+  double dynamic_precision = 0.0;         ///< 3-D: share within 0.1 m of the true target prism
+  double dynamic_recall_labels = 0.0;     ///< target points reported dynamic (pixel labels)
+  double target_static_share_labels = 0.0;  ///< target points left static (pixel labels)
+  double dynamic_points_per_frame = 0.0;    ///< mean reported while the target moves
+  double median_ms = 0.0;                   ///< processing time per frame set (tracking included)
   double p99_ms = 0.0;
   StageTimes median_stage;  ///< per-stage medians
   int frames = 0;
