@@ -8,4 +8,4 @@ encircle_add_library(NAME slam_offline
     src/recording.cpp
     src/slam_offline.cpp
   PUBLIC_DEPS encircle::coslam_core encircle::metrics_core
-  PRIVATE_DEPS encircle::bag encircle::dds_geometry fmt::fmt opencv_core opencv_imgcodecs)
+  PRIVATE_DEPS encircle::bag encircle::dds_geometry encircle::io fmt::fmt opencv_core opencv_imgcodecs)

@@ -2,5 +2,5 @@
 encircle_add_test(NAME test_slam_offline
   SOURCES test_slam_offline.cpp
   DEPS encircle::slam_offline encircle::coslam_eval encircle::bag encircle::dds_geometry
-       encircle::introspection encircle::geometry opencv_core opencv_imgcodecs
+       encircle::introspection encircle::geometry encircle::io opencv_core opencv_imgcodecs
   TIMEOUT 600)

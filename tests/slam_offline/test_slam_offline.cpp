@@ -23,6 +23,7 @@
 #include "encircle/geometry/camera_mount.hpp"
 #include "encircle/geometry/pose.hpp"
 #include "encircle/introspection/type_registry.hpp"
+#include "encircle/io/json.hpp"
 #include "encircle/slam_offline/slam_offline.hpp"
 
 namespace encircle::slam_offline {
@@ -250,12 +251,25 @@ TEST_F(OfflineRun, ProcessesEveryFrameSetAndWritesEveryOutput) {
   EXPECT_EQ(lines_of(*dir_ / "out" / "evaluation.csv"), 1u + 150u);
   EXPECT_GT(lines_of(*dir_ / "out" / "map_points.csv"), 100u);
   EXPECT_GT(lines_of(*dir_ / "out" / "dynamic_points.csv"), 100u);
-  const std::string json = read_text(*dir_ / "out" / "summary.json");
+  // summary.json is JSON (parsed, not searched) with the result's figures under their keys.
+  const encircle::io::Json json = encircle::io::read_json_file(*dir_ / "out" / "summary.json");
   for (const char* key :
-       {"\"slam_ate_m\"", "\"slam_scale_error_max\"", "\"dynamic_precision\"",
-        "\"dynamic_precision_labels\"", "\"dynamic_recall\"", "\"target_static_share\"",
-        "\"frames\": 150", "\"init_time_s\"", "\"median_ms\"", "\"p99_ms\"", "\"per_robot\""}) {
-    EXPECT_NE(json.find(key), std::string::npos) << key;
+       {"slam_ate_m", "slam_scale_error_max", "dynamic_precision", "dynamic_precision_labels",
+        "dynamic_recall", "dynamic_recall_labels", "target_static_share", "init_time_s",
+        "median_ms", "p99_ms", "per_robot"}) {
+    EXPECT_TRUE(json.contains(key)) << key;
+  }
+  EXPECT_EQ(json.at("format"), "encircle.slam_offline.summary/1");
+  EXPECT_EQ(json.at("frames"), 150);
+  EXPECT_EQ(json.at("initialized"), r.initialized);
+  EXPECT_DOUBLE_EQ(json.at("slam_ate_m").get<double>(), r.slam_ate_m);
+  EXPECT_DOUBLE_EQ(json.at("dynamic_precision").get<double>(), r.dynamic_precision);
+  EXPECT_DOUBLE_EQ(json.at("median_ms").get<double>(), r.median_ms);
+  ASSERT_EQ(json.at("per_robot").size(), r.per_robot.size());
+  for (const auto& robot : r.per_robot) {
+    EXPECT_DOUBLE_EQ(json.at("per_robot").at(robot.name).at("slam_ate_m").get<double>(),
+                     robot.ate_m)
+        << robot.name;
   }
 }
 
@@ -312,8 +326,11 @@ TEST_F(OfflineRun, TruncatedRecordingProcessesTheReadablePartAndReportsTheDamage
   EXPECT_LT(r.frames, static_cast<std::uint64_t>(frames_));
   EXPECT_TRUE(r.initialized);
   EXPECT_TRUE(fs::exists(*dir_ / "cut_out" / "summary.json"));
-  EXPECT_NE(read_text(*dir_ / "cut_out" / "summary.json").find("\"damage\": [\"offset "),
-            std::string::npos);
+  const encircle::io::Json cut_summary =
+      encircle::io::read_json_file(*dir_ / "cut_out" / "summary.json");
+  ASSERT_EQ(cut_summary.at("damage").size(), r.damage.size());
+  EXPECT_EQ(cut_summary.at("damage").at(0).get<std::string>().rfind("offset ", 0), 0u)
+      << cut_summary.dump();
   EXPECT_NE(r.summary_text().find("damage: offset"), std::string::npos);
 }
 

@@ -12,11 +12,14 @@
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
+#include "encircle/core/quantile.hpp"
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/geometry/camera_model.hpp"
 #include "encircle/geometry/camera_mount.hpp"
 #include "encircle/geometry/pose.hpp"
 #include "encircle/geometry/target.hpp"
+#include "encircle/io/csv.hpp"
+#include "encircle/io/json.hpp"
 #include "recording.hpp"
 
 namespace encircle::slam_offline {
@@ -26,64 +29,11 @@ using metrics::kNaN;
 constexpr std::uint8_t kTargetLabel = 1;  // FrameTruth labels_png: 0 background, 1 target, ...
 constexpr const char* kSummaryFormat = "encircle.slam_offline.summary/1";
 
-/// A CSV file written row by row; errors name the file.
-class CsvFile {
- public:
-  CsvFile(const std::filesystem::path& path, const std::string& header) : path_(path) {
-    out_.open(path, std::ios::binary | std::ios::trunc);
-    if (!out_)
-      throw std::runtime_error("slam_offline: cannot open '" + path.string() + "' for writing");
-    out_ << header << '\n';
-  }
-  std::ofstream& out() { return out_; }
-  void close() {
-    out_.close();
-    if (!out_) throw std::runtime_error("slam_offline: failed writing '" + path_.string() + "'");
-  }
-
- private:
-  std::filesystem::path path_;
-  std::ofstream out_;
-};
-
-/// Shortest round-trip number; "nan" for NaN (CSV) — JSON uses json_number.
-std::string num(double v) {
-  return fmt::format("{}", v);
-}
-std::string json_number(double v) {
-  return std::isfinite(v) ? fmt::format("{}", v) : std::string("null");
-}
-std::string json_string(std::string_view s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"':
-        o += "\\\"";
-        break;
-      case '\\':
-        o += "\\\\";
-        break;
-      case '\n':
-        o += "\\n";
-        break;
-      case '\t':
-        o += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          o += fmt::format("\\u{:04x}", static_cast<unsigned>(static_cast<unsigned char>(c)));
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
-
-double quantile(std::vector<double> v, double q) {
+double sample_quantile(std::vector<double> v, double q) {
+  // The reported frame-time figures are order statistics (core/quantile.hpp's kSample rule); an
+  // empty run has none.
   if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  return quantile_in_place(std::span<double>(v), q, QuantileRule::kSample);
 }
 
 geometry::Pose2D planar(const Eigen::Isometry3d& T_world_base) {
@@ -340,20 +290,23 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
     throw std::runtime_error("slam_offline: cannot create output directory '" + o.out_dir.string() +
                              "'" + (ec ? ": " + ec.message() : ""));
   }
-  CsvFile poses(o.out_dir / "poses.csv",
-                "set_stamp_s,camera,stamp_s,state,x_m,y_m,z_m,qx,qy,qz,qw,base_x_m,base_y_m,base_"
-                "yaw_rad");
-  CsvFile dyn(o.out_dir / "dynamic_points.csv", "stamp_s,id,x_m,y_m,z_m");
-  std::optional<CsvFile> evalcsv;
+  io::CsvWriter poses(o.out_dir / "poses.csv",
+                      {"set_stamp_s", "camera", "stamp_s", "state", "x_m", "y_m", "z_m", "qx", "qy",
+                       "qz", "qw", "base_x_m", "base_y_m", "base_yaw_rad"});
+  io::CsvWriter dyn(o.out_dir / "dynamic_points.csv", {"stamp_s", "id", "x_m", "y_m", "z_m"});
+  std::optional<io::CsvWriter> evalcsv;
   if (result.has_ground_truth) {
-    std::string h = "stamp_s,initialized";
+    std::vector<std::string> h = {"stamp_s", "initialized"};
     for (const auto& c : cams) {
-      h += ",state_" + c + ",camera_error_m_" + c + ",rotation_error_rad_" + c + ",base_error_m_" +
-           c;
+      for (const char* col : {"state_", "camera_error_m_", "rotation_error_rad_", "base_error_m_"})
+        h.push_back(col + c);
     }
-    h += ",scale_ratio,target_moving,dynamic_reported,dynamic_near_target,dynamic_on_surface,"
-         "static_on_surface,static_map_points,labels,dynamic_on_target_labels,target_points_labels,"
-         "target_dynamic_labels,target_static_labels,processing_ms";
+    for (const char* col :
+         {"scale_ratio", "target_moving", "dynamic_reported", "dynamic_near_target",
+          "dynamic_on_surface", "static_on_surface", "static_map_points", "labels",
+          "dynamic_on_target_labels", "target_points_labels", "target_dynamic_labels",
+          "target_static_labels", "processing_ms"})
+      h.emplace_back(col);
     evalcsv.emplace(o.out_dir / "evaluation.csv", h);
   }
 
@@ -421,21 +374,22 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
     const std::size_t scale_before = eval.scale().size();
     for (std::size_t i = 0; i < nc; ++i) {
       const coslam::CameraOutput& c = res.cameras[i];
-      auto& out = poses.out();
-      out << num(in.stamp.seconds()) << ',' << cams[i] << ',' << num(c.stamp.seconds()) << ','
-          << coslam::to_string(c.state);
+      poses.number(in.stamp.seconds()).text(cams[i]).number(c.stamp.seconds());
+      poses.text(coslam::to_string(c.state));
       const bool tracking = res.initialized && c.state == coslam::CameraState::kTracking;
       if (res.initialized && !tracking) ++lost[i];
       if (!tracking) {
-        out << ",,,,,,,,,,\n";
+        for (int k = 0; k < 10; ++k) poses.text("");
+        poses.end_row();
         continue;
       }
       const Eigen::Vector3d t = c.T_world_camera.translation();
       const Eigen::Quaterniond q(c.T_world_camera.linear());
       const geometry::Pose2D base = planar(c.T_world_camera * T_camera_base);
-      out << ',' << num(t.x()) << ',' << num(t.y()) << ',' << num(t.z()) << ',' << num(q.x()) << ','
-          << num(q.y()) << ',' << num(q.z()) << ',' << num(q.w()) << ',' << num(base.x_m) << ','
-          << num(base.y_m) << ',' << num(base.yaw_rad) << '\n';
+      for (const double v :
+           {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w(), base.x_m, base.y_m, base.yaw_rad})
+        poses.number(v);
+      poses.end_row();
       if (!result.has_ground_truth) continue;
       const std::size_t before = eval.poses().size();
       eval.add_pose(cams[i], c.stamp, base);
@@ -450,8 +404,8 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
       }
     }
     for (const auto& p : res.dynamic_points) {
-      dyn.out() << num(in.stamp.seconds()) << ',' << p.id << ',' << num(p.p_world.x()) << ','
-                << num(p.p_world.y()) << ',' << num(p.p_world.z()) << '\n';
+      dyn.number(in.stamp.seconds()).integer(p.id);
+      dyn.number(p.p_world.x()).number(p.p_world.y()).number(p.p_world.z()).end_row();
     }
 
     // Dynamic points and the (sampled) static map against the truth.
@@ -513,26 +467,31 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
     }
 
     if (evalcsv) {
-      auto& out = evalcsv->out();
-      out << num(in.stamp.seconds()) << ',' << (res.initialized ? 1 : 0);
+      io::CsvWriter& out = *evalcsv;
+      auto count_or_empty = [&out](long v, bool have) {
+        if (have)
+          out.integer(v);
+        else
+          out.text("");
+      };
+      out.number(in.stamp.seconds()).integer(res.initialized ? 1 : 0);
       for (std::size_t i = 0; i < nc; ++i) {
-        out << ',' << coslam::to_string(res.cameras[i].state) << ',' << num(cam_err[i]) << ','
-            << num(rot_err[i]) << ',' << num(base_err[i]);
+        out.text(coslam::to_string(res.cameras[i].state));
+        out.number(cam_err[i]).number(rot_err[i]).number(base_err[i]);
       }
       const double ratio = eval.scale().size() > scale_before ? eval.scale().back().ratio : kNaN;
-      out << ',' << num(ratio);
+      out.number(ratio);
       if (prec != nullptr) {
-        out << ',' << (prec->target_moving ? 1 : 0) << ',' << prec->reported << ','
-            << prec->near_target << ',' << prec->dynamic_on_surface << ','
-            << (prec->have_static_map ? std::to_string(prec->static_on_surface) : "") << ','
-            << (prec->have_static_map ? std::to_string(prec->static_map_points) : "");
+        out.integer(prec->target_moving ? 1 : 0).integer(prec->reported);
+        out.integer(prec->near_target).integer(prec->dynamic_on_surface);
+        count_or_empty(prec->static_on_surface, prec->have_static_map);
+        count_or_empty(prec->static_map_points, prec->have_static_map);
       } else {
-        out << ",,,,,,";
+        for (int k = 0; k < 6; ++k) out.text("");
       }
-      out << ',' << (have_labels ? 1 : 0);
-      for (int v : {l_on, l_points, l_dyn, l_static})
-        out << ',' << (v >= 0 ? std::to_string(v) : "");
-      out << ',' << num(res.times.total_ms) << '\n';
+      out.integer(have_labels ? 1 : 0);
+      for (int v : {l_on, l_points, l_dyn, l_static}) count_or_empty(v, v >= 0);
+      out.number(res.times.total_ms).end_row();
     }
 
     prog.frames_done = result.frames;
@@ -562,11 +521,10 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
 
   // The final static map.
   {
-    CsvFile map(o.out_dir / "map_points.csv", "id,x_m,y_m,z_m,sigma_m");
+    io::CsvWriter map(o.out_dir / "map_points.csv", {"id", "x_m", "y_m", "z_m", "sigma_m"});
     for (const auto& p : slam.map_points(coslam::PointClass::kStatic)) {
-      map.out() << p.id << ',' << num(p.p_world.x()) << ',' << num(p.p_world.y()) << ','
-                << num(p.p_world.z()) << ',' << num(std::sqrt(p.covariance_m2.trace() / 3.0))
-                << '\n';
+      map.integer(p.id).number(p.p_world.x()).number(p.p_world.y()).number(p.p_world.z());
+      map.number(std::sqrt(p.covariance_m2.trace() / 3.0)).end_row();
     }
     map.close();
   }
@@ -574,8 +532,8 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
   dyn.close();
   if (evalcsv) evalcsv->close();
 
-  result.median_ms = quantile(times_ms, 0.5);
-  result.p99_ms = quantile(times_ms, 0.99);
+  result.median_ms = sample_quantile(times_ms, 0.5);
+  result.p99_ms = sample_quantile(times_ms, 0.99);
   if (result.has_ground_truth) {
     const double settle =
         result.initialized && first_stamp ? first_stamp->seconds() + result.init_time_s : 0.0;
@@ -621,64 +579,47 @@ OfflineSlamResult run_slam_offline(const OfflineSlamOptions& o, const ProgressCa
   }
   result.warnings = rec.warnings();
 
-  // summary.json
+  // summary.json (io/json.hpp: keys in this order, NaN as null)
   {
-    std::string j = "{\n";
-    auto key = [&](const std::string& k, const std::string& v, bool last = false) {
-      j += "  " + json_string(k) + ": " + v + (last ? "\n" : ",\n");
-    };
-    key("format", json_string(kSummaryFormat));
-    key("recording", json_string(o.recording.string()));
-    std::string cl;
-    for (const auto& c : cams) cl += (cl.empty() ? "" : ", ") + json_string(c);
-    key("cameras", "[" + cl + "]");
-    key("frames", std::to_string(result.frames));
-    key("stopped_early", result.stopped_early ? "true" : "false");
-    key("initialized", result.initialized ? "true" : "false");
-    key("init_time_s", json_number(result.init_time_s));
-    key("init_failure", json_string(result.initialized ? "" : result.init_failure));
-    key("median_ms", json_number(result.median_ms));
-    key("p99_ms", json_number(result.p99_ms));
-    key("undecodable_images", std::to_string(result.undecodable_images));
-    key("has_ground_truth", result.has_ground_truth ? "true" : "false");
-    key("has_frame_truth", result.has_frame_truth ? "true" : "false");
-    key("slam_ate_m", json_number(result.slam_ate_m));
-    key("slam_camera_ate_m", json_number(result.slam_camera_ate_m));
-    key("slam_scale_error_max", json_number(result.slam_scale_error_max));
-    key("slam_scale_ratio_final", json_number(result.slam_scale_ratio_final));
-    key("dynamic_precision", json_number(result.dynamic_precision));
-    key("dynamic_precision_labels", json_number(result.dynamic_precision_labels));
-    key("dynamic_recall", json_number(result.dynamic_recall));
-    key("dynamic_recall_labels", json_number(result.dynamic_recall_labels));
-    key("target_static_share", json_number(result.target_static_share));
-    key("target_static_share_labels", json_number(result.target_static_share_labels));
-    key("dynamic_points_per_frame", json_number(result.dynamic_points_per_frame));
-    key("label_frames", std::to_string(result.label_frames));
-    std::string pr = "{";
-    for (std::size_t i = 0; i < result.per_robot.size(); ++i) {
-      const auto& r = result.per_robot[i];
-      pr += (i ? ",\n    " : "\n    ") + json_string(r.name) +
-            ": {\"slam_ate_m\": " + json_number(r.ate_m) +
-            ", \"slam_camera_ate_m\": " + json_number(r.camera_ate_m) +
-            ", \"max_position_error_m\": " + json_number(r.max_position_error_m) +
-            ", \"poses\": " + json_number(r.poses) +
-            ", \"lost_frames\": " + std::to_string(r.lost_frames) + "}";
+    using io::json_number;
+    io::Json j = io::Json::object();
+    j["format"] = kSummaryFormat;
+    j["recording"] = o.recording.string();
+    j["cameras"] = cams;
+    j["frames"] = result.frames;
+    j["stopped_early"] = result.stopped_early;
+    j["initialized"] = result.initialized;
+    j["init_time_s"] = json_number(result.init_time_s);
+    j["init_failure"] = result.initialized ? std::string() : result.init_failure;
+    j["median_ms"] = json_number(result.median_ms);
+    j["p99_ms"] = json_number(result.p99_ms);
+    j["undecodable_images"] = result.undecodable_images;
+    j["has_ground_truth"] = result.has_ground_truth;
+    j["has_frame_truth"] = result.has_frame_truth;
+    j["slam_ate_m"] = json_number(result.slam_ate_m);
+    j["slam_camera_ate_m"] = json_number(result.slam_camera_ate_m);
+    j["slam_scale_error_max"] = json_number(result.slam_scale_error_max);
+    j["slam_scale_ratio_final"] = json_number(result.slam_scale_ratio_final);
+    j["dynamic_precision"] = json_number(result.dynamic_precision);
+    j["dynamic_precision_labels"] = json_number(result.dynamic_precision_labels);
+    j["dynamic_recall"] = json_number(result.dynamic_recall);
+    j["dynamic_recall_labels"] = json_number(result.dynamic_recall_labels);
+    j["target_static_share"] = json_number(result.target_static_share);
+    j["target_static_share_labels"] = json_number(result.target_static_share_labels);
+    j["dynamic_points_per_frame"] = json_number(result.dynamic_points_per_frame);
+    j["label_frames"] = result.label_frames;
+    io::Json per_robot = io::Json::object();
+    for (const auto& r : result.per_robot) {
+      per_robot[r.name] = {{"slam_ate_m", json_number(r.ate_m)},
+                           {"slam_camera_ate_m", json_number(r.camera_ate_m)},
+                           {"max_position_error_m", json_number(r.max_position_error_m)},
+                           {"poses", json_number(r.poses)},
+                           {"lost_frames", r.lost_frames}};
     }
-    key("per_robot", pr + (result.per_robot.empty() ? "}" : "\n  }"));
-    std::string dl;
-    for (const auto& d : result.damage) dl += (dl.empty() ? "" : ", ") + json_string(d);
-    key("damage", "[" + dl + "]");
-    std::string wl;
-    for (const auto& w : result.warnings) wl += (wl.empty() ? "" : ", ") + json_string(w);
-    key("warnings", "[" + wl + "]", true);
-    j += "}\n";
-    const auto path = o.out_dir / "summary.json";
-    std::ofstream f(path, std::ios::binary | std::ios::trunc);
-    if (!f)
-      throw std::runtime_error("slam_offline: cannot open '" + path.string() + "' for writing");
-    f << j;
-    f.close();
-    if (!f) throw std::runtime_error("slam_offline: failed writing '" + path.string() + "'");
+    j["per_robot"] = std::move(per_robot);
+    j["damage"] = result.damage;
+    j["warnings"] = result.warnings;
+    io::write_json_file(o.out_dir / "summary.json", j);  // FileError names the path
   }
   result.files = {o.out_dir / "poses.csv", o.out_dir / "dynamic_points.csv",
                   o.out_dir / "map_points.csv", o.out_dir / "summary.json"};
