@@ -6,10 +6,15 @@
 // std::deque FIFOs (the queueing any synchronizer needs), and the 33.3 ms frame period. Also
 // printed (untimed pass): how long a set waits after its last member arrived, on the caller
 // clock. Without inter_message_lower_bounds a set is only proved optimal by the next frame.
+//
+// Google Benchmark: BM_Sync/<cameras>/<lower bound ms> (0 = none) and BM_Fifo_Baseline with the
+// same messages; CPU time per message and per set are the counters per_msg / per_set (the share
+// of the 33.3 ms frame period is per_set / 33.3 ms). Run: bench_sync [--benchmark_repetitions=5].
+#include <benchmark/benchmark.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
-#include <cstdio>
 #include <deque>
 #include <random>
 #include <string>
@@ -52,39 +57,35 @@ std::vector<Msg> workload(std::size_t n, double rate_hz, double seconds, std::ui
   return out;
 }
 
-struct Result {
-  double seconds = 0;
-  std::uint64_t sets = 0;
-  double mean_wait_ms = 0;  // publication time - arrival of the set's last member (caller clock)
-  double p95_wait_ms = 0;
-};
+/// The workload of one benchmark configuration, built once per process (1 h of frames).
+const std::vector<Msg>& messages(std::size_t n) {
+  static std::vector<std::vector<Msg>> cache(16);
+  if (cache.at(n).empty()) cache[n] = workload(n, 30.0, 3600.0, 7);
+  return cache[n];
+}
 
-Result run_sync(const std::vector<Msg>& msgs, std::size_t n, const SyncOptions& o) {
+std::vector<std::string> stream_names(std::size_t n) {
   std::vector<std::string> names;
   for (std::size_t i = 0; i < n; ++i) names.push_back("cam" + std::to_string(i));
-  ApproximateTimeSync<std::uint64_t> sync(o, names);
-  std::uint64_t sets = 0;
-  std::uint64_t checksum = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  std::uint64_t id = 0;
-  for (const Msg& m : msgs) {
-    sync.add(m.stream, m.stamp, id++, m.arrival);
-    for (const auto& s : sync.poll()) {
-      ++sets;
-      checksum += s.messages[0] ? s.messages[0]->payload : 0;
-    }
-    sync.poll_events();
-  }
-  const auto t1 = std::chrono::steady_clock::now();
-  if (checksum == 42) std::printf(" ");  // keep the loop observable
-  Result r{std::chrono::duration<double>(t1 - t0).count(), sets};
+  return names;
+}
 
-  // Untimed second pass: how long a complete set waits in the synchronizer (payload = index).
-  ApproximateTimeSync<std::uint64_t> again(o, names);
+SyncOptions options_for(std::size_t n, int lower_bound_ms) {
+  SyncOptions o;
+  if (lower_bound_ms > 0)
+    o.inter_message_lower_bounds.assign(n, std::chrono::milliseconds(lower_bound_ms));
+  return o;
+}
+
+/// Untimed: how long a complete set waits in the synchronizer after its last member arrived
+/// (payload = message index, caller clock). Returns {mean, p95} in ms.
+std::pair<double, double> set_waits_ms(const std::vector<Msg>& msgs, std::size_t n,
+                                       const SyncOptions& o) {
+  ApproximateTimeSync<std::uint64_t> sync(o, stream_names(n));
   std::vector<double> waits;
   for (std::size_t k = 0; k < msgs.size(); ++k) {
-    again.add(msgs[k].stream, msgs[k].stamp, k, msgs[k].arrival);
-    for (const auto& s : again.poll()) {
+    sync.add(msgs[k].stream, msgs[k].stamp, k, msgs[k].arrival);
+    for (const auto& s : sync.poll()) {
       Time last{0};
       for (const auto& member : s.messages) {
         if (member) last = std::max(last, msgs[member->payload].arrival);
@@ -92,75 +93,77 @@ Result run_sync(const std::vector<Msg>& msgs, std::size_t n, const SyncOptions& 
       waits.push_back(encircle::to_seconds(msgs[k].arrival - last) * 1e3);
     }
   }
-  std::sort(waits.begin(), waits.end());
+  if (waits.empty()) return {0.0, 0.0};
   double sum = 0;
   for (double w : waits) sum += w;
-  r.mean_wait_ms = waits.empty() ? 0 : sum / static_cast<double>(waits.size());
-  r.p95_wait_ms = waits.empty() ? 0 : waits[waits.size() * 95 / 100];
-  return r;
+  const double mean = sum / static_cast<double>(waits.size());
+  return {mean, encircle::quantile(std::move(waits), 0.95, encircle::QuantileRule::kSample)};
 }
 
-double run_fifo(const std::vector<Msg>& msgs, std::size_t n) {
-  std::vector<std::deque<std::pair<Time, std::uint64_t>>> q(n);
-  std::uint64_t checksum = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  std::uint64_t id = 0;
-  for (const Msg& m : msgs) {
-    q[m.stream].emplace_back(m.stamp, id++);
-    bool all = true;
-    for (const auto& d : q) all = all && !d.empty();
-    if (all) {
-      for (auto& d : q) {
-        checksum += d.front().second;
-        d.pop_front();
+void BM_Sync(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const auto& msgs = messages(n);
+  const SyncOptions o = options_for(n, static_cast<int>(state.range(1)));
+  std::uint64_t sets = 0;
+  for (auto _ : state) {
+    ApproximateTimeSync<std::uint64_t> sync(o, stream_names(n));
+    std::uint64_t id = 0;
+    sets = 0;
+    for (const Msg& m : msgs) {
+      sync.add(m.stream, m.stamp, id++, m.arrival);
+      for (const auto& s : sync.poll()) {
+        ++sets;
+        benchmark::DoNotOptimize(s.messages[0]);
+      }
+      sync.poll_events();
+    }
+  }
+  const double runs = static_cast<double>(state.iterations());
+  state.counters["sets"] = static_cast<double>(sets);
+  state.counters["msgs"] = static_cast<double>(msgs.size());
+  // Inverted rates: CPU time per message and per set (printed in seconds with an SI prefix).
+  state.counters["per_msg"] =
+      benchmark::Counter(runs * static_cast<double>(msgs.size()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["per_set"] = benchmark::Counter(
+      runs * static_cast<double>(sets), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  const auto [mean, p95] = set_waits_ms(msgs, n, o);
+  state.counters["set_wait_mean_ms"] = mean;
+  state.counters["set_wait_p95_ms"] = p95;
+}
+BENCHMARK(BM_Sync)
+    ->ArgNames({"cams", "lower_bound_ms"})
+    ->Args({3, 0})
+    ->Args({3, 27})
+    ->Args({8, 27})
+    ->Unit(benchmark::kMillisecond);
+
+/// Baseline: the same messages through bare per-stream FIFOs (the queueing any synchronizer
+/// needs), a set whenever every stream holds one.
+void BM_Fifo_Baseline(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const auto& msgs = messages(n);
+  for (auto _ : state) {
+    std::vector<std::deque<std::pair<Time, std::uint64_t>>> q(n);
+    std::uint64_t id = 0;
+    for (const Msg& m : msgs) {
+      q[m.stream].emplace_back(m.stamp, id++);
+      bool all = true;
+      for (const auto& d : q) all = all && !d.empty();
+      if (all) {
+        for (auto& d : q) {
+          benchmark::DoNotOptimize(d.front().second);
+          d.pop_front();
+        }
       }
     }
   }
-  const auto t1 = std::chrono::steady_clock::now();
-  if (checksum == 42) std::printf(" ");
-  return std::chrono::duration<double>(t1 - t0).count();
+  state.counters["per_msg"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(msgs.size()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-
-template <class F>
-double median_of(int reps, F f) {
-  std::vector<double> v;
-  for (int i = 0; i < reps; ++i) v.push_back(f());
-  return encircle::median(std::move(v), encircle::QuantileRule::kSample);
-}
-
-void report(const char* label, std::size_t n, const SyncOptions& o, int reps) {
-  const auto msgs = workload(n, 30.0, 3600.0, 7);
-  Result r;
-  const double t = median_of(reps, [&] {
-    r = run_sync(msgs, n, o);
-    return r.seconds;
-  });
-  const double fifo = median_of(reps, [&] { return run_fifo(msgs, n); });
-  const double ns_set = t * 1e9 / static_cast<double>(r.sets);
-  const double ns_msg = t * 1e9 / static_cast<double>(msgs.size());
-  std::printf(
-      "%-18s %zu cams %6zu msgs %6lu sets | %5.0f ns/set %4.0f ns/msg | bare FIFO %3.0f "
-      "ns/msg | %.0e of a frame period | set waits %4.1f ms mean, %4.1f ms p95\n",
-      label, n, msgs.size(), static_cast<unsigned long>(r.sets), ns_set, ns_msg,
-      fifo * 1e9 / static_cast<double>(msgs.size()), ns_set * 1e-9 / (1.0 / 30.0), r.mean_wait_ms,
-      r.p95_wait_ms);
-}
+BENCHMARK(BM_Fifo_Baseline)->ArgName("cams")->Arg(3)->Arg(8)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-int main() {
-  constexpr int kReps = 5;
-  std::printf(
-      "ApproximateTimeSync overhead, 1 h of 30 Hz frames, jitter ±3 ms, delay 2..20 ms, "
-      "median of %d runs\n",
-      kReps);
-  SyncOptions plain;
-  report("no lower bounds", 3, plain, kReps);
-  SyncOptions bounded;
-  bounded.inter_message_lower_bounds.assign(3, std::chrono::milliseconds(27));
-  report("lower bounds 27 ms", 3, bounded, kReps);
-  SyncOptions bounded8;
-  bounded8.inter_message_lower_bounds.assign(8, std::chrono::milliseconds(27));
-  report("lower bounds 27 ms", 8, bounded8, kReps);
-  return 0;
-}
+BENCHMARK_MAIN();
