@@ -279,6 +279,18 @@ TEST(CdrHand, StringWithoutNulIsGarbled) {
   EXPECT_EQ(err->offset(), 14u);
 }
 
+TEST(CdrHand, StringWithANulInsideIsGarbled) {
+  // len 4 at 8 | "a" NUL "b" NUL at 12-15: a C reader would see "a" (found by fuzz_cdr: the
+  // decoder accepted it and its JSON could not be encoded back).
+  Bytes b;
+  b.put<std::uint8_t>(1).pad_to(8).put<std::uint32_t>(4).raw({'a', 0, 'b', 0});
+  const auto err = CdrDecoder(small(), "t::B").validate(b.b);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->path(), "name");
+  EXPECT_EQ(err->offset(), 13u);
+  EXPECT_NE(err->message().find("holds a NUL before its terminator"), std::string::npos);
+}
+
 TEST(CdrHand, ZeroLengthStringIsGarbled) {
   Bytes b;
   b.put<std::uint8_t>(1).pad_to(8).put<std::uint32_t>(0);

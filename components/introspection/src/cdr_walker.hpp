@@ -161,6 +161,11 @@ class Walker {
     const std::uint8_t* p = need(len, "string");
     if (p[len - 1] != 0)
       fail(body + len - 1, "string of " + std::to_string(len) + " bytes is not NUL-terminated");
+    // An IDL string is a C string: a NUL before the terminator would be read as a shorter string
+    // by a C reader (Cyclone's generated code), and cannot be written back from JSON (json.cpp).
+    if (const void* nul = std::memchr(p, 0, len - 1); nul != nullptr)
+      fail(body + static_cast<std::size_t>(static_cast<const std::uint8_t*>(nul) - p),
+           "string of " + std::to_string(len) + " bytes holds a NUL before its terminator");
     return std::string_view(reinterpret_cast<const char*>(p), len - 1);
   }
 
