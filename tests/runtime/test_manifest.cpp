@@ -88,6 +88,25 @@ TEST(Manifests, ReaderWithoutWriterIsAWarningNotAnError) {
   EXPECT_NE(d.warnings[0].message.find("no writer of 'rt/test/ticks'"), std::string::npos);
 }
 
+// YAML allows any node as a map key; a manifest has only names. Found by fuzz_manifest: yaml-cpp's
+// TypedBadConversion escaped without a file or line.
+TEST(Manifests, NonScalarMapKeysAreErrorsWithTheirLine) {
+  for (const char* text : {"system: t\ndomain: 3\nhosts:\n  a:\n    components:\n      - {type: relay, params: {robot: r1, [r2]: x}}\n",
+                           "system: t\ndomain: 3\nhosts:\n  ? [a, b]\n  : {components: []}\n",
+                           "system: t\n{x: 1}: 2\nhosts: {a: {components: []}}\n"}) {
+    try {
+      (void)load_manifest_string(text, "k.yaml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const ConfigurationError& e) {
+      ASSERT_EQ(e.diagnostics().size(), 1u) << e.what();
+      EXPECT_EQ(e.diagnostics()[0].file, "k.yaml");
+      EXPECT_GT(e.diagnostics()[0].line, 1);
+      EXPECT_NE(e.diagnostics()[0].message.find("a map key must be a plain name"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Manifests, LockstepQosIsReliableKeepAllWithoutWallClockPolicies) {
   dds::QosProfile cmd;
   cmd.lifespan = std::chrono::milliseconds(300);

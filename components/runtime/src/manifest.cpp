@@ -18,6 +18,13 @@ int yline(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 :
 }  // namespace
 
 namespace detail {
+std::string map_key(const YAML::Node& key, const std::string& file) {
+  if (key.IsScalar()) return key.Scalar();
+  const char* what = key.IsSequence() ? "a sequence" : key.IsMap() ? "a map" : "empty (null)";
+  throw ConfigurationError(
+      {{file, yline(key), std::string("a map key must be a plain name, not ") + what}});
+}
+
 ParamNode to_param_node(const YAML::Node& n, const std::string& file) {
   ParamNode out;
   out.file = file;
@@ -33,7 +40,7 @@ ParamNode to_param_node(const YAML::Node& n, const std::string& file) {
   } else if (n.IsMap()) {
     out.kind = ParamNode::Kind::kMap;
     for (const auto& kv : n) {
-      out.entries.emplace_back(kv.first.as<std::string>(), to_param_node(kv.second, file));
+      out.entries.emplace_back(map_key(kv.first, file), to_param_node(kv.second, file));
       out.key_lines.push_back(yline(kv.first));
     }
   }
@@ -53,7 +60,7 @@ struct Loader {
 
   void check_keys(const YAML::Node& map, const std::set<std::string>& allowed, const std::string& where) {
     for (const auto& kv : map) {
-      const auto k = kv.first.as<std::string>();
+      const auto k = detail::map_key(kv.first, file);
       if (!allowed.count(k)) {
         std::string a;
         for (const auto& x : allowed) a += (a.empty() ? "" : ", ") + x;
@@ -94,7 +101,8 @@ struct Loader {
       return out;
     }
     for (const auto& kv : n) {
-      if (auto v = str(kv.second, what + "." + kv.first.as<std::string>())) out[kv.first.as<std::string>()] = *v;
+      const std::string key = detail::map_key(kv.first, file);
+      if (auto v = str(kv.second, what + "." + key)) out[key] = *v;
     }
     return out;
   }
@@ -231,7 +239,7 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
   } else {
     for (const auto& hkv : hosts) {
       HostSpec h;
-      h.name = hkv.first.as<std::string>();
+      h.name = detail::map_key(hkv.first, origin);
       h.line = yline(hkv.first);
       const YAML::Node hb = hkv.second;
       if (!hb.IsMap()) {

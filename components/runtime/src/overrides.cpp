@@ -50,7 +50,7 @@ std::vector<ParamOverride> load_overlay(const std::string& path) {
         {{path, root ? line(root) : 0, "an overlay is a map with one key, hosts"}});
   }
   for (const auto& kv : root) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = detail::map_key(kv.first, path);
     if (key != "hosts") {
       errors.push_back(
           {path, line(kv.first), "unknown key '" + key + "' in an overlay (allowed: hosts)"});
@@ -64,21 +64,21 @@ std::vector<ParamOverride> load_overlay(const std::string& path) {
       if (!h.second.IsMap()) {
         errors.push_back(
             {path, line(h.second),
-             "host " + h.first.as<std::string>() + ": expected component -> parameters"});
+             "host " + detail::map_key(h.first, path) + ": expected component -> parameters"});
         continue;
       }
       for (const auto& c : h.second) {
         if (!c.second.IsMap()) {
           errors.push_back(
               {path, line(c.second),
-               "component " + c.first.as<std::string>() + ": expected a map of parameters"});
+               "component " + detail::map_key(c.first, path) + ": expected a map of parameters"});
           continue;
         }
         for (const auto& p : c.second) {
           ParamOverride o;
-          o.host = h.first.as<std::string>();
-          o.component = c.first.as<std::string>();
-          o.param = p.first.as<std::string>();
+          o.host = detail::map_key(h.first, path);
+          o.component = detail::map_key(c.first, path);
+          o.param = detail::map_key(p.first, path);
           o.value = detail::to_param_node(p.second, path);
           o.origin = path + ":" + std::to_string(line(p.first));
           out.push_back(std::move(o));
