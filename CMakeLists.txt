@@ -63,6 +63,11 @@ encircle_add_subdirectories(evaluation)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt")
   add_subdirectory(tools)
 endif()
+# Fuzz harnesses (fuzz/CMakeLists.txt): libFuzzer binaries with ENCIRCLE_FUZZ (preset `fuzz`),
+# otherwise corpus replays run by ctest.
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt")
+  add_subdirectory(fuzz)
+endif()
 if(ENCIRCLE_BUILD_BENCHMARKS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt")
   add_subdirectory(benchmarks)
 endif()
