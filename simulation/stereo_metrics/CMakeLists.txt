@@ -4,7 +4,7 @@
 # (simulation/metrics) are untouched. The core knows no DDS.
 encircle_add_library(NAME stereo_metrics_core
   SOURCES src/stereo_metrics.cpp
-  PUBLIC_DEPS encircle::core encircle::io Eigen3::Eigen)
+  PUBLIC_DEPS encircle::core encircle::geometry encircle::io Eigen3::Eigen)
 
 encircle_add_component(NAME stereo_metrics SOURCES src/stereo_metrics_component.cpp
   DEPS encircle::stereo_metrics_core)

@@ -14,16 +14,16 @@
 #include <vector>
 
 #include "camera_rules.hpp"
+#include "yaml_detail.hpp"
 
 namespace encircle::geometry {
+namespace detail {
 namespace {
-
-// Where each key was found (1-based line), to prefix semantic errors with file:line.
-using KeyLines = std::map<std::string, int>;
-
 std::string where(const std::string& origin, int line) {
   return line > 0 ? origin + ":" + std::to_string(line) : origin;
 }
+
+}  // namespace
 
 int line_of(const YAML::Node& n) {
   return n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
@@ -33,6 +33,7 @@ int line_of(const YAML::Node& n) {
   throw CalibrationError(where(origin, line) + ": " + msg);
 }
 
+namespace {
 // YAML's spellings of the special floats, which strtod does not know.
 std::optional<double> yaml_special_float(const std::string& s) {
   if (s == ".nan" || s == ".NaN" || s == ".NAN") return std::nan("");
@@ -42,6 +43,7 @@ std::optional<double> yaml_special_float(const std::string& s) {
   if (s == "-.inf" || s == "-.Inf" || s == "-.INF") return -HUGE_VAL;
   return std::nullopt;
 }
+}  // namespace
 
 // A number from a scalar; non-finite values are returned (the caller reports them with context).
 double to_double(const YAML::Node& n, const std::string& origin, const std::string& key) {
@@ -68,12 +70,6 @@ int to_positive_int(const YAML::Node& n, const std::string& origin, const std::s
   }
   return static_cast<int>(v);
 }
-
-struct Matrix {
-  int rows = 0;
-  int cols = 0;
-  std::vector<double> data;
-};
 
 // {rows, cols, data} (and dt for cv::FileStorage files): rows x cols values, every one finite.
 // The caller checks the shape.
@@ -120,6 +116,19 @@ void require_shape(const Matrix& m, int rows, int cols, const std::string& origi
              std::to_string(m.rows) + "x" + std::to_string(m.cols));
   }
 }
+
+}  // namespace detail
+
+namespace {
+using detail::fail;
+using detail::line_of;
+using detail::Matrix;
+using detail::require_shape;
+using detail::to_matrix;
+using detail::to_positive_int;
+
+// Where each key was found (1-based line), to prefix semantic errors with file:line.
+using KeyLines = std::map<std::string, int>;
 
 template <std::size_t N>
 std::array<double, N> to_array(const std::vector<double>& v) {

@@ -29,6 +29,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/stereo_pair.hpp"
 #include "encircle/geometry/transform.hpp"
 #include "encircle/runtime/registry.hpp"
 #include "encircle/stereo_target/detector.hpp"
@@ -136,8 +137,7 @@ struct Params {
   }
 };
 
-// The rectified intrinsics of the pair from its two CameraInfo (ROS stereo convention: both P
-// share f, cx, cy; the right P[3] = −f·b).
+// The rectified intrinsics of the pair from its two CameraInfo (geometry::StereoPair::rectified).
 struct PairIntrinsics {
   double f = 0, cx = 0, cy = 0, b = 0;
   std::uint32_t width = 0, height = 0;
@@ -384,39 +384,33 @@ class StereoTargetComponent : public runtime::Component {
     }
   }
 
+  // The pair's rectified intrinsics through geometry::StereoPair (the ROS stereo convention:
+  // both P share f, cx, cy; the right P[3] = -f b < 0; the same size); a pair that breaks a rule
+  // is counted and its message logged once.
   void update_intrinsics() {
     if (!left_info_ || !right_info_) return;
-    const auto& l = left_info_->p;
-    const auto& r = right_info_->p;
-    PairIntrinsics in{l[0],
-                      l[2],
-                      l[6],
-                      r[0] > 0 ? -r[3] / r[0] : 0.0,
-                      static_cast<std::uint32_t>(left_info_->width_px),
-                      static_cast<std::uint32_t>(left_info_->height_px)};
-    bool ok = true;
-    for (double v : l) ok = ok && std::isfinite(v);
-    for (double v : r) ok = ok && std::isfinite(v);
-    ok = ok && in.f > 0 && in.b > 0 && std::abs(l[5] - l[0]) <= 1e-6 * l[0] &&
-         std::abs(r[0] - l[0]) <= 1e-6 * l[0] &&
-         std::abs(r[2] - l[2]) <= 1e-6 * std::max(1.0, std::abs(l[2])) &&
-         std::abs(r[6] - l[6]) <= 1e-6 * std::max(1.0, std::abs(l[6])) &&
-         left_info_->width_px == right_info_->width_px &&
-         left_info_->height_px == right_info_->height_px && in.width > 0 && in.height > 0;
-    if (!ok) {
+    geometry::StereoPair pair{*left_info_, *right_info_, std::nullopt};
+    try {
+      pair.validate("stereo_target." + o_.rig + ".camera_info");
+    } catch (const InvalidArgument& e) {
       ++ctx_.counter("camera_info_invalid");
       if (!warned_info_) {
         warned_info_ = true;
         ctx_.log().warn(
-            "stereo_target {}: camera_info of the pair is not a rectified pair (P: fx = fy > 0, "
-            "the same f, cx, cy in both, right P[3] = -f b < 0, same size); pairs are skipped "
-            "until it is",
-            o_.rig);
+            "stereo_target {}: camera_info of the pair is not a rectified pair; pairs are skipped "
+            "until it is: {}",
+            o_.rig, e.what());
       }
       intrinsics_.reset();
       return;
     }
-    intrinsics_ = in;
+    const geometry::RectifiedStereo r = pair.rectified();
+    intrinsics_ = PairIntrinsics{r.f_px,
+                                 r.cx_px,
+                                 r.cy_px,
+                                 r.baseline_m,
+                                 static_cast<std::uint32_t>(r.width_px),
+                                 static_cast<std::uint32_t>(r.height_px)};
   }
 
   void on_image(const ros_msg::CompressedImage& m, std::optional<Image>& slot) {

@@ -29,25 +29,6 @@ io::Json opt(const std::optional<int>& v) {
 }
 }  // namespace
 
-void RigGeometry::validate() const {
-  OptionChecker c("stereo_metrics");
-  c.gt("f_px", f_px, 0.0).finite("f_px", f_px);
-  c.finite("cx_px", cx_px).finite("cy_px", cy_px);
-  c.gt("width_px", width_px, 0).gt("height_px", height_px, 0);
-  c.gt("baseline_m", baseline_m, 0.0).finite("baseline_m", baseline_m);
-  c.throw_if_any();
-}
-
-bool RigGeometry::in_both_images(const Eigen::Vector3d& q) const {
-  if (!q.allFinite() || q.z() <= 1e-6) return false;
-  // Rectified projection (components/stereo/triangulation.hpp): x_L = f(x + b/2)/z, ...
-  const double xl = f_px * (q.x() + 0.5 * baseline_m) / q.z() + cx_px;
-  const double xr = f_px * (q.x() - 0.5 * baseline_m) / q.z() + cx_px;
-  const double y = f_px * q.y() / q.z() + cy_px;
-  const auto inside = [](double v, int n) { return v >= -0.5 && v <= n - 0.5; };
-  return inside(xl, width_px) && inside(xr, width_px) && inside(y, height_px);
-}
-
 std::pair<double, double> chi2_band_95(int n) {
   const double h = 1.96 * std::sqrt(6.0 / std::max(1, n));
   return {3.0 - h, 3.0 + h};
@@ -55,7 +36,7 @@ std::pair<double, double> chi2_band_95(int n) {
 
 StereoRunMetrics::StereoRunMetrics(std::map<std::string, Eigen::Vector3d> truth, RigGeometry rig)
     : truth_(std::move(truth)), rig_(rig) {
-  rig_.validate();
+  rig_.validate("stereo_metrics");
   if (truth_.empty()) throw InvalidArgument("stereo_metrics.targets: needs at least one target");
   for (const auto& [id, p] : truth_) {
     if (!p.allFinite()) throw InvalidArgument("stereo_metrics.targets: " + id + " is not finite");

@@ -4,24 +4,21 @@
 /// covariance model of the project): Σ(q) and ∂Σ/∂q_k from stereo::relative_covariance_derivatives
 /// with the detection noise of each target's kind, and visibility from stereo::project into both
 /// rectified images with a margin. The planner predicts the covariance of views it has not taken
-/// with the same model the triangulation gives the views it has.
+/// with the same model the triangulation gives the views it has. The pair's geometry is
+/// geometry::RectifiedStereo (what a geometry::StereoPair's rectified() gives).
 #include <Eigen/Core>
 #include <map>
 #include <string>
 
+#include "encircle/geometry/stereo_pair.hpp"
 #include "encircle/nbv/nbv.hpp"
 #include "encircle/stereo/covariance.hpp"
 
 namespace encircle::nbv {
 
-/// A rectified stereo pair as the planner needs it, with its covariance model.
-struct StereoRig {
-  double f_px = 700.0;   ///< rectified focal length
-  double cx_px = 319.5;  ///< rectified principal point
-  double cy_px = 239.5;
-  int width_px = 640;  ///< rectified image size
-  int height_px = 480;
-  double baseline_m = 0.20;
+/// A rectified stereo pair (f, cx, cy, size, baseline: geometry::RectifiedStereo) as the planner
+/// needs it, with its covariance model.
+struct StereoRig : geometry::RectifiedStereo {
   double margin_px = 20.0;  ///< a target counts as in view this far inside both images
   stereo::CovarianceModel covariance;
   /// Detection noise per kind (stereo::TargetKind as uint8); kinds not listed have none.

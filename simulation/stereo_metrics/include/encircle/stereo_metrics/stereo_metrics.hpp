@@ -30,22 +30,14 @@
 #include <string>
 #include <vector>
 
+#include "encircle/geometry/stereo_pair.hpp"
+
 namespace encircle::stereo_metrics {
 
-/// The rectified pair, for the in-view test (pixels relative to the image, OpenCV convention).
-struct RigGeometry {
-  double f_px = 700.0;
-  double cx_px = 319.5;
-  double cy_px = 239.5;
-  int width_px = 640;
-  int height_px = 480;
-  double baseline_m = 0.20;
-  /// Throws encircle::InvalidArgument naming the field (scope "stereo_metrics").
-  void validate() const;
-  /// True when q (rig frame: x right along the baseline, y down, z forward; origin at the
-  /// baseline's middle) projects inside both images.
-  bool in_both_images(const Eigen::Vector3d& q_rig_m) const;
-};
+/// The rectified pair, for the in-view test (pixels relative to the image, OpenCV convention):
+/// the project's one rectified-pair geometry; in_both_images(q) with q in the rig frame (x right
+/// along the baseline, y down, z forward; origin at the baseline's middle).
+using RigGeometry = geometry::RectifiedStereo;
 
 /// One row of the per-iteration table (stereo_metrics.csv).
 struct IterationRow {
