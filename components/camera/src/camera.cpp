@@ -431,13 +431,15 @@ struct Camera::Impl {
       return;
     }
     image = std::move(img);
-    const auto& bytes = encoder.encode(image);
     CapturedFrame f;
     f.stamp = stamp;
     f.sequence = sequence++;
     f.source_index = index;
     f.image = image;
-    f.jpeg = std::span<const std::uint8_t>(bytes.data(), bytes.size());
+    if (o.encode_jpeg) {
+      const auto& bytes = encoder.encode(image);
+      f.jpeg = std::span<const std::uint8_t>(bytes.data(), bytes.size());
+    }
     res.frame = std::move(f);
     std::lock_guard lk(mu);
     ++stats.frames;

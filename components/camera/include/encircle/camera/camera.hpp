@@ -57,6 +57,8 @@ struct CameraOptions {
   int expected_width_px =
       0;  ///< frames of another size are rejected (0 = any); set from the calibration
   int expected_height_px = 0;
+  bool encode_jpeg = true;  ///< false: frames carry the BGR image only (CapturedFrame::jpeg
+                            ///< empty), for callers that transform it before encoding
 
   /// Throws InvalidArgument naming every broken rule ("camera.jpeg_quality = 0: must be in [1,
   /// 100]").
@@ -107,7 +109,8 @@ struct CapturedFrame {
   std::uint64_t source_index =
       0;          ///< files/folders: frame index in the file/folder; device: frames grabbed
   cv::Mat image;  ///< BGR8
-  std::span<const std::uint8_t> jpeg;  ///< encoded image; valid until the next poll()
+  std::span<const std::uint8_t> jpeg;  ///< encoded image; valid until the next poll() (empty
+                                       ///< with encode_jpeg = false)
 };
 
 struct PollResult {
