@@ -20,7 +20,8 @@ set(optional_commands
   "cmd_fake.cpp=create_base_fake"
   "cmd_pub.cpp=introspection"
   "cmd_fake_natnet.cpp=natnet_fake"
-  "cmd_fake_maestro.cpp=pan_servo_fake")
+  "cmd_fake_maestro.cpp=pan_servo_fake"
+  "cmd_calibrate.cpp=calibration")
 foreach(entry ${optional_commands})
   string(REPLACE "=" ";" pair "${entry}")
   list(GET pair 0 file)
