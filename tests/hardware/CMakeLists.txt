@@ -10,3 +10,9 @@ if(TARGET encircle::create_base_fake AND TARGET encircle::components)
   encircle_add_test(NAME test_robot_hosts SOURCES test_robot_hosts.cpp
     DEPS encircle::components encircle::create_base_fake encircle::test_harness)
 endif()
+if(TARGET encircle::create_base_fake AND TARGET encircle::pan_servo_fake AND TARGET encircle::natnet_fake
+   AND TARGET encircle::calibration AND TARGET encircle::components)
+  encircle_add_test(NAME test_stereo_rig_host SOURCES test_stereo_rig_host.cpp
+    DEPS encircle::components encircle::calibration encircle::create_base_fake
+         encircle::pan_servo_fake encircle::natnet_fake encircle::test_harness)
+endif()
