@@ -10,8 +10,13 @@ encircle_add_library(NAME coslam_core
     src/initializer.cpp
     src/scale.cpp
     src/moving_region.cpp
-    src/coslam.cpp
+    src/options.cpp
+    src/tracking.cpp
+    src/classification.cpp
+    src/local_mapping.cpp
     src/mapping.cpp
+    src/outputs.cpp
+    src/coslam.cpp
   PUBLIC_DEPS encircle::core encircle::geometry encircle::feature_tracker_core Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco Ceres::ceres)
 # Component binding (DDS). The evaluation against ground truth (world_sim + sim_camera) is

@@ -6,8 +6,12 @@ encircle_add_test(NAME test_coslam
     test_initializer.cpp
     test_scale.cpp
     test_moving_region.cpp
+    test_tracking.cpp
+    test_classification.cpp
+    test_local_mapping.cpp
   DEPS encircle::coslam_core Ceres::ceres opencv_core opencv_aruco)
-# The BA Jacobian tests check the private cost function directly.
+# The BA Jacobian tests check the private cost function directly; the tracking, classification
+# and local-mapping tests the private modules of the pipeline.
 if(TARGET test_coslam)
   target_include_directories(test_coslam PRIVATE ${PROJECT_SOURCE_DIR}/components/coslam/src)
 endif()

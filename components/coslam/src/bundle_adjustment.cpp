@@ -1,11 +1,13 @@
 #include "encircle/coslam/bundle_adjustment.hpp"
 
+#include <ceres/iteration_callback.h>
 #include <ceres/loss_function.h>
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "encircle/core/check.hpp"
 #include "reprojection_cost.hpp"
@@ -69,7 +71,22 @@ void BaOptions::validate() const {
   c.throw_if_any();
 }
 
-BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& options) {
+namespace {
+// Stops the solver at its next iteration once the flag is set (BaJob::cancel).
+class CancelCallback final : public ceres::IterationCallback {
+ public:
+  explicit CancelCallback(const std::atomic<bool>& cancel) : cancel_(cancel) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return cancel_.load(std::memory_order_relaxed) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::atomic<bool>& cancel_;
+};
+}  // namespace
+
+BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& options,
+                                 const std::atomic<bool>* cancel) {
   options.validate();
   problem.validate();
   const auto t0 = std::chrono::steady_clock::now();
@@ -139,6 +156,11 @@ BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& opti
   so.num_threads = options.num_threads;
   so.minimizer_progress_to_stdout = false;
   so.logging_type = ceres::SILENT;
+  std::optional<CancelCallback> cancel_callback;
+  if (cancel != nullptr) {
+    cancel_callback.emplace(*cancel);
+    so.callbacks.push_back(&*cancel_callback);
+  }
   ceres::Solver::Summary summary;
   ceres::Solve(so, solve_problem, &summary);
 

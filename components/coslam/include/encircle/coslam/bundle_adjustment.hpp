@@ -14,6 +14,7 @@
 /// Gauge: the caller fixes cameras (and/or points); with a metric world frame (AR tags), fixing
 /// two key frames' cameras fixes all 7 degrees of freedom.
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -99,8 +100,11 @@ struct BaResult {
 };
 
 /// Runs the bundle adjustment. Thread-safe (touches nothing but its arguments).
-/// Throws InvalidArgument on an invalid problem or options.
-BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& options = {});
+/// `cancel` (optional): once it is set, the solver stops at its next iteration and the result is
+/// not usable (termination "USER_FAILURE"; BaJob::cancel). Throws InvalidArgument on an invalid
+/// problem or options.
+BaResult solve_bundle_adjustment(const BaProblem& problem, const BaOptions& options = {},
+                                 const std::atomic<bool>* cancel = nullptr);
 
 /// The (ω, t) parameters of T_camera_world used by the solver: ω = log(R), t.
 Vector6d pose_to_params(const Eigen::Isometry3d& T_camera_world);

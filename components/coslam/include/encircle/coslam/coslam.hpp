@@ -86,6 +86,9 @@ struct MappingOptions {
       0.02;  ///< … and only after the camera moved this far (point and track samples)
   int max_point_samples = 12;
   int forget_after_frames = 900;  ///< points unseen this long are dropped (30 s)
+  /// … checked every this many frame sets (1 s: a scan of the whole map, and a point kept a
+  /// second longer costs nothing).
+  int forget_interval_frames = 30;
   /// Single-camera mapping skips tracks within this distance of a dynamic point's pixel (the
   /// moving object: a track on it whose motion is along the epipolar direction would triangulate
   /// to a consistent but false static point).
@@ -143,7 +146,26 @@ struct PoseOptions {
   /// (LK jitter on a still image is a few hundredths of a pixel; 0.15 m/s past a wall 5 m away
   /// moves it 0.6 px per frame at 30 Hz). 0 disables.
   double stationary_median_px = 0.1;
+  /// … judged only over at least this many tracks that existed in the last frame (fewer: the
+  /// pose is estimated; a median of a handful of tracks on the moving object would hold a
+  /// moving camera).
+  int stationary_min_tracks = 20;
   /// Throws InvalidArgument naming the field (scope "coslam.pose").
+  void validate() const;
+};
+
+/// How a lost camera relocalises (BRIEF matching of its tracks against the map, then PnP
+/// RANSAC). The candidates are bounded — recent points in front of the last pose — because
+/// repetitive texture elsewhere in the map would defeat the ratio test.
+struct RelocalizationOptions {
+  int recent_frames = 300;      ///< candidate points seen within this many frame sets (10 s)
+  double min_depth_m = 0.2;     ///< … at least this far in front of the camera's last pose
+  double view_margin = 0.5;     ///< … projecting within the image widened by this share per side
+  int max_candidates = 3000;    ///< the newest this many (matching cost ∝ tracks × candidates)
+  double ratio = 0.9;           ///< best / second-best descriptor distance (looser than mapping's
+                                ///< 0.8: the candidates are already restricted to the view)
+  int ransac_iterations = 500;  ///< PnP RANSAC iterations (no prior pose to start from)
+  /// Throws InvalidArgument naming the field (scope "coslam.relocalization").
   void validate() const;
 };
 
@@ -167,7 +189,8 @@ struct CoSlamOptions {
   ScaleCorrectionOptions scale;
   MovingObjectOptions moving_object;
   int min_dynamic_frames_to_report = 2;  ///< a dynamic point is output after this many fits
-  int relocalize_min_inliers = 30;
+  int relocalize_min_inliers = 30;       ///< PnP inliers (and matches) a relocalisation needs
+  RelocalizationOptions relocalization;
   /// Run the BA inline, without its wall-clock cap (BaOptions::max_solver_time_s), so that a run
   /// does not depend on the machine's speed or load (deterministic tests and lockstep runs).
   bool synchronous_ba = false;
