@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <map>
 #include <numeric>
 #include <opencv2/aruco.hpp>
@@ -75,17 +74,6 @@ void InitializerOptions::validate() const {
   }
   c.throw_if_any();
   ba.validate();
-}
-
-int hamming_distance(const PointDescriptor& a, const PointDescriptor& b) {
-  int d = 0;
-  for (std::size_t i = 0; i < 32; i += 8) {
-    std::uint64_t x = 0, y = 0;
-    std::memcpy(&x, a.data() + i, 8);
-    std::memcpy(&y, b.data() + i, 8);
-    d += __builtin_popcountll(x ^ y);
-  }
-  return d;
 }
 
 std::vector<std::pair<int, int>> match_descriptors(std::span<const PointDescriptor> a,

@@ -128,8 +128,9 @@ std::vector<std::pair<int, int>> match_descriptors(std::span<const PointDescript
                                                    std::span<const PointDescriptor> b,
                                                    int max_hamming, double ratio);
 
-/// Hamming distance of two 256-bit descriptors.
-int hamming_distance(const PointDescriptor& a, const PointDescriptor& b);
+/// Hamming distance of two 256-bit descriptors: the feature tracker's (one implementation for
+/// the tracker's re-check and every CoSLAM match).
+using feature_tracker::hamming_distance;
 
 /// Builds the initial map (see the file comment). Needs two or more cameras.
 /// Throws InvalidArgument on invalid options or inputs (fewer than two cameras, no markers).

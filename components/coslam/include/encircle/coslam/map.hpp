@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "encircle/coslam/geometry.hpp"
+#include "encircle/feature_tracker/brief.hpp"
 
 namespace encircle::coslam {
 
@@ -51,8 +52,9 @@ enum class PointClass : std::uint8_t {
 /// Short name ("static", "dynamic", "false", "uncertain").
 const char* to_string(PointClass c);
 
-/// 256-bit binary descriptor (upright BRIEF of the feature tracker) of a point's appearance.
-using PointDescriptor = std::array<std::uint8_t, 32>;
+/// 256-bit binary descriptor (upright BRIEF of the feature tracker) of a point's appearance:
+/// the tracker's own type, compared by its feature_tracker::hamming_distance.
+using PointDescriptor = feature_tracker::BriefDescriptor;
 
 /// A past observation kept for refinement: which camera, when, from where, and the pixel.
 struct PointSample {
