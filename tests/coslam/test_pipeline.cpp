@@ -110,6 +110,24 @@ TEST(CoSlamOptions, ValidationNamesTheField) {
   o = rig.options();
   o.pixel_sigma_px = -1.0;
   expect_throws_naming([&] { CoSlam s(o); }, "coslam.pixel_sigma_px");
+  // max_features: the tracker's range (one owner), and CoSLAM's own need on top of it.
+  o = rig.options();
+  o.tracker.max_features = 0;
+  expect_throws_naming([&] { CoSlam s(o); }, "feature_tracker.max_features");
+  o.tracker.max_features = 29;  // < relocalize_min_inliers = 30
+  expect_throws_naming([&] { CoSlam s(o); }, "coslam.tracker.max_features: 29: must be at least");
+  o.tracker.max_features = 30;
+  EXPECT_NO_THROW(CoSlam s(o));
+  // The new named options are checked too.
+  o = rig.options();
+  o.relocalization.ratio = 1.5;
+  expect_throws_naming([&] { CoSlam s(o); }, "coslam.relocalization.ratio");
+  o = rig.options();
+  o.mapping.forget_interval_frames = 0;
+  expect_throws_naming([&] { CoSlam s(o); }, "coslam.mapping.forget_interval_frames");
+  o = rig.options();
+  o.pose.stationary_min_tracks = 0;
+  expect_throws_naming([&] { CoSlam s(o); }, "coslam.pose.stationary_min_tracks");
 }
 
 TEST(CoSlam, RejectsBadFrameSets) {

@@ -94,10 +94,11 @@ class CoSlamComponent : public runtime::Component {
             "bundle adjustment inline (deterministic)");
     d.param("num_threads", &Params::core, &O::num_threads, "1", "cameras tracked in parallel")
         .range(1, 16);
+    // Range: feature_tracker::TrackerOptions::validate() (and CoSlamOptions::validate(): at
+    // least the PnP inlier minima), not here.
     d.param_at<int>(
-         "max_features", [](Params& p) -> int& { return p.core.tracker.max_features; }, "1",
-         "tracks per camera")
-        .range(50, 5000);
+        "max_features", [](Params& p) -> int& { return p.core.tracker.max_features; }, "1",
+        "tracks per camera");
     d.param_at<int>(
          "recheck_interval_frames",
          [](Params& p) -> int& { return p.core.tracker.recheck_interval_frames; }, "frames",

@@ -86,6 +86,16 @@ void CoSlamOptions::validate() const {
   key_frames.validate();
   scale.validate();
   moving_object.validate();
+  OptionChecker x("coslam");
+  // The tracker's own range is TrackerOptions::validate()'s; CoSLAM's need on top: a camera
+  // given fewer tracks than a pose or a relocalisation needs inliers is lost for good.
+  x.require(
+      tracker.max_features >= pose.min_inliers && tracker.max_features >= relocalize_min_inliers,
+      "tracker.max_features",
+      std::to_string(tracker.max_features) + ": must be at least pose.min_inliers (" +
+          std::to_string(pose.min_inliers) + ") and relocalize_min_inliers (" +
+          std::to_string(relocalize_min_inliers) + ")");
+  x.throw_if_any();
 }
 
 namespace {

@@ -49,9 +49,9 @@ class FeatureTrackerComponent : public runtime::Component {
     d.param("input", &Params::input, "",
             "image topic (default rt/<camera>/camera/image/compressed)");
     d.param("output", &Params::output, "", "tracks topic (default rt/<camera>/camera/tracks)");
+    // Range: TrackerOptions::validate(), not here.
     d.param("max_features", &Params::tracker, &T::max_features, "1",
-            "tracks kept alive (paper: ~1000)")
-        .range(1, 20000);
+            "tracks kept alive (paper: ~1000)");
     d.param("fast_threshold", &Params::tracker, &T::fast_threshold, "grey levels",
             "FAST threshold (SFU: 20)")
         .range(1, 255);

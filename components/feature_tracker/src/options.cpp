@@ -14,6 +14,11 @@ void BriefOptions::validate() const {
 
 void TrackerOptions::validate() const {
   OptionChecker c("feature_tracker");
+  // The one range of max_features (the component declarations of feature_tracker and coslam
+  // bind the field without one): any positive budget is a working tracker — fewer corners than
+  // asked are simply kept — and the upper bound only refuses a typo (640 × 480 at
+  // min_distance_px 8 holds at most 80 · 60 = 4800 separated corners). What a user of the
+  // tracker needs beyond that is that user's rule (CoSlamOptions: at least its PnP minima).
   c.in("max_features", max_features, 1, 100000);
   c.in("fast_threshold", fast_threshold, 1, 254);
   c.in("bucket_cols", bucket_cols, 1, 1000);
