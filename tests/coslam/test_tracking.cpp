@@ -31,7 +31,8 @@ std::vector<Eigen::Vector3d> wall(int n, unsigned seed = 5) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<Eigen::Vector3d> pts;
-  for (int i = 0; i < n; ++i) pts.emplace_back(1.5 * u(rng), 3.0 + 0.5 * u(rng), 1.0 + u(rng));
+  // 2.5-3.5 m ahead, within the image from both poses (half-width 1.24 m at 2.5 m).
+  for (int i = 0; i < n; ++i) pts.emplace_back(u(rng), 3.0 + 0.5 * u(rng), 1.0 + 0.7 * u(rng));
   return pts;
 }
 
@@ -43,6 +44,7 @@ TrackedCameraInput frame_at(const Eigen::Isometry3d& T, const std::vector<Eigen:
   in.stamp = Time::from_seconds(age / 30.0);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector2d uv = testing::kCamera.project_ideal(T * pts[i]);
+    EXPECT_TRUE(testing::kCamera.contains(uv, 0.0)) << "point " << i << " at " << uv.transpose();
     in.tracks.push_back(feature_tracker::Track{i + 1, static_cast<float>(uv.x()),
                                                static_cast<float>(uv.y()), age,
                                                feature_tracker::TrackStatus::kTracked});
@@ -111,7 +113,8 @@ TEST(Tracking, PoseAfterAMoveThenHeldWhenStandingStill) {
   update_pose(cr, 0, map, region, PoseOptions{}, PnpOptions{}, 1.0);
   ASSERT_EQ(cr.state, CameraState::kTracking);
   EXPECT_FALSE(cr.stationary);
-  EXPECT_GT(cr.median_motion_px, 5.0);
+  // (The 5 cm step and the 1° turn shift the image in opposite directions: ~1.5 px net.)
+  EXPECT_GT(cr.median_motion_px, 1.0);
   // Float pixels (≈ 1e-5 px) on exact points: sub-millimetre, sub-milliradian.
   EXPECT_LT((cr.T_cw.inverse().translation() - T1.inverse().translation()).norm(), 1e-3);
   EXPECT_LT(angle_between(cr.T_cw, T1), 1e-3);
