@@ -6,8 +6,10 @@ include_guard(GLOBAL)
 function(encircle_set_warnings target)
   target_compile_options(${target} PRIVATE
     $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic
-      -Wcast-align -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough
-      -Wno-restrict>  # GCC 12 false positives on std::string concatenation at -O3 (GCC PR 105329)
+      -Wcast-align -Woverloaded-virtual -Wformat=2 -Wimplicit-fallthrough>
+    # GCC 12 false positives on std::string concatenation at -O3 (GCC PR 105329); clang has no
+    # such option (the `fuzz` preset builds with clang)
+    $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU>>:-Wno-restrict>
     $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra>)
   if(ENCIRCLE_WERROR)
     target_compile_options(${target} PRIVATE -Werror)

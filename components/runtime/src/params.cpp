@@ -6,6 +6,14 @@
 #include "encircle/runtime/registry.hpp"
 
 namespace encircle::runtime {
+
+ParamNode::ParamNode() = default;
+ParamNode::~ParamNode() = default;
+ParamNode::ParamNode(const ParamNode&) = default;
+ParamNode::ParamNode(ParamNode&&) noexcept = default;
+ParamNode& ParamNode::operator=(const ParamNode&) = default;
+ParamNode& ParamNode::operator=(ParamNode&&) noexcept = default;
+
 namespace detail {
 
 bool parse_scalar(const std::string& s, double& out) {

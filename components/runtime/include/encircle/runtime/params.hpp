@@ -31,6 +31,16 @@ struct ParamNode {
   std::string file;
   int line = 0;
 
+  // Out of line (params.cpp): ParamNode holds pairs of itself, and an inline implicit destructor
+  // would instantiate std::pair<std::string, ParamNode> while ParamNode is still incomplete —
+  // GCC accepts that, clang with libstdc++ refuses it (the `fuzz` preset builds with clang).
+  ParamNode();
+  ~ParamNode();
+  ParamNode(const ParamNode&);
+  ParamNode(ParamNode&&) noexcept;
+  ParamNode& operator=(const ParamNode&);
+  ParamNode& operator=(ParamNode&&) noexcept;
+
   const ParamNode* find(const std::string& key) const {
     for (const auto& [k, v] : entries) {
       if (k == key) return &v;
