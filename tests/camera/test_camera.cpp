@@ -369,6 +369,28 @@ TEST(Jpeg, SizeAndFidelityGrowWithQuality) {
   }
 }
 
+// The sized decode refuses an image whose header declares another size than the calibration's
+// before decoding it, and names both sizes; bytes that are no image are InvalidArgument.
+TEST(Jpeg, SizedDecodeChecksTheDeclaredSizeFirst) {
+  JpegEncoder enc(75);
+  const std::vector<std::uint8_t> bytes = enc.encode(test::textured_image());  // 640x480
+  EXPECT_EQ(decode_image(bytes, 640, 480).size(), cv::Size(640, 480));
+  try {
+    (void)decode_image(bytes, 320, 240);
+    ADD_FAILURE() << "accepted a 640x480 image as 320x240";
+  } catch (const ImageSizeError& e) {
+    EXPECT_NE(std::string(e.what()).find("declares 640x480, its camera_info says 320x240"),
+              std::string::npos)
+        << e.what();
+  }
+  // A header claiming 65535 x 65535 on a few bytes: refused by the header, nothing decoded.
+  const std::vector<std::uint8_t> huge = {0xFF, 0xD8, 0xFF, 0xC0, 0x00, 0x0B, 8, 0xFF,
+                                          0xFF, 0xFF, 0xFF, 1,    1,    0x11, 0};
+  EXPECT_THROW((void)decode_image(huge, 640, 480), ImageSizeError);
+  const std::vector<std::uint8_t> junk = {1, 2, 3};
+  EXPECT_THROW((void)decode_image(junk, 640, 480), InvalidArgument);
+}
+
 TEST(Jpeg, CameraQualityOptionReachesTheEncoder) {
   ScratchDir dir;
   cv::imwrite(dir.str("t.png"), test::textured_image({320, 240}));

@@ -28,6 +28,7 @@
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/geometry/camera_mount.hpp"
 #include "encircle/geometry/pose.hpp"
+#include "encircle/io/image_header.hpp"
 #include "encircle/runtime/registry.hpp"
 
 namespace encircle::coslam {
@@ -201,24 +202,36 @@ class CoSlamComponent : public runtime::Component {
       for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
         if (dds::view(f.camera) != p_.cameras[i]) continue;
         const auto data = dds::as_span(f.data);
-        const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
-                            const_cast<std::uint8_t*>(data.data()));
-        cv::Mat image = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
         in.cameras[i].stamp = dds::from_msg_time(f.header.stamp);
-        if (image.empty()) {
-          ++ctx_.counter("undecodable_images");
-          warn_once(i, "undecodable",
-                    "an image of " + p_.cameras[i] + " does not decode (" +
-                        std::to_string(data.size()) + " bytes): camera skipped in that set");
-        } else if (const geometry::CameraModel& K = calibrations_.at(i);
-                   image.cols != K.width_px || image.rows != K.height_px) {
+        // The size the image declares is checked against the calibration before decoding, so an
+        // image claiming a huge size is never allocated (issue 14); then it is decoded.
+        const geometry::CameraModel& K = calibrations_.at(i);
+        std::string why;
+        const auto declared = io::encoded_image_size(data, &why);
+        cv::Mat image;
+        if (declared && (declared->width_px != K.width_px || declared->height_px != K.height_px)) {
           // The camera is missing from this set rather than CoSLAM failing on it.
           ++ctx_.counter("image_size_mismatches");
           warn_once(i, "size",
-                    "an image of " + p_.cameras[i] + " is " + std::to_string(image.cols) + "x" +
-                        std::to_string(image.rows) + ", its camera_info says " +
+                    "an image of " + p_.cameras[i] + " is " + std::to_string(declared->width_px) +
+                        "x" + std::to_string(declared->height_px) + ", its camera_info says " +
                         std::to_string(K.width_px) + "x" + std::to_string(K.height_px) +
                         ": camera skipped in that set");
+          in.cameras[i].image = image;
+          continue;
+        }
+        if (declared) {
+          const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
+                              const_cast<std::uint8_t*>(data.data()));
+          image = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+          if (image.empty()) why = "the decoder refused it";
+        }
+        if (image.empty() || image.cols != K.width_px || image.rows != K.height_px) {
+          ++ctx_.counter("undecodable_images");
+          warn_once(i, "undecodable",
+                    "an image of " + p_.cameras[i] + " does not decode (" +
+                        std::to_string(data.size()) + " bytes: " + why +
+                        "): camera skipped in that set");
           image = cv::Mat();
         }
         in.cameras[i].image = image;

@@ -10,6 +10,7 @@
 #include "encircle/dds/serialized.hpp"
 #include "encircle/feature_tracker/to_msg.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
+#include "encircle/io/image_header.hpp"
 #include "encircle/runtime/registry.hpp"
 
 namespace encircle::feature_tracker {
@@ -35,6 +36,10 @@ struct Params {
 };
 
 using T = TrackerOptions;
+
+/// Larger than any camera the tracker is meant for (the SFU robots' were 640x480; 8K is 7680):
+/// a bigger declared size is a damaged or hostile image, not a frame.
+constexpr int kMaxImageSidePx = 8192;
 
 class FeatureTrackerComponent : public runtime::Component {
  public:
@@ -90,13 +95,24 @@ class FeatureTrackerComponent : public runtime::Component {
  private:
   void on_image(const ros_msg::CompressedImage& m) {
     const auto data = dds::as_span(m.data);
+    // The declared size is read before decoding (issue 14): an image that claims more than any
+    // camera this tracker serves is refused without allocating it.
+    std::string why;
+    const auto declared = io::encoded_image_size(data, &why);
+    if (declared &&
+        (declared->width_px > kMaxImageSidePx || declared->height_px > kMaxImageSidePx)) {
+      ++ctx_.counter("oversized_images");
+      ctx_.log().warn("image {} bytes declares {}x{} (more than {} px a side): skipped",
+                      data.size(), declared->width_px, declared->height_px, kMaxImageSidePx);
+      return;
+    }
     const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
                         const_cast<std::uint8_t*>(data.data()));
-    const cv::Mat grey = data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+    const cv::Mat grey = declared ? cv::imdecode(bytes, cv::IMREAD_GRAYSCALE) : cv::Mat();
     if (grey.empty()) {
       ++ctx_.counter("undecodable_images");
-      ctx_.log().warn("image {} bytes ({}) could not be decoded: skipped", data.size(),
-                      dds::view(m.format));
+      ctx_.log().warn("image {} bytes ({}) could not be decoded ({}): skipped", data.size(),
+                      dds::view(m.format), declared ? "the decoder refused it" : why);
       return;
     }
     const Time stamp = dds::from_msg_time(m.header.stamp);

@@ -437,18 +437,18 @@ class StereoTargetComponent : public runtime::Component {
       ++ctx_.counter("pairs_without_camera_info");
       return;
     }
+    const auto& in = *intrinsics_;
     cv::Mat left, right;
     try {
-      left = camera::decode_image(l.bytes);
-      right = camera::decode_image(r.bytes);
+      // Each image's declared size is checked against the camera_info before it is decoded.
+      left = camera::decode_image(l.bytes, static_cast<int>(in.width), static_cast<int>(in.height));
+      right =
+          camera::decode_image(r.bytes, static_cast<int>(in.width), static_cast<int>(in.height));
+    } catch (const camera::ImageSizeError&) {
+      ++ctx_.counter("pairs_size_mismatch");
+      return;
     } catch (const std::exception&) {
       ++ctx_.counter("images_undecodable");
-      return;
-    }
-    const auto& in = *intrinsics_;
-    if (left.size() != right.size() || left.cols != static_cast<int>(in.width) ||
-        left.rows != static_cast<int>(in.height)) {
-      ++ctx_.counter("pairs_size_mismatch");
       return;
     }
     const PairResult res = detector_->detect(left, right, PrincipalPoint{in.f, in.cx, in.cy});

@@ -7,6 +7,8 @@
 #include <span>
 #include <vector>
 
+#include "encircle/core/check.hpp"
+
 namespace encircle::camera {
 
 /// Encodes 8-bit grey or BGR images as JPEG at a fixed quality.
@@ -28,5 +30,16 @@ class JpegEncoder {
 /// Decodes JPEG (or any format OpenCV reads) to BGR8; throws InvalidArgument when the bytes are
 /// not an image.
 cv::Mat decode_image(std::span<const std::uint8_t> bytes);
+
+/// An image whose declared size is not the one its camera_info gives.
+class ImageSizeError : public InvalidArgument {
+ public:
+  using InvalidArgument::InvalidArgument;
+};
+/// Decodes a JPEG or PNG of a camera whose calibration says width x height: the size the image
+/// declares in its header is checked first (io/image_header.hpp), so an image claiming another
+/// size is refused with ImageSizeError before anything is allocated (issue 14); bytes that are
+/// not a JPEG/PNG or do not decode throw InvalidArgument.
+cv::Mat decode_image(std::span<const std::uint8_t> bytes, int width_px, int height_px);
 
 }  // namespace encircle::camera
