@@ -1,4 +1,6 @@
 # The `encircle` executable: every component linked in, one CLI.
+# The netns testbed library (launch --netns, tests/netns) first.
+add_subdirectory(testbed)
 encircle_generate_component_registry(ENCIRCLE_REGISTRY_SRC)
 add_library(encircle_components STATIC ${ENCIRCLE_REGISTRY_SRC})
 add_library(encircle::components ALIAS encircle_components)
@@ -10,7 +12,7 @@ encircle_set_warnings(encircle_components)
 set(cli_dir ${CMAKE_CURRENT_SOURCE_DIR}/encircle)
 set(cli_sources ${cli_dir}/main.cpp ${cli_dir}/cmd_launch.cpp ${cli_dir}/cmd_validate.cpp
   ${cli_dir}/cmd_components.cpp ${cli_dir}/cmd_topics.cpp ${cli_dir}/cmd_status.cpp ${cli_dir}/cmd_echo.cpp)
-set(cli_libs encircle::components CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json)
+set(cli_libs encircle::components encircle::testbed CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json)
 # command file -> library it needs
 set(optional_commands
   "cmd_report.cpp=metrics_core"

@@ -1,0 +1,154 @@
+// The faults file of the netns testbed: what it says, what it refuses (with file:line), and
+// the schedule it makes of bursts and cuts.
+#include <gtest/gtest.h>
+
+#include "encircle/runtime/diagnostic.hpp"
+#include "encircle/testbed/faults.hpp"
+
+using namespace encircle;
+using namespace encircle::testbed;
+using namespace std::chrono_literals;
+
+namespace {
+
+const std::vector<std::string> kHosts = {"sim", "base", "r1", "r2"};
+
+/// Every diagnostic of a file that must be refused, one per line.
+std::string errors_of(const std::string& text) {
+  try {
+    load_faults_string(text, "f.yaml", kHosts);
+  } catch (const runtime::ConfigurationError& e) {
+    std::string s;
+    for (const auto& d : e.diagnostics()) s += d.str() + "\n";
+    return s;
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(FaultsFile, ParsesEveryKind) {
+  const auto p = load_faults_string(R"(links:
+  "*":
+    loss_percent: 10
+  r1:
+    loss_percent: 20
+    direction: egress
+    bandwidth_mbit: 2
+    bandwidth_burst_kbytes: 16
+    burst: {loss_percent: 90, on: 300ms, off: 2s, start: 1s}
+    cuts:
+      - {at: 10s, for: 5s}
+      - {at: 20s, for: 500ms}
+)",
+                                    "f.yaml", kHosts);
+  ASSERT_EQ(p.links.size(), 2u);
+  const auto* r1 = p.link("r1");
+  ASSERT_NE(r1, nullptr);
+  EXPECT_DOUBLE_EQ(r1->loss, 0.2);
+  EXPECT_EQ(r1->direction, Direction::kEgress);
+  EXPECT_DOUBLE_EQ(r1->bandwidth_mbit, 2);
+  EXPECT_DOUBLE_EQ(r1->bandwidth_burst_kbytes, 16);
+  ASSERT_TRUE(r1->burst);
+  EXPECT_DOUBLE_EQ(r1->burst->loss, 0.9);
+  EXPECT_EQ(r1->burst->on, 300ms);
+  EXPECT_EQ(r1->burst->off, 2s);
+  EXPECT_EQ(r1->burst->start, 1s);
+  ASSERT_EQ(r1->cuts.size(), 2u);
+  EXPECT_EQ(r1->cuts[1].at, 20s);
+  EXPECT_EQ(r1->cuts[1].duration, 500ms);
+  EXPECT_EQ(r1->line, 5);
+  // Hosts without an entry of their own take "*"'s.
+  ASSERT_EQ(p.link("r2"), p.link("sim"));
+  EXPECT_DOUBLE_EQ(p.link("r2")->loss, 0.1);
+  EXPECT_EQ(p.link("r2")->direction, Direction::kBoth);
+  EXPECT_FALSE(p.link("r2")->burst);
+}
+
+TEST(FaultsFile, HostsWithoutEntryAreClean) {
+  const auto p = load_faults_string("links:\n  r1: {loss_percent: 5}\n", "f.yaml", kHosts);
+  EXPECT_EQ(p.link("r2"), nullptr);
+  EXPECT_NE(p.link("r1"), nullptr);
+}
+
+TEST(FaultsFile, RefusesWithFileAndLine) {
+  EXPECT_NE(errors_of("links:\n  r1:\n    los_percent: 5\n")
+                .find("f.yaml:3: unknown key 'los_percent' in links.r1"),
+            std::string::npos);
+  EXPECT_NE(errors_of("link:\n  r1: {}\n")
+                .find("f.yaml:1: unknown key 'link' in faults file (allowed: links)"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r9: {loss_percent: 5}\n")
+                .find("f.yaml:2: links: 'r9' is not a host of the manifest"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1: {loss_percent: 100}\n")
+                .find("f.yaml:2: links.r1.loss_percent = 100: must be in [0, 100)"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1: {loss_percent: ten}\n")
+                .find("links.r1.loss_percent: expected a number"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1: {direction: up}\n").find("must be both, egress or ingress"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1: {bandwidth_mbit: 0}\n")
+                .find("links.r1.bandwidth_mbit = 0: must be in (0, 10000]"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1: {bandwidth_burst_kbytes: 8}\n").find("without bandwidth_mbit"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1:\n    burst: {on: 1s}\n")
+                .find("f.yaml:3: links.r1.burst: 'off' is required"),
+            std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1:\n    burst: {on: 0s, off: 1s}\n")
+                .find("links.r1.burst.on = 0s: must be > 0"),
+            std::string::npos);
+  EXPECT_NE(
+      errors_of("links:\n  r1:\n    burst: {on: 1, off: 1s}\n").find("links.r1.burst.on = '1'"),
+      std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1:\n    cuts:\n      - {at: 5s}\n")
+                .find("f.yaml:4: links.r1.cuts[0]: 'for' is required"),
+            std::string::npos);
+  EXPECT_NE(
+      errors_of("links:\n  r1:\n    cuts:\n      - {at: 5s, for: 2s}\n      - {at: 6s, for: 1s}\n")
+          .find("f.yaml:5: links.r1.cuts[1]: starts before the previous cut ends"),
+      std::string::npos);
+  EXPECT_NE(errors_of("links: [r1]\n").find("links: expected a map"), std::string::npos);
+  EXPECT_NE(errors_of("links:\n  r1: {loss_percent: [1\n").find("YAML syntax"), std::string::npos);
+  // Every problem at once.
+  const auto all = errors_of("links:\n  r1: {loss_percent: 200, direction: x}\n  r7: {}\n");
+  EXPECT_NE(all.find("loss_percent"), std::string::npos) << all;
+  EXPECT_NE(all.find("direction"), std::string::npos) << all;
+  EXPECT_NE(all.find("'r7'"), std::string::npos) << all;
+  EXPECT_THROW(load_faults("/nonexistent/faults.yaml", kHosts), runtime::ConfigurationError);
+}
+
+TEST(FaultsSchedule, BurstSwitchesOnAndOff) {
+  LinkFaults f;
+  f.loss = 0.05;
+  f.burst = Burst{0.8, 300ms, 700ms, 2s};
+  EXPECT_EQ(state_at(f, 0s).loss_permille, 50);
+  EXPECT_EQ(state_at(f, 1999ms).loss_permille, 50);
+  EXPECT_EQ(state_at(f, 2s).loss_permille, 800);
+  EXPECT_EQ(state_at(f, 2299ms).loss_permille, 800);
+  EXPECT_EQ(state_at(f, 2300ms).loss_permille, 50);
+  EXPECT_EQ(state_at(f, 3s).loss_permille, 800);
+  EXPECT_EQ(state_at(f, 3500ms).loss_permille, 50);
+  EXPECT_EQ(next_change(f, 0s), 2s);
+  EXPECT_EQ(next_change(f, 2s), 2300ms);
+  EXPECT_EQ(next_change(f, 2300ms), 3s);
+  EXPECT_EQ(next_change(f, 3100ms), 3300ms);
+}
+
+TEST(FaultsSchedule, CutsStartAndEnd) {
+  LinkFaults f;
+  f.cuts = {{1s, 2s}, {5s, 500ms}};
+  EXPECT_FALSE(state_at(f, 999ms).cut);
+  EXPECT_TRUE(state_at(f, 1s).cut);
+  EXPECT_TRUE(state_at(f, 2999ms).cut);
+  EXPECT_FALSE(state_at(f, 3s).cut);
+  EXPECT_TRUE(state_at(f, 5200ms).cut);
+  EXPECT_EQ(next_change(f, 0s), 1s);
+  EXPECT_EQ(next_change(f, 1s), 3s);
+  EXPECT_EQ(next_change(f, 3s), 5s);
+  EXPECT_EQ(next_change(f, 5s), 5500ms);
+  EXPECT_EQ(next_change(f, 5500ms), std::nullopt);
+  EXPECT_EQ(state_at(f, 1500ms).loss_permille, 0);
+}
