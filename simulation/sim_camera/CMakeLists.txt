@@ -12,3 +12,6 @@ encircle_add_library(NAME sim_camera_core
 # Component binding (DDS) is added below by the runtime integration.
 encircle_add_component(NAME sim_camera SOURCES src/sim_camera_component.cpp
   DEPS encircle::sim_camera_core encircle::dds_geometry)
+# The rendered rectified stereo pair (issue 11): balls and markers, left/right images + camera_info.
+encircle_add_component(NAME sim_stereo_camera SOURCES src/sim_stereo_camera_component.cpp
+  DEPS encircle::sim_camera_core encircle::dds_geometry)

@@ -79,6 +79,8 @@ std::optional<SurfacePoint> RenderedTruth::lift(cv::Point2d pixel) const {
       coords = world_to_body(inputs_->other_robots[i], hit->p_world);
       break;
     }
+    case PixelLabel::kBall:  // balls are drawn over the planes, never a plane's raycast hit
+      return std::nullopt;
   }
   p.u = coords.x();
   p.v = coords.y();

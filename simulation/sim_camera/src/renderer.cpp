@@ -533,6 +533,8 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
     }
   }
 
+  draw_balls(frame, ex);
+
   // Motion blur: a line kernel along the mean image motion, as long as the motion during the
   // exposure (the image shows the mid-exposure instant). Scene assumed static for this.
   if (options_.exposure_time_s > 0.0 && inputs.previous) {
@@ -603,6 +605,97 @@ void Renderer::shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint6
       const std::int32_t v =
           (static_cast<std::int32_t>(p[i]) * 256 + q[i] + 128) >> 8;  // round(p + σ·n)
       p[i] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+    }
+  }
+}
+
+void Renderer::draw_balls(RenderedFrame& frame, const Exposure& ex) {
+  const auto& balls = scene_->options().balls;
+  if (balls.empty()) return;
+  const auto& cam = options_.camera;
+  const Eigen::Isometry3d T_cw = frame.T_world_camera.inverse();
+  const Eigen::Matrix3d R_wc = frame.T_world_camera.linear();
+  const double near = options_.near_plane_m;
+  // The light travels down and slightly along +x, +y (world): both cameras of a rig see the same
+  // shading.
+  const Eigen::Vector3d light_world = Eigen::Vector3d(0.3, 0.2, -1.0).normalized();
+  // Far to near, so that a nearer ball is composited over a farther one (and its depth wins).
+  std::vector<std::pair<double, std::size_t>> order;
+  for (std::size_t i = 0; i < balls.size(); ++i) {
+    const Eigen::Vector3d c = T_cw * balls[i].centre_world;
+    if (c.z() - balls[i].radius_m > near) order.emplace_back(c.norm(), i);
+  }
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  const int channels = frame.image.channels();
+  constexpr int kSs = 4;
+  const double fx = cam.fx_px(), fy = cam.fy_px(), cx = cam.cx_px(), cy = cam.cy_px();
+  for (const auto& entry : order) {
+    const Ball& ball = balls[entry.second];
+    const Eigen::Vector3d c = T_cw * ball.centre_world;
+    const double r = ball.radius_m;
+    // Bounding box of the image: the sphere's bounding cube projected (all corners in front).
+    double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+    bool all_front = true;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d p =
+          c + r * Eigen::Vector3d((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+      const auto uv = project_camera_point(p);
+      if (!uv) {
+        all_front = false;
+        break;
+      }
+      u0 = std::min(u0, uv->x()), u1 = std::max(u1, uv->x());
+      v0 = std::min(v0, uv->y()), v1 = std::max(v1, uv->y());
+    }
+    if (!all_front) continue;  // straddles the near plane: not drawn
+    const int c0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
+    const int c1 = std::min(cam.width_px - 1, static_cast<int>(std::ceil(u1)) + 1);
+    const int r0 = std::max(0, static_cast<int>(std::floor(v0)) - 1);
+    const int r1 = std::min(cam.height_px - 1, static_cast<int>(std::ceil(v1)) + 1);
+    if (c0 > c1 || r0 > r1) continue;
+    // Colour at full illumination through the exposure (grey: the luminance).
+    const double b = ball.bgr[0], g = ball.bgr[1], rd = ball.bgr[2];
+    const double colour[3] = {b, g, rd};
+    const double lum = 0.114 * b + 0.587 * g + 0.299 * rd;
+    for (int y = r0; y <= r1; ++y) {
+      for (int x = c0; x <= c1; ++x) {
+        const float behind = frame.depth_m.at<float>(y, x);  // 0: nothing drawn there
+        double shade_sum = 0.0, nearest = std::numeric_limits<double>::infinity();
+        int hits = 0;
+        for (int sy = 0; sy < kSs; ++sy) {
+          for (int sx = 0; sx < kSs; ++sx) {
+            const double u = x - 0.5 + (sx + 0.5) / kSs, v = y - 0.5 + (sy + 0.5) / kSs;
+            const Eigen::Vector3d ray =
+                distorted_ ? pixel_ray(u, v) : Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0);
+            const Eigen::Vector3d d = ray.normalized();
+            const double bq = d.dot(c);
+            const double disc = bq * bq - (c.squaredNorm() - r * r);
+            if (disc < 0.0) continue;
+            const double t = bq - std::sqrt(disc);
+            const double z = t * d.z();
+            if (!(z > near) || (behind > 0.0f && z > behind)) continue;  // hidden by a surface
+            const Eigen::Vector3d n_world = R_wc * ((t * d - c) / r);
+            shade_sum += 0.55 + 0.45 * std::max(0.0, -n_world.dot(light_world));
+            nearest = std::min(nearest, z);
+            ++hits;
+          }
+        }
+        if (hits == 0) continue;
+        const double a = hits / static_cast<double>(kSs * kSs);
+        const double mean_shade = shade_sum / hits;
+        std::uint8_t* px =
+            frame.image.ptr<std::uint8_t>(y) + static_cast<std::ptrdiff_t>(x) * channels;
+        for (int k = 0; k < channels; ++k) {
+          const double value =
+              ex.gain * mean_shade * (channels == 3 ? colour[k] : lum) + ex.offset_dn;
+          px[k] = cv::saturate_cast<std::uint8_t>((1.0 - a) * px[k] + a * value);
+        }
+        if (2 * hits >= kSs * kSs) {
+          frame.labels.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(PixelLabel::kBall);
+          frame.depth_m.at<float>(y, x) = static_cast<float>(nearest);
+        }
+      }
     }
   }
 }

@@ -173,7 +173,14 @@ void SceneOptions::validate() const {
   c.gt("robot_texels_per_m", robot_texels_per_m, 0.0);
   for (const auto& b : boxes) {
     c.finite("boxes.x_m", b.x_m).finite("boxes.y_m", b.y_m).finite("boxes.yaw_rad", b.yaw_rad);
-    c.in("boxes.side_m", b.side_m, 0.05, 5.0).in("boxes.height_m", b.height_m, 0.05, 5.0);
+    // From thin posts (sim_stereo_camera stands balls and markers on 2-3 cm posts) to furniture.
+    c.in("boxes.side_m", b.side_m, 0.01, 5.0).in("boxes.height_m", b.height_m, 0.05, 5.0);
+  }
+  for (std::size_t i = 0; i < balls.size(); ++i) {
+    const std::string f = "balls[" + std::to_string(i) + "]";
+    c.require(balls[i].centre_world.allFinite(), (f + ".centre_world").c_str(), "must be finite");
+    c.require(std::isfinite(balls[i].radius_m) && balls[i].radius_m > 0.0 && balls[i].radius_m <= 1.0,
+              (f + ".radius_m").c_str(), "must be in (0, 1] m");
   }
   c.in("marker_texels_per_cell", marker_texels_per_cell, 2, 200);
   c.gt("target.height_m", target.height_m, 0.0).gt("target.radius_m", target.radius_m, 0.0);

@@ -79,9 +79,11 @@ struct RenderedFrame {
   bool dropped = false;  ///< dropped frames carry no images
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
   cv::Mat image;          ///< CV_8UC3 BGR or CV_8UC1, the camera size
-  cv::Mat labels;         ///< CV_8UC1 PixelLabel per pixel
+  cv::Mat labels;         ///< CV_8UC1 PixelLabel per pixel (kBall where a ball covers half of it)
   cv::Mat depth_m;        ///< CV_32FC1 depth along the optical axis, m; 0 where nothing was hit
-  cv::Mat surface_index;  ///< CV_16UC1 index into `surfaces` (65535 where nothing was hit)
+                          ///< (a ball's nearest depth where it covers half of the pixel)
+  cv::Mat surface_index;  ///< CV_16UC1 index into `surfaces` (65535 where nothing was hit); under
+                          ///< a ball: the planar surface behind it
   std::vector<Surface> surfaces;  ///< the surfaces the frame was rendered from (static + dynamic)
   RenderDiagnostics diagnostics;
 };
@@ -155,6 +157,7 @@ class Renderer {
                  RenderDiagnostics& diag);
   void finish_geometry(RenderedFrame& frame);
   void shade(RenderedFrame& frame, const FrameInputs& inputs, std::uint64_t noise_seed);
+  void draw_balls(RenderedFrame& frame, const Exposure& exposure);
   std::uint64_t frame_seed(Time t) const;
 
   const Scene* scene_;

@@ -32,6 +32,7 @@ enum class PixelLabel : std::uint8_t {
   kTarget = 1,
   kMarker = 2,  ///< the whole marker board: black square and its white quiet zone
   kRobot = 3,   ///< another robot's box
+  kBall = 4,    ///< a coloured ball (seed 001 §8's table-tennis targets)
 };
 
 /// Which part of the scene a surface belongs to.
@@ -97,6 +98,15 @@ struct StaticBox {
   double height_m = 0.8;
 };
 
+/// A coloured ball standing still in the room (seed 001 §8: 40 mm table-tennis balls), drawn by the
+/// renderer as an exact sphere (ray-cast, 4×4 supersampled, Lambert-shaded under a fixed light
+/// from above) after the planar surfaces, through their depth buffer.
+struct Ball {
+  Eigen::Vector3d centre_world = Eigen::Vector3d(0, 0, 0.5);
+  double radius_m = 0.02;
+  std::array<std::uint8_t, 3> bgr{30, 30, 220};  ///< colour at full illumination
+};
+
 /// Scene options; every length in metres. Defaults reproduce seed 000 §IV.
 struct SceneOptions {
   geometry::Room room;              ///< x ∈ [-3.5, 6.5], y ∈ [-3.5, 4.5], walls 2.5 m high
@@ -111,6 +121,7 @@ struct SceneOptions {
   RobotBoxModel robot;
   std::vector<ArucoMarker> markers = default_aruco_markers();
   std::vector<StaticBox> boxes;    ///< static furniture (none by default)
+  std::vector<Ball> balls;         ///< coloured balls (none by default)
   int aruco_dictionary = 0;        ///< cv::aruco::PREDEFINED_DICTIONARY_NAME, 0 = DICT_4X4_50
   std::uint64_t texture_seed = 1;  ///< seed of every procedural texture
 
