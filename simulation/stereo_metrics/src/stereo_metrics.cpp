@@ -153,6 +153,7 @@ void StereoRunMetrics::write(const std::filesystem::path& dir) const {
   j["min_distance_to_target_m"] = opt(s.min_distance_to_target_m);
   j["truth_samples"] = s.truth_samples;
   j["targets"] = static_cast<int>(truth_.size());
+  j["unknown_targets"] = s.unknown_targets;
   io::write_json_file(dir / "summary.json", j);
   io::CsvWriter csv(dir / "stereo_metrics.csv",
                     {"iteration", "target_id", "fused_error_m", "measurement_error_m",
