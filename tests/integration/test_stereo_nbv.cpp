@@ -4,7 +4,9 @@
 // views, world_sim's holonomic body — judged by stereo_metrics' summary.json: every target under
 // 1 mm within 20 iterations (the seed's claim), every target inside both images at every
 // ground-truth sample, no closer than the planner's 0.6 m, and the same figures on a second run;
-// and the Create with a pan servo (seed 001 §12) on the same projected targets.
+// and the Create with a pan servo (seed 001 §12) on the same projected targets; and the
+// realistic run (sim-stereo-nbv-create.yaml: rendered images, detection from pixels, pose and
+// calibration noise, 3 balls and 2 markers) cut to a few views.
 #include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -26,7 +28,8 @@ namespace {
 const std::string kDeploy = std::string(ENCIRCLE_SOURCE_DIR) + "/deployment/";
 
 /// Runs `encircle launch MANIFEST --all` on a domain of its own; returns the run directory.
-std::string launch(const std::string& manifest, const std::string& tag, int index) {
+std::string launch(const std::string& manifest, const std::string& tag, int index,
+                   const std::vector<std::string>& extra = {}) {
   const fs::path dir = fs::path(::testing::TempDir()) / ("stereo_nbv_" + tag);
   fs::remove_all(dir);
   std::vector<std::string> args = {ENCIRCLE_EXE,
@@ -39,6 +42,7 @@ std::string launch(const std::string& manifest, const std::string& tag, int inde
                                    dir.string(),
                                    "--domain",
                                    std::to_string(test::unique_domain(index))};
+  args.insert(args.end(), extra.begin(), extra.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -98,4 +102,33 @@ TEST(StereoNbv, CreateWithPanServoRealisesTheViews) {
   ASSERT_FALSE(s["iterations_to_sub_mm"].is_null()) << "never stayed under 1 mm";
   EXPECT_LE(s["iterations_to_sub_mm"].get<int>(), 30);
   EXPECT_LT(s["target_error_final_m"].get<double>(), 1e-3);
+}
+
+// Issue 11's realistic run, cut to 6 views (--set sim.nbv.max_iterations=6; the full 30-view run
+// is scripts/demo deployment/sim-stereo-nbv-create.yaml, figures in docs/results.md): the
+// rendered pair (sim_stereo_camera), the detector on its pixels, mocap pose noise and a
+// perturbed camera_info. Every one of the five true targets is detected and fused, the single
+// views at ~3 m are within seed 001's 1 cm on average (measured 8.7 mm), the fused error after 6
+// views is a few millimetres (3.6 mm) and at most a little above the mean single-view error
+// (1.03: issue 11's goal of 1 is not quite met), the NEES is a few (4.4; the quantization-only
+// covariance gives 28 and a ratio of 6.7 in the full run), every target stays in both images,
+// and two runs are identical.
+TEST(StereoNbv, RenderedCreateRunDetectsFusesAndStaysInView) {
+  const std::vector<std::string> cut = {"--set", "sim.nbv.max_iterations=6"};
+  const std::string a = launch("sim-stereo-nbv-create.yaml", "rendered_a", 0, cut);
+  const io::Json s = io::read_json_file(fs::path(a) / "summary.json");
+  EXPECT_EQ(s["targets"], 5);
+  EXPECT_EQ(s["nbv_iterations"], 6);
+  EXPECT_EQ(s["unknown_targets"], 0);
+  EXPECT_GE(s["targets_in_view_fraction"].get<double>(), 0.99);
+  EXPECT_GE(s["min_distance_to_target_m"].get<double>(), 0.6);
+  ASSERT_FALSE(s["single_view_error_at_3m_m"].is_null());
+  EXPECT_LT(s["single_view_error_at_3m_m"].get<double>(), 0.01);
+  EXPECT_GE(s["single_views_at_3m"].get<int>(), 5);
+  EXPECT_LT(s["target_error_final_m"].get<double>(), 6e-3);
+  EXPECT_LT(s["fused_over_mean_measurement_max"].get<double>(), 1.2);
+  EXPECT_LT(s["fused_nees_mean"].get<double>(), 10.0);
+  const std::string b = launch("sim-stereo-nbv-create.yaml", "rendered_b", 1, cut);
+  EXPECT_EQ(text_of(fs::path(a) / "stereo_metrics.csv"),
+            text_of(fs::path(b) / "stereo_metrics.csv"));
 }
