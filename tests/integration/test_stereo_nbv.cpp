@@ -128,6 +128,7 @@ TEST(StereoNbv, RenderedCreateRunDetectsFusesAndStaysInView) {
   EXPECT_LT(s["target_error_final_m"].get<double>(), 6e-3);
   EXPECT_LT(s["fused_over_mean_measurement_max"].get<double>(), 1.2);
   EXPECT_LT(s["fused_nees_mean"].get<double>(), 10.0);
+  EXPECT_GT(fs::file_size(fs::path(a) / "report.html"), 10000u);  // stereo_metrics' report
   const std::string b = launch("sim-stereo-nbv-create.yaml", "rendered_b", 1, cut);
   EXPECT_EQ(text_of(fs::path(a) / "stereo_metrics.csv"),
             text_of(fs::path(b) / "stereo_metrics.csv"));

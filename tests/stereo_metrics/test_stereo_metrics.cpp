@@ -147,3 +147,52 @@ TEST(StereoRunMetrics, WritesTheFiles) {
   EXPECT_NE(text.str().find("\n1,a,0,0,0,0,"), std::string::npos) << text.str();
   std::filesystem::remove_all(dir);
 }
+
+// The report: one page with the goals table (met / not met from the summary) and the four
+// figures of issue 11 (error per view, fused vs single view with the ratio, the path with the
+// final ellipses, error vs distance with the model), written next to summary.json.
+TEST(StereoRunMetrics, ReportHasTheGoalsAndTheFigures) {
+  StereoRunMetrics m = two_targets();
+  const Eigen::Matrix3d P = 1e-6 * Eigen::Matrix3d::Identity();
+  for (int i = 0; i < 3; ++i) {
+    const auto seq = static_cast<std::uint32_t>(i + 1);
+    const Eigen::Isometry3d T = rig_at({0.1 * i, 0.0, 0.5});
+    m.add_truth_pose(T);
+    m.add_measurement(seq, "a", kA + Eigen::Vector3d(0, 0, 4e-3), T);
+    m.add_measurement(seq, "b", kB + Eigen::Vector3d(0, 4e-3, 0), T);
+    m.add_iteration(i + 1, seq,
+                    {{"a", kA + Eigen::Vector3d(2e-3 / (i + 1), 0, 0), P}, {"b", kB, P}});
+  }
+  ASSERT_EQ(m.rig_path().size(), 3u);
+  ASSERT_EQ(m.single_views().size(), 6u);
+  EXPECT_NEAR(m.single_views()[0].first, 3.0, 1e-12);
+  EXPECT_NEAR(m.single_views()[0].second, 4e-3, 1e-12);
+  ASSERT_EQ(m.final_fused().size(), 2u);
+  const std::string h = render_stereo_report_html(m, "run<1>");
+  EXPECT_NE(h.find("run&lt;1&gt;"), std::string::npos);  // escaped
+  std::size_t svgs = 0;
+  for (std::size_t at = h.find("<svg"); at != std::string::npos; at = h.find("<svg", at + 1)) {
+    ++svgs;
+  }
+  EXPECT_EQ(svgs, 5u);  // error, fused vs single, ratio, path, distance
+  for (const char* s : {"Goals (issue 11)", "seed 001 Fig. 12", "seed 001 Fig. 9", "Camera path",
+                        "4.00 mm", "0.67 mm"}) {
+    EXPECT_NE(h.find(s), std::string::npos) << s;
+  }
+  // Single view 4 mm < 10 mm: met; final 0.67 mm < 3 mm: met; ratio (iteration 2: a 1 / 4 mm):
+  // 0.25 ≤ 1: met; in view (targets 3 m ahead): met; sub-mm from view 3 ≤ 20: met; NEES (a: 4,
+  // 1, 0.44; b: 0, 0, 0) = 0.91 outside 3 ± 1.96·√(6/6): the one not met.
+  const auto count = [&](const std::string& s) {
+    std::size_t n = 0;
+    for (std::size_t at = h.find(s); at != std::string::npos; at = h.find(s, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("class=\"fail\">not met"), 1u);
+  EXPECT_EQ(count("class=\"pass\">met"), 5u);
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("stereo_report_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  m.write(dir);
+  EXPECT_TRUE(std::filesystem::file_size(dir / "report.html") > 1000);
+  std::filesystem::remove_all(dir);
+}

@@ -3,10 +3,12 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "encircle/core/check.hpp"
 #include "encircle/io/csv.hpp"
+#include "encircle/io/error.hpp"
 #include "encircle/io/json.hpp"
 
 namespace encircle::stereo_metrics {
@@ -50,6 +52,7 @@ void StereoRunMetrics::add_measurement(std::uint32_t seq, const std::string& id,
   const double err = (p - it->second).norm();
   const double dist = T.matrix().allFinite() ? (it->second - T.translation()).norm() : kNaN;
   measurements_[seq][id] = {err, dist};
+  if (std::isfinite(dist) && single_views_.size() < 200000) single_views_.emplace_back(dist, err);
   if (dist >= 2.5 && dist <= 3.5) error_3m_sum_ += err, ++error_3m_n_;
   // Keep the last few hundred messages only (a fused iteration names a recent one).
   while (measurements_.size() > 512) measurements_.erase(measurements_.begin());
@@ -66,6 +69,7 @@ void StereoRunMetrics::add_iteration(int iteration, std::uint32_t observation_se
       ++unknown_;
       continue;
     }
+    final_fused_[f.id] = f;
     IterationRow row;
     row.iteration = iteration;
     row.target_id = f.id;
@@ -98,6 +102,7 @@ void StereoRunMetrics::add_iteration(int iteration, std::uint32_t observation_se
 void StereoRunMetrics::add_truth_pose(const Eigen::Isometry3d& T) {
   if (!T.matrix().allFinite()) return;
   ++truth_samples_;
+  if (path_.size() < 200000) path_.push_back(T.translation());
   bool all = true;
   for (const auto& [id, p] : truth_) {
     const Eigen::Vector3d q = T.inverse() * p;
@@ -170,6 +175,11 @@ void StereoRunMetrics::write(const std::filesystem::path& dir) const {
     csv.end_row();
   }
   csv.close();
+  const std::filesystem::path report = dir / "report.html";
+  std::ofstream out(report);
+  out << render_stereo_report_html(*this, dir.filename().string());
+  out.close();
+  if (!out) throw io::FileError(report.string() + ": cannot write the report");
 }
 
 }  // namespace encircle::stereo_metrics

@@ -93,7 +93,17 @@ class StereoRunMetrics {
 
   StereoSummary summary() const;
   const std::vector<IterationRow>& rows() const { return rows_; }
-  /// Writes dir/summary.json and dir/stereo_metrics.csv. Throws io::FileError naming the path.
+  const std::map<std::string, Eigen::Vector3d>& truth() const { return truth_; }
+  const RigGeometry& rig() const { return rig_; }
+  /// The rig's true positions (world), every ground-truth pose (at most 200000 kept).
+  const std::vector<Eigen::Vector3d>& rig_path() const { return path_; }
+  /// Every single-view triangulation of a known target: (rig-to-target distance, error), m
+  /// (at most 200000 kept).
+  const std::vector<std::pair<double, double>>& single_views() const { return single_views_; }
+  /// The last fused estimate of every target.
+  const std::map<std::string, Fused>& final_fused() const { return final_fused_; }
+  /// Writes dir/summary.json, dir/stereo_metrics.csv and dir/report.html. Throws io::FileError
+  /// naming the path.
   void write(const std::filesystem::path& dir) const;
 
  private:
@@ -114,6 +124,17 @@ class StereoRunMetrics {
   double min_distance_ = -1.0;
   int unknown_ = 0;
   int last_iteration_ = 0;
+  std::vector<Eigen::Vector3d> path_;
+  std::vector<std::pair<double, double>> single_views_;
+  std::map<std::string, Fused> final_fused_;
 };
+
+/// The run's HTML report (self-contained: inline SVG, no scripts), like the orbit's: the summary
+/// against issue 11's goals, the worst fused error per iteration and each target's (seed 001
+/// Fig. 12a-b), fused vs mean single-view error (Fig. 12, the spike is fused above the mean),
+/// the rig's path top-down with the true targets and the final 3σ covariance ellipses (scaled
+/// up to be seen), and the single-view error against distance, measured and from the model
+/// (Fig. 9). `run_name` is shown in the header.
+std::string render_stereo_report_html(const StereoRunMetrics& metrics, const std::string& run_name);
 
 }  // namespace encircle::stereo_metrics
