@@ -12,24 +12,14 @@
 #include "encircle/introspection/cdr.hpp"
 #include "encircle/introspection/json.hpp"
 #include "encircle/introspection/type_registry.hpp"
+#include "project_types.hpp"
 
 using namespace encircle::introspection;
 
-namespace {
-struct Types {
-  TypeRegistry registry = TypeRegistry::from_paths({ENCIRCLE_SOURCE_DIR "/idl"});
-  std::vector<std::string> names = registry.type_names();
-};
-const Types& types() {
-  static const Types t;
-  return t;
-}
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
-  const Types& t = types();
-  const std::string& name = t.names[data[0] % t.names.size()];
+  const auto& t = encircle::fuzz::project_types();
+  const std::string& name = t.pick(data[0]);
   const std::span<const std::uint8_t> sample(data + 1, size - 1);
   const CdrDecoder decoder(t.registry, name);
   if (decoder.validate(sample)) return 0;  // refused, with a CdrError value: fine
