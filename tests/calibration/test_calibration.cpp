@@ -174,6 +174,32 @@ TEST(CalibrateStereo, OpenCvSamplePairIsPlausibleAndRectifiesRows) {
       T.x(), T.y(), T.z(), r.info.baseline_m, angle_deg, r.info.rms_left_px, r.info.rms_right_px,
       r.info.rms_stereo_px, r.pair.rectified().f_px, sum / n, p95, worst, n);
 
+  // The board's pose from each camera (solvePnP, the hand-eye stations' other half) agrees with
+  // the extrinsics: T_right_board = [R | T] T_left_board.
+  for (int i : {1, 4, 11}) {
+    const BoardPose pl = board_pose(sample("left", i), r.pair.left, o.board);
+    const BoardPose pr = board_pose(sample("right", i), r.pair.right, o.board);
+    EXPECT_LT(pl.rms_px, 0.6) << i;
+    EXPECT_LT(pr.rms_px, 0.6) << i;
+    Eigen::Isometry3d E = Eigen::Isometry3d::Identity();
+    E.linear() = r.info.extrinsics.r_right_left;
+    E.translation() = r.info.extrinsics.t_right_left_m;
+    const Eigen::Isometry3d predicted = E * pl.T_camera_board;
+    const double dt = (predicted.translation() - pr.T_camera_board.translation()).norm();
+    const double da =
+        Eigen::AngleAxisd(predicted.linear().transpose() * pr.T_camera_board.linear()).angle() *
+        180.0 / M_PI;
+    EXPECT_LT(dt, 0.003) << i;
+    EXPECT_LT(da, 1.0) << i;
+    std::printf(
+        "pair %02d: board at %.3f m, RMS %.3f | %.3f px; right pose from the left and the "
+        "extrinsics off by %.2f mm, %.3f deg\n",
+        i, pl.T_camera_board.translation().norm(), pl.rms_px, pr.rms_px, dt * 1e3, da);
+  }
+  EXPECT_THAT(
+      error_of<CalibrationFailure>([&] { board_pose(kData + "baboon.jpg", r.pair.left, o.board); }),
+      HasSubstr("baboon.jpg: size 512x512 differs from the calibration's 640x480"));
+
   // The files: our reader gives the same pair back, and an independent reader (PyYAML, the ROS
   // camera_info shape) accepts them.
   ScratchDir dir;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "cli.hpp"
 #include "encircle/calibration/calibration.hpp"
@@ -34,10 +35,11 @@ struct BoardArgs {
   double square_m = 0.025;
   int min_views = 5;
   bool fix_aspect_ratio = false;
-  void add(CLI::App* app) {
+  void add(CLI::App* app, bool calibration = true) {
     app->add_option("--board", board, "inner corners COLSxROWS (OpenCV's sample board: 9x6)")
         ->required();
     app->add_option("--square", square_m, "side of one square, metres")->required();
+    if (!calibration) return;
     app->add_option("--min-views", min_views, "fewer usable views is an error")
         ->capture_default_str();
     app->add_flag("--fix-aspect-ratio", fix_aspect_ratio, "fx = fy (cv::CALIB_FIX_ASPECT_RATIO)");
@@ -180,6 +182,42 @@ void setup_hand_eye(CLI::App* calibrate, int& exit_code) {
   });
 }
 
+void setup_board_pose(CLI::App* calibrate, int& exit_code) {
+  auto* cmd = calibrate->add_subcommand(
+      "board-pose",
+      "the board's pose in a calibrated camera per image (cv::solvePnP): the board_* columns of "
+      "hand-eye's --poses CSV");
+  auto images = std::make_shared<std::vector<std::string>>();
+  auto camera = std::make_shared<std::string>();
+  auto board = std::make_shared<BoardArgs>();
+  cmd->add_option("images", *images, "image files or quoted glob patterns")->required();
+  cmd->add_option("--camera", *camera, "the camera's calibration (ROS camera_info YAML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  board->add(cmd, false);
+  cmd->callback([=, &exit_code] {
+    try {
+      const auto b = cal::parse_board(board->board, board->square_m);
+      const auto model = encircle::geometry::load_calibration(*camera);
+      std::printf("image,board_x,board_y,board_z,board_qx,board_qy,board_qz,board_qw,rms_px\n");
+      for (const auto& path : cal::expand_images(*images)) {
+        try {
+          const cal::BoardPose p = cal::board_pose(path, model, b);
+          const Eigen::Quaterniond q(p.T_camera_board.linear());
+          const Eigen::Vector3d t = p.T_camera_board.translation();
+          std::printf("%s,%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f,%.4f\n", path.c_str(), t.x(), t.y(),
+                      t.z(), q.x(), q.y(), q.z(), q.w(), p.rms_px);
+        } catch (const cal::CalibrationFailure& e) {
+          std::fprintf(stderr, "skipped %s\n", e.what());
+        }
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "calibrate board-pose: " << e.what() << "\n";
+      exit_code = 2;
+    }
+  });
+}
+
 void setup(CLI::App& root, int& exit_code) {
   auto* cmd = root.add_subcommand(
       "calibrate", "camera calibration (OpenCV): mono, stereo, hand-eye, in ROS formats");
@@ -187,6 +225,7 @@ void setup(CLI::App& root, int& exit_code) {
   setup_mono(cmd, exit_code);
   setup_stereo(cmd, exit_code);
   setup_hand_eye(cmd, exit_code);
+  setup_board_pose(cmd, exit_code);
 }
 ENCIRCLE_CLI_COMMAND(setup)
 

@@ -53,7 +53,8 @@ struct Detection {
   std::vector<cv::Point2f> corners;
 };
 
-Detection detect(const std::string& path, const Board& board, cv::Size& size) {
+Detection detect(const std::string& path, const Board& board, cv::Size& size,
+                 const char* size_of = "the first image's") {
   Detection d;
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
@@ -69,7 +70,7 @@ Detection detect(const std::string& path, const Board& board, cv::Size& size) {
     size = gray.size();
   } else if (gray.size() != size) {
     d.reason =
-        "size " + size_text(gray.size()) + " differs from the first image's " + size_text(size);
+        "size " + size_text(gray.size()) + " differs from " + size_of + " " + size_text(size);
     return d;
   }
   const cv::Size pattern(board.cols, board.rows);
@@ -343,6 +344,36 @@ void write_stereo(const StereoResult& result, const std::string& dir) {
   write("left.yaml", geometry::calibration_to_yaml(result.pair.left));
   write("right.yaml", geometry::calibration_to_yaml(result.pair.right));
   write("stereo.yaml", geometry::stereo_calibration_to_yaml(result.info));
+}
+
+// ------------------------------------------------------------------------------ board pose
+BoardPose board_pose(const std::string& image, const geometry::CameraModel& camera,
+                     const Board& board) {
+  board.validate();
+  cv::Size size(camera.width_px, camera.height_px);
+  const Detection d = detect(image, board, size, "the calibration's");
+  if (!d.ok) throw CalibrationFailure(image + ": " + d.reason);
+  const auto dist = camera.distortion();
+  const cv::Mat K(3, 3, CV_64F, const_cast<double*>(camera.k.data()));
+  const cv::Mat D(1, static_cast<int>(dist.size()), CV_64F, const_cast<double*>(dist.data()));
+  const std::vector<cv::Point3f> object = board_points(board);
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(object, d.corners, K, D, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE) ||
+      !cv::checkRange(rvec) || !cv::checkRange(tvec))
+    throw CalibrationFailure(image + ": solvePnP found no pose of the board");
+  std::vector<cv::Point2f> projected;
+  cv::projectPoints(object, rvec, tvec, K, D, projected);
+  double sum = 0;
+  for (std::size_t i = 0; i < projected.size(); ++i) {
+    const cv::Point2f e = projected[i] - d.corners[i];
+    sum += e.x * e.x + e.y * e.y;
+  }
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  BoardPose p;
+  p.T_camera_board = to_isometry(R, tvec);
+  p.rms_px = std::sqrt(sum / static_cast<double>(projected.size()));
+  return p;
 }
 
 // -------------------------------------------------------------------------------- hand-eye

@@ -115,6 +115,18 @@ StereoResult calibrate_stereo(const std::vector<std::string>& left,
 /// Throws std::runtime_error naming a file that cannot be written.
 void write_stereo(const StereoResult& result, const std::string& dir);
 
+/// The board's pose in a calibrated camera from one image: its corners as calibrate finds them,
+/// cv::solvePnP (iterative) with the camera's K and D — the "board in camera" half of a hand-eye
+/// station. rms_px is the reprojection error of the corners through that pose.
+struct BoardPose {
+  Eigen::Isometry3d T_camera_board = Eigen::Isometry3d::Identity();
+  double rms_px = 0.0;
+};
+/// Throws CalibrationFailure naming the image and why (cannot be read, another size than the
+/// camera's calibration, no board found), InvalidArgument on a bad board.
+BoardPose board_pose(const std::string& image, const geometry::CameraModel& camera,
+                     const Board& board);
+
 /// One hand-eye sample: the motion-capture body's pose in world and the calibration board's pose
 /// in the camera (cv::solvePnP of the board), taken at the same instant.
 struct PosePair {
