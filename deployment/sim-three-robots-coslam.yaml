@@ -50,6 +50,7 @@ hosts:
         params:
           robots: [r1, r2, r3]
           surface_offset_m: 0.13
+          acquire_window_s: 1.5       # acquire a separated cluster moving consistently for 1.5 s, not a point count
       - type: metrics
         name: metrics
         params:

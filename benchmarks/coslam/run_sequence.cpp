@@ -1,7 +1,7 @@
 // Runs the scripted CoSLAM evaluation sequence (components/coslam evaluation.hpp) and prints
 // the summary; optional per-frame CSV. Usage:
 //   coslam_sequence [--robots N] [--duration S] [--scale none|camera_height|target_height]
-//                   [--sync] [--csv FILE] [--verbose]
+//                   [--sync] [--csv FILE] [--points-csv FILE] [--verbose]
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   using namespace encircle::coslam;
   SequenceOptions seq;
   CoSlamOptions slam;
-  std::string csv;
+  std::string csv, points_csv;
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
       slam.key_frames.bundle_adjust = false;
     else if (a == "--csv" && i + 1 < argc)
       csv = argv[++i];
+    else if (a == "--points-csv" && i + 1 < argc)
+      points_csv = argv[++i];
     else if (a == "--verbose")
       verbose = true;
     else if (a == "--scale" && i + 1 < argc) {
@@ -65,12 +67,33 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
                    "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] "
+                   "[--points-csv FILE] "
                    "[--verbose]\n",
                    argv[0]);
       return 2;
     }
   }
+  // --points-csv: every reported dynamic point of every frame set while the target moves, with
+  // its horizontal distance to the true target's axis (the 3-D precision's test: within the
+  // target's radius + 0.1 m and its height ± 0.1 m).
+  std::FILE* points = nullptr;
+  if (!points_csv.empty()) {
+    points = std::fopen(points_csv.c_str(), "w");
+    if (points == nullptr) {
+      std::fprintf(stderr, "--points-csv %s: cannot open for writing\n", points_csv.c_str());
+      return 2;
+    }
+    std::fprintf(points, "t_s,id,x_m,y_m,z_m,radial_m,num_views,target_x_m,target_y_m\n");
+  }
   auto on_frame = [&](const FrameResult& r, const FrameEvaluation& e) {
+    if (points != nullptr && e.target_moving) {
+      for (const PointOutput& p : r.dynamic_points) {
+        std::fprintf(points, "%.4f,%llu,%.4f,%.4f,%.4f,%.4f,%d,%.4f,%.4f\n", e.t_s,
+                     static_cast<unsigned long long>(p.id), p.p_world.x(), p.p_world.y(),
+                     p.p_world.z(), (p.p_world.head<2>() - e.target_xy_m).norm(), p.num_views,
+                     e.target_xy_m.x(), e.target_xy_m.y());
+      }
+    }
     if (!verbose) return;
     std::printf("t %5.2f init %d", e.t_s, r.initialized ? 1 : 0);
     for (std::size_t c = 0; c < r.cameras.size(); ++c) {
@@ -91,5 +114,6 @@ int main(int argc, char** argv) {
   const EvaluationReport rep = run_evaluation(seq, slam, on_frame);
   std::printf("%s", rep.summary().c_str());
   if (!csv.empty()) rep.write_csv(csv);
+  if (points != nullptr) std::fclose(points);
   return 0;
 }

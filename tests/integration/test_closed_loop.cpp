@@ -5,6 +5,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -192,6 +193,62 @@ TEST(ClosedLoop, WithoutPosesTheRobotsNeverMove) {
     }
   }
   EXPECT_GE(checked, 4);
+}
+
+// The start-up race (issue 15), made deterministic: the target waits until 15 s, the AR tags are
+// removed at 8 s while the cameras stand. The tags' tracks then give a batch of false dynamic
+// points at the tags, about 1 m from the parked target. Measured with the point-count rule alone
+// (main at a3cf9bd): the estimator acquired them at 8.09 s, 1.09 m from the target, and the
+// robots drove off at 8.35 s before the target had moved. With acquisition waiting for a
+// separated, consistently moving cluster (target_estimator acquire_window_s, as shipped) the robots
+// must stand until the target moves and has been acquired where it is, then surround it.
+TEST(ClosedLoopOnSlam, RobotsWaitForTheMovingTargetNotFalsePointsAtStartUp) {
+  const auto m = variant("sim-two-robots-coslam.yaml",
+                         {{"target_start_delay_s: 5 ", "target_start_delay_s: 15 "}}, "late_target.yaml");
+  const auto dir = launch(m, "late", {"--duration", "26"});
+  std::ifstream csv(dir + "/metrics.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line)) << "no metrics.csv in " << dir;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string c;
+    while (std::getline(ss, c, ',')) out.push_back(c);
+    return out;
+  };
+  const auto cols = split(line);
+  auto col = [&](const std::string& name) {
+    const auto it = std::find(cols.begin(), cols.end(), name);
+    EXPECT_NE(it, cols.end()) << name;
+    return static_cast<std::size_t>(it - cols.begin());
+  };
+  const std::size_t t_c = col("time_s"), tx = col("target_x_m"), ty = col("target_y_m"),
+                    state_c = col("est_target_state"), err_c = col("target_position_error_m");
+  const std::size_t rx[2] = {col("x_m_r1"), col("x_m_r2")}, ry[2] = {col("y_m_r1"), col("y_m_r2")};
+  std::vector<double> first;
+  double target_moved_at = -1.0, acquired_at = -1.0, robots_moved_at = -1.0, error_at_acquisition = -1.0;
+  double last_t = 0.0;
+  while (std::getline(csv, line)) {
+    const auto v = split(line);
+    std::vector<double> x(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) x[i] = std::atof(v[i].c_str());
+    if (first.empty()) first = x;
+    const double t = x[t_c];
+    last_t = t;
+    if (target_moved_at < 0 && std::hypot(x[tx] - first[tx], x[ty] - first[ty]) > 0.005) target_moved_at = t;
+    if (acquired_at < 0 && x[state_c] != 0.0) acquired_at = t, error_at_acquisition = x[err_c];
+    for (int r = 0; r < 2; ++r) {
+      if (robots_moved_at < 0 && std::hypot(x[rx[r]] - first[rx[r]], x[ry[r]] - first[ry[r]]) > 0.01) robots_moved_at = t;
+    }
+  }
+  EXPECT_GE(last_t, 25.0);
+  ASSERT_GT(target_moved_at, 14.0) << "the target started early";
+  ASSERT_GT(acquired_at, 0.0) << "the target was never acquired";
+  EXPECT_GT(acquired_at, target_moved_at) << "acquired before the target moved";
+  EXPECT_LT(error_at_acquisition, 0.3) << "acquired at " << acquired_at << " s away from the target";
+  ASSERT_GT(robots_moved_at, 0.0) << "the robots never moved";
+  EXPECT_GE(robots_moved_at, acquired_at) << "the robots moved before the target was acquired";
+  EXPECT_LT(robots_moved_at, target_moved_at + 5.0) << "acquisition took too long";
 }
 
 // The closed loop on SLAM alone (issue 6): rendered cameras -> sync -> coslam ->

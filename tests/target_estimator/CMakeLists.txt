@@ -1,5 +1,5 @@
 encircle_add_test(NAME test_target_estimator
-  SOURCES test_geometric_median.cpp test_target_estimator.cpp
+  SOURCES test_geometric_median.cpp test_target_estimator.cpp test_acquisition.cpp
   DEPS encircle::target_estimator_core)
 
 # The binding on topics, through the harness: a hand-worked batch, bad batches counted by kind,

@@ -34,6 +34,10 @@ const char* to_string(BatchOutcome o) {
       return "too_few_finite_points";
     case BatchOutcome::kTooFewAfterGate:
       return "too_few_after_gate";
+    case BatchOutcome::kNotSeparated:
+      return "not_separated";
+    case BatchOutcome::kAcquiring:
+      return "acquiring";
   }
   return "?";
 }
@@ -59,6 +63,18 @@ void TargetEstimatorOptions::validate() const {
       .finite("min_position_sigma_m", min_position_sigma_m);
   c.ge("process_speed_sigma_mps", process_speed_sigma_mps, 0.0)
       .finite("process_speed_sigma_mps", process_speed_sigma_mps);
+  c.ge("acquire_window_s", acquire_window_s, 0.0).finite("acquire_window_s", acquire_window_s);
+  c.ge("acquire_min_travel_m", acquire_min_travel_m, 0.0)
+      .finite("acquire_min_travel_m", acquire_min_travel_m);
+  c.gt("acquire_max_residual_m", acquire_max_residual_m, 0.0)
+      .finite("acquire_max_residual_m", acquire_max_residual_m);
+  c.gt("acquire_max_spread_m", acquire_max_spread_m, 0.0)
+      .finite("acquire_max_spread_m", acquire_max_spread_m);
+  c.in("acquire_spread_quantile", acquire_spread_quantile, 0.0, 1.0);
+  c.in("acquire_min_share", acquire_min_share, 0.0, 1.0);
+  c.ge("acquire_max_jump_m", acquire_max_jump_m, 0.0)
+      .finite("acquire_max_jump_m", acquire_max_jump_m);
+  c.gt("acquire_max_gap_s", acquire_max_gap_s, 0.0).finite("acquire_max_gap_s", acquire_max_gap_s);
   c.throw_if_any();
   median.validate();
 }
@@ -76,6 +92,89 @@ void TargetEstimator::reset() {
   filtered_height_m_ = 0.0;
   filter_covariance_.setZero();
   window_.clear();
+  candidate_.clear();
+}
+
+bool TargetEstimator::acquisition_step(Time stamp, const Eigen::Vector3d& centre) {
+  TargetEstimate& e = estimate_;
+  const TargetEstimatorOptions& o = options_;
+  // Compact and separated (file brief, step 3a).
+  z_.clear();
+  for (const auto& p : used_) z_.push_back((p - centre).head<2>().norm());
+  e.cluster_spread_m = quantile_in_place(std::span<double>(z_), o.acquire_spread_quantile,
+                                         QuantileRule::kInterpolated);
+  e.cluster_share = static_cast<double>(used_.size()) / static_cast<double>(finite_.size());
+  // A candidate followed so far survives a non-qualifying batch only for acquire_max_gap_s.
+  if (!candidate_.empty() && to_seconds(stamp - candidate_.back().stamp) > o.acquire_max_gap_s) {
+    candidate_.clear();
+  }
+  if (e.cluster_spread_m > o.acquire_max_spread_m || e.cluster_share < o.acquire_min_share) {
+    e.outcome = BatchOutcome::kNotSeparated;
+    e.acquire_span_s =
+        candidate_.empty() ? 0.0 : to_seconds(candidate_.back().stamp - candidate_.front().stamp);
+    e.reason = fmt::format(
+        "acquiring: cluster of {} of {} points not separated (spread {:.2f} m, max {:.2f}; share "
+        "{:.2f}, min {:.2f})",
+        used_.size(), finite_.size(), e.cluster_spread_m, o.acquire_max_spread_m, e.cluster_share,
+        o.acquire_min_share);
+    return false;
+  }
+  // Consecutive candidate medians follow each other, else the candidate starts again here.
+  if (!candidate_.empty()) {
+    const double dt_s = to_seconds(stamp - candidate_.back().stamp);
+    const double reach_m = o.max_target_speed_mps * dt_s + o.acquire_max_jump_m;
+    if ((centre - candidate_.back().position).head<2>().norm() > reach_m) candidate_.clear();
+  }
+  candidate_.push_back({stamp, centre});
+  // The shortest suffix spanning the window.
+  while (candidate_.size() > 2 && to_seconds(stamp - candidate_[1].stamp) >= o.acquire_window_s) {
+    candidate_.pop_front();
+  }
+  const double span_s = to_seconds(stamp - candidate_.front().stamp);
+  e.acquire_span_s = span_s;
+  if (candidate_.size() < 3 || span_s < o.acquire_window_s) {
+    e.outcome = BatchOutcome::kAcquiring;
+    e.reason = fmt::format("acquiring: candidate followed for {:.2f} s of {:.2f} s ({} batches)",
+                           span_s, o.acquire_window_s, candidate_.size());
+    return false;
+  }
+  // Constant-velocity least-squares line through the horizontal medians.
+  double t_mean = 0.0;
+  Eigen::Vector2d p_mean = Eigen::Vector2d::Zero();
+  for (const auto& c : candidate_) {
+    t_mean += to_seconds(c.stamp - stamp);
+    p_mean += c.position.head<2>();
+  }
+  const double n = static_cast<double>(candidate_.size());
+  t_mean /= n;
+  p_mean /= n;
+  double stt = 0.0;
+  Eigen::Vector2d stp = Eigen::Vector2d::Zero();
+  for (const auto& c : candidate_) {
+    const double dt = to_seconds(c.stamp - stamp) - t_mean;
+    stt += dt * dt;
+    stp += dt * (c.position.head<2>() - p_mean);
+  }
+  const Eigen::Vector2d v = stp / stt;
+  double ss = 0.0;
+  for (const auto& c : candidate_) {
+    const double dt = to_seconds(c.stamp - stamp) - t_mean;
+    ss += (c.position.head<2>() - (p_mean + v * dt)).squaredNorm();
+  }
+  e.acquire_speed_mps = v.norm();
+  e.acquire_travel_m = v.norm() * span_s;
+  e.acquire_residual_m = std::sqrt(ss / n);
+  const bool moving = e.acquire_travel_m >= o.acquire_min_travel_m;
+  const bool consistent = e.acquire_residual_m <= o.acquire_max_residual_m;
+  const bool plausible = e.acquire_speed_mps <= o.max_target_speed_mps;
+  if (moving && consistent && plausible) return true;
+  e.outcome = BatchOutcome::kAcquiring;
+  e.reason = fmt::format(
+      "acquiring: candidate over {:.2f} s travelled {:.3f} m (min {:.3f}), residual {:.3f} m (max "
+      "{:.3f}), speed {:.2f} m/s (max {:.2f})",
+      span_s, e.acquire_travel_m, o.acquire_min_travel_m, e.acquire_residual_m,
+      o.acquire_max_residual_m, e.acquire_speed_mps, o.max_target_speed_mps);
+  return false;
 }
 
 void TargetEstimator::apply_timeout(Time now) {
@@ -163,6 +262,9 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
   e.median_world_m.setConstant(TargetEstimate::kNaN);
   e.measured_height_m = TargetEstimate::kNaN;
   e.median_iterations = 0;
+  e.cluster_spread_m = e.cluster_share = TargetEstimate::kNaN;
+  e.acquire_travel_m = e.acquire_residual_m = e.acquire_speed_mps = TargetEstimate::kNaN;
+  e.acquire_span_s = 0.0;
   if (last_batch_stamp_ && stamp <= *last_batch_stamp_) {
     e.outcome = BatchOutcome::kOutOfOrder;
     e.reason =
@@ -213,10 +315,19 @@ const TargetEstimate& TargetEstimator::update(std::span<const Eigen::Vector3d> p
     refresh_outputs(stamp);
     return e;
   }
+  // Median of this batch's cluster.
+  const GeometricMedianResult gm = geometric_median(used_, options_.median);
+  // Acquisition of a never-seen target: a separated, consistently moving cluster (step 3a).
+  if (e.state == TargetState::kNeverSeen && options_.acquire_window_s > 0.0 &&
+      !acquisition_step(stamp, gm.median)) {
+    e.median_world_m = gm.median;
+    refresh_outputs(stamp);
+    return e;
+  }
+  candidate_.clear();
   e.num_points_used = used_.size();
 
-  // Median, spread, height of this batch.
-  const GeometricMedianResult gm = geometric_median(used_, options_.median);
+  // Spread, height of this batch.
   e.median_world_m = gm.median;
   e.median_iterations = gm.iterations;
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();

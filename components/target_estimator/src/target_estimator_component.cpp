@@ -5,6 +5,8 @@
 //   writes rt/target/estimate      encircle::msg::TargetEstimate (state)
 // Publishes after every batch and, without batches, every tick_period_s, so that a target that is
 // no longer observed is reported LOST (stale) instead of silently frozen.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <map>
 #include <vector>
@@ -65,6 +67,23 @@ class TargetEstimatorComponent : public runtime::Component {
     d.param("floor_z_m", &Params::est, &E::floor_z_m, "m", "floor height in world");
     d.param("lost_timeout_s", &Params::est, &E::lost_timeout_s, "s", "TRACKING -> LOST without accepted points").gt(0);
     d.param("velocity_window_s", &Params::est, &E::velocity_window_s, "s", "window of the velocity fit").gt(0);
+    // Acquisition of a never-seen target: a separated, consistently moving cluster (issue 15;
+    // rules in TargetEstimatorOptions::validate()).
+    d.param("acquire_window_s", &Params::est, &E::acquire_window_s, "s",
+            "acquire only a cluster followed this long, moving consistently (0: the first batch with enough points)");
+    d.param("acquire_min_travel_m", &Params::est, &E::acquire_min_travel_m, "m", "acquisition: net fitted travel over the window");
+    d.param("acquire_max_residual_m", &Params::est, &E::acquire_max_residual_m, "m",
+            "acquisition: RMS of the cluster medians about the fitted straight line");
+    d.param("acquire_max_spread_m", &Params::est, &E::acquire_max_spread_m, "m",
+            "acquisition: horizontal spread of the cluster about its median (acquire_spread_quantile)");
+    d.param("acquire_spread_quantile", &Params::est, &E::acquire_spread_quantile, "1",
+            "acquisition: the quantile acquire_max_spread_m bounds");
+    d.param("acquire_min_share", &Params::est, &E::acquire_min_share, "1",
+            "acquisition: share of the batch's dynamic points in the cluster (separation)");
+    d.param("acquire_max_jump_m", &Params::est, &E::acquire_max_jump_m, "m",
+            "acquisition: cluster median jitter allowed between batches beyond the travel");
+    d.param("acquire_max_gap_s", &Params::est, &E::acquire_max_gap_s, "s",
+            "acquisition: longest time without a qualifying batch before the candidate starts again");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::DynamicPoints>("points", o.input, "state", "CoSLAM dynamic points (world frame)");
       for (const auto& r : o.robots) {
@@ -89,8 +108,20 @@ class TargetEstimatorComponent : public runtime::Component {
       for (const auto& [name, vp] : robot_xy_) {
         if (std::abs(to_seconds(stamp - vp.second)) <= max_age_s_) viewpoints_.push_back(vp.first);
       }
+      const TargetState before = estimator_.state();
       const auto& e = estimator_.update(points_, stamp, viewpoints_);
       ++ctx_.counter("batches");
+      if (before == TargetState::kNeverSeen && e.state == TargetState::kTracking) {
+        ctx_.log().info("target acquired at {:.3f} s: {}{}", stamp.seconds(), e.reason,
+                        std::isfinite(e.acquire_travel_m)
+                            ? fmt::format("; followed {:.2f} s, travel {:.3f} m, residual {:.3f} m, speed "
+                                          "{:.3f} m/s, spread {:.2f} m, share {:.2f}",
+                                          e.acquire_span_s, e.acquire_travel_m, e.acquire_residual_m,
+                                          e.acquire_speed_mps, e.cluster_spread_m, e.cluster_share)
+                            : std::string());
+      } else if (e.state == TargetState::kNeverSeen) {
+        ctx_.log().debug("{:.3f} s: {}", stamp.seconds(), e.reason);
+      }
       if (e.outcome != BatchOutcome::kAccepted) {
         // Bad input counted by kind: batches_out_of_order, batches_too_few_finite_points,
         // batches_too_few_after_gate (and their sum, batches_rejected).

@@ -262,6 +262,7 @@ EvaluationReport run_evaluation(
     fe.counts = res.counts;
     fe.scale = res.scale;
     fe.target_moving = fs.target_moving;
+    fe.target_xy_m = fs.target_xy_m;
     fe.position_error_m.assign(static_cast<std::size_t>(nr), std::nan(""));
     fe.rotation_error_rad.assign(static_cast<std::size_t>(nr), std::nan(""));
     fe.T_world_camera_true = fs.T_world_camera_true;

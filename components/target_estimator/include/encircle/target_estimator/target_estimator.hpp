@@ -18,6 +18,25 @@
 ///     points), else the batch is rejected and the estimate is not changed. NEVER_SEEN or LOST,
 ///     at least min_points_to_acquire must (hysteresis: a target is harder to acquire than to
 ///     keep, so a handful of false dynamic points cannot start the robots).
+///  3a. Acquisition (NEVER_SEEN only, acquire_window_s > 0): a target is acquired only once a
+///     separated, consistently moving cluster has been followed for acquire_window_s, not on the
+///     first batch with enough points (issue 15: false dynamic points — the AR tags' tracks while
+///     they are removed, the target not yet separated from the static map — must not start the
+///     robots). Per batch, the gated points (the candidate cluster) must be
+///       compact:   the acquire_spread_quantile quantile of their horizontal distance to their
+///                  geometric median ≤ acquire_max_spread_m (the target is ≈ 0.4 m wide);
+///       separated: at least acquire_min_share of the batch's finite points (the cluster stands
+///                  apart from whatever else is classified dynamic);
+///     and consecutive candidate medians must follow each other (within max_target_speed_mps·Δt
+///     + acquire_max_jump_m, with no gap longer than acquire_max_gap_s), else the candidate
+///     starts again. Over the shortest suffix of candidate medians spanning acquire_window_s, the
+///     least-squares straight-line fit (constant velocity, horizontal) must show
+///       motion:      |v|·span ≥ acquire_min_travel_m (static false points do not move),
+///       consistency: RMS residual about the line ≤ acquire_max_residual_m,
+///       speed:       |v| ≤ max_target_speed_mps.
+///     Until then the batch outcome is kNotSeparated or kAcquiring and the state stays NEVER_SEEN.
+///     LOST targets are re-acquired by the point rule alone (their last estimate is known and
+///     the robots are already placed around it).
 ///  4. Geometric median of the survivors (Weiszfeld / Vardi–Zhang, geometric_median.hpp).
 ///  5. Height: the height_percentile quantile of the survivors' z (linear interpolation between
 ///     order statistics) minus floor_z_m. Robust to a few stray high points; it reads low by
@@ -71,8 +90,11 @@ enum class BatchOutcome : unsigned char {
   kOutOfOrder,            ///< the batch stamp is not newer than the previous batch's: ignored
   kTooFewFinitePoints,    ///< fewer than min_points finite points
   kTooFewAfterGate,       ///< fewer than min_points points passed the gate
+  kNotSeparated,          ///< acquisition: the gated cluster is not compact or not separated (step 3a)
+  kAcquiring,             ///< acquisition: a candidate is followed, not yet moving consistently for long enough
 };
-/// "tick", "accepted", "out_of_order", "too_few_finite_points", "too_few_after_gate".
+/// "tick", "accepted", "out_of_order", "too_few_finite_points", "too_few_after_gate",
+/// "not_separated", "acquiring".
 const char* to_string(BatchOutcome o);
 
 /// Options of TargetEstimator; units in the names. Defaults fit the SFU setup (target ≈ 0.86 m tall,
@@ -97,6 +119,15 @@ struct TargetEstimatorOptions {
   /// median of visible-surface points measured 0.13–0.15 m in front of the axis; 0 = off.
   double surface_offset_m = 0.0;
   double velocity_window_s = 1.0;         ///< window of the velocity fit
+  // ---- acquisition of a never-seen target (file brief, step 3a); acquire_window_s = 0: off (SFU) ----
+  double acquire_window_s = 0.0;          ///< the candidate must be followed this long, s (0: first batch acquires)
+  double acquire_min_travel_m = 0.05;     ///< net fitted travel over the window, m
+  double acquire_max_residual_m = 0.05;   ///< RMS of the candidate medians about the fitted line, m
+  double acquire_max_spread_m = 0.4;      ///< quantile of the horizontal distance to the cluster median, m
+  double acquire_spread_quantile = 0.8;   ///< which quantile acquire_max_spread_m bounds
+  double acquire_min_share = 0.5;         ///< share of the batch's finite points in the cluster
+  double acquire_max_jump_m = 0.15;       ///< candidate median jitter allowed between batches, m
+  double acquire_max_gap_s = 0.5;         ///< longest time without a qualifying batch before starting again, s
   double min_position_sigma_m = 0.01;     ///< floor of the measurement standard deviation
   double process_speed_sigma_mps = 0.2;   ///< random-walk speed of the covariance propagation
   GeometricMedianOptions median;          ///< Weiszfeld settings
@@ -129,6 +160,13 @@ struct TargetEstimate {
   Eigen::Vector3d median_world_m = Eigen::Vector3d::Constant(kNaN);  ///< unfiltered median of the used points
   double measured_height_m = kNaN;     ///< unfiltered height of this batch
   int median_iterations = 0;           ///< Weiszfeld iterations
+  // ---- acquisition (step 3a), while NEVER_SEEN with acquire_window_s > 0 ----
+  double cluster_spread_m = kNaN;      ///< this batch's cluster spread (acquire_spread_quantile), m
+  double cluster_share = kNaN;         ///< share of the finite points in the cluster
+  double acquire_span_s = 0.0;         ///< time the current candidate has been followed, s
+  double acquire_travel_m = kNaN;      ///< fitted travel over the window, m
+  double acquire_residual_m = kNaN;    ///< RMS residual about the fitted line, m
+  double acquire_speed_mps = kNaN;     ///< fitted speed, m/s
 
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 };
@@ -171,6 +209,8 @@ class TargetEstimator {
   void apply_timeout(Time now);
   void refresh_outputs(Time now);
   void update_velocity();
+  /// Step 3a on this batch's gated points `used_` (median `centre`); true when acquired.
+  bool acquisition_step(Time stamp, const Eigen::Vector3d& centre);
 
   TargetEstimatorOptions options_;
   TargetEstimate estimate_;
@@ -179,6 +219,7 @@ class TargetEstimator {
   double filtered_height_m_ = 0.0;
   Eigen::Matrix3d filter_covariance_ = Eigen::Matrix3d::Zero();
   std::deque<Sample> window_;
+  std::deque<Sample> candidate_;  // acquisition: the candidate's batch medians (step 3a)
   std::vector<Eigen::Vector3d> finite_;  // scratch
   std::vector<Eigen::Vector3d> used_;    // scratch
   std::vector<double> z_;                // scratch

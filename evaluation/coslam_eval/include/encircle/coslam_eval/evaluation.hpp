@@ -76,6 +76,7 @@ struct FrameEvaluation {
   int target_uncertain = 0;
   std::vector<std::uint64_t> target_point_ids;  ///< observed map points labelled target (sorted)
   bool target_moving = false;
+  Eigen::Vector2d target_xy_m = Eigen::Vector2d::Zero();  ///< the true target's axis (x, y), world
   double processing_ms = 0.0;
   StageTimes times;
   ClassCounts counts;
