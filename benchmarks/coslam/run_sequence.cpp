@@ -1,7 +1,8 @@
 // Runs the scripted CoSLAM evaluation sequence (components/coslam evaluation.hpp) and prints
 // the summary; optional per-frame CSV. Usage:
 //   coslam_sequence [--robots N] [--duration S] [--scale none|camera_height|target_height]
-//                   [--sync] [--csv FILE] [--points-csv FILE] [--verbose]
+//                   [--sync] [--csv FILE] [--points-csv FILE] [--no-motion-check]
+//                   [--verbose]
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -54,6 +55,8 @@ int main(int argc, char** argv) {
       slam.key_frames.bundle_adjust = false;
     else if (a == "--csv" && i + 1 < argc)
       csv = argv[++i];
+    else if (a == "--no-motion-check")
+      slam.dynamic_motion.enabled = false;
     else if (a == "--points-csv" && i + 1 < argc)
       points_csv = argv[++i];
     else if (a == "--verbose")
@@ -67,7 +70,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
                    "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] "
-                   "[--points-csv FILE] "
+                   "[--points-csv FILE] [--no-motion-check] "
                    "[--verbose]\n",
                    argv[0]);
       return 2;

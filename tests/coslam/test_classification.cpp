@@ -4,9 +4,11 @@
 // re-triangulation of an imprecise static point from its samples.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "classification.hpp"
+#include "encircle/core/check.hpp"
 #include "test_support.hpp"
 
 namespace encircle::coslam {
@@ -159,6 +161,122 @@ TEST(RefinePoints, APointWhoseFitFailedOrThatIsDynamicIsLeftAlone) {
     const ViewsByPoint now{{id, {CurrentView{0, 11, view(0.5)}}}};
     refine_and_sample_points(map, now, 10, MappingOptions{}, 1.0, gate);
     EXPECT_NEAR((map.find(id)->p_world - X).norm(), 0.05, 1e-12) << k;
+  }
+}
+
+// The motion check (check_dynamic_motion, DynamicMotionOptions): dynamic points fitted every
+// frame at 30 Hz. Eight move with the target at (0.06, 0) m/s; two slide at (0.15, 0.10) m/s —
+// a wrong two-camera match at the silhouette moving along the background camera's ray.
+struct MotionScene {
+  Map map{2};
+  MovingRegion region{MovingObjectOptions{}};
+  std::vector<std::uint64_t> target, sliding;
+  ViewsByPoint views;
+  std::uint64_t frame = 0;
+
+  MotionScene() {
+    for (int i = 0; i < 8; ++i)
+      target.push_back(add(Eigen::Vector3d(1.0 + 0.05 * (i % 4), 0.05 * (i / 4), 0.2 + 0.08 * i)));
+    for (int i = 0; i < 2; ++i) sliding.push_back(add(Eigen::Vector3d(1.1, -0.1 - 0.05 * i, 0.5)));
+  }
+  std::uint64_t add(const Eigen::Vector3d& p) {
+    const std::uint64_t id =
+        map.add_point(p, Eigen::Matrix3d::Identity() * 1e-4, {}, 0, PointClass::kDynamic);
+    views[id];
+    return id;
+  }
+  /// One frame: every point moved by its velocity and fitted now; the region updated from them.
+  DynamicMotionStats step(const DynamicMotionOptions& o = {}) {
+    ++frame;
+    const double dt = 1.0 / 30.0;
+    std::vector<Eigen::Vector3d> pts;
+    for (const auto& [id, v] : views) {
+      MapPoint* p = map.find(id);
+      if (p == nullptr) continue;
+      const bool slides = std::find(sliding.begin(), sliding.end(), id) != sliding.end();
+      p->p_world +=
+          dt * (slides ? Eigen::Vector3d(0.15, 0.10, 0.0) : Eigen::Vector3d(0.06, 0.0, 0.0));
+      p->dynamic_stamp_frame = frame;
+      pts.push_back(p->p_world);
+    }
+    const Time t = Time::from_seconds(static_cast<double>(frame) * dt);
+    region.update(t, pts);
+    return check_dynamic_motion(map, views, frame, t, region, o);
+  }
+};
+
+TEST(DynamicMotion, PointsMovingAgainstTheConsensusAreNotReportedThenDiscarded) {
+  MotionScene s;
+  // Frames 1-9: no point has 10 fits yet; the region (0.35 m about their median) is the prior:
+  // every point is within it at first.
+  for (int k = 1; k < 10; ++k) {
+    const DynamicMotionStats st = s.step();
+    EXPECT_FALSE(st.consensus);
+    EXPECT_EQ(st.young_in_region + st.young_outside_region, 10);
+  }
+  // Frame 10: ten fits each; the consensus is the target's velocity (8 of 10 points).
+  const DynamicMotionStats st = s.step();
+  ASSERT_TRUE(st.consensus);
+  EXPECT_NEAR(st.consensus_velocity_mps.x(), 0.06, 1e-9);
+  EXPECT_NEAR(st.consensus_velocity_mps.y(), 0.0, 1e-9);
+  EXPECT_EQ(st.with_velocity, 10);
+  EXPECT_EQ(st.consistent, 8);
+  EXPECT_EQ(st.inconsistent, 2);
+  for (std::uint64_t id : s.target) EXPECT_TRUE(s.map.find(id)->motion_consistent);
+  for (std::uint64_t id : s.sliding) {
+    EXPECT_FALSE(s.map.find(id)->motion_consistent);
+    EXPECT_EQ(s.map.find(id)->inconsistent_frames, 1);
+  }
+  // 30 consecutive inconsistent fits (frames 10-39): false, erased from the map.
+  int discarded = 0;
+  for (int k = 11; k <= 39; ++k) discarded += s.step().discarded;
+  EXPECT_EQ(discarded, 2);
+  for (std::uint64_t id : s.sliding) EXPECT_EQ(s.map.find(id), nullptr);
+  for (std::uint64_t id : s.target) EXPECT_TRUE(s.map.find(id)->motion_consistent);
+}
+
+TEST(DynamicMotion, YoungPointsAreJudgedByTheRegionAndADisabledCheckReportsAll) {
+  MotionScene s;
+  for (int k = 0; k < 12; ++k) s.step();
+  // A new dynamic point far from the region (1.5 m away): young, outside, not reported; one
+  // inside: reported.
+  const std::uint64_t far = s.add(Eigen::Vector3d(2.9, 0.0, 0.5));
+  const std::uint64_t near =
+      s.add(s.map.find(s.target[0])->p_world + Eigen::Vector3d(0.05, 0.05, 0.0));
+  s.target.push_back(near);
+  // The far point is beyond the region's 3-radius gate, so it does not move the region.
+  const DynamicMotionStats st = s.step();
+  EXPECT_EQ(st.young_outside_region, 1);
+  EXPECT_EQ(st.young_in_region, 1);
+  EXPECT_FALSE(s.map.find(far)->motion_consistent);
+  EXPECT_TRUE(s.map.find(near)->motion_consistent);
+  // Disabled: every fitted point is reported, nothing judged.
+  DynamicMotionOptions off;
+  off.enabled = false;
+  const DynamicMotionStats none = s.step(off);
+  EXPECT_EQ(none.consistent + none.inconsistent + none.young_in_region + none.young_outside_region,
+            0);
+  EXPECT_TRUE(s.map.find(far)->motion_consistent);
+  for (std::uint64_t id : s.sliding) EXPECT_TRUE(s.map.find(id)->motion_consistent);
+  // A point that is no longer dynamic loses its history.
+  s.map.find(far)->point_class = PointClass::kStatic;
+  s.step();
+  EXPECT_TRUE(s.map.find(far)->dynamic_fixes.empty());
+  EXPECT_FALSE(s.map.find(far)->motion_consistent);
+}
+
+TEST(DynamicMotion, BadOptionsNameTheField) {
+  DynamicMotionOptions o;
+  o.window_fixes = 2;
+  o.max_velocity_difference_mps = 0.0;
+  try {
+    o.validate();
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("coslam.dynamic_motion.window_fixes = 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("coslam.dynamic_motion.max_velocity_difference_mps = 0"), std::string::npos)
+        << what;
   }
 }
 

@@ -43,6 +43,29 @@ TEST(Evaluation, ShortSequenceMeetsTheMeasuredBounds) {
   EXPECT_GT(rep.dynamic_points_per_frame, 30.0);
 }
 
+// The motion check of dynamic points (DynamicMotionOptions, issue 15) against the two-camera
+// false matches at the target's silhouette, on the same 10 s sequence with and without it.
+// Measured (seed 1): without, 3-D precision 0.78 (labels 0.75); with, see below. The bound of
+// 0.90 fails on the behaviour before the check; recall and ATE must not pay for it.
+TEST(Evaluation, MotionCheckRaisesDynamicPrecisionAboveNinetyPercent) {
+  SequenceOptions seq;
+  seq.duration_s = 10.0;
+  CoSlamOptions off = deterministic();
+  off.dynamic_motion.enabled = false;
+  const EvaluationReport with = run_evaluation(seq, deterministic());
+  const EvaluationReport without = run_evaluation(seq, off);
+  SCOPED_TRACE("with:\n" + with.summary() + "without:\n" + without.summary());
+  EXPECT_GT(with.dynamic_precision, 0.90);
+  EXPECT_GT(with.dynamic_precision_labels, 0.88);
+  EXPECT_LT(without.dynamic_precision, 0.85);
+  EXPECT_GT(with.dynamic_recall_labels, 0.90);
+  EXPECT_GT(with.dynamic_recall_labels, without.dynamic_recall_labels - 0.02);
+  EXPECT_GT(with.dynamic_points_per_frame, 30.0);
+  for (std::size_t r = 0; r < with.ate_rmse_m.size(); ++r) {
+    EXPECT_LT(with.ate_rmse_m[r], without.ate_rmse_m[r] + 0.005) << "robot " << r + 1;
+  }
+}
+
 TEST(Evaluation, MovingObjectRegionFollowsTheTarget) {
   // The region (MovingObjectOptions) is the median of the dynamic points: once the target has
   // moved for a second it is held in every frame set and its centre lies within 0.25 m of the

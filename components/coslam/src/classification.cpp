@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <functional>
 #include <numeric>
+#include <optional>
+#include <span>
 #include <string_view>
 
 namespace encircle::coslam {
@@ -107,6 +109,116 @@ std::vector<int> camera_groups(const ViewsByPoint& views_by_point, const Map& ma
     group[static_cast<std::size_t>(c)] = tracking ? root(c) : -1;
   }
   return group;
+}
+
+}  // namespace encircle::coslam
+
+namespace encircle::coslam {
+
+namespace {
+
+/// Least-squares slope of the horizontal positions over the fixes' stamps (relative to the
+/// newest, to keep the numbers small); nullopt when the stamps do not spread.
+std::optional<Eigen::Vector2d> fix_velocity(std::span<const DynamicFix> fixes) {
+  const Time newest = fixes.back().stamp;
+  double t_mean = 0.0;
+  Eigen::Vector2d p_mean = Eigen::Vector2d::Zero();
+  for (const DynamicFix& f : fixes) {
+    t_mean += to_seconds(f.stamp - newest);
+    p_mean += f.p_world.head<2>();
+  }
+  const double n = static_cast<double>(fixes.size());
+  t_mean /= n;
+  p_mean /= n;
+  double stt = 0.0;
+  Eigen::Vector2d stp = Eigen::Vector2d::Zero();
+  for (const DynamicFix& f : fixes) {
+    const double dt = to_seconds(f.stamp - newest) - t_mean;
+    stt += dt * dt;
+    stp += dt * (f.p_world.head<2>() - p_mean);
+  }
+  if (!(stt > 0.0)) return std::nullopt;
+  return Eigen::Vector2d(stp / stt);
+}
+
+double median_of(std::vector<double>& v) {
+  const std::size_t h = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h), v.end());
+  const double hi = v[h];
+  if (v.size() % 2 == 1) return hi;
+  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h)));
+}
+
+}  // namespace
+
+DynamicMotionStats check_dynamic_motion(Map& map, const ViewsByPoint& views, std::uint64_t frame,
+                                        Time stamp, const MovingRegion& region,
+                                        const DynamicMotionOptions& o) {
+  DynamicMotionStats st;
+  // This frame's fits into each point's history; the velocities of those with a full window.
+  std::vector<std::pair<MapPoint*, std::optional<Eigen::Vector2d>>> fitted;
+  for (const auto& [id, v] : views) {
+    MapPoint* p = map.find(id);
+    if (p == nullptr) continue;
+    if (p->point_class != PointClass::kDynamic) {
+      p->dynamic_fixes.clear();
+      p->motion_consistent = false;
+      p->inconsistent_frames = 0;
+      continue;
+    }
+    if (p->dynamic_stamp_frame != frame) continue;  // not fitted in this set: not reported
+    if (!o.enabled) {
+      p->motion_consistent = true;
+      continue;
+    }
+    if (!p->dynamic_fixes.empty() && stamp <= p->dynamic_fixes.back().stamp) {
+      p->dynamic_fixes.clear();  // the clock went back (a replay restarted)
+    }
+    p->dynamic_fixes.push_back(DynamicFix{stamp, p->p_world});
+    const auto window = static_cast<std::size_t>(o.window_fixes);
+    if (p->dynamic_fixes.size() > window) {
+      p->dynamic_fixes.erase(p->dynamic_fixes.begin(),
+                             p->dynamic_fixes.end() - static_cast<std::ptrdiff_t>(window));
+    }
+    std::optional<Eigen::Vector2d> vel;
+    if (p->dynamic_fixes.size() == window) vel = fix_velocity(p->dynamic_fixes);
+    if (vel) ++st.with_velocity;
+    fitted.emplace_back(p, vel);
+  }
+  if (!o.enabled) return st;
+  // The consensus: the component-wise median of the velocities (the moving object's motion).
+  if (st.with_velocity >= o.min_points_for_consensus) {
+    std::vector<double> vx, vy;
+    for (const auto& [p, vel] : fitted) {
+      if (!vel) continue;
+      vx.push_back(vel->x());
+      vy.push_back(vel->y());
+    }
+    st.consensus = true;
+    st.consensus_velocity_mps = Eigen::Vector2d(median_of(vx), median_of(vy));
+  }
+  std::vector<std::uint64_t> discard;
+  for (auto& [p, vel] : fitted) {
+    if (vel && st.consensus) {
+      if ((*vel - st.consensus_velocity_mps).norm() <= o.max_velocity_difference_mps) {
+        p->motion_consistent = true;
+        p->inconsistent_frames = 0;
+        ++st.consistent;
+      } else {
+        p->motion_consistent = false;
+        ++st.inconsistent;
+        if (++p->inconsistent_frames >= o.max_inconsistent_frames) discard.push_back(p->id);
+      }
+      continue;
+    }
+    // Younger, or no consensus: the region is the prior (no region yet: reported).
+    p->motion_consistent = !region.valid() || region.contains(p->p_world);
+    ++(p->motion_consistent ? st.young_in_region : st.young_outside_region);
+  }
+  std::sort(discard.begin(), discard.end());
+  for (std::uint64_t id : discard) map.erase(id);
+  st.discarded = static_cast<int>(discard.size());
+  return st;
 }
 
 }  // namespace encircle::coslam

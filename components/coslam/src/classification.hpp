@@ -11,6 +11,7 @@
 #include "camera_state.hpp"
 #include "encircle/coslam/coslam.hpp"
 #include "encircle/coslam/map.hpp"
+#include "encircle/coslam/moving_region.hpp"
 
 namespace encircle::coslam {
 
@@ -29,6 +30,15 @@ void collect_views(const std::vector<CameraRuntime>& cams, const Map& map, Views
 /// and the covariance shrank; then each point's current views enter its sample history.
 void refine_and_sample_points(Map& map, const ViewsByPoint& views, std::uint64_t frame,
                               const MappingOptions& mo, double pixel_sigma_px, double gate_view);
+
+/// The motion check of the dynamic points fitted in this frame set (DynamicMotionOptions,
+/// moving_region.hpp): each such point's fit at `stamp` enters its history (window_fixes long),
+/// then MapPoint::motion_consistent says whether it is reported; points inconsistent for
+/// max_inconsistent_frames are erased from the map. Disabled: every fitted point is consistent.
+/// `region` is this frame's moving-object region (the prior for points without a velocity).
+DynamicMotionStats check_dynamic_motion(Map& map, const ViewsByPoint& views, std::uint64_t frame,
+                                        Time stamp, const MovingRegion& region,
+                                        const DynamicMotionOptions& o);
 
 /// Camera groups (connected components of cameras sharing at least `min_shared_points`
 /// points observed by both in this frame set): per camera the lowest camera index of its

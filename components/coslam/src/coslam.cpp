@@ -196,6 +196,9 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
   classify(r);
   group_cameras();
   update_moving_region(stamp);
+  // Dynamic points reported once their motion agrees with the moving object's (issue 15).
+  r.dynamic_motion =
+      check_dynamic_motion(map, views_by_point, frame, stamp, region, opt.dynamic_motion);
   r.times.classification_ms = ms_since(t0);
 
   t0 = Clock::now();
@@ -392,6 +395,7 @@ void CoSlam::Impl::apply_scale(double f, const Eigen::Vector3d& pivot) {
     MapPoint& p = *map.find(id);
     p.p_world = scale_point(p.p_world);
     p.anchor_world = scale_point(p.anchor_world);
+    for (DynamicFix& fx : p.dynamic_fixes) fx.p_world = scale_point(fx.p_world);
     p.covariance_m2 *= f * f;
     p.anchor_covariance_m2 *= f * f;
     for (PointSample& s : p.samples) s.view.T_camera_world = scale_pose(s.view.T_camera_world);

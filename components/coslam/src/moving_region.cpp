@@ -20,6 +20,16 @@ void MovingObjectOptions::validate() const {
   c.throw_if_any();
 }
 
+void DynamicMotionOptions::validate() const {
+  OptionChecker c("coslam.dynamic_motion");
+  c.ge("window_fixes", window_fixes, 3)
+      .gt("max_velocity_difference_mps", max_velocity_difference_mps, 0.0)
+      .finite("max_velocity_difference_mps", max_velocity_difference_mps);
+  c.ge("min_points_for_consensus", min_points_for_consensus, 3)
+      .ge("max_inconsistent_frames", max_inconsistent_frames, 1);
+  c.throw_if_any();
+}
+
 MovingRegion::MovingRegion(MovingObjectOptions options) : opt_(options) {
   opt_.validate();
 }

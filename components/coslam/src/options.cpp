@@ -86,6 +86,7 @@ void CoSlamOptions::validate() const {
   key_frames.validate();
   scale.validate();
   moving_object.validate();
+  dynamic_motion.validate();
   OptionChecker x("coslam");
   // The tracker's own range is TrackerOptions::validate()'s; CoSLAM's need on top: a camera
   // given fewer tracks than a pose or a relocalisation needs inliers is lost for good.

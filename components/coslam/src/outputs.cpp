@@ -50,7 +50,7 @@ void CoSlam::Impl::outputs(FrameResult& r) const {
     const MapPoint* p = map.find(id);
     if (p == nullptr || p->point_class != PointClass::kDynamic || p->dynamic_stamp_frame != frame)
       continue;
-    if (p->dynamic_frames < opt.min_dynamic_frames_to_report) continue;
+    if (p->dynamic_frames < opt.min_dynamic_frames_to_report || !p->motion_consistent) continue;
     PointOutput o;
     o.id = id;
     o.p_world = p->p_world;

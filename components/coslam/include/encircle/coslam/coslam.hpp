@@ -188,6 +188,8 @@ struct CoSlamOptions {
   KeyFrameOptions key_frames;
   ScaleCorrectionOptions scale;
   MovingObjectOptions moving_object;
+  DynamicMotionOptions
+      dynamic_motion;  ///< dynamic points reported once their motion agrees (issue 15)
   int min_dynamic_frames_to_report = 2;  ///< a dynamic point is output after this many fits
   int relocalize_min_inliers = 30;       ///< PnP inliers (and matches) a relocalisation needs
   RelocalizationOptions relocalization;
@@ -279,7 +281,9 @@ struct FrameResult {
   int ba_cameras = 0;        ///< its problem size
   int ba_points = 0;
   std::optional<ScaleCorrection> scale_correction;  ///< applied in this set
-  bool moving_region_valid = false;                 ///< MovingObjectOptions: a region is held
+  /// The motion check of this set's dynamic points (DynamicMotionOptions).
+  DynamicMotionStats dynamic_motion;
+  bool moving_region_valid = false;  ///< MovingObjectOptions: a region is held
   Eigen::Vector2d moving_region_xy_m = Eigen::Vector2d::Zero();  ///< its centre, world
   StageTimes times;
 };

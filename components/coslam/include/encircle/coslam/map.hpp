@@ -36,6 +36,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "encircle/core/time.hpp"
 #include "encircle/coslam/geometry.hpp"
 #include "encircle/feature_tracker/brief.hpp"
 
@@ -64,6 +65,12 @@ struct PointSample {
 };
 
 /// One map point.
+/// A dynamic point's same-instant fit: where it was at `stamp`.
+struct DynamicFix {
+  Time stamp;
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
+};
+
 struct MapPoint {
   std::uint64_t id = 0;
   Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
@@ -92,6 +99,13 @@ struct MapPoint {
   /// Set by the pipeline while the point lies in the moving object's region: an uncertain
   /// point is not confirmed static there.
   bool hold_uncertain = false;
+  /// Dynamic: the recent same-instant fits (stamp, world position), newest last, at most
+  /// DynamicMotionOptions::window_fixes (the motion check, classification.hpp).
+  std::vector<DynamicFix> dynamic_fixes;
+  /// Dynamic: the motion check passed in this frame set (the point is reported).
+  bool motion_consistent = false;
+  /// Dynamic: consecutive fits whose motion disagreed with the moving object's.
+  int inconsistent_frames = 0;
 
   /// Number of cameras currently linked.
   int num_linked() const;

@@ -36,6 +36,45 @@ struct MovingObjectOptions {
   void validate() const;
 };
 
+/// The motion check of dynamic points (issue 15; classification.hpp check_dynamic_motion): with
+/// two cameras a wrong cross-camera match — a target feature in one camera, a background one in
+/// the other, at the target's silhouette — re-triangulates consistently at every instant (two
+/// views always meet on the epipolar line), so the same-instant test cannot expose it. Over
+/// several frames it can: as the target moves, such a point slides along the background camera's
+/// ray, at about twice the target's speed and in another direction, while the target's own points
+/// move together. A dynamic point is reported only when
+///   - its horizontal velocity over its last window_fixes fits (least-squares slope) is within
+///     max_velocity_difference_mps of the consensus (component-wise median) of the velocities of
+///     every dynamic point with that many fits, when at least min_points_for_consensus have them;
+///   - or, while it is younger or there is no consensus, it lies inside the moving-object region
+///     (the region as a prior: the object is where its points were; without a region, reported).
+/// A point inconsistent for max_inconsistent_frames consecutive fits is a false match: discarded.
+/// Measured on the scripted 20 s two-robot sequence (coslam_sequence --points-csv, offline over
+/// the reported points): false dynamic points move at a median 0.090 m/s from the target's
+/// velocity, the target's at 0.001 (90 % below 0.077); the rule kept 98.5 % of the reports within
+/// 0.1 m of the target and raised their share from 0.776 to 0.970.
+struct DynamicMotionOptions {
+  bool enabled = true;
+  int window_fixes = 10;                      ///< fits a point's velocity is taken over
+  double max_velocity_difference_mps = 0.05;  ///< from the consensus velocity, horizontal
+  int min_points_for_consensus = 5;           ///< points with a velocity needed for a consensus
+  int max_inconsistent_frames = 30;           ///< consecutive inconsistent fits, then false
+  /// Throws InvalidArgument naming the field (scope "coslam.dynamic_motion").
+  void validate() const;
+};
+
+/// What the motion check did in one frame set.
+struct DynamicMotionStats {
+  bool consensus = false;  ///< a consensus velocity was formed
+  Eigen::Vector2d consensus_velocity_mps = Eigen::Vector2d::Zero();
+  int with_velocity = 0;         ///< fitted points with window_fixes fits
+  int consistent = 0;            ///< … agreeing with the consensus (reported)
+  int inconsistent = 0;          ///< … disagreeing (not reported)
+  int young_in_region = 0;       ///< judged by the region: inside (reported)
+  int young_outside_region = 0;  ///< … outside (not reported)
+  int discarded = 0;             ///< inconsistent for max_inconsistent_frames: false
+};
+
 /// The region's bounding box in one camera's ideal (undistorted) image, pixels. Empty (u1 < u0)
 /// when there is no region or no part of it is in front of the camera.
 struct RegionImageBox {
