@@ -298,13 +298,14 @@ TEST_F(OfflineRun, TrajectoryErrorAndScaleWithinMeasuredBounds) {
 
 TEST_F(OfflineRun, DynamicPointsWithinMeasuredBounds) {
   const OfflineSlamResult& r = *result_;
-  EXPECT_GT(r.dynamic_points_per_frame, 20.0);  // measured 131
-  // 3-D precision measured 0.789 (the false dynamic points near the target's edges): a band of
-  // ±0.14. Above 0.93 on this recording the measure has changed (e.g. false points no longer
-  // counted), not the SLAM improved: re-measure and restate the bound. (It was `<= 1.0`, the
-  // measure's own limit, which cannot fail.)
-  EXPECT_GT(r.dynamic_precision, 0.65);
-  EXPECT_LT(r.dynamic_precision, 0.93);
+  EXPECT_GT(r.dynamic_points_per_frame, 20.0);  // measured 131 before the motion check
+  // 3-D precision measured 0.789 before CoSLAM's motion check of dynamic points (the false
+  // dynamic points near the target's edges, issue 15), 0.966 with it. Below 0.90 the check has
+  // stopped working; above 0.995 on this recording the measure has changed (e.g. false points no
+  // longer counted), not the SLAM improved: re-measure and restate the bound. (It was `<= 1.0`,
+  // the measure's own limit, which cannot fail.)
+  EXPECT_GT(r.dynamic_precision, 0.90);
+  EXPECT_LT(r.dynamic_precision, 0.995);
   EXPECT_GT(r.dynamic_recall, 0.85);
   EXPECT_LT(r.target_static_share, 0.15);
   ASSERT_TRUE(r.has_frame_truth);
