@@ -11,8 +11,9 @@ encircle_set_warnings(encircle_components)
 # normal build; ENCIRCLE_ONLY_DIRS builds may leave some out).
 set(cli_dir ${CMAKE_CURRENT_SOURCE_DIR}/encircle)
 set(cli_sources ${cli_dir}/main.cpp ${cli_dir}/cmd_launch.cpp ${cli_dir}/cmd_validate.cpp
-  ${cli_dir}/cmd_components.cpp ${cli_dir}/cmd_topics.cpp ${cli_dir}/cmd_status.cpp ${cli_dir}/cmd_echo.cpp)
-set(cli_libs encircle::components encircle::testbed CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json)
+  ${cli_dir}/cmd_components.cpp ${cli_dir}/cmd_topics.cpp ${cli_dir}/cmd_status.cpp ${cli_dir}/cmd_echo.cpp
+  ${cli_dir}/cmd_security.cpp)
+set(cli_libs encircle::components encircle::testbed encircle::security CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json)
 # command file -> library it needs
 set(optional_commands
   "cmd_report.cpp=metrics_core"

@@ -6,6 +6,10 @@
 //   round trip: ping-pong, reliable keep_last 1 (ddsperf's ping/pong QoS); median, p90, p99.
 //   throughput: one way, writer as fast as it can, reliable keep_all and best effort;
 //               samples/s, MB/s of payload, and the best-effort loss.
+// The secured variant is the typed layer with both participants under DDS Security (Cyclone's
+// builtin plugins: PKI-DH authentication, access control, AES-GCM), every topic's data and
+// metadata encrypted as a deployment's commands and poses are (docs/security.md); credentials made
+// for the run in a temporary directory.
 // ddsperf (cyclonedds-tools) runs with the same payload size (`size N`: its KS topic is a
 // seq, a key and an octet sequence, N counting all of it), waitset mode, same loopback config.
 // ddsperf prints half the round trip per 1-s interval: the table shows it doubled, averaged over
@@ -18,13 +22,17 @@
 
 #include <array>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
+#include <map>
+#include <set>
 
 #include "bench_common.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/serialized.hpp"
 #include "encircle/dds/writer.hpp"
+#include "encircle/security/store.hpp"
 
 using namespace encircle;
 using namespace encircle::dds;
@@ -93,11 +101,40 @@ QosProfile stream_qos(bool reliable) {
   return q;
 }
 
+// The identity the participants of this process take in the secured variant ("" = plain).
+std::string g_secured_identity;
+constexpr const char* kSecurityDirEnv = "ENCIRCLE_BENCH_SECURITY_DIR";
+
 ParticipantOptions loopback(int domain) {
   ParticipantOptions o;
   o.domain_id = static_cast<dds_domainid_t>(domain);
   o.cyclone_config = bench::loopback_config_path();
+  if (!g_secured_identity.empty()) {
+    const char* dir = std::getenv(kSecurityDirEnv);
+    if (!dir) throw std::runtime_error(std::string("secured run without $") + kSecurityDirEnv);
+    o.extra_config = security::participant_config(dir, g_secured_identity);
+  }
   return o;
+}
+
+/// Credentials for the secured variant: identities "parent" and "child", both granted the
+/// benchmark's topics, everything encrypted. Returns the directory (also put in the environment).
+std::string make_security_dir() {
+  char tmpl[] = "/tmp/encircle_bench_security_XXXXXX";
+  if (!::mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
+  const std::set<std::string> topics = {"rt/bench/ping", "rt/bench/pong", "rt/bench/tp"};
+  std::map<std::string, security::Grant> grants;
+  for (const char* id : {"parent", "child"}) grants[id] = {id, topics, topics};
+  std::vector<security::TopicRule> rules;
+  for (const auto& t : topics) rules.push_back({t, security::Protection::kEncrypt});
+  rules.push_back({"*", security::Protection::kEncrypt});
+  security::InitOptions o;
+  o.dir = tmpl;
+  o.days = 1;
+  o.domain = kLayerDomain;
+  security::init("bench-dds", grants, rules, o);
+  ::setenv(kSecurityDirEnv, tmpl, 1);
+  return tmpl;
 }
 
 const char* type_arg(const Pose*) {
@@ -110,9 +147,9 @@ const char* type_arg(const Image*) {
 // ---- the two APIs measured ----------------------------------------------------------------
 // Both create the participant the same way (ParticipantOptions, loopback config) and convert
 // QoS with dds::Qos; they differ on the data path only.
-enum class Api { kTyped, kRaw };
+enum class Api { kTyped, kRaw, kSecured };  // kSecured: the typed layer, participants secured
 const char* api_arg(Api a) {
-  return a == Api::kTyped ? "typed" : "raw";
+  return a == Api::kTyped ? "typed" : a == Api::kRaw ? "raw" : "secured";
 }
 
 /// encircle's Writer<T> / Reader<T> (take() returns LoanedSamples, at most 64 per call).
@@ -367,13 +404,15 @@ Throughput measure_throughput(Api api, bool reliable, double seconds) {
 
 template <class T>
 Latency latency(Api api, double seconds) {
-  return api == Api::kTyped ? measure_latency<T, TypedApi>(api, seconds)
-                            : measure_latency<T, RawApi>(api, seconds);
+  g_secured_identity = api == Api::kSecured ? "parent" : "";
+  return api == Api::kRaw ? measure_latency<T, RawApi>(api, seconds)
+                          : measure_latency<T, TypedApi>(api, seconds);
 }
 template <class T>
 Throughput throughput(Api api, bool reliable, double seconds) {
-  return api == Api::kTyped ? measure_throughput<T, TypedApi>(api, reliable, seconds)
-                            : measure_throughput<T, RawApi>(api, reliable, seconds);
+  g_secured_identity = api == Api::kSecured ? "parent" : "";
+  return api == Api::kRaw ? measure_throughput<T, RawApi>(api, reliable, seconds)
+                          : measure_throughput<T, TypedApi>(api, reliable, seconds);
 }
 
 // ---- ddsperf ------------------------------------------------------------------------------
@@ -538,20 +577,24 @@ int run_all(double seconds, int rounds, bool with_ddsperf) {
   struct LatRow {
     std::string name;
     std::size_t bytes;
-    Latency typed, raw, ref;
+    Latency typed, raw, ref, secured;
   };
-  std::vector<LatRow> lat = {{"pose", pose_b, {}, {}, {}}, {"image", image_b, {}, {}, {}}};
+  const std::string security_dir = make_security_dir();
+  std::vector<LatRow> lat = {{"pose", pose_b, {}, {}, {}, {}}, {"image", image_b, {}, {}, {}, {}}};
   for (auto& r : lat) {
     const bool pose = r.name == "pose";
-    std::vector<Latency> typed, raw, ref;
-    for (int k = 0; k < rounds; ++k) {  // interleaved, so that background load hits all three alike
+    std::vector<Latency> typed, raw, ref, secured;
+    for (int k = 0; k < rounds; ++k) {  // interleaved, so that background load hits all alike
       typed.push_back(pose ? latency<Pose>(Api::kTyped, seconds)
                            : latency<Image>(Api::kTyped, seconds));
       raw.push_back(pose ? latency<Pose>(Api::kRaw, seconds) : latency<Image>(Api::kRaw, seconds));
       if (!ddsperf.empty()) ref.push_back(ddsperf_latency(ddsperf, r.bytes, seconds));
+      secured.push_back(pose ? latency<Pose>(Api::kSecured, seconds)
+                             : latency<Image>(Api::kSecured, seconds));
     }
     r.typed = median(typed);
     r.raw = median(raw);
+    r.secured = median(secured);
     if (!ref.empty()) r.ref = median(ref);
   }
   std::printf("round trip (us), reliable keep_last 1\n");
@@ -572,20 +615,37 @@ int run_all(double seconds, int rounds, bool with_ddsperf) {
   std::printf("  (round trips: typed %zu / %zu, raw %zu / %zu; timeouts: typed %zu / %zu)\n",
               lat[0].typed.count, lat[1].typed.count, lat[0].raw.count, lat[1].raw.count,
               lat[0].typed.timeouts, lat[1].typed.timeouts);
+  std::printf(
+      "\nround trip (us), reliable keep_last 1, DDS Security (authenticated, access-controlled, "
+      "data and metadata encrypted) vs plain, typed layer both\n");
+  std::printf(
+      "sample  bytes |  secured p50/p90/p99      |  plain p50/p90/p99       | secured/plain p50 "
+      "p99\n");
+  for (const auto& r : lat) {
+    std::printf(
+        "%-6s %6zu | %s %s %s | %s %s %s | %s %s\n", r.name.c_str(), r.bytes,
+        bench::cell(r.secured.p50_us, 7, 1).c_str(), bench::cell(r.secured.p90_us, 7, 1).c_str(),
+        bench::cell(r.secured.p99_us, 7, 1).c_str(), bench::cell(r.typed.p50_us, 7, 1).c_str(),
+        bench::cell(r.typed.p90_us, 7, 1).c_str(), bench::cell(r.typed.p99_us, 7, 1).c_str(),
+        ratio(r.secured.p50_us, r.typed.p50_us).c_str(),
+        ratio(r.secured.p99_us, r.typed.p99_us).c_str());
+  }
+  std::printf("  (round trips: secured %zu / %zu; timeouts %zu / %zu)\n", lat[0].secured.count,
+              lat[1].secured.count, lat[0].secured.timeouts, lat[1].secured.timeouts);
 
   struct TpRow {
     std::string name;
     std::size_t bytes;
     bool reliable;
-    Throughput typed, raw, ref;
+    Throughput typed, raw, ref, secured;
   };
-  std::vector<TpRow> tp = {{"pose", pose_b, true, {}, {}, {}},
-                           {"pose", pose_b, false, {}, {}, {}},
-                           {"image", image_b, true, {}, {}, {}},
-                           {"image", image_b, false, {}, {}, {}}};
+  std::vector<TpRow> tp = {{"pose", pose_b, true, {}, {}, {}, {}},
+                           {"pose", pose_b, false, {}, {}, {}, {}},
+                           {"image", image_b, true, {}, {}, {}, {}},
+                           {"image", image_b, false, {}, {}, {}, {}}};
   for (auto& r : tp) {
     const bool pose = r.name == "pose";
-    std::vector<Throughput> typed, raw, ref;
+    std::vector<Throughput> typed, raw, ref, secured;
     for (int k = 0; k < rounds; ++k) {
       typed.push_back(pose ? throughput<Pose>(Api::kTyped, r.reliable, seconds)
                            : throughput<Image>(Api::kTyped, r.reliable, seconds));
@@ -593,9 +653,12 @@ int run_all(double seconds, int rounds, bool with_ddsperf) {
                          : throughput<Image>(Api::kRaw, r.reliable, seconds));
       if (!ddsperf.empty())
         ref.push_back(ddsperf_throughput(ddsperf, r.bytes, r.reliable, seconds));
+      secured.push_back(pose ? throughput<Pose>(Api::kSecured, r.reliable, seconds)
+                             : throughput<Image>(Api::kSecured, r.reliable, seconds));
     }
     r.typed = median(typed);
     r.raw = median(raw);
+    r.secured = median(secured);
     if (!ref.empty()) r.ref = median(ref);
   }
   std::printf("\nthroughput, one way, writer as fast as it can (kS/s, MB/s, %% lost)\n");
@@ -613,6 +676,23 @@ int run_all(double seconds, int rounds, bool with_ddsperf) {
                 ratio(r.typed.samples_per_s, r.raw.samples_per_s).c_str(),
                 ratio(r.typed.samples_per_s, r.ref.samples_per_s).c_str());
   }
+  std::printf(
+      "\nthroughput, one way, DDS Security (everything encrypted) vs plain, typed layer both "
+      "(kS/s, MB/s, %% lost)\n");
+  std::printf(
+      "sample QoS          |  secured                |  plain                  | secured/plain\n");
+  for (const auto& r : tp) {
+    auto three = [](const Throughput& t) {
+      return bench::cell(t.samples_per_s / 1e3, 7, 1) + bench::cell(t.mb_per_s, 8, 1) +
+             bench::cell(100.0 * t.loss, 7, 1);
+    };
+    std::printf("%-6s %-13s | %s | %s | %s\n", r.name.c_str(),
+                r.reliable ? "reliable" : "best effort", three(r.secured).c_str(),
+                three(r.typed).c_str(),
+                ratio(r.secured.samples_per_s, r.typed.samples_per_s).c_str());
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(security_dir, ec);
   std::printf(
       "\nThroughput QoS: keep_all on both sides (reliable: max_blocking_time 10 s). MB/s counts "
       "payload bytes\n"
@@ -634,13 +714,15 @@ int main(int argc, char** argv) {
   try {
     const std::vector<std::string> args(argv + 1, argv + argc);
     if (args.size() == 4 && args[0] == "pong") {
-      const bool pose = args[1] == "pose", typed = args[2] == "typed";
+      const bool pose = args[1] == "pose", typed = args[2] != "raw";
+      if (args[2] == "secured") g_secured_identity = "child";
       const int d = std::stoi(args[3]);
       if (pose) return typed ? run_pong<Pose, TypedApi>(d) : run_pong<Pose, RawApi>(d);
       return typed ? run_pong<Image, TypedApi>(d) : run_pong<Image, RawApi>(d);
     }
     if (args.size() == 6 && args[0] == "source") {
-      const bool pose = args[1] == "pose", typed = args[2] == "typed";
+      const bool pose = args[1] == "pose", typed = args[2] != "raw";
+      if (args[2] == "secured") g_secured_identity = "child";
       const int d = std::stoi(args[3]);
       const bool rel = args[4] == "reliable";
       const double s = std::stod(args[5]);

@@ -33,18 +33,27 @@ struct OverrideArgs {
 std::optional<runtime::Deployment> load_deployment(const std::string& path, bool print_warnings = true,
                                                    const OverrideArgs& overrides = {});
 
+struct DomainArgs;
 /// Participant options for tools: from a manifest when given, else the domain on the default
-/// loopback config.
-dds::ParticipantOptions tool_participant(const std::string& manifest, int domain);
+/// loopback config; secured as --identity from --security DIR when given.
+dds::ParticipantOptions tool_participant(const DomainArgs& args);
+
+/// Prints security::check()'s findings for DIR to stderr; returns the number of errors.
+int report_security(const runtime::Deployment& d, const std::string& dir, int domain);
+
+/// Routes Cyclone's own log lines (a security plugin's refusal) into the "dds" logger.
+void log_cyclone_to_logger();
 
 /// The `encircle fake` command that each device fake adds its subcommand to (created on first use,
 /// so fakes defined in different cmd_*.cpp files share it).
 CLI::App* fake_command(CLI::App& root);
 
-/// Adds --manifest/--domain options to a tool subcommand.
+/// Adds --manifest/--domain (and --security/--identity) options to a tool subcommand.
 struct DomainArgs {
   std::string manifest;
   int domain = 0;
+  std::string security;               ///< a secured deployment's directory (docs/security.md)
+  std::string identity = "operator";  ///< whose credentials the tool uses there
   void add(CLI::App* app);
 };
 

@@ -124,7 +124,7 @@ void setup_record(CLI::App& root, int& exit_code) {
     o.duration = encircle::seconds_to_duration(*duration_s);
     o.known_profiles = known_profiles();
     if (*zstd) o.bag.compression = encircle::bag::Compression::kZstd;
-    encircle::dds::Participant p(encircle::cli::tool_participant(dom->manifest, dom->domain));
+    encircle::dds::Participant p(encircle::cli::tool_participant(*dom));
     encircle::recorder::Recorder rec(p, o);
     rec.set_log([](const std::string& line) { std::cerr << "record: " << line << "\n"; });
     std::cerr << "record: writing " << o.output.string() << " on domain " << p.domain_id()
@@ -189,7 +189,7 @@ void setup_play(CLI::App& root, int& exit_code) {
                                    : encircle::recorder::PacingTime::kLogTime;
     o.keep_source_timestamps = !*restamp;
     o.wait_for_readers_timeout = encircle::seconds_to_duration(*wait_s);
-    encircle::dds::Participant p(encircle::cli::tool_participant(dom->manifest, dom->domain));
+    encircle::dds::Participant p(encircle::cli::tool_participant(*dom));
     std::unique_ptr<encircle::recorder::Player> player;
     try {
       player = std::make_unique<encircle::recorder::Player>(p, o);

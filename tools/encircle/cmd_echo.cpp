@@ -26,7 +26,7 @@ void setup(CLI::App& root, int& exit_code) {
   cmd->add_option("--count,-n", *count, "exit after this many samples");
   cmd->add_option("--wait", *wait_s, "seconds to wait for a writer when discovering the type");
   cmd->callback([=, &exit_code] {
-    encircle::dds::Participant p(encircle::cli::tool_participant(dom->manifest, dom->domain));
+    encircle::dds::Participant p(encircle::cli::tool_participant(*dom));
     encircle::dds::QosProfile q;  // best effort volatile: matches any writer
     std::string type_name = *type;
     if (type_name.empty()) {

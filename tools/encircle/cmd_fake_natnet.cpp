@@ -77,8 +77,8 @@ int run(const Args& a) {
   std::unique_ptr<encircle::dds::Participant> participant;
   std::unique_ptr<encircle::dds::Reader<encircle::msg::GroundTruth>> truth;
   if (a.source == "truth") {
-    participant = std::make_unique<encircle::dds::Participant>(
-        encircle::cli::tool_participant(a.dom.manifest, a.dom.domain));
+    participant =
+        std::make_unique<encircle::dds::Participant>(encircle::cli::tool_participant(a.dom));
     encircle::dds::QosProfile q;  // best effort keep last 1: matches world_sim's writer
     truth = std::make_unique<encircle::dds::Reader<encircle::msg::GroundTruth>>(*participant,
                                                                                 a.truth_topic, q);

@@ -20,6 +20,7 @@
 #include "cli.hpp"
 #include "encircle/runtime/container.hpp"
 #include "encircle/runtime/log.hpp"
+#include "encircle/security/store.hpp"
 #include "encircle/testbed/fault_runner.hpp"
 #include "encircle/testbed/testbed.hpp"
 
@@ -39,6 +40,7 @@ struct LaunchArgs {
   bool netns = false;
   std::string faults;
   std::string netns_template;
+  std::string security;  // a secured deployment's directory (docs/security.md)
   encircle::cli::OverrideArgs overrides;
 };
 
@@ -54,6 +56,37 @@ int run_host(const LaunchArgs& a) {
   std::filesystem::create_directories(a.run_dir + "/logs");
   encircle::runtime::configure_logging(encircle::runtime::parse_log_level(a.log_level),
                                        a.run_dir + "/logs/" + a.host + ".log");
+  if (!a.security.empty()) {
+    // This host's credentials checked first (a refusal says why, before any DDS traffic), then the
+    // participant is created secured and Cyclone's own refusals land in this host's log too.
+    encircle::runtime::Logger log("security");
+    int errors = 0;
+    for (const auto& f : encircle::security::check(*d, a.security, d->manifest.domain)) {
+      if (!f.identity.empty() && f.identity != a.host) continue;
+      if (f.error) {
+        log.error("{}: {}", a.security, f.text);
+        std::cerr << a.security << ": " << f.text << "\n";
+        ++errors;
+      } else {
+        log.warn("{}: {}", a.security, f.text);
+      }
+    }
+    if (errors > 0) return 2;
+    encircle::cli::log_cyclone_to_logger();
+    try {
+      d->manifest.extra_dds_config += encircle::security::participant_config(
+          a.security, a.host, a.run_dir + "/logs/" + a.host + ".dds-discovery.log");
+    } catch (const std::exception& e) {
+      log.error("{}", e.what());
+      std::cerr << e.what() << "\n";
+      return 2;
+    }
+    log.info(
+        "{}: secured as '{}' (DDS Security: authentication, access control, encryption); peers "
+        "refused "
+        "and why: {}.dds-discovery.log",
+        a.security, a.host, a.host);
+  }
   encircle::runtime::RunOptions ro;
   ro.run_dir = a.run_dir;
   if (a.duration_s >= 0) ro.duration = encircle::seconds_to_duration(a.duration_s);
@@ -175,6 +208,13 @@ nlohmann::ordered_json network_json(const LaunchArgs& a, Netns& n) {
 int run_all(const LaunchArgs& a) {
   auto d = encircle::cli::load_deployment(a.manifest, true, a.overrides);
   if (!d) return 2;
+  if (a.domain >= 0) d->manifest.domain = a.domain;
+  if (!a.security.empty() &&
+      encircle::cli::report_security(*d, a.security, d->manifest.domain) > 0) {
+    std::cerr << "launch: " << a.security << " does not secure every host of " << a.manifest
+              << " (encircle security init)\n";
+    return 2;
+  }
   std::filesystem::create_directories(a.run_dir);
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   std::map<pid_t, std::string> children;
@@ -204,6 +244,10 @@ int run_all(const LaunchArgs& a) {
     if (a.domain >= 0) {
       args.push_back("--domain");
       args.push_back(std::to_string(a.domain));
+    }
+    if (!a.security.empty()) {
+      args.push_back("--security");
+      args.push_back(a.security);
     }
     for (const auto& o : a.overrides.argv()) args.push_back(o);
     std::vector<char*> argv;
@@ -325,6 +369,11 @@ void setup(CLI::App& root, int& exit_code) {
                   "with --host: this Cyclone config instead of the manifest's")
       ->check(CLI::ExistingFile)
       ->excludes(all);
+  cmd->add_option(
+         "--security", a->security,
+         "start every participant secured with this directory's credentials (encircle security "
+         "init; docs/security.md)")
+      ->check(CLI::ExistingDirectory);
   a->overrides.add(cmd);
   cmd->callback([a, &exit_code] {
     if (a->host.empty() && !a->all)

@@ -61,7 +61,7 @@ struct Args {
 
 int run(const Args& a) {
   // Resolve the type: --type (any spelling) or what the topic's readers expect.
-  encircle::dds::Participant p(encircle::cli::tool_participant(a.dom.manifest, a.dom.domain));
+  encircle::dds::Participant p(encircle::cli::tool_participant(a.dom));
   encircle::dds::QosProfile q;
   q.reliability =
       encircle::dds::Reliability::kReliable;  // matches best-effort and reliable readers

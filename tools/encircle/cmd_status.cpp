@@ -52,7 +52,7 @@ void setup(CLI::App& root, int& exit_code) {
   auto once = std::make_shared<double>(-1);
   cmd->add_option("--once", *once, "collect for this many seconds, print one table and exit");
   cmd->callback([dom, once, &exit_code] {
-    encircle::dds::Participant p(encircle::cli::tool_participant(dom->manifest, dom->domain));
+    encircle::dds::Participant p(encircle::cli::tool_participant(*dom));
     encircle::dds::QosProfile q;
     q.reliability = encircle::dds::Reliability::kReliable;
     q.history = encircle::dds::HistoryKind::kKeepLast;

@@ -5,6 +5,8 @@
 #include "cli.hpp"
 #include "encircle/runtime/log.hpp"
 #include "encircle/runtime/overrides.hpp"
+#include "encircle/security/cyclone_log.hpp"
+#include "encircle/security/store.hpp"
 
 namespace encircle::cli {
 namespace {
@@ -62,16 +64,24 @@ std::optional<runtime::Deployment> load_deployment(const std::string& path, bool
   return std::nullopt;
 }
 
-dds::ParticipantOptions tool_participant(const std::string& manifest, int domain) {
+dds::ParticipantOptions tool_participant(const DomainArgs& a) {
   dds::ParticipantOptions o;
-  o.domain_id = static_cast<dds_domainid_t>(domain);
-  if (!manifest.empty()) {
-    auto m = runtime::load_manifest(manifest);
+  o.domain_id = static_cast<dds_domainid_t>(a.domain);
+  if (!a.manifest.empty()) {
+    auto m = runtime::load_manifest(a.manifest);
     o.domain_id = static_cast<dds_domainid_t>(m.domain);
     o.cyclone_config = m.dds_config;
     o.extra_config = m.extra_dds_config;
   }
+  if (!a.security.empty()) {
+    log_cyclone_to_logger();
+    o.extra_config += security::participant_config(a.security, a.identity);
+  }
   return o;
+}
+
+void log_cyclone_to_logger() {
+  security::forward_cyclone_log([](const std::string& line) { runtime::Logger("dds").warn("{}", line); });
 }
 
 CLI::App* fake_command(CLI::App& root) {
@@ -86,6 +96,11 @@ CLI::App* fake_command(CLI::App& root) {
 void DomainArgs::add(CLI::App* app) {
   app->add_option("--manifest,-m", manifest, "take the domain and Cyclone config from this manifest");
   app->add_option("--domain,-d", domain, "DDS domain id (default config: loopback)")->check(CLI::Range(0, 230));
+  app->add_option("--security", security,
+                  "a secured deployment's directory (encircle security init): join it with --identity's credentials")
+      ->check(CLI::ExistingDirectory);
+  app->add_option("--identity", identity,
+                  "with --security: whose credentials (a host of the manifest, or 'operator': read-only)");
 }
 
 }  // namespace encircle::cli
