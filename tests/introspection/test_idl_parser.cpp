@@ -247,6 +247,95 @@ INSTANTIATE_TEST_SUITE_P(
         BadIdl{"garbage_definition", "module m { long x; };", "1:12", "expected a definition"}),
     [](const ::testing::TestParamInfo<BadIdl>& p) { return std::string(p.param.name); });
 
+// ---- nesting bounds (kMaxIdlNesting): deep text is an IdlError, never a stack overflow ---------
+
+std::string nested_modules(int n) {
+  std::string s;
+  for (int i = 0; i < n; ++i) s += "module m" + std::to_string(i) + " { ";
+  s += "@final struct S { long x; }; ";
+  for (int i = 0; i < n; ++i) s += "}; ";
+  return s;
+}
+
+std::string nested_sequence_member(int n) {
+  std::string t = "long";
+  for (int i = 0; i < n; ++i) t = "sequence<" + t + ">";
+  return "module m { @final struct S { " + t + " x; }; };";
+}
+
+/// S0 { long x; }, S1 { S0 a; }, ...: struct S<k> nests k + 1 levels.
+std::string struct_chain(int n) {
+  std::string s = "module m { @final struct S0 { long x; }; ";
+  for (int i = 1; i < n; ++i)
+    s += "@final struct S" + std::to_string(i) + " { S" + std::to_string(i - 1) + " a; }; ";
+  return s + "};";
+}
+
+std::string expect_idl_error(const std::string& text) {
+  try {
+    TypeRegistry::from_text(text, "deep.idl");
+  } catch (const IdlError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "parsed without error";
+  return "";
+}
+
+TEST(IdlNesting, ModulesUpToTheLimitParse) {
+  EXPECT_TRUE(TypeRegistry::from_text(nested_modules(kMaxIdlNesting)).size() == 1u);
+  const std::string e = expect_idl_error(nested_modules(kMaxIdlNesting + 1));
+  EXPECT_NE(e.find("nested 33 modules deep; at most 32"), std::string::npos) << e;
+  // Far beyond: still an error at the 33rd module, not a crash.
+  EXPECT_NE(expect_idl_error(nested_modules(200000)).find("modules deep"), std::string::npos);
+}
+
+TEST(IdlNesting, SequencesUpToTheLimitParse) {
+  const auto r = TypeRegistry::from_text(nested_sequence_member(kMaxIdlNesting - 1));
+  EXPECT_EQ(r.at("m::S")->fields[0].type.kind, TypeSpec::Kind::kSequence);
+  // 32 sequence levels inside the struct make the member 33 levels deep.
+  const std::string member = expect_idl_error(nested_sequence_member(kMaxIdlNesting));
+  EXPECT_NE(member.find("member 'x' of struct 'm::S' nests 33 levels"), std::string::npos)
+      << member;
+  const std::string e = expect_idl_error(nested_sequence_member(kMaxIdlNesting + 1));
+  EXPECT_NE(e.find("sequence nested 33 deep"), std::string::npos) << e;
+  EXPECT_EQ(e.rfind("deep.idl:1:", 0), 0u) << e;
+  EXPECT_NE(expect_idl_error(nested_sequence_member(200000)).find("sequence nested"),
+            std::string::npos);
+}
+
+TEST(IdlNesting, StructChainsUpToTheLimitParse) {
+  const auto r = TypeRegistry::from_text(struct_chain(kMaxIdlNesting));
+  EXPECT_TRUE(r.find("m::S31"));
+  const std::string e = expect_idl_error(struct_chain(kMaxIdlNesting + 1));
+  EXPECT_NE(e.find("member 'a' of struct 'm::S32' nests 33 levels"), std::string::npos) << e;
+}
+
+TEST(IdlNesting, ArrayDimensionsAreBounded) {
+  std::string dims;
+  for (int i = 0; i < 100000; ++i) dims += "[1]";
+  const std::string e = expect_idl_error("module m { @final struct S { long x" + dims + "; }; };");
+  EXPECT_NE(e.find("more than 32 array dimensions"), std::string::npos) << e;
+}
+
+TEST(IdlNesting, IncludeDepthIsBounded) {
+  std::vector<IdlSource> src;
+  for (int i = 0; i < 40; ++i) {
+    src.push_back({"f" + std::to_string(i) + ".idl",
+                   "#include \"f" + std::to_string(i + 1) + ".idl\"\nmodule m" +
+                       std::to_string(i) + " { @final struct S { long x; }; };\n"});
+  }
+  src.push_back({"f40.idl", "module last { @final struct S { long x; }; };\n"});
+  try {
+    TypeRegistry::from_sources(src);
+    FAIL() << "40 nested includes parsed";
+  } catch (const IdlError& e) {
+    EXPECT_NE(std::string(e.what()).find("included 33 files deep"), std::string::npos)
+        << e.what();
+  }
+  src.erase(src.begin(), src.begin() + 20);  // f20 .. f40: 21 levels
+  EXPECT_EQ(TypeRegistry::from_sources(src).size(), 21u);
+}
+
 TEST(IdlRegistry, ErrorsInIncludedFilesNameThatFile) {
   const fs::path dir = fs::temp_directory_path() / "encircle_idl_include_test";
   fs::create_directories(dir);

@@ -110,6 +110,10 @@ class Parser {
       const Token kw = take();
       const std::string name = identifier("a module name");
       expect_punct("{", "after 'module " + name + "'");
+      if (static_cast<int>(scope_.size()) >= kMaxIdlNesting) {
+        fail(kw, "module '" + name + "' is nested " + std::to_string(scope_.size() + 1) +
+                     " modules deep; at most " + std::to_string(kMaxIdlNesting) + " are accepted");
+      }
       scope_.push_back(name);
       const std::size_t before = module_definitions_;
       definitions(/*nested=*/true);
@@ -206,7 +210,11 @@ class Parser {
       TypeSpec t = type;
       std::vector<std::uint32_t> dims;
       while (is_punct("[")) {
-        take();
+        const Token open = take();
+        if (dims.size() >= static_cast<std::size_t>(kMaxIdlNesting)) {
+          fail(open, "member '" + name + "' has more than " + std::to_string(kMaxIdlNesting) +
+                         " array dimensions");
+        }
         dims.push_back(array_size(name));
         expect_punct("]", "after the array size of '" + name + "'");
       }
@@ -216,6 +224,12 @@ class Parser {
         a.array_length = *it;
         a.element = std::make_shared<const TypeSpec>(t);
         t = a;
+      }
+      if (const int d = b_.depth(t) + 1; d > kMaxIdlNesting) {
+        fail(name_tok, "member '" + name + "' of struct '" + s.name + "' nests " +
+                           std::to_string(d) +
+                           " levels deep (each struct, sequence and array counts one); at most " +
+                           std::to_string(kMaxIdlNesting) + " are accepted");
       }
       if (s.field_index(name) >= 0) {
         fail(name_tok, "duplicate member '" + name + "' in struct '" + s.name + "' (first at " +
@@ -369,9 +383,15 @@ class Parser {
       return t;
     }
     if (is_word("sequence")) {
-      take();
+      const Token kw = take();
       expect_punct("<", "after 'sequence'");
+      if (sequence_depth_ >= kMaxIdlNesting) {
+        fail(kw, "sequence nested " + std::to_string(sequence_depth_ + 1) +
+                     " deep; at most " + std::to_string(kMaxIdlNesting) + " levels are accepted");
+      }
+      ++sequence_depth_;
       TypeSpec elem = type_spec();
+      --sequence_depth_;
       if (is_punct(",")) fail(cur_, "bounded sequences (sequence<T, N>) are not supported");
       expect_punct(">", "to close 'sequence<'");
       TypeSpec t;
@@ -478,12 +498,23 @@ class Parser {
   Token cur_;
   Token last_;
   std::vector<std::string> scope_;
+  int sequence_depth_ = 0;  // sequence<...> being parsed, one inside the other
   std::size_t module_definitions_ = 0;
 };
 
 }  // namespace
 
 void RegistryBuilder::parse(const std::string& name, std::string_view text, const fs::path& dir) {
+  if (include_depth_ >= kMaxIdlIncludeDepth) {
+    throw IdlError(SourceLocation{name, 0, 0},
+                   "included " + std::to_string(include_depth_ + 1) + " files deep; at most " +
+                       std::to_string(kMaxIdlIncludeDepth) + " are accepted");
+  }
+  ++include_depth_;
+  struct Leave {
+    int& d;
+    ~Leave() { --d; }
+  } leave{include_depth_};
   Parser p(*this, name, text, macros_, dir);
   p.run();
 }

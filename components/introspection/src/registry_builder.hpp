@@ -2,6 +2,7 @@
 // Internal to TypeRegistry: collects the structs and constants of every source (files found
 // through the include directories, or in-memory sources), one Parser (idl_parser.cpp) per source.
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -34,6 +35,10 @@ class RegistryBuilder {
   /// Adds a constant; the same rules as add_struct.
   void add_constant(Constant c);
   std::shared_ptr<const StructType> find_struct(const std::string& name) const;
+  /// Levels of nesting of a type (0 for a primitive or string; a struct, sequence or array is one
+  /// more than its deepest member / element). Structs are looked up in the depths recorded by
+  /// add_struct, so this never recurses further than the type's own sequence/array levels.
+  int depth(const TypeSpec& t) const;
   const Constant* find_constant(const std::string& name) const;
 
   TypeRegistry take() { return std::move(reg_); }
@@ -45,6 +50,8 @@ class RegistryBuilder {
   std::vector<IdlSource> memory_;
   std::set<std::string> done_;
   std::set<std::string> macros_;
+  std::map<const StructType*, int> depth_;  // per added struct (add_struct)
+  int include_depth_ = 0;                  // files being parsed, one inside the other
   TypeRegistry reg_;
 };
 

@@ -81,7 +81,31 @@ void RegistryBuilder::add_struct(std::shared_ptr<StructType> s) {
                                     "' redefined differently (first defined at " +
                                     it->second->location.str() + ")");
   }
+  int d = 0;
+  for (const auto& f : s->fields) d = std::max(d, depth(f.type));
+  if (d + 1 > kMaxIdlNesting) {  // the parser refuses such a member first; this is the backstop
+    throw IdlError(s->location, "struct '" + s->name + "' nests " + std::to_string(d + 1) +
+                                    " levels deep; at most " + std::to_string(kMaxIdlNesting) +
+                                    " are accepted");
+  }
+  depth_[s.get()] = d + 1;
   reg_.structs_.emplace(s->name, std::move(s));
+}
+
+int RegistryBuilder::depth(const TypeSpec& t) const {
+  switch (t.kind) {
+    case TypeSpec::Kind::kPrimitive:
+    case TypeSpec::Kind::kString:
+      return 0;
+    case TypeSpec::Kind::kSequence:
+    case TypeSpec::Kind::kArray:
+      return t.element ? 1 + depth(*t.element) : 1;
+    case TypeSpec::Kind::kStruct: {
+      const auto it = depth_.find(t.struct_type.get());
+      return it == depth_.end() ? 1 : it->second;
+    }
+  }
+  return 0;
 }
 
 void RegistryBuilder::add_constant(Constant c) {

@@ -5,6 +5,12 @@
 /// subset encircle's IDL uses (see docs/bag-format.md): modules, @final structs, constants,
 /// primitives, string, sequence<T>, fixed arrays, scoped struct references, #include and include
 /// guards, comments. Anything else is an IdlError naming file:line:column: it never guesses.
+///
+/// Nesting is bounded (kMaxIdlNesting): module in module, sequence in sequence, and the depth of a
+/// member's type (each struct, sequence and array level counts one). The CDR and JSON walkers, the
+/// structural comparison and the parser itself recurse along these levels, so text from outside
+/// (a recording's schema, a fuzzer) must not be able to exhaust the stack. The deepest type in
+/// idl/ and the ROS 2 types it mirrors is 4 levels; ROS 2's own messages stay under 10.
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -17,6 +23,11 @@
 #include "encircle/introspection/types.hpp"
 
 namespace encircle::introspection {
+
+/// The most levels of nesting an IDL text may use (see the file comment): 32.
+inline constexpr int kMaxIdlNesting = 32;
+/// Included files deep (a includes b includes c ...), for the same reason.
+inline constexpr int kMaxIdlIncludeDepth = 32;
 
 /// A parse or resolution error; what() starts with "file:line:column: ".
 class IdlError : public std::runtime_error {
