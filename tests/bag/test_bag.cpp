@@ -3,11 +3,16 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <sys/resource.h>
 #include <zlib.h>
+#ifdef ENCIRCLE_TEST_HAVE_ZSTD
+#include <zstd.h>
+#endif
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -719,22 +724,28 @@ std::vector<std::uint8_t> message_record(std::uint16_t ch, std::uint32_t seq, st
   return Rec::record(0x05, Rec().le(ch).le(seq).le(t).le(t).u8(payload));
 }
 
+/// A Chunk record holding `records`; `payload` (the compressed bytes) and `claimed_size` (its
+/// uncompressed_size field) default to the records themselves.
 std::vector<std::uint8_t> chunk_record(const std::vector<std::uint8_t>& records,
                                        const std::string& compression, std::uint64_t start,
-                                       std::uint64_t end) {
+                                       std::uint64_t end,
+                                       const std::vector<std::uint8_t>* payload = nullptr,
+                                       std::optional<std::uint64_t> claimed_size = std::nullopt) {
   const auto crc =
       static_cast<std::uint32_t>(::crc32(0L, records.data(), static_cast<uInt>(records.size())));
+  const auto& stored = payload ? *payload : records;
   return Rec::record(0x06, Rec()
                                .le(start)
                                .le(end)
-                               .le<std::uint64_t>(records.size())
+                               .le<std::uint64_t>(claimed_size.value_or(records.size()))
                                .le(crc)
                                .str(compression)
-                               .le<std::uint64_t>(records.size())
-                               .bytes(records));
+                               .le<std::uint64_t>(stored.size())
+                               .bytes(stored));
 }
 
-std::vector<std::uint8_t> foreign_file(const std::string& chunk_compression) {
+/// The records inside foreign_file's chunk: a Schema, a Channel and two messages.
+std::vector<std::uint8_t> foreign_chunk_records() {
   const std::string schema = "module t { @final struct A { uint8 v; }; };";
   Rec inner;
   inner.bytes(Rec::record(0x03, Rec().le<std::uint16_t>(1).str("t::A").str("omgidl").str(schema)));
@@ -743,10 +754,19 @@ std::vector<std::uint8_t> foreign_file(const std::string& chunk_compression) {
       Rec().le<std::uint16_t>(1).le<std::uint16_t>(1).str("a").str("cdr").le<std::uint32_t>(0)));
   inner.bytes(message_record(1, 0, 10, 0xa));
   inner.bytes(message_record(1, 1, 5, 0x5));
+  return inner.b;
+}
+
+std::vector<std::uint8_t> foreign_file(const std::string& chunk_compression,
+                                       const std::vector<std::uint8_t>* payload = nullptr,
+                                       std::optional<std::uint64_t> claimed_size = std::nullopt) {
+  Rec inner;
+  inner.b = foreign_chunk_records();
   Rec f;
   f.bytes({0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'});
   f.bytes(Rec::record(0x01, Rec().str("ros2").str("another writer")));
-  f.bytes(chunk_record(inner.b, chunk_compression, 5, 10));  // Schema and Channel inside the chunk
+  f.bytes(chunk_record(inner.b, chunk_compression, 5, 10, payload,
+                       claimed_size));  // Schema and Channel inside the chunk
   f.bytes(message_record(1, 2, 7, 0x7));                     // a message outside any chunk
   f.bytes(Rec::record(0x80, Rec().str("application extension record")));  // unknown opcode: skipped
   f.bytes(Rec::record(0x0f, Rec().le<std::uint32_t>(0)));
@@ -790,6 +810,57 @@ TEST_F(BagTest, UnsupportedCompressionIsReportedNotGuessed) {
       << r.damage()[1].what;
   EXPECT_TRUE(read_all(r).empty());
 }
+
+#ifdef ENCIRCLE_TEST_HAVE_ZSTD
+/// The chunk records of foreign_file("") compressed into a zstd frame whose header leaves the
+/// content size out (allowed by RFC 8878: the decoder then learns the size only by decoding).
+std::vector<std::uint8_t> zstd_frame_without_size(const std::vector<std::uint8_t>& records) {
+  ZSTD_CCtx* c = ZSTD_createCCtx();
+  ZSTD_CCtx_setParameter(c, ZSTD_c_contentSizeFlag, 0);
+  std::vector<std::uint8_t> out(ZSTD_compressBound(records.size()));
+  ZSTD_outBuffer dst{out.data(), out.size(), 0};
+  ZSTD_inBuffer src{records.data(), records.size(), 0};
+  const std::size_t r = ZSTD_compressStream2(c, &dst, &src, ZSTD_e_end);
+  ZSTD_freeCCtx(c);
+  EXPECT_EQ(r, 0u);
+  out.resize(dst.pos);
+  return out;
+}
+
+long peak_rss_kib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+TEST_F(BagTest, ClaimedChunkSizeDoesNotDecideTheAllocation) {
+  // A chunk of ~100 bytes of records whose header claims 8 GiB, in a zstd frame that states no
+  // size: the reader may not allocate what the claim says before decoding (issue 14), so the
+  // chunk is reported as damaged and the process's peak memory stays where it was.
+  if (!zstd_available()) GTEST_SKIP() << "built without zstd";
+  const auto records = foreign_chunk_records();
+  const auto frame = zstd_frame_without_size(records);
+  ASSERT_EQ(ZSTD_getFrameContentSize(frame.data(), frame.size()), ZSTD_CONTENTSIZE_UNKNOWN);
+  {  // the honest claim reads
+    const auto bytes = foreign_file("zstd", &frame, records.size());
+    write_file(file(), bytes, bytes.size());
+    BagReader r(file());
+    EXPECT_TRUE(r.damage().empty()) << r.damage()[0].what;
+    EXPECT_EQ(read_all(r).size(), 3u);
+  }
+  const std::uint64_t claim = std::uint64_t{8} << 30;
+  const auto bytes = foreign_file("zstd", &frame, claim);
+  write_file(file("claim.mcap"), bytes, bytes.size());
+  const long before = peak_rss_kib();
+  BagReader r(file("claim.mcap"));
+  ASSERT_FALSE(r.damage().empty());
+  EXPECT_NE(r.damage()[0].what.find("zstd produced " + std::to_string(records.size()) +
+                                    " bytes, the chunk says " + std::to_string(claim)),
+            std::string::npos)
+      << r.damage()[0].what;
+  EXPECT_LT(peak_rss_kib() - before, 256 * 1024) << "KiB of peak memory for a 100-byte chunk";
+}
+#endif
 
 }  // namespace
 }  // namespace encircle::bag

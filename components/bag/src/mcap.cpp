@@ -1,5 +1,6 @@
 #include "mcap.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <stdexcept>
@@ -141,21 +142,53 @@ std::vector<std::uint8_t> zstd_compress(std::span<const std::uint8_t> in, int le
 std::string zstd_decompress(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
                             std::uint64_t size) {
 #ifdef ENCIRCLE_BAG_HAVE_ZSTD
-  // The frame header states the content size: check it before allocating what a damaged chunk
-  // header might claim.
+  // The frame header states the content size: it must agree with the chunk's.
   const unsigned long long frame = ZSTD_getFrameContentSize(in.data(), in.size());
   if (frame == ZSTD_CONTENTSIZE_ERROR) return "not a zstd frame";
   if (frame != ZSTD_CONTENTSIZE_UNKNOWN && frame != size) {
     return "zstd frame holds " + std::to_string(frame) + " bytes, the chunk says " +
            std::to_string(size);
   }
-  if (size > (std::uint64_t{1} << 34))
-    return "uncompressed size " + std::to_string(size) + " is implausible";
-  out.resize(static_cast<std::size_t>(size));
-  const std::size_t n = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
-  if (ZSTD_isError(n)) return std::string("zstd: ") + ZSTD_getErrorName(n);
-  if (n != size)
-    return "zstd produced " + std::to_string(n) + " bytes, the chunk says " + std::to_string(size);
+  if (size > kMaxChunkUncompressedBytes) {
+    return "uncompressed size " + std::to_string(size) + " is above this reader's limit of " +
+           std::to_string(kMaxChunkUncompressedBytes) + " bytes per chunk";
+  }
+  // Both sizes are claims a damaged or hostile file can make up (a few bytes can say 4 GiB), so
+  // the buffer grows with what the decoder actually produces instead of being allocated from the
+  // claim: it starts at a small multiple of the compressed size and doubles, never beyond `size`.
+  // Memory is thus bounded by twice the real output, whatever the header says.
+  struct DCtx {
+    ZSTD_DCtx* p = ZSTD_createDCtx();
+    ~DCtx() { ZSTD_freeDCtx(p); }
+  } dctx;
+  if (!dctx.p) return "zstd: cannot create a decompression context";
+  constexpr std::uint64_t kFirst = 64 * 1024;
+  out.clear();
+  out.resize(static_cast<std::size_t>(std::min(size, std::max(kFirst, 8 * std::uint64_t{in.size()}))));
+  ZSTD_inBuffer src{in.data(), in.size(), 0};
+  std::size_t produced = 0;
+  for (;;) {
+    ZSTD_outBuffer dst{out.data(), out.size(), produced};
+    const std::size_t r = ZSTD_decompressStream(dctx.p, &dst, &src);
+    if (ZSTD_isError(r)) return std::string("zstd: ") + ZSTD_getErrorName(r);
+    produced = dst.pos;
+    if (r == 0) break;  // the frame is complete
+    if (produced < out.size()) {
+      if (src.pos == src.size)
+        return "zstd frame is truncated after " + std::to_string(produced) + " bytes";
+      continue;
+    }
+    if (out.size() >= size) {  // full, and the frame is not complete: more than claimed
+      return "zstd frame holds more than the " + std::to_string(size) + " bytes the chunk says";
+    }
+    out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(size, 2 * out.size())));
+  }
+  if (src.pos != src.size)
+    return "zstd: " + std::to_string(src.size - src.pos) + " bytes after the end of the frame";
+  if (produced != size)
+    return "zstd produced " + std::to_string(produced) + " bytes, the chunk says " +
+           std::to_string(size);
+  out.resize(produced);
   return "";
 #else
   (void)in;

@@ -127,7 +127,10 @@ class In {
 
 /// Compresses chunk records with zstd at `level`. Throws std::runtime_error if unavailable.
 std::vector<std::uint8_t> zstd_compress(std::span<const std::uint8_t> in, int level);
-/// Decompresses into exactly `size` bytes; returns "" on success or what went wrong.
+/// The largest uncompressed chunk a reader accepts (16 GiB; the writer's chunks are a few MiB).
+inline constexpr std::uint64_t kMaxChunkUncompressedBytes = std::uint64_t{1} << 34;
+/// Decompresses into exactly `size` bytes; returns "" on success or what went wrong. Memory
+/// follows the bytes actually decoded, never the claimed size alone.
 std::string zstd_decompress(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
                             std::uint64_t size);
 bool have_zstd();
