@@ -25,7 +25,8 @@ constexpr std::int64_t kP30 = 33'333'333;  // ns, seconds_to_duration(1/30)
 struct Script {
   std::mutex mu;
   std::condition_variable cv;
-  std::deque<std::pair<int, Time>> frames;  // (frame index, capture time); index -1 = undecodable
+  // (frame index, capture time); index -1 = undecodable, -2 = retrieve() throws, -3 = grab() throws
+  std::deque<std::pair<int, Time>> frames;
   bool plugged = true;
   bool released = false;
   int grab_calls = 0;
@@ -78,9 +79,11 @@ class FakeDevice final : public FrameSource {
     current_ = s_->frames.front().first;
     s_->now = s_->frames.front().second;
     s_->frames.pop_front();
+    if (current_ == -3) throw std::runtime_error("driver fault in grab");
     return {};
   }
   GrabResult retrieve(cv::Mat& image) override {
+    if (current_ == -2) throw cv::Exception(-215, "fake assertion", "retrieve", "fake.cpp", 1);
     if (current_ < 0)
       return {GrabStatus::kFailed, "fake device: cannot decode the grabbed frame", false};
     image = test::frame_image(current_);
@@ -264,4 +267,48 @@ TEST(CameraDeviceThread, UndecodableFrameIsAFailureNotALoss) {
   EXPECT_EQ(s.grab_failures, 1u);
   EXPECT_EQ(s.source_losses, 0u);
   EXPECT_EQ(s.frames, 1u);
+}
+
+// Whatever the source throws on the grab thread (a driver fault, cv::Exception) is caught there:
+// the source is closed and reported lost with the reason, and the reconnect loop re-opens it. The
+// process does not terminate, and frames flow again after the re-open (issue 14).
+TEST(CameraDeviceThread, ExceptionsOnTheGrabThreadBecomeALostSource) {
+  for (const int fault : {-3, -2}) {
+    SCOPED_TRACE(fault == -3 ? "grab throws" : "retrieve throws");
+    Rig rig(device_options());
+    rig.cam->open();
+    ASSERT_TRUE(rig.script->wait_grab_calls(1));
+    rig.feed(0, Time{0});
+    ASSERT_TRUE(rig.cam->poll(Time{0}).frame);
+    const int opens_before = [&] {
+      std::lock_guard lk(rig.script->mu);
+      return rig.script->opens;
+    }();
+    rig.feed(fault, Time{kP30});
+    std::vector<CameraEvent> events;
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (rig.cam->stats().reopens < 1 && std::chrono::steady_clock::now() < deadline) {
+      auto r = rig.cam->poll(Time{0});
+      events.insert(events.end(), r.events.begin(), r.events.end());
+      std::this_thread::sleep_for(1ms);
+    }
+    auto r = rig.cam->poll(Time{0});
+    events.insert(events.end(), r.events.begin(), r.events.end());
+    EXPECT_TRUE(has_event(events, fault == -3 ? "fake device: grab threw: driver fault in grab"
+                                              : "fake device: grab threw: "))
+        << (events.empty() ? std::string("no events") : events.front().message);
+    if (fault == -2) EXPECT_TRUE(has_event(events, "fake assertion"));
+    const auto s = rig.cam->stats();
+    EXPECT_EQ(s.source_losses, 1u);
+    EXPECT_EQ(s.grab_failures, 1u);
+    EXPECT_EQ(s.reopens, 1u);
+    {
+      std::lock_guard lk(rig.script->mu);
+      EXPECT_GT(rig.script->opens, opens_before);
+    }
+    rig.feed(5, Time{10 * kP30});
+    r = rig.cam->poll(Time{0});
+    ASSERT_TRUE(r.frame);
+    EXPECT_EQ(test::identify(r.frame->image), 5);
+  }
 }

@@ -237,6 +237,10 @@ struct Camera::Impl {
           source->open();
         } catch (const SourceError& e) {
           error = e.what();
+        } catch (const std::exception& e) {  // a driver or OpenCV fault, not a missing device
+          error = source->describe() + ": opening threw: " + e.what();
+        } catch (...) {
+          error = source->describe() + ": opening threw a non-standard exception";
         }
         lk.lock();
         if (!error.empty()) {
@@ -246,7 +250,7 @@ struct Camera::Impl {
         }
         try {
           adopt_open_source();
-        } catch (const CameraError& e) {
+        } catch (const std::exception& e) {
           ++stats.open_failures;
           event(Level::kError, e.what());
           continue;
@@ -262,15 +266,30 @@ struct Camera::Impl {
         continue;
       }
       lk.unlock();
-      const GrabResult g = source->grab();
-      const Time t = clock();
-      const Time mono = monotonic_clock();
-      const double driver_ms = (g.status == GrabStatus::kOk && o.use_driver_timestamp)
-                                   ? source->driver_timestamp_ms()
-                                   : -1.0;
+      // This thread is the only caller of the source while streaming: whatever the driver or
+      // OpenCV throws here (cv::Exception on a broken frame, bad_alloc) must not escape it and
+      // terminate the process. It becomes a lost source with the reason, reported as an event and
+      // counted in grab_failures, and the reconnect loop takes over.
+      GrabResult g;
+      Time t{0}, mono{0};
+      double driver_ms = -1.0;
       cv::Mat img;
       GrabResult r;
-      if (g.status == GrabStatus::kOk) r = source->retrieve(img);
+      try {
+        g = source->grab();
+        t = clock();
+        mono = monotonic_clock();
+        if (g.status == GrabStatus::kOk && o.use_driver_timestamp)
+          driver_ms = source->driver_timestamp_ms();
+        if (g.status == GrabStatus::kOk) r = source->retrieve(img);
+      } catch (const std::exception& e) {
+        g = GrabResult{GrabStatus::kFailed, source->describe() + ": grab threw: " + e.what(), true};
+        t = clock();
+      } catch (...) {
+        g = GrabResult{GrabStatus::kFailed,
+                       source->describe() + ": grab threw a non-standard exception", true};
+        t = clock();
+      }
       lk.lock();
       if (stop) break;
       if (g.status != GrabStatus::kOk) {

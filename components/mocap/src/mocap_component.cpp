@@ -211,12 +211,31 @@ class MocapComponent : public runtime::Component {
   void run() {
     ServerClockMapper clock(seconds_to_duration(o_.clock_window_s));
     while (running_) {
-      auto frames = client_->poll(std::chrono::milliseconds(100));
-      if (frames.empty()) continue;
-      const auto st = client_->stats();
-      const std::uint64_t hz = st.server ? st.server->clock_frequency_hz : 0;
-      for (auto& rf : frames) publish(rf, st, clock.map(rf.frame, hz, rf.received));
+      // Nothing may escape this thread (std::terminate would take the host's other components
+      // down with it): an exception from the client or a publish is counted as worker.exceptions,
+      // its text goes to the log through report() on the component's thread, and the loop goes
+      // on after a pause so that a fault that repeats does not spin.
+      try {
+        auto frames = client_->poll(std::chrono::milliseconds(100));
+        if (frames.empty()) continue;
+        const auto st = client_->stats();
+        const std::uint64_t hz = st.server ? st.server->clock_frequency_hz : 0;
+        for (auto& rf : frames) publish(rf, st, clock.map(rf.frame, hz, rf.received));
+      } catch (const std::exception& e) {
+        worker_fault(e.what());
+      } catch (...) {
+        worker_fault("a non-standard exception");
+      }
     }
+  }
+
+  void worker_fault(const std::string& what) {
+    {
+      std::lock_guard lock(mu_);
+      ++worker_counts_["worker.exceptions"];
+      worker_error_ = what;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
 
   void publish(const ReceivedFrame& rf, const NatNetClientStats& st, Time stamp) {
@@ -279,10 +298,13 @@ class MocapComponent : public runtime::Component {
       ctx_.counter("server_natnet_minor") = st.server->natnet_version.minor;
     }
     for (const auto& [k, v] : st.rejected) ctx_.counter("rejected." + k) = static_cast<double>(v);
+    std::string worker_error;
     {
       std::lock_guard lock(mu_);
       for (const auto& [k, v] : worker_counts_) ctx_.counter(k) = static_cast<double>(v);
+      worker_error.swap(worker_error_);
     }
+    if (!worker_error.empty()) ctx_.log().error("NatNet worker thread: {}", worker_error);
     if (st.connected && !was_connected_) {
       ctx_.log().info("connected to {} (NatNet {}, server {} {})", o_.server_address,
                       st.server->natnet_version.str(), st.server->app_name,
@@ -316,6 +338,7 @@ class MocapComponent : public runtime::Component {
   std::thread worker_;
   std::mutex mu_;
   std::map<std::string, std::uint64_t> worker_counts_;  // guarded by mu_
+  std::string worker_error_;                             // guarded by mu_: last, not yet logged
   Time last_stamp_{0};                                  // guarded by mu_
   bool was_connected_ = false;
   std::string last_error_logged_;

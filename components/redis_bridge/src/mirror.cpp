@@ -97,8 +97,20 @@ void RedisMirror::run() {
       ++stats_.connects;
       stats_.connected = true;
     }
-    flush(conn);
-    if (conn.connected()) read_inbound(conn);
+    // Nothing may escape this thread (std::terminate would end the host): a throw from hiredis
+    // glue or a value conversion is recorded as the last error, the connection is dropped and
+    // re-made after the reconnect period. The batch in flight is counted in dropped_failed (as
+    // for a connection broken mid-batch); the queue keeps what was not yet taken from it.
+    try {
+      flush(conn);
+      if (conn.connected()) read_inbound(conn);
+    } catch (const std::exception& e) {
+      note_error(std::string("mirror thread: ") + e.what());
+      conn.disconnect();
+    } catch (...) {
+      note_error("mirror thread: a non-standard exception");
+      conn.disconnect();
+    }
     // With nothing to write or read, a PING every reconnect period keeps `connected` true to
     // the server's state (a dead server is noticed before the next value needs it).
     if (conn.connected() && in_keys_.empty() &&
@@ -130,16 +142,23 @@ void RedisMirror::flush(RedisConnection& c) {
       stats_.queued = queue_.size();
     }
     if (batch.empty()) return;
-    std::vector<std::vector<std::string>> cmds;
-    cmds.reserve(batch.size() * 2);
-    for (const auto& v : batch) {
-      const auto& key = out_keys_.at(v.key_index);
-      cmds.push_back({"SET", key, v.json});
-      cmds.push_back({"XADD", stream_key(key), "MAXLEN", "~", std::to_string(o_.stream_maxlen), "*",
-                      "json", v.json, "type", out_types_[v.key_index], "stamp_ns",
-                      std::to_string(v.stamp_ns)});
+    std::optional<std::vector<Reply>> replies;
+    try {
+      std::vector<std::vector<std::string>> cmds;
+      cmds.reserve(batch.size() * 2);
+      for (const auto& v : batch) {
+        const auto& key = out_keys_.at(v.key_index);
+        cmds.push_back({"SET", key, v.json});
+        cmds.push_back({"XADD", stream_key(key), "MAXLEN", "~",
+                        std::to_string(o_.stream_maxlen), "*", "json", v.json, "type",
+                        out_types_[v.key_index], "stamp_ns", std::to_string(v.stamp_ns)});
+      }
+      replies = c.pipeline(cmds);
+    } catch (...) {  // counted like a broken batch, then run() records the reason
+      std::lock_guard lock(mu_);
+      stats_.dropped_failed += batch.size();
+      throw;
     }
-    auto replies = c.pipeline(cmds);
     std::lock_guard lock(mu_);
     if (!replies) {
       // The connection broke mid-batch: which commands the server applied is unknown; the values
