@@ -32,6 +32,13 @@
     <Internal>
       <!-- 3 cameras × 30 Hz × 40 KB bursts: keep the kernel from dropping datagrams on loopback -->
       <SocketReceiveBufferSize min="default" max="8MB" />
+      <!-- No sample above 16 MiB (serialised) is sent or accepted: a writer's dds_write fails,
+           a remote writer's sample is dropped with "dropping oversize" in the log, before it is
+           reassembled (Cyclone's default is 2 GiB, so a hostile or broken peer could make every
+           reader allocate that much). The largest samples here are a 3-camera FrameSet of JPEGs
+           (~150 kB at 640x480, ~2.5 MB for four 1080p cameras) and CoSLAM's map (~40 B a
+           point). tests/dds DdsLimits checks the bound. -->
+      <MaxSampleSize>16MiB</MaxSampleSize>
     </Internal>
   </Domain>
 </CycloneDDS>

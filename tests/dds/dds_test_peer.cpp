@@ -6,6 +6,9 @@
 //     PREFIX/i/out, then exits.
 //   dds_test_peer offer DOMAIN CONFIG TYPE TOPIC PROFILE SECONDS
 //     offers a writer with PROFILE ("best_effort" or "reliable") for SECONDS.
+//   dds_test_peer images DOMAIN CONFIG TOPIC BYTES...
+//     once a reader matches, writes one CompressedImage per BYTES (its data that long, reliable),
+//     then waits for acks (at most 5 s) and exits.
 #include <chrono>
 #include <memory>
 #include <vector>
@@ -13,8 +16,10 @@
 #include <string>
 #include <thread>
 
+#include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/dds/writer.hpp"
 
 using namespace encircle;
 
@@ -73,6 +78,20 @@ int main(int argc, char** argv) {
       }
       for (auto& w : out) w->core().wait_for_acks(std::chrono::seconds(5));
       return n == types.size() ? 0 : 1;
+    }
+    if (mode == "images" && argc >= 6) {
+      dds::Participant p({static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3], ""});
+      dds::Writer<ros_msg::CompressedImage> w(p, argv[4], reliable());
+      if (!w.wait_for_readers(1, std::chrono::seconds(10))) return 1;
+      for (int i = 5; i < argc; ++i) {
+        dds::Sample<ros_msg::CompressedImage> s;
+        dds::set_string(s->format, "jpeg");
+        const std::vector<std::uint8_t> data(std::stoul(argv[i]), 0x5a);
+        dds::assign_sequence(s->data, std::span<const std::uint8_t>(data));
+        w.write(*s);
+      }
+      w.wait_for_acks(std::chrono::seconds(5));
+      return 0;
     }
     if (mode == "offer" && argc == 8) {
       dds::Participant p({static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3], ""});

@@ -4,7 +4,11 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <unistd.h>
+
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "encircle/dds/convert.hpp"
@@ -267,3 +271,60 @@ TEST(Conversions, TimeAndPoses) {
   const auto back = to_pose(T);
   EXPECT_NEAR(yaw_of(back.orientation), 2.5, 1e-12);
 }
+
+// qos/cyclonedds-*.xml cap a serialised sample at 16 MiB (Internal/MaxSampleSize): a local writer
+// cannot send a bigger one (dds_write fails, named), and one from a peer that has no such cap is
+// dropped on arrival (Cyclone logs "dropping oversize") while the samples around it are
+// delivered. Without the cap a peer can make every reader reassemble up to 2 GiB (issue 14).
+TEST(DdsLimits, OversizeSamplesAreNeitherSentNorAccepted) {
+  const int domain = test::unique_domain();
+  Participant p(test::loopback(domain));
+  const auto topic = test::unique_topic("big");
+  Writer<ros_msg::CompressedImage> w(p, topic + "/local", reliable_keep_all());
+  Reader<ros_msg::CompressedImage> local(p, topic + "/local", reliable_keep_all());
+  ASSERT_TRUE(w.wait_for_readers(1, 5s));
+  constexpr std::size_t kOver = (16u << 20) + 1024, kUnder = 1u << 20;
+  try {
+    w.write(*make_image(1, kOver));
+    ADD_FAILURE() << "a 16 MiB + 1 KiB sample was written";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("dds_write"), std::string::npos) << e.what();
+  }
+  w.write(*make_image(2, kUnder));
+  std::size_t got = 0;
+  ASSERT_TRUE(test::take_until(
+      local, 1, [&](const auto& s) { got = as_span(s.data.data).size(); }, "the 1 MiB sample"));
+  EXPECT_EQ(got, kUnder);
+
+  // A peer process whose config has no cap (the loopback config without the MaxSampleSize line).
+  const std::string uncapped = (std::filesystem::temp_directory_path() /
+                                ("encircle-uncapped-" + std::to_string(getpid()) + ".xml"))
+                                   .string();
+  {
+    std::ifstream in(kConfig);
+    std::ofstream out(uncapped);
+    std::string line;
+    bool dropped = false;
+    while (std::getline(in, line)) {
+      if (line.find("<MaxSampleSize>") != std::string::npos) {
+        dropped = true;
+        continue;
+      }
+      out << line << "\n";
+    }
+    ASSERT_TRUE(dropped) << kConfig << " has no MaxSampleSize";
+  }
+  Reader<ros_msg::CompressedImage> remote(p, topic + "/remote", reliable_keep_all());
+  const pid_t peer = spawn_peer({"images", std::to_string(domain), uncapped, topic + "/remote",
+                                 std::to_string(kUnder), std::to_string(kOver),
+                                 std::to_string(kUnder + 1)});
+  std::vector<std::size_t> sizes;
+  EXPECT_TRUE(test::take_until(
+      remote, 2, [&](const auto& s) { sizes.push_back(as_span(s.data.data).size()); },
+      "the samples under the cap", 20s));
+  EXPECT_EQ(wait_peer(peer), 0);
+  test::drain(remote, [&](const auto& s) { sizes.push_back(as_span(s.data.data).size()); });
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{kUnder, kUnder + 1}));
+  std::filesystem::remove(uncapped);
+}
+
