@@ -297,7 +297,9 @@ TEST(CameraDeviceThread, ExceptionsOnTheGrabThreadBecomeALostSource) {
     EXPECT_TRUE(has_event(events, fault == -3 ? "fake device: grab threw: driver fault in grab"
                                               : "fake device: grab threw: "))
         << (events.empty() ? std::string("no events") : events.front().message);
-    if (fault == -2) EXPECT_TRUE(has_event(events, "fake assertion"));
+    if (fault == -2) {
+      EXPECT_TRUE(has_event(events, "fake assertion"));
+    }
     const auto s = rig.cam->stats();
     EXPECT_EQ(s.source_losses, 1u);
     EXPECT_EQ(s.grab_failures, 1u);
