@@ -64,6 +64,26 @@ TEST(HeldSamples, KeepLastDepthDeliversOnlyTheNewest) {
   EXPECT_TRUE(h.empty());
 }
 
+// The queue is bounded: samples stamped ahead of a clock that never reaches them are refused at
+// kMaxHeldSamples with the numbers, not held without end; once released it takes samples again.
+TEST(HeldSamples, TheQueueIsBounded) {
+  HeldSamples h;
+  for (std::size_t i = 0; i < HeldSamples::kMaxHeldSamples; ++i)
+    h.push(header(static_cast<std::uint32_t>(i)), Time{(1000 + static_cast<std::int64_t>(i)) * kMs});
+  try {
+    h.push(header(0), Time{5000 * kMs});
+    FAIL() << "sample " << HeldSamples::kMaxHeldSamples + 1 << " was held";
+  } catch (const HeldSamples::HeldSamplesFull& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("10000 samples held"), std::string::npos) << what;
+    EXPECT_NE(what.find("oldest stamped 1.000000 s, this one 5.000000 s"), std::string::npos)
+        << what;
+  }
+  EXPECT_EQ(h.size(), HeldSamples::kMaxHeldSamples);
+  EXPECT_EQ(h.release(Time{2000 * kMs}, std::nullopt).size(), 1000u);
+  EXPECT_NO_THROW(h.push(header(1), Time{5000 * kMs}));
+}
+
 TEST(AckLedger, TracksJoinTicksAndWrittenTotals) {
   AckLedger l({"a", "b"});
   EXPECT_EQ(l.not_ready(), "a, b");

@@ -310,21 +310,30 @@ struct Container::Impl final : lockstep::LockstepHost {
   // Lockstep, phase 1: take everything the reader holds into owned copies (counted, so the
   // executor knows when every sample written up to the previous tick has arrived).
   void take_into_held(Instance& in, PortRuntime& p) {
+    std::string full;  // the HeldSamplesFull message, once the bound is hit
     for (;;) {
       try {
         const dds::Loan loan(*p.reader);
         for (std::int32_t i = 0; i < loan.raw_count(); ++i) {
           if (!loan.valid(i)) continue;
-          ++p.received;
-          p.held.push(dds::OwnedSample(p.decl.descriptor, loan.sample(i)),
-                      loan.info(i).source_timestamp);
+          ++p.received;  // counted even when not held, so the tick's input accounting holds
+          if (!full.empty()) continue;
+          try {
+            p.held.push(dds::OwnedSample(p.decl.descriptor, loan.sample(i)),
+                        loan.info(i).source_timestamp);
+          } catch (const lockstep::HeldSamples::HeldSamplesFull& e) {
+            full = e.what();
+          }
         }
-        if (!loan.full()) return;
+        if (!loan.full()) break;
       } catch (const dds::DdsError& e) {
         fail(in, e.what());
         return;
       }
     }
+    // Reported once: while the component stays in error the port keeps refusing (bounded).
+    if (!full.empty() && in.state != encircle_msg_STATE_ERROR)
+      fail(in, "port '" + p.decl.port + "' (" + p.topic + "): " + full);
   }
 
   // Lockstep, phase 2: deliver only samples written before `now` (lockstep::HeldSamples), with the

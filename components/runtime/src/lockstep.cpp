@@ -28,6 +28,16 @@ std::string StopRequest::reason() const {
 }
 
 void HeldSamples::push(dds::OwnedSample sample, Time source_timestamp) {
+  if (held_.size() >= kMaxHeldSamples) {
+    Time oldest = held_.front().source_timestamp;
+    for (const auto& h : held_) oldest = std::min(oldest, h.source_timestamp);
+    throw HeldSamplesFull(
+        "lockstep: " + std::to_string(held_.size()) +
+        " samples held that the clock has not reached (the limit; oldest stamped " +
+        std::to_string(to_seconds(Duration{oldest.ns})) + " s, this one " +
+        std::to_string(to_seconds(Duration{source_timestamp.ns})) +
+        " s): a writer's source timestamps run ahead of the lockstep clock");
+  }
   held_.push_back(Held{std::move(sample), source_timestamp});
 }
 

@@ -12,6 +12,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -76,12 +77,23 @@ class StopRequest {
 /// first tick whose time is after its source timestamp (so a sample written during tick k is seen
 /// at tick k+1 whatever the process layout), in source-timestamp order, and with a keep_last
 /// depth only the newest `depth` of those visible at once are delivered.
+///
+/// The queue is bounded (kMaxHeldSamples per port): a sample is held only until the clock passes
+/// its source timestamp, so thousands held at once mean a writer whose stamps run ahead of the
+/// clock (a wrong clock source, a foreign participant) and whose samples would never be delivered
+/// while memory grows. push() then throws HeldSamplesFull, which fails the receiving component
+/// with the port's numbers instead of holding more.
 class HeldSamples {
  public:
+  static constexpr std::size_t kMaxHeldSamples = 10000;  // 5.5 min of a 30 Hz stream
   struct Held {
     dds::OwnedSample sample;
     Time source_timestamp{0};
   };
+  class HeldSamplesFull : public std::runtime_error {
+    using std::runtime_error::runtime_error;
+  };
+  /// Holds a sample; throws HeldSamplesFull (held count, the newest and oldest stamps) at the bound.
   void push(dds::OwnedSample sample, Time source_timestamp);
   /// Removes every sample written before `now` and returns those to deliver, oldest first.
   std::vector<Held> release(Time now, std::optional<std::size_t> keep_last);
