@@ -93,7 +93,7 @@
            a remote writer's sample is dropped with "dropping oversize" in the log, before it is
            reassembled (Cyclone's default is 2 GiB, so a hostile or broken peer could make every
            reader allocate that much). The largest samples here are a 3-camera FrameSet of JPEGs
-           (~150 kB at 640x480, ~2.5 MB for four 1080p cameras) and CoSLAM's map (~40 B a
+           (~150 kB at 640x480, ~2.5 MB for four 1080p cameras) and CoSLAM's map (64 B a
            point). tests/dds DdsLimits checks the bound. -->
       <MaxSampleSize>16MiB</MaxSampleSize>
     </Internal>
