@@ -258,8 +258,10 @@ std::string nested_modules(int n) {
 }
 
 std::string nested_sequence_member(int n) {
-  std::string t = "long";
-  for (int i = 0; i < n; ++i) t = "sequence<" + t + ">";
+  std::string t;
+  for (int i = 0; i < n; ++i) t += "sequence<";
+  t += "long";
+  t.append(static_cast<std::size_t>(n), '>');
   return "module m { @final struct S { " + t + " x; }; };";
 }
 
