@@ -1,9 +1,9 @@
 // BagWriter / BagReader: round trips, MCAP conformance (checked by an independent walker with
 // zlib's CRC), crash and truncation recovery, corruption reports, self-describing schemas.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <sys/resource.h>
 #include <zlib.h>
 #ifdef ENCIRCLE_TEST_HAVE_ZSTD
 #include <zstd.h>
@@ -766,8 +766,8 @@ std::vector<std::uint8_t> foreign_file(const std::string& chunk_compression,
   f.bytes({0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'});
   f.bytes(Rec::record(0x01, Rec().str("ros2").str("another writer")));
   f.bytes(chunk_record(inner.b, chunk_compression, 5, 10, payload,
-                       claimed_size));  // Schema and Channel inside the chunk
-  f.bytes(message_record(1, 2, 7, 0x7));                     // a message outside any chunk
+                       claimed_size));    // Schema and Channel inside the chunk
+  f.bytes(message_record(1, 2, 7, 0x7));  // a message outside any chunk
   f.bytes(Rec::record(0x80, Rec().str("application extension record")));  // unknown opcode: skipped
   f.bytes(Rec::record(0x0f, Rec().le<std::uint32_t>(0)));
   f.bytes(Rec::record(

@@ -322,17 +322,16 @@ TEST(IdlNesting, ArrayDimensionsAreBounded) {
 TEST(IdlNesting, IncludeDepthIsBounded) {
   std::vector<IdlSource> src;
   for (int i = 0; i < 40; ++i) {
-    src.push_back({"f" + std::to_string(i) + ".idl",
-                   "#include \"f" + std::to_string(i + 1) + ".idl\"\nmodule m" +
-                       std::to_string(i) + " { @final struct S { long x; }; };\n"});
+    src.push_back({"f" + std::to_string(i) + ".idl", "#include \"f" + std::to_string(i + 1) +
+                                                         ".idl\"\nmodule m" + std::to_string(i) +
+                                                         " { @final struct S { long x; }; };\n"});
   }
   src.push_back({"f40.idl", "module last { @final struct S { long x; }; };\n"});
   try {
     TypeRegistry::from_sources(src);
     FAIL() << "40 nested includes parsed";
   } catch (const IdlError& e) {
-    EXPECT_NE(std::string(e.what()).find("included 33 files deep"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("included 33 files deep"), std::string::npos) << e.what();
   }
   src.erase(src.begin(), src.begin() + 20);  // f20 .. f40: 21 levels
   EXPECT_EQ(TypeRegistry::from_sources(src).size(), 21u);

@@ -69,7 +69,8 @@ TEST(HeldSamples, KeepLastDepthDeliversOnlyTheNewest) {
 TEST(HeldSamples, TheQueueIsBounded) {
   HeldSamples h;
   for (std::size_t i = 0; i < HeldSamples::kMaxHeldSamples; ++i)
-    h.push(header(static_cast<std::uint32_t>(i)), Time{(1000 + static_cast<std::int64_t>(i)) * kMs});
+    h.push(header(static_cast<std::uint32_t>(i)),
+           Time{(1000 + static_cast<std::int64_t>(i)) * kMs});
   try {
     h.push(header(0), Time{5000 * kMs});
     FAIL() << "sample " << HeldSamples::kMaxHeldSamples + 1 << " was held";

@@ -164,7 +164,8 @@ std::string zstd_decompress(std::span<const std::uint8_t> in, std::vector<std::u
   if (!dctx.p) return "zstd: cannot create a decompression context";
   constexpr std::uint64_t kFirst = 64 * 1024;
   out.clear();
-  out.resize(static_cast<std::size_t>(std::min(size, std::max(kFirst, 8 * std::uint64_t{in.size()}))));
+  out.resize(
+      static_cast<std::size_t>(std::min(size, std::max(kFirst, 8 * std::uint64_t{in.size()}))));
   ZSTD_inBuffer src{in.data(), in.size(), 0};
   std::size_t produced = 0;
   for (;;) {

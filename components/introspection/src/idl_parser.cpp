@@ -386,8 +386,8 @@ class Parser {
       const Token kw = take();
       expect_punct("<", "after 'sequence'");
       if (sequence_depth_ >= kMaxIdlNesting) {
-        fail(kw, "sequence nested " + std::to_string(sequence_depth_ + 1) +
-                     " deep; at most " + std::to_string(kMaxIdlNesting) + " levels are accepted");
+        fail(kw, "sequence nested " + std::to_string(sequence_depth_ + 1) + " deep; at most " +
+                     std::to_string(kMaxIdlNesting) + " levels are accepted");
       }
       ++sequence_depth_;
       TypeSpec elem = type_spec();

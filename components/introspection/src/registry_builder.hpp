@@ -51,7 +51,7 @@ class RegistryBuilder {
   std::set<std::string> done_;
   std::set<std::string> macros_;
   std::map<const StructType*, int> depth_;  // per added struct (add_struct)
-  int include_depth_ = 0;                  // files being parsed, one inside the other
+  int include_depth_ = 0;                   // files being parsed, one inside the other
   TypeRegistry reg_;
 };
 

@@ -338,7 +338,7 @@ class MocapComponent : public runtime::Component {
   std::thread worker_;
   std::mutex mu_;
   std::map<std::string, std::uint64_t> worker_counts_;  // guarded by mu_
-  std::string worker_error_;                             // guarded by mu_: last, not yet logged
+  std::string worker_error_;                            // guarded by mu_: last, not yet logged
   Time last_stamp_{0};                                  // guarded by mu_
   bool was_connected_ = false;
   std::string last_error_logged_;

@@ -149,9 +149,9 @@ void RedisMirror::flush(RedisConnection& c) {
       for (const auto& v : batch) {
         const auto& key = out_keys_.at(v.key_index);
         cmds.push_back({"SET", key, v.json});
-        cmds.push_back({"XADD", stream_key(key), "MAXLEN", "~",
-                        std::to_string(o_.stream_maxlen), "*", "json", v.json, "type",
-                        out_types_[v.key_index], "stamp_ns", std::to_string(v.stamp_ns)});
+        cmds.push_back({"XADD", stream_key(key), "MAXLEN", "~", std::to_string(o_.stream_maxlen),
+                        "*", "json", v.json, "type", out_types_[v.key_index], "stamp_ns",
+                        std::to_string(v.stamp_ns)});
       }
       replies = c.pipeline(cmds);
     } catch (...) {  // counted like a broken batch, then run() records the reason

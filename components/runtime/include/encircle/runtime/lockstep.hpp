@@ -93,7 +93,8 @@ class HeldSamples {
   class HeldSamplesFull : public std::runtime_error {
     using std::runtime_error::runtime_error;
   };
-  /// Holds a sample; throws HeldSamplesFull (held count, the newest and oldest stamps) at the bound.
+  /// Holds a sample; throws HeldSamplesFull (held count, the newest and oldest stamps) at the
+  /// bound.
   void push(dds::OwnedSample sample, Time source_timestamp);
   /// Removes every sample written before `now` and returns those to deliver, oldest first.
   std::vector<Held> release(Time now, std::optional<std::size_t> keep_last);
