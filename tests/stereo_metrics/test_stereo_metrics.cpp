@@ -84,6 +84,29 @@ TEST(StereoRunMetrics, SubMillimetreMustLast) {
   EXPECT_FALSE(never.summary().single_view_error_at_3m_m);
 }
 
+// A view at which a target's observation was refused (gated: the planner publishes only the
+// fused ones) keeps that target's estimate in the worst error: a at 5 mm, b at 0.5 mm; at
+// iteration 2 only b is fused (0.4 mm) — the worst is still a's 5 mm, not 0.4 mm; at iteration 3
+// nothing is fused: still 5 mm, and the run is never under 1 mm. Three iterations count.
+TEST(StereoRunMetrics, RefusedTargetsKeepTheirEstimateInTheWorstError) {
+  StereoRunMetrics m = two_targets();
+  const Eigen::Matrix3d P = 1e-6 * Eigen::Matrix3d::Identity();
+  m.add_iteration(
+      1, 0,
+      {{"a", kA + Eigen::Vector3d(5e-3, 0, 0), P}, {"b", kB + Eigen::Vector3d(0, 0.5e-3, 0), P}});
+  m.add_iteration(2, 0, {{"b", kB + Eigen::Vector3d(0, 0.4e-3, 0), P}});
+  m.add_iteration(3, 0, {});
+  const StereoSummary s = m.summary();
+  EXPECT_EQ(s.nbv_iterations, 3);
+  EXPECT_NEAR(*s.target_error_final_m, 5e-3, 1e-12);
+  EXPECT_FALSE(s.iterations_to_sub_mm);
+  // Nothing estimated yet: no error figure at all.
+  StereoRunMetrics none = two_targets();
+  none.add_iteration(1, 0, {});
+  EXPECT_EQ(none.summary().nbv_iterations, 1);
+  EXPECT_FALSE(none.summary().target_error_final_m);
+}
+
 // In view: from (0, 0, 0.5) looking along +x both targets are in both images (b: x = −0.5 m at
 // 3 m: x_L = 700·(−0.4)/3 + 319.5 = 226.2 px), and from (1, 0, 0.5) too (b: x_R = 700·(−0.6)/2 +
 // 319.5 = 109.5 px). Turned 90° (looking along +y) neither is. Min distance: a from (1, 0, 0.5),

@@ -61,6 +61,7 @@ void StereoRunMetrics::add_measurement(std::uint32_t seq, const std::string& id,
 void StereoRunMetrics::add_iteration(int iteration, std::uint32_t observation_seq,
                                      const std::vector<Fused>& fused) {
   last_iteration_ = std::max(last_iteration_, iteration);
+  iterations_.insert(iteration);
   const auto views = measurements_.find(observation_seq);
   double worst = 0.0;
   for (const auto& f : fused) {
@@ -93,8 +94,13 @@ void StereoRunMetrics::add_iteration(int iteration, std::uint32_t observation_se
       ratio_max_ = std::max(ratio_max_, row.fused_error_m / row.mean_measurement_error_m);
     }
     if (std::isfinite(row.nees)) nees_sum_ += row.nees, ++nees_n_;
-    worst = std::max(worst, row.fused_error_m);
     rows_.push_back(row);
+  }
+  // The worst of every target's current estimate: one refused at this view (gated) keeps the
+  // estimate it had, which the fused message does not repeat. No estimate yet: no figure.
+  if (final_fused_.empty()) return;
+  for (const auto& [id, f] : final_fused_) {
+    worst = std::max(worst, (f.x_world - truth_.at(id)).norm());
   }
   worst_by_iteration_[iteration] = worst;
 }
@@ -115,7 +121,7 @@ void StereoRunMetrics::add_truth_pose(const Eigen::Isometry3d& T) {
 
 StereoSummary StereoRunMetrics::summary() const {
   StereoSummary s;
-  s.nbv_iterations = static_cast<int>(worst_by_iteration_.size());
+  s.nbv_iterations = static_cast<int>(iterations_.size());
   if (!worst_by_iteration_.empty()) {
     s.target_error_final_m = worst_by_iteration_.rbegin()->second;
     std::optional<int> first;

@@ -27,6 +27,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -116,6 +117,7 @@ class StereoRunMetrics {
   std::map<std::string, std::pair<double, int>> fused_measurement_sum_;  // id -> (sum, n)
   std::vector<IterationRow> rows_;
   std::map<int, double> worst_by_iteration_;
+  std::set<int> iterations_;  // every iteration reported, estimates or not
   double ratio_max_ = -1.0;
   double nees_sum_ = 0.0;
   int nees_n_ = 0;
