@@ -18,7 +18,9 @@
 #     --set sim.triangulation.marker_detection_correlation=0 \
 #     --set sim.triangulation.use_pose_covariance=false \
 #     --set sim.triangulation.focal_sigma_px=0 --set sim.triangulation.baseline_sigma_m=0 \
-#     --set sim.triangulation.principal_point_sigma_px=0
+#     --set sim.triangulation.principal_point_sigma_px=0 \
+#     --set sim.nbv.focal_sigma_px=0 --set sim.nbv.baseline_sigma_m=0 \
+#     --set sim.nbv.principal_point_sigma_px=0
 # (docs/results.md "The realistic run on the Create").
 # Projected targets instead of images: deployment/sim-stereo-nbv-create-projected.yaml.
 system: sim-stereo-nbv-create
@@ -86,6 +88,9 @@ hosts:
           mount_yaw_deg: 0
           mount_height_m: 0.45
           step_m: 0.3
+          min_step_m: 0.05                  # > goto's stop radius and the arrive tolerance
+          slide_when_blocked: true          # the field of view of the group bounds the range
+          margin_px: 30                     # > the pan's tracking error at arrive_yaw_deg (2 deg)
           min_range_m: 0.6
           max_iterations: 30
           min_height_m: 0.25
@@ -96,6 +101,9 @@ hosts:
           marker_size_m: 0.10
           pose_position_sigma_m: 0.001
           pose_orientation_sigma_deg: 0.05
+          focal_sigma_px: 0.3               # the triangulation's calibration σ: one error common
+          principal_point_sigma_px: 0.3     # to every view, fused as such (calibration_fusion:
+          baseline_sigma_m: 0.0001          # consider)
           room: [-3.5, 6.5, -3.5, 4.5]     # world_sim's room
       - type: goto_controller
         name: drive

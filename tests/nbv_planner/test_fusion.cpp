@@ -6,10 +6,14 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <vector>
 
 #include "encircle/core/check.hpp"
 #include "encircle/nbv/fusion.hpp"
+#include "encircle/nbv/nbv.hpp"
+#include "encircle/stereo/covariance.hpp"
 #include "encircle/test/errors.hpp"
 
 using namespace encircle;
@@ -206,4 +210,159 @@ TEST(Fusion, OptionsValidateNamesTheField) {
   const std::string e = test::error_of([&] { o.validate(); });
   EXPECT_NE(e.find("fusion.process_noise_m2_per_s = -1: must be >= 0"), std::string::npos) << e;
   EXPECT_NE(e.find("fusion.gate_chi2 = 0: must be > 0"), std::string::npos) << e;
+}
+
+namespace {
+
+// A synthetic biased rig (seed 001 §9's rectified pair, f = 700 px, b = 0.20 m): each trial draws
+// ONE calibration error (baseline, focal, disparity offset, cx, cy, row alignment, each from its
+// σ) and keeps it for all views, as a real rig keeps its calibration. Each view projects the true
+// target with the true (perturbed) rig, adds independent detection noise (σ_d per coordinate)
+// and triangulates with the nominal calibration — nonlinear, as stereo_target does. The views
+// are alike (a parked base: positions within ±3 cm, look ±1°, 1.6–1.7 m from the target), the
+// case where an independent fusion divides the common error by the number of views.
+struct BiasedRig {
+  double f = 700.0, b = 0.20;
+  stereo::CalibrationUncertainty cal{0.0005, 1.5, 0.15, 1.5, 0.0};  // b m, f, δd, c, row px
+  double detection_sigma_px = 0.08;
+  Eigen::Vector3d truth{3.0, 0.2, 0.6};
+};
+
+struct TrialResult {
+  double nees_consider = 0.0, nees_independent = 0.0;
+  std::vector<UpdateResult> consider_results;
+};
+
+TrialResult biased_rig_trial(const BiasedRig& rig, int views, std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto& c = rig.cal;
+  c.validate();
+  // The rig's calibration error, one draw for all views (row alignment σ as a 6th parameter).
+  const double db = c.baseline_sigma_m * n(rng), df = c.focal_sigma_px * n(rng);
+  const double dd = c.disparity_offset_sigma_px * n(rng);
+  const double dcx = c.principal_point_sigma_px * n(rng), dcy = c.principal_point_sigma_px * n(rng);
+  const double dr = c.row_alignment_sigma_px * n(rng);
+  stereo::CovarianceModel model;
+  model.quantization_sigma_px = 0.0;
+  model.calibration = c;
+  const stereo::DetectionNoise det{rig.detection_sigma_px, 0.0, 0.04, 0.0};
+  const stereo::PoseCovariance no_pose = stereo::PoseCovariance::Zero();
+  FusionOptions consider_o, independent_o;
+  consider_o.gate = independent_o.gate = false;
+  independent_o.consider_calibration = false;
+  TargetFilter consider(consider_o), independent(independent_o);
+  TrialResult out;
+  for (int v = 0; v < views; ++v) {
+    const Eigen::Vector3d centre(1.35 + 0.03 * u(rng), 0.03 * u(rng), 0.45);
+    const double yaw =
+        std::atan2(rig.truth.y() - centre.y(), rig.truth.x() - centre.x()) + 0.0175 * u(rng);
+    const Eigen::Isometry3d T = level_rig_pose(centre, yaw);
+    const Eigen::Vector3d q = T.linear().transpose() * (rig.truth - T.translation());
+    // The true rig's pixels (relative to the nominal principal point), then detection noise.
+    const auto px = stereo::project(q, rig.f + df, rig.b + db).value;
+    const double ny = rig.detection_sigma_px * n(rng);
+    const stereo::StereoPixels seen{
+        px.x_left_px + dcx + 0.5 * dd + rig.detection_sigma_px * n(rng),
+        px.x_right_px + dcx - 0.5 * dd + rig.detection_sigma_px * n(rng),
+        px.y_px + dcy + 0.5 * dr + ny / std::sqrt(2.0)};  // the mean row of two detections
+    const auto t = stereo::triangulate_in_world(seen, rig.f, rig.b, model, det, no_pose, T);
+    EXPECT_TRUE(t) << to_string(t.error);
+    const auto l = stereo::calibration_sensitivity(t.value.p_rig_m, rig.f, rig.b, c);
+    EXPECT_TRUE(l);
+    const ConsiderSensitivity L = T.linear() * l.value;
+    const Time stamp = kT0 + std::chrono::milliseconds(100 * v);
+    out.consider_results.push_back(
+        consider.update(t.value.p_world_m, t.value.covariance_world_m2, stamp, L));
+    independent.update(t.value.p_world_m, t.value.covariance_world_m2, stamp, L);
+  }
+  out.nees_consider = nees(consider.position(), consider.covariance(), rig.truth);
+  out.nees_independent = nees(independent.position(), independent.covariance(), rig.truth);
+  return out;
+}
+
+}  // namespace
+
+// The consider filter is consistent where the independent fusion is not: 2000 trials of 20 alike
+// views from a rig with a calibration error drawn once per trial. The mean of 2000 χ²₃ has
+// σ = √(6/2000) = 0.055, so [2.75, 3.25] is ±4.5σ (the model is first order: at these σ's the
+// linearisation is far below that). The independent fusion of the same views (the old fusion:
+// L Lᵀ divided by 20) is far above the band — the test fails on it.
+TEST(Fusion, CommonCalibrationErrorIsConsideredNotAveraged) {
+  std::mt19937 rng(17);
+  const BiasedRig rig;
+  const int kTrials = 2000, kViews = 20;
+  double consider_sum = 0.0, independent_sum = 0.0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const TrialResult r = biased_rig_trial(rig, kViews, rng);
+    for (const auto u : r.consider_results) ASSERT_TRUE(accepted(u)) << to_string(u);
+    consider_sum += r.nees_consider;
+    independent_sum += r.nees_independent;
+  }
+  const double consider_mean = consider_sum / kTrials, independent_mean = independent_sum / kTrials;
+  EXPECT_GT(consider_mean, 2.75);
+  EXPECT_LT(consider_mean, 3.25);
+  EXPECT_GT(independent_mean, 6.0);  // the old fusion over-trusts the alike views
+  std::printf(
+      "biased rig, %d trials of %d alike views: NEES mean %.2f consider, %.2f independent\n",
+      kTrials, kViews, consider_mean, independent_mean);
+}
+
+// The floor: n identical views with a purely common error (R_v tiny) fuse to P → L Lᵀ (the
+// calibration error cannot be averaged), where the independent fusion gives R/n. With L = 0 the
+// consider filter is the information filter bit for bit.
+TEST(Fusion, ConsiderFilterKeepsTheCalibrationFloor) {
+  const Eigen::Matrix3d Rv = Eigen::Vector3d(1e-8, 2e-8, 4e-8).asDiagonal();
+  ConsiderSensitivity L = ConsiderSensitivity::Zero();
+  L(0, 0) = 1e-3;
+  L(2, 1) = 2e-3;
+  L(1, 3) = 5e-4;
+  const Eigen::Matrix3d LLt = L * L.transpose();
+  const Eigen::Matrix3d R = Rv + LLt;
+  FusionOptions o;
+  o.gate = false;
+  TargetFilter f(o);
+  for (int i = 0; i < 50; ++i) {
+    ASSERT_TRUE(accepted(f.update({1.0, 2.0, 3.0}, R, kT0, L)));
+  }
+  // P = L Lᵀ + R_v/50 exactly for identical views (the batch estimate of a common error).
+  EXPECT_LT((f.covariance() - (LLt + Rv / 50.0)).norm(), 1e-9 * LLt.norm());
+  EXPECT_LT((f.calibration_correlation() - L).norm(), 1e-9 * L.norm());
+  FusionOptions ind = o;
+  ind.consider_calibration = false;
+  TargetFilter g(ind);
+  for (int i = 0; i < 50; ++i) g.update({1.0, 2.0, 3.0}, R, kT0, L);
+  EXPECT_LT((g.covariance() - R / 50.0).norm(), 1e-9 * R.norm());
+
+  // L = 0: the same numbers as the information filter.
+  std::mt19937 rng(3);
+  TargetFilter a(o), b(o);
+  for (int i = 0; i < 10; ++i) {
+    const Eigen::Matrix3d Ri = random_spd(rng, 1e-3, 0.02);
+    const Eigen::Vector3d z = sample(rng, Eigen::Vector3d(1, 2, 3), Ri);
+    a.update(z, Ri, kT0);
+    b.update(z, Ri, kT0, ConsiderSensitivity::Zero());
+  }
+  EXPECT_EQ(a.position(), b.position());
+  EXPECT_EQ(a.covariance(), b.covariance());
+}
+
+// A sensitivity larger than the covariance it is part of (R − L Lᵀ not positive definite: the
+// planner's calibration σ's exceed those the triangulation used) is refused by name; a non-finite
+// L is refused as not finite; neither changes the estimate.
+TEST(Fusion, CalibrationSensitivityBeyondTheCovarianceIsRefused) {
+  const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 1e-6;
+  ConsiderSensitivity L = ConsiderSensitivity::Zero();
+  L(0, 0) = 2e-3;  // (2 mm)² > 1 mm²
+  TargetFilter f;
+  EXPECT_EQ(f.update({0, 0, 1}, R, kT0, L), UpdateResult::kCalibrationExceedsCovariance);
+  EXPECT_FALSE(f.initialised());
+  ASSERT_EQ(f.update({0, 0, 1}, R, kT0), UpdateResult::kInitialised);
+  ConsiderSensitivity nan_l = ConsiderSensitivity::Zero();
+  nan_l(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(f.update({0, 0, 1}, R, kT0, nan_l), UpdateResult::kNotFinite);
+  EXPECT_EQ(f.update({0, 0, 1}, R, kT0, L), UpdateResult::kCalibrationExceedsCovariance);
+  EXPECT_EQ(f.updates(), 1u);
+  EXPECT_STREQ(to_string(UpdateResult::kCalibrationExceedsCovariance),
+               "calibration_exceeds_covariance");
 }

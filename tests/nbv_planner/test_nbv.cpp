@@ -7,12 +7,14 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
 #include "encircle/nbv/nbv.hpp"
 #include "encircle/nbv/realise.hpp"
+#include "encircle/test/errors.hpp"
 
 using namespace encircle;
 using namespace encircle::nbv;
@@ -186,6 +188,60 @@ TEST(NbvStep, SeveralTargetsStayInView) {
     fuse_view(targets, T);
   }
   EXPECT_LT(*objective(targets, T, model), u0 / 10);
+}
+
+// A wide symmetric group (the realistic run's: targets 1.8 m apart across) bounds the range by
+// the field of view, not by min range: the plain descent points straight at the group and the
+// line search halves its steps into millimetres at the field-of-view limit — a base parks there
+// and takes the same view again and again. With min_step_m every step the planner returns moves
+// the rig at least that far (or the view is kept as converged), and slide_when_blocked moves it
+// across the line of sight instead: it leaves the axis of symmetry and ends lower in U.
+TEST(NbvStep, BlockedByTheFieldOfViewItSlidesAcrossInsteadOfParking) {
+  const RigModel model = fixture_model(0.45);
+  const auto run = [&](const NbvOptions& o, double& min_step, Eigen::Isometry3d& T) {
+    T = level_rig_pose({0.0, 0.0, 0.5}, 0.0);
+    std::vector<PlannedTarget> targets;
+    for (const Eigen::Vector3d& x :
+         {Eigen::Vector3d(3.0, 0.9, 0.5), Eigen::Vector3d(3.2, -0.9, 0.6),
+          Eigen::Vector3d(2.9, 0.05, 0.4)}) {
+      targets.push_back(fused_once("t" + std::to_string(targets.size()), x, T));
+    }
+    min_step = 1e9;
+    for (int it = 0; it < 30; ++it) {
+      const auto s = next_best_view(targets, T, model, o);
+      EXPECT_EQ(constraint_violation(targets, s.next_view, model, o), "") << it;
+      if (!s.converged) {
+        min_step = std::min(min_step, (s.next_view.translation() - T.translation()).norm() +
+                                          std::abs(angle_diff(look_yaw(s.next_view), look_yaw(T))) *
+                                              o.yaw_length_m);
+      }
+      T = s.next_view;
+      fuse_view(targets, T);
+    }
+    return *objective(targets, T, model);
+  };
+  NbvOptions plain;
+  plain.step_m = 0.3;
+  double plain_min = 0.0, fixed_min = 0.0;
+  Eigen::Isometry3d plain_T, fixed_T;
+  const double u_plain = run(plain, plain_min, plain_T);
+  EXPECT_LT(plain_min, 0.01) << "the plain descent parks in steps below 1 cm";
+  EXPECT_LT(std::abs(plain_T.translation().y()), 0.05);
+  NbvOptions fixed = plain;
+  fixed.min_step_m = 0.05;
+  fixed.slide_when_blocked = true;
+  const double u_fixed = run(fixed, fixed_min, fixed_T);
+  EXPECT_GE(fixed_min, 0.05 - 1e-9);
+  EXPECT_GT(std::abs(fixed_T.translation().y()), 0.2) << fixed_T.translation().transpose();
+  EXPECT_LT(u_fixed, u_plain);
+  std::printf(
+      "blocked by the FOV: plain ends at (%.2f, %.2f), min step %.4f m, U %.3g; sliding "
+      "ends at (%.2f, %.2f), min step %.3f m, U %.3g\n",
+      plain_T.translation().x(), plain_T.translation().y(), plain_min, u_plain,
+      fixed_T.translation().x(), fixed_T.translation().y(), fixed_min, u_fixed);
+  NbvOptions bad = plain;
+  bad.min_step_m = 0.5;
+  EXPECT_NE(test::error_of([&] { bad.validate(); }).find("nbv.min_step_m"), std::string::npos);
 }
 
 // Walls and obstacles: a rig driven toward a wall stops at wall margin + body radius, and one

@@ -243,6 +243,60 @@ TEST(Covariance, QuantizationOnlyIsSeedModelAndTermsSumToTotal) {
   EXPECT_LT((a.quantization + a.detection + a.calibration + a.pose - a.total).norm(), 1e-15);
 }
 
+// The calibration error of a view as L·ε (ε ~ N(0, I₆), common to every view of a rig): L Lᵀ is
+// the model's calibration term at random points; each column is the error of its parameter at
+// +1σ, by triangulating the exact pixels with that parameter perturbed (finite difference, the
+// linearisation error at 1σ of large σ's below 1e-3 relative); bad input is a named error.
+TEST(Covariance, CalibrationSensitivityIsTheCalibrationTermAndItsColumnsArePerturbations) {
+  const NoiseSetup s = large_sources();
+  const auto& cal = s.model.calibration;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> lateral(-1.0, 1.0), depth(0.8, 5.0);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d q(lateral(rng), 0.5 * lateral(rng), depth(rng));
+    const auto l = calibration_sensitivity(q, kF, kB, cal);
+    ASSERT_TRUE(l);
+    const auto t = relative_covariance(q, kF, kB, s.model, s.detection, s.pose);
+    ASSERT_TRUE(t);
+    EXPECT_LT((l.value * l.value.transpose() - t.value.calibration).norm(),
+              1e-12 * t.value.calibration.norm())
+        << i;
+  }
+  // Columns against perturbed triangulations at q = (0.3, -0.2, 2.5), each parameter at +σ/100
+  // (scaled back by 100): the exact pixels, read with the perturbed calibration.
+  const Eigen::Vector3d q(0.3, -0.2, 2.5);
+  const auto l = calibration_sensitivity(q, kF, kB, cal);
+  ASSERT_TRUE(l);
+  const auto px = project(q, kF, kB).value;
+  const double h = 0.01;
+  const auto column = [&](double db, double df, double dd, double dcx, double dcy, double dr) {
+    // Rows disagreeing by dr: the right row is dr lower, the mean row dr/2.
+    const StereoPixels p{px.x_left_px - dcx + 0.5 * dd, px.x_right_px - dcx - 0.5 * dd,
+                         px.y_px - dcy + 0.5 * dr};
+    return Eigen::Vector3d((triangulate(p, kF + df, kB + db).value - q) / h);
+  };
+  const Eigen::Vector3d expected[] = {column(h * cal.baseline_sigma_m, 0, 0, 0, 0, 0),
+                                      column(0, h * cal.focal_sigma_px, 0, 0, 0, 0),
+                                      column(0, 0, h * cal.disparity_offset_sigma_px, 0, 0, 0),
+                                      column(0, 0, 0, h * cal.principal_point_sigma_px, 0, 0),
+                                      column(0, 0, 0, 0, h * cal.principal_point_sigma_px, 0),
+                                      column(0, 0, 0, 0, 0, h * cal.row_alignment_sigma_px)};
+  for (int k = 0; k < kCalibrationParameters; ++k) {
+    // The sign of a column is a convention (ε is symmetric); its line is not.
+    const Eigen::Vector3d c = l.value.col(k);
+    const double err = std::min((c - expected[k]).norm(), (c + expected[k]).norm());
+    EXPECT_LT(err, 1e-2 * expected[k].norm())
+        << "parameter " << k << ": " << c.transpose() << " vs " << expected[k].transpose();
+  }
+  EXPECT_EQ(calibration_sensitivity({0.0, 0.0, -1.0}, kF, kB, cal).error,
+            StereoError::kBehindCamera);
+  EXPECT_EQ(calibration_sensitivity(q, 0.0, kB, cal).error, StereoError::kBadIntrinsics);
+  CalibrationUncertainty bad = cal;
+  bad.focal_sigma_px = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(calibration_sensitivity(q, kF, kB, bad).error, StereoError::kNonFinite);
+  EXPECT_TRUE(calibration_sensitivity(q, kF, kB, CalibrationUncertainty{}).value.isZero());
+}
+
 TEST(Covariance, PoseTermByHand) {
   // Rotation noise only, σ_φ = 0.01 rad, target on the axis at 2 m: δp = −[q]× δφ =
   // (−2 δφ_y... ) → σ_x = σ_y = 2·0.01 = 0.02 m, nothing along the axis.

@@ -25,6 +25,8 @@ const char* to_string(UpdateResult r) {
       return "singular_covariance";
     case UpdateResult::kOutOfOrder:
       return "out_of_order";
+    case UpdateResult::kCalibrationExceedsCovariance:
+      return "calibration_exceeds_covariance";
   }
   return "?";
 }
@@ -73,18 +75,26 @@ Eigen::Matrix3d TargetFilter::predicted_covariance(Time t) const {
   return P_ + o_.process_noise_m2_per_s * dt * Eigen::Matrix3d::Identity();
 }
 
-void TargetFilter::reset_to(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp) {
+void TargetFilter::reset_to(const Eigen::Vector3d& z, const Eigen::Matrix3d& R,
+                            const ConsiderSensitivity& L, Time stamp) {
   initialised_ = true;
   x_ = z;
   P_ = symmetric(R);
   Y_ = inverse_spd(P_);
+  C_ = L;  // the first view's error is L ε + v
   stamp_ = stamp;
   ++updates_;
   gated_in_a_row_ = 0;
 }
 
 UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp) {
-  if (!z.allFinite() || !R.allFinite()) {
+  return update(z, R, stamp, ConsiderSensitivity::Zero());
+}
+
+UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp,
+                                  const ConsiderSensitivity& L_in) {
+  const ConsiderSensitivity L = o_.consider_calibration ? L_in : ConsiderSensitivity::Zero();
+  if (!z.allFinite() || !R.allFinite() || !L.allFinite()) {
     last_d2_ = std::numeric_limits<double>::quiet_NaN();
     return UpdateResult::kNotFinite;
   }
@@ -92,24 +102,52 @@ UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3
     last_d2_ = std::numeric_limits<double>::quiet_NaN();
     return UpdateResult::kSingularCovariance;
   }
+  const bool consider = !L.isZero() || !C_.isZero();
+  if (!L.isZero() && !covariance_problem(symmetric(R - L * L.transpose()), o_).empty()) {
+    // R − L Lᵀ is the independent part R_v of the observation: it must be a covariance.
+    last_d2_ = std::numeric_limits<double>::quiet_NaN();
+    return UpdateResult::kCalibrationExceedsCovariance;
+  }
   if (!initialised_) {
-    reset_to(z, R, stamp);
+    reset_to(z, R, L, stamp);
     return UpdateResult::kInitialised;
   }
   if (stamp < stamp_) return UpdateResult::kOutOfOrder;
 
-  // Prediction (random walk, F = I): P⁻ = P + q·Δt·I.
+  // Prediction (random walk, F = I): P⁻ = P + q·Δt·I (ε is constant: C unchanged).
   const Eigen::Matrix3d P_pred = predicted_covariance(stamp);
   const Eigen::Vector3d nu = z - x_;
-  const Eigen::Matrix3d S = P_pred + R;
-  last_d2_ = nu.dot(S.ldlt().solve(nu));
+  // S = P − C Lᵀ − L Cᵀ + R (file brief; = P + R without calibration sensitivity).
+  const Eigen::Matrix3d PHt = P_pred - C_ * L.transpose();
+  const Eigen::Matrix3d S = symmetric(PHt - L * C_.transpose() + R);
+  const Eigen::LDLT<Eigen::Matrix3d> S_ldlt(S);
+  last_d2_ = nu.dot(S_ldlt.solve(nu));
   if (o_.gate && !(last_d2_ <= o_.gate_chi2)) {
     ++gated_in_a_row_;
     if (o_.reinit_after_gated > 0 && gated_in_a_row_ >= o_.reinit_after_gated) {
-      reset_to(z, R, stamp);
+      reset_to(z, R, L, stamp);
       return UpdateResult::kReinitialised;
     }
     return UpdateResult::kGated;
+  }
+  if (consider) {
+    // Schmidt-Kalman update (file brief): K = (P − C Lᵀ) S⁻¹, x⁺ = x + K ν, P⁺ = P − K S Kᵀ,
+    // C⁺ = C − K (C − L); the calibration's own covariance (I) is never reduced.
+    const Eigen::Matrix3d K = S_ldlt.solve(PHt.transpose()).transpose();
+    const Eigen::Vector3d x_new = x_ + K * nu;
+    const Eigen::Matrix3d P_new = symmetric(P_pred - K * S * K.transpose());
+    const ConsiderSensitivity C_new = C_ - K * (C_ - L);
+    if (!x_new.allFinite() || !P_new.allFinite() || !covariance_problem(P_new, o_).empty()) {
+      return UpdateResult::kSingularCovariance;
+    }
+    x_ = x_new;
+    P_ = P_new;
+    Y_ = inverse_spd(P_new);
+    C_ = C_new;
+    stamp_ = stamp;
+    ++updates_;
+    gated_in_a_row_ = 0;
+    return UpdateResult::kFused;
   }
   // Information form: Y⁺ = P⁻⁻¹ + R⁻¹, y⁺ = P⁻⁻¹x + R⁻¹z.
   const Eigen::Matrix3d Y_pred = inverse_spd(P_pred);

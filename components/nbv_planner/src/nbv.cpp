@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
@@ -74,6 +75,8 @@ void NbvOptions::validate() const {
   c.require(max_height_m > min_height_m, "max_height_m", "must be > min_height_m");
   c.ge("body_radius_m", body_radius_m, 0.0);
   c.ge("wall_margin_m", wall_margin_m, 0.0);
+  c.ge("min_step_m", min_step_m, 0.0);
+  c.require(min_step_m < step_m, "min_step_m", "must be < step_m");
   const double keep = 2.0 * (body_radius_m + wall_margin_m);
   c.require(room_max_m.x() - room_min_m.x() > keep && room_max_m.y() - room_min_m.y() > keep,
             "room_max_m", "the room must be wider than the footprint and margins on both axes");
@@ -292,26 +295,87 @@ NbvStep next_best_view(const std::vector<PlannedTarget>& targets, const Eigen::I
   double phi_full = dphi_scaled / norm * o.step_m / o.yaw_length_m;
   phi_full = std::clamp(phi_full, -o.max_yaw_step_rad, o.max_yaw_step_rad);
 
-  double s = 1.0;
+  // Backtracking along (t, φ) (rig frame): the first halving whose projected pose is feasible
+  // and lowers U, no shorter than min_step_m.
+  struct Found {
+    Eigen::Isometry3d view;
+    double u = 0.0;
+    double s = 0.0;
+  };
   std::string last_problem = "no decrease";
-  for (int i = 0; i < o.line_search_steps; ++i, s *= 0.5) {
-    Eigen::Vector3d c_new = c + T.linear() * (s * t_full);  // Euler on the position
-    if (o.mobility == Mobility::kPlanar) c_new.z() = c.z();
-    const double yaw_new = wrap_angle(yaw + s * phi_full);  // exact rotation about the vertical
-    const Eigen::Isometry3d candidate = project_to_constraints(targets, c_new, yaw_new, model, o);
-    const std::string problem = constraint_violation(targets, candidate, model, o);
-    if (!problem.empty()) {
-      last_problem = problem;
-      continue;
+  // `retreat` (a horizontal unit vector away from the targets): a candidate whose targets do
+  // not fit into the view is moved back along it, by bisection up to step_m, to the first
+  // distance where they do (the projection onto the field-of-view constraint, which bounds the
+  // range to a group of targets like min_range_m does to one).
+  const auto search = [&](const Eigen::Vector3d& t, double phi,
+                          const std::optional<Eigen::Vector3d>& retreat) -> std::optional<Found> {
+    double s = 1.0;
+    for (int i = 0; i < o.line_search_steps; ++i, s *= 0.5) {
+      if (o.min_step_m > 0.0 && s * (t.norm() + std::abs(phi) * o.yaw_length_m) < o.min_step_m) {
+        last_problem = "no feasible decrease of at least min_step_m";
+        break;
+      }
+      Eigen::Vector3d c_new = c + T.linear() * (s * t);  // Euler on the position
+      if (o.mobility == Mobility::kPlanar) c_new.z() = c.z();
+      const double yaw_new = wrap_angle(yaw + s * phi);  // exact rotation about the vertical
+      Eigen::Isometry3d candidate = project_to_constraints(targets, c_new, yaw_new, model, o);
+      std::string problem = constraint_violation(targets, candidate, model, o);
+      if (!problem.empty() && retreat) {
+        const auto at = [&](double r) {
+          return project_to_constraints(targets, c_new + r * *retreat, yaw_new, model, o);
+        };
+        if (constraint_violation(targets, at(o.step_m), model, o).empty()) {
+          double bad = 0.0, good = o.step_m;
+          for (int k = 0; k < 12; ++k) {
+            const double mid = 0.5 * (bad + good);
+            (constraint_violation(targets, at(mid), model, o).empty() ? good : bad) = mid;
+          }
+          candidate = at(good);
+          problem = constraint_violation(targets, candidate, model, o);
+        }
+      }
+      if (!problem.empty()) {
+        last_problem = problem;
+        continue;
+      }
+      const auto u = objective(targets, candidate, model);
+      if (!u || !(*u < g->value_m2)) {
+        last_problem = "no decrease";
+        continue;
+      }
+      // A candidate the projection moved back to (nearly) the current pose is no step either.
+      const double moved = (candidate.translation() - c).norm() +
+                           std::abs(angle_diff(look_yaw(candidate), yaw)) * o.yaw_length_m;
+      if (o.min_step_m > 0.0 && moved < o.min_step_m) {
+        last_problem = "projected back within min_step_m";
+        continue;
+      }
+      return Found{candidate, *u, s};
     }
-    const auto u = objective(targets, candidate, model);
-    if (!u || !(*u < g->value_m2)) {
-      last_problem = "no decrease";
-      continue;
+    return std::nullopt;
+  };
+  std::optional<Found> found = search(t_full, phi_full, std::nullopt);
+  if (!found && o.slide_when_blocked) {
+    // Across the line of sight to the targets' centroid (horizontal), both ways.
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const auto& t : targets) centroid += t.x_world;
+    centroid /= static_cast<double>(targets.size());
+    Eigen::Vector3d los = centroid - c;
+    los.z() = 0.0;
+    if (los.norm() > 1e-9) {
+      const Eigen::Vector3d across = Eigen::Vector3d(-los.y(), los.x(), 0.0).normalized();
+      for (const double sign : {1.0, -1.0}) {
+        const Eigen::Vector3d t = T.linear().transpose() * (sign * o.step_m * across);
+        const auto f = search(t, 0.0, Eigen::Vector3d(-los.normalized()));
+        if (f && (!found || f->u < found->u)) found = f;
+      }
+      if (found) step.detail = "slid across the line of sight";
     }
-    step.next_view = candidate;
-    step.objective_after_m2 = *u;
-    step.step_fraction = s;
+  }
+  if (found) {
+    step.next_view = found->view;
+    step.objective_after_m2 = found->u;
+    step.step_fraction = found->s;
     step.converged = false;
     return step;
   }

@@ -20,6 +20,9 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <set>
+
+#include <fmt/format.h>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
@@ -60,10 +63,20 @@ struct Params {
   double marker_size_fraction = 0.0;
   double marker_size_m = 0.10;
   double detection_correlation = 0.0;
+  // the calibration uncertainty the triangulation's covariance includes (stereo_target's
+  // *_sigma_* of the same names): fused as the common error it is (fusion.hpp)
+  double baseline_sigma_m = 0.0;
+  double focal_sigma_px = 0.0;
+  double disparity_offset_sigma_px = 0.0;
+  double row_alignment_sigma_px = 0.0;
+  double principal_point_sigma_px = 0.0;
+  std::string calibration_fusion = "consider";
   // the NBV step (nbv.hpp)
   double step_m = 0.25;
   double max_yaw_step_deg = 30.0;
   double yaw_length_m = 1.0;
+  double min_step_m = 0.0;
+  bool slide_when_blocked = false;
   double min_range_m = 0.6;
   double max_range_m = 5.0;
   double min_height_m = 0.2;
@@ -114,6 +127,8 @@ struct Params {
     o.nbv.step_m = step_m;
     o.nbv.max_yaw_step_rad = deg_to_rad(max_yaw_step_deg);
     o.nbv.yaw_length_m = yaw_length_m;
+    o.nbv.min_step_m = min_step_m;
+    o.nbv.slide_when_blocked = slide_when_blocked;
     o.nbv.min_range_m = min_range_m;
     o.nbv.max_range_m = max_range_m;
     o.nbv.min_height_m = min_height_m;
@@ -130,6 +145,7 @@ struct Params {
     o.fusion.process_noise_m2_per_s = process_noise_m2_per_s;
     o.fusion.gate = gate;
     o.fusion.gate_chi2 = gate_chi2;
+    o.fusion.consider_calibration = calibration_fusion == "consider";
     o.max_iterations = max_iterations;
     o.arrive_position_m = arrive_position_m;
     o.arrive_yaw_rad = deg_to_rad(arrive_yaw_deg);
@@ -150,6 +166,11 @@ struct Params {
     c.throw_if_any();
     stereo_rig().validate();
     planner().validate();
+    calibration().validate("nbv_planner");
+  }
+  stereo::CalibrationUncertainty calibration() const {
+    return {baseline_sigma_m, focal_sigma_px, disparity_offset_sigma_px, row_alignment_sigma_px,
+            principal_point_sigma_px};
   }
 };
 
@@ -209,9 +230,35 @@ class NbvPlannerComponent : public runtime::Component {
     d.param("detection_correlation", &Params::detection_correlation, "1",
             "correlation of the two images' detection errors")
         .range(-1, 1);
+    d.param("baseline_sigma_m", &Params::baseline_sigma_m, "m",
+            "calibration: baseline σ in the observations' covariance (= stereo_target's)")
+        .min(0);
+    d.param("focal_sigma_px", &Params::focal_sigma_px, "px",
+            "calibration: rectified focal length σ (= stereo_target's)")
+        .min(0);
+    d.param("disparity_offset_sigma_px", &Params::disparity_offset_sigma_px, "px",
+            "calibration: disparity offset σ (= stereo_target's)")
+        .min(0);
+    d.param("row_alignment_sigma_px", &Params::row_alignment_sigma_px, "px",
+            "calibration: row misalignment σ (= stereo_target's)")
+        .min(0);
+    d.param("principal_point_sigma_px", &Params::principal_point_sigma_px, "px",
+            "calibration: cx, cy σ (= stereo_target's)")
+        .min(0);
+    d.param("calibration_fusion", &Params::calibration_fusion, "",
+            "consider: the calibration part of each view is one error common to all views "
+            "(Schmidt filter, the fused covariance keeps its floor); independent: fused as if "
+            "independent per view")
+        .choices({"consider", "independent"});
     d.param("step_m", &Params::step_m, "m", "translation of a full NBV step").gt(0);
     d.param("max_yaw_step_deg", &Params::max_yaw_step_deg, "deg", "|yaw| of a full step").gt(0);
     d.param("yaw_length_m", &Params::yaw_length_m, "m", "a radian of yaw weighs like this").gt(0);
+    d.param("min_step_m", &Params::min_step_m, "m",
+            "shortest step planned (a base cannot realise one below its goal tolerance; 0: any)")
+        .min(0);
+    d.param("slide_when_blocked", &Params::slide_when_blocked, "",
+            "when the descent is blocked (field of view, ranges), slide across the line of sight "
+            "to the targets instead of keeping the view");
     d.param("min_range_m", &Params::min_range_m, "m", "rig to every target, at least").gt(0);
     d.param("max_range_m", &Params::max_range_m, "m", "rig to every target, at most").gt(0);
     d.param("min_height_m", &Params::min_height_m, "m", "holonomic: lowest rig height");
@@ -264,6 +311,7 @@ class NbvPlannerComponent : public runtime::Component {
       : ctx_(ctx),
         p_(ctx.options<Options>()),
         planner_(p_.planner(), stereo_rig_model(p_.stereo_rig())),
+        calibration_(p_.calibration()),
         fused_(ctx.publisher<msg::StereoTargets>("fused")),
         goal_(ctx.publisher<ros_msg::PoseStamped>("goal")) {
     ctx.subscribe<msg::StereoTargets>(
@@ -306,8 +354,18 @@ class NbvPlannerComponent : public runtime::Component {
     const Eigen::Isometry3d T = dds::to_eigen(m.rig_pose);
     std::vector<ViewedTarget> seen;
     for (const auto& t : dds::as_span(m.targets)) {
-      seen.push_back({std::string(dds::view(t.target_id)), t.kind, dds::to_eigen(t.position),
-                      matrix3(t.covariance)});
+      ViewedTarget v{std::string(dds::view(t.target_id)), t.kind, dds::to_eigen(t.position),
+                     matrix3(t.covariance)};
+      // The view's sensitivity to the common calibration error, from where the target was in
+      // the rig (position_rig) and the rig's rotation; zero when no calibration σ is set.
+      if (const auto l = stereo::calibration_sensitivity(dds::to_eigen(t.position_rig), p_.f_px,
+                                                         p_.baseline_m, calibration_);
+          l) {
+        v.calibration_world = T.linear() * l.value;
+      } else {
+        ++ctx_.counter("calibration_sensitivity_" + std::string(stereo::to_string(l.error)));
+      }
+      seen.push_back(std::move(v));
     }
     const Time stamp = dds::from_msg_time(m.header.stamp);
     const auto it = planner_.on_view(seen, T, stamp);
@@ -315,9 +373,16 @@ class NbvPlannerComponent : public runtime::Component {
     ctx_.counter("views_skipped") = static_cast<double>(planner_.views_skipped());
     for (const auto& [reason, n] : planner_.refused()) {
       ctx_.counter("refused_" + reason) = static_cast<double>(n);
+      if (warned_.insert(reason).second) {
+        ctx_.log().warn("observations refused: {}{}", reason,
+                        reason == "calibration_exceeds_covariance"
+                            ? " (the *_sigma_* calibration parameters exceed stereo_target's)"
+                            : "");
+      }
     }
     if (!it) return;
     ctx_.counter("iterations") = it->number;
+    log_iteration(*it);
     publish_fused(*it, m);
     if (it->step && !it->step->converged) {
       send_goal(it->step->next_view, stamp);
@@ -331,6 +396,28 @@ class NbvPlannerComponent : public runtime::Component {
       if (p_.end_run) stop_at_ = ctx_.clock().now() + seconds_to_duration(0.2);
       stop_reason_ = "nbv_planner: " + it->detail;
     }
+  }
+
+  /// One line per taken view: where it was taken, what was fused, and the step planned from it.
+  void log_iteration(const Iteration& it) {
+    int fused = 0;
+    for (const auto& t : it.targets) fused += accepted(t.result) ? 1 : 0;
+    const Eigen::Vector3d c = it.T_world_rig.translation();
+    std::string plan = it.detail;
+    if (it.step) {
+      const Eigen::Vector3d n = it.step->next_view.translation();
+      plan = it.step->converged
+                 ? "converged (" + it.step->detail + ")"
+                 : fmt::format(
+                       "next ({:.3f}, {:.3f}, {:.3f}) m look {:.1f} deg, U {:.3g} -> {:.3g} "
+                       "m^2, step {:.3g}",
+                       n.x(), n.y(), n.z(), rad_to_deg(look_yaw(it.step->next_view)),
+                       it.step->objective_before_m2, it.step->objective_after_m2,
+                       it.step->step_fraction);
+    }
+    ctx_.log().info("view {} at ({:.3f}, {:.3f}, {:.3f}) m look {:.1f} deg{}: fused {} of {}; {}",
+                    it.number, c.x(), c.y(), c.z(), rad_to_deg(look_yaw(it.T_world_rig)),
+                    it.arrived ? "" : " (arrive timeout)", fused, it.targets.size(), plan);
   }
 
   void publish_fused(const Iteration& it, const msg::StereoTargets& in) {
@@ -398,6 +485,10 @@ class NbvPlannerComponent : public runtime::Component {
       ++ctx_.counter("pan_out_of_limits");
       return;
     }
+    if (std::getenv("NBV_DEBUG") && std::abs(*pan - *pan_angle_) > 0.5)
+      std::fprintf(stderr, "PANDBG look %.1f base (%.2f %.2f %.1f) pan %.1f -> %.1f\n",
+                   rad_to_deg(look), base_->x(), base_->y(), rad_to_deg(base_->z()),
+                   rad_to_deg(*pan_angle_), rad_to_deg(*pan));
     dds::Sample<msg::PanCommand> s;
     dds::fill_header(s->header, ctx_.clock().now(), pan_->next_seq(), p_.robot + "/pan");
     s->angle_rad = *pan;
@@ -408,6 +499,8 @@ class NbvPlannerComponent : public runtime::Component {
   runtime::Context& ctx_;
   const Options& p_;
   Planner planner_;
+  stereo::CalibrationUncertainty calibration_;
+  std::set<std::string> warned_;  // refusal reasons already logged
   runtime::Publisher<msg::StereoTargets>& fused_;
   runtime::Publisher<ros_msg::PoseStamped>& goal_;
   runtime::Publisher<msg::PanCommand>* pan_ = nullptr;

@@ -66,7 +66,7 @@ std::optional<Iteration> Planner::on_view(const std::vector<ViewedTarget>& targe
     auto [pos, inserted] = filters_.try_emplace(v.id, o_.fusion);
     if (inserted) kinds_[v.id] = v.kind;
     TargetFilter& f = pos->second;
-    const UpdateResult r = f.update(v.p_world_m, v.covariance_world_m2, stamp);
+    const UpdateResult r = f.update(v.p_world_m, v.covariance_world_m2, stamp, v.calibration_world);
     if (!accepted(r)) ++refused_[to_string(r)];
     TargetOutcome out;
     out.id = v.id;

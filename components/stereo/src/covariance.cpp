@@ -242,6 +242,27 @@ StereoResult<CovarianceTerms> relative_covariance(const Eigen::Vector3d& q_rig_m
   return {t, StereoError::kNone};
 }
 
+StereoResult<CalibrationSensitivity> calibration_sensitivity(const Eigen::Vector3d& q, double f,
+                                                             double b,
+                                                             const CalibrationUncertainty& c) {
+  if (!std::isfinite(f) || !std::isfinite(b) || !(f > 0.0) || !(b > 0.0)) {
+    return {{}, StereoError::kBadIntrinsics};
+  }
+  const double sigmas[] = {c.baseline_sigma_m,          c.focal_sigma_px,
+                           c.disparity_offset_sigma_px, c.principal_point_sigma_px,
+                           c.principal_point_sigma_px,  c.row_alignment_sigma_px};
+  for (double v : sigmas) {
+    if (!std::isfinite(v)) return {{}, StereoError::kNonFinite};
+  }
+  if (!q.allFinite()) return {{}, StereoError::kNonFinite};
+  if (!(q.z() > kMinDepthM)) return {{}, StereoError::kBehindCamera};
+  CalibrationSensitivity l;
+  l.leftCols<5>() = calibration_jacobian(q, f, b);
+  l.col(5) = 0.5 * triangulation_jacobian(q, f, b).col(2);
+  for (int k = 0; k < kCalibrationParameters; ++k) l.col(k) *= sigmas[k];
+  return {l, StereoError::kNone};
+}
+
 StereoResult<CovarianceDerivatives> relative_covariance_derivatives(
     const Eigen::Vector3d& q, double f, double b, const CovarianceModel& model,
     const DetectionNoise& detection, const PoseCovariance& pose_rig) {

@@ -30,7 +30,9 @@
 /// target, camera height limits, and the field of view: the yaw is pulled toward the one that
 /// centres the targets until every target projects into both images with the margin. The step is
 /// halved (backtracking) until the projected pose is feasible and lowers U; when none does within
-/// line_search_steps, the view is kept and the step reports converged.
+/// line_search_steps (or before the step gets shorter than min_step_m), and slide_when_blocked is
+/// set, the same search runs across the line of sight to the targets' centroid, both ways; when
+/// that finds nothing either, the view is kept and the step reports converged.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
@@ -95,6 +97,16 @@ struct NbvOptions {
   Eigen::Vector2d room_min_m{-5.0, -5.0};  ///< the room's walls (axis-aligned)
   Eigen::Vector2d room_max_m{5.0, 5.0};
   std::vector<Obstacle> obstacles;
+  /// A step shorter than this (translation, plus yaw × yaw_length_m) is no step: the line search
+  /// stops halving there. A base cannot realise a step below its goal tolerance, and a view from
+  /// (nearly) the same pose re-measures the same pixels — their errors are not independent. 0: the
+  /// search halves line_search_steps times whatever the length.
+  double min_step_m = 0.0;
+  /// When the descent along −∇U finds no feasible decrease of at least min_step_m, try sliding
+  /// across the line of sight to the targets (both ways, the lower U wins): the field of view of
+  /// a group of targets bounds the range like a min range does, and at a symmetric pose the
+  /// gradient has no sideways part although the view from the side is better (a saddle).
+  bool slide_when_blocked = false;
 
   /// Throws encircle::InvalidArgument naming every broken rule (scope "nbv").
   void validate() const;

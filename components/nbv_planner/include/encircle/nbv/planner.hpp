@@ -46,6 +46,9 @@ struct ViewedTarget {
   std::uint8_t kind = 0;
   Eigen::Vector3d p_world_m = Eigen::Vector3d::Zero();
   Eigen::Matrix3d covariance_world_m2 = Eigen::Matrix3d::Identity();
+  /// Its sensitivity to the rig's common calibration error (world; included in the covariance):
+  /// fused as a considered error, not as independent noise (fusion.hpp). Zero: none.
+  ConsiderSensitivity calibration_world = ConsiderSensitivity::Zero();
 };
 
 /// What became of one target at a taken view.

@@ -139,6 +139,23 @@ StereoResult<CovarianceTerms> relative_covariance(const Eigen::Vector3d& q_rig_m
                                                   const DetectionNoise& detection,
                                                   const PoseCovariance& pose_rig);
 
+/// The calibration parameters of a view's systematic error, in the order of
+/// CalibrationSensitivity's columns: baseline, focal, disparity offset, cx, cy, row alignment.
+inline constexpr int kCalibrationParameters = 6;
+/// L = ∂q/∂κ · diag(σ_κ) (rig frame, m per unit of ε): a view's calibration error is L·ε with
+/// ε ~ N(0, I₆) — and ε is the SAME for every view of one rig (the calibration does not change
+/// between views), so fusion must not treat it as independent noise (components/nbv_planner,
+/// fusion.hpp: the consider filter).
+using CalibrationSensitivity = Eigen::Matrix<double, 3, kCalibrationParameters>;
+
+/// L at the relative position q: the columns ∂q/∂b σ_b, ∂q/∂f σ_f, ∂q/∂δd σ_δd, ∂q/∂cx σ_c,
+/// ∂q/∂cy σ_c (file brief) and the row alignment J_{·,y} σ_r/2 (the mean row moves by half the
+/// rows' disagreement). L Lᵀ = CovarianceTerms::calibration exactly. Errors: kBadIntrinsics,
+/// kNonFinite, kBehindCamera.
+StereoResult<CalibrationSensitivity> calibration_sensitivity(const Eigen::Vector3d& q_rig_m,
+                                                             double f_px, double baseline_m,
+                                                             const CalibrationUncertainty& c);
+
 /// Σ(q) and ∂Σ/∂q_k (k = x, y, z of the rig frame) at a fixed pose covariance in the rig frame.
 struct CovarianceDerivatives {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
