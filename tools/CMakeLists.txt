@@ -1,6 +1,10 @@
 # The `encircle` executable: every component linked in, one CLI.
 # The netns testbed library (launch --netns, tests/netns) first.
 add_subdirectory(testbed)
+# The QoS experiment sweep (encircle experiment), when the metrics it judges runs by is built.
+if(TARGET encircle::metrics_core)
+  add_subdirectory(experiment)
+endif()
 encircle_generate_component_registry(ENCIRCLE_REGISTRY_SRC)
 add_library(encircle_components STATIC ${ENCIRCLE_REGISTRY_SRC})
 add_library(encircle::components ALIAS encircle_components)
@@ -24,7 +28,8 @@ set(optional_commands
   "cmd_pub.cpp=introspection"
   "cmd_fake_natnet.cpp=natnet_fake"
   "cmd_fake_maestro.cpp=pan_servo_fake"
-  "cmd_calibrate.cpp=calibration")
+  "cmd_calibrate.cpp=calibration"
+  "cmd_experiment.cpp=experiment")
 foreach(entry ${optional_commands})
   string(REPLACE "=" ";" pair "${entry}")
   list(GET pair 0 file)

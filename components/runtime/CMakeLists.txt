@@ -5,4 +5,4 @@ encircle_add_library(NAME runtime EXPORTED
           src/manifest.cpp src/overrides.cpp src/lockstep.cpp src/clock_master.cpp
           src/lockstep_client.cpp src/container.cpp
   PUBLIC_DEPS encircle::dds fmt::fmt Threads::Threads
-  PRIVATE_DEPS yaml-cpp spdlog::spdlog)
+  PRIVATE_DEPS yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json)

@@ -817,3 +817,74 @@ TEST_F(NetnsTest, BaseStationKilledEveryRobotStops) {
               << " s after the base was killed\n";
   }
 }
+
+// `encircle experiment` across namespaces (issue 13): a two-point sweep, 0 and 20 % random loss
+// on both robots' links, of the two-robot orbit on the wall clock, short runs. Each point is a
+// --netns launch of its own (its namespaces removed when it ends), nftables counted the drops of
+// the lossy run and none of the clean one, and results.csv has both rows with the criteria,
+// the delivery per topic and the packet counts.
+TEST_F(NetnsTest, ExperimentSweepAcrossNamespaces) {
+  SKIP_UNLESS_ROOT();
+  const auto spec = write_file("sweep.yaml", "experiment: netns-two\nmanifest: " + kDeploy +
+                                                 "sim-two-robots.yaml\nnetwork: netns\n"
+                                                 "clock: wall\nduration: 10s\n"
+                                                 "loss_percent: [0, 20]\nlinks: [r1, r2]\n"
+                                                 "require_path_completed: false\n");
+  const std::string out = (scratch() / "ExperimentSweepAcrossNamespaces_out").string();
+  fs::remove_all(out);
+  const std::string log = (scratch() / "ExperimentSweepAcrossNamespaces.log").string();
+  const std::string cmd = std::string(ENCIRCLE_EXE) + " --log-level warn experiment '" + spec +
+                          "' --out '" + out + "' > '" + log + "' 2>&1";
+  const int st = std::system(cmd.c_str());
+  std::ifstream lf(log);
+  const std::string log_text((std::istreambuf_iterator<char>(lf)),
+                             std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << log_text;
+  std::ifstream csv(out + "/results.csv");
+  std::string header, clean, lossy, extra;
+  ASSERT_TRUE(std::getline(csv, header));
+  ASSERT_TRUE(std::getline(csv, clean));
+  ASSERT_TRUE(std::getline(csv, lossy));
+  EXPECT_FALSE(std::getline(csv, extra));
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> v;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) v.push_back(c);
+    if (!line.empty() && line.back() == ',') v.emplace_back();
+    return v;
+  };
+  const auto h = cells(header), c0 = cells(clean), c1 = cells(lossy);
+  ASSERT_EQ(c0.size(), h.size()) << clean;
+  ASSERT_EQ(c1.size(), h.size()) << lossy;
+  auto col = [&](const std::vector<std::string>& row, const std::string& name) {
+    const auto it = std::find(h.begin(), h.end(), name);
+    EXPECT_NE(it, h.end()) << name;
+    return it == h.end() ? std::string() : row[static_cast<std::size_t>(it - h.begin())];
+  };
+  EXPECT_EQ(col(c0, "loss"), "0");
+  EXPECT_EQ(col(c1, "loss"), "20");
+  for (const auto* row : {&c0, &c1}) {
+    EXPECT_EQ(col(*row, "network"), "netns");
+    EXPECT_EQ(col(*row, "exit_code"), "0") << col(*row, "error");
+    EXPECT_EQ(col(*row, "error"), "");
+    EXPECT_EQ(col(*row, "min_robot_robot_distance_no_collision_pass"), "true");
+    EXPECT_GT(std::stod(col(*row, "packets_offered")), 1000);
+    // The run's namespaces are gone.
+    const auto j = read_json(col(*row, "run_dir") + "/launch.json");
+    for (const auto& [host, v] : j["network"]["hosts"].items()) {
+      const std::string ns = v["namespace"];
+      EXPECT_TRUE(namespaces_with_prefix(ns).empty()) << ns;
+    }
+  }
+  EXPECT_EQ(col(c0, "packets_dropped"), "0");
+  EXPECT_GT(std::stod(col(c1, "packets_dropped")), 100);
+  // r1's controller reads the target estimate from base across r1's lossy link: 20 % lost.
+  const double d0 = std::stod(col(c0, "delivery:rt/target/estimate"));
+  const double d1 = std::stod(col(c1, "delivery:rt/target/estimate"));
+  // Mean over its readers: metrics on base (no lossy link), r1 and r2 (one lossy link each).
+  EXPECT_GT(d0, 0.9);
+  EXPECT_LT(d1, d0 - 0.05);
+  std::ifstream html(out + "/index.html");
+  EXPECT_TRUE(html.good());
+}

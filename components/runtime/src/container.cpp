@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
 
@@ -259,8 +261,69 @@ struct Container::Impl final : lockstep::LockstepHost {
       }
       publish_status(in);
     }
+    write_port_stats();
     if (status_writer) status_writer->wait_for_acks(kFinalStatusDelivery);
     for (auto it = instances.rbegin(); it != instances.rend(); ++it) it->comp.reset();
+  }
+
+  // RUN_DIR/ports/<host>.json (docs/deployment.md, "Running"): per component its final
+  // state and counters, per port what it wrote or received and delivered, the age of what it
+  // delivered and the deadlines DDS reported missed — what `encircle experiment` judges delivery
+  // by. Written at teardown; a failure to write is logged, never fatal.
+  void write_port_stats() {
+    nlohmann::ordered_json j;
+    j["format"] = "encircle.runtime.ports/1";
+    j["host"] = host;
+    j["clock"] = dep.manifest.clock.mode == ClockMode::kLockstep ? "lockstep" : "wall";
+    j["sim_seconds"] = result.sim_seconds;
+    j["components"] = nlohmann::ordered_json::object();
+    j["ports"] = nlohmann::ordered_json::array();
+    for (const auto& in : instances) {
+      nlohmann::ordered_json c;
+      c["type"] = in.ctx->type();
+      c["state"] = static_cast<int>(in.state);
+      c["last_error"] = in.last_error;
+      c["counters"] = nlohmann::ordered_json::object();
+      for (const auto& [k, v] : in.ctx->counters()) c["counters"][k] = v;
+      j["components"][in.ctx->name()] = c;
+      std::size_t k = 0;
+      for (const auto& p : in.ctx->ports()) {
+        const auto& rp = in.rc->ports[k++];
+        nlohmann::ordered_json pj;
+        pj["component"] = in.ctx->name();
+        pj["port"] = p->decl.port;
+        pj["topic"] = p->topic;
+        pj["profile"] = rp.profile;
+        if (p->writer) {
+          pj["direction"] = "out";
+          pj["written"] = p->writer->written();
+          pj["deadline_missed"] = p->writer->deadline_missed().total_count;
+        } else {
+          pj["direction"] = "in";
+          pj["received"] = p->received;
+          pj["delivered"] = p->delivered;
+          pj["deadline_missed"] = p->reader->deadline_missed().total_count;
+          pj["sample_lost"] = p->reader->sample_lost().total_count;
+          if (p->delivered > 0) {
+            pj["age_mean_s"] = p->age_sum_s / static_cast<double>(p->delivered);
+            pj["age_max_s"] = p->age_max_s;
+          } else {
+            pj["age_mean_s"] = nullptr;
+            pj["age_max_s"] = nullptr;
+          }
+        }
+        j["ports"].push_back(pj);
+      }
+    }
+    try {
+      const auto dir = std::filesystem::path(opt.run_dir) / "ports";
+      std::filesystem::create_directories(dir);
+      std::ofstream out(dir / (host + ".json"));
+      out << j.dump(2) << "\n";
+      if (!out) throw std::runtime_error("cannot write " + (dir / (host + ".json")).string());
+    } catch (const std::exception& e) {
+      log().warn("port statistics: {}", e.what());
+    }
   }
 
   bool any_error() const {
@@ -281,6 +344,9 @@ struct Container::Impl final : lockstep::LockstepHost {
       guarded(in, ("callback on " + p.topic).c_str(), [&] { cb(sample, meta); });
     }
     ++p.delivered;
+    const double age_s = to_seconds(meta.received - meta.source_timestamp);
+    p.age_sum_s += age_s;
+    p.age_max_s = std::max(p.age_max_s, age_s);
   }
 
   // Wall mode: deliver straight from the loan.

@@ -21,6 +21,10 @@ struct PortRuntime {
   lockstep::HeldSamples held;  ///< lockstep: taken, not yet visible
   std::uint64_t received = 0;
   std::uint64_t delivered = 0;
+  // Age of the samples delivered (this host's clock at delivery - the writer's source timestamp;
+  // simulation time in lockstep runs), for RUN_DIR/ports/<host>.json.
+  double age_sum_s = 0;
+  double age_max_s = 0;
 };
 
 }  // namespace encircle::runtime
