@@ -1,6 +1,10 @@
 // The faults file of the netns testbed: what it says, what it refuses (with file:line), and
 // the schedule it makes of bursts and cuts.
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 
 #include "encircle/runtime/diagnostic.hpp"
 #include "encircle/testbed/faults.hpp"
@@ -151,4 +155,79 @@ TEST(FaultsSchedule, CutsStartAndEnd) {
   EXPECT_EQ(next_change(f, 5s), 5500ms);
   EXPECT_EQ(next_change(f, 5500ms), std::nullopt);
   EXPECT_EQ(state_at(f, 1500ms).loss_permille, 0);
+}
+
+namespace {
+
+std::string write_manifest(const std::string& name, const std::string& text) {
+  const auto dir =
+      std::filesystem::path(::testing::TempDir()) / ("encircle-faults-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = (dir / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+const char* kManifestHead = R"(system: t
+domain: 11
+hosts:
+  sim: {components: []}
+  r1: {components: []}
+)";
+
+}  // namespace
+
+// A manifest's own network: section is a faults file's links, with the manifest's lines.
+TEST(ManifestNetwork, ParsesWithTheManifestsLines) {
+  const auto path = write_manifest("net.yaml", std::string(kManifestHead) + R"(network:
+  links:
+    "*": {loss_percent: 10}
+    r1:
+      loss_percent: 20
+      cuts: [{at: 5s, for: 1s}]
+)");
+  const auto plan = load_manifest_faults(path, {"sim", "r1"});
+  EXPECT_EQ(plan.file, path);
+  ASSERT_EQ(plan.links.size(), 2u);
+  EXPECT_DOUBLE_EQ(plan.link("sim")->loss, 0.1);
+  EXPECT_DOUBLE_EQ(plan.link("r1")->loss, 0.2);
+  EXPECT_EQ(plan.link("r1")->line, 10);
+  ASSERT_EQ(plan.link("r1")->cuts.size(), 1u);
+  // No section: no faults.
+  EXPECT_TRUE(
+      load_manifest_faults(write_manifest("clean.yaml", kManifestHead), {"sim", "r1"}).empty());
+}
+
+TEST(ManifestNetwork, RefusesWithTheManifestsFileAndLine) {
+  const auto path = write_manifest("bad.yaml", std::string(kManifestHead) + R"(network:
+  links:
+    r9: {loss_percent: 10}
+    r1: {loss_percent: 120, colour: red}
+  extra: 1
+)");
+  std::string e;
+  try {
+    load_manifest_faults(path, {"sim", "r1"});
+  } catch (const runtime::ConfigurationError& x) {
+    for (const auto& d : x.diagnostics()) e += d.str() + "\n";
+  }
+  EXPECT_NE(e.find(path + ":8: links: 'r9' is not a host of the manifest (hosts: sim, r1"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find(path + ":9: links.r1.loss_percent = 120: must be in [0, 100)"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find(path + ":9: unknown key 'colour' in links.r1"), std::string::npos) << e;
+  EXPECT_NE(e.find(path + ":10: unknown key 'extra' in network (allowed: links)"),
+            std::string::npos)
+      << e;
+  const auto scalar =
+      write_manifest("scalar.yaml", std::string(kManifestHead) + "network: lossy\n");
+  e.clear();
+  try {
+    load_manifest_faults(scalar, {"sim", "r1"});
+  } catch (const runtime::ConfigurationError& x) {
+    for (const auto& d : x.diagnostics()) e += d.str() + "\n";
+  }
+  EXPECT_NE(e.find(scalar + ":6: network: expected a map with 'links'"), std::string::npos) << e;
 }

@@ -888,3 +888,28 @@ TEST_F(NetnsTest, ExperimentSweepAcrossNamespaces) {
   std::ifstream html(out + "/index.html");
   EXPECT_TRUE(html.good());
 }
+
+// The manifest's own network: section is the launch's faults when no --faults is given: here
+// 30 % loss on r1's link only (launch.json says where the faults came from).
+TEST_F(NetnsTest, ManifestNetworkSectionIsTheDefaultFaults) {
+  SKIP_UNLESS_ROOT();
+  const auto manifest = write_file(
+      "sim-two-robots-wall-network.yaml",
+      read_text(wall_clock_two_robots()) + "network:\n  links:\n    r1: {loss_percent: 30}\n");
+  const auto r = launch_netns(manifest, "run", {"--duration", "5"}, 120s);
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const auto j = read_json(r.dir + "/launch.json");
+  EXPECT_EQ(j["network"]["faults_source"], "manifest");
+  EXPECT_GT(j["network"]["hosts"]["r1"]["dropped_loss"].get<std::uint64_t>(), 50u);
+  for (const char* h : {"sim", "base", "r2"})
+    EXPECT_EQ(j["network"]["hosts"][h]["dropped_loss"].get<std::uint64_t>(), 0u) << h;
+  // A --faults file replaces it (and the launcher says so).
+  const auto clean = write_file("clean.yaml", "links: {}\n");
+  const auto r2 = launch_netns(manifest, "file", {"--duration", "3", "--faults", clean}, 120s);
+  ASSERT_EQ(r2.exit_code, 0) << r2.stderr_text;
+  const auto j2 = read_json(r2.dir + "/launch.json");
+  EXPECT_EQ(j2["network"]["faults_source"], "file");
+  EXPECT_NE(r2.stderr_text.find("replaces the manifest's network: section"), std::string::npos)
+      << r2.stderr_text;
+  EXPECT_EQ(j2["network"]["hosts"]["r1"]["dropped_loss"].get<std::uint64_t>(), 0u);
+}

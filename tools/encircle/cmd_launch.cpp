@@ -130,14 +130,16 @@ bool setup_netns(const LaunchArgs& a, const encircle::runtime::Deployment& d, Ne
   }
   std::vector<std::string> hosts;
   for (const auto& h : d.manifest.hosts) hosts.push_back(h.name);
-  if (!a.faults.empty()) {
-    try {
-      n.plan = tb::load_faults(a.faults, hosts);
-    } catch (const encircle::runtime::ConfigurationError& e) {
-      for (const auto& x : e.diagnostics()) std::cerr << x.str() << "\n";
-      return false;
-    }
+  // --faults FILE, else the manifest's own network: section (docs/network.md).
+  try {
+    n.plan = !a.faults.empty() ? tb::load_faults(a.faults, hosts)
+                               : tb::load_manifest_faults(a.manifest, hosts);
+  } catch (const encircle::runtime::ConfigurationError& e) {
+    for (const auto& x : e.diagnostics()) std::cerr << x.str() << "\n";
+    return false;
   }
+  if (!a.faults.empty() && !tb::load_manifest_faults(a.manifest, hosts).empty())
+    log.warn("--faults {} replaces the manifest's network: section", a.faults);
   const std::string tmpl_path =
       a.netns_template.empty()
           ? (std::filesystem::path(encircle::dds::default_cyclone_config()).parent_path() /
@@ -169,6 +171,8 @@ bool setup_netns(const LaunchArgs& a, const encircle::runtime::Deployment& d, Ne
 nlohmann::ordered_json network_json(const LaunchArgs& a, Netns& n) {
   nlohmann::ordered_json j;
   j["faults"] = a.faults;
+  // Where the faults came from: "file" (--faults), "manifest" (its network: section) or "none".
+  j["faults_source"] = !a.faults.empty() ? "file" : (n.plan.empty() ? "none" : "manifest");
   j["fault_changes"] = n.faults ? n.faults->changes() : 0;
   j["events"] = nlohmann::ordered_json::array();
   if (n.faults) {
@@ -226,6 +230,13 @@ int run_all(const LaunchArgs& a) {
   // through the normal path below, which removes it.
   Netns net;
   if (a.netns && !setup_netns(a, *d, net)) return 2;
+  if (!a.netns) {
+    std::vector<std::string> hosts;
+    for (const auto& h : d->manifest.hosts) hosts.push_back(h.name);
+    if (!tb::load_manifest_faults(a.manifest, hosts).empty())
+      encircle::runtime::Logger("launch").warn(
+          "the manifest's network: section applies only with --netns (docs/network.md)");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& h : d->manifest.hosts) {
     std::vector<std::string> args = {self,     "--log-level", a.log_level, "launch", a.manifest,

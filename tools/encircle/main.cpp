@@ -7,6 +7,7 @@
 #include "encircle/runtime/overrides.hpp"
 #include "encircle/security/cyclone_log.hpp"
 #include "encircle/security/store.hpp"
+#include "encircle/testbed/faults.hpp"
 
 namespace encircle::cli {
 namespace {
@@ -51,6 +52,11 @@ std::optional<runtime::Deployment> load_deployment(const std::string& path, bool
     for (const auto& s : overrides.sets) all.push_back(runtime::parse_set_override(s));
     runtime::apply_overrides(m, all);
     auto d = runtime::validate(std::move(m), runtime::component_registry());
+    // The manifest's own network: section (per-link faults for launch --netns), with its
+    // file:line; used only across network namespaces, checked everywhere.
+    std::vector<std::string> hosts;
+    for (const auto& h : d.manifest.hosts) hosts.push_back(h.name);
+    testbed::load_manifest_faults(path, hosts);
     if (print_warnings) {
       for (const auto& w : d.warnings) std::cerr << w.str() << " (warning)\n";
     }

@@ -145,7 +145,13 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
   Manifest m;
   m.file = origin;
   if (!root.IsMap()) throw ConfigurationError({{origin, 1, "a manifest is a map (system, domain, hosts, ...)"}});
-  L.check_keys(root, {"system", "domain", "dds_config", "dds_extra", "qos_profiles", "clock", "hosts"}, "manifest");
+  L.check_keys(root, {"system", "domain", "dds_config", "dds_extra", "qos_profiles", "clock", "hosts", "network"},
+               "manifest");
+  // network: per-link faults of the netns testbed, read and validated by tools/testbed
+  // (encircle validate / launch; docs/network.md); here only its shape.
+  if (auto n = root["network"]) {
+    if (!n.IsMap()) L.err(n, "network: expected a map with 'links' (host -> faults, docs/network.md)");
+  }
 
   if (auto n = root["system"]) {
     if (auto s = L.str(n, "system")) m.system = *s;

@@ -244,23 +244,14 @@ FaultPlan load_faults(const std::string& path, const std::vector<std::string>& h
   return load_faults_string(ss.str(), path, hosts);
 }
 
-FaultPlan load_faults_string(const std::string& text, const std::string& origin,
-                             const std::vector<std::string>& hosts) {
-  Loader L{origin, {}};
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw runtime::ConfigurationError(
-        {{origin, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax: " + e.msg}});
-  }
+namespace {
+
+/// The faults of a map with `links` (a faults file's root, or a manifest's `network:`).
+FaultPlan parse_plan(Loader& L, const YAML::Node& root, const std::string& what,
+                     const std::vector<std::string>& hosts) {
   FaultPlan plan;
-  plan.file = origin;
-  if (!root.IsMap()) {
-    L.errors.push_back({origin, 1, "a faults file is a map with 'links' (host -> faults)"});
-    throw runtime::ConfigurationError(L.errors);
-  }
-  L.check_keys(root, {"links"}, "faults file");
+  plan.file = L.file;
+  L.check_keys(root, {"links"}, what);
   const auto links = root["links"];
   if (!links || !links.IsMap()) {
     L.err(links ? links : root,
@@ -278,6 +269,49 @@ FaultPlan load_faults_string(const std::string& text, const std::string& origin,
       plan.links[host] = L.link(kv.second, "links." + host);
     }
   }
+  return plan;
+}
+
+}  // namespace
+
+FaultPlan load_faults_string(const std::string& text, const std::string& origin,
+                             const std::vector<std::string>& hosts) {
+  Loader L{origin, {}};
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw runtime::ConfigurationError(
+        {{origin, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax: " + e.msg}});
+  }
+  if (!root.IsMap()) {
+    L.errors.push_back({origin, 1, "a faults file is a map with 'links' (host -> faults)"});
+    throw runtime::ConfigurationError(L.errors);
+  }
+  FaultPlan plan = parse_plan(L, root, "faults file", hosts);
+  if (!L.errors.empty()) throw runtime::ConfigurationError(L.errors);
+  return plan;
+}
+
+FaultPlan load_manifest_faults(const std::string& manifest_path,
+                               const std::vector<std::string>& hosts) {
+  Loader L{manifest_path, {}};
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(manifest_path);
+  } catch (const YAML::Exception& e) {
+    throw runtime::ConfigurationError(
+        {{manifest_path, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax: " + e.msg}});
+  }
+  FaultPlan plan;
+  plan.file = manifest_path;
+  if (!root.IsMap() || !root["network"]) return plan;
+  const auto net = root["network"];
+  if (!net.IsMap()) {
+    L.err(net, "network: expected a map with 'links' (host -> faults, as a faults file)");
+    throw runtime::ConfigurationError(L.errors);
+  }
+  plan = parse_plan(L, net, "network", hosts);
   if (!L.errors.empty()) throw runtime::ConfigurationError(L.errors);
   return plan;
 }

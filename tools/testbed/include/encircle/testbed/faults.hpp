@@ -67,5 +67,10 @@ std::optional<Duration> next_change(const LinkFaults& f, Duration t);
 FaultPlan load_faults(const std::string& path, const std::vector<std::string>& hosts);
 FaultPlan load_faults_string(const std::string& text, const std::string& origin,
                              const std::vector<std::string>& hosts);
+/// The faults of a manifest's own `network:` section (the same `links` as a faults file),
+/// validated with the manifest's file:line; an empty plan when it has none. Throws
+/// runtime::ConfigurationError listing every problem.
+FaultPlan load_manifest_faults(const std::string& manifest_path,
+                               const std::vector<std::string>& hosts);
 
 }  // namespace encircle::testbed
