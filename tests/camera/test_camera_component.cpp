@@ -340,14 +340,13 @@ TEST(CameraComponent, ManifestRejectsBadParameters) {
   EXPECT_NE(
       bad("source: usb").find("parameter 'source' = 'usb': must be one of device, video, folder"),
       std::string::npos);
-  EXPECT_NE(
-      bad("source: folder, path: /x, fps: 0").find("an image folder needs a playback rate > 0"),
-      std::string::npos);
+  EXPECT_NE(bad("source: folder, path: /x, fps: 0").find("camera.source.fps = 0: must be > 0"),
+            std::string::npos);
   EXPECT_NE(bad("source: video").find("camera.source.path: needs the video file"),
             std::string::npos);
-  EXPECT_NE(bad("source: device, jpeg_quality: 0")
-                .find("parameter 'jpeg_quality' = 0: must be in [1, 100]"),
-            std::string::npos);
+  EXPECT_NE(
+      bad("source: device, jpeg_quality: 0").find("camera.jpeg_quality = 0: must be in [1, 100]"),
+      std::string::npos);
   EXPECT_NE(bad("source: device, fourcc: MJPEG").find("camera.source.fourcc"), std::string::npos);
   EXPECT_EQ(bad("source: device"), "(nothing thrown)");
 }

@@ -1,1 +1,1 @@
-encircle_add_test(NAME test_core SOURCES test_quantile.cpp DEPS encircle::core)
+encircle_add_test(NAME test_core SOURCES test_quantile.cpp test_check.cpp DEPS encircle::core)

@@ -20,6 +20,10 @@ struct TickerOptions {
   void validate() const {
     OptionChecker c("ticker");
     c.gt("period_s", period_s, 0.0);
+    c.in("count", count, 0, 10);
+    c.ge("stop_after", stop_after, 0);
+    c.ge("degraded_from", degraded_from, 0);
+    c.ge("degraded_until", degraded_until, 0);
     c.require(label != "invalid", "label", "must not be 'invalid'");
     c.throw_if_any();
   }
@@ -31,13 +35,13 @@ class Ticker : public runtime::Component {
   using Options = TickerOptions;
   static void declare(runtime::ComponentDecl<Options>& d) {
     d.doc("writes a numbered header every period");
-    d.param("period_s", &Options::period_s, "s", "period").gt(0);
+    d.param("period_s", &Options::period_s, "s", "period");
     d.param("topic", &Options::topic, "", "output topic");
-    d.param("count", &Options::count, "1", "a bounded integer").range(0, 10);
+    d.param("count", &Options::count, "1", "a bounded integer");
     d.param("label", &Options::label, "", "free text");
-    d.param("stop_after", &Options::stop_after, "1", "ticks before requesting stop").min(0);
-    d.param("degraded_from", &Options::degraded_from, "1", "first tick reported DEGRADED (0 = never)").min(0);
-    d.param("degraded_until", &Options::degraded_until, "1", "first tick ACTIVE again").min(0);
+    d.param("stop_after", &Options::stop_after, "1", "ticks before requesting stop");
+    d.param("degraded_from", &Options::degraded_from, "1", "first tick reported DEGRADED (0 = never)");
+    d.param("degraded_until", &Options::degraded_until, "1", "first tick ACTIVE again");
     d.ports([](const Options& o, runtime::PortSet& p) { p.writes<msg::Header>("out", o.topic, "state"); });
   }
   explicit Ticker(runtime::Context& ctx) : ctx_(ctx), pub_(ctx.publisher<msg::Header>("out")) {

@@ -26,25 +26,23 @@
 namespace encircle::camera {
 namespace {
 
+/// The robot's camera asks for 640x480 (the paper's cameras; 3 robots x 30 Hz of JPEG fit WiFi,
+/// docs/camera.md); the core's own default is the driver's size (0).
+CameraOptions robot_camera_defaults() {
+  CameraOptions o;
+  o.source.width_px = 640;
+  o.source.height_px = 480;
+  return o;
+}
+
+/// The camera core's options, bound straight from the manifest, plus what only the binding
+/// needs (names, the calibration file read in on_configure, end_run_at_end).
 struct CameraParams {
   std::string robot = "r1";
-  std::string source = "device";
-  std::string device = "0";
-  std::string path;
-  double fps = 30.0;
-  int width_px = 640;
-  int height_px = 480;
-  std::string fourcc;
-  int jpeg_quality = 75;  // 3 robots x 30 Hz fit WiFi better than at 90 (docs/camera.md)
+  CameraOptions camera = robot_camera_defaults();
   std::string calibration_file;
   std::string frame_id;  // "" = <robot>/camera
-  double clock_offset_s = 0.0;
-  double start_time_s = 0.0;
-  bool loop = true;
   bool end_run_at_end = false;
-  double reconnect_period_s = 1.0;
-  bool fail_if_unavailable = true;
-  bool use_driver_timestamp = false;
   std::string image_topic;        // "" = rt/<robot>/camera/image/compressed
   std::string camera_info_topic;  // "" = rt/<robot>/camera/camera_info
 
@@ -58,34 +56,14 @@ struct CameraParams {
     return frame_id.empty() ? robot + "/camera" : frame_id;
   }
 
-  CameraOptions core_options() const {
-    CameraOptions o;
-    o.source.kind = parse_source_kind(source);
-    o.source.device = device;
-    o.source.path = path;
-    o.source.fps = fps;
-    o.source.width_px = width_px;
-    o.source.height_px = height_px;
-    o.source.fourcc = fourcc;
-    o.jpeg_quality = jpeg_quality;
-    o.clock_offset_s = clock_offset_s;
-    o.start_time_s = start_time_s;
-    o.loop = loop;
-    o.reconnect_period_s = reconnect_period_s;
-    o.fail_if_unavailable = fail_if_unavailable;
-    o.use_driver_timestamp = use_driver_timestamp;
-    return o;
-  }
-
-  /// Checks this struct, then the core's option rules, so a manifest is rejected before anything
-  /// runs. The calibration file is read in on_configure (it lives on the robot, which may not
-  /// be the host validating the manifest).
+  /// Checks this struct, then the core's option rules (the ranges live there), so a manifest is
+  /// rejected before anything runs. The calibration file is read in on_configure (it lives on
+  /// the robot, which may not be the host validating the manifest).
   void validate() const {
     OptionChecker c("camera");
     c.require(!robot.empty(), "robot", "needs the robot name (topics rt/<robot>/camera/...)");
-    c.require(source != "folder" || fps > 0, "fps", "an image folder needs a playback rate > 0");
+    c.nested([&] { camera.validate(); });
     c.throw_if_any();
-    core_options().validate();
   }
 };
 
@@ -99,42 +77,46 @@ class CameraComponent : public runtime::Component {
         "CompressedImage with "
         "capture stamps, and the calibration as a latched CameraInfo");
     d.param("robot", &Options::robot, "", "robot name: topics rt/<robot>/camera/...");
-    d.param("source", &Options::source, "", "where frames come from")
-        .choices({"device", "video", "folder"});
-    d.param("device", &Options::device, "", "V4L2 device: index (\"0\") or path (\"/dev/video0\")");
-    d.param("path", &Options::path, "", "video file or image folder (source: video / folder)");
-    d.param("fps", &Options::fps, "Hz",
+    d.choice<SourceKind>("source", [](Options& o) -> SourceKind& { return o.camera.source.kind; },
+                         "where frames come from",
+                         {{"device", SourceKind::kDevice},
+                          {"video", SourceKind::kVideoFile},
+                          {"folder", SourceKind::kImageFolder}});
+    using C = CameraOptions;
+    using S = SourceOptions;
+    d.param("device", &Options::camera, &C::source, &S::device, "",
+            "V4L2 device: index (\"0\") or path (\"/dev/video0\")");
+    d.param("path", &Options::camera, &C::source, &S::path, "",
+            "video file or image folder (source: video / folder)");
+    d.param("fps", &Options::camera, &C::source, &S::fps, "Hz",
             "device: requested rate (0 = driver default); video: playback rate (0 = the file's); "
-            "folder: playback rate")
-        .range(0, 1000);
-    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)")
-        .min(0);
-    d.param("height_px", &Options::height_px, "px", "device: requested height (0 = driver default)")
-        .min(0);
-    d.param("fourcc", &Options::fourcc, "",
+            "folder: playback rate");
+    d.param("width_px", &Options::camera, &C::source, &S::width_px, "px",
+            "device: requested width (0 = driver default)");
+    d.param("height_px", &Options::camera, &C::source, &S::height_px, "px",
+            "device: requested height (0 = driver default)");
+    d.param("fourcc", &Options::camera, &C::source, &S::fourcc, "",
             "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
-    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images")
-        .range(1, 100);
+    d.param("jpeg_quality", &Options::camera, &C::jpeg_quality, "1",
+            "JPEG quality of the published images");
     d.param("calibration_file", &Options::calibration_file, "",
             "ROS camera_info YAML (camera_calibration layout); empty = no camera_info topic");
     d.param("frame_id", &Options::frame_id, "", "header.frame_id (empty = <robot>/camera)");
     d.param(
-        "clock_offset_s", &Options::clock_offset_s, "s",
+        "clock_offset_s", &Options::camera, &C::clock_offset_s, "s",
         "added to every clock-derived stamp (a known NTP offset or capture latency, e.g. -0.03)");
-    d.param("start_time_s", &Options::start_time_s, "s",
+    d.param("start_time_s", &Options::camera, &C::start_time_s, "s",
             "video/folder: stamp of the first frame on the system clock (0 = the clock at the "
-            "first frame)")
-        .min(0);
-    d.param("loop", &Options::loop, "",
+            "first frame)");
+    d.param("loop", &Options::camera, &C::loop, "",
             "video/folder: start again at the end (else stop publishing)");
     d.param("end_run_at_end", &Options::end_run_at_end, "",
             "video/folder without loop: request the end of the run");
-    d.param("reconnect_period_s", &Options::reconnect_period_s, "s",
-            "a lost source is re-opened this often")
-        .gt(0);
-    d.param("fail_if_unavailable", &Options::fail_if_unavailable, "",
+    d.param("reconnect_period_s", &Options::camera, &C::reconnect_period_s, "s",
+            "a lost source is re-opened this often");
+    d.param("fail_if_unavailable", &Options::camera, &C::fail_if_unavailable, "",
             "a source that cannot be opened at start is an error (else: keep retrying)");
-    d.param("use_driver_timestamp", &Options::use_driver_timestamp, "",
+    d.param("use_driver_timestamp", &Options::camera, &C::use_driver_timestamp, "",
             "device: stamp frames with the V4L2 buffer time instead of the grab return");
     d.param("image_topic", &Options::image_topic, "",
             "image topic (empty = rt/<robot>/camera/image/compressed)");
@@ -166,7 +148,7 @@ class CameraComponent : public runtime::Component {
   }
 
   void on_configure() override {
-    CameraOptions o = p_.core_options();
+    CameraOptions o = p_.camera;
     if (!p_.calibration_file.empty()) {
       calibration_ =
           geometry::load_calibration(p_.calibration_file);  // CalibrationError: file, line, key
@@ -186,7 +168,8 @@ class CameraComponent : public runtime::Component {
       // first frame); a device thread grabs, so poll at a quarter period to add little latency.
       const Duration period = camera_->frame_period();
       Duration poll = std::chrono::milliseconds(10);
-      if (period.count() > 0) poll = p_.source == "device" ? period / 4 : period;
+      if (period.count() > 0)
+        poll = p_.camera.source.kind == SourceKind::kDevice ? period / 4 : period;
       ctx_.every(
           poll, [this] { tick(); }, "capture");
       timer_added_ = true;

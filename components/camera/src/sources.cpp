@@ -266,7 +266,7 @@ SourceKind parse_source_kind(const std::string& s) {
 
 void SourceOptions::validate() const {
   OptionChecker c("camera.source");
-  c.finite("fps", fps).ge("fps", fps, 0.0).le("fps", fps, 1000.0);
+  c.finite("fps", fps).in("fps", fps, 0.0, 1000.0);
   if (kind == SourceKind::kImageFolder) c.gt("fps", fps, 0.0);
   c.ge("width_px", width_px, 0).ge("height_px", height_px, 0);
   if (kind == SourceKind::kDevice) {

@@ -26,29 +26,23 @@ using namespace std::chrono_literals;
 struct Params {
   std::string robot;
   std::string device;
-  std::string model = "create1";
   int baud = 0;            // 0: the model's
   std::string odom_frame;  // default "<robot>/odom"
   std::string base_frame;  // default "<robot>/base"
   double state_period_s = 0.1;
   BaseOptions core;
 
-  BaseOptions options() const {
-    BaseOptions o = core;
-    o.model = oi::model_from_string(model);
-    return o;
-  }
-  int baud_rate() const { return baud > 0 ? baud : oi::spec(oi::model_from_string(model)).baud; }
+  int baud_rate() const { return baud > 0 ? baud : oi::spec(core.model).baud; }
   void validate() const {
     OptionChecker c("create_base");
     c.require(!robot.empty(), "robot", "must name the robot");
     c.require(!device.empty(), "device",
               "must name the serial device (e.g. /dev/serial/by-id/...)");
-    c.require(model == "create1" || model == "create2", "model", "must be create1 or create2");
+    c.require(baud == 0 || serial::is_supported_baud(baud), "baud",
+              std::string("must be 0 (the model's) or ") + serial::kSupportedBauds);
     c.gt("state_period_s", state_period_s, 0.0);
+    c.nested([&] { core.validate(); });
     c.throw_if_any();
-    serial::baud_constant(baud_rate());
-    options().validate();
   }
 };
 
@@ -65,29 +59,25 @@ class CreateBaseComponent : public runtime::Component {
     d.param("robot", &Params::robot, "", "this robot's name (topics rt/<robot>/...)").required();
     d.param("device", &Params::device, "", "serial device path (udev name, see docs/hardware.md)")
         .required();
-    d.param("model", &Params::model, "", "robot model").choices({"create1", "create2"});
-    d.param("baud", &Params::baud, "1/s", "serial baud (0: 57600 Create 1, 115200 Create 2)")
-        .min(0);
+    d.choice<oi::Model>("model", [](Params& p) -> oi::Model& { return p.core.model; },
+                        "robot model",
+                        {{"create1", oi::Model::kCreate1}, {"create2", oi::Model::kCreate2}});
+    d.param("baud", &Params::baud, "1/s", "serial baud (0: 57600 Create 1, 115200 Create 2)");
     d.param("full_mode", &Params::core, &BaseOptions::full_mode, "",
             "Full mode instead of Safe: the robot's own cliff/wheel-drop/charger stops are OFF");
     d.param("command_timeout_s", &Params::core, &BaseOptions::command_timeout_s, "s",
-            "a command older than this on this host's receive clock is not executed")
-        .gt(0);
+            "a command older than this on this host's receive clock is not executed");
     d.param("max_wheel_speed_mps", &Params::core, &BaseOptions::max_wheel_speed_mps, "m/s",
-            "per-wheel limit (the OI's is 0.5); both wheels scale to keep the turn radius")
-        .range_open_closed(0, 0.5);
+            "per-wheel limit (the OI's is 0.5); both wheels scale to keep the turn radius");
     d.param("wheel_separation_m", &Params::core, &BaseOptions::wheel_separation_m, "m",
-            "0: the model's (0.258 Create 1, 0.235 Create 2)")
-        .min(0);
+            "0: the model's (0.258 Create 1, 0.235 Create 2)");
     d.param("sensor_timeout_s", &Params::core, &BaseOptions::sensor_timeout_s, "s",
-            "no valid sensor frame for this long: the robot is not answering, nothing is driven")
-        .gt(0);
+            "no valid sensor frame for this long: the robot is not answering, nothing is driven");
     d.param("reconnect_period_s", &Params::core, &BaseOptions::reconnect_period_s, "s",
-            "between attempts to reopen the device or restart the OI")
-        .gt(0);
+            "between attempts to reopen the device or restart the OI");
     d.param("odom_frame", &Params::odom_frame, "", "odometry frame id (default <robot>/odom)");
     d.param("base_frame", &Params::base_frame, "", "body frame id (default <robot>/base)");
-    d.param("state_period_s", &Params::state_period_s, "s", "base state publication period").gt(0);
+    d.param("state_period_s", &Params::state_period_s, "s", "base state publication period");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::Twist>("cmd_vel", "rt/" + o.robot + "/cmd_vel", "command",
                               "velocity command");
@@ -100,7 +90,7 @@ class CreateBaseComponent : public runtime::Component {
   explicit CreateBaseComponent(runtime::Context& ctx)
       : ctx_(ctx),
         p_(ctx.options<Options>()),
-        core_(p_.options()),
+        core_(p_.core),
         odom_pub_(ctx.publisher<ros_msg::Odometry>("odom")),
         state_pub_(ctx.publisher<msg::BaseState>("base_state")),
         odom_frame_(p_.odom_frame.empty() ? p_.robot + "/odom" : p_.odom_frame),
@@ -138,7 +128,8 @@ class CreateBaseComponent : public runtime::Component {
     last_open_attempt_ = now;
     try {
       port_.open(p_.device, p_.baud_rate());
-      ctx_.log().info("{}: open at {} baud ({})", p_.device, p_.baud_rate(), p_.model);
+      ctx_.log().info("{}: open at {} baud ({})", p_.device, p_.baud_rate(),
+                      oi::to_string(p_.core.model));
       write(core_.on_connected(now));
     } catch (const serial::SerialError& e) {
       ++ctx_.counter("device_open_failures");
@@ -225,7 +216,7 @@ class CreateBaseComponent : public runtime::Component {
     const auto& z = core_.sensors();
     dds::Sample<msg::BaseState> s;
     dds::fill_header(s->header, now, state_pub_.next_seq(), base_frame_);
-    dds::set_string(s->model, p_.model);
+    dds::set_string(s->model, oi::to_string(p_.core.model));
     s->connected = core_.connected() && core_.has_sensors();
     s->oi_mode = core_.has_sensors() ? z.oi_mode : 0;
     dds::set_string(s->drive_state, to_string(core_.drive_state()));

@@ -244,13 +244,13 @@ void CameraModel::validate(const std::string& scope) const {
   const auto problems = detail::camera_problems(*this);
   if (problems.empty()) return;
   static const char* const kNames[] = {"width_px", "height_px", "d", "k", "r", "p"};
-  std::string msg;
+  std::vector<OptionIssue> issues;  // OptionError: each names its field, for the manifest line
   for (const auto& problem : problems) {
     const std::string field = kNames[static_cast<int>(problem.field)];
-    msg += (msg.empty() ? "" : "\n") +
-           detail::format_problem(problem, {scope + "." + field, field, ""});
+    issues.push_back(
+        {scope, field, detail::format_problem(problem, {scope + "." + field, field, ""})});
   }
-  throw InvalidArgument(msg);
+  throw OptionError(std::move(issues));
 }
 
 namespace detail {

@@ -21,27 +21,20 @@ namespace {
 struct Params {
   std::string robot;
   std::string goal_topic;  // default rt/<robot>/goal_pose
-  std::string law = "potential_field";
   bool align_yaw = true;
   double rate_hz = 20.0;
   double pose_deadline_s = 0.5;
   double future_tolerance_s = 0.1;
   GotoOptions core;
 
-  GotoOptions options() const {
-    GotoOptions o = core;
-    o.law = law == "rotate_translate_rotate" ? GotoLaw::kRotateTranslateRotate
-                                             : GotoLaw::kPotentialField;
-    return o;
-  }
   void validate() const {
     OptionChecker c("goto_controller");
     c.require(!robot.empty(), "robot", "must name the robot");
     c.gt("rate_hz", rate_hz, 0.0);
     c.gt("pose_deadline_s", pose_deadline_s, 0.0);
     c.ge("future_tolerance_s", future_tolerance_s, 0.0);
+    c.nested([&] { core.validate(); });
     c.throw_if_any();
-    options().validate();
   }
 };
 
@@ -56,38 +49,30 @@ class GotoControllerComponent : public runtime::Component {
         "(seed 001 §5), or rotate-translate-rotate (§12)");
     d.param("robot", &Params::robot, "", "this robot's name (topics rt/<robot>/...)").required();
     d.param("goal_topic", &Params::goal_topic, "", "goal topic (default rt/<robot>/goal_pose)");
-    d.param("law", &Params::law, "", "control law")
-        .choices({"potential_field", "rotate_translate_rotate"});
+    d.choice<GotoLaw>("law", [](Params& p) -> GotoLaw& { return p.core.law; }, "control law",
+                      {{"potential_field", GotoLaw::kPotentialField},
+                       {"rotate_translate_rotate", GotoLaw::kRotateTranslateRotate}});
     d.param("align_yaw", &Params::align_yaw, "", "turn to the goal's yaw at the goal");
-    d.param("rate_hz", &Params::rate_hz, "Hz", "control rate").gt(0);
-    d.param("pose_deadline_s", &Params::pose_deadline_s, "s", "own pose older than this: stop")
-        .gt(0);
+    d.param("rate_hz", &Params::rate_hz, "Hz", "control rate");
+    d.param("pose_deadline_s", &Params::pose_deadline_s, "s", "own pose older than this: stop");
     d.param("future_tolerance_s", &Params::future_tolerance_s, "s",
-            "pose stamped further ahead: stop")
-        .min(0);
+            "pose stamped further ahead: stop");
     d.param("speed_mps", &Params::core, &GotoOptions::speed_mps, "m/s",
-            "k: desired speed (seed 001 §5)")
-        .gt(0);
+            "k: desired speed (seed 001 §5)");
     d.param("heading_gain_per_s", &Params::core, &GotoOptions::heading_gain_per_s, "1/s",
-            "k_θ: heading-error rate")
-        .gt(0);
-    d.param("stop_radius_m", &Params::core, &GotoOptions::stop_radius_m, "m", "goal reached within")
-        .gt(0);
+            "k_θ: heading-error rate");
+    d.param("stop_radius_m", &Params::core, &GotoOptions::stop_radius_m, "m",
+            "goal reached within");
     d.param("resume_radius_m", &Params::core, &GotoOptions::resume_radius_m, "m",
-            "reached goal driven to again beyond")
-        .gt(0);
+            "reached goal driven to again beyond");
     d.param("slow_radius_m", &Params::core, &GotoOptions::slow_radius_m, "m",
-            "speed falls to 0 linearly inside")
-        .gt(0);
-    d.param("max_speed_mps", &Params::core, &GotoOptions::max_speed_mps, "m/s", "|v| limit").gt(0);
-    d.param("max_omega_rad_s", &Params::core, &GotoOptions::max_omega_rad_s, "rad/s", "|ω| limit")
-        .gt(0);
+            "speed falls to 0 linearly inside");
+    d.param("max_speed_mps", &Params::core, &GotoOptions::max_speed_mps, "m/s", "|v| limit");
+    d.param("max_omega_rad_s", &Params::core, &GotoOptions::max_omega_rad_s, "rad/s", "|ω| limit");
     d.param("align_tolerance_rad", &Params::core, &GotoOptions::align_tolerance_rad, "rad",
-            "rotate_translate_rotate: drive once the heading error is below")
-        .gt(0);
+            "rotate_translate_rotate: drive once the heading error is below");
     d.param("yaw_tolerance_rad", &Params::core, &GotoOptions::yaw_tolerance_rad, "rad",
-            "goal yaw reached within")
-        .gt(0);
+            "goal yaw reached within");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::PoseWithCovarianceStamped>("pose", "rt/" + o.robot + "/pose", "state",
                                                   "own pose (world)");
@@ -102,7 +87,7 @@ class GotoControllerComponent : public runtime::Component {
   explicit GotoControllerComponent(runtime::Context& ctx)
       : ctx_(ctx),
         p_(ctx.options<Options>()),
-        controller_(p_.options()),
+        controller_(p_.core),
         cmd_(ctx.publisher<ros_msg::Twist>("cmd_vel")) {
     ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
         "pose", [this](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {

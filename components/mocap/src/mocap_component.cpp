@@ -83,8 +83,9 @@ struct Params {
     c.gt("clock_window_s", clock_window_s, 0.0);
     c.ge("position_stddev_m", position_stddev_m, 0.0);
     c.ge("orientation_stddev_rad", orientation_stddev_rad, 0.0);
+    c.gt("status_period_s", status_period_s, 0.0);
+    c.nested([&] { client().validate(); });  // the ports and the NatNet periods
     c.throw_if_any();
-    client().validate();
   }
 };
 
@@ -107,11 +108,11 @@ class MocapComponent : public runtime::Component {
         "with "
         "the frame's exposure time on this host's clock");
     d.param("server_address", &Params::server_address, "", "Motive host (IPv4 address or name)");
-    d.param("command_port", &Params::command_port, "", "Motive command port").range(1, 65535);
+    d.param("command_port", &Params::command_port, "", "Motive command port");
     d.param("multicast_group", &Params::multicast_group, "",
             "multicast group to join for frames (empty: unicast, frames come back to the command "
             "socket)");
-    d.param("data_port", &Params::data_port, "", "multicast data port").range(1, 65535);
+    d.param("data_port", &Params::data_port, "", "multicast data port");
     d.param("local_address", &Params::local_address, "",
             "local interface address to bind / join on");
     d.param("bodies", &Params::bodies, "", "Motive rigid-body names to publish").required();
@@ -129,27 +130,20 @@ class MocapComponent : public runtime::Component {
          "orbit_controller and metrics read on rt/<robot>/pose, so mocap can be the pose source)")
         .choices({"pose_stamped", "pose_with_covariance"});
     d.param("position_stddev_m", &Params::position_stddev_m, "m",
-            "position standard deviation in the covariance (pose_with_covariance)")
-        .min(0);
+            "position standard deviation in the covariance (pose_with_covariance)");
     d.param("orientation_stddev_rad", &Params::orientation_stddev_rad, "rad",
-            "orientation standard deviation in the covariance (pose_with_covariance)")
-        .min(0);
+            "orientation standard deviation in the covariance (pose_with_covariance)");
     d.param("publish_untracked", &Params::publish_untracked, "",
             "also publish bodies Motive marks as not tracked in a frame (their last solved pose)");
     d.param("connect_retry_s", &Params::connect_retry_s, "s",
-            "CONNECT / REQUEST_MODELDEF repeat period")
-        .gt(0);
-    d.param("keepalive_period_s", &Params::keepalive_period_s, "s", "unicast KEEPALIVE period")
-        .gt(0);
+            "CONNECT / REQUEST_MODELDEF repeat period");
+    d.param("keepalive_period_s", &Params::keepalive_period_s, "s", "unicast KEEPALIVE period");
     d.param("server_timeout_s", &Params::server_timeout_s, "s",
-            "a server silent this long is reconnected")
-        .gt(0);
+            "a server silent this long is reconnected");
     d.param("clock_window_s", &Params::clock_window_s, "s",
-            "window of the minimum filter mapping server time to this host's clock")
-        .gt(0);
+            "window of the minimum filter mapping server time to this host's clock");
     d.param("status_period_s", &Params::status_period_s, "s",
-            "period of the status counters' update")
-        .gt(0);
+            "period of the status counters' update");
     d.ports([](const Options& o, runtime::PortSet& p) {
       for (std::size_t i = 0; i < o.bodies.size(); ++i) {
         if (o.message == "pose_with_covariance") {

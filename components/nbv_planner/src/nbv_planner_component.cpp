@@ -163,10 +163,15 @@ struct Params {
       c.require(ob.size() == 3, "obstacles", "each entry is [x_m, y_m, radius_m]");
     }
     c.require(pan_max_deg > pan_min_deg, "pan_max_deg", "must be > pan_min_deg");
+    c.require(calibration_fusion == "consider" || calibration_fusion == "independent",
+              "calibration_fusion", "must be consider or independent");
+    c.ge("pan_speed_deg_s", pan_speed_deg_s, 0.0);
+    c.gt("pan_rate_hz", pan_rate_hz, 0.0);
+    c.throw_if_any();  // planner() reads room and obstacles
+    c.nested([&] { stereo_rig().validate(); });
+    c.nested([&] { planner().validate(); });
+    c.nested([&] { calibration().validate("nbv_planner"); });
     c.throw_if_any();
-    stereo_rig().validate();
-    planner().validate();
-    calibration().validate("nbv_planner");
   }
   stereo::CalibrationUncertainty calibration() const {
     return {baseline_sigma_m, focal_sigma_px, disparity_offset_sigma_px, row_alignment_sigma_px,
@@ -195,100 +200,90 @@ class NbvPlannerComponent : public runtime::Component {
     d.param("base", &Params::base, "", "how views are realised (seed 001 §11-12)")
         .choices({"holonomic", "create_pan", "create"});
     d.param("end_run", &Params::end_run, "", "end the run when the loop finishes");
-    d.param("f_px", &Params::f_px, "px", "rectified focal length").gt(0);
+    d.param("f_px", &Params::f_px, "px", "rectified focal length");
     d.param("cx_px", &Params::cx_px, "px", "rectified principal point x");
     d.param("cy_px", &Params::cy_px, "px", "rectified principal point y");
-    d.param("width_px", &Params::width_px, "px", "rectified image width").gt(0);
-    d.param("height_px", &Params::height_px, "px", "rectified image height").gt(0);
-    d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline").gt(0);
-    d.param("margin_px", &Params::margin_px, "px", "targets stay this far inside both images")
-        .min(0);
+    d.param("width_px", &Params::width_px, "px", "rectified image width");
+    d.param("height_px", &Params::height_px, "px", "rectified image height");
+    d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline");
+    d.param("margin_px", &Params::margin_px, "px", "targets stay this far inside both images");
     d.param("mount_yaw_deg", &Params::mount_yaw_deg, "deg",
             "rig look direction from the base heading (at pan 0)");
     d.param("mount_height_m", &Params::mount_height_m, "m", "rig height above the floor at lift 0");
     d.param("quantization_sigma_px", &Params::quantization_sigma_px, "px",
-            "pixel rounding σ of the predicted views (sqrt(1/12))")
-        .min(0);
+            "pixel rounding σ of the predicted views (sqrt(1/12))");
     d.param("pose_position_sigma_m", &Params::pose_position_sigma_m, "m",
-            "rig position noise per axis in the predicted views")
-        .min(0);
+            "rig position noise per axis in the predicted views");
     d.param("pose_orientation_sigma_deg", &Params::pose_orientation_sigma_deg, "deg",
             "rig orientation noise per axis in the predicted views")
-        .min(0);
+        .validated_as("pose_orientation_sigma_rad");
     d.param("ball_sigma_px", &Params::ball_sigma_px, "px", "ball detection σ (constant part)")
-        .min(0);
+        .validated_as("detection.ball.sigma_px");
     d.param("ball_size_fraction", &Params::ball_size_fraction, "1",
             "ball detection σ per px of apparent size")
-        .min(0);
-    d.param("ball_size_m", &Params::ball_size_m, "m", "ball diameter").min(0);
+        .validated_as("detection.ball.size_fraction");
+    d.param("ball_size_m", &Params::ball_size_m, "m", "ball diameter")
+        .validated_as("detection.ball.size_m");
     d.param("marker_sigma_px", &Params::marker_sigma_px, "px", "marker detection σ (constant part)")
-        .min(0);
+        .validated_as("detection.marker.sigma_px");
     d.param("marker_size_fraction", &Params::marker_size_fraction, "1",
             "marker detection σ per px of apparent size")
-        .min(0);
-    d.param("marker_size_m", &Params::marker_size_m, "m", "marker side").min(0);
+        .validated_as("detection.marker.size_fraction");
+    d.param("marker_size_m", &Params::marker_size_m, "m", "marker side")
+        .validated_as("detection.marker.size_m");
     d.param("detection_correlation", &Params::detection_correlation, "1",
             "correlation of the two images' detection errors")
-        .range(-1, 1);
+        .validated_as("detection.ball.left_right_correlation")
+        .validated_as("detection.marker.left_right_correlation");
     d.param("baseline_sigma_m", &Params::baseline_sigma_m, "m",
-            "calibration: baseline σ in the observations' covariance (= stereo_target's)")
-        .min(0);
+            "calibration: baseline σ in the observations' covariance (= stereo_target's)");
     d.param("focal_sigma_px", &Params::focal_sigma_px, "px",
-            "calibration: rectified focal length σ (= stereo_target's)")
-        .min(0);
+            "calibration: rectified focal length σ (= stereo_target's)");
     d.param("disparity_offset_sigma_px", &Params::disparity_offset_sigma_px, "px",
-            "calibration: disparity offset σ (= stereo_target's)")
-        .min(0);
+            "calibration: disparity offset σ (= stereo_target's)");
     d.param("row_alignment_sigma_px", &Params::row_alignment_sigma_px, "px",
-            "calibration: row misalignment σ (= stereo_target's)")
-        .min(0);
+            "calibration: row misalignment σ (= stereo_target's)");
     d.param("principal_point_sigma_px", &Params::principal_point_sigma_px, "px",
-            "calibration: cx, cy σ (= stereo_target's)")
-        .min(0);
+            "calibration: cx, cy σ (= stereo_target's)");
     d.param("calibration_fusion", &Params::calibration_fusion, "",
             "consider: the calibration part of each view is one error common to all views "
             "(Schmidt filter, the fused covariance keeps its floor); independent: fused as if "
-            "independent per view")
-        .choices({"consider", "independent"});
-    d.param("step_m", &Params::step_m, "m", "translation of a full NBV step").gt(0);
-    d.param("max_yaw_step_deg", &Params::max_yaw_step_deg, "deg", "|yaw| of a full step").gt(0);
-    d.param("yaw_length_m", &Params::yaw_length_m, "m", "a radian of yaw weighs like this").gt(0);
+            "independent per view");
+    d.param("step_m", &Params::step_m, "m", "translation of a full NBV step");
+    d.param("max_yaw_step_deg", &Params::max_yaw_step_deg, "deg", "|yaw| of a full step")
+        .validated_as("max_yaw_step_rad");
+    d.param("yaw_length_m", &Params::yaw_length_m, "m", "a radian of yaw weighs like this");
     d.param("min_step_m", &Params::min_step_m, "m",
-            "shortest step planned (a base cannot realise one below its goal tolerance; 0: any)")
-        .min(0);
+            "shortest step planned (a base cannot realise one below its goal tolerance; 0: any)");
     d.param("slide_when_blocked", &Params::slide_when_blocked, "",
             "when the descent is blocked (field of view, ranges), slide across the line of sight "
             "to the targets instead of keeping the view");
-    d.param("min_range_m", &Params::min_range_m, "m", "rig to every target, at least").gt(0);
-    d.param("max_range_m", &Params::max_range_m, "m", "rig to every target, at most").gt(0);
+    d.param("min_range_m", &Params::min_range_m, "m", "rig to every target, at least");
+    d.param("max_range_m", &Params::max_range_m, "m", "rig to every target, at most");
     d.param("min_height_m", &Params::min_height_m, "m", "holonomic: lowest rig height");
     d.param("max_height_m", &Params::max_height_m, "m", "holonomic: highest rig height");
-    d.param("body_radius_m", &Params::body_radius_m, "m", "the base's footprint").min(0);
-    d.param("wall_margin_m", &Params::wall_margin_m, "m", "clearance beyond the footprint").min(0);
+    d.param("body_radius_m", &Params::body_radius_m, "m", "the base's footprint");
+    d.param("wall_margin_m", &Params::wall_margin_m, "m", "clearance beyond the footprint");
     d.param("room", &Params::room, "m", "[x_min, x_max, y_min, y_max] of the walls");
     d.param("obstacles", &Params::obstacles, "m", "[[x, y, radius], ...] circles to keep out of");
     d.param("process_noise_m2_per_s", &Params::process_noise_m2_per_s, "m^2/s",
-            "random-walk intensity of the targets (0: static)")
-        .min(0);
+            "random-walk intensity of the targets (0: static)");
     d.param("gate", &Params::gate, "", "refuse observations beyond gate_chi2");
-    d.param("gate_chi2", &Params::gate_chi2, "1", "Mahalanobis d² gate (χ²₃)").gt(0);
-    d.param("max_iterations", &Params::max_iterations, "", "views fused before finishing").gt(0);
+    d.param("gate_chi2", &Params::gate_chi2, "1", "Mahalanobis d² gate (χ²₃)");
+    d.param("max_iterations", &Params::max_iterations, "", "views fused before finishing");
     d.param("arrive_position_m", &Params::arrive_position_m, "m",
-            "the rig is at the planned view within this")
-        .gt(0);
-    d.param("arrive_yaw_deg", &Params::arrive_yaw_deg, "deg", "and this look difference").gt(0);
+            "the rig is at the planned view within this");
+    d.param("arrive_yaw_deg", &Params::arrive_yaw_deg, "deg", "and this look difference")
+        .validated_as("arrive_yaw_rad");
     d.param("arrive_timeout_s", &Params::arrive_timeout_s, "s",
-            "a view is taken anyway this long after the plan")
-        .gt(0);
+            "a view is taken anyway this long after the plan");
     d.param("finish_after_converged", &Params::finish_after_converged, "",
-            "views in a row without a feasible descent that finish the loop")
-        .gt(0);
+            "views in a row without a feasible descent that finish the loop");
     d.param("pan_min_deg", &Params::pan_min_deg, "deg", "create_pan: pan joint lower limit");
     d.param("pan_max_deg", &Params::pan_max_deg, "deg", "create_pan: pan joint upper limit");
     d.param("pan_speed_deg_s", &Params::pan_speed_deg_s, "deg/s",
-            "create_pan: commanded pan speed (0: the servo's)")
-        .min(0);
-    d.param("pan_rate_hz", &Params::pan_rate_hz, "Hz", "create_pan: pan command rate").gt(0);
+            "create_pan: commanded pan speed (0: the servo's)");
+    d.param("pan_rate_hz", &Params::pan_rate_hz, "Hz", "create_pan: pan command rate");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::StereoTargets>("targets", "rt/stereo/" + o.rig + "/targets", "state",
                                   "triangulated targets and the rig pose");

@@ -15,9 +15,9 @@ void PlannerOptions::validate() const {
   c.gt("arrive_yaw_rad", arrive_yaw_rad, 0.0);
   c.gt("arrive_timeout_s", arrive_timeout_s, 0.0);
   c.gt("finish_after_converged", finish_after_converged, 0);
+  c.nested([&] { nbv.validate(); });
+  c.nested([&] { fusion.validate(); });
   c.throw_if_any();
-  nbv.validate();
-  fusion.validate();
 }
 
 Planner::Planner(PlannerOptions options, RigModel model)

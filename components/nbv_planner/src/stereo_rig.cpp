@@ -11,10 +11,13 @@ void StereoRig::validate() const {
   c.ge("margin_px", margin_px, 0.0);
   c.require(2.0 * margin_px < width_px && 2.0 * margin_px < height_px, "margin_px",
             "must leave part of the image");
+  c.nested([&] { covariance.validate("stereo_rig.covariance"); });
+  for (const auto& [kind, d] : detection) {
+    const char* name =
+        kind == static_cast<std::uint8_t>(stereo::TargetKind::kMarker) ? "marker" : "ball";
+    c.nested([&] { d.validate(std::string("stereo_rig.detection.") + name); });
+  }
   c.throw_if_any();
-  covariance.validate("stereo_rig.covariance");
-  for (const auto& [kind, d] : detection)
-    d.validate("stereo_rig.detection." + std::to_string(kind));
 }
 
 bool StereoRig::in_view(const Eigen::Vector3d& q) const {

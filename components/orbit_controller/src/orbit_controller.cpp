@@ -75,10 +75,10 @@ void OrbitOptions::validate() const {
   c.ge("future_tolerance_s", future_tolerance_s, 0.0).finite("future_tolerance_s", future_tolerance_s);
   c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name",
             "= \"" + neighbour_name + "\": must not be self_name");
+  c.nested([&] { camera.validate("orbit_controller.camera"); });
+  c.nested([&] { yaw_pid.validate("orbit_controller.yaw_pid"); });
+  c.nested([&] { speed_pid.validate("orbit_controller.speed_pid"); });
   c.throw_if_any();
-  camera.validate("orbit_controller.camera");
-  yaw_pid.validate("orbit_controller.yaw_pid");
-  speed_pid.validate("orbit_controller.speed_pid");
 }
 
 double OrbitOptions::desired_distance_m(double height_m) const {

@@ -41,6 +41,7 @@ struct Params {
     OptionChecker c("orbit_controller");
     c.require(!robot.empty(), "robot", "must name the robot");
     c.gt("rate_hz", rate_hz, 0.0);
+    c.gt("fx_px", fx_px, 0.0);  // before the camera model is built from it
     bool listed = core.neighbour_name.empty();
     for (const auto& n : neighbours) {
       c.require(n != robot, "neighbours", "must not contain the robot itself");
@@ -48,7 +49,8 @@ struct Params {
     }
     c.require(listed, "neighbour", "'" + core.neighbour_name + "' is not in neighbours");
     c.throw_if_any();
-    options().validate();
+    c.nested([&] { options().validate(); });
+    c.throw_if_any();
   }
 };
 
@@ -68,36 +70,37 @@ class OrbitControllerComponent : public runtime::Component {
     d.param("neighbour", &Params::core, &OrbitOptions::neighbour_name, "",
             "a priori neighbour (one of neighbours); empty: the closest");
     d.param("target_topic", &Params::target_topic, "", "target estimate topic");
-    d.param("rate_hz", &Params::rate_hz, "Hz", "control rate").gt(0);
-    d.param("fx_px", &Params::fx_px, "px", "camera focal length").gt(0);
-    d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg", "optical axis relative to heading (paper: 90)");
-    d.param("desired_ratio", &Params::core, &OrbitOptions::desired_ratio, "1", "target image height / image height (paper: 0.6)")
-        .range_open_closed(0, 1);
-    d.param("target_height_m", &Params::core, &OrbitOptions::target_height_m, "m", "H_T a priori (paper: 0.86)").gt(0);
+    d.param("rate_hz", &Params::rate_hz, "Hz", "control rate");
+    d.param("fx_px", &Params::fx_px, "px", "camera focal length");
+    d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg", "optical axis relative to heading (paper: 90)")
+        .validated_as("mount.yaw_offset_rad");
+    d.param("desired_ratio", &Params::core, &OrbitOptions::desired_ratio, "1", "target image height / image height (paper: 0.6)");
+    d.param("target_height_m", &Params::core, &OrbitOptions::target_height_m, "m", "H_T a priori (paper: 0.86)");
     d.param("use_estimated_height", &Params::core, &OrbitOptions::use_estimated_height, "",
             "use the estimator's height instead of the prior");
-    d.param("rho_min", &Params::core, &OrbitOptions::rho_min, "1", "lower clamp of eq. 2 (paper 0; see docs)").range(-1, 0);
-    d.param("rho_gain", &Params::core, &OrbitOptions::rho_gain, "1", "gain of eq. 2 (paper 1)").gt(0);
-    d.param("fov_margin_deg", &Params::fov_margin_deg, "deg", "FOV clamp margin inside ±FOV/2").range(0, 25);
-    d.param("nominal_speed_mps", &Params::core, &OrbitOptions::nominal_speed_mps, "m/s", "orbit speed (paper: 0.3)").gt(0);
-    d.param("speed_adjust_mps", &Params::core, &OrbitOptions::speed_adjust_mps, "m/s", "Table I change").min(0);
-    d.param("recovery_speed_mps", &Params::core, &OrbitOptions::recovery_speed_mps, "m/s", "speed when the target is lost").min(0);
-    d.param("max_speed_mps", &Params::core, &OrbitOptions::max_speed_mps, "m/s", "speed limit").gt(0);
-    d.param("max_omega_rad_s", &Params::core, &OrbitOptions::max_omega_rad_s, "rad/s", "turn-rate limit").gt(0);
-    d.param("max_accel_mps2", &Params::core, &OrbitOptions::max_accel_mps2, "m/s^2", "acceleration limit").gt(0);
+    d.param("rho_min", &Params::core, &OrbitOptions::rho_min, "1", "lower clamp of eq. 2 (paper 0; see docs)");
+    d.param("rho_gain", &Params::core, &OrbitOptions::rho_gain, "1", "gain of eq. 2 (paper 1)");
+    d.param("fov_margin_deg", &Params::fov_margin_deg, "deg", "FOV clamp margin inside ±FOV/2")
+        .validated_as("fov_margin_rad");
+    d.param("nominal_speed_mps", &Params::core, &OrbitOptions::nominal_speed_mps, "m/s", "orbit speed (paper: 0.3)");
+    d.param("speed_adjust_mps", &Params::core, &OrbitOptions::speed_adjust_mps, "m/s", "Table I change");
+    d.param("recovery_speed_mps", &Params::core, &OrbitOptions::recovery_speed_mps, "m/s", "speed when the target is lost");
+    d.param("max_speed_mps", &Params::core, &OrbitOptions::max_speed_mps, "m/s", "speed limit");
+    d.param("max_omega_rad_s", &Params::core, &OrbitOptions::max_omega_rad_s, "rad/s", "turn-rate limit");
+    d.param("max_accel_mps2", &Params::core, &OrbitOptions::max_accel_mps2, "m/s^2", "acceleration limit");
     d.param("neighbour_angle_deg", &Params::neighbour_angle_deg, "deg", "θ̂_N, desired angle to the neighbour (paper: 30)")
-        .range_open(0, 180);
-    d.param("neighbour_deadband_m", &Params::core, &OrbitOptions::neighbour_deadband_m, "m", "Table I deadband").min(0);
-    d.param("neighbour_ramp_m", &Params::core, &OrbitOptions::neighbour_ramp_m, "m", "Table I ramp").gt(0);
-    d.param("pose_deadline_s", &Params::core, &OrbitOptions::pose_deadline_s, "s", "own pose older than this: stop").gt(0);
-    d.param("target_deadline_s", &Params::core, &OrbitOptions::target_deadline_s, "s", "target older than this: stop").gt(0);
-    d.param("neighbour_deadline_s", &Params::core, &OrbitOptions::neighbour_deadline_s, "s", "older neighbour poses unused").gt(0);
-    d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").min(0);
-    d.param_at<double>("yaw_ki", [](Params& p) -> double& { return p.core.yaw_pid.ki; }, "1/s^2", "yaw PID I").min(0);
-    d.param_at<double>("yaw_kd", [](Params& p) -> double& { return p.core.yaw_pid.kd; }, "1", "yaw PID D").min(0);
-    d.param_at<double>("speed_kp", [](Params& p) -> double& { return p.core.speed_pid.kp; }, "1/s", "speed PID P").min(0);
-    d.param_at<double>("speed_ki", [](Params& p) -> double& { return p.core.speed_pid.ki; }, "1/s^2", "speed PID I").min(0);
-    d.param_at<double>("speed_kd", [](Params& p) -> double& { return p.core.speed_pid.kd; }, "1", "speed PID D").min(0);
+        .validated_as("neighbour_angle_rad");
+    d.param("neighbour_deadband_m", &Params::core, &OrbitOptions::neighbour_deadband_m, "m", "Table I deadband");
+    d.param("neighbour_ramp_m", &Params::core, &OrbitOptions::neighbour_ramp_m, "m", "Table I ramp");
+    d.param("pose_deadline_s", &Params::core, &OrbitOptions::pose_deadline_s, "s", "own pose older than this: stop");
+    d.param("target_deadline_s", &Params::core, &OrbitOptions::target_deadline_s, "s", "target older than this: stop");
+    d.param("neighbour_deadline_s", &Params::core, &OrbitOptions::neighbour_deadline_s, "s", "older neighbour poses unused");
+    d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").validated_as("yaw_pid.kp");
+    d.param_at<double>("yaw_ki", [](Params& p) -> double& { return p.core.yaw_pid.ki; }, "1/s^2", "yaw PID I").validated_as("yaw_pid.ki");
+    d.param_at<double>("yaw_kd", [](Params& p) -> double& { return p.core.yaw_pid.kd; }, "1", "yaw PID D").validated_as("yaw_pid.kd");
+    d.param_at<double>("speed_kp", [](Params& p) -> double& { return p.core.speed_pid.kp; }, "1/s", "speed PID P").validated_as("speed_pid.kp");
+    d.param_at<double>("speed_ki", [](Params& p) -> double& { return p.core.speed_pid.ki; }, "1/s^2", "speed PID I").validated_as("speed_pid.ki");
+    d.param_at<double>("speed_kd", [](Params& p) -> double& { return p.core.speed_pid.kd; }, "1", "speed PID D").validated_as("speed_pid.kd");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::PoseWithCovarianceStamped>("pose", "rt/" + o.robot + "/pose", "state", "own pose (world)");
       for (const auto& n : o.neighbours) {

@@ -27,27 +27,22 @@ struct Params {
   std::string robot;
   std::string device;
   int baud = 115200;
-  std::string home_mode = "off";
   double poll_period_s = 0.05;
   double reconnect_period_s = 1.0;
   bool release_on_stop = false;
   std::string frame_id;  // default "<robot>/pan"
   PanOptions core;
 
-  PanOptions options() const {
-    PanOptions o = core;
-    o.home_mode = home_mode_from_string(home_mode);
-    return o;
-  }
   void validate() const {
     OptionChecker c("pan_servo");
     c.require(!robot.empty(), "robot", "must name the robot");
     c.require(!device.empty(), "device",
               "must name the Maestro's Command Port (e.g. /dev/serial/by-id/...-if00)");
+    c.require(serial::is_supported_baud(baud), "baud",
+              std::string("must be ") + serial::kSupportedBauds);
     c.gt("poll_period_s", poll_period_s, 0.0).gt("reconnect_period_s", reconnect_period_s, 0.0);
+    c.nested([&] { core.validate(); });
     c.throw_if_any();
-    serial::baud_constant(baud);
-    options().validate();
   }
 };
 
@@ -65,11 +60,9 @@ class PanServoComponent : public runtime::Component {
     d.param("device", &Params::device, "",
             "the Maestro's Command Port (udev name, see docs/hardware.md)")
         .required();
-    d.param("baud", &Params::baud, "1/s", "serial baud (ignored by the USB Command Port)").min(1);
-    d.param("channel", &Params::core, &PanOptions::channel, "", "Maestro channel of the servo")
-        .range(0, 23);
-    d.param("center_us", &Params::core, &PanOptions::center_us, "us", "pulse at angle 0")
-        .range(64, 4000);
+    d.param("baud", &Params::baud, "1/s", "serial baud (ignored by the USB Command Port)");
+    d.param("channel", &Params::core, &PanOptions::channel, "", "Maestro channel of the servo");
+    d.param("center_us", &Params::core, &PanOptions::center_us, "us", "pulse at angle 0");
     d.param("us_per_deg", &Params::core, &PanOptions::us_per_deg, "us/deg",
             "pulse change per degree (negative: reversed)");
     d.param("min_angle_deg", &Params::core, &PanOptions::min_angle_deg, "deg",
@@ -77,39 +70,31 @@ class PanServoComponent : public runtime::Component {
     d.param("max_angle_deg", &Params::core, &PanOptions::max_angle_deg, "deg",
             "commands above are refused");
     d.param("min_pulse_us", &Params::core, &PanOptions::min_pulse_us, "us",
-            "the channel's minimum in the Maestro settings")
-        .range(64, 4000);
+            "the channel's minimum in the Maestro settings");
     d.param("max_pulse_us", &Params::core, &PanOptions::max_pulse_us, "us",
-            "the channel's maximum in the Maestro settings")
-        .range(64, 4000);
+            "the channel's maximum in the Maestro settings");
     d.param("speed_deg_s", &Params::core, &PanOptions::speed_deg_s, "deg/s",
-            "speed limit when the command gives none (0: unlimited)")
-        .min(0);
+            "speed limit when the command gives none (0: unlimited)");
     d.param("acceleration_deg_s2", &Params::core, &PanOptions::acceleration_deg_s2, "deg/s^2",
-            "acceleration limit (0: unlimited)")
-        .min(0);
-    d.param("home_mode", &Params::home_mode, "",
-            "the channel's 'On startup or error' setting in the Maestro: off, ignore or goto")
-        .choices({"off", "ignore", "goto"});
+            "acceleration limit (0: unlimited)");
+    d.choice<HomeMode>(
+        "home_mode", [](Params& p) -> HomeMode& { return p.core.home_mode; },
+        "the channel's 'On startup or error' setting in the Maestro: off, ignore or goto",
+        {{"off", HomeMode::kOff}, {"ignore", HomeMode::kIgnore}, {"goto", HomeMode::kGoTo}});
     d.param("home_deg", &Params::core, &PanOptions::home_deg, "deg",
             "the home position with home_mode goto");
     d.param("crc", &Params::core, &PanOptions::crc, "",
             "the Maestro requires CRC-7 (its 'Enable CRC' setting)");
     d.param("moving_tolerance_deg", &Params::core, &PanOptions::moving_tolerance_deg, "deg",
-            "|position - target| above this is moving")
-        .min(0);
+            "|position - target| above this is moving");
     d.param("silent_polls", &Params::core, &PanOptions::silent_polls, "",
-            "unanswered polls in a row after which the Maestro is not answering")
-        .range(1, 1000);
+            "unanswered polls in a row after which the Maestro is not answering");
     d.param("reply_timeout_s", &Params::core, &PanOptions::reply_timeout_s, "s",
-            "a reply not complete this long after its request is lost")
-        .gt(0);
+            "a reply not complete this long after its request is lost");
     d.param("poll_period_s", &Params::poll_period_s, "s",
-            "Get Position + Get Errors period (PanState rate)")
-        .gt(0);
+            "Get Position + Get Errors period (PanState rate)");
     d.param("reconnect_period_s", &Params::reconnect_period_s, "s",
-            "between attempts to reopen the device")
-        .gt(0);
+            "between attempts to reopen the device");
     d.param("release_on_stop", &Params::release_on_stop, "",
             "deactivation stops the pulses (servo limp) instead of holding where it is");
     d.param("frame_id", &Params::frame_id, "", "PanState frame id (default <robot>/pan)");
@@ -124,7 +109,7 @@ class PanServoComponent : public runtime::Component {
   explicit PanServoComponent(runtime::Context& ctx)
       : ctx_(ctx),
         p_(ctx.options<Options>()),
-        core_(p_.options()),
+        core_(p_.core),
         state_pub_(ctx.publisher<msg::PanState>("state")),
         frame_id_(p_.frame_id.empty() ? p_.robot + "/pan" : p_.frame_id) {
     ctx.subscribe<msg::PanCommand>(

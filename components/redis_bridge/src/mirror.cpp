@@ -5,8 +5,8 @@
 namespace encircle::redis_bridge {
 
 void MirrorOptions::validate() const {
-  redis.validate();
   OptionChecker c("redis_bridge");
+  c.nested([&] { redis.validate(); });
   c.ge("stream_maxlen", stream_maxlen, std::size_t{1});
   c.ge("queue_capacity", queue_capacity, std::size_t{1});
   c.ge("batch", batch, std::size_t{1});

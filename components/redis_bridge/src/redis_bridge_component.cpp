@@ -31,14 +31,16 @@ struct BridgeTopic {
   std::string profile;  ///< QoS profile of the port
 };
 
+/// host, port, stream_maxlen and queue_capacity bind straight into the mirror's options; the
+/// periods are given in seconds and become its Durations in mirror().
 struct Params {
-  std::string host = "127.0.0.1";
-  int port = 6379;
+  // Built by a constructor: value-initialising the aggregate made GCC 12 (-O3) warn that
+  // core.redis.host "may be used uninitialized" (a false positive, -Werror).
+  Params() : core() {}
+  MirrorOptions core;
   std::string key_prefix = "encircle:";
   std::vector<BridgeTopic> to_redis;
   std::vector<BridgeTopic> from_redis;
-  int stream_maxlen = 1000;
-  int queue_capacity = 256;
   double connect_timeout_s = 1.0;
   double command_timeout_s = 1.0;
   double reconnect_period_s = 1.0;
@@ -48,13 +50,9 @@ struct Params {
   std::string key(const std::string& topic) const { return key_prefix + topic; }
 
   MirrorOptions mirror() const {
-    MirrorOptions m;
-    m.redis.host = host;
-    m.redis.port = port;
+    MirrorOptions m = core;
     m.redis.connect_timeout = seconds_to_duration(connect_timeout_s);
     m.redis.command_timeout = seconds_to_duration(command_timeout_s);
-    m.stream_maxlen = static_cast<std::size_t>(stream_maxlen);
-    m.queue_capacity = static_cast<std::size_t>(queue_capacity);
     m.reconnect_period = seconds_to_duration(reconnect_period_s);
     m.poll_period = seconds_to_duration(poll_period_s);
     return m;
@@ -70,8 +68,9 @@ struct Params {
                   "'" + a.topic + "' is also in to_redis: the bridge would echo its own values");
       }
     }
+    c.gt("status_period_s", status_period_s, 0.0);
+    c.nested([&] { mirror().validate(); });
     c.throw_if_any();
-    mirror().validate();
   }
 };
 
@@ -147,8 +146,10 @@ class RedisBridgeComponent : public runtime::Component {
         "a capped stream per topic — and topics back from Redis streams; reconnects when the "
         "server "
         "restarts, bounded queue dropping the oldest");
-    d.param("host", &Params::host, "", "Redis server address");
-    d.param("port", &Params::port, "", "Redis server port").range(1, 65535);
+    d.param("host", &Params::core, &MirrorOptions::redis, &RedisOptions::host, "",
+            "Redis server address");
+    d.param("port", &Params::core, &MirrorOptions::redis, &RedisOptions::port, "",
+            "Redis server port");
     d.param("key_prefix", &Params::key_prefix, "",
             "prefix of every key: <prefix><topic>, <prefix><topic>:stream");
     d.custom(
@@ -164,22 +165,18 @@ class RedisBridgeComponent : public runtime::Component {
           parse_topics(o.from_redis, n, e, "from_redis");
         },
         [](const Params& o) { return format_topics(o.from_redis); });
-    d.param("stream_maxlen", &Params::stream_maxlen, "1", "entries kept per stream (XADD MAXLEN ~)")
-        .min(1);
-    d.param("queue_capacity", &Params::queue_capacity, "1",
-            "outbound values held while the server is away (oldest dropped beyond)")
-        .min(1);
-    d.param("connect_timeout_s", &Params::connect_timeout_s, "s", "Redis connect timeout").gt(0);
-    d.param("command_timeout_s", &Params::command_timeout_s, "s", "Redis command timeout").gt(0);
+    d.param("stream_maxlen", &Params::core, &MirrorOptions::stream_maxlen, "1",
+            "entries kept per stream (XADD MAXLEN ~)");
+    d.param("queue_capacity", &Params::core, &MirrorOptions::queue_capacity, "1",
+            "outbound values held while the server is away (oldest dropped beyond)");
+    d.param("connect_timeout_s", &Params::connect_timeout_s, "s", "Redis connect timeout");
+    d.param("command_timeout_s", &Params::command_timeout_s, "s", "Redis command timeout");
     d.param("reconnect_period_s", &Params::reconnect_period_s, "s",
-            "retry period while the server is away")
-        .gt(0);
+            "retry period while the server is away");
     d.param("poll_period_s", &Params::poll_period_s, "s",
-            "period of reading the from_redis streams")
-        .gt(0);
+            "period of reading the from_redis streams");
     d.param("status_period_s", &Params::status_period_s, "s",
-            "period of the status counters' update")
-        .gt(0);
+            "period of the status counters' update");
     d.ports([](const Options& o, runtime::PortSet& p) {
       for (std::size_t i = 0; i < o.to_redis.size(); ++i) {
         p.reads_type("to_redis_" + std::to_string(i), o.to_redis[i].topic,
@@ -230,8 +227,8 @@ class RedisBridgeComponent : public runtime::Component {
 
   void on_activate() override {
     mirror_->start();
-    ctx_.log().info("Redis {}:{}, {} topic(s) to Redis, {} from Redis", o_.host, o_.port,
-                    o_.to_redis.size(), o_.from_redis.size());
+    ctx_.log().info("Redis {}:{}, {} topic(s) to Redis, {} from Redis", o_.core.redis.host,
+                    o_.core.redis.port, o_.to_redis.size(), o_.from_redis.size());
   }
   void on_deactivate() override {
     mirror_->stop();
@@ -285,10 +282,10 @@ class RedisBridgeComponent : public runtime::Component {
       problem = inbound_problem_;
     }
     if (st.connected && !was_connected_)
-      ctx_.log().info("connected to Redis {}:{}", o_.host, o_.port);
+      ctx_.log().info("connected to Redis {}:{}", o_.core.redis.host, o_.core.redis.port);
     if (st.disconnects > disconnects_logged_) {
-      ctx_.log().warn("lost Redis {}:{}: {} (reconnecting every {} s)", o_.host, o_.port,
-                      st.last_error, o_.reconnect_period_s);
+      ctx_.log().warn("lost Redis {}:{}: {} (reconnecting every {} s)", o_.core.redis.host,
+                      o_.core.redis.port, st.last_error, o_.reconnect_period_s);
       disconnects_logged_ = st.disconnects;
     }
     was_connected_ = st.connected;

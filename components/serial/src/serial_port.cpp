@@ -51,8 +51,17 @@ unsigned baud_constant(int baud) {
     case 230400:
       return B230400;
     default:
-      throw SerialError("unsupported baud rate " + std::to_string(baud) +
-                        " (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400)");
+      throw SerialError("unsupported baud rate " + std::to_string(baud) + " (" +
+                        std::string(kSupportedBauds).substr(7) + ")");
+  }
+}
+
+bool is_supported_baud(int baud) {
+  try {
+    baud_constant(baud);
+    return true;
+  } catch (const SerialError&) {
+    return false;
   }
 }
 

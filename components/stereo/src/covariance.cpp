@@ -52,7 +52,6 @@ PoseCovariance CovarianceModel::pose_covariance() const {
 }
 
 void CovarianceModel::validate(const std::string& scope) const {
-  std::string errors;
   OptionChecker c(scope);
   c.finite("quantization_sigma_px", quantization_sigma_px)
       .ge("quantization_sigma_px", quantization_sigma_px, 0.0);
@@ -60,13 +59,8 @@ void CovarianceModel::validate(const std::string& scope) const {
       .ge("pose_position_sigma_m", pose_position_sigma_m, 0.0);
   c.finite("pose_orientation_sigma_rad", pose_orientation_sigma_rad)
       .ge("pose_orientation_sigma_rad", pose_orientation_sigma_rad, 0.0);
-  for (const auto& e : c.errors()) errors += (errors.empty() ? "" : "\n") + e;
-  try {
-    calibration.validate(scope + ".calibration");
-  } catch (const InvalidArgument& e) {
-    errors += (errors.empty() ? "" : "\n") + std::string(e.what());
-  }
-  if (!errors.empty()) throw InvalidArgument(errors);
+  c.nested([&] { calibration.validate(scope + ".calibration"); });
+  c.throw_if_any();
 }
 
 namespace {

@@ -153,16 +153,13 @@ class StereoCameraComponent : public runtime::Component {
     }
     d.param("fps", &Options::fps, "Hz",
             "device: requested rate (0 = driver default); video: playback rate (0 = the file's); "
-            "folder: playback rate")
-        .range(0, 1000);
-    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)")
-        .min(0);
-    d.param("height_px", &Options::height_px, "px", "device: requested height (0 = driver default)")
-        .min(0);
+            "folder: playback rate");
+    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)");
+    d.param("height_px", &Options::height_px, "px",
+            "device: requested height (0 = driver default)");
     d.param("fourcc", &Options::fourcc, "",
             "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
-    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images")
-        .range(1, 100);
+    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images");
     d.param("calibration_dir", &Options::calibration_dir, "",
             "folder of encircle calibrate stereo: left.yaml, right.yaml (ROS camera_info YAML) and "
             "stereo.yaml (R, T; used when present)");
@@ -175,20 +172,17 @@ class StereoCameraComponent : public runtime::Component {
     d.param("rectify", &Options::rectify, "",
             "rectify with the calibration's maps (false: the inputs are already rectified)");
     d.param("stamp_tolerance_s", &Options::stamp_tolerance_s, "s",
-            "left and right frames further apart than this do not pair (dropped and counted)")
-        .min(0);
+            "left and right frames further apart than this do not pair (dropped and counted)");
     d.param("clock_offset_s", &Options::clock_offset_s, "s",
             "added to every clock-derived stamp (a known capture latency, e.g. -0.03)");
     d.param("start_time_s", &Options::start_time_s, "s",
             "video/folder: stamp of the first frame on the system clock (0 = the clock at the "
-            "first frame)")
-        .min(0);
+            "first frame)");
     d.param("loop", &Options::loop, "", "video/folder: start again at the end");
     d.param("end_run_at_end", &Options::end_run_at_end, "",
             "video/folder without loop: request the end of the run when a side ends");
     d.param("reconnect_period_s", &Options::reconnect_period_s, "s",
-            "a lost camera is re-opened this often")
-        .gt(0);
+            "a lost camera is re-opened this often");
     d.param("fail_if_unavailable", &Options::fail_if_unavailable, "",
             "a camera that cannot be opened at start is an error (else: keep retrying)");
     d.param("use_driver_timestamp", &Options::use_driver_timestamp, "",

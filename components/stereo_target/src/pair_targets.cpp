@@ -8,8 +8,8 @@
 namespace encircle::stereo_target {
 
 void TriangulationOptions::validate(const std::string& scope) const {
-  covariance.validate(scope + ".covariance");
   OptionChecker c(scope);
+  c.nested([&] { covariance.validate(scope + ".covariance"); });
   c.ge("min_disparity_px", min_disparity_px, 0.0);
   c.ge("row_tolerance_px", row_tolerance_px, 0.0);
   c.throw_if_any();

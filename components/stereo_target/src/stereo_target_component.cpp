@@ -124,16 +124,13 @@ struct Params {
     }
     for (const auto* n : {&ball_noise, &marker_noise}) {
       const std::string k = n == &ball_noise ? "ball" : "marker";
-      c.require(std::isfinite(n->sigma_px) && n->sigma_px >= 0, (k + "_detection_sigma_px").c_str(),
-                "must be >= 0");
-      c.require(std::isfinite(n->size_fraction) && n->size_fraction >= 0,
-                (k + "_detection_size_fraction").c_str(), "must be >= 0");
-      c.require(std::isfinite(n->correlation) && std::abs(n->correlation) <= 1,
-                (k + "_detection_correlation").c_str(), "must be in [-1, 1]");
+      c.ge(k + "_detection_sigma_px", n->sigma_px, 0.0);
+      c.ge(k + "_detection_size_fraction", n->size_fraction, 0.0);
+      c.in(k + "_detection_correlation", n->correlation, -1.0, 1.0);
     }
+    c.nested([&] { tri.validate(); });
+    c.nested([&] { detector().validate(); });
     c.throw_if_any();
-    tri.validate();
-    detector().validate();
   }
 };
 
@@ -187,116 +184,93 @@ class StereoTargetComponent : public runtime::Component {
     d.param("pose", &Params::pose, "",
             "rig pose topic, PoseWithCovarianceStamped in world (default rt/<rig>/camera/pose)");
     d.param("stamp_tolerance_s", &Params::stamp_tolerance_s, "s",
-            "left/right stamps may differ this much")
-        .min(0);
+            "left/right stamps may differ this much");
     d.param("pose_max_gap_s", &Params::pose_max_gap_s, "s",
-            "the pose used is at most this far from the pair's stamp")
-        .gt(0);
-    d.param("pose_history_s", &Params::pose_history_s, "s", "poses kept for the lookup").gt(0);
+            "the pose used is at most this far from the pair's stamp");
+    d.param("pose_history_s", &Params::pose_history_s, "s", "poses kept for the lookup");
     d.param("pose_wait_s", &Params::pose_wait_s, "s",
             "a pair waits this long for a pose at or after its stamp (then the nearest within "
-            "pose_max_gap_s)")
-        .min(0);
+            "pose_max_gap_s)");
     d.param("pose_offset", &Params::pose_offset, "m, rad",
             "[x, y, z, roll, pitch, yaw] of the rig frame in the pose's body (hand-eye; empty: the "
             "pose is the rig's)");
     d.param(
         "use_pose_covariance", &Params::use_pose_covariance, "",
         "take the pose noise from the pose messages (world axes) when non-zero, else pose_*_sigma");
-    d.param("balls", &Params::balls, "", "ball target ids, one per colour");
+    d.param("balls", &Params::balls, "", "ball target ids, one per colour")
+        .validated_as("balls.id");
     d.param("ball_hsv", &Params::ball_hsv, "OpenCV HSV",
             "per ball [hue_low, hue_high, sat_low, sat_high, value_low, value_high] (hue 0-180; "
-            "low > high wraps)");
+            "low > high wraps)")
+        .validated_as("balls.hsv");
     d.param("ball_diameter_m", &Params::ball_diameter_m, "m", "ball diameter (table tennis: 0.04)")
-        .gt(0);
+        .validated_as("balls.diameter_m");
     d.param("markers", &Params::det, &DetectorOptions::markers, "", "detect ArUco markers");
     d.param("marker_dictionary", &Params::det, &DetectorOptions::marker_dictionary, "",
             "cv::aruco predefined dictionary");
     d.param("marker_ids", &Params::marker_ids, "", "expected marker ids (empty: any)");
     d.param("marker_side_m", &Params::det, &DetectorOptions::marker_side_m, "m",
-            "printed side of the black square")
-        .gt(0);
-    d.param("min_area_px", &Params::det, &DetectorOptions::min_area_px, "px", "smallest ball blob")
-        .min(1);
+            "printed side of the black square");
+    d.param("min_area_px", &Params::det, &DetectorOptions::min_area_px, "px", "smallest ball blob");
     d.param("hough_perfectness", &Params::det, &DetectorOptions::hough_perfectness, "1",
-            "Hough votes the centre needs, fraction of the circle's 2 pi r")
-        .range(0.01, 1);
+            "Hough votes the centre needs, fraction of the circle's 2 pi r");
     d.param("perspective_correction", &Params::det, &DetectorOptions::perspective_correction, "",
             "ball centre: the sphere's centre, not the ellipse's");
     d.param("max_disparity_px", &Params::det, &DetectorOptions::max_disparity_px, "px",
-            "nearest target's disparity")
-        .gt(0);
+            "nearest target's disparity");
     d.param("row_tolerance_px", &Params::tri, &TriangulationOptions::row_tolerance_px, "px",
-            "|y_L - y_R| of a match (the calibration's row alignment)")
-        .min(0);
+            "|y_L - y_R| of a match (the calibration's row alignment)");
     d.param("min_disparity_px", &Params::tri, &TriangulationOptions::min_disparity_px, "px",
-            "smaller disparities give no target")
-        .min(0);
+            "smaller disparities give no target");
     d.param_at<double>(
-         "ball_detection_sigma_px", [](Params& p) -> double& { return p.ball_noise.sigma_px; },
-         "px", "ball detection noise per coordinate, constant part")
-        .min(0);
+        "ball_detection_sigma_px", [](Params& p) -> double& { return p.ball_noise.sigma_px; }, "px",
+        "ball detection noise per coordinate, constant part");
     d.param_at<double>(
-         "ball_detection_size_fraction",
-         [](Params& p) -> double& { return p.ball_noise.size_fraction; }, "1",
-         "ball detection noise per px of apparent diameter")
-        .min(0);
+        "ball_detection_size_fraction",
+        [](Params& p) -> double& { return p.ball_noise.size_fraction; }, "1",
+        "ball detection noise per px of apparent diameter");
     d.param_at<double>(
-         "ball_detection_correlation",
-         [](Params& p) -> double& { return p.ball_noise.correlation; }, "1",
-         "correlation of the left and right ball detection errors")
-        .range(-1, 1);
+        "ball_detection_correlation", [](Params& p) -> double& { return p.ball_noise.correlation; },
+        "1", "correlation of the left and right ball detection errors");
     d.param_at<double>(
-         "marker_detection_sigma_px", [](Params& p) -> double& { return p.marker_noise.sigma_px; },
-         "px", "marker centre noise per coordinate, constant part")
-        .min(0);
+        "marker_detection_sigma_px", [](Params& p) -> double& { return p.marker_noise.sigma_px; },
+        "px", "marker centre noise per coordinate, constant part");
     d.param_at<double>(
-         "marker_detection_size_fraction",
-         [](Params& p) -> double& { return p.marker_noise.size_fraction; }, "1",
-         "marker centre noise per px of apparent side")
-        .min(0);
+        "marker_detection_size_fraction",
+        [](Params& p) -> double& { return p.marker_noise.size_fraction; }, "1",
+        "marker centre noise per px of apparent side");
     d.param_at<double>(
-         "marker_detection_correlation",
-         [](Params& p) -> double& { return p.marker_noise.correlation; }, "1",
-         "correlation of the left and right marker centre errors")
-        .range(-1, 1);
+        "marker_detection_correlation",
+        [](Params& p) -> double& { return p.marker_noise.correlation; }, "1",
+        "correlation of the left and right marker centre errors");
     d.param_at<double>(
-         "pose_position_sigma_m",
-         [](Params& p) -> double& { return p.tri.covariance.pose_position_sigma_m; }, "m",
-         "rig position noise per axis (without pose covariance)")
-        .min(0);
+        "pose_position_sigma_m",
+        [](Params& p) -> double& { return p.tri.covariance.pose_position_sigma_m; }, "m",
+        "rig position noise per axis (without pose covariance)");
     d.param_at<double>(
-         "pose_orientation_sigma_rad",
-         [](Params& p) -> double& { return p.tri.covariance.pose_orientation_sigma_rad; }, "rad",
-         "rig orientation noise per axis (without pose covariance)")
-        .min(0);
+        "pose_orientation_sigma_rad",
+        [](Params& p) -> double& { return p.tri.covariance.pose_orientation_sigma_rad; }, "rad",
+        "rig orientation noise per axis (without pose covariance)");
     d.param_at<double>(
-         "baseline_sigma_m",
-         [](Params& p) -> double& { return p.tri.covariance.calibration.baseline_sigma_m; }, "m",
-         "calibration: baseline uncertainty")
-        .min(0);
+        "baseline_sigma_m",
+        [](Params& p) -> double& { return p.tri.covariance.calibration.baseline_sigma_m; }, "m",
+        "calibration: baseline uncertainty");
     d.param_at<double>(
-         "focal_sigma_px",
-         [](Params& p) -> double& { return p.tri.covariance.calibration.focal_sigma_px; }, "px",
-         "calibration: rectified focal length uncertainty")
-        .min(0);
+        "focal_sigma_px",
+        [](Params& p) -> double& { return p.tri.covariance.calibration.focal_sigma_px; }, "px",
+        "calibration: rectified focal length uncertainty");
     d.param_at<double>(
-         "disparity_offset_sigma_px",
-         [](Params& p) -> double& {
-           return p.tri.covariance.calibration.disparity_offset_sigma_px;
-         },
-         "px", "calibration: disparity offset (relative rotation about the vertical)")
-        .min(0);
+        "disparity_offset_sigma_px",
+        [](Params& p) -> double& { return p.tri.covariance.calibration.disparity_offset_sigma_px; },
+        "px", "calibration: disparity offset (relative rotation about the vertical)");
     d.param_at<double>(
-         "row_alignment_sigma_px",
-         [](Params& p) -> double& { return p.tri.covariance.calibration.row_alignment_sigma_px; },
-         "px", "calibration: residual row misalignment")
-        .min(0);
+        "row_alignment_sigma_px",
+        [](Params& p) -> double& { return p.tri.covariance.calibration.row_alignment_sigma_px; },
+        "px", "calibration: residual row misalignment");
     d.param_at<double>(
-         "principal_point_sigma_px",
-         [](Params& p) -> double& { return p.tri.covariance.calibration.principal_point_sigma_px; },
-         "px", "calibration: cx, cy uncertainty")
-        .min(0);
+        "principal_point_sigma_px",
+        [](Params& p) -> double& { return p.tri.covariance.calibration.principal_point_sigma_px; },
+        "px", "calibration: cx, cy uncertainty");
     d.ports([](const Options& o, runtime::PortSet& p) {
       const std::string r = o.rig;
       if (o.source == "images") {

@@ -13,26 +13,35 @@
 namespace encircle::sync {
 namespace {
 
+/// The manifest's view of the synchroniser: queue_size and age_penalty bind straight into the
+/// core's SyncOptions; the durations are given in seconds with 0 meaning "off" and become the
+/// core's Duration fields in options().
 struct Params {
   std::vector<std::string> cameras{"r1", "r2"};
   std::string output = "rt/slam/frame_set";
-  int queue_size = 10;
-  double age_penalty = 0.1;
+  SyncOptions core;
   double max_interval_s = 0.0;             // 0: unbounded
   double inter_message_lower_bound_s = 0.0;
   double silence_timeout_s = 1.0;          // 0: wait for ever (message_filters)
   double tick_period_s = 0.01;
 
   SyncOptions options() const {
-    SyncOptions o;
-    o.queue_size = static_cast<std::size_t>(queue_size);
-    o.age_penalty = age_penalty;
+    SyncOptions o = core;
     if (max_interval_s > 0) o.max_interval_duration = seconds_to_duration(max_interval_s);
     if (inter_message_lower_bound_s > 0) o.inter_message_lower_bounds = {seconds_to_duration(inter_message_lower_bound_s)};
     o.silence_timeout = silence_timeout_s > 0 ? seconds_to_duration(silence_timeout_s) : Duration::max();
     return o;
   }
-  void validate() const { options().validate(cameras.size()); }
+  void validate() const {
+    OptionChecker c("sync");
+    c.ge("max_interval_s", max_interval_s, 0.0);
+    c.in("inter_message_lower_bound_s", inter_message_lower_bound_s, 0.0, 3600.0);  // the core's [0, 1 h]
+    c.ge("silence_timeout_s", silence_timeout_s, 0.0);
+    c.gt("tick_period_s", tick_period_s, 0.0);
+    c.throw_if_any();  // the durations below need these
+    c.nested([&] { options().validate(cameras.size()); });
+    c.throw_if_any();
+  }
 };
 
 struct Image {
@@ -49,15 +58,14 @@ class SyncComponent : public runtime::Component {
           "ApproximateTime policy, plus a silence timeout so one silent camera does not stall the others)");
     d.param("cameras", &Params::cameras, "", "camera (robot) names, in frame-set order");
     d.param("output", &Params::output, "", "frame set topic");
-    d.param("queue_size", &Params::queue_size, "1", "messages held per stream").range(1, 1000);
-    d.param("age_penalty", &Params::age_penalty, "1", "penalty on later candidate sets (code default 0.1)").min(0);
-    d.param("max_interval_s", &Params::max_interval_s, "s", "largest spread of a set (0: unbounded)").min(0);
+    d.param("queue_size", &Params::core, &SyncOptions::queue_size, "1", "messages held per stream");
+    d.param("age_penalty", &Params::core, &SyncOptions::age_penalty, "1", "penalty on later candidate sets (code default 0.1)");
+    d.param("max_interval_s", &Params::max_interval_s, "s", "largest spread of a set (0: unbounded)");
     d.param("inter_message_lower_bound_s", &Params::inter_message_lower_bound_s, "s",
-            "lower bound of the gap between frames of a stream (~0.8 frame period) for early publication")
-        .min(0);
+            "lower bound of the gap between frames of a stream (~0.8 frame period) for early publication");
     d.param("silence_timeout_s", &Params::silence_timeout_s, "s",
-            "a camera silent this long is left out of sets (0: wait for ever)").min(0);
-    d.param("tick_period_s", &Params::tick_period_s, "s", "period of the timeout check").gt(0);
+            "a camera silent this long is left out of sets (0: wait for ever)");
+    d.param("tick_period_s", &Params::tick_period_s, "s", "period of the timeout check");
     d.ports([](const Options& o, runtime::PortSet& p) {
       for (const auto& c : o.cameras) {
         p.reads<ros_msg::CompressedImage>("image_" + c, "rt/" + c + "/camera/image/compressed", "sensor_stream",

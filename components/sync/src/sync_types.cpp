@@ -8,7 +8,8 @@ namespace encircle::sync {
 
 void SyncOptions::validate(std::size_t num_streams) const {
   OptionChecker c("sync");
-  c.ge<std::size_t>("queue_size", queue_size, 1);
+  c.in<std::size_t>("queue_size", queue_size, 1,
+                    1000);  // more than 1000 frames per stream: a misconfiguration
   c.finite("age_penalty", age_penalty);
   if (std::isfinite(age_penalty)) c.ge("age_penalty", age_penalty, 0.0);
   c.require(max_interval_duration >= Duration::zero(), "max_interval_duration",

@@ -75,8 +75,8 @@ void TargetEstimatorOptions::validate() const {
   c.ge("acquire_max_jump_m", acquire_max_jump_m, 0.0)
       .finite("acquire_max_jump_m", acquire_max_jump_m);
   c.gt("acquire_max_gap_s", acquire_max_gap_s, 0.0).finite("acquire_max_gap_s", acquire_max_gap_s);
+  c.nested([&] { median.validate(); });
   c.throw_if_any();
-  median.validate();
 }
 
 TargetEstimator::TargetEstimator(TargetEstimatorOptions options) : options_(std::move(options)) {

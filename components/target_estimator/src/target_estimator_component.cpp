@@ -30,8 +30,9 @@ struct Params {
   void validate() const {
     OptionChecker c("target_estimator");
     c.gt("tick_period_s", tick_period_s, 0.0);
+    c.gt("viewpoint_max_age_s", viewpoint_max_age_s, 0.0);
+    c.nested([&] { est.validate(); });
     c.throw_if_any();
-    est.validate();
   }
 };
 
@@ -46,27 +47,25 @@ class TargetEstimatorComponent : public runtime::Component {
           "median, low-pass (seed 000 §III-A.3)");
     d.param("input", &Params::input, "", "dynamic points topic");
     d.param("output", &Params::output, "", "target estimate topic");
-    d.param("tick_period_s", &Params::tick_period_s, "s", "publication period without new points").gt(0);
+    d.param("tick_period_s", &Params::tick_period_s, "s", "publication period without new points");
     d.param("robots", &Params::robots, "", "robots whose poses locate the cameras (visible-surface bias correction)");
-    d.param("viewpoint_max_age_s", &Params::viewpoint_max_age_s, "s", "older robot poses are not used as viewpoints").gt(0);
+    d.param("viewpoint_max_age_s", &Params::viewpoint_max_age_s, "s", "older robot poses are not used as viewpoints");
     d.param("surface_offset_m", &Params::est, &E::surface_offset_m, "m",
-            "push the median this far away from the cameras (dynamic points lie on the visible side); 0: off")
-        .range(0, 5);
+            "push the median this far away from the cameras (dynamic points lie on the visible side); 0: off");
     d.param("max_target_speed_mps", &Params::est, &E::max_target_speed_mps, "m/s",
-            "travel gate: fastest the target is expected to move").gt(0);
-    d.param("gate_margin_m", &Params::est, &E::gate_margin_m, "m", "travel gate slack (target extent + noise)").min(0);
+            "travel gate: fastest the target is expected to move");
+    d.param("gate_margin_m", &Params::est, &E::gate_margin_m, "m", "travel gate slack (target extent + noise)");
     d.param("initial_gate_radius_m", &Params::est, &E::initial_gate_radius_m, "m",
-            "gate around the batch median when there is no trustworthy estimate").gt(0);
-    d.param("min_points", &Params::est, &E::min_points, "1", "points needed after the gate (SFU: > 10)").min(1);
+            "gate around the batch median when there is no trustworthy estimate");
+    d.param("min_points", &Params::est, &E::min_points, "1", "points needed after the gate (SFU: > 10)");
     d.param("min_points_to_acquire", &Params::est, &E::min_points_to_acquire, "1",
-            "points needed after the initial gate to (re)acquire the target (below min_points: min_points)")
-        .min(0);
-    d.param("position_time_constant_s", &Params::est, &E::position_time_constant_s, "s", "low-pass τ of the position").min(0);
-    d.param("height_time_constant_s", &Params::est, &E::height_time_constant_s, "s", "low-pass τ of the height").min(0);
-    d.param("height_percentile", &Params::est, &E::height_percentile, "1", "quantile of z taken as the target's top").range(0.5, 1);
+            "points needed after the initial gate to (re)acquire the target (below min_points: min_points)");
+    d.param("position_time_constant_s", &Params::est, &E::position_time_constant_s, "s", "low-pass τ of the position");
+    d.param("height_time_constant_s", &Params::est, &E::height_time_constant_s, "s", "low-pass τ of the height");
+    d.param("height_percentile", &Params::est, &E::height_percentile, "1", "quantile of z taken as the target's top");
     d.param("floor_z_m", &Params::est, &E::floor_z_m, "m", "floor height in world");
-    d.param("lost_timeout_s", &Params::est, &E::lost_timeout_s, "s", "TRACKING -> LOST without accepted points").gt(0);
-    d.param("velocity_window_s", &Params::est, &E::velocity_window_s, "s", "window of the velocity fit").gt(0);
+    d.param("lost_timeout_s", &Params::est, &E::lost_timeout_s, "s", "TRACKING -> LOST without accepted points");
+    d.param("velocity_window_s", &Params::est, &E::velocity_window_s, "s", "window of the velocity fit");
     // Acquisition of a never-seen target: a separated, consistently moving cluster (issue 15;
     // rules in TargetEstimatorOptions::validate()).
     d.param("acquire_window_s", &Params::est, &E::acquire_window_s, "s",

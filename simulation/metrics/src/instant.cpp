@@ -80,9 +80,8 @@ void MetricsOptions::validate() const {
       .finite("mount.yaw_offset_rad", mount.yaw_offset_rad)
       .finite("mount.height_m", mount.height_m)
       .finite("mount.pitch_up_rad", mount.pitch_up_rad)
-      .require(desired_ratio > 0.0 && desired_ratio <= 1.0, "desired_ratio", "must be in (0, 1]")
-      .require(desired_neighbour_angle_rad > 0.0 && desired_neighbour_angle_rad < kPi,
-               "desired_neighbour_angle_rad", "must be in (0, π)");
+      .in_open_closed("desired_ratio", desired_ratio, 0.0, 1.0)
+      .in_open("desired_neighbour_angle_rad", desired_neighbour_angle_rad, 0.0, kPi);
   for (const auto& [robot, neighbour] : neighbour_of) {
     c.require(safe_name(robot) && safe_name(neighbour), "neighbour_of",
               "'" + robot + "' -> '" + neighbour + "': names must match [A-Za-z0-9_.-]+");
@@ -96,8 +95,8 @@ void MetricsOptions::validate() const {
                   room->y_min_m < room->y_max_m,
               "room", "y_min_m < y_max_m (finite) required");
   }
+  c.nested([&] { camera.validate("metrics.camera"); });
   c.throw_if_any();
-  camera.validate("metrics.camera");
 }
 
 double yaw_error_rad(const Eigen::Isometry3d& T_world_camera, const Eigen::Vector3d& p_in_world) {

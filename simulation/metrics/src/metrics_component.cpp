@@ -62,9 +62,12 @@ struct Params {
     c.require(!robots.empty(), "robots", "needs at least one robot");
     c.require(neighbours.empty() || neighbours.size() == robots.size(), "neighbours",
               "one a priori neighbour per robot (or none: closest)");
+    c.gt("fx_px", fx_px, 0.0);  // before the camera model is built from it
+    c.gt("camera_height_m", camera_height_m, 0.0);
     c.throw_if_any();
-    metrics().validate();
-    summary().validate();
+    c.nested([&] { metrics().validate(); });
+    c.nested([&] { summary().validate(); });
+    c.throw_if_any();
   }
 };
 
@@ -78,13 +81,14 @@ class MetricsComponent : public runtime::Component {
     d.param("robots", &Params::robots, "", "robot names");
     d.param("neighbours", &Params::neighbours, "", "a priori neighbour of each robot (empty: closest)");
     d.param("target_topic", &Params::target_topic, "", "target estimate topic");
-    d.param("desired_ratio", &Params::desired_ratio, "1", "desired target image height ratio").range_open_closed(0, 1);
-    d.param("neighbour_angle_deg", &Params::neighbour_angle_deg, "deg", "desired neighbour angle θ̂_N").range_open(0, 180);
-    d.param("target_height_m", &Params::target_height_m, "m", "true target height").gt(0);
-    d.param("target_radius_m", &Params::target_radius_m, "m", "true target radius").gt(0);
-    d.param("fx_px", &Params::fx_px, "px", "camera focal length").gt(0);
-    d.param("camera_height_m", &Params::camera_height_m, "m", "camera height above the floor").gt(0);
-    d.param("settle_delay_s", &Params::settle_delay_s, "s", "errors are averaged from surround + this").min(0);
+    d.param("desired_ratio", &Params::desired_ratio, "1", "desired target image height ratio");
+    d.param("neighbour_angle_deg", &Params::neighbour_angle_deg, "deg", "desired neighbour angle θ̂_N")
+        .validated_as("desired_neighbour_angle_rad");
+    d.param("target_height_m", &Params::target_height_m, "m", "true target height").validated_as("target.height_m");
+    d.param("target_radius_m", &Params::target_radius_m, "m", "true target radius").validated_as("target.radius_m");
+    d.param("fx_px", &Params::fx_px, "px", "camera focal length");
+    d.param("camera_height_m", &Params::camera_height_m, "m", "camera height above the floor");
+    d.param("settle_delay_s", &Params::settle_delay_s, "s", "errors are averaged from surround + this");
     d.param("report", &Params::report, "", "write report.html at the end");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth", "simulation ground truth");

@@ -107,8 +107,8 @@ void RendererOptions::validate() const {
   c.in("jpeg_quality", jpeg_quality, 1, 100);
   c.in("frame_drop_probability", frame_drop_probability, 0.0, 1.0);
   c.in("timestamp_jitter_sigma_s", timestamp_jitter_sigma_s, 0.0, 1.0);
+  c.nested([&] { camera.validate("sim_camera.renderer.camera"); });
   c.throw_if_any();
-  camera.validate("sim_camera.renderer.camera");
 }
 
 Renderer::Renderer(const Scene& scene, RendererOptions options)

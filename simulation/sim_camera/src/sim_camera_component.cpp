@@ -83,13 +83,17 @@ struct Params {
     OptionChecker c("sim_camera");
     c.require(!robot.empty(), "robot", "must name the robot whose camera this is");
     c.gt("fps", fps, 0.0);
+    c.gt("fx_px", fx_px, 0.0);  // before the camera model is built from it
+    c.ge("frame_truth_period_s", frame_truth_period_s, 0.0);
+    c.ge("seed", seed, std::int64_t{0}).ge("texture_seed", texture_seed, std::int64_t{0});
     for (const auto& m : markers) {
       c.require(m.size() == 6, "markers", "each marker is [id, x_m, y_m, centre_height_m, yaw_deg, side_m]");
     }
     for (const auto& b : boxes) c.require(b.size() == 5, "boxes", "each box is [x_m, y_m, yaw_deg, side_m, height_m]");
+    c.throw_if_any();  // renderer() and scene() are built from these
+    c.nested([&] { renderer().validate(); });
+    c.nested([&] { scene().validate(); });
     c.throw_if_any();
-    renderer().validate();
-    scene().validate();
   }
 };
 
@@ -101,23 +105,23 @@ class SimCameraComponent : public runtime::Component {
     d.doc("renders a robot camera's view (textured room, target, ArUco markers, other robots) from ground "
           "truth and publishes JPEG images and camera info like the real camera");
     d.param("robot", &Params::robot, "", "robot whose camera this is").required();
-    d.param("fps", &Params::fps, "Hz", "frame rate").gt(0);
-    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality").range(1, 100);
+    d.param("fps", &Params::fps, "Hz", "frame rate");
+    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality");
     d.param("colour", &Params::colour, "", "BGR images (false: grey, cheaper)");
-    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ").range(0, 25);
-    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)").min(0);
-    d.param("frame_drop_probability", &Params::frame_drop_probability, "1", "frames dropped at random").range(0, 1);
-    d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s", "stamp jitter σ").min(0);
+    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ");
+    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)");
+    d.param("frame_drop_probability", &Params::frame_drop_probability, "1", "frames dropped at random");
+    d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s", "stamp jitter σ");
     d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away this long after the run starts (< 0: never)");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "AR tags [id, x, y, centre height, facing yaw, side] (DICT_4X4_50; default: four tags in the start area)");
     d.param("boxes", &Params::boxes, "m, m, deg, m, m",
             "static textured boxes (furniture) [x, y, yaw, side, height]: near structure for the SLAM");
     d.param("frame_truth", &Params::frame_truth, "", "publish per-pixel labels and depth (costly PNGs)");
-    d.param("frame_truth_period_s", &Params::frame_truth_period_s, "s", "frame truth period (0: every frame)").min(0);
-    d.param("seed", &Params::seed, "1", "noise / drop / jitter seed (one per camera)").min(0);
-    d.param("texture_seed", &Params::texture_seed, "1", "world texture seed (same for every camera)").min(0);
-    d.param("fx_px", &Params::fx_px, "px", "focal length (640x480)").gt(0);
+    d.param("frame_truth_period_s", &Params::frame_truth_period_s, "s", "frame truth period (0: every frame)");
+    d.param("seed", &Params::seed, "1", "noise / drop / jitter seed (one per camera)");
+    d.param("texture_seed", &Params::texture_seed, "1", "world texture seed (same for every camera)");
+    d.param("fx_px", &Params::fx_px, "px", "focal length (640x480)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth", "poses to render from");
       p.writes<ros_msg::CompressedImage>("image", "rt/" + o.robot + "/camera/image/compressed", "sensor_stream");

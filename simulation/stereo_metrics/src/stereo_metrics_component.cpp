@@ -53,8 +53,8 @@ struct Params {
       for (double v : t) ok = ok && std::isfinite(v);
       c.require(ok, "targets", "each entry is a finite [x_m, y_m, z_m]");
     }
+    c.nested([&] { geometry.validate(); });
     c.throw_if_any();
-    geometry.validate();
   }
 };
 
@@ -79,17 +79,15 @@ class StereoMetricsComponent : public runtime::Component {
     d.param("robot", &Params::robot, "", "ground-truth robot carrying the rig (default: rig)");
     d.param("truth", &Params::truth, "",
             "params: the true targets are `targets`; topic: rt/sim/<rig>/targets_truth (the "
-            "simulated world's, e.g. sim_stereo_camera)")
-        .choices({"params", "topic"});
+            "simulated world's, e.g. sim_stereo_camera)");
     d.param("targets", &Params::targets, "m", "true target positions [[x, y, z], ...] (world)");
     d.param("target_ids", &Params::target_ids, "", "their ids, in order");
-    d.param("f_px", &Params::geometry, &RigGeometry::f_px, "px", "rectified focal length").gt(0);
+    d.param("f_px", &Params::geometry, &RigGeometry::f_px, "px", "rectified focal length");
     d.param("cx_px", &Params::geometry, &RigGeometry::cx_px, "px", "rectified principal point x");
     d.param("cy_px", &Params::geometry, &RigGeometry::cy_px, "px", "rectified principal point y");
-    d.param("width_px", &Params::geometry, &RigGeometry::width_px, "px", "image width").gt(0);
-    d.param("height_px", &Params::geometry, &RigGeometry::height_px, "px", "image height").gt(0);
-    d.param("baseline_m", &Params::geometry, &RigGeometry::baseline_m, "m", "stereo baseline")
-        .gt(0);
+    d.param("width_px", &Params::geometry, &RigGeometry::width_px, "px", "image width");
+    d.param("height_px", &Params::geometry, &RigGeometry::height_px, "px", "image height");
+    d.param("baseline_m", &Params::geometry, &RigGeometry::baseline_m, "m", "stereo baseline");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::StereoTargets>("targets", "rt/stereo/" + o.rig + "/targets", "state",
                                   "single-view triangulations");

@@ -57,8 +57,8 @@ struct Params {
     for (double v : rig_offset) c.require(std::isfinite(v), "rig_offset", "values must be finite");
     c.ge("period_s", period_s, 0.0);
     c.ge("seed", seed, std::int64_t{0});
+    c.nested([&] { proj.validate(); });
     c.throw_if_any();
-    proj.validate();
   }
 
   std::vector<TrueTarget> true_targets() const {
@@ -95,31 +95,29 @@ class StereoProjectorComponent : public runtime::Component {
     d.param(
         "rig_offset", &Params::rig_offset, "m, rad",
         "[x, y, z, roll, pitch, yaw] of the rig frame in the camera_pose frame (empty: the same)");
-    d.param("period_s", &Params::period_s, "s", "observation period (0: every ground-truth sample)")
-        .min(0);
-    d.param("seed", &Params::seed, "1", "seed of the detection noise").min(0);
+    d.param("period_s", &Params::period_s, "s",
+            "observation period (0: every ground-truth sample)");
+    d.param("seed", &Params::seed, "1", "seed of the detection noise");
     d.param("output", &Params::output, "",
             "observations topic (default rt/stereo/<rig>/observations)");
-    d.param("f_px", &Params::proj, &ProjectorOptions::f_px, "px", "rectified focal length").gt(0);
+    d.param("f_px", &Params::proj, &ProjectorOptions::f_px, "px", "rectified focal length");
     d.param("cx_px", &Params::proj, &ProjectorOptions::cx_px, "px", "rectified principal point x");
     d.param("cy_px", &Params::proj, &ProjectorOptions::cy_px, "px", "rectified principal point y");
-    d.param("baseline_m", &Params::proj, &ProjectorOptions::baseline_m, "m", "baseline").gt(0);
-    d.param("width", &Params::proj, &ProjectorOptions::width_px, "px", "image width").min(1);
-    d.param("height", &Params::proj, &ProjectorOptions::height_px, "px", "image height").min(1);
+    d.param("baseline_m", &Params::proj, &ProjectorOptions::baseline_m, "m", "baseline");
+    d.param("width", &Params::proj, &ProjectorOptions::width_px, "px", "image width")
+        .validated_as("width_px");
+    d.param("height", &Params::proj, &ProjectorOptions::height_px, "px", "image height")
+        .validated_as("height_px");
     d.param("round_to_pixel", &Params::proj, &ProjectorOptions::round_to_pixel, "",
             "round to pixel centres (seed 001 §11: quantization)");
     d.param("detection_sigma_px", &Params::proj, &ProjectorOptions::detection_sigma_px, "px",
-            "Gaussian noise per coordinate before rounding")
-        .min(0);
+            "Gaussian noise per coordinate before rounding");
     d.param("min_depth_m", &Params::proj, &ProjectorOptions::min_depth_m, "m",
-            "nearer targets are not seen")
-        .gt(0);
+            "nearer targets are not seen");
     d.param("max_depth_m", &Params::proj, &ProjectorOptions::max_depth_m, "m",
-            "farther targets are not seen")
-        .gt(0);
+            "farther targets are not seen");
     d.param("min_disparity_px", &Params::proj, &ProjectorOptions::min_disparity_px, "px",
-            "smaller disparities are not seen")
-        .min(0);
+            "smaller disparities are not seen");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::GroundTruth>("truth", "rt/sim/ground_truth", "truth", "true rig pose");
       p.writes<msg::StereoObservations>(

@@ -23,7 +23,8 @@ void ReferenceOptions::validate() const {
   c.in("dropout_probability", dropout_probability, 0.0, 1.0);
   c.ge("fov_margin_px", fov_margin_px, 0.0).finite("fov_margin_px", fov_margin_px);
   c.ge("max_attempts_per_point", max_attempts_per_point, 1);
-  c.finite("scale_drift_per_s", scale_drift_per_s);
+  // |rate| <= 0.1/s: a drift of 10 % per second already halves the scale in 5 s.
+  c.finite("scale_drift_per_s", scale_drift_per_s).in("scale_drift_per_s", scale_drift_per_s, -0.1, 0.1);
   c.finite("scale_drift_origin.x", scale_drift_origin.x())
       .finite("scale_drift_origin.y", scale_drift_origin.y())
       .finite("scale_drift_origin.z", scale_drift_origin.z());

@@ -32,7 +32,8 @@ void WorldOptions::validate() const {
     c.require(!n.empty(), "robot_names", "names must not be empty");
     c.require(seen.insert(n).second, "robot_names", "duplicate name '" + n + "'");
   }
-  c.gt("step_s", step_s, 0.0).le("step_s", step_s, 1.0);
+  // (0, 0.1 s]: the step must resolve the 20 Hz commands and the 0.5 m/s^2 acceleration limits.
+  c.in_open_closed("step_s", step_s, 0.0, 0.1);
   c.gt("command_timeout_s", command_timeout_s, 0.0).finite("command_timeout_s", command_timeout_s);
   c.ge("robot_radius_m", robot_radius_m, 0.0).finite("robot_radius_m", robot_radius_m);
   c.finite("room.x_min_m", room.x_min_m).finite("room.x_max_m", room.x_max_m);
@@ -57,13 +58,13 @@ void WorldOptions::validate() const {
                 "'" + n + "' is not one of robot_names");
     }
   }
+  c.nested([&] { camera.validate("world_sim.camera"); });
+  c.nested([&] { limits.validate(); });
+  c.nested([&] { target.validate(); });
+  c.nested([&] { placement.validate(); });
+  c.nested([&] { holonomic.validate(); });
+  c.nested([&] { pan.validate(); });
   c.throw_if_any();
-  camera.validate("world_sim.camera");
-  limits.validate();
-  target.validate();
-  placement.validate();
-  holonomic.validate();
-  pan.validate();
 }
 
 std::vector<geometry::Pose2D> initial_robot_poses(const WorldOptions& o,

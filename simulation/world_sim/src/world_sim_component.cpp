@@ -177,11 +177,19 @@ void WorldSimParams::validate() const {
   c.require(look_at.empty() || look_at.size() == 2, "look_at", "is [x_m, y_m] or empty");
   c.require(room.empty() || room.size() == 4, "room", "is [x_min_m, x_max_m, y_min_m, y_max_m] or empty");
   c.require(!(mocap && reference), "mocap", "and reference both publish rt/<r>/pose: enable one of them");
-  c.throw_if_any();
+  // What only this binding uses (the cores' rules are theirs, below).
+  c.ge("random_walk_seed", random_walk_seed, std::int64_t{0}).ge("seed", seed, std::int64_t{0});
+  c.gt("fx_px", fx_px, 0.0);  // before the camera model is built from it
+  c.gt("camera_height_m", camera_height_m, 0.0);
+  c.ge("end_delay_s", end_delay_s, 0.0);
+  c.gt("mocap_period_s", mocap_period_s, 0.0);
+  c.ge("mocap_position_sigma_m", mocap_position_sigma_m, 0.0).ge("mocap_angle_sigma_deg", mocap_angle_sigma_deg, 0.0);
+  c.throw_if_any();  // world_options() reads initial_poses, look_at and room
   const WorldOptions w = world_options(*this, Time{0});
-  w.validate();
+  c.nested([&] { w.validate(); });
+  c.nested([&] { reference_options(*this).validate(); });
+  c.throw_if_any();
   TargetPath(w.target, w.room);  // the path must fit in the room
-  reference_options(*this).validate();
 }
 
 class WorldSimComponent : public runtime::Component {
@@ -191,60 +199,60 @@ class WorldSimComponent : public runtime::Component {
   static void declare(runtime::ComponentDecl<Options>& d) {
     d.doc("simulated world (seed 000 §IV): unicycle robots with iRobot Create limits, the moving target, "
           "ground truth, and a CoSLAM stand-in publishing noisy poses and dynamic points");
-    d.param("robots", &Options::robots, "", "robot names (topics rt/<name>/...)");
-    d.param("step_s", &Options::step_s, "s", "integration step (fixed)").range_open_closed(0, 0.1);
-    d.param("truth_period_s", &Options::truth_period_s, "s", "ground truth publication period").gt(0);
-    d.param("command_timeout_s", &Options::command_timeout_s, "s", "older commands are not executed: the robot stops").gt(0);
-    d.param("max_speed_mps", &Options::max_speed_mps, "m/s", "|v| limit (Create 1: 0.5)").gt(0);
-    d.param("max_wheel_speed_mps", &Options::max_wheel_speed_mps, "m/s", "per-wheel speed limit").gt(0);
-    d.param("wheel_base_m", &Options::wheel_base_m, "m", "distance between the wheels").gt(0);
-    d.param("max_omega_rad_s", &Options::max_omega_rad_s, "rad/s", "|ω| limit").gt(0);
-    d.param("max_linear_accel_mps2", &Options::max_linear_accel_mps2, "m/s^2", "|dv/dt| limit").gt(0);
-    d.param("max_angular_accel_rad_s2", &Options::max_angular_accel_rad_s2, "rad/s^2", "|dω/dt| limit").gt(0);
+    d.param("robots", &Options::robots, "", "robot names (topics rt/<name>/...)").validated_as("robot_names");
+    d.param("step_s", &Options::step_s, "s", "integration step (fixed)");
+    d.param("truth_period_s", &Options::truth_period_s, "s", "ground truth publication period");
+    d.param("command_timeout_s", &Options::command_timeout_s, "s", "older commands are not executed: the robot stops");
+    d.param("max_speed_mps", &Options::max_speed_mps, "m/s", "|v| limit (Create 1: 0.5)");
+    d.param("max_wheel_speed_mps", &Options::max_wheel_speed_mps, "m/s", "per-wheel speed limit");
+    d.param("wheel_base_m", &Options::wheel_base_m, "m", "distance between the wheels");
+    d.param("max_omega_rad_s", &Options::max_omega_rad_s, "rad/s", "|ω| limit");
+    d.param("max_linear_accel_mps2", &Options::max_linear_accel_mps2, "m/s^2", "|dv/dt| limit");
+    d.param("max_angular_accel_rad_s2", &Options::max_angular_accel_rad_s2, "rad/s^2", "|dω/dt| limit");
     d.param("target_path", &Options::target_path, "", "target path")
         .choices({"rectangle", "figure_eight", "random_walk", "stationary"});
-    d.param("target_speed_mps", &Options::target_speed_mps, "m/s", "target speed along its path (paper: 0.06)").gt(0);
-    d.param("target_start_delay_s", &Options::target_start_delay_s, "s", "target waits this long before driving").min(0);
-    d.param("target_laps", &Options::target_laps, "1", "times around a closed path").range(1, 100);
-    d.param("rectangle_length_m", &Options::rectangle_length_m, "m", "rectangle side along +x").gt(0);
-    d.param("rectangle_width_m", &Options::rectangle_width_m, "m", "rectangle side along +y").gt(0);
-    d.param("random_walk_seed", &Options::random_walk_seed, "1", "seed of the random-walk path").min(0);
-    d.param("target_height_m", &Options::target_height_m, "m", "target height (paper: 0.86)").gt(0);
-    d.param("target_radius_m", &Options::target_radius_m, "m", "target prism circumradius").gt(0);
-    d.param("fx_px", &Options::fx_px, "px", "camera focal length (640x480)").gt(0);
-    d.param("camera_height_m", &Options::camera_height_m, "m", "optical centre above the floor").gt(0);
-    d.param("desired_ratio", &Options::desired_ratio, "1", "sets the initial stand-off d̂_T (eq. 3)").range_open_closed(0, 1);
-    d.param("neighbour_angle_deg", &Options::neighbour_angle_deg, "deg", "sets the initial spacing d̂_N (eq. 4)").range_open(0, 180);
-    d.param("look_at", &Options::look_at, "m", "[x, y] the cameras aim at when placed side by side (default: the target's start)");
-    d.param("initial_poses", &Options::initial_poses, "m, m, deg", "explicit [x, y, yaw] per robot (default: side by side)");
+    d.param("target_speed_mps", &Options::target_speed_mps, "m/s", "target speed along its path (paper: 0.06)").validated_as("target.speed_mps");
+    d.param("target_start_delay_s", &Options::target_start_delay_s, "s", "target waits this long before driving").validated_as("target.start_delay_s");
+    d.param("target_laps", &Options::target_laps, "1", "times around a closed path").validated_as("target.laps");
+    d.param("rectangle_length_m", &Options::rectangle_length_m, "m", "rectangle side along +x");
+    d.param("rectangle_width_m", &Options::rectangle_width_m, "m", "rectangle side along +y");
+    d.param("random_walk_seed", &Options::random_walk_seed, "1", "seed of the random-walk path");
+    d.param("target_height_m", &Options::target_height_m, "m", "target height (paper: 0.86)").validated_as("target_model.height_m");
+    d.param("target_radius_m", &Options::target_radius_m, "m", "target prism circumradius").validated_as("target_model.radius_m");
+    d.param("fx_px", &Options::fx_px, "px", "camera focal length (640x480)");
+    d.param("camera_height_m", &Options::camera_height_m, "m", "optical centre above the floor");
+    d.param("desired_ratio", &Options::desired_ratio, "1", "sets the initial stand-off d̂_T (eq. 3)");
+    d.param("neighbour_angle_deg", &Options::neighbour_angle_deg, "deg", "sets the initial spacing d̂_N (eq. 4)").validated_as("placement.neighbour_angle_rad");
+    d.param("look_at", &Options::look_at, "m", "[x, y] the cameras aim at when placed side by side (default: the target's start)").validated_as("look_at.x").validated_as("look_at.y");
+    d.param("initial_poses", &Options::initial_poses, "m, m, deg", "explicit [x, y, yaw] per robot (default: side by side)").validated_as("placement.explicit_poses");
     d.param("stop_when_path_completed", &Options::stop_when_path_completed, "", "end the run when the target path is done");
-    d.param("end_delay_s", &Options::end_delay_s, "s", "keep running this long after the path is done").min(0);
+    d.param("end_delay_s", &Options::end_delay_s, "s", "keep running this long after the path is done");
     d.param("reference", &Options::reference, "", "publish CoSLAM-like poses and dynamic points from ground truth");
-    d.param("seed", &Options::seed, "1", "seed of the reference source noise").min(0);
-    d.param("frame_period_s", &Options::frame_period_s, "s", "reference source frame period (camera rate)").gt(0);
-    d.param("latency_s", &Options::latency_s, "s", "reference outputs delayed by this (SLAM latency)").min(0);
-    d.param("pose_position_sigma_m", &Options::pose_position_sigma_m, "m", "pose noise per axis").min(0);
-    d.param("pose_yaw_sigma_deg", &Options::pose_yaw_sigma_deg, "deg", "pose yaw noise").min(0);
-    d.param("num_points", &Options::num_points, "1", "dynamic points per frame").range(1, 10000);
-    d.param("point_sigma_m", &Options::point_sigma_m, "m", "dynamic point noise per axis").min(0);
-    d.param("outlier_fraction", &Options::outlier_fraction, "1", "fraction of points that are outliers").range(0, 1);
-    d.param("dropout_probability", &Options::dropout_probability, "1", "probability of a frame without points").range(0, 1);
-    d.param("scale_drift_per_s", &Options::scale_drift_per_s, "1/s", "SLAM scale drift rate (s(t) = 1 + rate·t)").range(-0.1, 0.1);
-    d.param("holonomic", &Options::holonomic, "", "robots that are holonomic camera bodies taking rt/<r>/goal_pose (seed 001 §11)");
-    d.param("holonomic_speed_mps", &Options::holonomic_speed_mps, "m/s", "holonomic body speed limit").gt(0);
-    d.param("holonomic_yaw_rate_deg_s", &Options::holonomic_yaw_rate_deg_s, "deg/s", "holonomic body turn-rate limit").gt(0);
-    d.param("min_lift_m", &Options::min_lift_m, "m", "holonomic body: lowest commanded lift (goal z)").range(-10, 0);
-    d.param("max_lift_m", &Options::max_lift_m, "m", "holonomic body: highest commanded lift (goal z)").range(0, 10);
-    d.param("pan", &Options::pan, "", "robots whose camera sits on a pan joint, on rt/<r>/pan/* (seed 001 §12)");
+    d.param("seed", &Options::seed, "1", "seed of the reference source noise");
+    d.param("frame_period_s", &Options::frame_period_s, "s", "reference source frame period (camera rate)");
+    d.param("latency_s", &Options::latency_s, "s", "reference outputs delayed by this (SLAM latency)");
+    d.param("pose_position_sigma_m", &Options::pose_position_sigma_m, "m", "pose noise per axis");
+    d.param("pose_yaw_sigma_deg", &Options::pose_yaw_sigma_deg, "deg", "pose yaw noise").validated_as("pose_yaw_sigma_rad");
+    d.param("num_points", &Options::num_points, "1", "dynamic points per frame");
+    d.param("point_sigma_m", &Options::point_sigma_m, "m", "dynamic point noise per axis");
+    d.param("outlier_fraction", &Options::outlier_fraction, "1", "fraction of points that are outliers");
+    d.param("dropout_probability", &Options::dropout_probability, "1", "probability of a frame without points");
+    d.param("scale_drift_per_s", &Options::scale_drift_per_s, "1/s", "SLAM scale drift rate (s(t) = 1 + rate·t)");
+    d.param("holonomic", &Options::holonomic, "", "robots that are holonomic camera bodies taking rt/<r>/goal_pose (seed 001 §11)").validated_as("holonomic_robots");
+    d.param("holonomic_speed_mps", &Options::holonomic_speed_mps, "m/s", "holonomic body speed limit").validated_as("holonomic.max_speed_mps");
+    d.param("holonomic_yaw_rate_deg_s", &Options::holonomic_yaw_rate_deg_s, "deg/s", "holonomic body turn-rate limit").validated_as("holonomic.max_yaw_rate_rad_s");
+    d.param("min_lift_m", &Options::min_lift_m, "m", "holonomic body: lowest commanded lift (goal z)").validated_as("holonomic.min_lift_m");
+    d.param("max_lift_m", &Options::max_lift_m, "m", "holonomic body: highest commanded lift (goal z)").validated_as("holonomic.max_lift_m");
+    d.param("pan", &Options::pan, "", "robots whose camera sits on a pan joint, on rt/<r>/pan/* (seed 001 §12)").validated_as("pan_robots");
     d.param("pan_min_deg", &Options::pan_min_deg, "deg", "pan commands below are refused");
-    d.param("pan_max_deg", &Options::pan_max_deg, "deg", "pan commands above are refused");
-    d.param("pan_rate_deg_s", &Options::pan_rate_deg_s, "deg/s", "pan joint speed limit").gt(0);
-    d.param("pan_accel_deg_s2", &Options::pan_accel_deg_s2, "deg/s^2", "pan joint acceleration limit").gt(0);
+    d.param("pan_max_deg", &Options::pan_max_deg, "deg", "pan commands above are refused").validated_as("pan.max_angle_rad");
+    d.param("pan_rate_deg_s", &Options::pan_rate_deg_s, "deg/s", "pan joint speed limit").validated_as("pan.max_rate_rad_s");
+    d.param("pan_accel_deg_s2", &Options::pan_accel_deg_s2, "deg/s^2", "pan joint acceleration limit").validated_as("pan.max_accel_rad_s2");
     d.param("camera_yaw_offset_deg", &Options::camera_yaw_offset_deg, "deg", "camera (pan zero) relative to the heading (seed 000: 90)");
     d.param("mocap", &Options::mocap, "", "publish rt/<r>/pose and rt/<r>/camera/pose from truth (OptiTrack stand-in)");
-    d.param("mocap_period_s", &Options::mocap_period_s, "s", "mocap pose period (OptiTrack: 100 Hz)").gt(0);
-    d.param("mocap_position_sigma_m", &Options::mocap_position_sigma_m, "m", "mocap position noise per axis").min(0);
-    d.param("mocap_angle_sigma_deg", &Options::mocap_angle_sigma_deg, "deg", "mocap orientation noise per axis").min(0);
+    d.param("mocap_period_s", &Options::mocap_period_s, "s", "mocap pose period (OptiTrack: 100 Hz)");
+    d.param("mocap_position_sigma_m", &Options::mocap_position_sigma_m, "m", "mocap position noise per axis");
+    d.param("mocap_angle_sigma_deg", &Options::mocap_angle_sigma_deg, "deg", "mocap orientation noise per axis");
     d.param("room", &Options::room, "m", "[x_min, x_max, y_min, y_max] of the walls (default: the lab room)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       for (const auto& r : o.robots) {

@@ -1,6 +1,6 @@
 # expect: 9: unknown parameter 'colour'
 # expect: 10: unknown component type 'nope'
-# expect: 13: parameter 'period_s' = 0: must be > 0
+# expect: 13: ticker.period_s = 0: must be > 0
 system: t
 domain: 3
 hosts:

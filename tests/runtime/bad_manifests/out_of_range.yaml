@@ -1,4 +1,4 @@
-# expect: 8: parameter 'count' = 12: must be in [0, 10]
+# expect: 8: ticker.count = 12: must be in [0, 10]
 system: t
 domain: 3
 hosts:

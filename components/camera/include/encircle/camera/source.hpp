@@ -43,7 +43,8 @@ struct SourceOptions {
   int height_px = 0;   ///< device: requested height (0 = driver default)
   std::string fourcc;  ///< device: pixel format, e.g. "MJPG" or "YUYV" (empty = driver default)
 
-  /// Throws InvalidArgument naming every broken rule ("camera.source.fps = -1: must be >= 0").
+  /// Throws InvalidArgument naming every broken rule ("camera.source.fps = -1: must be in [0,
+  /// 1000]").
   void validate() const;
 };
 

@@ -3,10 +3,18 @@
 /// Option validation in the style of ceres' OPTION_GE: one function per options struct collects
 /// every broken rule, each naming the field ("orbit_controller.desired_ratio = 1.4: must be in
 /// (0, 1]"). Libraries never exit(); they return or throw these messages.
+///
+/// Each option rule has one owner: the options struct's validate(), written with an
+/// OptionChecker. It throws OptionError, which carries every broken rule with the option's name,
+/// so a caller that knows where an option came from (the component registry knows each manifest
+/// key's file:line) can point at it. The same validate() documents its rules: run under a
+/// RuleRecording, the checker records each rule ("> 0", "in [1, 100]") instead of failing, and
+/// `encircle components` prints what was recorded — a range is written once, in validate().
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace encircle {
@@ -17,54 +25,184 @@ class InvalidArgument : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+namespace detail {
+inline std::string option_name(const std::string& scope, const std::string& field) {
+  std::string f;
+  int depth = 0;
+  for (char ch : field) {
+    if (ch == '[') ++depth;
+    else if (ch == ']') --depth;
+    else if (depth == 0) f += ch;
+  }
+  return scope.empty() ? f : scope + "." + f;
+}
+}  // namespace detail
+
+/// One broken rule: where (scope "camera.source", field "fps" or "k[0]") and the full message
+/// ("camera.source.fps = 0: must be > 0").
+struct OptionIssue {
+  std::string scope;
+  std::string field;
+  std::string message;
+  /// scope.field without element indices ("k[0]" -> "sim_camera.renderer.camera.k",
+  /// "balls[2].hsv" -> "stereo_target.balls.hsv").
+  std::string option() const { return detail::option_name(scope, field); }
+};
+
+/// The options broke one or more rules; issues() names each option. what() lists the messages,
+/// one per line (the text InvalidArgument always had).
+class OptionError : public InvalidArgument {
+ public:
+  explicit OptionError(std::vector<OptionIssue> issues)
+      : InvalidArgument(join(issues)), issues_(std::move(issues)) {}
+  const std::vector<OptionIssue>& issues() const { return issues_; }
+
+ private:
+  static std::string join(const std::vector<OptionIssue>& issues) {
+    std::string msg;
+    for (const auto& i : issues) msg += (msg.empty() ? "" : "\n") + i.message;
+    return msg;
+  }
+  std::vector<OptionIssue> issues_;
+};
+
+/// A rule as validate() states it: scope.field and the rule text ("> 0", "in [1, 100]",
+/// "must be > stop_radius_m (the arrival hysteresis)").
+struct OptionRule {
+  std::string scope;
+  std::string field;
+  std::string rule;
+  std::string option() const { return detail::option_name(scope, field); }
+};
+
+namespace detail {
+inline thread_local std::vector<OptionRule>* option_rule_sink = nullptr;
+}  // namespace detail
+
+/// While alive (on this thread), every OptionChecker records the rules it is asked to check and
+/// throw_if_any() does not throw: `RuleRecording r; Options{}.validate(); r.rules()` lists the
+/// rules of the options struct (those on the paths the given values take).
+class RuleRecording {
+ public:
+  RuleRecording() : previous_(detail::option_rule_sink) { detail::option_rule_sink = &rules_; }
+  ~RuleRecording() { detail::option_rule_sink = previous_; }
+  RuleRecording(const RuleRecording&) = delete;
+  RuleRecording& operator=(const RuleRecording&) = delete;
+  const std::vector<OptionRule>& rules() const { return rules_; }
+
+ private:
+  std::vector<OptionRule> rules_;
+  std::vector<OptionRule>* previous_;
+};
+
 /// Collects broken rules of one options struct; throw_if_any() reports them all at once.
 class OptionChecker {
  public:
   explicit OptionChecker(std::string scope) : scope_(std::move(scope)) {}
 
   template <class T>
-  OptionChecker& ge(const char* field, T v, T lo) {
-    if (!(v >= lo)) fail(field, v, "must be >= " + str(lo));
-    return *this;
+  OptionChecker& ge(const std::string& field, T v, T lo) {
+    return check(field, v, v >= lo, ">= " + str(lo));
   }
   template <class T>
-  OptionChecker& gt(const char* field, T v, T lo) {
-    if (!(v > lo)) fail(field, v, "must be > " + str(lo));
-    return *this;
+  OptionChecker& gt(const std::string& field, T v, T lo) {
+    return check(field, v, v > lo, "> " + str(lo));
   }
   template <class T>
-  OptionChecker& le(const char* field, T v, T hi) {
-    if (!(v <= hi)) fail(field, v, "must be <= " + str(hi));
-    return *this;
+  OptionChecker& le(const std::string& field, T v, T hi) {
+    return check(field, v, v <= hi, "<= " + str(hi));
   }
   template <class T>
-  OptionChecker& lt(const char* field, T v, T hi) {
-    if (!(v < hi)) fail(field, v, "must be < " + str(hi));
-    return *this;
+  OptionChecker& lt(const std::string& field, T v, T hi) {
+    return check(field, v, v < hi, "< " + str(hi));
   }
   /// lo <= v <= hi
   template <class T>
-  OptionChecker& in(const char* field, T v, T lo, T hi) {
-    if (!(v >= lo && v <= hi)) fail(field, v, "must be in [" + str(lo) + ", " + str(hi) + "]");
+  OptionChecker& in(const std::string& field, T v, T lo, T hi) {
+    return check(field, v, v >= lo && v <= hi, "in [" + str(lo) + ", " + str(hi) + "]");
+  }
+  /// lo < v <= hi
+  template <class T>
+  OptionChecker& in_open_closed(const std::string& field, T v, T lo, T hi) {
+    return check(field, v, v > lo && v <= hi, "in (" + str(lo) + ", " + str(hi) + "]");
+  }
+  /// lo <= v < hi
+  template <class T>
+  OptionChecker& in_closed_open(const std::string& field, T v, T lo, T hi) {
+    return check(field, v, v >= lo && v < hi, "in [" + str(lo) + ", " + str(hi) + ")");
+  }
+  /// lo < v < hi
+  template <class T>
+  OptionChecker& in_open(const std::string& field, T v, T lo, T hi) {
+    return check(field, v, v > lo && v < hi, "in (" + str(lo) + ", " + str(hi) + ")");
+  }
+  /// Every element lo <= v[i] <= hi (reported as field[i]).
+  template <class T>
+  OptionChecker& each_in(const std::string& field, const std::vector<T>& v, T lo, T hi) {
+    const std::string rule = "in [" + str(lo) + ", " + str(hi) + "]";
+    record(field, "each " + rule);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!(v[i] >= lo && v[i] <= hi)) fail(field + "[" + std::to_string(i) + "]", v[i], "must be " + rule);
+    }
     return *this;
   }
-  OptionChecker& finite(const char* field, double v) {
+  /// Every element v[i] >= lo.
+  template <class T>
+  OptionChecker& each_ge(const std::string& field, const std::vector<T>& v, T lo) {
+    const std::string rule = ">= " + str(lo);
+    record(field, "each " + rule);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!(v[i] >= lo)) fail(field + "[" + std::to_string(i) + "]", v[i], "must be " + rule);
+    }
+    return *this;
+  }
+  /// Every element v[i] > lo.
+  template <class T>
+  OptionChecker& each_gt(const std::string& field, const std::vector<T>& v, T lo) {
+    const std::string rule = "> " + str(lo);
+    record(field, "each " + rule);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!(v[i] > lo)) fail(field + "[" + std::to_string(i) + "]", v[i], "must be " + rule);
+    }
+    return *this;
+  }
+  /// Not a rule users set (parsing already refuses non-finite numbers): not recorded.
+  OptionChecker& finite(const std::string& field, double v) {
     if (!std::isfinite(v)) fail(field, v, "must be finite");
     return *this;
   }
-  OptionChecker& require(bool ok, const char* field, const std::string& rule) {
-    if (!ok) errors_.push_back(scope_ + "." + field + ": " + rule);
+  /// A rule in words ("must name the robot", "must be > stop_radius_m").
+  OptionChecker& require(bool ok, const std::string& field, const std::string& rule) {
+    record(field, rule);
+    if (!ok) issues_.push_back({scope_, field, scope_ + "." + field + ": " + rule});
     return *this;
   }
 
-  bool ok() const { return errors_.empty(); }
-  const std::vector<std::string>& errors() const { return errors_; }
-  /// Throws InvalidArgument listing every broken rule, one per line.
+  /// Runs another options struct's validate() (`[&] { core.validate(); }`) and keeps its broken
+  /// rules with these, so one error lists both.
+  template <class F>
+  OptionChecker& nested(F&& validate) {
+    try {
+      validate();
+    } catch (const OptionError& e) {
+      issues_.insert(issues_.end(), e.issues().begin(), e.issues().end());
+    }
+    return *this;
+  }
+
+  bool ok() const { return issues_.empty(); }
+  /// The messages, one per broken rule.
+  std::vector<std::string> errors() const {
+    std::vector<std::string> out;
+    for (const auto& i : issues_) out.push_back(i.message);
+    return out;
+  }
+  const std::vector<OptionIssue>& issues() const { return issues_; }
+  /// Throws OptionError listing every broken rule, one per line (not while a RuleRecording is
+  /// alive: it records rules, it does not judge values).
   void throw_if_any() const {
-    if (errors_.empty()) return;
-    std::string msg;
-    for (const auto& e : errors_) msg += (msg.empty() ? "" : "\n") + e;
-    throw InvalidArgument(msg);
+    if (issues_.empty() || detail::option_rule_sink) return;
+    throw OptionError(issues_);
   }
 
  private:
@@ -75,11 +213,20 @@ class OptionChecker {
     return os.str();
   }
   template <class T>
-  void fail(const char* field, T v, const std::string& rule) {
-    errors_.push_back(scope_ + "." + field + " = " + str(v) + ": " + rule);
+  OptionChecker& check(const std::string& field, T v, bool ok, const std::string& rule) {
+    record(field, rule);
+    if (!ok) fail(field, v, "must be " + rule);
+    return *this;
+  }
+  void record(const std::string& field, const std::string& rule) const {
+    if (detail::option_rule_sink) detail::option_rule_sink->push_back({scope_, field, rule});
+  }
+  template <class T>
+  void fail(const std::string& field, T v, const std::string& rule) {
+    issues_.push_back({scope_, field, scope_ + "." + field + " = " + str(v) + ": " + rule});
   }
   std::string scope_;
-  std::vector<std::string> errors_;
+  std::vector<OptionIssue> issues_;
 };
 
 }  // namespace encircle

@@ -1,9 +1,12 @@
 #pragma once
 /// @file
 /// Component parameters: each component declares its options struct once (name, member, unit,
-/// doc, range); the same declaration parses and validates YAML (rejecting unknown keys, wrong
-/// types and out-of-range values with file:line), and documents the component
-/// (`encircle components`). No YAML types appear here: the manifest loader hands over ParamNode.
+/// doc, choices); the same declaration parses YAML (rejecting unknown keys and wrong types with
+/// file:line) and documents the component (`encircle components`). Ranges are not declared here:
+/// they belong to the options struct's validate() (encircle/core/check.hpp), whose OptionError
+/// names each broken option; the registry reports it at that manifest key's file:line and
+/// derives the documented rule from the same validate(). No YAML types appear here: the
+/// manifest loader hands over ParamNode.
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -150,11 +153,16 @@ std::optional<std::string> parse_value(const ParamNode& n, T& out) {
 /// Type-erased parameter field: parse into / format from an options object.
 struct FieldInfo {
   ParamSpec spec;
+  /// Further names validate() knows this option by (scope.field, e.g. "geometric_median.tolerance");
+  /// the parameter's own name always matches "<any scope>.<name>".
+  std::vector<std::string> validated_as;
   std::function<void(void* options, const ParamNode& value, std::vector<Diagnostic>& errors)> parse;
   std::function<std::string(const void* options)> format;
 };
 
-/// Fluent declaration of one field: ranges, choices, required.
+/// Fluent declaration of one field: choices, required, the name validate() uses. range(),
+/// min(), gt(), max() are the older way (a second owner of the rule next to validate()); they
+/// remain only for components not converted yet (coslam, feature_tracker): do not add new ones.
 template <class O, class T>
 class FieldDecl {
  public:
@@ -176,6 +184,12 @@ class FieldDecl {
     for (std::size_t i = 0; i < choices_.size(); ++i) r += (i ? ", " : "") + choices_[i];
     info_->spec.rule = r;
     rebuild();
+    return *this;
+  }
+  /// validate() names this option differently ("scope.field" or "field"): an OptionIssue with
+  /// that name is reported at this parameter's manifest line, and its rule documents it.
+  FieldDecl& validated_as(std::string option) {
+    info_->validated_as.push_back(std::move(option));
     return *this;
   }
   /// The manifest must give this parameter (no usable default).
@@ -268,10 +282,51 @@ class ParamDecl {
     return add<T>(std::move(name), std::move(unit), std::move(doc),
                   [outer, inner](O& o) -> T& { return (o.*outer).*inner; });
   }
+  /// Two levels down: param("fps", &Params::camera, &CameraOptions::source, &SourceOptions::fps, ...).
+  template <class S1, class S2, class T>
+  FieldDecl<O, T> param(std::string name, S1 O::*outer, S2 S1::*middle, T S2::*inner, std::string unit,
+                        std::string doc) {
+    return add<T>(std::move(name), std::move(unit), std::move(doc),
+                  [outer, middle, inner](O& o) -> T& { return ((o.*outer).*middle).*inner; });
+  }
   /// A parameter reached through any accessor (deeper nesting).
   template <class T>
   FieldDecl<O, T> param_at(std::string name, std::function<T&(O&)> access, std::string unit, std::string doc) {
     return add<T>(std::move(name), std::move(unit), std::move(doc), std::move(access));
+  }
+  /// A parameter whose manifest value is one of a few names, stored as the core's enum:
+  /// choice("law", [](P& p) -> Law& { return p.core.law; }, doc, {{"pid", Law::kPid}, ...}).
+  template <class E>
+  void choice(std::string name, std::function<E&(O&)> access, std::string doc,
+              std::vector<std::pair<std::string, E>> names) {
+    FieldInfo f;
+    f.spec.name = name;
+    f.spec.type = "string";
+    f.spec.doc = std::move(doc);
+    std::string rule = "one of ";
+    for (std::size_t i = 0; i < names.size(); ++i) rule += (i ? ", " : "") + names[i].first;
+    f.spec.rule = rule;
+    f.parse = [access, names, name, rule](void* o, const ParamNode& n, std::vector<Diagnostic>& errors) {
+      if (n.kind != ParamNode::Kind::kScalar) {
+        errors.push_back(n.error("parameter '" + name + "': expected a string"));
+        return;
+      }
+      for (const auto& [text, value] : names) {
+        if (text == n.scalar) {
+          access(*static_cast<O*>(o)) = value;
+          return;
+        }
+      }
+      errors.push_back(n.error("parameter '" + name + "' = '" + n.scalar + "': must be " + rule));
+    };
+    f.format = [access, names](const void* o) -> std::string {
+      const E& v = access(*const_cast<O*>(static_cast<const O*>(o)));
+      for (const auto& [text, value] : names) {
+        if (value == v) return '"' + text + '"';
+      }
+      return "?";
+    };
+    fields_.push_back(std::move(f));
   }
   /// A parameter with its own parser (lists of maps and other structures).
   void custom(std::string name, std::string type, std::string doc,

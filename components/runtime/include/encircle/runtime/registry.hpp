@@ -11,6 +11,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,8 @@ struct ComponentType {
   std::string name;
   std::string doc;
   std::deque<FieldInfo> fields;
+  /// The rules the options' validate() checks on the defaults (where describe()'s rules come from).
+  std::vector<OptionRule> option_rules;
   std::function<std::any()> make_defaults;
   /// Parses a params map into options (starting from defaults); collects diagnostics.
   std::function<std::any(const ParamNode& params, std::vector<Diagnostic>& errors)> parse;
@@ -67,17 +70,32 @@ class Registry {
       const O defaults{};
       for (auto& f : t.fields) f.spec.default_text = f.format(&defaults);
     }
+    if constexpr (HasValidate<O>) {
+      // The documented rules come from validate() itself (run on the defaults, recording).
+      RuleRecording recording;
+      try {
+        O{}.validate();
+      } catch (const std::exception&) {
+        // a rule outside the checker refused the defaults (required fields empty): the rules
+        // recorded so far still document the options
+      }
+      t.option_rules = recording.rules();
+      attach_rules(t.fields, t.option_rules);
+    }
     t.make_defaults = [] { return std::any(O{}); };
     t.parse = [decl, type_name](const ParamNode& params, std::vector<Diagnostic>& errors) -> std::any {
       O o{};
-      parse_fields(type_name, decl->fields(), &o, params, errors);
+      std::set<std::string> failed;  // keys whose value was refused (the default stayed)
+      const std::size_t parse_errors = errors.size();
+      parse_fields(type_name, decl->fields(), &o, params, errors, &failed);
       if constexpr (HasValidate<O>) {
-        if (errors.empty()) {
-          try {
-            o.validate();
-          } catch (const std::exception& e) {
-            errors.push_back(params.error(type_name + ": " + e.what()));
-          }
+        const bool parsed = errors.size() == parse_errors;
+        try {
+          o.validate();
+        } catch (const OptionError& e) {
+          report_option_issues(type_name, decl->fields(), params, e.issues(), failed, parsed, errors);
+        } catch (const std::exception& e) {
+          if (parsed) errors.push_back(params.error(type_name + ": " + e.what()));
         }
       }
       return std::any(std::move(o));
@@ -97,9 +115,23 @@ class Registry {
   }
   const std::map<std::string, ComponentType>& types() const { return types_; }
 
-  /// Shared by all types: unknown keys, required fields, per-field parsing.
+  /// Shared by all types: unknown keys, required fields, per-field parsing. `failed` (optional)
+  /// receives the names of parameters that were refused or are missing though required.
   static void parse_fields(const std::string& type_name, const std::deque<FieldInfo>& fields, void* options,
-                           const ParamNode& params, std::vector<Diagnostic>& errors);
+                           const ParamNode& params, std::vector<Diagnostic>& errors,
+                           std::set<std::string>* failed = nullptr);
+  /// The parameter an option named by validate() ("camera.source.fps", "k[0]") is: the one
+  /// whose name (or validated_as name) is the option's last dotted components; nullptr if none.
+  static const FieldInfo* field_of_option(const std::deque<FieldInfo>& fields, const std::string& option);
+  /// Each issue of validate() as a diagnostic at the manifest line of its key; at the params
+  /// node, saying "default", when the key was not given; issues of keys already refused by
+  /// parsing are dropped, and issues naming no parameter are kept only when parsing succeeded.
+  static void report_option_issues(const std::string& type_name, const std::deque<FieldInfo>& fields,
+                                   const ParamNode& params, const std::vector<OptionIssue>& issues,
+                                   const std::set<std::string>& failed, bool parsed,
+                                   std::vector<Diagnostic>& errors);
+  /// Adds each recorded rule to the documented rule of its parameter.
+  static void attach_rules(std::deque<FieldInfo>& fields, const std::vector<OptionRule>& rules);
 
  private:
   std::map<std::string, ComponentType> types_;

@@ -37,6 +37,10 @@ struct IoResult {
 
 /// The termios speed constant for a baud rate; throws SerialError for a rate termios lacks.
 unsigned baud_constant(int baud);
+/// True for the rates baud_constant() knows; kSupportedBauds lists them for messages.
+bool is_supported_baud(int baud);
+inline constexpr const char* kSupportedBauds =
+    "one of 1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400";
 
 /// Owns one open serial file descriptor (closed in the destructor). Not thread-safe.
 class SerialPort {
