@@ -30,9 +30,12 @@ inline std::string option_name(const std::string& scope, const std::string& fiel
   std::string f;
   int depth = 0;
   for (char ch : field) {
-    if (ch == '[') ++depth;
-    else if (ch == ']') --depth;
-    else if (depth == 0) f += ch;
+    if (ch == '[')
+      ++depth;
+    else if (ch == ']')
+      --depth;
+    else if (depth == 0)
+      f += ch;
   }
   return scope.empty() ? f : scope + "." + f;
 }
@@ -142,7 +145,8 @@ class OptionChecker {
     const std::string rule = "in [" + str(lo) + ", " + str(hi) + "]";
     record(field, "each " + rule);
     for (std::size_t i = 0; i < v.size(); ++i) {
-      if (!(v[i] >= lo && v[i] <= hi)) fail(field + "[" + std::to_string(i) + "]", v[i], "must be " + rule);
+      if (!(v[i] >= lo && v[i] <= hi))
+        fail(field + "[" + std::to_string(i) + "]", v[i], "must be " + rule);
     }
     return *this;
   }
