@@ -37,6 +37,7 @@ const std::map<std::string, Params>& samples() {
        {{"calibration_dir", "calibration/rig"}}},  // read in on_configure, not here
       {"stereo_metrics",
        {{"rig", "stereo"}, {"targets", "[[1.0, 0.0, 0.5]]"}, {"target_ids", "[ball/red]"}}},
+      {"sim_stereo_camera", {{"rig", "stereo"}, {"balls", "[[1.0, 0.0, 0.5]]"}}},
       {"stereo_projector", {{"targets", "[[1.0, 0.0, 0.5]]"}}},
   };
   return s;
@@ -150,6 +151,10 @@ TEST(OptionRules, ABrokenRuleIsReportedAtItsKeysLine) {
        "world_sim.holonomic_robots: 'nobody' is not one of robot_names"},
       {"world_sim", "pan", "[nobody]", "world_sim.pan_robots: 'nobody' is not one of robot_names"},
       {"world_sim", "pan_max_deg", "-200", "world_sim.pan.max_angle_rad: must be > min_angle_rad"},
+      // Params::validate and the rig geometry own these (the declarations have no rule)
+      {"stereo_metrics", "truth", "bogus",
+       "stereo_metrics.truth: \"bogus\" must be params or topic"},
+      {"stereo_metrics", "f_px", "0", "stereo.f_px = 0: must be > 0"},
   };
   for (const auto& c : cases) {
     Params p = sample(c.type);
