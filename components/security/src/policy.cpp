@@ -4,37 +4,14 @@
 #include <sstream>
 
 #include "encircle/runtime/lockstep.hpp"
+#include "xml_escape.hpp"
 
 namespace encircle::security {
 namespace {
 
-constexpr const char* kStatusTopic = "rt/encircle/status";  // runtime/container.cpp
+using detail::xml_escape;
 
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&apos;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+constexpr const char* kStatusTopic = "rt/encircle/status";  // runtime/container.cpp
 
 void check_name(const std::string& what, const std::string& s) {
   // Governance topic expressions are fnmatch patterns: a topic name with pattern characters would

@@ -14,11 +14,14 @@
 #include <sstream>
 
 #include "encircle/security/policy.hpp"
+#include "xml_escape.hpp"
 
 namespace fs = std::filesystem;
 
 namespace encircle::security {
 namespace {
+
+using detail::xml_escape;
 
 constexpr int kCaDays = 3650;
 
@@ -59,23 +62,6 @@ void make_dir(const std::string& path, mode_t mode) {
   if (ec) throw SecurityError("cannot create the directory '" + path + "': " + ec.message());
   if (chmod(path.c_str(), mode) != 0)
     throw SecurityError("chmod '" + path + "': " + std::strerror(errno));
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '&')
-      out += "&amp;";
-    else if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
 }
 
 std::string strip_cr(std::string s) {
