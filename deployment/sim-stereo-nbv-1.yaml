@@ -63,5 +63,6 @@ hosts:
         name: metrics
         params:
           rig: r1
+          goals: quantization               # seed 001 §11: sub-mm within 20 views
           targets: [[3.0, 0.2, 0.6]]
           target_ids: [ball/red]

@@ -63,5 +63,6 @@ hosts:
         name: metrics
         params:
           rig: r1
+          goals: quantization               # seed 001 §11: sub-mm within 20 views
           targets: [[3.0, 0.3, 0.5], [3.3, -0.3, 0.7], [2.8, 0.0, 0.3]]
           target_ids: [ball/red, ball/green, ball/blue]

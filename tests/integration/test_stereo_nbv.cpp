@@ -11,6 +11,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -54,6 +55,19 @@ std::string launch(const std::string& manifest, const std::string& tag, int inde
   return dir.string();
 }
 
+/// `encircle report RUN_DIR --check` (what scripts/demo runs): its exit status and output.
+int report_check(const std::string& run_dir, std::string& output) {
+  const fs::path out = fs::path(run_dir) / "report_check.txt";
+  const std::string cmd =
+      std::string(ENCIRCLE_EXE) + " report " + run_dir + " --check > " + out.string() + " 2>&1";
+  const int st = std::system(cmd.c_str());
+  std::ifstream in(out);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  output = ss.str();
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
 std::string text_of(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
@@ -80,6 +94,11 @@ TEST(StereoNbv, OneTargetUnderAMillimetreWithin20IterationsAndDeterministic) {
   const std::string a = launch("sim-stereo-nbv-1.yaml", "1a", 0);
   const io::Json s = io::read_json_file(fs::path(a) / "summary.json");
   expect_seed_claim(s, 1);
+  // scripts/demo's check: a quantization run's goals (sub-mm within 20 views, in view) are met.
+  std::string out;
+  EXPECT_EQ(report_check(a, out), 0) << out;
+  EXPECT_NE(out.find("quantization run"), std::string::npos) << out;
+  EXPECT_NE(out.find("ALL REQUIRED GOALS MET"), std::string::npos) << out;
   const std::string b = launch("sim-stereo-nbv-1.yaml", "1b", 1);
   EXPECT_EQ(text_of(fs::path(a) / "stereo_metrics.csv"),
             text_of(fs::path(b) / "stereo_metrics.csv"));
@@ -131,6 +150,12 @@ TEST(StereoNbv, RenderedCreateRunDetectsFusesAndStaysInView) {
   EXPECT_GT(s["fused_nees_mean"].get<double>(), s["fused_nees_band_95"][0].get<double>());
   EXPECT_LT(s["fused_nees_mean"].get<double>(), s["fused_nees_band_95"][1].get<double>());
   EXPECT_GT(fs::file_size(fs::path(a) / "report.html"), 10000u);  // stereo_metrics' report
+  // scripts/demo's check reads the stereo summary (not the orbit's metrics.csv): the realistic
+  // goals, the final error not met after 6 views, so --check fails (exit 1) naming it.
+  std::string out;
+  EXPECT_EQ(report_check(a, out), 1) << out;
+  EXPECT_NE(out.find("realistic run"), std::string::npos) << out;
+  EXPECT_NE(out.find("SOME REQUIRED GOALS NOT MET"), std::string::npos) << out;
   const std::string b = launch("sim-stereo-nbv-create.yaml", "rendered_b", 1, cut);
   EXPECT_EQ(text_of(fs::path(a) / "stereo_metrics.csv"),
             text_of(fs::path(b) / "stereo_metrics.csv"));

@@ -171,6 +171,86 @@ TEST(StereoRunMetrics, WritesTheFiles) {
   std::filesystem::remove_all(dir);
 }
 
+// The goals `encircle report --check` judges a stereo run by: a realistic run must meet the five
+// of issue 11's realistic run (the hand-worked run below meets the single view, NEES-free ones
+// and in view, misses the final error and NEES), a quantization run sub-mm within 20 views and in
+// view; a goal not measured is not met. summary.json reads back to the same summary, and a file
+// that is not a stereo summary or has a key of the wrong type is a named error.
+TEST(StereoRunMetrics, GoalsPerGoalSetAndTheSummaryReadsBack) {
+  StereoSummary s;
+  s.nbv_iterations = 12;
+  s.target_error_final_m = 2.0e-3;
+  s.iterations_to_sub_mm = 9;
+  s.fused_over_mean_measurement_max = 0.8;
+  s.fused_nees_mean = 3.1;
+  s.fused_nees_samples = 60;  // band 3 ± 1.96·√(6/60) = 2.38-3.62
+  s.single_view_error_at_3m_m = 8e-3;
+  s.single_views_at_3m = 40;
+  s.targets_in_view_fraction = 1.0;
+  s.min_distance_to_target_m = 1.2;
+  EXPECT_TRUE(stereo_goals_pass(stereo_goals(s)));
+  int required = 0;
+  for (const auto& g : stereo_goals(s)) required += g.required ? 1 : 0;
+  EXPECT_EQ(required, 5);
+  StereoSummary far = s;
+  far.target_error_final_m = 3.5e-3;
+  EXPECT_FALSE(stereo_goals_pass(stereo_goals(far)));
+  StereoSummary overconfident = s;
+  overconfident.fused_nees_mean = 13.5;
+  EXPECT_FALSE(stereo_goals_pass(stereo_goals(overconfident)));
+  StereoSummary unmeasured = s;
+  unmeasured.single_view_error_at_3m_m.reset();
+  EXPECT_FALSE(stereo_goals_pass(stereo_goals(unmeasured)));
+  // The quantization set: the final error and NEES do not count, sub-mm within 20 does.
+  StereoSummary q = overconfident;
+  q.goals = "quantization";
+  q.target_error_final_m = 0.4e-3;
+  EXPECT_TRUE(stereo_goals_pass(stereo_goals(q)));
+  q.iterations_to_sub_mm = 25;
+  EXPECT_FALSE(stereo_goals_pass(stereo_goals(q)));
+  q.iterations_to_sub_mm.reset();
+  EXPECT_FALSE(stereo_goals_pass(stereo_goals(q)));
+  const std::string table = format_stereo_goals(stereo_goals(far), far.goals);
+  EXPECT_NE(table.find("final fused error, worst target"), std::string::npos) << table;
+  EXPECT_NE(table.find("NOT MET"), std::string::npos) << table;
+
+  // Round trip through summary.json.
+  StereoRunMetrics m = two_targets();
+  m.set_goals("quantization");
+  m.add_measurement(1, "a", kA + Eigen::Vector3d(0, 0, 2e-3), rig_at({0, 0, 0.5}));
+  m.add_iteration(1, 1, {{"a", kA + Eigen::Vector3d(0.5e-3, 0, 0), Eigen::Matrix3d::Identity()}});
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("stereo_goals_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  m.write(dir);
+  const StereoSummary back = read_stereo_summary(dir / "summary.json");
+  EXPECT_EQ(back.goals, "quantization");
+  EXPECT_EQ(back.nbv_iterations, 1);
+  EXPECT_NEAR(*back.target_error_final_m, 0.5e-3, 1e-12);
+  EXPECT_EQ(*back.iterations_to_sub_mm, 1);
+  EXPECT_FALSE(back.fused_over_mean_measurement_max);
+  EXPECT_THROW(m.set_goals("orbit"), InvalidArgument);
+  {
+    std::ofstream(dir / "orbit.json") << R"({"duration_s": 3})";
+    std::ofstream(dir / "typed.json") << R"({"nbv_iterations": 2, "fused_nees_mean": "3"})";
+    std::ofstream(dir / "goalset.json") << R"({"nbv_iterations": 2, "goals": "all"})";
+  }
+  const auto error_of = [](const std::filesystem::path& p) {
+    try {
+      read_stereo_summary(p);
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of(dir / "orbit.json").find("not a stereo NBV summary"), std::string::npos);
+  EXPECT_NE(error_of(dir / "typed.json").find("fused_nees_mean must be a number"),
+            std::string::npos);
+  EXPECT_NE(error_of(dir / "goalset.json").find("goals = \"all\""), std::string::npos);
+  EXPECT_THROW(read_stereo_summary(dir / "missing.json"), std::exception);
+  std::filesystem::remove_all(dir);
+}
+
 // The report: one page with the goals table (met / not met from the summary) and the four
 // figures of issue 11 (error per view, fused vs single view with the ratio, the path with the
 // final ellipses, error vs distance with the model), written next to summary.json.

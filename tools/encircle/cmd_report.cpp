@@ -1,5 +1,7 @@
 // encircle report RUN_DIR: writes RUN_DIR/report.html from metrics.csv and summary.json and prints
-// the summary with the paper's success criteria (seed 000 §IV-C), pass/fail per criterion.
+// the summary with the paper's success criteria (seed 000 §IV-C), pass/fail per criterion. A stereo
+// NBV run (RUN_DIR/stereo_metrics.csv, whose report stereo_metrics wrote): issue 11's goals.
+#include <filesystem>
 #include <iostream>
 
 #include "cli.hpp"
@@ -7,6 +9,7 @@
 #include "encircle/metrics/files.hpp"
 #include "encircle/metrics/report.hpp"
 #include "encircle/metrics/summary.hpp"
+#include "encircle/stereo_metrics/stereo_metrics.hpp"
 
 namespace {
 void setup(CLI::App& root, int& exit_code) {
@@ -17,6 +20,20 @@ void setup(CLI::App& root, int& exit_code) {
   cmd->add_flag("--check", *check, "exit 1 unless every success criterion passes");
   cmd->callback([=, &exit_code] {
     try {
+      // A stereo NBV run (stereo_metrics wrote summary.json, stereo_metrics.csv and report.html):
+      // its goals (issue 11), the required ones per the summary's goal set.
+      if (std::filesystem::exists(std::filesystem::path(*dir) / "stereo_metrics.csv")) {
+        namespace sm = encircle::stereo_metrics;
+        const auto summary = sm::read_stereo_summary(std::filesystem::path(*dir) / "summary.json");
+        const auto goals = sm::stereo_goals(summary);
+        std::cout << sm::format_stereo_goals(goals, summary.goals);
+        std::cout << summary.nbv_iterations << " views fused\nreport: "
+                  << (std::filesystem::path(*dir) / "report.html").string() << "\n";
+        const bool pass = sm::stereo_goals_pass(goals);
+        std::cout << (pass ? "ALL REQUIRED GOALS MET\n" : "SOME REQUIRED GOALS NOT MET\n");
+        if (*check && !pass) exit_code = 1;
+        return;
+      }
       const auto path = encircle::metrics::write_report(*dir);
       const auto summary = encircle::metrics::read_summary_json(*dir + "/summary.json");
       const auto results = encircle::metrics::evaluate_success(summary, encircle::metrics::SuccessCriteria{});

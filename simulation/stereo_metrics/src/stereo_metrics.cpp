@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 
@@ -142,7 +143,16 @@ StereoSummary StereoRunMetrics::summary() const {
   }
   s.truth_samples = truth_samples_;
   s.unknown_targets = unknown_;
+  s.goals = goals_;
   return s;
+}
+
+void StereoRunMetrics::set_goals(const std::string& goal_set) {
+  if (goal_set != "realistic" && goal_set != "quantization") {
+    throw InvalidArgument("stereo_metrics.goals = \"" + goal_set +
+                          "\": must be realistic or quantization");
+  }
+  goals_ = goal_set;
 }
 
 void StereoRunMetrics::write(const std::filesystem::path& dir) const {
@@ -165,6 +175,7 @@ void StereoRunMetrics::write(const std::filesystem::path& dir) const {
   j["truth_samples"] = s.truth_samples;
   j["targets"] = static_cast<int>(truth_.size());
   j["unknown_targets"] = s.unknown_targets;
+  j["goals"] = s.goals;
   io::write_json_file(dir / "summary.json", j);
   io::CsvWriter csv(dir / "stereo_metrics.csv",
                     {"iteration", "target_id", "fused_error_m", "measurement_error_m",
@@ -186,6 +197,123 @@ void StereoRunMetrics::write(const std::filesystem::path& dir) const {
   out << render_stereo_report_html(*this, dir.filename().string());
   out.close();
   if (!out) throw io::FileError(report.string() + ": cannot write the report");
+}
+
+namespace {
+std::string fmt_num(double v, int digits, const std::string& unit = "") {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b + unit;
+}
+}  // namespace
+
+std::vector<StereoGoal> stereo_goals(const StereoSummary& s) {
+  const bool realistic = s.goals == "realistic";
+  const auto lt = [](const std::optional<double>& v, double bound) -> std::optional<bool> {
+    if (!v) return std::nullopt;
+    return *v < bound;
+  };
+  std::vector<StereoGoal> g;
+  g.push_back(
+      {"single view at 3 m (mean, targets 2.5-3.5 m away)",
+       s.single_view_error_at_3m_m ? fmt_num(*s.single_view_error_at_3m_m * 1e3, 2, " mm") : "-",
+       "< 10 mm", lt(s.single_view_error_at_3m_m, 0.01), realistic});
+  g.push_back(
+      {"fused / mean single-view error, max over views >= 2",
+       s.fused_over_mean_measurement_max ? fmt_num(*s.fused_over_mean_measurement_max, 3) : "-",
+       "<= 1",
+       s.fused_over_mean_measurement_max
+           ? std::optional<bool>(*s.fused_over_mean_measurement_max <= 1.0)
+           : std::nullopt,
+       realistic});
+  std::optional<bool> nees_pass;
+  std::string band = "-";
+  if (s.fused_nees_mean && s.fused_nees_samples > 0) {
+    const auto [lo, hi] = chi2_band_95(s.fused_nees_samples);
+    nees_pass = *s.fused_nees_mean >= lo && *s.fused_nees_mean <= hi;
+    band = fmt_num(lo, 2) + "-" + fmt_num(hi, 2);
+  }
+  g.push_back({"fused NEES, mean over targets and views",
+               s.fused_nees_mean ? fmt_num(*s.fused_nees_mean, 2) : "-", "in " + band, nees_pass,
+               realistic});
+  g.push_back(
+      {"all targets inside both images",
+       s.targets_in_view_fraction ? fmt_num(*s.targets_in_view_fraction * 100.0, 2, " %") : "-",
+       ">= 99 %",
+       s.targets_in_view_fraction ? std::optional<bool>(*s.targets_in_view_fraction >= 0.99)
+                                  : std::nullopt,
+       true});
+  g.push_back({"final fused error, worst target",
+               s.target_error_final_m ? fmt_num(*s.target_error_final_m * 1e3, 2, " mm") : "-",
+               "< 3 mm", lt(s.target_error_final_m, 3e-3), realistic});
+  g.push_back({"every target under 1 mm from view",
+               s.iterations_to_sub_mm ? std::to_string(*s.iterations_to_sub_mm) : "never",
+               "<= 20 (quantization-only run)",
+               std::optional<bool>(s.iterations_to_sub_mm && *s.iterations_to_sub_mm <= 20),
+               !realistic});
+  return g;
+}
+
+bool stereo_goals_pass(const std::vector<StereoGoal>& goals) {
+  for (const auto& g : goals) {
+    if (g.required && !(g.pass && *g.pass)) return false;
+  }
+  return true;
+}
+
+std::string format_stereo_goals(const std::vector<StereoGoal>& goals, const std::string& goal_set) {
+  std::string out = "stereo NBV goals (issue 11, " + goal_set + " run; * = required)\n";
+  for (const auto& g : goals) {
+    char line[256];
+    std::snprintf(line, sizeof line, "%s %-54s %14s  %-30s %s\n", g.required ? "*" : " ",
+                  g.name.c_str(), g.value.c_str(), g.goal.c_str(),
+                  !g.pass ? "not measured" : (*g.pass ? "met" : "NOT MET"));
+    out += line;
+  }
+  return out;
+}
+
+StereoSummary read_stereo_summary(const std::filesystem::path& path) {
+  const io::Json j = io::read_json_file(path);
+  const std::string where = path.string();
+  if (!j.is_object() || !j.contains("nbv_iterations")) {
+    throw InvalidArgument(where + ": not a stereo NBV summary (no nbv_iterations)");
+  }
+  const auto number = [&](const char* key) -> std::optional<double> {
+    if (!j.contains(key) || j[key].is_null()) return std::nullopt;
+    if (!j[key].is_number())
+      throw InvalidArgument(where + ": " + key + " must be a number or null");
+    return j[key].get<double>();
+  };
+  const auto integer = [&](const char* key) -> std::optional<int> {
+    if (!j.contains(key) || j[key].is_null()) return std::nullopt;
+    if (!j[key].is_number_integer()) {
+      throw InvalidArgument(where + ": " + key + " must be an integer or null");
+    }
+    return j[key].get<int>();
+  };
+  StereoSummary s;
+  s.nbv_iterations = integer("nbv_iterations").value_or(0);
+  s.target_error_final_m = number("target_error_final_m");
+  s.iterations_to_sub_mm = integer("iterations_to_sub_mm");
+  s.fused_over_mean_measurement_max = number("fused_over_mean_measurement_max");
+  s.fused_nees_mean = number("fused_nees_mean");
+  s.fused_nees_samples = integer("fused_nees_samples").value_or(0);
+  s.single_view_error_at_3m_m = number("single_view_error_at_3m_m");
+  s.single_views_at_3m = integer("single_views_at_3m").value_or(0);
+  s.targets_in_view_fraction = number("targets_in_view_fraction");
+  s.min_distance_to_target_m = number("min_distance_to_target_m");
+  s.truth_samples = integer("truth_samples").value_or(0);
+  s.unknown_targets = integer("unknown_targets").value_or(0);
+  if (j.contains("goals")) {
+    if (!j["goals"].is_string()) throw InvalidArgument(where + ": goals must be a string");
+    s.goals = j["goals"].get<std::string>();
+    if (s.goals != "realistic" && s.goals != "quantization") {
+      throw InvalidArgument(where + ": goals = \"" + s.goals +
+                            "\": must be realistic or quantization");
+    }
+  }
+  return s;
 }
 
 }  // namespace encircle::stereo_metrics

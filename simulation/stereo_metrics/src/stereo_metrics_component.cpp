@@ -29,6 +29,7 @@ struct Params {
   std::string rig;
   std::string robot;  // empty: rig
   std::string truth = "params";
+  std::string goals = "realistic";
   std::vector<std::vector<double>> targets;
   std::vector<std::string> target_ids;
   RigGeometry geometry;
@@ -45,6 +46,8 @@ struct Params {
     c.require(!rig.empty(), "rig", "must name the stereo rig");
     c.require(truth == "params" || truth == "topic", "truth",
               "\"" + truth + "\" must be params or topic");
+    c.require(goals == "realistic" || goals == "quantization", "goals",
+              "\"" + goals + "\" must be realistic or quantization");
     c.require(truth == "topic" || !targets.empty(), "targets",
               "needs at least one [x, y, z] (m, world) with truth: params");
     c.require(targets.size() == target_ids.size(), "target_ids", "needs one id per target");
@@ -80,6 +83,9 @@ class StereoMetricsComponent : public runtime::Component {
     d.param("truth", &Params::truth, "",
             "params: the true targets are `targets`; topic: rt/sim/<rig>/targets_truth (the "
             "simulated world's, e.g. sim_stereo_camera)");
+    d.param("goals", &Params::goals, "",
+            "which of issue 11's goals the run must meet (summary.json goals; encircle report "
+            "--check): realistic or quantization (seed 001 §11: sub-mm within 20 views)");
     d.param("targets", &Params::targets, "m", "true target positions [[x, y, z], ...] (world)");
     d.param("target_ids", &Params::target_ids, "", "their ids, in order");
     d.param("f_px", &Params::geometry, &RigGeometry::f_px, "px", "rectified focal length");
@@ -103,7 +109,10 @@ class StereoMetricsComponent : public runtime::Component {
   }
 
   explicit StereoMetricsComponent(runtime::Context& ctx) : ctx_(ctx), p_(ctx.options<Options>()) {
-    if (p_.truth == "params") metrics_.emplace(p_.truth_list(), p_.geometry);
+    if (p_.truth == "params") {
+      metrics_.emplace(p_.truth_list(), p_.geometry);
+      metrics_->set_goals(p_.goals);
+    }
     const std::string robot = p_.robot.empty() ? p_.rig : p_.robot;
     if (p_.truth == "topic") {
       ctx.subscribe<msg::StereoTargets>(
@@ -115,6 +124,7 @@ class StereoMetricsComponent : public runtime::Component {
             }
             try {
               metrics_.emplace(std::move(truth), p_.geometry);
+              metrics_->set_goals(p_.goals);
             } catch (const std::exception& e) {
               ++ctx_.counter("truth_invalid");
               ctx_.log().warn("stereo_metrics {}: {}", p_.rig, e.what());

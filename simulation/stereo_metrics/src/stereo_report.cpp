@@ -75,51 +75,19 @@ std::string render_stereo_report_html(const StereoRunMetrics& m, const std::stri
        std::to_string(ids.size()) + " targets · " + std::to_string(s.truth_samples) +
        " ground-truth samples</p>\n";
 
-  // Issue 11's goals of the realistic run (the quantization-only run's: sub-mm within 20).
-  const auto opt_lt = [](const std::optional<double>& v, double bound) -> std::optional<bool> {
-    if (!v) return std::nullopt;
-    return *v < bound;
-  };
+  // Issue 11's goals; the run's goal set (summary.json "goals") marks the required ones.
   std::vector<Goal> goals;
-  goals.push_back(
-      {"single view at 3 m (mean, targets 2.5–3.5 m away)",
-       s.single_view_error_at_3m_m ? num(*s.single_view_error_at_3m_m * 1e3, 2, " mm") : "—",
-       "< 10 mm", opt_lt(s.single_view_error_at_3m_m, 0.01)});
-  goals.push_back(
-      {"fused / mean single-view error, max over views ≥ 2",
-       s.fused_over_mean_measurement_max ? num(*s.fused_over_mean_measurement_max, 3) : "—", "≤ 1",
-       s.fused_over_mean_measurement_max
-           ? std::optional<bool>(*s.fused_over_mean_measurement_max <= 1.0)
-           : std::nullopt});
-  std::optional<bool> nees_pass;
-  std::string band = "—";
-  if (s.fused_nees_mean && s.fused_nees_samples > 0) {
-    const auto [lo, hi] = chi2_band_95(s.fused_nees_samples);
-    nees_pass = *s.fused_nees_mean >= lo && *s.fused_nees_mean <= hi;
-    band = num(lo, 2) + "–" + num(hi, 2);
+  for (const auto& g : stereo_goals(s)) {
+    goals.push_back({g.name + (g.required ? " *" : ""), g.value, g.goal, g.pass});
   }
-  goals.push_back({"fused NEES, mean over targets and views",
-                   s.fused_nees_mean ? num(*s.fused_nees_mean, 2) : "—", "in " + band, nees_pass});
-  goals.push_back(
-      {"all targets inside both images",
-       s.targets_in_view_fraction ? num(*s.targets_in_view_fraction * 100.0, 2, " %") : "—",
-       "≥ 99 %",
-       s.targets_in_view_fraction ? std::optional<bool>(*s.targets_in_view_fraction >= 0.99)
-                                  : std::nullopt});
-  goals.push_back({"final fused error, worst target",
-                   s.target_error_final_m ? num(*s.target_error_final_m * 1e3, 2, " mm") : "—",
-                   "< 3 mm", opt_lt(s.target_error_final_m, 3e-3)});
-  goals.push_back({"every target under 1 mm from view",
-                   s.iterations_to_sub_mm ? std::to_string(*s.iterations_to_sub_mm) : "never",
-                   "≤ 20 (quantization-only run)",
-                   std::optional<bool>(s.iterations_to_sub_mm && *s.iterations_to_sub_mm <= 20)});
   h += "<h2>Goals (issue 11)</h2>\n<table><tr><th>figure</th><th>measured</th><th>goal</th><th>"
        "</th></tr>\n";
   for (const auto& g : goals) {
     h += "<tr><td>" + svg::escape(g.name) + "</td><td>" + svg::escape(g.value) + "</td><td>" +
          svg::escape(g.goal) + "</td>" + goal_cell(g.pass) + "</tr>\n";
   }
-  h += "</table>\n<p class=\"note\">min distance to a target " +
+  h += "</table>\n<p class=\"note\">* required of a " + svg::escape(s.goals) +
+       " run · min distance to a target " +
        (s.min_distance_to_target_m ? num(*s.min_distance_to_target_m, 2, " m") : "—") +
        " · unknown target ids " + std::to_string(s.unknown_targets) + "</p>\n";
 

@@ -66,7 +66,30 @@ struct StereoSummary {
   std::optional<double> min_distance_to_target_m;
   int truth_samples = 0;
   int unknown_targets = 0;  ///< estimates of ids without a truth (not judged)
+  /// Which of issue 11's goals the run must meet (summary.json "goals"): "realistic" (single
+  /// view < 1 cm at 3 m, fused ≤ mean single view, NEES in its band, targets in view ≥ 99 %,
+  /// final < 3 mm) or "quantization" (seed 001 §11: every target under 1 mm within 20
+  /// iterations, targets in view ≥ 99 %).
+  std::string goals = "realistic";
 };
+
+/// One of issue 11's goals, measured.
+struct StereoGoal {
+  std::string name, value, goal;
+  std::optional<bool> pass;  ///< nullopt: not measured
+  bool required = false;     ///< part of the run's goal set (StereoSummary::goals)
+};
+/// Every goal with its figure; `required` marks those of the summary's goal set.
+std::vector<StereoGoal> stereo_goals(const StereoSummary& s);
+/// True when every required goal is met (a goal not measured is not met).
+bool stereo_goals_pass(const std::vector<StereoGoal>& goals);
+/// A plain-text table of the goals (name, measured, goal, met / not met / not measured; required
+/// ones marked *), as `encircle report` prints it.
+std::string format_stereo_goals(const std::vector<StereoGoal>& goals, const std::string& goal_set);
+/// summary.json back into a StereoSummary. Throws io::FileError (unreadable) or InvalidArgument
+/// naming the file and the key (not a stereo summary, a key of the wrong type, an unknown goal
+/// set).
+StereoSummary read_stereo_summary(const std::filesystem::path& summary_json);
 
 /// The 95 % two-sided band of the mean of n χ²₃ samples (normal approximation of χ²_{3n}/n:
 /// 3 ± 1.96·√(6/n)). n ≥ 1.
@@ -106,6 +129,8 @@ class StereoRunMetrics {
   /// Writes dir/summary.json, dir/stereo_metrics.csv and dir/report.html. Throws io::FileError
   /// naming the path.
   void write(const std::filesystem::path& dir) const;
+  /// The goal set written to summary.json ("realistic" or "quantization"; InvalidArgument else).
+  void set_goals(const std::string& goal_set);
 
  private:
   std::map<std::string, Eigen::Vector3d> truth_;
@@ -126,6 +151,7 @@ class StereoRunMetrics {
   double min_distance_ = -1.0;
   int unknown_ = 0;
   int last_iteration_ = 0;
+  std::string goals_ = "realistic";
   std::vector<Eigen::Vector3d> path_;
   std::vector<std::pair<double, double>> single_views_;
   std::map<std::string, Fused> final_fused_;
