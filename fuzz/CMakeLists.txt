@@ -58,6 +58,7 @@ encircle_add_fuzzer(NAME mcap DEPS encircle::bag encircle::introspection)
 encircle_add_fuzzer(NAME yaml_files DEPS encircle::geometry encircle::dds)
 encircle_add_fuzzer(NAME natnet DEPS encircle::mocap_core)
 encircle_add_fuzzer(NAME create_stream DEPS encircle::create_base_core)
+encircle_add_fuzzer(NAME compressed_image DEPS encircle::image_decode)
 if(ENCIRCLE_FUZZ)
   encircle_add_fuzzer(NAME manifest DEPS encircle::runtime)
 else()
@@ -68,7 +69,7 @@ endif()
 if(NOT ENCIRCLE_FUZZ)
   add_executable(fuzz_make_seeds make_seeds.cpp)
   target_link_libraries(fuzz_make_seeds PRIVATE encircle::bag encircle::introspection
-    encircle::geometry encircle::mocap_core encircle::create_base_core)
+    encircle::geometry encircle::mocap_core encircle::create_base_core opencv_core opencv_imgcodecs)
   encircle_set_warnings(fuzz_make_seeds)
   add_custom_target(fuzz_seeds
     COMMAND fuzz_make_seeds "${PROJECT_SOURCE_DIR}" "${fuzz_dir}/corpus"

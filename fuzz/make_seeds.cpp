@@ -10,6 +10,9 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "encircle/bag/bag_writer.hpp"
 #include "encircle/create_base/oi.hpp"
 #include "encircle/geometry/camera_info_yaml.hpp"
@@ -154,6 +157,49 @@ int main(int argc, char** argv) {
       if (k == 0) stream.insert(stream.end(), {0x13, 0x05, 0xff});  // a false header, garbage
     }
     put("create_stream", create_base::oi::to_string(model), stream);
+  }
+  // CompressedImage: JPEG (baseline, progressive, grey) and PNG (colour, grey) of a small
+  // synthetic frame, one whose header claims 65535 x 65535, one cut in half. Byte 0 picks what
+  // the receiver expects (0: 64x48, 1: the header's size, 2: up to 256 px), byte 1 the colour.
+  {
+    cv::Mat img(48, 64, CV_8UC3);
+    for (int y = 0; y < img.rows; ++y)
+      for (int x = 0; x < img.cols; ++x) {
+        const bool disc = (x - 32) * (x - 32) + (y - 24) * (y - 24) < 225;
+        img.at<cv::Vec3b>(y, x) = disc ? cv::Vec3b(255, 255, 255)
+                                       : cv::Vec3b(static_cast<std::uint8_t>(4 * x),
+                                                   static_cast<std::uint8_t>(5 * y), 90);
+      }
+    cv::Mat grey(24, 32, CV_8UC1);
+    for (int y = 0; y < grey.rows; ++y)
+      for (int x = 0; x < grey.cols; ++x)
+        grey.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(8 * x ^ 8 * y);
+    auto enc = [](const std::string& ext, const cv::Mat& m, std::vector<int> params) {
+      Bytes b;
+      if (!cv::imencode(ext, m, b, params)) {
+        std::fprintf(stderr, "fuzz_make_seeds: cannot encode %s\n", ext.c_str());
+        std::exit(1);
+      }
+      return b;
+    };
+    const Bytes jpeg = enc(".jpg", img, {cv::IMWRITE_JPEG_QUALITY, 75});
+    put("compressed_image", "jpeg_64x48", prefixed(0, prefixed(0, jpeg)));
+    put("compressed_image", "jpeg_64x48_progressive_grey",
+        prefixed(2, prefixed(1, enc(".jpg", img, {cv::IMWRITE_JPEG_PROGRESSIVE, 1}))));
+    put("compressed_image", "jpeg_32x24_grey", prefixed(1, prefixed(1, enc(".jpg", grey, {}))));
+    put("compressed_image", "png_64x48", prefixed(0, prefixed(0, enc(".png", img, {}))));
+    put("compressed_image", "png_32x24_grey", prefixed(1, prefixed(0, enc(".png", grey, {}))));
+    // The first start-of-frame segment's height and width (bytes 5-8 after its marker).
+    Bytes huge = jpeg;
+    for (std::size_t i = 2; i + 9 < huge.size(); ++i)
+      if (huge[i] == 0xFF && huge[i + 1] == 0xC0) {
+        for (std::size_t k = 5; k < 9; ++k) huge[i + k] = 0xFF;
+        break;
+      }
+    put("compressed_image", "jpeg_claims_65535x65535", prefixed(2, prefixed(0, huge)));
+    put("compressed_image", "jpeg_cut_in_half",
+        prefixed(1, prefixed(0, Bytes(jpeg.begin(),
+                                      jpeg.begin() + static_cast<long>(jpeg.size() / 2)))));
   }
   std::printf("fuzz_make_seeds: wrote %s\n", g_out.c_str());
   return 0;

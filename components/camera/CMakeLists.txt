@@ -8,7 +8,7 @@ encircle_add_library(NAME camera_core
     src/sources.cpp
     src/camera.cpp
   PUBLIC_DEPS encircle::core opencv_core
-  PRIVATE_DEPS encircle::io opencv_imgcodecs opencv_videoio Threads::Threads)
+  PRIVATE_DEPS encircle::io encircle::image_decode opencv_imgcodecs opencv_videoio Threads::Threads)
 
 encircle_add_component(NAME camera SOURCES src/camera_component.cpp
   DEPS encircle::camera_core encircle::dds_geometry)

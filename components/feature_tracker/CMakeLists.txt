@@ -25,4 +25,4 @@ encircle_add_library(NAME feature_tracker_eval LAYER evaluation
 encircle_add_library(NAME feature_tracker_msg SOURCES src/to_msg.cpp
   PUBLIC_DEPS encircle::feature_tracker_core encircle::dds)
 # Component binding (DDS).
-encircle_add_component(NAME feature_tracker SOURCES src/feature_tracker_component.cpp DEPS encircle::feature_tracker_msg encircle::io opencv_imgcodecs)
+encircle_add_component(NAME feature_tracker SOURCES src/feature_tracker_component.cpp DEPS encircle::feature_tracker_msg encircle::image_decode)

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "encircle/core/check.hpp"
-#include "encircle/io/image_header.hpp"
+#include "encircle/io/image_decode.hpp"
 
 namespace encircle::camera {
 
@@ -43,21 +43,12 @@ cv::Mat decode_image(std::span<const std::uint8_t> bytes) {
 }
 
 cv::Mat decode_image(std::span<const std::uint8_t> bytes, int width_px, int height_px) {
-  std::string why;
-  const auto declared = io::encoded_image_size(bytes, &why);
-  if (!declared) throw InvalidArgument("camera.decode_image: " + why);
-  if (declared->width_px != width_px || declared->height_px != height_px) {
-    throw ImageSizeError("camera.decode_image: the image declares " +
-                         std::to_string(declared->width_px) + "x" +
-                         std::to_string(declared->height_px) + ", its camera_info says " +
-                         std::to_string(width_px) + "x" + std::to_string(height_px));
-  }
-  cv::Mat out = decode_image(bytes);
-  if (out.cols != width_px || out.rows != height_px)  // a header that lied about the data
-    throw ImageSizeError("camera.decode_image: decoded " + std::to_string(out.cols) + "x" +
-                         std::to_string(out.rows) + " from a header of " +
-                         std::to_string(width_px) + "x" + std::to_string(height_px));
-  return out;
+  io::DecodedImage d =
+      io::decode_compressed_image(bytes, io::ImageExpectation{width_px, height_px, 0});
+  if (d.refusal == io::ImageRefusal::size_mismatch)
+    throw ImageSizeError("camera.decode_image: " + d.why);
+  if (!d.ok()) throw InvalidArgument("camera.decode_image: " + d.why);
+  return std::move(d.image);
 }
 
 }  // namespace encircle::camera

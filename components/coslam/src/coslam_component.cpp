@@ -10,7 +10,6 @@
 // Bad input is counted and skipped, never fatal: an invalid camera_info is refused (CoSLAM waits
 // for a valid one); an image that does not decode or whose size disagrees with its camera_info
 // leaves that camera out of the set; a set with no usable image is dropped.
-#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -28,7 +27,7 @@
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/geometry/camera_mount.hpp"
 #include "encircle/geometry/pose.hpp"
-#include "encircle/io/image_header.hpp"
+#include "encircle/io/image_decode.hpp"
 #include "encircle/runtime/registry.hpp"
 
 namespace encircle::coslam {
@@ -206,35 +205,20 @@ class CoSlamComponent : public runtime::Component {
         // The size the image declares is checked against the calibration before decoding, so an
         // image claiming a huge size is never allocated (issue 14); then it is decoded.
         const geometry::CameraModel& K = calibrations_.at(i);
-        std::string why;
-        const auto declared = io::encoded_image_size(data, &why);
-        cv::Mat image;
-        if (declared && (declared->width_px != K.width_px || declared->height_px != K.height_px)) {
+        io::DecodedImage d = io::decode_compressed_image(
+            data, io::ImageExpectation{K.width_px, K.height_px, 0}, io::ImageColour::grey);
+        if (d.refusal == io::ImageRefusal::size_mismatch) {
           // The camera is missing from this set rather than CoSLAM failing on it.
           ++ctx_.counter("image_size_mismatches");
           warn_once(i, "size",
-                    "an image of " + p_.cameras[i] + " is " + std::to_string(declared->width_px) +
-                        "x" + std::to_string(declared->height_px) + ", its camera_info says " +
-                        std::to_string(K.width_px) + "x" + std::to_string(K.height_px) +
-                        ": camera skipped in that set");
-          in.cameras[i].image = image;
-          continue;
-        }
-        if (declared) {
-          const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
-                              const_cast<std::uint8_t*>(data.data()));
-          image = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
-          if (image.empty()) why = "the decoder refused it";
-        }
-        if (image.empty() || image.cols != K.width_px || image.rows != K.height_px) {
+                    "an image of " + p_.cameras[i] + ": " + d.why + ": camera skipped in that set");
+        } else if (!d.ok()) {
           ++ctx_.counter("undecodable_images");
           warn_once(i, "undecodable",
-                    "an image of " + p_.cameras[i] + " does not decode (" +
-                        std::to_string(data.size()) + " bytes: " + why +
+                    "an image of " + p_.cameras[i] + " does not decode (" + d.why +
                         "): camera skipped in that set");
-          image = cv::Mat();
         }
-        in.cameras[i].image = image;
+        in.cameras[i].image = std::move(d.image);
       }
     }
     if (std::none_of(in.cameras.begin(), in.cameras.end(),

@@ -3,14 +3,13 @@
 //   reads  rt/<camera>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream)
 //   writes rt/<camera>/camera/tracks            encircle::msg::FeatureTracks (state)
 // Counters report the bytes in (JPEG) and out (tracks) per frame: the bandwidth of each option.
-#include <opencv2/imgcodecs.hpp>
 
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
 #include "encircle/feature_tracker/to_msg.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
-#include "encircle/io/image_header.hpp"
+#include "encircle/io/image_decode.hpp"
 #include "encircle/runtime/registry.hpp"
 
 namespace encircle::feature_tracker {
@@ -97,24 +96,19 @@ class FeatureTrackerComponent : public runtime::Component {
     const auto data = dds::as_span(m.data);
     // The declared size is read before decoding (issue 14): an image that claims more than any
     // camera this tracker serves is refused without allocating it.
-    std::string why;
-    const auto declared = io::encoded_image_size(data, &why);
-    if (declared &&
-        (declared->width_px > kMaxImageSidePx || declared->height_px > kMaxImageSidePx)) {
+    io::DecodedImage d = io::decode_compressed_image(
+        data, io::ImageExpectation{0, 0, kMaxImageSidePx}, io::ImageColour::grey);
+    if (d.refusal == io::ImageRefusal::too_large) {
       ++ctx_.counter("oversized_images");
-      ctx_.log().warn("image {} bytes declares {}x{} (more than {} px a side): skipped",
-                      data.size(), declared->width_px, declared->height_px, kMaxImageSidePx);
+      ctx_.log().warn("image ({}) {}: skipped", dds::view(m.format), d.why);
       return;
     }
-    const cv::Mat bytes(1, static_cast<int>(data.size()), CV_8U,
-                        const_cast<std::uint8_t*>(data.data()));
-    const cv::Mat grey = declared ? cv::imdecode(bytes, cv::IMREAD_GRAYSCALE) : cv::Mat();
-    if (grey.empty()) {
+    if (!d.ok()) {
       ++ctx_.counter("undecodable_images");
-      ctx_.log().warn("image {} bytes ({}) could not be decoded ({}): skipped", data.size(),
-                      dds::view(m.format), declared ? "the decoder refused it" : why);
+      ctx_.log().warn("image ({}) could not be decoded ({}): skipped", dds::view(m.format), d.why);
       return;
     }
+    const cv::Mat& grey = d.image;
     const Time stamp = dds::from_msg_time(m.header.stamp);
     const TrackerFrame f = tracker_.process(grey, stamp);
     dds::Sample<msg::FeatureTracks> s;

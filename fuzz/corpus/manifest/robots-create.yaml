@@ -26,6 +26,7 @@ hosts:
         params:
           robots: [r1, r2]
           surface_offset_m: 0.13
+          acquire_window_s: 1.5       # the robots start on a separated, consistently moving target only
       - type: redis_bridge
         name: redis
         params:
