@@ -136,6 +136,32 @@ TEST(Planner, FinishesAfterMaxIterations) {
   EXPECT_FALSE(p.on_view({exact_view(T)}, T, Time::from_seconds(9)));
 }
 
+// A stream of fresh ids (a faulty or hostile detector) cannot grow the planner: beyond
+// max_targets a new id is refused by name and has no outcome; the kept targets are still fused.
+TEST(Planner, FreshIdsBeyondMaxTargetsAreRefusedNotKept) {
+  PlannerOptions o = options();
+  o.max_targets = 3;
+  o.arrive_timeout_s = 0.5;
+  o.max_iterations = 10;
+  o.finish_after_converged = 10;
+  Planner p(o, stereo_rig_model(rig()));
+  for (int view = 0; view < 4; ++view) {
+    std::vector<ViewedTarget> seen;
+    for (int k = 0; k < 3; ++k) seen.push_back(exact_view(kStart, "kept/" + std::to_string(k)));
+    for (int k = 0; k < 50; ++k)
+      seen.push_back(exact_view(kStart, "fresh/" + std::to_string(view) + "/" + std::to_string(k)));
+    const auto it = p.on_view(seen, kStart, Time::from_seconds(1.0 + view));
+    ASSERT_TRUE(it) << "view " << view;
+    ASSERT_EQ(it->targets.size(), 3u) << "view " << view;
+    for (const auto& t : it->targets) EXPECT_EQ(t.id.rfind("kept/", 0), 0u) << t.id;
+  }
+  EXPECT_EQ(p.filters().size(), 3u);
+  EXPECT_EQ(p.filters().at("kept/0").updates(), 4u);
+  EXPECT_EQ(p.refused().at("too_many_targets"), 200u);
+  o.max_targets = 0;
+  EXPECT_THROW(Planner(o, stereo_rig_model(rig())), InvalidArgument);
+}
+
 TEST(Planner, OptionsValidateNamesTheField) {
   PlannerOptions o = options();
   o.max_iterations = 0;

@@ -94,6 +94,7 @@ struct Params {
   double arrive_yaw_deg = 2.0;
   double arrive_timeout_s = 20.0;
   int finish_after_converged = 3;
+  int max_targets = 64;
   // pan joint (create_pan)
   double pan_min_deg = -180.0;
   double pan_max_deg = 180.0;
@@ -151,6 +152,7 @@ struct Params {
     o.arrive_yaw_rad = deg_to_rad(arrive_yaw_deg);
     o.arrive_timeout_s = arrive_timeout_s;
     o.finish_after_converged = finish_after_converged;
+    o.max_targets = max_targets;
     return o;
   }
   void validate() const {
@@ -279,6 +281,8 @@ class NbvPlannerComponent : public runtime::Component {
             "a view is taken anyway this long after the plan");
     d.param("finish_after_converged", &Params::finish_after_converged, "",
             "views in a row without a feasible descent that finish the loop");
+    d.param("max_targets", &Params::max_targets, "",
+            "targets fused at once; a new id beyond them is refused (refused_too_many_targets)");
     d.param("pan_min_deg", &Params::pan_min_deg, "deg", "create_pan: pan joint lower limit");
     d.param("pan_max_deg", &Params::pan_max_deg, "deg", "create_pan: pan joint upper limit");
     d.param("pan_speed_deg_s", &Params::pan_speed_deg_s, "deg/s",

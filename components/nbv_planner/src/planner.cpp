@@ -15,6 +15,7 @@ void PlannerOptions::validate() const {
   c.gt("arrive_yaw_rad", arrive_yaw_rad, 0.0);
   c.gt("arrive_timeout_s", arrive_timeout_s, 0.0);
   c.gt("finish_after_converged", finish_after_converged, 0);
+  c.gt("max_targets", max_targets, 0);
   c.nested([&] { nbv.validate(); });
   c.nested([&] { fusion.validate(); });
   c.throw_if_any();
@@ -63,6 +64,10 @@ std::optional<Iteration> Planner::on_view(const std::vector<ViewedTarget>& targe
   it.T_world_rig = T;
   it.arrived = arrived;
   for (const auto& v : targets) {
+    if (filters_.size() >= static_cast<std::size_t>(o_.max_targets) && !filters_.count(v.id)) {
+      ++refused_["too_many_targets"];
+      continue;
+    }
     auto [pos, inserted] = filters_.try_emplace(v.id, o_.fusion);
     if (inserted) kinds_[v.id] = v.kind;
     TargetFilter& f = pos->second;

@@ -35,6 +35,11 @@ struct PlannerOptions {
   double arrive_yaw_rad = 0.02;     ///< and this look-yaw difference
   double arrive_timeout_s = 20.0;   ///< a view is taken anyway this long after the plan
   int finish_after_converged = 3;   ///< views in a row without a feasible descent that finish
+  /// Targets (filters) kept at once. An observation of a new id when this many are kept is
+  /// refused as "too_many_targets": a stream of fresh ids from a faulty or hostile detector
+  /// cannot grow the planner's memory or the cost of an NBV step (O(targets)) without bound
+  /// (issue 14). The seed's scenes hold 1-5 targets.
+  int max_targets = 64;
 
   /// Throws encircle::InvalidArgument naming every broken rule (scope "nbv_planner").
   void validate() const;
@@ -98,7 +103,8 @@ class Planner {
   bool finished() const { return finished_; }
   std::uint64_t views_in_transit() const { return in_transit_; }
   std::uint64_t views_skipped() const { return skipped_; }
-  /// Refused observations by UpdateResult name ("not_finite", "singular_covariance", "gated").
+  /// Refused observations by UpdateResult name ("not_finite", "singular_covariance", "gated"),
+  /// and "too_many_targets" (a new id beyond max_targets: no outcome in its iteration).
   const std::map<std::string, std::uint64_t>& refused() const { return refused_; }
   const PlannerOptions& options() const { return o_; }
 
