@@ -4,5 +4,6 @@
 # nftables inside the namespaces. Used by `encircle launch --all --netns` and tests/netns.
 encircle_add_library(NAME testbed
   SOURCES src/command.cpp src/faults.cpp src/testbed.cpp src/fault_runner.cpp
+    src/yaml_diagnostics.cpp
   PUBLIC_DEPS encircle::runtime Threads::Threads
   PRIVATE_DEPS yaml-cpp nlohmann_json::nlohmann_json)

@@ -11,13 +11,14 @@
 #include "encircle/dds/qos_profiles.hpp"
 #include "encircle/runtime/diagnostic.hpp"
 #include "encircle/runtime/manifest.hpp"
+#include "encircle/testbed/yaml_diagnostics.hpp"
 
 namespace encircle::experiment {
 namespace fs = std::filesystem;
 namespace {
 
 int yline(const YAML::Node& n) {
-  return n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
+  return testbed::YamlDiagnostics::line(n);
 }
 
 std::string join(const std::set<std::string>& s) {
@@ -39,20 +40,8 @@ std::string num(double v) {
   return o.str();
 }
 
-struct Loader {
-  std::string file;
-  std::vector<runtime::Diagnostic> errors;
-
-  void err(const YAML::Node& n, const std::string& msg) { errors.push_back({file, yline(n), msg}); }
-
-  void check_keys(const YAML::Node& map, const std::set<std::string>& allowed,
-                  const std::string& where) {
-    for (const auto& kv : map) {
-      const auto k = kv.first.as<std::string>();
-      if (!allowed.count(k))
-        err(kv.first, "unknown key '" + k + "' in " + where + " (allowed: " + join(allowed) + ")");
-    }
-  }
+struct Loader : testbed::YamlDiagnostics {
+  using YamlDiagnostics::YamlDiagnostics;
 
   std::optional<std::string> str(const YAML::Node& n, const std::string& what) {
     if (!n.IsScalar() || n.Scalar().empty()) {
@@ -60,25 +49,6 @@ struct Loader {
       return std::nullopt;
     }
     return n.Scalar();
-  }
-
-  std::optional<double> number(const YAML::Node& n, const std::string& what, double lo, double hi,
-                               bool lo_open, bool hi_open, const std::string& range) {
-    double v = 0;
-    try {
-      if (!n.IsScalar()) throw std::runtime_error("not a scalar");
-      v = n.as<double>();
-    } catch (const std::exception&) {
-      err(n, what + ": expected a number");
-      return std::nullopt;
-    }
-    const bool below = lo_open ? !(v > lo) : !(v >= lo);
-    const bool above = hi_open ? !(v < hi) : !(v <= hi);
-    if (!std::isfinite(v) || below || above) {
-      err(n, what + " = " + n.Scalar() + ": must be " + range);
-      return std::nullopt;
-    }
-    return v;
   }
 
   /// A number or a list of numbers (each checked); duplicates refused.
@@ -116,25 +86,7 @@ struct Loader {
   }
 
   std::optional<Duration> duration(const YAML::Node& n, const std::string& what, bool positive) {
-    if (!n.IsScalar()) {
-      err(n, what + ": expected a duration with a unit (e.g. 300ms, 60s)");
-      return std::nullopt;
-    }
-    try {
-      const auto d = dds::parse_duration(n.Scalar());
-      if (!d) {
-        err(n, what + " must be finite");
-        return std::nullopt;
-      }
-      if (d->count() < 0 || (positive && d->count() == 0)) {
-        err(n, what + " = " + n.Scalar() + ": must be " + (positive ? "> 0" : ">= 0"));
-        return std::nullopt;
-      }
-      return *d;
-    } catch (const std::exception& e) {
-      err(n, what + " = '" + n.Scalar() + "': " + e.what());
-      return std::nullopt;
-    }
+    return YamlDiagnostics::duration(n, what, positive, "300ms, 60s");
   }
 
   /// A name usable in a folder name and a CSV cell: letters, digits, '_', '-', '.'.
@@ -250,7 +202,7 @@ ExperimentSpec load_spec(const std::string& path) {
 }
 
 ExperimentSpec load_spec_string(const std::string& text, const std::string& origin) {
-  Loader L{origin, {}};
+  Loader L(origin);
   YAML::Node root;
   try {
     root = YAML::Load(text);

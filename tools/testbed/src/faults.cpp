@@ -10,76 +10,17 @@
 
 #include "encircle/dds/qos_profiles.hpp"
 #include "encircle/runtime/diagnostic.hpp"
+#include "encircle/testbed/yaml_diagnostics.hpp"
 
 namespace encircle::testbed {
 namespace {
 
 int yline(const YAML::Node& n) {
-  return n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
+  return YamlDiagnostics::line(n);
 }
 
-struct Loader {
-  std::string file;
-  std::vector<runtime::Diagnostic> errors;
-
-  void err(const YAML::Node& n, const std::string& msg) { errors.push_back({file, yline(n), msg}); }
-
-  bool check_keys(const YAML::Node& map, const std::set<std::string>& allowed,
-                  const std::string& where) {
-    bool ok = true;
-    for (const auto& kv : map) {
-      const auto k = kv.first.as<std::string>();
-      if (!allowed.count(k)) {
-        std::string a;
-        for (const auto& x : allowed) a += (a.empty() ? "" : ", ") + x;
-        err(kv.first, "unknown key '" + k + "' in " + where + " (allowed: " + a + ")");
-        ok = false;
-      }
-    }
-    return ok;
-  }
-
-  std::optional<double> number(const YAML::Node& n, const std::string& what, double lo, double hi,
-                               bool lo_open, bool hi_open, const std::string& range) {
-    double v = 0;
-    try {
-      if (!n.IsScalar()) throw std::runtime_error("not a scalar");
-      v = n.as<double>();
-    } catch (const std::exception&) {
-      err(n, what + ": expected a number");
-      return std::nullopt;
-    }
-    const bool below = lo_open ? !(v > lo) : !(v >= lo);
-    const bool above = hi_open ? !(v < hi) : !(v <= hi);
-    if (!std::isfinite(v) || below || above) {
-      err(n, what + " = " + n.Scalar() + ": must be " + range);
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  /// A duration with its unit ("300ms", "5s"), finite and >= 0 (> 0 when `positive`).
-  std::optional<Duration> duration(const YAML::Node& n, const std::string& what, bool positive) {
-    if (!n.IsScalar()) {
-      err(n, what + ": expected a duration with a unit (e.g. 300ms, 5s)");
-      return std::nullopt;
-    }
-    try {
-      const auto d = dds::parse_duration(n.Scalar());
-      if (!d) {
-        err(n, what + " must be finite");
-        return std::nullopt;
-      }
-      if (d->count() < 0 || (positive && d->count() == 0)) {
-        err(n, what + " = " + n.Scalar() + ": must be " + (positive ? "> 0" : ">= 0"));
-        return std::nullopt;
-      }
-      return *d;
-    } catch (const std::exception& e) {
-      err(n, what + " = '" + n.Scalar() + "': " + e.what());
-      return std::nullopt;
-    }
-  }
+struct Loader : YamlDiagnostics {
+  using YamlDiagnostics::YamlDiagnostics;
 
   LinkFaults link(const YAML::Node& n, const std::string& where) {
     LinkFaults f;
@@ -276,7 +217,7 @@ FaultPlan parse_plan(Loader& L, const YAML::Node& root, const std::string& what,
 
 FaultPlan load_faults_string(const std::string& text, const std::string& origin,
                              const std::vector<std::string>& hosts) {
-  Loader L{origin, {}};
+  Loader L(origin);
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -295,7 +236,7 @@ FaultPlan load_faults_string(const std::string& text, const std::string& origin,
 
 FaultPlan load_manifest_faults(const std::string& manifest_path,
                                const std::vector<std::string>& hosts) {
-  Loader L{manifest_path, {}};
+  Loader L(manifest_path);
   YAML::Node root;
   try {
     root = YAML::LoadFile(manifest_path);
