@@ -14,7 +14,9 @@
 version: 1
 profiles:
   sensor_stream:
-    doc: camera images and frame sets — the newest frames matter, a late frame is worthless
+    doc: camera images, frame sets and feature tracks — the newest frames matter, a late frame is worthless
+    # Feature tracks (24 KB per 1000-feature set) measured the same way: best effort delivered
+    # 36.7 / 14.2 / 0.4 % at 5 / 10 / 20 % loss, this profile 98.3 / 92.5 / 70.8 % (docs/qos.md).
     # Reliable keep_last 2, measured (docs/qos.md, benchmarks/dds/bench_dds_loss): a 40 KB JPEG is
     # ~32 WiFi-sized datagrams and best effort loses the whole image if any one is lost —
     # (1 − p)^32: 20 % of images delivered at 5 % packet loss, 0 % at 20 %. Reliable keep_last 2
@@ -36,7 +38,7 @@ profiles:
     deadline: infinite
 
   state:
-    doc: poses, estimates, tracks — the newest value supersedes the previous one
+    doc: poses, estimates, small samples — the newest value supersedes the previous one
     # Best effort: a lost pose is superseded 33 ms later by the next; retransmits would arrive stale.
     reliability: best_effort
     durability: volatile

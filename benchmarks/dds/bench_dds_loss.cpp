@@ -4,9 +4,12 @@
 //   image    CompressedImage, 40 KB, 30 Hz   profile sensor_stream
 //   pose     PoseWithCovarianceStamped, 30 Hz profile state
 //   command  TwistStamped, 20 Hz              profile command
+//   tracks   FeatureTracks, 1000 features (24 KB), 30 Hz, profile state — only with --tracks
+//            (issue 13: "big samples on best-effort profiles fragment like images did")
 // each with the shipped profile (qos/profiles.yaml), with the same profile made reliable, and
 // reliable keep_all (the "never lose anything" choice), at 0, 5, 10 and 20 % loss. Optional:
-// reliable with depth 1 (reliable_depth1), and --both-ways (the receiver's acks lossy too).
+// reliable with depth 1 (reliable_depth1), reliable with depth 2 (reliable_depth2: what
+// sensor_stream is), and --both-ways (the receiver's acks lossy too).
 // Datagrams are WiFi-sized (the MaxMessageSize/FragmentSize of qos/cyclonedds-wifi.xml, 1400 B)
 // unless --datagram-bytes 0 (the loopback config's own 65000 B) is given. In 1400 B datagrams a
 // 40 KB image is ~32 datagrams, any one of which lost loses the image for a best-effort reader.
@@ -22,7 +25,8 @@
 //               drop it) and writes that timed out (reliable writer history full)
 //
 // Run: bench_dds_loss [--seconds S] [--datagram-bytes B] [--losses 0,50,100,200] [--both-ways]
-//                     [--variants profiles,reliable,reliable_keep_all,reliable_depth1]
+//                     [--variants profiles,reliable,reliable_keep_all,reliable_depth1,
+//                      reliable_depth2] [--tracks]
 //      (~2 min by default: 8 s runs, the first three variants)
 // Internal role (the sender process): bench_dds_loss send ...
 #include <time.h>
@@ -31,10 +35,14 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
+#include <thread>
+#include <vector>
 
 #include "bench_common.hpp"
 #include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
 #include "encircle/dds/qos_profiles.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/waitset.hpp"
@@ -48,20 +56,25 @@ namespace {
 
 constexpr int kDomain = 232;  // the highest Cyclone allows; bench_dds uses 230/231, tests 20..219
 constexpr std::size_t kImageBytes = 40'000;
+constexpr std::size_t kTrackFeatures = 1000;  // feature_tracker's max_features: 24 KB of CDR
 constexpr auto kAgeTick = 5ms;
 
 using Image = ros_msg::CompressedImage;
 using Pose = ros_msg::PoseWithCovarianceStamped;
 using Command = ros_msg::TwistStamped;
+using Tracks = msg::FeatureTracks;
 
 struct StreamDef {
   const char* name;
   double rate_hz;
   const char* profile;
 };
-constexpr StreamDef kStreams[] = {
-    {"image", 30.0, "sensor_stream"}, {"pose", 30.0, "state"}, {"command", 20.0, "command"}};
-constexpr int kImage = 0, kPose = 1, kCommand = 2;
+constexpr StreamDef kStreams[] = {{"image", 30.0, "sensor_stream"},
+                                  {"pose", 30.0, "state"},
+                                  {"command", 20.0, "command"},
+                                  {"tracks", 30.0, "state"}};
+constexpr int kImage = 0, kPose = 1, kCommand = 2, kTracks = 3;
+constexpr int kMaxStreams = 4;
 
 Duration period_of(const StreamDef& s) {
   return seconds_to_duration(1.0 / s.rate_hz);
@@ -70,13 +83,19 @@ Duration period_of(const StreamDef& s) {
 /// The QoS a stream uses in one variant of the experiment.
 QosProfile qos_for(const QosProfileSet& profiles, const StreamDef& s, const std::string& variant) {
   QosProfile q = profiles.get(s.profile);
-  if (variant == "reliable" || variant == "reliable_keep_all" || variant == "reliable_depth1") {
+  if (variant == "reliable" || variant == "reliable_keep_all" || variant == "reliable_depth1" ||
+      variant == "reliable_depth2") {
     q.reliability = Reliability::kReliable;
     q.name += "+reliable";
   }
   if (variant == "reliable_depth1") {
     q.depth = 1;
     q.name += "+depth1";
+  }
+  if (variant == "reliable_depth2") {
+    q.history = HistoryKind::kKeepLast;
+    q.depth = 2;
+    q.name += "+depth2";
   }
   if (variant == "reliable_keep_all") {
     q.history = HistoryKind::kKeepAll;
@@ -138,6 +157,22 @@ void fill(Sample<Command>& s) {
   s->twist.angular = {0.0, 0.0, 0.15};
 }
 
+void fill(Sample<Tracks>& s) {
+  fill_header(s->header, Time{0}, 0, "r1/camera");
+  set_string(s->camera, "r1");
+  s->width = 640;
+  s->height = 480;
+  std::vector<msg::Feature> f(kTrackFeatures);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    f[i].id = 100000 + i;
+    f[i].x = static_cast<float>(i % 640);
+    f[i].y = static_cast<float>((i * 7) % 480);
+    f[i].age = static_cast<std::uint32_t>(i % 90);
+    f[i].status = i % 10 == 0 ? encircle_msg_FEATURE_NEW : encircle_msg_FEATURE_TRACKED;
+  }
+  assign_sequence(s->features, std::span<const msg::Feature>(f));
+}
+
 // ---- sender (child process) ---------------------------------------------------------------
 struct SendCount {
   std::atomic<int> written{0}, skipped{0}, timeouts{0};
@@ -175,7 +210,7 @@ void send_stream(Writer<T>& w, const StreamDef& def, Time t0, int n, SendCount& 
 }
 
 int run_sender(const std::string& tag, const std::string& variant, int loss, int datagram,
-               double seconds) {
+               double seconds, bool tracks) {
   const auto profiles = QosProfileSet::load_file(profiles_path());
   Participant p(options(loss, datagram));
   Writer<Image> wi(p, topic_of(tag, kStreams[kImage]),
@@ -183,8 +218,12 @@ int run_sender(const std::string& tag, const std::string& variant, int loss, int
   Writer<Pose> wp(p, topic_of(tag, kStreams[kPose]), qos_for(profiles, kStreams[kPose], variant));
   Writer<Command> wc(p, topic_of(tag, kStreams[kCommand]),
                      qos_for(profiles, kStreams[kCommand], variant));
-  for (const WriterCore* w : {static_cast<WriterCore*>(&wi), static_cast<WriterCore*>(&wp),
-                              static_cast<WriterCore*>(&wc)}) {
+  std::optional<Writer<Tracks>> wt;
+  if (tracks)
+    wt.emplace(p, topic_of(tag, kStreams[kTracks]), qos_for(profiles, kStreams[kTracks], variant));
+  std::vector<const WriterCore*> writers = {&wi, &wp, &wc};
+  if (wt) writers.push_back(&*wt);
+  for (const WriterCore* w : writers) {
     if (!w->wait_for_readers(1, 30s)) {
       std::printf("error: no reader matched %s\n", w->topic().c_str());
       return 2;
@@ -193,22 +232,24 @@ int run_sender(const std::string& tag, const std::string& variant, int loss, int
   std::string line;
   if (!std::getline(std::cin, line) || line.rfind("t0 ", 0) != 0) return 3;  // parent gone
   const Time t0{std::stoll(line.substr(3))};
-  SendCount counts[3];
+  SendCount counts[kMaxStreams];
   auto n_of = [&](int k) { return static_cast<int>(seconds * kStreams[k].rate_hz + 0.5); };
   std::thread ti([&] { send_stream(wi, kStreams[kImage], t0, n_of(kImage), counts[kImage]); });
   std::thread tp([&] { send_stream(wp, kStreams[kPose], t0, n_of(kPose), counts[kPose]); });
   std::thread tc(
       [&] { send_stream(wc, kStreams[kCommand], t0, n_of(kCommand), counts[kCommand]); });
+  std::thread tt;
+  if (wt)
+    tt = std::thread(
+        [&] { send_stream(*wt, kStreams[kTracks], t0, n_of(kTracks), counts[kTracks]); });
   ti.join();
   tp.join();
   tc.join();
+  if (tt.joinable()) tt.join();
   if (variant != "profiles") {
-    for (const WriterCore* w : {static_cast<WriterCore*>(&wi), static_cast<WriterCore*>(&wp),
-                                static_cast<WriterCore*>(&wc)}) {
-      w->wait_for_acks(1s);
-    }
+    for (const WriterCore* w : writers) w->wait_for_acks(1s);
   }
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < static_cast<int>(writers.size()); ++k) {
     std::printf("stream %s written %d skipped %d timeouts %d\n", kStreams[k].name,
                 counts[k].written.load(), counts[k].skipped.load(), counts[k].timeouts.load());
   }
@@ -287,17 +328,20 @@ int parse_after(const std::string& text, const std::string& stream, const std::s
 struct RunResult {
   bool ok = false;
   std::string error;
-  StreamResult streams[3];
+  int n_streams = 3;
+  StreamResult streams[kMaxStreams];
 };
 
 RunResult run_once(const QosProfileSet& profiles, const std::string& variant, int loss,
-                   int datagram, double seconds, bool both_ways, int run_index) {
+                   int datagram, double seconds, bool both_ways, int run_index, bool tracks) {
   RunResult out;
+  out.n_streams = tracks ? 4 : 3;
+  const int n = out.n_streams;
   const std::string tag = std::to_string(::getpid()) + "_" + std::to_string(run_index);
   // By default the receiver's own datagrams (acks, nacks, its discovery) are not dropped.
   Participant p(options(both_ways ? loss : 0, datagram));
-  int scheduled[3];
-  for (int k = 0; k < 3; ++k) {
+  int scheduled[kMaxStreams];
+  for (int k = 0; k < n; ++k) {
     scheduled[k] = static_cast<int>(seconds * kStreams[k].rate_hz + 0.5);
     out.streams[k].scheduled = scheduled[k];
     out.streams[k].qos = describe(qos_for(profiles, kStreams[k], variant));
@@ -309,16 +353,22 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
   Rx<Command> rc(p, topic_of(tag, kStreams[kCommand]),
                  qos_for(profiles, kStreams[kCommand], variant), kStreams[kCommand],
                  scheduled[kCommand]);
+  std::optional<Rx<Tracks>> rt;
+  if (tracks)
+    rt.emplace(p, topic_of(tag, kStreams[kTracks]), qos_for(profiles, kStreams[kTracks], variant),
+               kStreams[kTracks], scheduled[kTracks]);
   WaitSet ws(p);
   ws.attach(ri.reader().read_condition(), 0);
   ws.attach(rp.reader().read_condition(), 1);
   ws.attach(rc.reader().read_condition(), 2);
+  if (rt) ws.attach(rt->reader().read_condition(), 3);
 
   bench::Child child({bench::self_exe(), "send", tag, variant, std::to_string(loss),
-                      std::to_string(datagram), std::to_string(seconds)});
-  for (const ReaderCore* r :
-       {static_cast<ReaderCore*>(&ri.reader()), static_cast<ReaderCore*>(&rp.reader()),
-        static_cast<ReaderCore*>(&rc.reader())}) {
+                      std::to_string(datagram), std::to_string(seconds),
+                      tracks ? "tracks" : "no-tracks"});
+  std::vector<const ReaderCore*> readers = {&ri.reader(), &rp.reader(), &rc.reader()};
+  if (rt) readers.push_back(&rt->reader());
+  for (const ReaderCore* r : readers) {
     if (!r->wait_for_writers(1, 30s)) {
       out.error = "no writer matched " + r->topic() + ": " + child.output();
       return out;
@@ -328,6 +378,7 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
   ri.set_t0(t0);
   rp.set_t0(t0);
   rc.set_t0(t0);
+  if (rt) rt->set_t0(t0);
   child.send_line("t0 " + std::to_string(t0.ns));
 
   const Time stream_end = t0 + seconds_to_duration(seconds);
@@ -342,10 +393,12 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
     ri.drain(out.streams[kImage]);
     rp.drain(out.streams[kPose]);
     rc.drain(out.streams[kCommand]);
+    if (rt) rt->drain(out.streams[kTracks]);
     now = dds::cyclone_now();
     if (now >= next_age && now < stream_end) {
-      const Time newest[3] = {ri.newest_stamp(), rp.newest_stamp(), rc.newest_stamp()};
-      for (int k = 0; k < 3; ++k)
+      const Time newest[kMaxStreams] = {ri.newest_stamp(), rp.newest_stamp(), rc.newest_stamp(),
+                                        rt ? rt->newest_stamp() : Time{0}};
+      for (int k = 0; k < n; ++k)
         out.streams[k].age_ms.push_back(1e-6 * static_cast<double>((now - newest[k]).count()));
       while (next_age <= now) next_age += kAgeTick;
     } else if (now >= next_age) {
@@ -355,6 +408,7 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
       out.streams[kImage].deadline_missed = ri.reader().deadline_missed().total_count;
       out.streams[kPose].deadline_missed = rp.reader().deadline_missed().total_count;
       out.streams[kCommand].deadline_missed = rc.reader().deadline_missed().total_count;
+      if (rt) out.streams[kTracks].deadline_missed = rt->reader().deadline_missed().total_count;
       snapshot_taken = true;
     }
   }
@@ -365,7 +419,7 @@ RunResult run_once(const QosProfileSet& profiles, const std::string& variant, in
                 "): " + report;
     return out;
   }
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < n; ++k) {
     out.streams[k].written = parse_after(report, kStreams[k].name, "written");
     out.streams[k].skipped = parse_after(report, kStreams[k].name, "skipped");
     out.streams[k].timeouts = parse_after(report, kStreams[k].name, "timeouts");
@@ -384,7 +438,7 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 int run_all(double seconds, int datagram, const std::vector<int>& losses,
-            const std::vector<std::string>& variants, bool both_ways) {
+            const std::vector<std::string>& variants, bool both_ways, bool tracks) {
   const auto profiles = QosProfileSet::load_file(profiles_path());
   std::printf(
       "lossy-link experiment — Cyclone DDS on loopback, XmitLossiness on %s, %s datagrams,\n"
@@ -392,7 +446,8 @@ int run_all(double seconds, int datagram, const std::vector<int>& losses,
       both_ways ? "both processes" : "the sender only",
       datagram > 0 ? (std::to_string(datagram) + " B").c_str() : "loopback-config (65000 B)",
       seconds, bench::machine_description().c_str());
-  std::printf("streams: image 40 KB @ 30 Hz, pose @ 30 Hz, command @ 20 Hz; times in ms\n\n");
+  std::printf("streams: image 40 KB @ 30 Hz, pose @ 30 Hz, command @ 20 Hz%s; times in ms\n\n",
+              tracks ? ", tracks 24 KB @ 30 Hz" : "");
   std::printf(
       "loss  variant            stream   deliv%%  lat p50   p99 |  age p50    p99    max | dl-miss "
       "| "
@@ -401,13 +456,13 @@ int run_all(double seconds, int datagram, const std::vector<int>& losses,
   for (const int loss : losses) {
     for (const auto& variant : variants) {
       const RunResult r =
-          run_once(profiles, variant, loss, datagram, seconds, both_ways, run_index++);
+          run_once(profiles, variant, loss, datagram, seconds, both_ways, run_index++, tracks);
       if (!r.ok) {
         std::printf("%4.1f%% %-18s run failed: %s\n", loss / 10.0, variant.c_str(),
                     r.error.c_str());
         continue;
       }
-      for (int k = 0; k < 3; ++k) {
+      for (int k = 0; k < r.n_streams; ++k) {
         const auto& s = r.streams[k];
         std::printf("%4.1f%% %-18s %-8s %6.1f %s %s | %s %s %s | %7d | %7d %7d %3d\n", loss / 10.0,
                     variant.c_str(), kStreams[k].name,
@@ -423,7 +478,8 @@ int run_all(double seconds, int datagram, const std::vector<int>& losses,
   }
   std::printf("\nQoS per variant:\n");
   for (const auto& variant : variants) {
-    for (const auto& def : kStreams) {
+    for (int k = 0; k < (tracks ? 4 : 3); ++k) {
+      const auto& def = kStreams[k];
       std::printf("  %-18s %-8s %s\n", variant.c_str(), def.name,
                   describe(qos_for(profiles, def, variant)).c_str());
     }
@@ -444,15 +500,16 @@ int run_all(double seconds, int datagram, const std::vector<int>& losses,
 int main(int argc, char** argv) {
   try {
     const std::vector<std::string> args(argv + 1, argv + argc);
-    if (args.size() == 6 && args[0] == "send") {
+    if (args.size() == 7 && args[0] == "send") {
       return run_sender(args[1], args[2], std::stoi(args[3]), std::stoi(args[4]),
-                        std::stod(args[5]));
+                        std::stod(args[5]), args[6] == "tracks");
     }
     double seconds = 8.0;
     int datagram = 1400;
     std::vector<int> losses = {0, 50, 100, 200};
     std::vector<std::string> variants = {"profiles", "reliable", "reliable_keep_all"};
     bool both_ways = false;
+    bool tracks = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
       const bool has_value = i + 1 < args.size();
       if (args[i] == "--seconds" && has_value) {
@@ -466,10 +523,13 @@ int main(int argc, char** argv) {
         variants = split(args[++i]);
       } else if (args[i] == "--both-ways") {
         both_ways = true;
+      } else if (args[i] == "--tracks") {
+        tracks = true;
       } else {
         std::cerr
             << "usage: bench_dds_loss [--seconds S] [--datagram-bytes B] [--losses 0,50,100,200] "
-               "[--variants profiles,reliable,reliable_keep_all]\n";
+               "[--variants profiles,reliable,reliable_keep_all,reliable_depth1,reliable_depth2] "
+               "[--tracks]\n";
         return 2;
       }
     }
@@ -490,12 +550,12 @@ int main(int argc, char** argv) {
     }
     for (const auto& v : variants) {
       if (v != "profiles" && v != "reliable" && v != "reliable_keep_all" &&
-          v != "reliable_depth1") {
+          v != "reliable_depth1" && v != "reliable_depth2") {
         std::cerr << "bench_dds_loss: unknown variant '" << v << "'\n";
         return 2;
       }
     }
-    return run_all(seconds, datagram, losses, variants, both_ways);
+    return run_all(seconds, datagram, losses, variants, both_ways, tracks);
   } catch (const std::exception& e) {
     std::cerr << "bench_dds_loss: " << e.what() << "\n";
     return 1;

@@ -77,7 +77,9 @@ class FeatureTrackerComponent : public runtime::Component {
         .range(0, 256);
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::CompressedImage>("image", o.input_topic(), "sensor_stream", "camera images");
-      p.writes<msg::FeatureTracks>("tracks", o.output_topic(), "state",
+      // sensor_stream, not state: a 1000-feature set is 24 KB, ~19 WiFi-sized datagrams, and a
+      // best-effort reader loses it if any one is lost (docs/qos.md, "Feature tracks").
+      p.writes<msg::FeatureTracks>("tracks", o.output_topic(), "sensor_stream",
                                    "live feature tracks per frame");
     });
   }
