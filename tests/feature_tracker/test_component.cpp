@@ -56,7 +56,8 @@ TEST(FeatureTrackerComponent, TracksFollowTheImageAndKeepTheirIds) {
   host.start();
   dds::Writer<ros_msg::CompressedImage> w(p, "rt/cam/camera/image/compressed",
                                           test::profile("sensor_stream"));
-  dds::Reader<msg::FeatureTracks> tracks(p, "rt/cam/camera/tracks", test::observer_of("sensor_stream"));
+  dds::Reader<msg::FeatureTracks> tracks(p, "rt/cam/camera/tracks",
+                                         test::observer_of("sensor_stream"));
   ASSERT_TRUE(test::readers_matched(w));
   ASSERT_TRUE(test::writers_matched(tracks));
 
