@@ -115,7 +115,7 @@ TEST(CoSlamOptions, ValidationNamesTheField) {
   o.tracker.max_features = 0;
   expect_throws_naming([&] { CoSlam s(o); }, "feature_tracker.max_features");
   o.tracker.max_features = 29;  // < relocalize_min_inliers = 30
-  expect_throws_naming([&] { CoSlam s(o); }, "coslam.tracker.max_features: 29: must be at least");
+  expect_throws_naming([&] { CoSlam s(o); }, "coslam.tracker.max_features = 29: must be >= 30");
   o.tracker.max_features = 30;
   EXPECT_NO_THROW(CoSlam s(o));
   // The new named options are checked too.

@@ -38,26 +38,42 @@ struct Params {
   std::string frame_set = "rt/slam/frame_set";
   std::vector<std::vector<double>>
       markers;  // [id, x, y, centre_height, yaw_deg, side]; empty: defaults
-  double camera_height_m = 0.45;
   double camera_yaw_offset_deg = 90.0;
   double map_period_s = 1.0;
-  std::string scale_signal = "none";
+  /// camera_height_m and scale_signal bind into core.scale (the mount's height is the one the
+  /// camera_height scale signal knows).
   CoSlamOptions core;
 
+  /// The back-end's options as the component runs them, but for the calibrations (they arrive
+  /// on camera_info): the cameras, the AR tags of `markers`.
+  CoSlamOptions settings() const {
+    CoSlamOptions o = core;
+    o.camera_names = cameras;
+    o.init.markers.clear();
+    for (const auto& t : geometry::ar_tags_from_rows(markers))
+      o.init.markers.push_back({t.id, geometry::ar_tag_corners_in_world(t)});
+    return o;
+  }
+
+  /// Every rule of the back-end's settings is checked here, at the manifest, not when the last
+  /// camera_info arrives: CoSlamOptions::validate_settings() owns them.
   void validate() const {
     OptionChecker c("coslam");
     c.require(cameras.size() >= 2, "cameras", "CoSLAM needs at least two cameras");
     c.gt("map_period_s", map_period_s, 0.0);
-    c.throw_if_any();
+    CoSlamOptions o;
     try {
-      (void)geometry::ar_tags_from_rows(markers);
+      o = settings();
     } catch (const std::invalid_argument& e) {
+      c.throw_if_any();
       throw InvalidArgument(std::string("coslam.markers: ") + e.what());
     }
+    c.nested([&] { o.validate_settings(); });
+    c.throw_if_any();
   }
   geometry::CameraMount mount() const {
     geometry::CameraMount m;
-    m.height_m = camera_height_m;
+    m.height_m = core.scale.camera_height_m;
     m.yaw_offset_rad = deg_to_rad(camera_yaw_offset_deg);
     return m;
   }
@@ -79,31 +95,31 @@ class CoSlamComponent : public runtime::Component {
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "AR tags [id, x, y, centre height, facing yaw, side] with known world coordinates "
             "(default: the lab's four)");
-    d.param("camera_height_m", &Params::camera_height_m, "m",
-            "optical centre above the floor (mount)")
-        .gt(0);
+    d.param_at<double>(
+        "camera_height_m", [](Params& p) -> double& { return p.core.scale.camera_height_m; }, "m",
+        "optical centre above the floor (mount)");
     d.param("camera_yaw_offset_deg", &Params::camera_yaw_offset_deg, "deg",
             "optical axis relative to the heading");
-    d.param("map_period_s", &Params::map_period_s, "s", "static map publication period").gt(0);
-    d.param("scale_signal", &Params::scale_signal, "", "scale-drift correction signal")
-        .choices({"none", "camera_height", "target_height"});
+    d.param("map_period_s", &Params::map_period_s, "s", "static map publication period");
+    d.choice<ScaleSignal>("scale_signal",
+                          [](Params& p) -> ScaleSignal& { return p.core.scale.signal; },
+                          "scale-drift correction signal",
+                          {{"none", ScaleSignal::kNone},
+                           {"camera_height", ScaleSignal::kCameraHeight},
+                           {"target_height", ScaleSignal::kTargetHeight}});
+    // Ranges: CoSlamOptions::validate_settings() (and the nested structs'), not here.
     d.param("pixel_sigma_px", &Params::core, &O::pixel_sigma_px, "px",
-            "feature position noise σ (all χ² gates)")
-        .gt(0);
+            "feature position noise σ (all χ² gates)");
     d.param("synchronous_ba", &Params::core, &O::synchronous_ba, "",
             "bundle adjustment inline (deterministic)");
-    d.param("num_threads", &Params::core, &O::num_threads, "1", "cameras tracked in parallel")
-        .range(1, 16);
-    // Range: feature_tracker::TrackerOptions::validate() (and CoSlamOptions::validate(): at
-    // least the PnP inlier minima), not here.
+    d.param("num_threads", &Params::core, &O::num_threads, "1", "cameras tracked in parallel");
     d.param_at<int>(
         "max_features", [](Params& p) -> int& { return p.core.tracker.max_features; }, "1",
         "tracks per camera");
     d.param_at<int>(
-         "recheck_interval_frames",
-         [](Params& p) -> int& { return p.core.tracker.recheck_interval_frames; }, "frames",
-         "BRIEF re-check period (seed 000 §III-A.2: 10)")
-        .min(0);
+        "recheck_interval_frames",
+        [](Params& p) -> int& { return p.core.tracker.recheck_interval_frames; }, "frames",
+        "BRIEF re-check period (seed 000 §III-A.2: 10)");
     d.param_at<bool>(
         "bundle_adjust", [](Params& p) -> bool& { return p.core.key_frames.bundle_adjust; }, "",
         "windowed bundle adjustment");
@@ -173,18 +189,10 @@ class CoSlamComponent : public runtime::Component {
   }
 
   void build() {
-    CoSlamOptions o = p_.core;
-    o.camera_names = p_.cameras;
+    CoSlamOptions o = p_.settings();
     o.calibrations.clear();
     for (std::size_t i = 0; i < p_.cameras.size(); ++i)
       o.calibrations.push_back(calibrations_.at(i));
-    o.init.markers.clear();
-    for (const auto& t : geometry::ar_tags_from_rows(p_.markers))
-      o.init.markers.push_back({t.id, geometry::ar_tag_corners_in_world(t)});
-    o.scale.signal = p_.scale_signal == "camera_height"   ? ScaleSignal::kCameraHeight
-                     : p_.scale_signal == "target_height" ? ScaleSignal::kTargetHeight
-                                                          : ScaleSignal::kNone;
-    o.scale.camera_height_m = p_.camera_height_m;
     slam_ = std::make_unique<CoSlam>(o);
     ctx_.log().info("calibrations of {} cameras received: CoSLAM ready", p_.cameras.size());
   }

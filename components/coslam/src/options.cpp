@@ -1,6 +1,8 @@
 // Option validation of the pipeline's own option structs (coslam.hpp) and the options as the
 // pipeline runs them (resolve_options). Each struct's validate() owns its fields' ranges; the
 // component's declaration layer only binds and documents them.
+#include <algorithm>
+
 #include "coslam_impl.hpp"
 #include "encircle/core/check.hpp"
 
@@ -62,41 +64,42 @@ void KeyFrameOptions::validate() const {
   ba.validate();
 }
 
-void CoSlamOptions::validate() const {
+void CoSlamOptions::validate_settings() const {
   OptionChecker c("coslam");
   c.require(!camera_names.empty(), "camera_names", "at least one camera");
-  c.require(calibrations.size() == camera_names.size(), "calibrations",
-            std::to_string(calibrations.size()) + " calibrations for " +
-                std::to_string(camera_names.size()) + " cameras");
   c.gt("pixel_sigma_px", pixel_sigma_px, 0.0).finite("pixel_sigma_px", pixel_sigma_px);
   c.ge("min_dynamic_frames_to_report", min_dynamic_frames_to_report, 1)
       .ge("relocalize_min_inliers", relocalize_min_inliers, 6);
+  // Only chooses serial (1) or OpenCV's pool (> 1), which runs one stripe per camera at most:
+  // any count >= 1 is a working setting.
   c.ge("num_threads", num_threads, 1);
+  c.nested([&] { tracker.validate(); });
+  c.nested([&] { classifier.validate(); });
+  c.nested([&] { pnp.validate(); });
+  c.nested([&] { pose.validate(); });
+  c.nested([&] { relocalization.validate(); });
+  c.nested([&] { init.validate(); });
+  c.nested([&] { marker_detector.validate(); });
+  c.nested([&] { mapping.validate(); });
+  c.nested([&] { key_frames.validate(); });
+  c.nested([&] { scale.validate(); });
+  c.nested([&] { moving_object.validate(); });
+  c.nested([&] { dynamic_motion.validate(); });
+  // The tracker's own range is TrackerOptions::validate()'s; CoSLAM's need on top: a camera
+  // given fewer tracks than a pose or a relocalisation needs inliers is lost for good.
+  // (Neither minimum is a manifest parameter: the bound is a constant to a manifest's reader.)
+  c.ge("tracker.max_features", tracker.max_features,
+       std::max(pose.min_inliers, relocalize_min_inliers));
+  c.throw_if_any();
+}
+
+void CoSlamOptions::validate() const {
+  OptionChecker c("coslam");
+  c.nested([&] { validate_settings(); });
+  c.require(calibrations.size() == camera_names.size(), "calibrations", "one per camera");
   c.throw_if_any();
   for (std::size_t i = 0; i < calibrations.size(); ++i)
     calibrations[i].validate("coslam.calibrations[" + std::to_string(i) + "]");
-  tracker.validate();
-  classifier.validate();
-  pnp.validate();
-  pose.validate();
-  relocalization.validate();
-  init.validate();
-  marker_detector.validate();
-  mapping.validate();
-  key_frames.validate();
-  scale.validate();
-  moving_object.validate();
-  dynamic_motion.validate();
-  OptionChecker x("coslam");
-  // The tracker's own range is TrackerOptions::validate()'s; CoSLAM's need on top: a camera
-  // given fewer tracks than a pose or a relocalisation needs inliers is lost for good.
-  x.require(
-      tracker.max_features >= pose.min_inliers && tracker.max_features >= relocalize_min_inliers,
-      "tracker.max_features",
-      std::to_string(tracker.max_features) + ": must be at least pose.min_inliers (" +
-          std::to_string(pose.min_inliers) + ") and relocalize_min_inliers (" +
-          std::to_string(relocalize_min_inliers) + ")");
-  x.throw_if_any();
 }
 
 namespace {

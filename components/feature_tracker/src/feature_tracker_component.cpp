@@ -29,8 +29,8 @@ struct Params {
   void validate() const {
     OptionChecker c("feature_tracker");
     c.require(!camera.empty(), "camera", "must name the camera (robot)");
+    c.nested([&] { tracker.validate(); });
     c.throw_if_any();
-    tracker.validate();
   }
 };
 
@@ -53,28 +53,22 @@ class FeatureTrackerComponent : public runtime::Component {
     d.param("input", &Params::input, "",
             "image topic (default rt/<camera>/camera/image/compressed)");
     d.param("output", &Params::output, "", "tracks topic (default rt/<camera>/camera/tracks)");
-    // Range: TrackerOptions::validate(), not here.
+    // Ranges: TrackerOptions::validate(), not here.
     d.param("max_features", &Params::tracker, &T::max_features, "1",
             "tracks kept alive (paper: ~1000)");
     d.param("fast_threshold", &Params::tracker, &T::fast_threshold, "grey levels",
-            "FAST threshold (SFU: 20)")
-        .range(1, 255);
-    d.param("lk_window_px", &Params::tracker, &T::lk_window_px, "px", "LK window side (SFU: 15)")
-        .range(3, 101);
+            "FAST threshold (SFU: 20)");
+    d.param("lk_window_px", &Params::tracker, &T::lk_window_px, "px", "LK window side (SFU: 15)");
     d.param("lk_max_level", &Params::tracker, &T::lk_max_level, "1",
-            "LK pyramid levels above the base (SFU: 3)")
-        .range(0, 8);
+            "LK pyramid levels above the base (SFU: 3)");
     d.param("max_displacement_px", &Params::tracker, &T::max_displacement_px, "px",
-            "motion gate (SFU: 40)")
-        .gt(0);
+            "motion gate (SFU: 40)");
     d.param("forward_backward_check", &Params::tracker, &T::forward_backward_check, "",
             "track back and compare");
     d.param("recheck_interval_frames", &Params::tracker, &T::recheck_interval_frames, "frames",
-            "BRIEF re-check period (paper: 10; 0 = off)")
-        .min(0);
+            "BRIEF re-check period (paper: 10; 0 = off)");
     d.param("brief_max_hamming", &Params::tracker, &T::brief_max_hamming, "bits",
-            "re-check threshold (SFU: 30)")
-        .range(0, 256);
+            "re-check threshold (SFU: 30)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::CompressedImage>("image", o.input_topic(), "sensor_stream", "camera images");
       // sensor_stream, not state: a 1000-feature set is 24 KB, ~19 WiFi-sized datagrams, and a

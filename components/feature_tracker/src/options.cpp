@@ -20,6 +20,9 @@ void TrackerOptions::validate() const {
   // min_distance_px 8 holds at most 80 · 60 = 4800 separated corners). What a user of the
   // tracker needs beyond that is that user's rule (CoSlamOptions: at least its PnP minima).
   c.in("max_features", max_features, 1, 100000);
+  // FAST (OpenCV's) marks a corner where ring pixels are brighter than p + t or darker than
+  // p − t; on 8-bit grey levels no pixel exceeds p + 255 or falls below p − 255, so t = 255
+  // detects nothing: 254 is the largest threshold that can still find a corner (0 vs 255).
   c.in("fast_threshold", fast_threshold, 1, 254);
   c.in("bucket_cols", bucket_cols, 1, 1000);
   c.in("bucket_rows", bucket_rows, 1, 1000);

@@ -127,6 +127,9 @@ struct Params {
     c.require(!rig.empty(), "rig",
               "must name the stereo rig (topics rt/<rig>/left/..., right/...)");
     c.gt("fps", fps, 0.0).gt("f_px", f_px, 0.0).gt("baseline_m", baseline_m, 0.0);
+    c.ge("seed", seed, std::int64_t{0}).ge("texture_seed", texture_seed, std::int64_t{0});
+    // A ball a pair of cameras can resolve and a post can hold (table tennis: 0.04).
+    c.in("ball_diameter_m", ball_diameter_m, 0.005, 0.5);
     c.require(ball_ids.size() >= balls.size(), "ball_ids",
               "has " + std::to_string(ball_ids.size()) + " ids for " +
                   std::to_string(balls.size()) + " balls: one id per ball");
@@ -157,9 +160,11 @@ struct Params {
               "the published baseline baseline_m + info_baseline_error_m must be > 0");
     c.require(!balls.empty() || !markers.empty(), "balls",
               "the rig needs something to look at: give balls or markers");
+    c.throw_if_any();  // renderer() and scene() are built from these
+    // The image size, noise, exposure, jitter and JPEG quality are the renderer's rules.
+    c.nested([&] { renderer(0).validate(); });
+    c.nested([&] { scene().validate(); });
     c.throw_if_any();
-    renderer(0).validate();
-    scene().validate();
   }
 };
 
@@ -176,31 +181,28 @@ class SimStereoCameraComponent : public runtime::Component {
         .required();
     d.param("robot", &Params::robot, "",
             "ground-truth robot whose camera_pose is the rig frame (default: rig)");
-    d.param("fps", &Params::fps, "Hz", "pair rate").gt(0);
-    d.param("width_px", &Params::width_px, "px", "image width").range(16, 4096);
-    d.param("height_px", &Params::height_px, "px", "image height").range(16, 4096);
-    d.param("f_px", &Params::f_px, "px", "rectified focal length (rendering)").gt(0);
-    d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline (rendering)").gt(0);
-    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality").range(1, 100);
+    // Ranges: validate() and the renderer's and scene's (RendererOptions, SceneOptions), not here.
+    d.param("fps", &Params::fps, "Hz", "pair rate");
+    d.param("width_px", &Params::width_px, "px", "image width");
+    d.param("height_px", &Params::height_px, "px", "image height");
+    d.param("f_px", &Params::f_px, "px", "rectified focal length (rendering)");
+    d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline (rendering)");
+    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality");
     d.param("colour", &Params::colour, "", "BGR images (the ball detector needs colour)");
-    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ")
-        .range(0, 25);
-    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)")
-        .min(0);
+    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ");
+    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)");
     d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s",
-            "stamp jitter σ (one draw per pair)")
-        .min(0);
-    d.param("seed", &Params::seed, "1", "noise / jitter seed").min(0);
-    d.param("texture_seed", &Params::texture_seed, "1", "world texture seed").min(0);
+            "stamp jitter σ (one draw per pair)");
+    d.param("seed", &Params::seed, "1", "noise / jitter seed");
+    d.param("texture_seed", &Params::texture_seed, "1", "world texture seed");
     d.param("balls", &Params::balls, "m", "ball centres [[x, y, z], ...] (world)");
     d.param("ball_ids", &Params::ball_ids, "", "their target ids, in order");
     d.param("ball_bgr", &Params::ball_bgr, "0-255", "their colours [b, g, r], in order");
-    d.param("ball_diameter_m", &Params::ball_diameter_m, "m", "ball diameter (table tennis: 0.04)")
-        .range(0.005, 0.5);
+    d.param("ball_diameter_m", &Params::ball_diameter_m, "m", "ball diameter (table tennis: 0.04)");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "ArUco markers [id, x, y, centre height, facing yaw, side] (DICT_4X4_50)");
     d.param("posts", &Params::posts, "", "stand balls and markers on thin posts");
-    d.param("post_side_m", &Params::post_side_m, "m", "post cross-section").gt(0);
+    d.param("post_side_m", &Params::post_side_m, "m", "post cross-section");
     d.param("boxes", &Params::boxes, "m, m, deg, m, m",
             "static textured boxes [x, y, yaw, side, height]");
     d.param("info_focal_error_px", &Params::info_focal_error_px, "px",

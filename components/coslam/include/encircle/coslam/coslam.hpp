@@ -199,8 +199,12 @@ struct CoSlamOptions {
   bool report_observations = false;  ///< fill FrameResult::observed_points (evaluation)
   int num_threads = 2;               ///< cameras tracked / posed in parallel
 
-  /// Throws InvalidArgument naming every broken field (scope "coslam").
+  /// Throws OptionError naming every broken field (scope "coslam"): validate_settings() and
+  /// one valid calibration per camera.
   void validate() const;
+  /// Every rule but the calibrations' (they arrive with the cameras' camera_info, after the
+  /// manifest was checked): camera_names, the nested structs, the ranges of the tunables.
+  void validate_settings() const;
 };
 
 /// Values match idl/encircle.idl CAMERA_*.
