@@ -1,7 +1,21 @@
 // bench_bag: what the recorder costs. Baseline: the imaging pipeline's load on `encircle record`,
 // 4 robots x 30 Hz x ~50 KB JPEG = 6 MB/s and 120 samples/s; a recorder that sustains many times
 // that on one core leaves the rest of the machine to the system. Prints figures, asserts nothing.
-#include <chrono>
+//
+// Google Benchmark (wall time: the writer and reader do file I/O, page cache warm):
+//   BM_Write/<compression>         2000 CompressedImage samples of 50 KB written to one file;
+//                                  bytes_per_second, x_baseline (multiples of 6 MB/s), file_MB
+//   BM_Read/<compression>          the same file read back in log-time order
+//   BM_OpenInfo/<compression>      open with the summary and compute info()
+//   BM_RecoveryScan/<compression>  open a file cut at 90 % (no summary: linear scan) and info()
+//   BM_CdrExtract, BM_CdrValidate, BM_CdrToYaml: CdrDecoder per 50 KB sample (what the recorder
+//                                  pays to read header.stamp); budget_share = the share of one
+//                                  core at 120 samples/s
+// <compression>: 0 = none, 1 = zstd (level 1; skipped when libzstd is not built in).
+// Run: bench_bag [--benchmark_repetitions=5] [DIR]   (DIR: where the files go; default the
+// system's temporary directory)
+#include <benchmark/benchmark.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,14 +30,24 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+namespace fs = std::filesystem;
+using namespace encircle;
 
-constexpr double kBaselineMBps = 4 * 30 * 50e3 / 1e6;  // 6 MB/s
+constexpr double kBaselineBytesPerS = 4 * 30 * 50e3;  // 6 MB/s
+constexpr double kBaselineSamplesPerS = 4 * 30;       // 120 samples/s
 constexpr int kFrames = 2000;
 constexpr std::size_t kFrameBytes = 50'000;
+const std::string kType = "sensor_msgs::msg::dds_::CompressedImage_";
+
+fs::path& directory() {
+  static fs::path dir = fs::temp_directory_path();
+  return dir;
+}
+
+const introspection::TypeRegistry& registry() {
+  static const auto reg = introspection::TypeRegistry::from_paths({ENCIRCLE_SOURCE_DIR "/idl"});
+  return reg;
+}
 
 /// A CompressedImage_ sample (CDR_LE) with `n` random (incompressible, like JPEG) bytes.
 std::vector<std::uint8_t> image_sample(std::uint32_t seq, std::size_t n, std::mt19937& rng) {
@@ -46,106 +70,204 @@ std::vector<std::uint8_t> image_sample(std::uint32_t seq, std::size_t n, std::mt
   return b;
 }
 
+/// 64 distinct samples, cycled through.
+const std::vector<std::vector<std::uint8_t>>& frames() {
+  static const auto f = [] {
+    std::mt19937 rng(1);
+    std::vector<std::vector<std::uint8_t>> out;
+    for (int i = 0; i < 64; ++i)
+      out.push_back(image_sample(static_cast<std::uint32_t>(i), kFrameBytes, rng));
+    return out;
+  }();
+  return f;
+}
+
+double sample_bytes() {
+  return static_cast<double>(kFrames) * static_cast<double>(frames()[0].size());
+}
+
+bag::Compression compression_of(const benchmark::State& state) {
+  return state.range(0) == 0 ? bag::Compression::kNone : bag::Compression::kZstd;
+}
+
+/// Writes the kFrames samples to `file`.
+void write_bag(const fs::path& file, bag::Compression compression) {
+  bag::BagWriterOptions o;
+  o.compression = compression;
+  bag::BagWriter w(file, o);
+  const auto ch =
+      w.add_channel("rt/r1/camera/image/compressed", kType, registry().schema_idl(kType));
+  for (int i = 0; i < kFrames; ++i) {
+    const Time t = Time::from_ns(std::int64_t{i} * 33'333'333);
+    w.write(ch, t, t, frames()[static_cast<std::size_t>(i) % frames().size()]);
+  }
+  w.close();
+}
+
+/// The file of a configuration, written once (read, open and recovery benchmarks).
+fs::path bag_file(bag::Compression compression) {
+  const fs::path file =
+      directory() / ("bench_bag_" + std::string(bag::compression_name(compression)) + ".mcap");
+  if (!fs::exists(file)) write_bag(file, compression);
+  return file;
+}
+
+/// That file cut just before its 90 % mark (no Data End, no summary).
+fs::path cut_file(bag::Compression compression) {
+  const fs::path file = bag_file(compression);
+  const fs::path cut =
+      directory() / ("bench_bag_" + std::string(bag::compression_name(compression)) + "_cut.mcap");
+  if (!fs::exists(cut)) {
+    const auto size = fs::file_size(file);
+    std::ifstream in(file, std::ios::binary);
+    std::vector<char> bytes(size);
+    in.read(bytes.data(), static_cast<std::streamsize>(size));
+    std::ofstream(cut, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(size * 9 / 10));
+  }
+  return cut;
+}
+
+bool skip_unavailable(benchmark::State& state) {
+  if (compression_of(state) == bag::Compression::kZstd && !bag::zstd_available()) {
+    state.SkipWithError("zstd is not built in");
+    return true;
+  }
+  return false;
+}
+
+void BM_Write(benchmark::State& state) {
+  if (skip_unavailable(state)) return;
+  const auto compression = compression_of(state);
+  const fs::path file = directory() / "bench_bag_write.mcap";
+  for (auto _ : state) write_bag(file, compression);
+  const double runs = static_cast<double>(state.iterations());
+  state.SetBytesProcessed(static_cast<std::int64_t>(runs * sample_bytes()));
+  state.counters["x_baseline"] =
+      benchmark::Counter(runs * sample_bytes() / kBaselineBytesPerS, benchmark::Counter::kIsRate);
+  state.counters["file_MB"] = static_cast<double>(fs::file_size(file)) / 1e6;
+  state.counters["samples_MB"] = sample_bytes() / 1e6;
+  fs::remove(file);
+  state.SetLabel(std::string(bag::compression_name(compression)));
+}
+BENCHMARK(BM_Write)->ArgName("zstd")->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_Read(benchmark::State& state) {
+  if (skip_unavailable(state)) return;
+  const fs::path file = bag_file(compression_of(state));
+  std::size_t n = 0;
+  for (auto _ : state) {
+    n = 0;
+    bag::BagReader r(file);
+    auto c = r.messages();
+    while (c.next()) ++n;
+  }
+  state.SetBytesProcessed(
+      static_cast<std::int64_t>(static_cast<double>(state.iterations()) * sample_bytes()));
+  state.counters["msgs"] = static_cast<double>(n);
+  state.SetLabel(std::string(bag::compression_name(compression_of(state))));
+}
+BENCHMARK(BM_Read)->ArgName("zstd")->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_OpenInfo(benchmark::State& state) {
+  if (skip_unavailable(state)) return;
+  const fs::path file = bag_file(compression_of(state));
+  for (auto _ : state) {
+    bag::BagReader r(file);
+    benchmark::DoNotOptimize(r.info().message_count);
+  }
+  state.SetLabel(std::string(bag::compression_name(compression_of(state))) + ", with summary");
+}
+BENCHMARK(BM_OpenInfo)
+    ->ArgName("zstd")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+void BM_RecoveryScan(benchmark::State& state) {
+  if (skip_unavailable(state)) return;
+  const fs::path file = cut_file(compression_of(state));
+  std::size_t recovered = 0;
+  for (auto _ : state) {
+    bag::BagReader r(file);
+    recovered = r.info().message_count;
+  }
+  state.counters["recovered_msgs"] = static_cast<double>(recovered);
+  state.counters["file_MB"] = static_cast<double>(fs::file_size(file)) / 1e6;
+  state.SetLabel(std::string(bag::compression_name(compression_of(state))) + ", cut at 90 %");
+}
+BENCHMARK(BM_RecoveryScan)
+    ->ArgName("zstd")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+/// CPU time per sample, and the share of one core that costs at 120 samples/s.
+void per_sample_counters(benchmark::State& state) {
+  state.counters["budget_share"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) / kBaselineSamplesPerS,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+const introspection::CdrDecoder& decoder() {
+  static const introspection::CdrDecoder dec(registry(), kType);
+  return dec;
+}
+
+void BM_CdrExtract(benchmark::State& state) {
+  const auto path = decoder().path("header.stamp.nanosec");
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(decoder().extract(frames()[i++ % frames().size()], path).as_uint64());
+  }
+  per_sample_counters(state);
+  state.SetLabel("header.stamp.nanosec of a 50 KB image");
+}
+BENCHMARK(BM_CdrExtract)->Unit(benchmark::kMicrosecond);
+
+void BM_CdrValidate(benchmark::State& state) {
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(decoder().decoded_size(frames()[i++ % frames().size()]));
+  }
+  per_sample_counters(state);
+  state.SetLabel("decoded_size of a 50 KB image");
+}
+BENCHMARK(BM_CdrValidate)->Unit(benchmark::kMicrosecond);
+
+void BM_CdrToYaml(benchmark::State& state) {
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(decoder().to_yaml(frames()[i++ % frames().size()]).size());
+  }
+  per_sample_counters(state);
+  state.SetLabel("a 50 KB image");
+}
+BENCHMARK(BM_CdrToYaml)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  namespace fs = std::filesystem;
-  using namespace encircle;
-  const fs::path dir = argc > 1 ? fs::path(argv[1]) : fs::temp_directory_path();
-  const auto reg = introspection::TypeRegistry::from_paths({ENCIRCLE_SOURCE_DIR "/idl"});
-  const std::string type = "sensor_msgs::msg::dds_::CompressedImage_";
-  std::mt19937 rng(1);
-  std::vector<std::vector<std::uint8_t>> frames;
-  for (int i = 0; i < 64; ++i)
-    frames.push_back(image_sample(static_cast<std::uint32_t>(i), kFrameBytes, rng));
-  std::printf(
-      "bench_bag: %d CompressedImage samples of %zu B; baseline load %.1f MB/s (4 robots x 30 Hz x "
-      "50 KB)\n",
-      kFrames, frames[0].size(), kBaselineMBps);
-
-  for (const auto compression : {bag::Compression::kNone, bag::Compression::kZstd}) {
-    if (compression == bag::Compression::kZstd && !bag::zstd_available()) continue;
-    const fs::path file = dir / "bench_bag.mcap";
-    bag::BagWriterOptions o;
-    o.compression = compression;
-    double write_s = 0;
-    {
-      const auto t0 = Clock::now();
-      bag::BagWriter w(file, o);
-      const auto ch = w.add_channel("rt/r1/camera/image/compressed", type, reg.schema_idl(type));
-      for (int i = 0; i < kFrames; ++i) {
-        const Time t = Time::from_ns(std::int64_t{i} * 33'333'333);
-        w.write(ch, t, t, frames[static_cast<std::size_t>(i) % frames.size()]);
-      }
-      w.close();
-      write_s = seconds_since(t0);
-    }
-    const double mb = static_cast<double>(kFrames) * static_cast<double>(frames[0].size()) / 1e6;
-    const auto t1 = Clock::now();
-    std::size_t n = 0;
-    {
-      bag::BagReader r(file);
-      auto c = r.messages();
-      while (c.next()) ++n;
-    }
-    const double read_s = seconds_since(t1);
-    // Linear-scan open (no summary): the file cut just before its Data End record.
-    const auto size = fs::file_size(file);
-    {
-      std::ifstream in(file, std::ios::binary);
-      std::vector<char> bytes(size);
-      in.read(bytes.data(), static_cast<std::streamsize>(size));
-      std::ofstream(dir / "bench_bag_cut.mcap", std::ios::binary)
-          .write(bytes.data(), static_cast<std::streamsize>(size * 9 / 10));
-    }
-    const auto t2 = Clock::now();
-    std::size_t recovered = 0;
-    {
-      bag::BagReader r(dir / "bench_bag_cut.mcap");
-      recovered = r.info().message_count;
-    }
-    const double scan_s = seconds_since(t2);
-    const auto t3 = Clock::now();
-    {
-      bag::BagReader r(file);
-      (void)r.info();
-    }
-    const double open_s = seconds_since(t3);
-    std::printf(
-        "  %-4s write %7.1f MB/s (%5.1fx baseline), file %.1f MB for %.1f MB of samples; read "
-        "%7.1f MB/s (%zu msgs)\n",
-        std::string(bag::compression_name(compression)).c_str(), mb / write_s,
-        mb / write_s / kBaselineMBps, static_cast<double>(size) / 1e6, mb, mb / read_s, n);
-    std::printf(
-        "       open+info with summary %.2f ms; recovery scan of a cut file %.1f ms (%zu msgs "
-        "recovered)\n",
-        open_s * 1e3, scan_s * 1e3, recovered);
-    fs::remove(file);
-    fs::remove(dir / "bench_bag_cut.mcap");
+  benchmark::Initialize(&argc, argv);
+  if (argc > 2) {
+    std::fprintf(stderr, "usage: bench_bag [benchmark flags] [DIR]\n");
+    return 2;
   }
-
-  // Introspection per sample: what the recorder pays to read header.stamp for loss / age metrics.
-  const introspection::CdrDecoder dec(reg, type);
-  const auto path = dec.path("header.stamp.nanosec");
-  constexpr int kReps = 200'000;
-  auto t0 = Clock::now();
-  std::uint64_t sum = 0;
-  for (int i = 0; i < kReps; ++i)
-    sum += dec.extract(frames[static_cast<std::size_t>(i) % frames.size()], path).as_uint64();
-  const double extract_us = seconds_since(t0) / kReps * 1e6;
-  t0 = Clock::now();
-  std::size_t bytes = 0;
-  for (int i = 0; i < kReps; ++i)
-    bytes += dec.decoded_size(frames[static_cast<std::size_t>(i) % frames.size()]);
-  const double validate_us = seconds_since(t0) / kReps * 1e6;
-  t0 = Clock::now();
-  for (int i = 0; i < 20'000; ++i)
-    bytes += dec.to_yaml(frames[static_cast<std::size_t>(i) % frames.size()]).size();
-  const double yaml_us = seconds_since(t0) / 20'000 * 1e6;
+  if (argc == 2) directory() = argv[1];
   std::printf(
-      "  CdrDecoder on a 50 KB image: extract header.stamp.nanosec %.3f us, validate %.3f us, "
-      "to_yaml %.2f us"
-      " (budget at 120 samples/s: 8333 us) [%llu %zu]\n",
-      extract_us, validate_us, yaml_us, static_cast<unsigned long long>(sum % 10), bytes % 10);
+      "bench_bag: %d CompressedImage samples of %zu B in %s; baseline load %.1f MB/s, %.0f "
+      "samples/s (4 robots x 30 Hz x 50 KB)\n",
+      kFrames, frames()[0].size(), directory().string().c_str(), kBaselineBytesPerS / 1e6,
+      kBaselineSamplesPerS);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  for (const auto c : {bag::Compression::kNone, bag::Compression::kZstd}) {
+    const std::string name = std::string(bag::compression_name(c));
+    std::error_code ec;
+    fs::remove(directory() / ("bench_bag_" + name + ".mcap"), ec);
+    fs::remove(directory() / ("bench_bag_" + name + "_cut.mcap"), ec);
+  }
   return 0;
 }

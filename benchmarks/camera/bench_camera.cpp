@@ -4,22 +4,25 @@
 //
 // Baselines it is compared against:
 //  - time: the 33.3 ms frame period at 30 Hz (encode runs on the robot per frame; decode on the
-//    base station once per robot per frame, before FAST/KLT);
-//  - bandwidth: raw BGR8 640x480 at 30 Hz (221 Mbit/s), and a budget of ~20 Mbit/s of useful
-//    802.11g throughput shared by 3 robots (the SFU setup: 3 robots, commodity WiFi).
+//    base station once per robot per frame, before FAST/KLT): counter period_share;
+//  - bandwidth: raw BGR8 640x480 at 30 Hz (221 Mbit/s): counter vs_raw (the stream's share of
+//    it); and a budget of ~20 Mbit/s of useful 802.11g throughput shared by 3 robots (the SFU
+//    setup: 3 robots, commodity WiFi): counter x3_robots_Mbps.
 //
-// Content: frames of a real video (Debian opencv-doc's vtest.avi, scaled to 640x480) when
-// installed, else building.jpg, and always a synthetic textured frame with sensor-like noise
-// (sigma 12 grey levels: a pessimistic case, noise costs JPEG bytes).
+// Content: frames of a real video (Debian opencv-doc's vtest.avi, scaled to 640x480: every 10th
+// of its first 300 frames) when installed, else building.jpg, and always a synthetic textured
+// frame with sensor-like noise (sigma 12 grey levels: a pessimistic case, noise costs JPEG bytes).
 //
-// Usage: bench_camera [--frames N] [--repeats R]   (cv::setNumThreads(1); times are CPU time of
-// the thread, because the machine is shared)
-#include <time.h>
+// Google Benchmark: BM_Encode/<content>/<quality> and BM_Decode/<content>/<quality>, content 0 =
+// natural, 1 = synthetic; one iteration = one frame (cycling through the content's frames). CPU
+// time of the thread (cv::setNumThreads(1); the machine is shared); the median and p90 over
+// repetitions: bench_camera --benchmark_repetitions=5 (p90 is a statistic of its own).
+// Counters: KB_per_frame, Mbps_30Hz, x3_robots_Mbps, vs_raw, PSNR_dB (of the decoded frames).
+#include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -33,30 +36,6 @@
 #include "encircle/core/quantile.hpp"
 
 namespace {
-
-double wall_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-
-double cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-
-struct Stats {
-  std::vector<double> v;
-  double median() const { return v.empty() ? 0.0 : encircle::median(v, kRule); }
-  double p90() const { return v.empty() ? 0.0 : encircle::quantile(v, 0.9, kRule); }
-  static constexpr auto kRule = encircle::QuantileRule::kSample;
-  double mean() const {
-    double s = 0;
-    for (double x : v) s += x;
-    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-  }
-};
 
 const cv::Size kSize(640, 480);
 
@@ -101,81 +80,113 @@ cv::Mat synthetic_frame() {
   return img;
 }
 
-void run(const char* name, const std::vector<cv::Mat>& frames, int repeats) {
-  constexpr double kRateHz = 30.0;
-  constexpr double kPeriodMs = 1000.0 / kRateHz;
-  constexpr double kRawMbps = 640.0 * 480 * 3 * 8 * kRateHz / 1e6;
-  constexpr double kWifiBudgetMbps = 20.0;
-  std::printf("\n%s (%zu frames x %d repeats)\n", name, frames.size(), repeats);
-  std::printf(
-      "  quality | encode ms med / p90 (wall) | decode ms med / p90 (wall) | KB/frame | Mbit/s @30 "
-      "Hz | x3 robots | "
-      "vs raw  | PSNR dB\n");
-  for (int q : {50, 75, 90}) {
-    encircle::camera::JpegEncoder enc(q);
-    Stats enc_ms, dec_ms, enc_wall, dec_wall, bytes, psnr;
-    for (int r = 0; r < repeats; ++r) {
-      for (const auto& f : frames) {
-        double t0 = cpu_ms(), w0 = wall_ms();
-        const auto& b = enc.encode(f);
-        enc_ms.v.push_back(cpu_ms() - t0);
-        enc_wall.v.push_back(wall_ms() - w0);
-        const std::vector<std::uint8_t> copy(b.begin(), b.end());
-        t0 = cpu_ms(), w0 = wall_ms();
-        const cv::Mat back = encircle::camera::decode_image(copy);
-        dec_ms.v.push_back(cpu_ms() - t0);
-        dec_wall.v.push_back(wall_ms() - w0);
-        if (r == 0) {
-          bytes.v.push_back(static_cast<double>(copy.size()));
-          psnr.v.push_back(cv::PSNR(f, back));
-        }
-      }
-    }
-    const double mbps = bytes.mean() * 8 * kRateHz / 1e6;
-    std::printf(
-        "  %7d | %8.2f / %6.2f (%5.2f)   | %8.2f / %6.2f (%5.2f)   | %8.1f | %13.2f | %9.2f | "
-        "1/%-5.0f | %6.1f\n",
-        q, enc_ms.median(), enc_ms.p90(), enc_wall.median(), dec_ms.median(), dec_ms.p90(),
-        dec_wall.median(), bytes.mean() / 1024.0, mbps, 3 * mbps, kRawMbps / mbps, psnr.mean());
-  }
-  std::printf(
-      "  baselines: frame period %.1f ms; raw BGR8 640x480 @30 Hz = %.0f Mbit/s; WiFi budget ~%.0f "
-      "Mbit/s "
-      "for 3 robots\n",
-      kPeriodMs, kRawMbps, kWifiBudgetMbps);
+constexpr double kRateHz = 30.0;
+constexpr double kPeriodS = 1.0 / kRateHz;
+constexpr double kRawMbps = 640.0 * 480 * 3 * 8 * kRateHz / 1e6;
+constexpr double kWifiBudgetMbps = 20.0;
+constexpr int kNaturalFrames = 30;
+
+struct Content {
+  std::string what;
+  std::vector<cv::Mat> frames;
+};
+
+/// 0: natural (empty when opencv-doc is not installed), 1: synthetic.
+const Content& content(int which) {
+  static const std::vector<Content> c = [] {
+    std::vector<Content> out(2);
+    out[0].frames = natural_frames(kNaturalFrames, out[0].what);
+    out[1].what = "synthetic: gradients + checker + Gaussian noise sigma 12";
+    out[1].frames = {synthetic_frame()};
+    return out;
+  }();
+  return c.at(static_cast<std::size_t>(which));
 }
+
+/// Bytes per frame, bandwidth and PSNR of one content at one quality (untimed).
+void stream_counters(benchmark::State& state, const Content& c, int quality) {
+  encircle::camera::JpegEncoder enc(quality);
+  double bytes = 0, psnr = 0;
+  for (const auto& f : c.frames) {
+    const auto& b = enc.encode(f);
+    const std::vector<std::uint8_t> copy(b.begin(), b.end());
+    bytes += static_cast<double>(copy.size());
+    psnr += cv::PSNR(f, encircle::camera::decode_image(copy));
+  }
+  const double n = static_cast<double>(c.frames.size());
+  const double mbps = bytes / n * 8 * kRateHz / 1e6;
+  state.counters["KB_per_frame"] = bytes / n / 1024.0;
+  state.counters["Mbps_30Hz"] = mbps;
+  state.counters["x3_robots_Mbps"] = 3 * mbps;
+  state.counters["vs_raw"] = mbps / kRawMbps;
+  state.counters["PSNR_dB"] = psnr / n;
+  // CPU time per frame as a share of the 33.3 ms frame period.
+  state.counters["period_share"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * kPeriodS,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.SetLabel(c.what);
+}
+
+bool skip_without(benchmark::State& state, const Content& c) {
+  if (!c.frames.empty()) return false;
+  state.SkipWithError("no opencv-doc sample data: natural content skipped");
+  return true;
+}
+
+void BM_Encode(benchmark::State& state) {
+  const Content& c = content(static_cast<int>(state.range(0)));
+  if (skip_without(state, c)) return;
+  const int quality = static_cast<int>(state.range(1));
+  encircle::camera::JpegEncoder enc(quality);
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(enc.encode(c.frames[i++ % c.frames.size()]).size());
+  stream_counters(state, c, quality);
+}
+
+void BM_Decode(benchmark::State& state) {
+  const Content& c = content(static_cast<int>(state.range(0)));
+  if (skip_without(state, c)) return;
+  const int quality = static_cast<int>(state.range(1));
+  encircle::camera::JpegEncoder enc(quality);
+  std::vector<std::vector<std::uint8_t>> jpegs;
+  for (const auto& f : c.frames) {
+    const auto& b = enc.encode(f);
+    jpegs.emplace_back(b.begin(), b.end());
+  }
+  std::size_t i = 0;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(encircle::camera::decode_image(jpegs[i++ % jpegs.size()]).data);
+  stream_counters(state, c, quality);
+}
+
+double p90(const std::vector<double>& v) {
+  return encircle::quantile(v, 0.9, encircle::QuantileRule::kSample);
+}
+
+void codec_args(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"synthetic", "quality"});
+  for (int content = 0; content < 2; ++content) {
+    for (int q : {50, 75, 90}) b->Args({content, q});
+  }
+  b->Unit(benchmark::kMillisecond)->ComputeStatistics("p90", p90);
+}
+BENCHMARK(BM_Encode)->Apply(codec_args);
+BENCHMARK(BM_Decode)->Apply(codec_args);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int frames = 30;
-  int repeats = 5;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--frames" && i + 1 < argc)
-      frames = std::atoi(argv[++i]);
-    else if (a == "--repeats" && i + 1 < argc)
-      repeats = std::atoi(argv[++i]);
-    else {
-      std::fprintf(stderr, "usage: bench_camera [--frames N] [--repeats R]\n");
-      return 2;
-    }
-  }
-  if (frames < 1 || repeats < 1) {
-    std::fprintf(stderr, "bench_camera: --frames and --repeats must be >= 1\n");
-    return 2;
-  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
   cv::setNumThreads(1);
   std::printf(
-      "bench_camera: JPEG (cv::imencode / imdecode, OpenCV %s), 640x480 BGR8, 1 thread, CPU time\n",
-      CV_VERSION);
-  std::string what;
-  const auto natural = natural_frames(frames, what);
-  if (!natural.empty())
-    run(("natural: " + what).c_str(), natural, repeats);
-  else
-    std::printf("\n(no opencv-doc sample data: natural content skipped)\n");
-  run("synthetic: gradients + checker + Gaussian noise sigma 12", {synthetic_frame()},
-      repeats * 10);
+      "bench_camera: JPEG (cv::imencode / imdecode, OpenCV %s), 640x480 BGR8, 1 thread, CPU time; "
+      "natural: %s\nbaselines: frame period %.1f ms; raw BGR8 640x480 @30 Hz = %.0f Mbit/s; WiFi "
+      "budget ~%.0f Mbit/s for 3 robots\n",
+      CV_VERSION,
+      content(0).frames.empty() ? "(no opencv-doc sample data)" : content(0).what.c_str(),
+      kPeriodS * 1e3, kRawMbps, kWifiBudgetMbps);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
   return 0;
 }
