@@ -27,6 +27,7 @@
 #include "encircle/geometry/camera_info_yaml.hpp"
 #include "encircle/geometry/transform.hpp"
 #include "encircle/test/errors.hpp"
+#include "encircle/test/scratch_dir.hpp"
 
 using namespace encircle::calibration;
 using encircle::InvalidArgument;
@@ -56,25 +57,10 @@ bool have_samples() {
   return fs::exists(sample("left", 1)) && fs::exists(sample("right", 14));
 }
 
-class ScratchDir {
+/// Each test's own folder (removed at the end).
+class ScratchDir : public encircle::test::ScratchDir {
  public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::path(::testing::TempDir()) / ("encircle_calibration_" + std::string(info->name()) +
-                                              "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string str(const std::string& child = {}) const {
-    return child.empty() ? path_.string() : (path_ / child).string();
-  }
-
- private:
-  fs::path path_;
+  ScratchDir() : encircle::test::ScratchDir("encircle_calibration") {}
 };
 
 Board sample_board() {

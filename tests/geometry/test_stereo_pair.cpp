@@ -17,6 +17,8 @@
 #include "encircle/geometry/camera_info_yaml.hpp"
 #include "encircle/geometry/stereo_pair.hpp"
 #include "encircle/test/errors.hpp"
+#include "encircle/test/scratch_dir.hpp"
+#include "encircle/test/stereo_rig.hpp"
 
 using namespace encircle::geometry;
 using encircle::InvalidArgument;
@@ -27,48 +29,14 @@ namespace {
 
 // Two distorted 640x480 cameras 0.12 m apart, the right one turned 2° about y and 0.5° about x
 // (a real rig is never exactly parallel), rectified by cv::stereoRectify.
-struct Rig {
-  CameraModel left, right;
-  StereoExtrinsics extrinsics;
-};
-
-Rig calibrated_rig() {
-  Rig rig;
-  rig.left = CameraModel::pinhole(640, 480, 540.0, 538.0, 322.0, 236.0, "left");
-  const double dl[5] = {-0.27, 0.08, 0.001, -0.0005, -0.01};
-  rig.left.set_distortion(DistortionModel::kPlumbBob, dl);
-  rig.right = CameraModel::pinhole(640, 480, 545.0, 544.0, 318.0, 242.0, "right");
-  const double dr[5] = {-0.25, 0.06, -0.0008, 0.0004, 0.0};
-  rig.right.set_distortion(DistortionModel::kPlumbBob, dr);
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(0.009, Eigen::Vector3d::UnitX()))
-                                .toRotationMatrix();
-  const Eigen::Vector3d T(-0.12, 0.002, 0.003);
-  rig.extrinsics = {R, T};
-  cv::Mat K1(3, 3, CV_64F, rig.left.k.data()), K2(3, 3, CV_64F, rig.right.k.data());
-  cv::Mat D1(1, 5, CV_64F, rig.left.d.data()), D2(1, 5, CV_64F, rig.right.d.data());
-  cv::Mat Rcv(3, 3, CV_64F), Tcv(3, 1, CV_64F);
-  for (int i = 0; i < 3; ++i) {
-    Tcv.at<double>(i) = T(i);
-    for (int j = 0; j < 3; ++j) Rcv.at<double>(i, j) = R(i, j);
-  }
-  cv::Mat R1, R2, P1, P2, Q;
-  cv::stereoRectify(K1, D1, K2, D2, {640, 480}, Rcv, Tcv, R1, R2, P1, P2, Q,
-                    cv::CALIB_ZERO_DISPARITY, 0);
-  for (int i = 0; i < 9; ++i) {
-    rig.left.r[static_cast<std::size_t>(i)] = R1.at<double>(i / 3, i % 3);
-    rig.right.r[static_cast<std::size_t>(i)] = R2.at<double>(i / 3, i % 3);
-  }
-  for (int i = 0; i < 12; ++i) {
-    rig.left.p[static_cast<std::size_t>(i)] = P1.at<double>(i / 4, i % 4);
-    rig.right.p[static_cast<std::size_t>(i)] = P2.at<double>(i / 4, i % 4);
-  }
-  return rig;
-}
-
 StereoPair calibrated_pair() {
-  const Rig rig = calibrated_rig();
-  return StereoPair{rig.left, rig.right, rig.extrinsics};
+  encircle::test::StereoRigSpec spec;
+  spec.left = {540.0, 538.0, 322.0, 236.0, {-0.27, 0.08, 0.001, -0.0005, -0.01}};
+  spec.right = {545.0, 544.0, 318.0, 242.0, {-0.25, 0.06, -0.0008, 0.0004, 0.0}};
+  spec.yaw_rad = 0.035;
+  spec.pitch_rad = 0.009;
+  spec.t_right_left_m = {-0.12, 0.002, 0.003};
+  return encircle::test::calibrated_stereo_rig(spec);
 }
 
 // An already rectified pair as a simulator publishes it: K = P's 3x3, no distortion, R = I.
@@ -79,30 +47,6 @@ StereoPair rectified_pair(double f = 700, double b = 0.2) {
   p.right.p[3] = -f * b;
   return p;
 }
-
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ =
-        std::filesystem::path(::testing::TempDir()) /
-        ("encircle_stereo_pair_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::string write(const std::string& name, const std::string& text) const {
-    const std::string p = (path_ / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-
- private:
-  std::filesystem::path path_;
-};
 
 }  // namespace
 
@@ -268,9 +212,9 @@ TEST(StereoPair, EveryRuleIsNamed) {
 }
 
 TEST(StereoPair, StereoYamlRoundTripAndFiles) {
-  const Rig rig = calibrated_rig();
+  const StereoPair rig = calibrated_pair();
   StereoCalibrationInfo info;
-  info.extrinsics = rig.extrinsics;
+  info.extrinsics = *rig.extrinsics;
   info.width_px = 640;
   info.height_px = 480;
   info.rms_left_px = 0.21;
@@ -290,7 +234,7 @@ TEST(StereoPair, StereoYamlRoundTripAndFiles) {
   EXPECT_EQ(back.square_m, 0.025);
   EXPECT_EQ(back.width_px, 640);
 
-  ScratchDir dir;
+  encircle::test::ScratchDir dir("encircle_stereo_pair");
   const std::string l = dir.write("left.yaml", calibration_to_yaml(rig.left));
   const std::string r = dir.write("right.yaml", calibration_to_yaml(rig.right));
   const std::string s = dir.write("stereo.yaml", text);

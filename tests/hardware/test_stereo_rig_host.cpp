@@ -25,6 +25,7 @@
 #include "encircle/runtime/overrides.hpp"
 #include "encircle/test/component_host.hpp"
 #include "encircle/test/dds_test.hpp"
+#include "encircle/test/scratch_dir.hpp"
 #include "encircle/test/wait.hpp"
 
 using namespace encircle;
@@ -64,9 +65,8 @@ TEST(StereoRig, ManifestValidates) {
 TEST(StereoRig, RobotHostRunsAgainstTheFakesAndNothingMovesWithoutPoses) {
   ASSERT_TRUE(fs::exists(kData + "left01.jpg"))
       << "opencv-doc's stereo samples are missing (scripts/setup)";
-  const fs::path dir =
-      fs::path(::testing::TempDir()) / ("encircle_stereo_rig_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const test::ScratchDir scratch("encircle_stereo_rig");
+  const fs::path& dir = scratch.path();
   fs::create_directories(dir / "left");
   fs::create_directories(dir / "right");
   std::vector<std::string> left, right;
@@ -145,6 +145,4 @@ TEST(StereoRig, RobotHostRunsAgainstTheFakesAndNothingMovesWithoutPoses) {
   EXPECT_GT(s.queries_answered, 5u) << "the adapter polls the Maestro";
   EXPECT_GE(motive.stats().connects, 1u) << "mocap connected to the (fake) Motive";
   EXPECT_EQ(motive.stats().violations, 0u);
-  std::error_code ec;
-  fs::remove_all(dir, ec);
 }

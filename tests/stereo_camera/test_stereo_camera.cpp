@@ -12,7 +12,7 @@
 #include "encircle/core/check.hpp"
 #include "encircle/stereo_camera/stereo_camera.hpp"
 #include "encircle/test/errors.hpp"
-#include "stereo_rig_fixture.hpp"
+#include "encircle/test/stereo_rig.hpp"
 
 using namespace encircle;
 using namespace encircle::stereo_camera;

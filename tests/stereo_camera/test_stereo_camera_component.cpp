@@ -19,7 +19,7 @@
 #include "encircle/dds/writer.hpp"
 #include "encircle/runtime/clock.hpp"
 #include "encircle/test/harness.hpp"
-#include "stereo_rig_fixture.hpp"
+#include "encircle/test/stereo_rig.hpp"
 
 void encircle_register_component_stereo_camera(encircle::runtime::Registry&);
 void encircle_register_component_stereo_target(encircle::runtime::Registry&);

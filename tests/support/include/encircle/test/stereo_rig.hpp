@@ -1,13 +1,15 @@
 #pragma once
-// A calibrated stereo rig for stereo_camera's tests: two distorted 640x480 cameras 0.2 m apart,
-// the right one turned slightly (a real rig is never exactly parallel), rectified by
-// cv::stereoRectify; and the inverse of rectification — a raw (distorted, unrectified) image
-// from a rendered rectified one — so that rendered pairs with exact truth can be fed to the real
-// rig's code path.
-#include <gtest/gtest.h>
-#include <unistd.h>
-
+/// @file
+/// A calibrated stereo rig for the tests of the stereo code: two distorted 640x480 cameras, the
+/// right one turned slightly (a real rig is never exactly parallel), rectified by
+/// cv::stereoRectify (CALIB_ZERO_DISPARITY, alpha 0) as `encircle calibrate stereo` does; the
+/// inverse of rectification — a raw (distorted, unrectified) image from a rendered rectified
+/// one — so that rendered pairs with exact truth can be fed to the real rig's code path; and the
+/// calibration folder `encircle calibrate stereo` writes (left.yaml, right.yaml, stereo.yaml).
+/// Header-only (encircle::test_common); users link OpenCV's calib3d and imgproc.
 #include <Eigen/Geometry>
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
@@ -19,22 +21,41 @@
 #include "encircle/geometry/camera_info_yaml.hpp"
 #include "encircle/geometry/stereo_pair.hpp"
 #include "encircle/test/rendered_pair.hpp"
+#include "encircle/test/scratch_dir.hpp"
 
 namespace encircle::test {
 
-inline geometry::StereoPair calibrated_stereo_rig() {
+/// One raw camera of a rig: pinhole and plumb-bob distortion.
+struct RigCamera {
+  double fx_px, fy_px, cx_px, cy_px;
+  std::array<double, 5> d;  ///< k1, k2, p1, p2, k3
+};
+
+/// What a rig is made of (the defaults: stereo_camera's rig, 0.2 m apart).
+struct StereoRigSpec {
+  RigCamera left{705.0, 703.0, 322.0, 236.0, {-0.12, 0.05, 0.0008, -0.0004, 0.0}};
+  RigCamera right{698.0, 699.0, 317.0, 243.0, {-0.10, 0.03, -0.0006, 0.0005, 0.0}};
+  double yaw_rad = 0.02;     ///< the right camera turned about y ...
+  double pitch_rad = 0.006;  ///< ... and about x
+  Eigen::Vector3d t_right_left_m{-0.2, 0.002, 0.001};
+};
+
+/// The pair a stereo calibration of that rig gives: K, D, the rectification R and P of each
+/// camera (cv::stereoRectify), and the extrinsics (stereo.yaml's R, T).
+inline geometry::StereoPair calibrated_stereo_rig(const StereoRigSpec& spec = {}) {
   using geometry::CameraModel;
   geometry::StereoPair pair;
-  pair.left = CameraModel::pinhole(640, 480, 705.0, 703.0, 322.0, 236.0, "left");
-  const double dl[5] = {-0.12, 0.05, 0.0008, -0.0004, 0.0};
-  pair.left.set_distortion(geometry::DistortionModel::kPlumbBob, dl);
-  pair.right = CameraModel::pinhole(640, 480, 698.0, 699.0, 317.0, 243.0, "right");
-  const double dr[5] = {-0.10, 0.03, -0.0006, 0.0005, 0.0};
-  pair.right.set_distortion(geometry::DistortionModel::kPlumbBob, dr);
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(0.006, Eigen::Vector3d::UnitX()))
+  const auto camera = [](const RigCamera& c, const char* name) {
+    CameraModel m = CameraModel::pinhole(640, 480, c.fx_px, c.fy_px, c.cx_px, c.cy_px, name);
+    m.set_distortion(geometry::DistortionModel::kPlumbBob, c.d);
+    return m;
+  };
+  pair.left = camera(spec.left, "left");
+  pair.right = camera(spec.right, "right");
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(spec.yaw_rad, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(spec.pitch_rad, Eigen::Vector3d::UnitX()))
                                 .toRotationMatrix();
-  const Eigen::Vector3d T(-0.2, 0.002, 0.001);
+  const Eigen::Vector3d& T = spec.t_right_left_m;
   cv::Mat K1(3, 3, CV_64F, pair.left.k.data()), K2(3, 3, CV_64F, pair.right.k.data());
   cv::Mat D1(1, 5, CV_64F, pair.left.d.data()), D2(1, 5, CV_64F, pair.right.d.data());
   cv::Mat Rcv(3, 3, CV_64F), Tcv(3, 1, CV_64F);
@@ -101,27 +122,15 @@ inline RenderedPairOptions render_options_of(const geometry::StereoPair& pair) {
   return o;
 }
 
-/// A scratch folder unique to this test and process, removed at the end.
-class StereoScratch {
+/// A scratch folder that also writes what a stereo rig's components read.
+class StereoScratch : public ScratchDir {
  public:
-  StereoScratch() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::path(::testing::TempDir()) /
-            ("encircle_stereo_camera_" + std::string(info->test_suite_name()) + "_" + info->name() +
-             "_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~StereoScratch() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::string str(const std::string& child = {}) const {
-    return child.empty() ? path_.string() : (path_ / child).string();
-  }
+  explicit StereoScratch(const std::string& prefix = "encircle_stereo_camera")
+      : ScratchDir(prefix) {}
+  using ScratchDir::folder;
   /// Writes images as folder/frame_NNN.png.
   std::string folder(const std::string& name, const std::vector<cv::Mat>& images) const {
-    const auto dir = path_ / name;
+    const auto dir = path() / name;
     std::filesystem::create_directories(dir);
     for (std::size_t i = 0; i < images.size(); ++i) {
       char file[32];
@@ -130,9 +139,10 @@ class StereoScratch {
     }
     return dir.string();
   }
-  /// Writes left.yaml, right.yaml (and stereo.yaml with extrinsics) to a folder.
+  /// Writes left.yaml, right.yaml (and stereo.yaml with extrinsics) to a folder, as `encircle
+  /// calibrate stereo` does.
   std::string calibration(const std::string& name, const geometry::StereoPair& pair) const {
-    const auto dir = path_ / name;
+    const auto dir = path() / name;
     std::filesystem::create_directories(dir);
     std::ofstream((dir / "left.yaml").string()) << geometry::calibration_to_yaml(pair.left);
     std::ofstream((dir / "right.yaml").string()) << geometry::calibration_to_yaml(pair.right);
@@ -145,9 +155,6 @@ class StereoScratch {
     }
     return dir.string();
   }
-
- private:
-  std::filesystem::path path_;
 };
 
 }  // namespace encircle::test
