@@ -9,6 +9,7 @@ encircle_add_library(NAME coslam_core
     src/map.cpp
     src/initializer.cpp
     src/scale.cpp
+    src/scale_correction.cpp
     src/moving_region.cpp
     src/options.cpp
     src/tracking.cpp

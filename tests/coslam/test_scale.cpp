@@ -101,6 +101,74 @@ TEST(ScaleCorrection, RepeatedCorrectionsConvergeToTheTruth) {
   EXPECT_LT(n, 40);  // 1 % steps for ~6 updates, then the 0.2 gain: ≈ 25
 }
 
+TEST(ScaleCorrectionPlan, MedianOfTheCamerasFloorsAboutTheirCentroid) {
+  // Three cameras over floors drifted by 1.05, 1.2 and 1.1: k is the median camera's (1.1,
+  // within the floor fit's ±0.5 %), the factor is that k's, the pivot the mean of the centres.
+  std::mt19937_64 rng(93);
+  ScaleCorrectionOptions o;
+  o.signal = ScaleSignal::kCameraHeight;
+  ScaleInputs in;
+  const double ks[] = {1.05, 1.2, 1.1};
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::Vector3d centre(1.0 * c, -0.5 * c, 0.45 * ks[c]);
+    in.camera_centres_world.push_back(centre);
+    in.static_points_world.push_back(drifted_scene(ks[c], rng, centre));
+  }
+  const auto plan = plan_scale_correction(in, o);
+  ASSERT_TRUE(plan.has_value());
+  EXPECT_NEAR(plan->measured_ratio, 1.1, 0.005);
+  EXPECT_DOUBLE_EQ(plan->factor, scale_correction_factor(plan->measured_ratio, o));
+  EXPECT_LT(plan->factor, 1.0) << "a map too large shrinks";
+  const Eigen::Vector3d centroid =
+      (in.camera_centres_world[0] + in.camera_centres_world[1] + in.camera_centres_world[2]) / 3.0;
+  EXPECT_LT((plan->pivot_world - centroid).norm(), 1e-12);
+  EXPECT_EQ(plan->signal, ScaleSignal::kCameraHeight);
+
+  // A camera without a usable floor does not vote: the two others' upper median (1.2).
+  in.static_points_world[2].resize(10);
+  const auto two = plan_scale_correction(in, o);
+  ASSERT_TRUE(two.has_value());
+  EXPECT_NEAR(two->measured_ratio, 1.2, 0.005);
+}
+
+TEST(ScaleCorrectionPlan, TargetSignalUsesTheDynamicPoints) {
+  std::mt19937_64 rng(94);
+  ScaleCorrectionOptions o;
+  o.signal = ScaleSignal::kTargetHeight;
+  ScaleInputs in;
+  in.camera_centres_world = {Eigen::Vector3d(0.0, 0.0, 0.45), Eigen::Vector3d(2.0, 0.0, 0.45)};
+  std::uniform_real_distribution<double> z(0.0, 0.86 * 0.9);
+  for (int i = 0; i < 2000; ++i) in.target_points_world.emplace_back(1.0, 0.0, z(rng));
+  const auto plan = plan_scale_correction(in, o);
+  ASSERT_TRUE(plan.has_value());
+  EXPECT_NEAR(plan->measured_ratio, 0.9, 0.01);
+  EXPECT_GT(plan->factor, 1.0) << "a map too small grows";
+  EXPECT_LT((plan->pivot_world - Eigen::Vector3d(1.0, 0.0, 0.45)).norm(), 1e-12);
+}
+
+TEST(ScaleCorrectionPlan, NothingToCorrect) {
+  std::mt19937_64 rng(95);
+  ScaleCorrectionOptions o;
+  ScaleInputs in;
+  const Eigen::Vector3d centre(0.0, 0.0, 0.45 * 1.1);
+  in.camera_centres_world = {centre};
+  in.static_points_world = {drifted_scene(1.1, rng, centre)};
+  EXPECT_FALSE(plan_scale_correction(in, o).has_value()) << "signal none";
+  o.signal = ScaleSignal::kCameraHeight;
+  EXPECT_TRUE(plan_scale_correction(in, o).has_value());
+  ScaleInputs no_camera;
+  EXPECT_FALSE(plan_scale_correction(no_camera, o).has_value()) << "no camera tracks";
+  ScaleInputs no_floor = in;
+  no_floor.static_points_world[0].clear();
+  EXPECT_FALSE(plan_scale_correction(no_floor, o).has_value()) << "nothing measured";
+  ScaleInputs level;
+  const Eigen::Vector3d at_height(0.0, 0.0, 0.45 * 1.001);
+  level.camera_centres_world = {at_height};
+  level.static_points_world = {drifted_scene(1.001, rng, at_height)};
+  o.deadband = 0.02;  // the fit's ±0.5 % stays inside it
+  EXPECT_FALSE(plan_scale_correction(level, o).has_value()) << "within the deadband";
+}
+
 TEST(ScaleOptions, ValidateNamesTheField) {
   ScaleCorrectionOptions o;
   o.gain = 0.0;

@@ -1,8 +1,8 @@
 // The CoSLAM frame loop (coslam.hpp): construction, input checks, and per frame set the order
 // of the stages, each in its module — tracking.cpp (ingest, pose, relocalisation),
 // classification.cpp (classification, camera groups), mapping.cpp (new points, registration),
-// local_mapping.cpp (key frames, the BA job), moving_region.cpp, scale.cpp (the signals; the
-// correction is applied here), outputs.cpp.
+// local_mapping.cpp (key frames, the BA job), moving_region.cpp, scale_correction.cpp (the
+// update from scale.cpp's signals, applied to the map and the poses), outputs.cpp.
 #include "encircle/coslam/coslam.hpp"
 
 #include <algorithm>
@@ -332,83 +332,6 @@ void CoSlam::Impl::forget_old_points() {
       old.push_back(id);
   }
   for (std::uint64_t id : old) map.erase(id);
-}
-
-// ---- scale drift ----------------------------------------------------------------------------
-
-void CoSlam::Impl::correct_scale(FrameResult& r) {
-  const ScaleCorrectionOptions& so = opt.scale;
-  if (so.signal == ScaleSignal::kNone ||
-      frame % static_cast<std::uint64_t>(so.interval_frames) != 0)
-    return;
-  std::vector<double> ratios;
-  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (int c = 0; c < nc; ++c) {
-    if (!usable(c)) continue;
-    pivot += cams[static_cast<std::size_t>(c)].T_cw.inverse().translation();
-    ++n;
-  }
-  if (n == 0) return;
-  pivot /= n;
-  if (so.signal == ScaleSignal::kCameraHeight) {
-    for (int c = 0; c < nc; ++c) {
-      if (!usable(c)) continue;
-      const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-      std::vector<Eigen::Vector3d> pts;
-      for (std::uint64_t id : cr.order) {
-        const MapPoint* p = map.point_of_track(c, id);
-        if (p != nullptr && p->point_class == PointClass::kStatic) pts.push_back(p->p_world);
-      }
-      const ScaleMeasurement m = measure_scale_from_floor(cr.T_cw.inverse().translation(), pts, so);
-      if (m.ok) ratios.push_back(m.ratio);
-    }
-  } else {
-    std::vector<Eigen::Vector3d> pts;
-    for (const auto& [id, views] : views_by_point) {
-      const MapPoint* p = map.find(id);
-      if (p != nullptr && p->point_class == PointClass::kDynamic && p->dynamic_stamp_frame == frame)
-        pts.push_back(p->p_world);
-    }
-    const ScaleMeasurement m = measure_scale_from_target(pts, so);
-    if (m.ok) ratios.push_back(m.ratio);
-  }
-  if (ratios.empty()) return;
-  std::sort(ratios.begin(), ratios.end());
-  const double k = ratios[ratios.size() / 2];
-  const double f = scale_correction_factor(k, so);
-  if (f == 1.0) return;
-  apply_scale(f, pivot);
-  r.scale_correction = ScaleCorrection{k, f, pivot, so.signal};
-}
-
-void CoSlam::Impl::apply_scale(double f, const Eigen::Vector3d& pivot) {
-  auto scale_point = [&](const Eigen::Vector3d& p) {
-    return Eigen::Vector3d(pivot + f * (p - pivot));
-  };
-  auto scale_pose = [&](const Eigen::Isometry3d& T_cw) {
-    Eigen::Isometry3d T_wc = T_cw.inverse();
-    T_wc.translation() = scale_point(T_wc.translation());
-    return T_wc.inverse();
-  };
-  for (const auto& [id, p0] : map.points()) {
-    MapPoint& p = *map.find(id);
-    p.p_world = scale_point(p.p_world);
-    p.anchor_world = scale_point(p.anchor_world);
-    for (DynamicFix& fx : p.dynamic_fixes) fx.p_world = scale_point(fx.p_world);
-    p.covariance_m2 *= f * f;
-    p.anchor_covariance_m2 *= f * f;
-    for (PointSample& s : p.samples) s.view.T_camera_world = scale_pose(s.view.T_camera_world);
-  }
-  for (CameraRuntime& cr : cams) {
-    cr.T_cw = scale_pose(cr.T_cw);
-    cr.T_cw_prev = scale_pose(cr.T_cw_prev);
-    for (auto& [id, t] : cr.tracks) {
-      for (TrackSample& s : t.samples) s.T_camera_world = scale_pose(s.T_camera_world);
-    }
-  }
-  local_mapping.rescale(scale_pose);
-  scale_total *= f;
 }
 
 // ---- the moving object's region ---------------------------------------------------------------

@@ -29,7 +29,7 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
       // Cameras of one group, or whose optical axes are within 60° (they may overlap again).
       const Eigen::Vector3d zi = ci.T_cw.linear().row(2).transpose(),
                             zj = cj.T_cw.linear().row(2).transpose();
-      if (ci.group != cj.group && zi.dot(zj) < 0.5) continue;
+      if (ci.group != cj.group && zi.dot(zj) < mo.min_inter_camera_axis_cosine) continue;
       std::vector<std::uint64_t> a, b;
       for (std::uint64_t id : ci.order) {
         if (map.point_of_track(i, id) == nullptr) a.push_back(id);
@@ -106,6 +106,9 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
 
 void CoSlam::Impl::register_points(FrameResult& r) {
   const MappingOptions& mo = opt.mapping;
+  // The side of the cells the unregistered tracks are binned in: a search structure only (the
+  // gate radius decides which tracks are candidates), but it sets the order candidates are met
+  // in, hence which of two equally distant descriptors wins: fixed, not an option.
   constexpr int kCell = 16;
   for (int c = 0; c < nc; ++c) {
     if (!usable(c)) continue;
@@ -135,7 +138,7 @@ void CoSlam::Impl::register_points(FrameResult& r) {
       const Eigen::Vector3d pc = cr.T_cw * p.p_world;
       if (pc.z() < mo.min_depth_m || pc.z() > mo.max_depth_m) continue;
       const Eigen::Vector2d uv = K.project_ideal(pc);
-      if (!K.contains(uv, 8.0)) continue;
+      if (!K.contains(uv, mo.registration_border_px)) continue;
       const Eigen::Matrix<double, 2, 3> J = projection_jacobian(K, pc) * cr.T_cw.linear();
       const Eigen::Matrix2d S = J * p.covariance_m2 * J.transpose();
       double radius = std::sqrt(gate_view * (s2 + S.trace()));
@@ -184,7 +187,9 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
     // dynamic views); single-camera mapping stays away from it.
     std::vector<Eigen::Vector2d> dyn_px;
     for (const auto& [pid, p] : map.points()) {
-      if (p.point_class != PointClass::kDynamic || p.dynamic_stamp_frame + 30 < frame) continue;
+      if (p.point_class != PointClass::kDynamic ||
+          p.dynamic_stamp_frame + static_cast<std::uint64_t>(mo.dynamic_mask_window_frames) < frame)
+        continue;
       const Eigen::Vector3d pc = cr.T_cw * p.p_world;
       if (pc.z() <= mo.min_depth_m) continue;
       const Eigen::Vector2d uv = K.project_ideal(pc);
@@ -208,7 +213,8 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
       const Eigen::Vector3d r0 = (T_wc0.linear() * K.ray_ideal(s0.uv_px)).normalized();
       const Eigen::Vector3d r1 = (T_wc.linear() * K.ray_ideal(t.uv_px)).normalized();
       if (r0.dot(r1) > cos_min) continue;
-      if ((T_wc0.translation() - T_wc.translation()).norm() < 1e-3) continue;
+      if ((T_wc0.translation() - T_wc.translation()).norm() < mo.min_intra_camera_baseline_m)
+        continue;
       std::vector<View> vs;
       for (const TrackSample& s : t.samples) {
         if (s.frame != frame) vs.push_back(View{s.T_camera_world, &K, s.uv_px});

@@ -28,6 +28,10 @@ void MappingOptions::validate() const {
   c.ge("dynamic_mask_radius_px", dynamic_mask_radius_px, 0.0)
       .ge("refine_interval_frames", refine_interval_frames, 0);
   c.ge("max_refinements_per_frame", max_refinements_per_frame, 0);
+  c.in("min_inter_camera_axis_cosine", min_inter_camera_axis_cosine, -1.0, 1.0);
+  c.ge("registration_border_px", registration_border_px, 0.0);
+  c.ge("dynamic_mask_window_frames", dynamic_mask_window_frames, 0);
+  c.ge("min_intra_camera_baseline_m", min_intra_camera_baseline_m, 0.0);
   c.throw_if_any();
 }
 

@@ -151,4 +151,30 @@ double scale_correction_factor(double k, const ScaleCorrectionOptions& o) {
   return std::exp(step);
 }
 
+std::optional<ScaleCorrection> plan_scale_correction(const ScaleInputs& in,
+                                                     const ScaleCorrectionOptions& o) {
+  if (o.signal == ScaleSignal::kNone || in.camera_centres_world.empty()) return std::nullopt;
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  for (const auto& c : in.camera_centres_world) pivot += c;
+  pivot /= static_cast<int>(in.camera_centres_world.size());
+  std::vector<double> ratios;
+  if (o.signal == ScaleSignal::kCameraHeight) {
+    for (std::size_t c = 0; c < in.camera_centres_world.size(); ++c) {
+      const std::vector<Eigen::Vector3d> none;
+      const auto& pts = c < in.static_points_world.size() ? in.static_points_world[c] : none;
+      const ScaleMeasurement m = measure_scale_from_floor(in.camera_centres_world[c], pts, o);
+      if (m.ok) ratios.push_back(m.ratio);
+    }
+  } else {
+    const ScaleMeasurement m = measure_scale_from_target(in.target_points_world, o);
+    if (m.ok) ratios.push_back(m.ratio);
+  }
+  if (ratios.empty()) return std::nullopt;
+  std::sort(ratios.begin(), ratios.end());
+  const double k = ratios[ratios.size() / 2];
+  const double f = scale_correction_factor(k, o);
+  if (f == 1.0) return std::nullopt;
+  return ScaleCorrection{k, f, pivot, o.signal};
+}
+
 }  // namespace encircle::coslam

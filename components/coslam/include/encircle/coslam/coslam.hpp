@@ -99,6 +99,19 @@ struct MappingOptions {
   /// gate and the covariance shrank. 0 disables.
   int refine_interval_frames = 10;
   int max_refinements_per_frame = 300;
+  /// Cameras of different groups are matched for new points only when their optical axes are
+  /// within 60° (cosine ≥ 0.5): beyond that their views hardly overlap, and matching them costs
+  /// an all-pairs descriptor search for nothing.
+  double min_inter_camera_axis_cosine = 0.5;
+  /// Active points are not registered into a camera where they project within this distance of
+  /// the image border: the track there (if any) is about to leave the image.
+  double registration_border_px = 8.0;
+  /// Single-camera mapping keeps away from the dynamic points re-triangulated within the last
+  /// this many frame sets (1 s at 30 Hz: where the moving object is now).
+  int dynamic_mask_window_frames = 30;
+  /// A track's first sample and the current camera must be this far apart for single-camera
+  /// triangulation: a rotation alone (a camera turning on the spot) gives parallax but no depth.
+  double min_intra_camera_baseline_m = 1e-3;
   /// Throws InvalidArgument naming the field (scope "coslam.mapping").
   void validate() const;
 };

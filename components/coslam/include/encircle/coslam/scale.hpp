@@ -17,8 +17,10 @@
 /// one measurement does not shake the map), which keeps the local geometry consistent.
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace encircle::coslam {
 
@@ -82,5 +84,23 @@ ScaleMeasurement measure_scale_from_target(std::span<const Eigen::Vector3d> dyna
 /// The bounded low-gain factor for a measured k: exp(−gain·ln k) clipped to 1 ± max_step,
 /// 1 inside the deadband.
 double scale_correction_factor(double measured_ratio, const ScaleCorrectionOptions& options);
+
+/// What one scale update is decided on: the map as it stands at a frame set.
+struct ScaleInputs {
+  /// The centre of each tracking camera (world), in camera order ...
+  std::vector<Eigen::Vector3d> camera_centres_world;
+  /// ... and, in the same order, the static map points each one tracks (camera_height signal).
+  std::vector<std::vector<Eigen::Vector3d>> static_points_world;
+  /// The target's dynamic points re-triangulated at this frame set (target_height signal).
+  std::vector<Eigen::Vector3d> target_points_world;
+};
+
+/// One update: k is the median of the cameras' floor measurements (camera_height; the upper
+/// median of an even count) or the target's measurement (target_height); the factor is
+/// scale_correction_factor(k); the pivot is the mean of the camera centres (the cameras, which
+/// carry the orbit, move least). nullopt when the signal is none, no camera tracks, nothing was
+/// measured, or the factor is 1 (the deadband).
+std::optional<ScaleCorrection> plan_scale_correction(const ScaleInputs& inputs,
+                                                     const ScaleCorrectionOptions& options);
 
 }  // namespace encircle::coslam
