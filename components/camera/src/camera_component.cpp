@@ -17,6 +17,7 @@
 #include <span>
 
 #include "encircle/camera/camera.hpp"
+#include "encircle/camera/source_params.hpp"
 #include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
@@ -77,47 +78,19 @@ class CameraComponent : public runtime::Component {
         "CompressedImage with "
         "capture stamps, and the calibration as a latched CameraInfo");
     d.param("robot", &Options::robot, "", "robot name: topics rt/<robot>/camera/...");
-    d.choice<SourceKind>("source", [](Options& o) -> SourceKind& { return o.camera.source.kind; },
-                         "where frames come from",
-                         {{"device", SourceKind::kDevice},
-                          {"video", SourceKind::kVideoFile},
-                          {"folder", SourceKind::kImageFolder}});
-    using C = CameraOptions;
-    using S = SourceOptions;
-    d.param("device", &Options::camera, &C::source, &S::device, "",
-            "V4L2 device: index (\"0\") or path (\"/dev/video0\")");
-    d.param("path", &Options::camera, &C::source, &S::path, "",
-            "video file or image folder (source: video / folder)");
-    d.param("fps", &Options::camera, &C::source, &S::fps, "Hz",
-            "device: requested rate (0 = driver default); video: playback rate (0 = the file's); "
-            "folder: playback rate");
-    d.param("width_px", &Options::camera, &C::source, &S::width_px, "px",
-            "device: requested width (0 = driver default)");
-    d.param("height_px", &Options::camera, &C::source, &S::height_px, "px",
-            "device: requested height (0 = driver default)");
-    d.param("fourcc", &Options::camera, &C::source, &S::fourcc, "",
-            "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
-    d.param("jpeg_quality", &Options::camera, &C::jpeg_quality, "1",
+    // The source and capture parameters are camera::declare_* (source_params.hpp), shared with
+    // stereo_camera.
+    camera::declare_source_location<Options>(d, "", "",
+                                             [](Options& o) -> CameraOptions& { return o.camera; });
+    camera::declare_capture<Options>(
+        d, [](Options& o) { return std::vector<CameraOptions*>{&o.camera}; });
+    d.param("jpeg_quality", &Options::camera, &CameraOptions::jpeg_quality, "1",
             "JPEG quality of the published images");
     d.param("calibration_file", &Options::calibration_file, "",
             "ROS camera_info YAML (camera_calibration layout); empty = no camera_info topic");
     d.param("frame_id", &Options::frame_id, "", "header.frame_id (empty = <robot>/camera)");
-    d.param(
-        "clock_offset_s", &Options::camera, &C::clock_offset_s, "s",
-        "added to every clock-derived stamp (a known NTP offset or capture latency, e.g. -0.03)");
-    d.param("start_time_s", &Options::camera, &C::start_time_s, "s",
-            "video/folder: stamp of the first frame on the system clock (0 = the clock at the "
-            "first frame)");
-    d.param("loop", &Options::camera, &C::loop, "",
-            "video/folder: start again at the end (else stop publishing)");
     d.param("end_run_at_end", &Options::end_run_at_end, "",
             "video/folder without loop: request the end of the run");
-    d.param("reconnect_period_s", &Options::camera, &C::reconnect_period_s, "s",
-            "a lost source is re-opened this often");
-    d.param("fail_if_unavailable", &Options::camera, &C::fail_if_unavailable, "",
-            "a source that cannot be opened at start is an error (else: keep retrying)");
-    d.param("use_driver_timestamp", &Options::camera, &C::use_driver_timestamp, "",
-            "device: stamp frames with the V4L2 buffer time instead of the grab return");
     d.param("image_topic", &Options::image_topic, "",
             "image topic (empty = rt/<robot>/camera/image/compressed)");
     d.param("camera_info_topic", &Options::camera_info_topic, "",

@@ -20,6 +20,7 @@
 #include <optional>
 
 #include "encircle/camera/camera.hpp"
+#include "encircle/camera/source_params.hpp"
 #include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
@@ -30,32 +31,29 @@
 namespace encircle::stereo_camera {
 namespace {
 
+/// The two cameras as the rig asks for them: 640x480 (the robot camera's request), the left one
+/// device 0 and the right one device 1.
+StereoCameraOptions rig_defaults() {
+  StereoCameraOptions o;
+  for (camera::CameraOptions* c : {&o.left, &o.right}) {
+    c->source.width_px = 640;
+    c->source.height_px = 480;
+  }
+  o.left.source.device = "0";
+  o.right.source.device = "1";
+  return o;
+}
+
+/// The stereo core's options, bound straight from the manifest (each side's source and the
+/// capture settings both sides share: camera::declare_*), plus what only the binding needs.
 struct Params {
   std::string rig = "rig1";
-  std::string left_source = "device";
-  std::string right_source = "device";
-  std::string left_device = "0";
-  std::string right_device = "1";
-  std::string left_path;
-  std::string right_path;
-  double fps = 30.0;
-  int width_px = 640;
-  int height_px = 480;
-  std::string fourcc;
-  int jpeg_quality = 75;
+  StereoCameraOptions core = rig_defaults();
   std::string calibration_dir;  // left.yaml, right.yaml [, stereo.yaml]
   std::string left_calibration;
   std::string right_calibration;
   std::string stereo_calibration;
-  bool rectify = true;
-  double stamp_tolerance_s = 0.010;
-  double clock_offset_s = 0.0;
-  double start_time_s = 0.0;
-  bool loop = true;
   bool end_run_at_end = false;
-  double reconnect_period_s = 1.0;
-  bool fail_if_unavailable = true;
-  bool use_driver_timestamp = false;
   std::string left_image;  // topic overrides ("" = the defaults above)
   std::string right_image;
   std::string left_info;
@@ -74,34 +72,9 @@ struct Params {
     return p;
   }
 
-  camera::CameraOptions side(const std::string& source, const std::string& device,
-                             const std::string& path) const {
-    camera::CameraOptions o;
-    o.source.kind = camera::parse_source_kind(source);
-    o.source.device = device;
-    o.source.path = path;
-    o.source.fps = fps;
-    o.source.width_px = width_px;
-    o.source.height_px = height_px;
-    o.source.fourcc = fourcc;
-    o.jpeg_quality = jpeg_quality;
-    o.clock_offset_s = clock_offset_s;
-    o.start_time_s = start_time_s;
-    o.loop = loop;
-    o.reconnect_period_s = reconnect_period_s;
-    o.fail_if_unavailable = fail_if_unavailable;
-    o.use_driver_timestamp = use_driver_timestamp;
-    return o;
-  }
-
-  StereoCameraOptions core_options() const {
-    StereoCameraOptions o;
-    o.left = side(left_source, left_device, left_path);
-    o.right = side(right_source, right_device, right_path);
-    o.stamp_tolerance_s = stamp_tolerance_s;
-    o.rectify = rectify;
-    o.jpeg_quality = jpeg_quality;
-    return o;
+  bool any_device() const {
+    return core.left.source.kind == camera::SourceKind::kDevice ||
+           core.right.source.kind == camera::SourceKind::kDevice;
   }
 
   /// The manifest is rejected before anything runs; the calibration files are read in
@@ -113,18 +86,16 @@ struct Params {
               "calibration_dir",
               "needs the stereo calibration: calibration_dir (left.yaml, right.yaml, stereo.yaml "
               "of encircle calibrate stereo) or left_calibration and right_calibration");
-    c.require(left_source == "device" || right_source == "device" || fps > 0, "fps",
+    c.require(any_device() || core.left.source.fps > 0, "fps",
               "an image folder needs a playback rate > 0");
-    c.require(!(left_source == "device" && right_source == "device" && !left_device.empty() &&
-                camera::device_path(left_device) == camera::device_path(right_device)),
-              "right_device", "is the left camera's device too (" + left_device + ")");
+    const auto& l = core.left.source;
+    const auto& r = core.right.source;
+    c.require(
+        !(l.kind == camera::SourceKind::kDevice && r.kind == camera::SourceKind::kDevice &&
+          !l.device.empty() && camera::device_path(l.device) == camera::device_path(r.device)),
+        "right_device", "must not be the left camera's device");
+    c.nested([&] { core.validate(); });
     c.throw_if_any();
-    StereoCameraOptions o;
-    o.left = side(left_source, left_device, left_path);
-    o.right = side(right_source, right_device, right_path);
-    o.stamp_tolerance_s = stamp_tolerance_s;
-    o.jpeg_quality = jpeg_quality;
-    o.validate();
   }
 };
 
@@ -139,27 +110,17 @@ class StereoCameraComponent : public runtime::Component {
         "pair's JPEG CompressedImages (one stamp per pair) and CameraInfos, the topics "
         "stereo_target reads");
     d.param("rig", &Options::rig, "", "rig name: topics rt/<rig>/left/..., rt/<rig>/right/...");
-    for (const char* s : {"left", "right"}) {
-      const bool l = std::string(s) == "left";
-      d.param(l ? "left_source" : "right_source",
-              l ? &Options::left_source : &Options::right_source, "",
-              std::string("where the ") + s + " frames come from")
-          .choices({"device", "video", "folder"});
-      d.param(l ? "left_device" : "right_device",
-              l ? &Options::left_device : &Options::right_device, "",
-              std::string(s) + " V4L2 device: index (\"0\") or path (\"/dev/video0\")");
-      d.param(l ? "left_path" : "right_path", l ? &Options::left_path : &Options::right_path, "",
-              std::string(s) + " video file or image folder (source: video / folder)");
-    }
-    d.param("fps", &Options::fps, "Hz",
-            "device: requested rate (0 = driver default); video: playback rate (0 = the file's); "
-            "folder: playback rate");
-    d.param("width_px", &Options::width_px, "px", "device: requested width (0 = driver default)");
-    d.param("height_px", &Options::height_px, "px",
-            "device: requested height (0 = driver default)");
-    d.param("fourcc", &Options::fourcc, "",
-            "device: pixel format (\"MJPG\", \"YUYV\"; empty = driver default)");
-    d.param("jpeg_quality", &Options::jpeg_quality, "1", "JPEG quality of the published images");
+    // Each side's source and the capture settings both share: camera::declare_*
+    // (source_params.hpp), the camera component's own declarations.
+    camera::declare_source_location<Options>(
+        d, "left_", "left ", [](Options& o) -> camera::CameraOptions& { return o.core.left; });
+    camera::declare_source_location<Options>(
+        d, "right_", "right ", [](Options& o) -> camera::CameraOptions& { return o.core.right; });
+    camera::declare_capture<Options>(d, [](Options& o) {
+      return std::vector<camera::CameraOptions*>{&o.core.left, &o.core.right};
+    });
+    d.param("jpeg_quality", &Options::core, &StereoCameraOptions::jpeg_quality, "1",
+            "JPEG quality of the published images");
     d.param("calibration_dir", &Options::calibration_dir, "",
             "folder of encircle calibrate stereo: left.yaml, right.yaml (ROS camera_info YAML) and "
             "stereo.yaml (R, T; used when present)");
@@ -169,24 +130,12 @@ class StereoCameraComponent : public runtime::Component {
             "right camera_info YAML (overrides calibration_dir's right.yaml)");
     d.param("stereo_calibration", &Options::stereo_calibration, "",
             "stereo.yaml with R, T (overrides calibration_dir's)");
-    d.param("rectify", &Options::rectify, "",
+    d.param("rectify", &Options::core, &StereoCameraOptions::rectify, "",
             "rectify with the calibration's maps (false: the inputs are already rectified)");
-    d.param("stamp_tolerance_s", &Options::stamp_tolerance_s, "s",
+    d.param("stamp_tolerance_s", &Options::core, &StereoCameraOptions::stamp_tolerance_s, "s",
             "left and right frames further apart than this do not pair (dropped and counted)");
-    d.param("clock_offset_s", &Options::clock_offset_s, "s",
-            "added to every clock-derived stamp (a known capture latency, e.g. -0.03)");
-    d.param("start_time_s", &Options::start_time_s, "s",
-            "video/folder: stamp of the first frame on the system clock (0 = the clock at the "
-            "first frame)");
-    d.param("loop", &Options::loop, "", "video/folder: start again at the end");
     d.param("end_run_at_end", &Options::end_run_at_end, "",
             "video/folder without loop: request the end of the run when a side ends");
-    d.param("reconnect_period_s", &Options::reconnect_period_s, "s",
-            "a lost camera is re-opened this often");
-    d.param("fail_if_unavailable", &Options::fail_if_unavailable, "",
-            "a camera that cannot be opened at start is an error (else: keep retrying)");
-    d.param("use_driver_timestamp", &Options::use_driver_timestamp, "",
-            "device: stamp frames with the V4L2 buffer time instead of the grab return");
     d.param("left_image", &Options::left_image, "",
             "left image topic (empty = rt/<rig>/left/image/compressed)");
     d.param("right_image", &Options::right_image, "",
@@ -196,7 +145,7 @@ class StereoCameraComponent : public runtime::Component {
     d.param("right_info", &Options::right_info, "",
             "right camera_info topic (empty = rt/<rig>/right/camera_info)");
     d.ports([](const Options& o, runtime::PortSet& p) {
-      const std::string what = o.rectify ? "rectified" : "already rectified (passed through)";
+      const std::string what = o.core.rectify ? "rectified" : "already rectified (passed through)";
       p.writes<ros_msg::CompressedImage>(
           "left_image", o.topic(o.left_image, "left", "image/compressed"), "sensor_stream",
           "left " + what + " JPEG frames of " + o.rig + ", the pair's stamp");
@@ -238,15 +187,16 @@ class StereoCameraComponent : public runtime::Component {
         "baseline {:.4f} m{}",
         l, r, s.empty() ? "" : ", " + s, rect.width_px, rect.height_px, rect.f_px, rect.cx_px,
         rect.cy_px, rect.baseline_m,
-        p_.rectify ? "" : " (rectify: false: the inputs are the rectified pair, passed through)");
+        p_.core.rectify ? ""
+                        : " (rectify: false: the inputs are the rectified pair, passed through)");
     const runtime::Clock& clock = ctx_.clock();
-    stereo_ = std::make_unique<StereoCamera>(p_.core_options(), std::move(pair),
-                                             [&clock] { return clock.now(); });
+    stereo_ =
+        std::make_unique<StereoCamera>(p_.core, std::move(pair), [&clock] { return clock.now(); });
     log_events(stereo_->open());  // SourceError / CameraError: the component goes to ERROR
     update_counters();
     if (!timer_added_) {
       const Duration period = stereo_->frame_period();
-      const bool devices = p_.left_source == "device" || p_.right_source == "device";
+      const bool devices = p_.any_device();
       Duration poll = std::chrono::milliseconds(10);
       if (period.count() > 0) poll = devices ? period / 4 : period;
       ctx_.every(

@@ -16,21 +16,29 @@
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/runtime/registry.hpp"
 #include "encircle/sim_camera/encoding.hpp"
+#include "encircle/sim_camera/render_params.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
 
 namespace encircle::sim_camera {
 namespace {
 
+/// A robot camera's rendering: grey JPEG at 75 with 10 ms of motion blur (the renderer's own
+/// defaults are the stereo rig's: colour, JPEG 90, no blur).
+RendererOptions robot_camera_rendering() {
+  RendererOptions r;
+  r.colour = false;
+  r.jpeg_quality = 75;
+  r.exposure_time_s = 0.01;
+  return r;
+}
+
 struct Params {
   std::string robot;
   double fps = 30.0;
-  int jpeg_quality = 75;
-  bool colour = false;
-  double noise_sigma_dn = 1.5;
-  double exposure_time_s = 0.01;
-  double frame_drop_probability = 0.0;
-  double timestamp_jitter_sigma_s = 0.0;
+  /// Bound straight from the manifest (declare_rendering, frame_drop_probability); renderer()
+  /// adds the camera model (fx_px) and the seed.
+  RendererOptions render = robot_camera_rendering();
   double markers_removed_at_s = -1.0;  // < 0: never
   std::vector<std::vector<double>> markers;  // [id, x_m, y_m, centre_height_m, yaw_deg, side_m]; empty: defaults
   std::vector<std::vector<double>> boxes;    // static furniture [x_m, y_m, yaw_deg, side_m, height_m]
@@ -41,15 +49,9 @@ struct Params {
   double fx_px = 643.0;
 
   RendererOptions renderer() const {
-    RendererOptions r;
+    RendererOptions r = render;
     r.camera = geometry::CameraModel::pinhole(r.camera.width_px, r.camera.height_px, fx_px, fx_px,
                                               r.camera.cx_px(), r.camera.cy_px());
-    r.colour = colour;
-    r.noise_sigma_dn = noise_sigma_dn;
-    r.exposure_time_s = exposure_time_s;
-    r.jpeg_quality = jpeg_quality;
-    r.frame_drop_probability = frame_drop_probability;
-    r.timestamp_jitter_sigma_s = timestamp_jitter_sigma_s;
     r.seed = static_cast<std::uint64_t>(seed);
     return r;
   }
@@ -106,12 +108,10 @@ class SimCameraComponent : public runtime::Component {
           "truth and publishes JPEG images and camera info like the real camera");
     d.param("robot", &Params::robot, "", "robot whose camera this is").required();
     d.param("fps", &Params::fps, "Hz", "frame rate");
-    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality");
-    d.param("colour", &Params::colour, "", "BGR images (false: grey, cheaper)");
-    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ");
-    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)");
-    d.param("frame_drop_probability", &Params::frame_drop_probability, "1", "frames dropped at random");
-    d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s", "stamp jitter σ");
+    // Shared with sim_stereo_camera (render_params.hpp); the ranges are RendererOptions'.
+    declare_rendering<Params>(d, [](Params& p) -> RendererOptions& { return p.render; });
+    d.param("frame_drop_probability", &Params::render, &RendererOptions::frame_drop_probability, "1",
+            "frames dropped at random");
     d.param("markers_removed_at_s", &Params::markers_removed_at_s, "s", "AR tags taken away this long after the run starts (< 0: never)");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "AR tags [id, x, y, centre height, facing yaw, side] (DICT_4X4_50; default: four tags in the start area)");

@@ -24,11 +24,18 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/runtime/registry.hpp"
+#include "encircle/sim_camera/render_params.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
 
 namespace encircle::sim_camera {
 namespace {
+
+/// The rig's rendering: the renderer's defaults (colour — the ball detector needs it — JPEG 90,
+/// noise 1.5 DN, no blur, no jitter).
+RendererOptions rig_rendering() {
+  return RendererOptions{};
+}
 
 struct Params {
   std::string rig;
@@ -38,11 +45,9 @@ struct Params {
   int height_px = 480;
   double f_px = 700.0;
   double baseline_m = 0.20;
-  int jpeg_quality = 90;
-  bool colour = true;
-  double noise_sigma_dn = 1.5;
-  double exposure_time_s = 0.0;
-  double timestamp_jitter_sigma_s = 0.0;
+  /// Both images' rendering (declare_rendering); renderer(side) adds the camera model and the
+  /// seed.
+  RendererOptions render = rig_rendering();
   std::int64_t seed = 1;
   std::int64_t texture_seed = 1;
   std::vector<std::vector<double>> balls;  // [x, y, z] centres, world
@@ -63,13 +68,8 @@ struct Params {
   double cy() const { return 0.5 * (height_px - 1); }
 
   RendererOptions renderer(int side) const {
-    RendererOptions r;
+    RendererOptions r = render;
     r.camera = geometry::CameraModel::pinhole(width_px, height_px, f_px, f_px, cx(), cy());
-    r.colour = colour;
-    r.noise_sigma_dn = noise_sigma_dn;
-    r.exposure_time_s = exposure_time_s;
-    r.jpeg_quality = jpeg_quality;
-    r.timestamp_jitter_sigma_s = timestamp_jitter_sigma_s;
     r.seed = static_cast<std::uint64_t>(seed) * 2 + static_cast<std::uint64_t>(side);
     return r;
   }
@@ -187,12 +187,8 @@ class SimStereoCameraComponent : public runtime::Component {
     d.param("height_px", &Params::height_px, "px", "image height");
     d.param("f_px", &Params::f_px, "px", "rectified focal length (rendering)");
     d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline (rendering)");
-    d.param("jpeg_quality", &Params::jpeg_quality, "1", "JPEG quality");
-    d.param("colour", &Params::colour, "", "BGR images (the ball detector needs colour)");
-    d.param("noise_sigma_dn", &Params::noise_sigma_dn, "grey levels", "sensor noise σ");
-    d.param("exposure_time_s", &Params::exposure_time_s, "s", "motion blur exposure (0: none)");
-    d.param("timestamp_jitter_sigma_s", &Params::timestamp_jitter_sigma_s, "s",
-            "stamp jitter σ (one draw per pair)");
+    // Shared with sim_camera (render_params.hpp).
+    declare_rendering<Params>(d, [](Params& p) -> RendererOptions& { return p.render; });
     d.param("seed", &Params::seed, "1", "noise / jitter seed");
     d.param("texture_seed", &Params::texture_seed, "1", "world texture seed");
     d.param("balls", &Params::balls, "m", "ball centres [[x, y, z], ...] (world)");
