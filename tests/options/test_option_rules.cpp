@@ -151,10 +151,40 @@ TEST(OptionRules, ABrokenRuleIsReportedAtItsKeysLine) {
        "world_sim.holonomic_robots: 'nobody' is not one of robot_names"},
       {"world_sim", "pan", "[nobody]", "world_sim.pan_robots: 'nobody' is not one of robot_names"},
       {"world_sim", "pan_max_deg", "-200", "world_sim.pan.max_angle_rad: must be > min_angle_rad"},
+      // coslam's settings are checked at the manifest (CoSlamOptions::validate_settings), not
+      // when the last camera_info arrives; its tracker's ranges are TrackerOptions'
+      {"coslam", "num_threads", "0", "coslam.num_threads = 0: must be >= 1"},
+      {"coslam", "pixel_sigma_px", "0", "coslam.pixel_sigma_px = 0: must be > 0"},
+      {"coslam", "camera_height_m", "0", "coslam.scale.camera_height_m = 0: must be > 0"},
+      {"coslam", "max_features", "20", "coslam.tracker.max_features = 20: must be >= 30"},
+      {"coslam", "max_features", "100001",
+       "feature_tracker.max_features = 100001: must be in [1, 100000]"},
+      {"coslam", "recheck_interval_frames", "-1",
+       "feature_tracker.recheck_interval_frames = -1: must be >= 0"},
+      // 255 cannot find a FAST corner on 8-bit grey levels (TrackerOptions::validate)
+      {"feature_tracker", "fast_threshold", "255",
+       "feature_tracker.fast_threshold = 255: must be in [1, 254]"},
+      {"feature_tracker", "lk_window_px", "2", "feature_tracker.lk_window_px = 2: must be in"},
+      {"feature_tracker", "brief_max_hamming", "300",
+       "feature_tracker.brief_max_hamming = 300: must be in [0, 256]"},
+      // the renderer's rules, through the one rendering declaration both sim cameras use
+      {"sim_stereo_camera", "jpeg_quality", "0",
+       "sim_camera.renderer.jpeg_quality = 0: must be in [1, 100]"},
+      {"sim_stereo_camera", "width_px", "0", "sim_camera.renderer.camera.width_px = 0: must be in"},
+      {"sim_stereo_camera", "ball_diameter_m", "1",
+       "sim_stereo_camera.ball_diameter_m = 1: must be in [0.005, 0.5]"},
+      {"sim_camera", "noise_sigma_dn", "30",
+       "sim_camera.renderer.noise_sigma_dn = 30: must be in [0, 25]"},
+      // the camera core's rules, through the one source declaration camera and stereo_camera use
+      {"stereo_camera", "fps", "2000", "camera.source.fps = 2000: must be in [0, 1000]"},
+      {"stereo_camera", "reconnect_period_s", "0", "camera.reconnect_period_s = 0: must be > 0"},
+      {"stereo_camera", "right_device", "0",
+       "stereo_camera.right_device: must not be the left camera's device"},
       // Params::validate and the rig geometry own these (the declarations have no rule)
-      {"stereo_metrics", "truth", "bogus",
-       "stereo_metrics.truth: \"bogus\" must be params or topic"},
+      {"stereo_metrics", "truth", "bogus", "stereo_metrics.truth: must be params or topic"},
       {"stereo_metrics", "f_px", "0", "stereo.f_px = 0: must be > 0"},
+      {"sim_stereo_camera", "ball_bgr", "[[0, 0, 300]]",
+       "sim_stereo_camera.ball_bgr: each must be [b, g, r] in 0..255 (not entry 0)"},
   };
   for (const auto& c : cases) {
     Params p = sample(c.type);
@@ -212,6 +242,13 @@ TEST(OptionRules, DescribeShowsTheRulesValidateChecks) {
   EXPECT_EQ(rule("world_sim", "step_s"), "in (0, 0.1]");
   EXPECT_NE(rule("orbit_controller", "fov_margin_deg").find("fov_margin_rad < "),
             std::string::npos);
+  // A rule's text does not depend on the values it was recorded on (the defaults).
+  EXPECT_EQ(rule("sim_stereo_camera", "ball_ids"), "one id per ball");
+  EXPECT_EQ(rule("sim_stereo_camera", "ball_bgr"),
+            "one [b, g, r] per ball; each must be [b, g, r] in 0..255");
+  EXPECT_EQ(rule("stereo_metrics", "truth"), "must be params or topic");
+  EXPECT_EQ(rule("coslam", "markers").find("marker 0"), std::string::npos);
+  EXPECT_NE(rule("coslam", "markers").find("every corner must be finite"), std::string::npos);
   EXPECT_EQ(rule("pan_servo", "baud"),
             "must be one of 1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400");
 }

@@ -67,11 +67,17 @@ void InitializerOptions::validate() const {
   c.lt("false_alarm_probability", false_alarm_probability, 0.5)
       .ge("min_parallax_rad", min_parallax_rad, 0.0);
   c.ge("min_points", min_points, 3);
+  // The rule's text is the same whatever the markers (`encircle components` documents it); which
+  // markers broke it is said only when one did.
+  std::string non_finite;
   for (std::size_t i = 0; i < markers.size(); ++i) {
     bool finite = true;
     for (const auto& p : markers[i].corners_world) finite = finite && p.allFinite();
-    c.require(finite, "markers", "marker " + std::to_string(i) + " has a non-finite corner");
+    if (!finite) non_finite += (non_finite.empty() ? "" : ", ") + std::to_string(i);
   }
+  c.require(non_finite.empty(), "markers",
+            std::string("every corner must be finite") +
+                (non_finite.empty() ? "" : " (not those of marker " + non_finite + ")"));
   c.throw_if_any();
   ba.validate();
 }

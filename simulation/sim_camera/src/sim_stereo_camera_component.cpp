@@ -130,22 +130,36 @@ struct Params {
     c.ge("seed", seed, std::int64_t{0}).ge("texture_seed", texture_seed, std::int64_t{0});
     // A ball a pair of cameras can resolve and a post can hold (table tennis: 0.04).
     c.in("ball_diameter_m", ball_diameter_m, 0.005, 0.5);
+    // Each rule's text is the same whatever the values (`encircle components` documents it);
+    // the values are said only when the rule is broken.
+    const auto counts = [&](std::size_t n, const char* what) {
+      return n >= balls.size() ? std::string()
+                               : " (" + std::to_string(n) + " " + what + " for " +
+                                     std::to_string(balls.size()) + " balls)";
+    };
     c.require(ball_ids.size() >= balls.size(), "ball_ids",
-              "has " + std::to_string(ball_ids.size()) + " ids for " +
-                  std::to_string(balls.size()) + " balls: one id per ball");
+              "one id per ball" + counts(ball_ids.size(), "ids"));
     c.require(ball_bgr.size() >= balls.size(), "ball_bgr",
-              "has " + std::to_string(ball_bgr.size()) + " colours for " +
-                  std::to_string(balls.size()) + " balls: one [b, g, r] per ball");
-    for (std::size_t i = 0; i < balls.size(); ++i) {
-      bool ok = balls[i].size() == 3;
-      for (double v : balls[i]) ok = ok && std::isfinite(v);
-      c.require(ok, "balls", "entry " + std::to_string(i) + " must be a finite [x_m, y_m, z_m]");
-    }
-    for (std::size_t i = 0; i < ball_bgr.size(); ++i) {
-      bool ok = ball_bgr[i].size() == 3;
-      for (double v : ball_bgr[i]) ok = ok && v >= 0.0 && v <= 255.0;
-      c.require(ok, "ball_bgr", "entry " + std::to_string(i) + " must be [b, g, r] in 0..255");
-    }
+              "one [b, g, r] per ball" + counts(ball_bgr.size(), "colours"));
+    const auto broken = [](const std::vector<std::vector<double>>& rows, auto ok) {
+      std::string bad;
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        if (!ok(rows[i])) bad += (bad.empty() ? "" : ", ") + std::to_string(i);
+      }
+      return bad.empty() ? bad : " (not entry " + bad + ")";
+    };
+    const std::string bad_balls = broken(balls, [](const std::vector<double>& b) {
+      bool ok = b.size() == 3;
+      for (double v : b) ok = ok && std::isfinite(v);
+      return ok;
+    });
+    c.require(bad_balls.empty(), "balls", "each must be a finite [x_m, y_m, z_m]" + bad_balls);
+    const std::string bad_bgr = broken(ball_bgr, [](const std::vector<double>& b) {
+      bool ok = b.size() == 3;
+      for (double v : b) ok = ok && v >= 0.0 && v <= 255.0;
+      return ok;
+    });
+    c.require(bad_bgr.empty(), "ball_bgr", "each must be [b, g, r] in 0..255" + bad_bgr);
     for (const auto& m : markers) {
       c.require(m.size() == 6, "markers",
                 "each marker is [id, x_m, y_m, centre_height_m, yaw_deg, side_m]");

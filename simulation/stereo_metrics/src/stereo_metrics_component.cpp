@@ -44,10 +44,9 @@ struct Params {
   void validate() const {
     OptionChecker c("stereo_metrics");
     c.require(!rig.empty(), "rig", "must name the stereo rig");
-    c.require(truth == "params" || truth == "topic", "truth",
-              "\"" + truth + "\" must be params or topic");
+    c.require(truth == "params" || truth == "topic", "truth", "must be params or topic");
     c.require(goals == "realistic" || goals == "quantization", "goals",
-              "\"" + goals + "\" must be realistic or quantization");
+              "must be realistic or quantization");
     c.require(truth == "topic" || !targets.empty(), "targets",
               "needs at least one [x, y, z] (m, world) with truth: params");
     c.require(targets.size() == target_ids.size(), "target_ids", "needs one id per target");
