@@ -160,24 +160,14 @@ struct FieldInfo {
   std::function<std::string(const void* options)> format;
 };
 
-/// Fluent declaration of one field: choices, required, the name validate() uses. range(),
-/// min(), gt(), max() are the older way (a second owner of the rule next to validate()); they
-/// remain only for components not converted yet (coslam, feature_tracker): do not add new ones.
+/// Fluent declaration of one field: choices, required, the name validate() uses. Ranges are not
+/// declared here: the options struct's validate() owns them (one owner per rule).
 template <class O, class T>
 class FieldDecl {
  public:
   using Access = std::function<T&(O&)>;
   FieldDecl(FieldInfo& info, Access access) : info_(&info), access_(std::move(access)) { rebuild(); }
 
-  /// lo <= v <= hi
-  FieldDecl& range(double lo, double hi) { return bound(lo, false, hi, false); }
-  /// lo < v <= hi
-  FieldDecl& range_open_closed(double lo, double hi) { return bound(lo, true, hi, false); }
-  /// lo < v < hi
-  FieldDecl& range_open(double lo, double hi) { return bound(lo, true, hi, true); }
-  FieldDecl& min(double lo) { return bound(lo, false, kInf, false); }
-  FieldDecl& gt(double lo) { return bound(lo, true, kInf, false); }
-  FieldDecl& max(double hi) { return bound(-kInf, false, hi, false); }
   FieldDecl& choices(std::vector<std::string> c) {
     choices_ = std::move(c);
     std::string r = "one of ";
@@ -199,25 +189,6 @@ class FieldDecl {
   }
 
  private:
-  static constexpr double kInf = std::numeric_limits<double>::infinity();
-
-  FieldDecl& bound(double lo, bool lo_open, double hi, bool hi_open) {
-    lo_ = lo, lo_open_ = lo_open, hi_ = hi, hi_open_ = hi_open;
-    std::ostringstream r;
-    if (std::isinf(hi)) r << (lo_open ? "> " : ">= ") << lo;
-    else if (std::isinf(lo)) r << "<= " << hi;
-    else r << "in " << (lo_open ? "(" : "[") << lo << ", " << hi << (hi_open ? ")" : "]");
-    info_->spec.rule = r.str();
-    rebuild();
-    return *this;
-  }
-
-  bool in_range(double v) const {
-    if (lo_open_ ? !(v > lo_) : !(v >= lo_)) return false;
-    if (hi_open_ ? !(v < hi_) : !(v <= hi_)) return false;
-    return true;
-  }
-
   void rebuild() {
     auto access = access_;
     auto self = *this;  // captured copy of the rules
@@ -227,21 +198,6 @@ class FieldDecl {
       if (auto err = detail::parse_value(n, v)) {
         errors.push_back(n.error("parameter '" + name + "': " + *err));
         return;
-      }
-      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
-        if (!self.in_range(static_cast<double>(v))) {
-          errors.push_back(n.error("parameter '" + name + "' = " + n.scalar + ": must be " + self.info_->spec.rule));
-          return;
-        }
-      }
-      if constexpr (std::is_same_v<T, std::vector<double>>) {
-        for (double x : v) {
-          if (!self.in_range(x)) {
-            errors.push_back(n.error("parameter '" + name + "': element " + detail::to_text(x) +
-                                     " must be " + self.info_->spec.rule));
-            return;
-          }
-        }
       }
       if constexpr (std::is_same_v<T, std::string>) {
         if (!self.choices_.empty()) {
@@ -262,8 +218,6 @@ class FieldDecl {
 
   FieldInfo* info_;
   Access access_;
-  double lo_ = -kInf, hi_ = kInf;
-  bool lo_open_ = false, hi_open_ = false;
   std::vector<std::string> choices_;
 };
 
