@@ -170,7 +170,10 @@ TEST(OptionRules, ABrokenRuleIsReportedAtItsKeysLine) {
       // the renderer's rules, through the one rendering declaration both sim cameras use
       {"sim_stereo_camera", "jpeg_quality", "0",
        "sim_camera.renderer.jpeg_quality = 0: must be in [1, 100]"},
-      {"sim_stereo_camera", "width_px", "0", "sim_camera.renderer.camera.width_px = 0: must be in"},
+      // (0 would break three rules: the renderer's range, the camera model's > 0 and its principal
+      // point, which the rig puts at the image centre)
+      {"sim_stereo_camera", "width_px", "9000",
+       "sim_camera.renderer.camera.width_px = 9000: must be in [1, 8192]"},
       {"sim_stereo_camera", "ball_diameter_m", "1",
        "sim_stereo_camera.ball_diameter_m = 1: must be in [0.005, 0.5]"},
       {"sim_camera", "noise_sigma_dn", "30",
