@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <set>
 #include <thread>
 
 #include "encircle/dds/convert.hpp"
@@ -108,6 +109,34 @@ TEST(AckLedger, TracksJoinTicksAndWrittenTotals) {
   EXPECT_EQ(l.leaving_reason(), "b left: done");  // the first one to leave
 }
 
+// A host of may_leave that leaves is dropped: no longer waited for, not the run's end, its
+// cumulative counts kept in the totals; a host outside may_leave still ends the run.
+TEST(AckLedger, AHostThatMayLeaveIsDroppedNotTheEndOfTheRun) {
+  AckLedger l({"a", "b", "c"}, {"b"});
+  for (const char* h : {"a", "b", "c"}) l.record(Ack{h, Ack::State::kReady, 0, Time{0}, "", {}});
+  l.record(Ack{"a", Ack::State::kTickDone, 1, Time{0}, "", {{"rt/x", 1}}});
+  l.record(Ack{"b", Ack::State::kTickDone, 1, Time{0}, "", {{"rt/y", 5}}});
+  l.record(Ack{"c", Ack::State::kTickDone, 1, Time{0}, "", {}});
+  l.record(Ack{"b",
+               Ack::State::kLeaving,
+               2,
+               Time{10 * kMs},
+               "clock.leave_at 0.01 s reached",
+               {{"rt/y", 6}}});
+  EXPECT_EQ(l.leaving_reason(), "");
+  EXPECT_EQ(l.hosts(), (std::set<std::string>{"a", "c"}));
+  EXPECT_EQ(l.not_done(Time{10 * kMs}), "a, c");
+  ASSERT_EQ(l.dropped().size(), 1u);
+  EXPECT_EQ(l.dropped()[0].host, "b");
+  EXPECT_EQ(l.dropped()[0].time, Time{10 * kMs});
+  EXPECT_EQ(l.totals(), (TopicCounts{{"rt/x", 1}, {"rt/y", 6}}));  // what b wrote is awaited
+  l.record(Ack{"b", Ack::State::kTickDone, 3, Time{20 * kMs}, "", {{"rt/y", 9}}});  // gone: ignored
+  EXPECT_EQ(l.not_done(Time{10 * kMs}), "a, c");
+  EXPECT_EQ(l.totals(), (TopicCounts{{"rt/x", 1}, {"rt/y", 6}}));
+  l.record(Ack{"c", Ack::State::kLeaving, 2, Time{10 * kMs}, "failed", {}});
+  EXPECT_EQ(l.leaving_reason(), "c left: failed");
+}
+
 namespace {
 
 /// An executor without components: writes one sample per tick on rt/x (host "w"), or reads rt/x
@@ -209,4 +238,29 @@ TEST(ClockMaster, AClientWhoseInputsDoNotArriveFailsNamingTheTopic) {
       << out.stop_r.reason();
   EXPECT_NE(out.stop_r.reason().find("rt/x 0/1"), std::string::npos) << out.stop_r.reason();
   EXPECT_EQ(r.ticks_ms, std::vector<std::int64_t>{0});
+}
+
+// Deterministic dropout (issue 13): the reader host may leave and leaves by clock.leave_at after
+// its tick at 50 ms; the master drops it and goes on ticking the writer until the writer ends the
+// run at 100 ms, without an error and without waiting for the departed host.
+TEST(ClockMaster, AHostThatMayLeaveLeavesAtItsTimeAndTheRunGoesOn) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{100 * kMs};
+  r.name = "r", r.shared = &written;
+  ClockSpec s = spec(20s);
+  s.may_leave = {"r"};
+  s.leave_at = {{"r", 50ms}};
+  Outcome out;
+  run(out, w, r, s, test::unique_domain());
+  EXPECT_EQ(out.master_error, "");
+  EXPECT_FALSE(out.w.failed);
+  EXPECT_FALSE(out.r.failed);
+  std::vector<std::int64_t> to50, to100;
+  for (int k = 0; k <= 10; ++k) (k <= 5 ? to50 : to100).push_back(10 * k);
+  to100.insert(to100.begin(), to50.begin(), to50.end());
+  EXPECT_EQ(r.ticks_ms, to50);
+  EXPECT_EQ(w.ticks_ms, to100);
+  EXPECT_EQ(out.stop_r.reason(), "clock.leave_at 0.05 s reached");
+  EXPECT_EQ(out.stop_w.reason(), "duration reached");
 }

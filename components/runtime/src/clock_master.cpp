@@ -28,7 +28,8 @@ const Logger& log() {
 
 }  // namespace
 
-AckLedger::AckLedger(std::set<std::string> hosts) : hosts_(std::move(hosts)) {}
+AckLedger::AckLedger(std::set<std::string> hosts, std::set<std::string> may_leave)
+    : hosts_(std::move(hosts)), may_leave_(std::move(may_leave)) {}
 
 void AckLedger::record(const Ack& a) {
   if (!hosts_.count(a.client)) return;
@@ -39,6 +40,13 @@ void AckLedger::record(const Ack& a) {
   done_[a.client] = a.time.ns;
   auto& w = written_[a.client];
   for (const auto& [topic, n] : a.written) w[topic] = n;
+  if (a.state == Ack::State::kLeaving && may_leave_.count(a.client)) {
+    // Its cumulative counts stay in written_: the samples it wrote are still awaited.
+    hosts_.erase(a.client);
+    done_.erase(a.client);
+    dropped_.push_back({a.client, a.time, a.detail});
+    return;
+  }
   if (a.state == Ack::State::kLeaving && leaving_reason_.empty()) {
     leaving_reason_ = a.client + " left: " + a.detail;
   }
@@ -81,12 +89,19 @@ struct ClockMaster::Endpoints {
 
 ClockMaster::ClockMaster(dds::Participant& participant, const ClockSpec& spec,
                          std::set<std::string> hosts)
-    : spec_(spec), ledger_(std::move(hosts)), ep_(std::make_unique<Endpoints>(participant)) {}
+    : spec_(spec),
+      ledger_(std::move(hosts), spec.may_leave),
+      ep_(std::make_unique<Endpoints>(participant)) {}
 
 ClockMaster::~ClockMaster() = default;
 
 void ClockMaster::pump() {
   for (const auto& s : ep_->acks.take()) ledger_.record(from_msg(s.data));
+  for (; reported_drops_ < ledger_.dropped().size(); ++reported_drops_) {
+    const auto& d = ledger_.dropped()[reported_drops_];
+    log().info("clock master: {} left after t = {:.3f} s ({}); dropped, the run goes on without it",
+               d.host, d.time.seconds(), d.detail);
+  }
 }
 
 void ClockMaster::run(const StopRequest& stop) {
@@ -143,7 +158,7 @@ void ClockMaster::run(const StopRequest& stop) {
       pump();
       if (leaving_reason.empty()) leaving_reason = ledger_.leaving_reason();
       if (!leaving_reason.empty() &&
-          ep_->acks.matched().current_count < static_cast<int>(hosts.size()))
+          ep_->acks.matched().current_count < static_cast<int>(ledger_.hosts().size()))
         break;
     }
     if (leaving_reason.empty()) leaving_reason = ledger_.leaving_reason();

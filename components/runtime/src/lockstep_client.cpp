@@ -1,5 +1,6 @@
 #include "encircle/runtime/lockstep_client.hpp"
 
+#include <sstream>
 #include <thread>
 
 #include "encircle/dds/convert.hpp"
@@ -152,6 +153,12 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
       ++result.ticks;
       std::string reason = host.end_of_run(t);
       if (reason.empty() && stop.requested()) reason = stop.reason();
+      if (const auto at = spec_.leave_at.find(host_);
+          reason.empty() && at != spec_.leave_at.end() && t.ns >= at->second.count()) {
+        std::ostringstream text;
+        text << "clock.leave_at " << to_seconds(at->second) << " s reached";
+        reason = text.str();
+      }
       if (!reason.empty()) {
         stop.request(reason);
         ack(Ack::State::kLeaving, result.ticks, t, reason, host);

@@ -189,7 +189,7 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
     if (!c.IsMap()) {
       L.err(c, "clock: expected a map");
     } else {
-      L.check_keys(c, {"mode", "step", "rate", "master", "tick_timeout", "join_timeout", "wall_offset"}, "clock");
+      L.check_keys(c, {"mode", "step", "rate", "master", "tick_timeout", "join_timeout", "wall_offset", "may_leave", "leave_at"}, "clock");
       if (auto n = c["mode"]) {
         auto s = L.str(n, "clock.mode");
         if (s && *s == "lockstep") m.clock.mode = ClockMode::kLockstep;
@@ -232,8 +232,35 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
           }
         }
       }
+      if (auto n = c["may_leave"]) {
+        if (!n.IsSequence()) {
+          L.err(n, "clock.may_leave: expected a list of host names");
+        } else {
+          for (const auto& h : n) {
+            if (auto s = L.str(h, "clock.may_leave[]")) m.clock.may_leave.insert(*s);
+          }
+        }
+      }
+      if (auto n = c["leave_at"]) {
+        if (!n.IsMap()) {
+          L.err(n, "clock.leave_at: expected a map of host name -> simulation time (e.g. r2: 30s)");
+        } else {
+          for (const auto& kv : n) {
+            const std::string h = kv.first.as<std::string>();
+            if (auto d = L.duration(kv.second, "clock.leave_at." + h)) {
+              if (d->count() <= 0) L.err(kv.second, "clock.leave_at." + h + " must be > 0");
+              else m.clock.leave_at[h] = *d;
+            }
+            if (!m.clock.may_leave.count(h))
+              L.err(kv.first, "clock.leave_at." + h + ": '" + h + "' must also be in clock.may_leave (the master ends the run when any other host leaves)");
+          }
+        }
+      }
       if (m.clock.mode == ClockMode::kLockstep && m.clock.master.empty()) {
         L.err(c, "clock.master: a lockstep clock needs the host that drives it");
+      }
+      if (m.clock.mode != ClockMode::kLockstep && (c["may_leave"] || c["leave_at"])) {
+        L.err(c["may_leave"] ? c["may_leave"] : c["leave_at"], "clock.may_leave / clock.leave_at: only with mode: lockstep (on the wall clock a host leaving never ends the run)");
       }
     }
   }
@@ -293,6 +320,13 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
   }
   if (m.clock.mode == ClockMode::kLockstep && !m.clock.master.empty() && !m.host(m.clock.master) && root["clock"]) {
     L.err(root["clock"]["master"], "clock.master '" + m.clock.master + "' is not a host of this manifest");
+  }
+  if (const auto c = root["clock"]; c && c.IsMap() && c["may_leave"] && c["may_leave"].IsSequence()) {
+    for (const auto& h : c["may_leave"]) {
+      if (!h.IsScalar()) continue;
+      if (!m.host(h.Scalar())) L.err(h, "clock.may_leave: '" + h.Scalar() + "' is not a host of this manifest");
+      else if (h.Scalar() == m.clock.master) L.err(h, "clock.may_leave: '" + h.Scalar() + "' drives the clock; the run ends when it leaves");
+    }
   }
   if (m.dds_config.empty()) {
     try {

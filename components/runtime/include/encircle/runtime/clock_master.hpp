@@ -2,7 +2,9 @@
 /// @file
 /// The lockstep clock master (docs/architecture.md, "Time"): waits until every host of the
 /// deployment is ready, then publishes tick k with the written counts of tick k-1 and waits for
-/// every host's ack before tick k+1; a host leaving, a stop request or a timeout ends the run.
+/// every host's ack before tick k+1; a host leaving, a stop request or a timeout ends the run —
+/// except a host of clock.may_leave, which is dropped (its written counts stay in the totals, so
+/// what it wrote before leaving is still awaited and delivered) and the run goes on.
 #include <set>
 #include <string>
 
@@ -16,7 +18,13 @@ namespace encircle::runtime::lockstep {
 /// has written, and why the first one to leave left. Plain data: no DDS.
 class AckLedger {
  public:
-  explicit AckLedger(std::set<std::string> hosts);
+  /// A host leaving that was dropped: who, the simulation time of its last finished tick, why.
+  struct Dropped {
+    std::string host;
+    Time time{0};
+    std::string detail;
+  };
+  explicit AckLedger(std::set<std::string> hosts, std::set<std::string> may_leave = {});
   /// Records one ack; acks of clients that are not hosts of the deployment are ignored.
   void record(const Ack& ack);
   /// Hosts not ready yet, comma-separated ("" when every host is ready).
@@ -25,13 +33,17 @@ class AckLedger {
   std::string not_done(Time t) const;
   /// Samples written by all hosts together, per topic (what the next tick announces).
   TopicCounts totals() const;
-  /// "<host> left: <detail>" for the first host that left, "" while none has.
+  /// "<host> left: <detail>" for the first host that left, "" while none has (hosts of
+  /// may_leave are dropped instead: no longer waited for, listed in dropped()).
   const std::string& leaving_reason() const { return leaving_reason_; }
   const std::set<std::string>& hosts() const { return hosts_; }
+  const std::vector<Dropped>& dropped() const { return dropped_; }
 
  private:
   std::string missing(std::int64_t at_least_ns) const;
   std::set<std::string> hosts_;
+  std::set<std::string> may_leave_;
+  std::vector<Dropped> dropped_;
   std::map<std::string, std::int64_t> done_;    // host -> last finished tick time (ns), -1 = ready
   std::map<std::string, TopicCounts> written_;  // host -> topic -> count
   std::string leaving_reason_;
@@ -59,6 +71,7 @@ class ClockMaster {
   AckLedger ledger_;
   std::unique_ptr<Endpoints> ep_;
   std::uint64_t ticks_ = 0;
+  std::size_t reported_drops_ = 0;
 };
 
 }  // namespace encircle::runtime::lockstep

@@ -5,6 +5,7 @@
 /// is validated whole before anything is created; every problem is reported with file:line.
 #include <any>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,12 @@ struct ClockSpec {
   Duration tick_timeout = std::chrono::seconds(60);   ///< wall time a tick may take before the run fails
   Duration join_timeout = std::chrono::seconds(60);   ///< wall time for every host to join
   Duration wall_offset{0};         ///< wall mode: offset added to this host's clock (NTP correction)
+  /// Lockstep: hosts the clock master drops when they leave, the run going on without them (any
+  /// other host leaving ends the run). Never the master's host. Manifest key clock.may_leave.
+  std::set<std::string> may_leave;
+  /// Lockstep: simulation time at which a host leaves by itself after its tick — a deterministic
+  /// dropout (issue 13). Each host here is in may_leave. Manifest key clock.leave_at.
+  std::map<std::string, Duration> leave_at;
 };
 
 struct Manifest {
