@@ -3,6 +3,11 @@
 # robots, no ground truth in the loop (world_sim's reference source is off; only sim_camera, to
 # render, and metrics, to judge, read ground truth). Each robot keeps 30° to its closest
 # neighbour (chosen dynamically, seed 000 §III-B.3). The AR tags stand until t = 8 s.
+# The controllers' FOV clamp keeps 14° (not 10°) inside the view's edge: the target is acquired
+# (1.5 s window) when it has walked to the edge of r1's view, r1 stands inside the orbit distance
+# and drives outward with the target at the clamp, and the margin must hold the target's
+# half-width at 1.45 m (8°) plus the SLAM estimate's error there (0.1 m, 4°); with 10° only one
+# camera saw the whole target from 9.53 to 10.90 s (docs/results.md, issue 15).
 system: sim-three-robots-coslam
 domain: 16
 clock:
@@ -59,14 +64,14 @@ hosts:
     components:
       - type: orbit_controller
         name: r1_controller
-        params: {robot: r1, neighbours: [r2, r3]}
+        params: {robot: r1, neighbours: [r2, r3], fov_margin_deg: 14}
   r2:
     components:
       - type: orbit_controller
         name: r2_controller
-        params: {robot: r2, neighbours: [r1, r3]}
+        params: {robot: r2, neighbours: [r1, r3], fov_margin_deg: 14}
   r3:
     components:
       - type: orbit_controller
         name: r3_controller
-        params: {robot: r3, neighbours: [r1, r2]}
+        params: {robot: r3, neighbours: [r1, r2], fov_margin_deg: 14}

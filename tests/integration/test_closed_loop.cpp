@@ -282,3 +282,25 @@ TEST(ClosedLoopOnSlam, TwoRobotsFirst40sMeetTheCriteriaAndAccuracyBounds) {
   EXPECT_LT(s.target_position_m.mean, 0.20);
   for (const auto& r : s.slam.per_robot) EXPECT_GT(r.poses, 1000.0) << r.name << ": poses published";
 }
+
+// The three-robot start on SLAM alone (issue 15): the target is acquired at 9.30 s (the
+// acquisition window), when it has walked to the edge of r1's view (true bearing 0.27 rad off the
+// optical axis; the whole target needs less than about 0.29 at 1.45 m). r1 stands inside d̂_T, so
+// it drives outward with the target held at the FOV clamp's edge; with the 10° margin (the
+// target's half-width at 1.9 m plus tracking error) there was no room left for the target's
+// half-width at 1.45 m and the estimate's 0.1 m error: from 9.53 to 10.90 s only r3 saw the whole
+// target and the 140 s run failed "seen by >= 2 cameras" (98.9 %). The manifest's 14° margin keeps
+// it: the first 16 s, deterministic (lockstep, synchronous BA), must hold two cameras on the
+// whole target from the surround on. Fails with the 10° margin (--set rN.rN_controller.
+// fov_margin_deg=10: 0.79 of the time after the surround at 9.48 s; 12°: 0.95).
+TEST(ClosedLoopOnSlam, ThreeRobotsKeepTwoCamerasOnTheTargetThroughTheStart) {
+  const auto dir = launch(kDeploy + "sim-three-robots-coslam.yaml", "start", {"--duration", "16"});
+  const auto s = metrics::read_summary_json(dir + "/summary.json");
+  ASSERT_TRUE(s.slam.evaluated) << "no SLAM topics in the run";
+  EXPECT_GE(s.duration_s, 15.0);
+  ASSERT_FALSE(std::isnan(s.surround_time_s)) << "the robots never surrounded the target";
+  EXPECT_LT(s.surround_time_s, 12.0);
+  EXPECT_GE(s.frac_time_target_seen_by_2plus, 1.0) << "surround at " << s.surround_time_s << " s";
+  EXPECT_GE(s.min_robot_robot_distance_m, 0.5);
+  EXPECT_GE(s.min_robot_target_distance_m, 0.5);
+}

@@ -123,6 +123,9 @@ class CoSlamComponent : public runtime::Component {
     d.param_at<bool>(
         "bundle_adjust", [](Params& p) -> bool& { return p.core.key_frames.bundle_adjust; }, "",
         "windowed bundle adjustment");
+    d.param_at<bool>(
+        "motion_check", [](Params& p) -> bool& { return p.core.dynamic_motion.enabled; }, "",
+        "report a dynamic point only when its motion agrees with the moving object's (issue 15)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::FrameSet>("frame_set", o.frame_set, "sensor_stream", "synchronised images");
       for (const auto& c : o.cameras) {
