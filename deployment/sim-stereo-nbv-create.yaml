@@ -107,7 +107,22 @@ hosts:
           room: [-3.5, 6.5, -3.5, 4.5]     # world_sim's room
       - type: goto_controller
         name: drive
-        params: {robot: r1, align_yaw: false, speed_mps: 0.3, stop_radius_m: 0.01}
+        params:
+          robot: r1
+          align_yaw: false
+          speed_mps: 0.3
+          stop_radius_m: 0.01
+          # The pan points the rig while the base moves: turn in place, then drive straight (the
+          # chord between two feasible views; the potential field's arc cuts closer to the group
+          # than either view, where it no longer fits the images), in reverse when that keeps the
+          # heading within 90 deg of the planned look (the pan then stays within +-90 deg, away
+          # from its +-180 deg limit, where it unwinds a full turn), and no faster than the pan
+          # follows: its lag at a turn rate w is about w^2 / (2 x 360 deg/s^2), 1.1 deg at
+          # 0.5 rad/s, under the 30 px margin (2.5 deg); 4.6 deg at 1.0 rad/s.
+          law: rotate_translate_rotate
+          reverse_when_behind: true
+          drive_heading_from_goal: true
+          max_omega_rad_s: 0.5
       - type: stereo_metrics
         name: metrics
         params: {rig: r1, truth: topic}

@@ -122,6 +122,93 @@ TEST(GotoLaw, ReachesEveryGoalAndItsYaw) {
   }
 }
 
+// reverse_when_behind: heading π − 0.3 with the goal 1 m along +x (e = −(π − 0.3), behind).
+// Reversed heading θ + π = −0.3 → e_r = 0.3, v = −0.3·cos 0.3 = −0.286601 m/s,
+// ω = (0.286601/1)·sin 0.3 + 2·0.3 = 0.084695 + 0.6 = 0.684695 rad/s. Without the option the same
+// pose turns in place (v = 0).
+TEST(GotoLaw, ReverseWhenBehindHandWorked) {
+  GotoOptions o;
+  o.reverse_when_behind = true;
+  GotoController c(o);
+  c.set_goal({1.0, 0.0, std::nullopt});
+  const auto cmd = c.step(0.0, 0.0, kPi - 0.3);
+  EXPECT_TRUE(cmd.reverse);
+  EXPECT_EQ(cmd.state, GotoState::kDriving);
+  EXPECT_NEAR(cmd.heading_error_rad, 0.3, kTol);
+  EXPECT_NEAR(cmd.v_mps, -0.3 * std::cos(0.3), kTol);
+  EXPECT_NEAR(cmd.omega_rad_s, 0.3 * std::cos(0.3) * std::sin(0.3) + 0.6, kTol);
+  GotoController forward(GotoOptions{});
+  forward.set_goal({1.0, 0.0, std::nullopt});
+  const auto f = forward.step(0.0, 0.0, kPi - 0.3);
+  EXPECT_FALSE(f.reverse);
+  EXPECT_EQ(f.v_mps, 0.0);
+}
+
+// A preferred drive heading decides the direction instead of the current heading: the goal 1 m
+// along +x, the base facing +x (forwards would need no turn), but the goal prefers heading π
+// (a pan-mounted rig looking back along −x): the base reverses, so its heading stays within π/2
+// of π. Preferring 0 drives forwards. A non-finite preference is bad input.
+TEST(GotoLaw, PreferredDriveHeadingChoosesTheDirection) {
+  GotoOptions o;
+  o.reverse_when_behind = true;
+  GotoController c(o);
+  c.set_goal({1.0, 0.0, std::nullopt, kPi});
+  const auto back = c.step(0.0, 0.0, 0.0);
+  EXPECT_TRUE(back.reverse);
+  EXPECT_EQ(back.state, GotoState::kTurning);  // e_r = π: turn in place first
+  GotoController f(o);
+  f.set_goal({1.0, 0.0, std::nullopt, 0.1});
+  const auto fwd = f.step(0.0, 0.0, 0.0);
+  EXPECT_FALSE(fwd.reverse);
+  EXPECT_NEAR(fwd.v_mps, 0.3, kTol);
+  GotoController bad(o);
+  bad.set_goal({1.0, 0.0, std::nullopt, std::nan("")});
+  EXPECT_EQ(bad.step(0.0, 0.0, 0.0).state, GotoState::kBadInput);
+}
+
+// Closed loop: from 200 random starts with the goal behind, reversing reaches every goal (and its
+// yaw) turning at most a quarter turn plus the heading corrections on the way (< π/2 + 0.2 of
+// net heading change before the final alignment), where driving forwards turns up to a half
+// turn. The direction is chosen once: v never changes sign during an approach.
+TEST(GotoLaw, ReverseWhenBehindReachesEveryGoalWithAtMostAQuarterTurn) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> pos(-3.0, 3.0), ang(-kPi, kPi);
+  int reversed = 0;
+  for (GotoLaw law : {GotoLaw::kPotentialField, GotoLaw::kRotateTranslateRotate}) {
+    for (int trial = 0; trial < 100; ++trial) {
+      GotoOptions o;
+      o.law = law;
+      o.reverse_when_behind = true;
+      GotoController c(o);
+      const double goal_yaw = ang(rng);
+      c.set_goal({pos(rng), pos(rng), goal_yaw});
+      Unicycle u{pos(rng), pos(rng), ang(rng)};
+      const double yaw0 = u.yaw;
+      double turned = 0.0;
+      int sign = 0;
+      GotoCommand cmd;
+      for (int i = 0; i < 3000 && cmd.state != GotoState::kArrived; ++i) {
+        cmd = c.step(u.x, u.y, u.yaw);
+        if (cmd.state == GotoState::kTurning || cmd.state == GotoState::kDriving) {
+          turned = std::max(turned, std::abs(angle_diff(u.yaw, yaw0)));
+        }
+        if (cmd.v_mps != 0.0) {
+          const int s = cmd.v_mps > 0.0 ? 1 : -1;
+          if (sign == 0) sign = s;
+          ASSERT_EQ(s, sign) << to_string(law) << " trial " << trial << " step " << i;
+        }
+        u.drive(cmd.v_mps, cmd.omega_rad_s, 0.01);
+      }
+      ASSERT_EQ(cmd.state, GotoState::kArrived) << to_string(law) << " trial " << trial;
+      EXPECT_LE(std::hypot(c.goal()->x_m - u.x, c.goal()->y_m - u.y), o.resume_radius_m);
+      EXPECT_LE(std::abs(angle_diff(goal_yaw, u.yaw)), o.yaw_tolerance_rad);
+      EXPECT_LT(turned, kPi / 2 + 0.2) << to_string(law) << " trial " << trial;
+      reversed += sign < 0 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(reversed, 50);  // about half the random starts have the goal behind
+}
+
 // Rotate-translate-rotate drives the straight segment: from (0, 0) facing +y to (2, 0), it turns
 // in place until |e| ≤ 0.05 rad, then drives with e decaying at k_θ = 1/s, so the lateral
 // excursion is at most ∫ v·e dt ≤ v·e0/k_θ = 0.3·0.05/1 = 1.5 cm. The potential-field law, which

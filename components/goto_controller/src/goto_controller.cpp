@@ -58,9 +58,13 @@ GotoController::GotoController(GotoOptions options) : o_(options) {
 void GotoController::set_goal(const GotoGoal& goal) {
   if (goal_) {
     const double moved = std::hypot(goal.x_m - goal_->x_m, goal.y_m - goal_->y_m);
-    if (moved > o_.stop_radius_m) position_reached_ = false;
+    if (moved > o_.stop_radius_m) {
+      position_reached_ = false;
+      reverse_.reset();
+    }
   } else {
     position_reached_ = false;
+    reverse_.reset();
   }
   goal_ = goal;
 }
@@ -68,6 +72,7 @@ void GotoController::set_goal(const GotoGoal& goal) {
 void GotoController::clear_goal() {
   goal_.reset();
   position_reached_ = false;
+  reverse_.reset();
 }
 
 GotoCommand GotoController::step(double x_m, double y_m, double yaw_rad) {
@@ -79,7 +84,8 @@ GotoCommand GotoController::step(double x_m, double y_m, double yaw_rad) {
     return c;
   }
   const GotoGoal& g = *goal_;
-  if (!std::isfinite(g.x_m) || !std::isfinite(g.y_m) || (g.yaw_rad && !std::isfinite(*g.yaw_rad))) {
+  if (!std::isfinite(g.x_m) || !std::isfinite(g.y_m) || (g.yaw_rad && !std::isfinite(*g.yaw_rad)) ||
+      (g.drive_heading_rad && !std::isfinite(*g.drive_heading_rad))) {
     c.state = GotoState::kBadInput;
     c.detail = "goal not finite";
     return c;
@@ -87,7 +93,10 @@ GotoCommand GotoController::step(double x_m, double y_m, double yaw_rad) {
   const double dx = g.x_m - x_m, dy = g.y_m - y_m;
   const double r = std::hypot(dx, dy);
   c.distance_m = r;
-  if (r <= o_.stop_radius_m) position_reached_ = true;
+  if (r <= o_.stop_radius_m) {
+    position_reached_ = true;
+    reverse_.reset();  // the next approach chooses its direction again
+  }
   if (r > o_.resume_radius_m) position_reached_ = false;
 
   const auto turn = [&](double error_rad) {
@@ -110,7 +119,14 @@ GotoCommand GotoController::step(double x_m, double y_m, double yaw_rad) {
 
   // Seed 001 §5: u = k (c − x)/|c − x|; its heading β is the bearing to the goal.
   const double bearing = std::atan2(dy, dx);
-  const double e = angle_diff(bearing, yaw_rad);
+  if (!reverse_) {
+    const double reference = g.drive_heading_rad.value_or(yaw_rad);
+    reverse_ = o_.reverse_when_behind && std::abs(angle_diff(bearing, reference)) > 0.5 * kPi;
+  }
+  c.reverse = *reverse_;
+  // Driving in reverse is driving forwards with the heading turned by π (see the header).
+  const double heading = *reverse_ ? wrap_angle(yaw_rad + kPi) : yaw_rad;
+  const double e = angle_diff(bearing, heading);
   c.heading_error_rad = e;
   if (o_.law == GotoLaw::kRotateTranslateRotate && std::abs(e) > o_.align_tolerance_rad) {
     c.state = GotoState::kTurning;
@@ -121,7 +137,7 @@ GotoCommand GotoController::step(double x_m, double y_m, double yaw_rad) {
   const double v = k * std::max(0.0, std::cos(e));  // projection of u onto the heading
   // ω = β̇ + k_θ e with β̇ = (v/r) sin e (the unicycle inversion on the field; see the header).
   const double omega = (v / r) * std::sin(e) + o_.heading_gain_per_s * e;
-  c.v_mps = v;
+  c.v_mps = *reverse_ ? -v : v;
   c.omega_rad_s = std::clamp(omega, -o_.max_omega_rad_s, o_.max_omega_rad_s);
   c.state = v > 0.0 ? GotoState::kDriving : GotoState::kTurning;
   return c;

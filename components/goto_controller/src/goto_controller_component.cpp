@@ -22,6 +22,7 @@ struct Params {
   std::string robot;
   std::string goal_topic;  // default rt/<robot>/goal_pose
   bool align_yaw = true;
+  bool drive_heading_from_goal = false;
   double rate_hz = 20.0;
   double pose_deadline_s = 0.5;
   double future_tolerance_s = 0.1;
@@ -53,6 +54,10 @@ class GotoControllerComponent : public runtime::Component {
                       {{"potential_field", GotoLaw::kPotentialField},
                        {"rotate_translate_rotate", GotoLaw::kRotateTranslateRotate}});
     d.param("align_yaw", &Params::align_yaw, "", "turn to the goal's yaw at the goal");
+    d.param("drive_heading_from_goal", &Params::drive_heading_from_goal, "",
+            "with align_yaw false and reverse_when_behind: drive forward or in reverse so the "
+            "heading stays within 90 deg of the goal's yaw (nbv_planner's create_pan sends the "
+            "heading that centres the pan: the pan stays away from its limits)");
     d.param("rate_hz", &Params::rate_hz, "Hz", "control rate");
     d.param("pose_deadline_s", &Params::pose_deadline_s, "s", "own pose older than this: stop");
     d.param("future_tolerance_s", &Params::future_tolerance_s, "s",
@@ -73,6 +78,9 @@ class GotoControllerComponent : public runtime::Component {
             "rotate_translate_rotate: drive once the heading error is below");
     d.param("yaw_tolerance_rad", &Params::core, &GotoOptions::yaw_tolerance_rad, "rad",
             "goal yaw reached within");
+    d.param("reverse_when_behind", &Params::core, &GotoOptions::reverse_when_behind, "",
+            "drive in reverse to a goal behind the base when the approach starts (at most a "
+            "quarter turn; a pan-mounted rig keeps facing the targets)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<ros_msg::PoseWithCovarianceStamped>("pose", "rt/" + o.robot + "/pose", "state",
                                                   "own pose (world)");
@@ -120,8 +128,10 @@ class GotoControllerComponent : public runtime::Component {
                       m.pose.position.y);
       return;
     }
-    GotoGoal g{m.pose.position.x, m.pose.position.y, std::nullopt};
+    GotoGoal g{m.pose.position.x, m.pose.position.y, std::nullopt, std::nullopt};
     if (p_.align_yaw) g.yaw_rad = yaw;
+    if (!p_.align_yaw && p_.drive_heading_from_goal && std::isfinite(yaw))
+      g.drive_heading_rad = yaw;
     controller_.set_goal(g);
     ++ctx_.counter("goals");
   }

@@ -104,17 +104,50 @@ double look_yaw(const Eigen::Isometry3d& T_world_rig) {
   return std::atan2(z.y(), z.x());
 }
 
+namespace {
+
+bool considers(const PlannedTarget& t, const ViewCovariance& v) {
+  return !t.calibration_correlation_world.isZero() || !v.calibration.isZero();
+}
+
+/// The fused covariance (rig frame) after a view with covariance v of target t, whose prior is
+/// Pc (rig frame) and calibration correlation Cc (rig frame): the information sum, or the
+/// Schmidt update when there is a calibration sensitivity (file brief of nbv.hpp).
+Eigen::Matrix3d fused_rig(const Eigen::Matrix3d& Pc, const ConsiderSensitivity& Cc,
+                          const ViewCovariance& v, bool consider) {
+  if (!consider) return inverse_spd(inverse_spd(Pc) + inverse_spd(v.sigma));
+  const ConsiderSensitivity& L = v.calibration;
+  const Eigen::Matrix3d B = Pc - Cc * L.transpose();
+  const Eigen::Matrix3d S = symmetric(B - L * Cc.transpose() + v.sigma);
+  return symmetric(Pc - B * S.ldlt().solve(B.transpose()));
+}
+
+/// tr P⁺ of target t seen at q (rig frame) with its prior already in the rig frame.
+std::optional<double> fused_trace_at(const PlannedTarget& t, const Eigen::Matrix3d& Pc,
+                                     const ConsiderSensitivity& Cc, const Eigen::Vector3d& q,
+                                     const RigModel& model) {
+  const auto vc = model.covariance(t, q);
+  if (!vc) return std::nullopt;
+  const double tr = fused_rig(Pc, Cc, *vc, considers(t, *vc)).trace();
+  if (!std::isfinite(tr)) return std::nullopt;
+  return tr;
+}
+
+/// T turned by φ about the vertical through its centre (the rig's −y for a level rig).
+Eigen::Isometry3d turned(const Eigen::Isometry3d& T, double phi) {
+  Eigen::Isometry3d out = T;
+  out.linear() = T.linear() * Eigen::AngleAxisd(phi, kUpInRig).toRotationMatrix();
+  return out;
+}
+
+}  // namespace
+
 std::optional<double> fused_trace(const PlannedTarget& t, const Eigen::Isometry3d& T,
                                   const RigModel& model) {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d q = R.transpose() * (t.x_world - T.translation());
-  const auto vc = model.covariance(t, q);
-  if (!vc) return std::nullopt;
-  const Eigen::Matrix3d Pc = R.transpose() * t.P_world * R;
-  const Eigen::Matrix3d P_plus = inverse_spd(inverse_spd(Pc) + inverse_spd(vc->sigma));
-  const double tr = P_plus.trace();
-  if (!std::isfinite(tr)) return std::nullopt;
-  return tr;
+  return fused_trace_at(t, R.transpose() * t.P_world * R,
+                        R.transpose() * t.calibration_correlation_world, q, model);
 }
 
 std::optional<double> objective(const std::vector<PlannedTarget>& targets,
@@ -138,9 +171,31 @@ std::optional<ObjectiveGradient> objective_gradient(const std::vector<PlannedTar
     const Eigen::Vector3d q = R.transpose() * (t.x_world - T.translation());
     const auto vc = model.covariance(t, q);
     if (!vc) return std::nullopt;
+    const Eigen::Matrix3d Pc = R.transpose() * t.P_world * R;  // prior in the rig frame
+    if (considers(t, *vc)) {
+      // The Schmidt update's trace, differentiated numerically (file brief).
+      const ConsiderSensitivity Cc = R.transpose() * t.calibration_correlation_world;
+      constexpr double kH = 1e-4;  // m, and rad for the yaw
+      const double u = fused_rig(Pc, Cc, *vc, true).trace();
+      Eigen::Vector3d gq;
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d dq = kH * Eigen::Vector3d::Unit(k);
+        const auto up = fused_trace_at(t, Pc, Cc, q + dq, model);
+        const auto dn = fused_trace_at(t, Pc, Cc, q - dq, model);
+        if (!up || !dn) return std::nullopt;
+        gq(k) = (*up - *dn) / (2.0 * kH);
+      }
+      const auto yp = fused_trace(t, turned(T, kH), model);
+      const auto yn = fused_trace(t, turned(T, -kH), model);
+      if (!yp || !yn || !gq.allFinite() || !std::isfinite(u)) return std::nullopt;
+      g.value_m2 += u;
+      g.d_relative.push_back(gq);
+      g.d_translation -= gq;
+      g.d_yaw += (*yp - *yn) / (2.0 * kH);
+      continue;
+    }
     const Eigen::Matrix3d& S = vc->sigma;
     const Eigen::Matrix3d S_inv = inverse_spd(S);
-    const Eigen::Matrix3d Pc = R.transpose() * t.P_world * R;  // prior in the rig frame
     const Eigen::Matrix3d P_plus = inverse_spd(inverse_spd(Pc) + S_inv);
     const Eigen::Matrix3d M = S_inv * P_plus * P_plus * S_inv;
     // Stage 1: g_k = tr(Σ⁻¹ P⁺ P⁺ Σ⁻¹ ∂Σ/∂q_k).

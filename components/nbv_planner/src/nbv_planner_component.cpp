@@ -116,6 +116,9 @@ struct Params {
     r.covariance.quantization_sigma_px = quantization_sigma_px;
     r.covariance.pose_position_sigma_m = pose_position_sigma_m;
     r.covariance.pose_orientation_sigma_rad = deg_to_rad(pose_orientation_sigma_deg);
+    // The views it predicts carry the calibration part the triangulations do (Σ with L Lᵀ, and
+    // L for the consider update of nbv.hpp).
+    r.covariance.calibration = calibration();
     r.detection[static_cast<std::uint8_t>(stereo::TargetKind::kBall)] = {
         ball_sigma_px, ball_size_fraction, ball_size_m, detection_correlation};
     r.detection[static_cast<std::uint8_t>(stereo::TargetKind::kMarker)] = {
@@ -311,6 +314,7 @@ class NbvPlannerComponent : public runtime::Component {
         p_(ctx.options<Options>()),
         planner_(p_.planner(), stereo_rig_model(p_.stereo_rig())),
         calibration_(p_.calibration()),
+        rig_geometry_(p_.stereo_rig()),
         fused_(ctx.publisher<msg::StereoTargets>("fused")),
         goal_(ctx.publisher<ros_msg::PoseStamped>("goal")) {
     ctx.subscribe<msg::StereoTargets>(
@@ -466,14 +470,15 @@ class NbvPlannerComponent : public runtime::Component {
     ++ctx_.counter("goals");
   }
 
-  /// create_pan: on the way, the pan keeps the targets centred from where the rig is; within
+  /// create_pan: on the way, the pan keeps the targets centred in both images from where the rig
+  /// is (image_centring_yaw); within
   /// arrive_position_m of the view, it looks along the view.
   void command_pan() {
     if (!base_ || !pan_angle_) return;
     const auto planned = planner_.planned_targets();
     if (planned.empty()) return;
     const Eigen::Vector3d rig(base_->x(), base_->y(), p_.mount_height_m);
-    double look = centring_yaw(planned, rig);
+    double look = image_centring_yaw(rig_geometry_, planned, rig);
     if (const auto& v = planner_.planned_view();
         v && (v->translation().head<2>() - rig.head<2>()).norm() <= p_.arrive_position_m) {
       look = look_yaw(*v);
@@ -484,10 +489,6 @@ class NbvPlannerComponent : public runtime::Component {
       ++ctx_.counter("pan_out_of_limits");
       return;
     }
-    if (std::getenv("NBV_DEBUG") && std::abs(*pan - *pan_angle_) > 0.5)
-      std::fprintf(stderr, "PANDBG look %.1f base (%.2f %.2f %.1f) pan %.1f -> %.1f\n",
-                   rad_to_deg(look), base_->x(), base_->y(), rad_to_deg(base_->z()),
-                   rad_to_deg(*pan_angle_), rad_to_deg(*pan));
     dds::Sample<msg::PanCommand> s;
     dds::fill_header(s->header, ctx_.clock().now(), pan_->next_seq(), p_.robot + "/pan");
     s->angle_rad = *pan;
@@ -499,6 +500,7 @@ class NbvPlannerComponent : public runtime::Component {
   const Options& p_;
   Planner planner_;
   stereo::CalibrationUncertainty calibration_;
+  StereoRig rig_geometry_;        // image_centring_yaw for the pan on the way
   std::set<std::string> warned_;  // refusal reasons already logged
   runtime::Publisher<msg::StereoTargets>& fused_;
   runtime::Publisher<ros_msg::PoseStamped>& goal_;

@@ -40,7 +40,7 @@ std::vector<PlannedTarget> Planner::planned_targets() const {
   std::vector<PlannedTarget> out;
   for (const auto& [id, f] : filters_) {
     if (!f.initialised()) continue;
-    out.push_back({id, f.position(), f.covariance(), kinds_.at(id)});
+    out.push_back({id, f.position(), f.covariance(), kinds_.at(id), f.calibration_correlation()});
   }
   return out;
 }

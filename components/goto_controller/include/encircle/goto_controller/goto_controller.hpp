@@ -28,6 +28,19 @@
 ///    §12's first attempt at realising a next-best view with the Create ("rotate the Create to
 ///    face the next desired position, move directly towards that position, and then rotate back").
 /// Both turn in place to the goal's yaw, when it has one, once within stop_radius of the goal.
+///
+/// Driving in reverse (reverse_when_behind). A unicycle driving backwards at v < 0 with heading θ
+/// moves like one driving forwards at −v with heading θ + π (ω is the same), so the law above
+/// runs on the reversed heading: e_r = wrap(β − θ − π), v = −k_v · max(0, cos e_r),
+/// ω = (−v/r)·sin e_r + k_θ·e_r (the same derivation: ė_r = −k_θ e_r). The direction is chosen
+/// once per approach, when it starts (a new goal, or a reached one pushed beyond resume_radius):
+/// reverse when the goal lies behind (|e| > π/2), so the base turns at most a quarter turn
+/// instead of up to a half. It never flips during an approach (no chatter at |e| ≈ π/2). A goal
+/// may instead name the heading it prefers to drive with (GotoGoal::drive_heading_rad): then the
+/// direction is the one whose driving heading (β, or β + π in reverse) lies within π/2 of it.
+/// Why: a rig on a pan joint keeps looking at targets while the base drives; the pan angle is
+/// look − heading, so a base that keeps its heading within π/2 of the look keeps the pan within
+/// ±π/2 of its centre, never at its ±π limit where the joint would have to unwind a full turn.
 /// Arrival is latched (hysteresis): the position counts as reached until the robot is pushed
 /// beyond resume_radius or the goal moves, so the final rotation or a base that coasts a few mm
 /// does not restart the approach.
@@ -53,6 +66,9 @@ struct GotoOptions {
   double max_omega_rad_s = 1.5;       ///< |ω| limit
   double align_tolerance_rad = 0.05;  ///< kRotateTranslateRotate: drive once |e| is below this
   double yaw_tolerance_rad = 0.01;    ///< the goal yaw is reached within this
+  /// Drive in reverse to a goal that lies behind when the approach starts (see above); false:
+  /// always forwards (turn in place first when facing away).
+  bool reverse_when_behind = false;
 
   /// Throws encircle::InvalidArgument naming every broken rule (scope "goto_controller").
   void validate() const;
@@ -63,6 +79,9 @@ struct GotoGoal {
   double x_m = 0.0;
   double y_m = 0.0;
   std::optional<double> yaw_rad;
+  /// With reverse_when_behind: the heading to drive with, nearly (forward or reverse, whichever
+  /// keeps the heading within π/2 of this); none: the direction that turns least.
+  std::optional<double> drive_heading_rad = std::nullopt;
 };
 
 enum class GotoState : std::uint8_t {
@@ -81,6 +100,7 @@ struct GotoCommand {
   double omega_rad_s = 0.0;
   GotoState state = GotoState::kNoGoal;
   double distance_m = 0.0;         ///< robot to goal position
+  bool reverse = false;            ///< this approach drives in reverse (reverse_when_behind)
   double heading_error_rad = 0.0;  ///< e (driving/turning) or goal yaw − yaw (aligning)
   std::string detail;              ///< for kBadInput: what was not finite
 };
@@ -106,6 +126,7 @@ class GotoController {
   GotoOptions o_;
   std::optional<GotoGoal> goal_;
   bool position_reached_ = false;
+  std::optional<bool> reverse_;  ///< the direction of the current approach, once chosen
 };
 
 }  // namespace encircle::goto_controller

@@ -21,6 +21,16 @@
 ///   ∂U/∂φ = Σ_i [ g_i · (−a × q_i) + tr(M_i ([a]×Σ_i − Σ_i[a]×)) ],   a = (0, −1, 0),
 ///           M_i = Σ_i⁻¹ P⁺_i P⁺_i Σ_i⁻¹
 /// (the second term: turning the rig turns the new view's ellipsoid with it, relative to P_i).
+/// With the calibration error common to all views (fusion.hpp's consider filter), the fused
+/// covariance the next view gives is the Schmidt update, not the information sum: with the
+/// target's C_i = cov(x̂_i − x_i, ε) (rig frame: Rᵀ C_i) and the view's sensitivity L(q_i),
+///   B = P^c − C Lᵀ,  S = B − L Cᵀ + Σ,  P⁺ = P^c − B S⁻¹ Bᵀ      (Σ includes L Lᵀ)
+/// — what TargetFilter will compute when the view is taken; with C = 0 and L = 0 it is the sum
+/// above exactly (and that form is then used). A view along the same ray as the earlier ones
+/// repeats their calibration error (C ≈ L), so it lowers P⁺ less than the information sum
+/// claims; one from the side does not repeat it: the objective now sees what moving sideways
+/// buys. Its gradient g_i (stage 1) and the yaw term are taken by central differences
+/// (h = 1e-4 m, 1e-4 rad) for such targets, since L(q) has no derivative in the stereo model.
 /// Stage 2 — the world frame. The step ξ = −∇U (yaw scaled by yaw_length_m so a radian weighs
 /// like that many metres), restricted to the base's degrees of freedom (ground bases: no vertical
 /// translation) and to the tangent of the active constraints (projected gradient: at min range
@@ -42,12 +52,17 @@
 #include <string>
 #include <vector>
 
+#include "encircle/nbv/fusion.hpp"
+
 namespace encircle::nbv {
 
 /// Covariance of a triangulation of a point at q (rig frame, m) and its derivatives ∂Σ/∂q_k.
 struct ViewCovariance {
   Eigen::Matrix3d sigma = Eigen::Matrix3d::Zero();  ///< m², rig frame
   std::array<Eigen::Matrix3d, 3> d_sigma_dq{};  ///< ∂Σ/∂q_x, ∂Σ/∂q_y, ∂Σ/∂q_z (m)
+  /// The view's sensitivity to the rig's common calibration error (rig frame; Σ includes L Lᵀ).
+  /// Zero: no calibration uncertainty in the model.
+  ConsiderSensitivity calibration = ConsiderSensitivity::Zero();
 };
 
 /// A target as the planner sees it: the fused estimate (world).
@@ -56,6 +71,9 @@ struct PlannedTarget {
   Eigen::Vector3d x_world = Eigen::Vector3d::Zero();
   Eigen::Matrix3d P_world = Eigen::Matrix3d::Identity();
   std::uint8_t kind = 0;  ///< what the rig model needs to know of it (stereo::TargetKind)
+  /// The estimate's correlation with the calibration error, cov(x̂ − x, ε) (world; the filter's
+  /// calibration_correlation()). Zero: none (then a view's calibration part is new information).
+  ConsiderSensitivity calibration_correlation_world = ConsiderSensitivity::Zero();
 };
 
 /// What the planner asks of the stereo rig: the covariance model of a target at a relative
@@ -118,8 +136,9 @@ Eigen::Isometry3d level_rig_pose(const Eigen::Vector3d& c_world, double yaw_rad)
 /// The horizontal look direction of a rig pose (yaw of its optical axis).
 double look_yaw(const Eigen::Isometry3d& T_world_rig);
 
-/// Fused trace of one target after a view from T (tr[(P⁻¹ + RΣRᵀ)⁻¹]); nullopt when the model
-/// has no covariance there.
+/// Fused trace of one target after a view from T (tr[(P⁻¹ + RΣRᵀ)⁻¹], or the Schmidt update's
+/// with a calibration sensitivity; see the file brief); nullopt when the model has no covariance
+/// there.
 std::optional<double> fused_trace(const PlannedTarget& t, const Eigen::Isometry3d& T_world_rig,
                                   const RigModel& model);
 

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "encircle/geometry/stereo_pair.hpp"
 #include "encircle/nbv/nbv.hpp"
@@ -34,5 +35,14 @@ struct StereoRig : geometry::RectifiedStereo {
 
 /// The RigModel of a stereo rig (copies the rig).
 RigModel stereo_rig_model(const StereoRig& rig);
+
+/// The look yaw from c (world) that centres the targets in the rectified pair's columns: the
+/// leftmost right-image column and the rightmost left-image column equally far from their edges
+/// (bisection within ±0.5 rad of centring_yaw; columns grow with the yaw). Unlike the middle of
+/// the bearings (centring_yaw) it counts the disparity of near targets and the tangent of wide
+/// angles, which decide whether a wide group fits. centring_yaw when a target is behind the rig
+/// at an end of the interval, or the columns do not change sign across it.
+double image_centring_yaw(const StereoRig& rig, const std::vector<PlannedTarget>& targets,
+                          const Eigen::Vector3d& c_world);
 
 }  // namespace encircle::nbv
