@@ -203,13 +203,7 @@ ExperimentSpec load_spec(const std::string& path) {
 
 ExperimentSpec load_spec_string(const std::string& text, const std::string& origin) {
   Loader L(origin);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw runtime::ConfigurationError(
-        {{origin, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax: " + e.msg}});
-  }
+  const YAML::Node root = L.parse(text);
   ExperimentSpec s;
   s.file = origin;
   if (!root.IsMap()) {

@@ -218,13 +218,7 @@ FaultPlan parse_plan(Loader& L, const YAML::Node& root, const std::string& what,
 FaultPlan load_faults_string(const std::string& text, const std::string& origin,
                              const std::vector<std::string>& hosts) {
   Loader L(origin);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw runtime::ConfigurationError(
-        {{origin, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax: " + e.msg}});
-  }
+  const YAML::Node root = L.parse(text);
   if (!root.IsMap()) {
     L.errors.push_back({origin, 1, "a faults file is a map with 'links' (host -> faults)"});
     throw runtime::ConfigurationError(L.errors);

@@ -13,6 +13,15 @@ int YamlDiagnostics::line(const YAML::Node& n) {
   return n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
 }
 
+YAML::Node YamlDiagnostics::parse(const std::string& text) const {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw runtime::ConfigurationError(
+        {{file, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax: " + e.msg}});
+  }
+}
+
 void YamlDiagnostics::err(const YAML::Node& n, const std::string& msg) {
   errors.push_back({file, line(n), msg});
 }

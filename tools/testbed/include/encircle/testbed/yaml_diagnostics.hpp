@@ -23,6 +23,10 @@ class YamlDiagnostics {
  public:
   explicit YamlDiagnostics(std::string file_path) : file(std::move(file_path)) {}
 
+  /// Parses `text` (the contents of `file`); a syntax error throws runtime::ConfigurationError
+  /// naming file and line.
+  YAML::Node parse(const std::string& text) const;
+
   /// The 1-based line of a node (0 when yaml-cpp has no mark for it).
   static int line(const YAML::Node& n);
 
