@@ -1,5 +1,6 @@
 // encircle/core/check.hpp: OptionError names every broken option, nested() gathers the rules of
-// an inner options struct, and RuleRecording lists the rules without judging the values.
+// an inner options struct, RuleRecording lists the rules without judging the values, and a rule
+// against another option (a named bound) or with a detail reads the same whatever the values.
 #include "encircle/core/check.hpp"
 
 #include <gtest/gtest.h>
@@ -111,6 +112,79 @@ TEST(RuleRecording, ListsTheRulesAndDoesNotThrow) {
   EXPECT_EQ(rules[3].rule, "each in [0, 1]");
   // after the recording, the checker judges again
   EXPECT_THROW(broken.validate(), OptionError);
+}
+
+// A rule whose bound is another option, or whose breach needs the values to be understood: the
+// recorded rule (what `encircle components` prints) is the same for every value; the values are
+// in the message of a broken rule only.
+struct Speeds {
+  double min_speed = 0.1, max_speed = 1.0, half_fov = 0.4, margin = 0.1;
+  std::string neighbour = "r2";
+  std::vector<std::string> neighbours{"r2"};
+  void validate() const {
+    OptionChecker c("speeds");
+    c.ge("max_speed", max_speed, bound(min_speed, "min_speed"));
+    c.gt("max_speed", max_speed, bound(min_speed, "min_speed"));
+    c.le("min_speed", min_speed, bound(max_speed, "max_speed"));
+    c.lt("margin", margin, bound(half_fov, "half the field of view"));
+    bool listed = false;
+    for (const auto& n : neighbours) listed = listed || n == neighbour;
+    c.require(listed, "neighbour", "must be one of neighbours", "'" + neighbour + "' is not");
+    c.throw_if_any();
+  }
+};
+
+std::vector<OptionRule> rules_of(const Speeds& s) {
+  RuleRecording r;
+  s.validate();
+  return r.rules();
+}
+
+TEST(OptionChecker, ANamedBoundOrADetailKeepsTheRuleIndependentOfTheValues) {
+  Speeds other;
+  other.min_speed = 0.3;
+  other.max_speed = 2.5;
+  other.half_fov = 0.7;
+  other.neighbour = "r7";
+  other.neighbours = {"r3", "r7"};
+  const auto rules = rules_of(Speeds{});
+  ASSERT_EQ(rules.size(), 5u);
+  EXPECT_EQ(rules[0].rule, ">= min_speed");
+  EXPECT_EQ(rules[1].rule, "> min_speed");
+  EXPECT_EQ(rules[2].rule, "<= max_speed");
+  EXPECT_EQ(rules[3].rule, "< half the field of view");
+  EXPECT_EQ(rules[4].rule, "must be one of neighbours");
+  const auto others = rules_of(other);
+  ASSERT_EQ(others.size(), rules.size());
+  for (std::size_t i = 0; i < rules.size(); ++i) EXPECT_EQ(others[i].rule, rules[i].rule) << i;
+
+  Speeds broken;
+  broken.min_speed = 1.5;  // above max_speed: three rules break
+  broken.margin = 0.5;
+  broken.neighbour = "r3";
+  try {
+    broken.validate();
+    FAIL() << "no OptionError";
+  } catch (const OptionError& e) {
+    ASSERT_EQ(e.issues().size(), 5u) << e.what();
+    EXPECT_EQ(e.issues()[0].message, "speeds.max_speed = 1: must be >= min_speed (1.5)");
+    EXPECT_EQ(e.issues()[1].message, "speeds.max_speed = 1: must be > min_speed (1.5)");
+    EXPECT_EQ(e.issues()[2].message, "speeds.min_speed = 1.5: must be <= max_speed (1)");
+    EXPECT_EQ(e.issues()[3].message, "speeds.margin = 0.5: must be < half the field of view (0.4)");
+    EXPECT_EQ(e.issues()[4].message, "speeds.neighbour: must be one of neighbours ('r3' is not)");
+    EXPECT_EQ(e.issues()[4].option(), "speeds.neighbour");
+  }
+  // equal to the bound: >= and <= hold, > does not
+  Speeds equal;
+  equal.min_speed = equal.max_speed = 0.5;
+  OptionChecker c("s");
+  c.ge("a", equal.max_speed, bound(equal.min_speed, "min"))
+      .le("b", equal.min_speed, bound(equal.max_speed, "max"))
+      .gt("c", equal.max_speed, bound(equal.min_speed, "min"))
+      .lt("d", equal.min_speed, bound(equal.max_speed, "max"));
+  ASSERT_EQ(c.errors().size(), 2u);
+  EXPECT_EQ(c.errors()[0], "s.c = 0.5: must be > min (0.5)");
+  EXPECT_EQ(c.errors()[1], "s.d = 0.5: must be < max (0.5)");
 }
 
 }  // namespace

@@ -148,9 +148,26 @@ TEST(OptionRules, ABrokenRuleIsReportedAtItsKeysLine) {
        "target_estimator.height_percentile = 0.2: must be in"},
       {"metrics", "neighbour_angle_deg", "200", "metrics.desired_neighbour_angle_rad = 3.49066"},
       {"world_sim", "holonomic", "[nobody]",
-       "world_sim.holonomic_robots: 'nobody' is not one of robot_names"},
-      {"world_sim", "pan", "[nobody]", "world_sim.pan_robots: 'nobody' is not one of robot_names"},
+       "world_sim.holonomic_robots: each must be one of robot_names (not 'nobody')"},
+      {"world_sim", "pan", "[nobody]",
+       "world_sim.pan_robots: each must be one of robot_names (not 'nobody')"},
       {"world_sim", "pan_max_deg", "-200", "world_sim.pan.max_angle_rad: must be > min_angle_rad"},
+      // a rule against another option names it, and the message adds the values
+      {"orbit_controller", "recovery_speed_mps", "5",
+       "orbit_controller.recovery_speed_mps = 5: must be <= max_speed_mps (0."},
+      {"orbit_controller", "neighbour", "r9",
+       "orbit_controller.neighbour: must be empty or one of neighbours ('r9' is not)"},
+      {"world_sim", "robots", "[r1, r1]",
+       "world_sim.robot_names: no name may appear twice (repeated: 'r1')"},
+      {"stereo_target", "pose_offset", "[0.1, 0.2]",
+       "stereo_target.pose_offset: must be empty or [x, y, z, roll, pitch, yaw] (m, rad) (has 2 "
+       "values)"},
+      {"stereo_projector", "target_ids", "[a, b]",
+       "stereo_projector.target_ids: must be empty (target/<i>) or give one id per target (2 ids "
+       "for 1 targets)"},
+      {"stereo_projector", "rig_offset", "[1, 2, 3]",
+       "stereo_projector.rig_offset: must be empty or [x, y, z, roll, pitch, yaw] (m, rad) (has 3 "
+       "values)"},
       // coslam's settings are checked at the manifest (CoSlamOptions::validate_settings), not
       // when the last camera_info arrives; its tracker's ranges are TrackerOptions'
       {"coslam", "num_threads", "0", "coslam.num_threads = 0: must be >= 1"},
@@ -243,9 +260,32 @@ TEST(OptionRules, DescribeShowsTheRulesValidateChecks) {
   EXPECT_EQ(rule("world_sim", "max_speed_mps"), "> 0");
   EXPECT_EQ(rule("world_sim", "holonomic_speed_mps"), "max_speed_mps > 0");
   EXPECT_EQ(rule("world_sim", "step_s"), "in (0, 0.1]");
-  EXPECT_NE(rule("orbit_controller", "fov_margin_deg").find("fov_margin_rad < "),
+  // A rule's text does not depend on the values it was recorded on (the defaults): a bound that
+  // is another option or derived from the options is named (OptionChecker's NamedBound), what
+  // broke a rule in words is said only when it broke.
+  EXPECT_EQ(rule("orbit_controller", "fov_margin_deg"),
+            "fov_margin_rad >= 0; fov_margin_rad < half the camera's horizontal field of view");
+  EXPECT_EQ(rule("orbit_controller", "neighbour"), "must be empty or one of neighbours");
+  EXPECT_EQ(rule("orbit_controller", "recovery_speed_mps"), ">= 0; <= max_speed_mps");
+  EXPECT_EQ(rule("orbit_controller", "neighbour_angle_deg"),
+            "neighbour_angle_rad > 0; neighbour_angle_rad < pi");
+  EXPECT_EQ(rule("stereo_target", "source"),
+            "one of images, observations; must be images or observations");
+  EXPECT_EQ(rule("stereo_target", "pose_offset"),
+            "must be empty or [x, y, z, roll, pitch, yaw] (m, rad)");
+  EXPECT_EQ(rule("stereo_target", "ball_hsv").find("entries for"), std::string::npos);
+  EXPECT_EQ(rule("stereo_target", "ball_hsv").find("entry 0"), std::string::npos);
+  EXPECT_EQ(rule("stereo_target", "marker_dictionary"),
+            "must name a cv::aruco predefined dictionary (e.g. DICT_4X4_50)");
+  EXPECT_EQ(rule("stereo_projector", "target_ids"),
+            "must be empty (target/<i>) or give one id per target; no id may be empty; no id may "
+            "appear twice");
+  EXPECT_EQ(rule("stereo_projector", "rig_offset"),
+            "must be empty or [x, y, z, roll, pitch, yaw] (m, rad)");
+  EXPECT_EQ(rule("world_sim", "robots").find("'r1'"), std::string::npos);
+  EXPECT_NE(rule("world_sim", "robots").find("robot_names no name may appear twice"),
             std::string::npos);
-  // A rule's text does not depend on the values it was recorded on (the defaults).
+  EXPECT_EQ(rule("world_sim", "initial_poses").find(" for "), std::string::npos);
   EXPECT_EQ(rule("sim_stereo_camera", "ball_ids"), "one id per ball");
   EXPECT_EQ(rule("sim_stereo_camera", "ball_bgr"),
             "one [b, g, r] per ball; each must be [b, g, r] in 0..255");

@@ -167,9 +167,9 @@ TEST(WorldBodies, ListsMustNameRobots) {
     o.validate();
     FAIL() << "validated";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(
-        std::string(e.what()).find("world_sim.holonomic_robots: 'ghost' is not one of robot_names"),
-        std::string::npos)
+    EXPECT_NE(std::string(e.what()).find(
+                  "world_sim.holonomic_robots: each must be one of robot_names (not 'ghost')"),
+              std::string::npos)
         << e.what();
   }
 }

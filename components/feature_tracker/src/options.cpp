@@ -29,7 +29,8 @@ void TrackerOptions::validate() const {
   c.ge("max_per_cell", max_per_cell, 0);
   c.in("detection_border_px", detection_border_px, 0, 10000);
   c.finite("min_distance_px", min_distance_px).in("min_distance_px", min_distance_px, 0.0, 1000.0);
-  c.in("detect_min_lost", detect_min_lost, 1, max_features < 1 ? 1 : max_features);
+  c.ge("detect_min_lost", detect_min_lost, 1)
+      .le("detect_min_lost", detect_min_lost, bound(max_features, "max_features"));
   c.ge("detect_max_interval_frames", detect_max_interval_frames, 0);
   c.in("lk_window_px", lk_window_px, 3, 101);
   c.in("lk_max_level", lk_max_level, 0, 8);

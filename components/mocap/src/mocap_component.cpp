@@ -65,21 +65,30 @@ struct Params {
   void validate() const {
     OptionChecker c("mocap");
     c.require(!bodies.empty(), "bodies", "must name at least one Motive rigid body");
-    c.require(topics.empty() || topics.size() == bodies.size(), "topics",
-              "must be empty (rt/<body>/pose) or give one topic per body (" +
-                  std::to_string(bodies.size()) + ")");
+    c.require(
+        topics.empty() || topics.size() == bodies.size(), "topics",
+        "must be empty (rt/<body>/pose) or give one topic per body",
+        std::to_string(topics.size()) + " topics for " + std::to_string(bodies.size()) + " bodies");
     c.require(offsets.empty() || offsets.size() == bodies.size(), "offsets",
               "must be empty or give one [x, y, z, roll, pitch, yaw] per body");
+    std::string bad_offsets;
     for (std::size_t i = 0; i < offsets.size(); ++i) {
-      c.require(offsets[i].size() == 6, "offsets",
-                "entry " + std::to_string(i) + " has " + std::to_string(offsets[i].size()) +
-                    " numbers: give [x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad]");
+      if (offsets[i].size() != 6)
+        bad_offsets += (bad_offsets.empty() ? "" : ", ") + std::to_string(i);
     }
+    c.require(bad_offsets.empty(), "offsets",
+              "each entry is [x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad]",
+              "not entry " + bad_offsets);
+    std::string repeated;
     for (std::size_t i = 0; i < bodies.size(); ++i) {
       for (std::size_t j = 0; j < i; ++j) {
-        c.require(bodies[i] != bodies[j], "bodies", "'" + bodies[i] + "' is listed twice");
+        if (bodies[i] == bodies[j]) {
+          repeated += (repeated.empty() ? "'" : ", '") + bodies[i] + "'";
+          break;
+        }
       }
     }
+    c.require(repeated.empty(), "bodies", "no body may be listed twice", "repeated: " + repeated);
     c.gt("clock_window_s", clock_window_s, 0.0);
     c.ge("position_stddev_m", position_stddev_m, 0.0);
     c.ge("orientation_stddev_rad", orientation_stddev_rad, 0.0);

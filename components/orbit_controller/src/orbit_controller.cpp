@@ -44,28 +44,29 @@ void OrbitOptions::validate() const {
   c.gt("desired_ratio", desired_ratio, 0.0).le("desired_ratio", desired_ratio, 1.0);
   c.gt("target_height_m", target_height_m, 0.0).finite("target_height_m", target_height_m);
   c.gt("min_estimated_height_m", min_estimated_height_m, 0.0);
-  c.ge("max_estimated_height_m", max_estimated_height_m, min_estimated_height_m)
+  c.ge("max_estimated_height_m", max_estimated_height_m, bound(min_estimated_height_m, "min_estimated_height_m"))
       .finite("max_estimated_height_m", max_estimated_height_m);
   c.in("rho_min", rho_min, -1.0, 0.0);
   c.gt("rho_gain", rho_gain, 0.0).finite("rho_gain", rho_gain);
   const double half_fov = 0.5 * camera.horizontal_fov_rad();
-  c.ge("fov_margin_rad", fov_margin_rad, 0.0).lt("fov_margin_rad", fov_margin_rad, half_fov);
+  c.ge("fov_margin_rad", fov_margin_rad, 0.0)
+      .lt("fov_margin_rad", fov_margin_rad, bound(half_fov, "half the camera's horizontal field of view"));
   c.gt("min_depth_m", min_depth_m, 0.0).finite("min_depth_m", min_depth_m);
   c.gt("nominal_speed_mps", nominal_speed_mps, 0.0).finite("nominal_speed_mps", nominal_speed_mps);
   c.ge("speed_adjust_mps", speed_adjust_mps, 0.0);
   c.ge("recovery_speed_mps", recovery_speed_mps, 0.0);
   c.ge("min_speed_mps", min_speed_mps, 0.0);
-  c.ge("max_speed_mps", max_speed_mps, min_speed_mps).finite("max_speed_mps", max_speed_mps);
-  c.require(nominal_speed_mps + speed_adjust_mps <= max_speed_mps, "nominal_speed_mps + speed_adjust_mps",
-            fmt::format("= {}: must be <= max_speed_mps = {}", nominal_speed_mps + speed_adjust_mps, max_speed_mps));
-  c.require(nominal_speed_mps - speed_adjust_mps >= min_speed_mps, "nominal_speed_mps - speed_adjust_mps",
-            fmt::format("= {}: must be >= min_speed_mps = {}", nominal_speed_mps - speed_adjust_mps, min_speed_mps));
-  c.le("recovery_speed_mps", recovery_speed_mps, max_speed_mps);
+  c.ge("max_speed_mps", max_speed_mps, bound(min_speed_mps, "min_speed_mps")).finite("max_speed_mps", max_speed_mps);
+  c.le("nominal_speed_mps + speed_adjust_mps", nominal_speed_mps + speed_adjust_mps,
+       bound(max_speed_mps, "max_speed_mps"));
+  c.ge("nominal_speed_mps - speed_adjust_mps", nominal_speed_mps - speed_adjust_mps,
+       bound(min_speed_mps, "min_speed_mps"));
+  c.le("recovery_speed_mps", recovery_speed_mps, bound(max_speed_mps, "max_speed_mps"));
   c.gt("max_omega_rad_s", max_omega_rad_s, 0.0).finite("max_omega_rad_s", max_omega_rad_s);
   c.gt("max_accel_mps2", max_accel_mps2, 0.0).finite("max_accel_mps2", max_accel_mps2);
   c.ge("max_angular_accel_rad_s2", max_angular_accel_rad_s2, 0.0)
       .finite("max_angular_accel_rad_s2", max_angular_accel_rad_s2);
-  c.gt("neighbour_angle_rad", neighbour_angle_rad, 0.0).lt("neighbour_angle_rad", neighbour_angle_rad, kPi);
+  c.gt("neighbour_angle_rad", neighbour_angle_rad, 0.0).lt("neighbour_angle_rad", neighbour_angle_rad, bound(kPi, "pi"));
   c.ge("neighbour_deadband_m", neighbour_deadband_m, 0.0).finite("neighbour_deadband_m", neighbour_deadband_m);
   c.ge("neighbour_ramp_m", neighbour_ramp_m, 0.0).finite("neighbour_ramp_m", neighbour_ramp_m);
   c.ge("neighbour_switch_hysteresis_m", neighbour_switch_hysteresis_m, 0.0);
@@ -73,8 +74,8 @@ void OrbitOptions::validate() const {
   c.gt("target_deadline_s", target_deadline_s, 0.0).finite("target_deadline_s", target_deadline_s);
   c.gt("neighbour_deadline_s", neighbour_deadline_s, 0.0).finite("neighbour_deadline_s", neighbour_deadline_s);
   c.ge("future_tolerance_s", future_tolerance_s, 0.0).finite("future_tolerance_s", future_tolerance_s);
-  c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name",
-            "= \"" + neighbour_name + "\": must not be self_name");
+  c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name", "must not be self_name",
+            "both are \"" + neighbour_name + "\"");
   c.nested([&] { camera.validate("orbit_controller.camera"); });
   c.nested([&] { yaw_pid.validate("orbit_controller.yaw_pid"); });
   c.nested([&] { speed_pid.validate("orbit_controller.speed_pid"); });

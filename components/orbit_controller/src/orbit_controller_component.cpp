@@ -47,7 +47,8 @@ struct Params {
       c.require(n != robot, "neighbours", "must not contain the robot itself");
       listed = listed || n == core.neighbour_name;
     }
-    c.require(listed, "neighbour", "'" + core.neighbour_name + "' is not in neighbours");
+    c.require(listed, "neighbour", "must be empty or one of neighbours",
+              "'" + core.neighbour_name + "' is not");
     c.throw_if_any();
     c.nested([&] { options().validate(); });
     c.throw_if_any();

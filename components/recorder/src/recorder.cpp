@@ -1,7 +1,5 @@
 #include "encircle/recorder/recorder.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <map>
 #include <mutex>
@@ -23,16 +21,17 @@ void RecorderOptions::validate() const {
   c.require(all_topics || !topics.empty(), "topics",
             "is empty and all_topics is false: nothing to record");
   std::set<std::string> seen;
+  std::string repeated;
+  bool empty_topic = false;
   for (const auto& t : topics) {
-    c.require(!t.empty(), "topics", "contains an empty topic name");
-    c.require(seen.insert(t).second, "topics", "lists '" + t + "' twice");
+    empty_topic = empty_topic || t.empty();
+    if (!seen.insert(t).second) repeated += (repeated.empty() ? "'" : ", '") + t + "'";
   }
-  c.require(duration.count() >= 0, "duration",
-            "= " + fmt::format("{:g}", to_seconds(duration)) + " s: must be >= 0");
-  c.require(discovery_period.count() > 0, "discovery_period",
-            "= " + fmt::format("{:g}", to_seconds(discovery_period)) + " s: must be > 0");
-  c.require(flush_period.count() > 0, "flush_period",
-            "= " + fmt::format("{:g}", to_seconds(flush_period)) + " s: must be > 0");
+  c.require(!empty_topic, "topics", "must not contain an empty topic name");
+  c.require(repeated.empty(), "topics", "must not list a topic twice", "repeated: " + repeated);
+  c.ge("duration_s", to_seconds(duration), 0.0);
+  c.gt("discovery_period_s", to_seconds(discovery_period), 0.0);
+  c.gt("flush_period_s", to_seconds(flush_period), 0.0);
   c.ge("min_reader_depth", min_reader_depth, 1);
   c.throw_if_any();
   bag.validate();

@@ -74,7 +74,7 @@ void DetectorOptions::validate(const std::string& scope) const {
   OptionChecker c(scope);
   c.ge("min_area_px", min_area_px, 1);
   c.gt("min_radius_px", min_radius_px, 0.0);
-  c.gt("max_radius_px", max_radius_px, min_radius_px);
+  c.gt("max_radius_px", max_radius_px, bound(min_radius_px, "min_radius_px"));
   c.ge("hough_dp", hough_dp, 1.0);
   c.gt("hough_canny_high", hough_canny_high, 0.0);
   c.in("hough_perfectness", hough_perfectness, 0.01, 1.0);
@@ -84,15 +84,16 @@ void DetectorOptions::validate(const std::string& scope) const {
   c.gt("marker_side_m", marker_side_m, 0.0);
   c.ge("row_tolerance_px", row_tolerance_px, 0.0);
   c.ge("min_disparity_px", min_disparity_px, 0.0);
-  c.gt("max_disparity_px", max_disparity_px, min_disparity_px);
+  c.gt("max_disparity_px", max_disparity_px, bound(min_disparity_px, "min_disparity_px"));
   const int dict = aruco_dictionary_id(marker_dictionary);
-  c.require(
-      dict >= 0, "marker_dictionary",
-      "\"" + marker_dictionary + "\" is not a cv::aruco predefined dictionary (e.g. DICT_4X4_50)");
+  c.require(dict >= 0, "marker_dictionary",
+            "must name a cv::aruco predefined dictionary (e.g. DICT_4X4_50)",
+            "not \"" + marker_dictionary + "\"");
   if (dict >= 0) {
     const int n = dictionary_size(dict);
     for (std::size_t i = 0; i < marker_ids.size(); ++i) {
       c.require(marker_ids[i] >= 0 && marker_ids[i] < n, "marker_ids",
+                "each must be an id of marker_dictionary",
                 "element " + std::to_string(i) + " = " + std::to_string(marker_ids[i]) + ": " +
                     marker_dictionary + " holds ids 0.." + std::to_string(n - 1));
     }
@@ -102,9 +103,10 @@ void DetectorOptions::validate(const std::string& scope) const {
     const auto& b = balls[i];
     const std::string f = "balls[" + std::to_string(i) + "]";
     c.require(!b.id.empty(), (f + ".id").c_str(), "must not be empty");
-    if (!b.id.empty() && !seen.emplace(b.id, i).second) {
-      c.require(false, (f + ".id").c_str(),
-                "\"" + b.id + "\" is also balls[" + std::to_string(seen[b.id]) + "].id");
+    if (!b.id.empty()) {
+      const auto [it, fresh] = seen.emplace(b.id, i);
+      c.require(fresh, (f + ".id").c_str(), "must differ from every other ball's id",
+                "\"" + b.id + "\" is also balls[" + std::to_string(it->second) + "].id");
     }
     c.require(b.id.rfind("aruco/", 0) != 0, (f + ".id").c_str(), "\"aruco/...\" names markers");
     const auto& h = b.hsv;

@@ -98,30 +98,33 @@ struct Params {
     OptionChecker c("stereo_target");
     c.require(!rig.empty(), "rig", "must not be empty");
     c.require(source == "images" || source == "observations", "source",
-              "\"" + source + "\" must be images or observations");
+              "must be images or observations", "not \"" + source + "\"");
     c.ge("stamp_tolerance_s", stamp_tolerance_s, 0.0);
     c.gt("pose_max_gap_s", pose_max_gap_s, 0.0);
     c.gt("pose_history_s", pose_history_s, 0.0);
     c.ge("pose_wait_s", pose_wait_s, 0.0);
     c.require(pose_offset.empty() || pose_offset.size() == 6, "pose_offset",
-              "has " + std::to_string(pose_offset.size()) +
-                  " values: [x, y, z, roll, pitch, yaw] (m, rad)");
+              "must be empty or [x, y, z, roll, pitch, yaw] (m, rad)",
+              "has " + std::to_string(pose_offset.size()) + " values");
     for (double v : pose_offset)
       c.require(std::isfinite(v), "pose_offset", "values must be finite");
-    c.require(
-        balls.size() == ball_hsv.size(), "ball_hsv",
-        "has " + std::to_string(ball_hsv.size()) + " entries for " + std::to_string(balls.size()) +
-            " balls: one [hue_low, hue_high, sat_low, sat_high, value_low, value_high] per ball");
+    c.require(balls.size() == ball_hsv.size(), "ball_hsv",
+              "one [hue_low, hue_high, sat_low, sat_high, value_low, value_high] per ball",
+              std::to_string(ball_hsv.size()) + " entries for " + std::to_string(balls.size()) +
+                  " balls");
+    std::string bad_hsv;
     for (std::size_t i = 0; i < ball_hsv.size(); ++i) {
-      c.require(ball_hsv[i].size() == 6, "ball_hsv",
-                "entry " + std::to_string(i) + " has " + std::to_string(ball_hsv[i].size()) +
-                    " values: [hue_low, hue_high, sat_low, sat_high, value_low, value_high]");
+      if (ball_hsv[i].size() != 6) bad_hsv += (bad_hsv.empty() ? "" : ", ") + std::to_string(i);
     }
+    c.require(bad_hsv.empty(), "ball_hsv", "each entry has 6 values", "not entry " + bad_hsv);
+    std::string bad_ids;
     for (std::size_t i = 0; i < marker_ids.size(); ++i) {
-      c.require(std::isfinite(marker_ids[i]) && marker_ids[i] == std::round(marker_ids[i]) &&
-                    marker_ids[i] >= 0 && marker_ids[i] < 1e6,
-                "marker_ids", "element " + std::to_string(i) + " must be a non-negative integer");
+      if (!(std::isfinite(marker_ids[i]) && marker_ids[i] == std::round(marker_ids[i]) &&
+            marker_ids[i] >= 0 && marker_ids[i] < 1e6))
+        bad_ids += (bad_ids.empty() ? "" : ", ") + std::to_string(i);
     }
+    c.require(bad_ids.empty(), "marker_ids", "each must be a non-negative integer (< 1e6)",
+              "not element " + bad_ids);
     for (const auto* n : {&ball_noise, &marker_noise}) {
       const std::string k = n == &ball_noise ? "ball" : "marker";
       c.ge(k + "_detection_sigma_px", n->sigma_px, 0.0);

@@ -81,11 +81,13 @@ void MetricsOptions::validate() const {
       .finite("mount.height_m", mount.height_m)
       .finite("mount.pitch_up_rad", mount.pitch_up_rad)
       .in_open_closed("desired_ratio", desired_ratio, 0.0, 1.0)
-      .in_open("desired_neighbour_angle_rad", desired_neighbour_angle_rad, 0.0, kPi);
+      .gt("desired_neighbour_angle_rad", desired_neighbour_angle_rad, 0.0)
+      .lt("desired_neighbour_angle_rad", desired_neighbour_angle_rad, bound(kPi, "pi"));
   for (const auto& [robot, neighbour] : neighbour_of) {
     c.require(safe_name(robot) && safe_name(neighbour), "neighbour_of",
-              "'" + robot + "' -> '" + neighbour + "': names must match [A-Za-z0-9_.-]+");
-    c.require(robot != neighbour, "neighbour_of", "'" + robot + "' is its own neighbour");
+              "names must match [A-Za-z0-9_.-]+", "not '" + robot + "' -> '" + neighbour + "'");
+    c.require(robot != neighbour, "neighbour_of", "no robot may be its own neighbour",
+              "'" + robot + "' is");
   }
   if (room) {
     c.require(std::isfinite(room->x_min_m) && std::isfinite(room->x_max_m) &&

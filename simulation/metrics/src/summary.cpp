@@ -86,7 +86,7 @@ void SummaryOptions::validate() const {
       .ge("surround_hold_s", surround_hold_s, 0.0)
       .finite("surround_hold_s", surround_hold_s)
       .gt("neighbour_band_rad", neighbour_band_rad, 0.0)
-      .lt("neighbour_band_rad", neighbour_band_rad, kPi);
+      .lt("neighbour_band_rad", neighbour_band_rad, bound(kPi, "pi"));
   c.throw_if_any();
 }
 

@@ -164,7 +164,8 @@ std::vector<ArucoMarker> default_aruco_markers() {
 void SceneOptions::validate() const {
   OptionChecker c("sim_camera.scene");
   c.finite("room.x_min_m", room.x_min_m).finite("room.y_min_m", room.y_min_m);
-  c.gt("room.x_max_m", room.x_max_m, room.x_min_m).gt("room.y_max_m", room.y_max_m, room.y_min_m);
+  c.gt("room.x_max_m", room.x_max_m, bound(room.x_min_m, "room.x_min_m"))
+      .gt("room.y_max_m", room.y_max_m, bound(room.y_min_m, "room.y_min_m"));
   c.gt("room.wall_height_m", room.wall_height_m, 0.0);
   c.gt("floor_texels_per_m", floor_texels_per_m, 0.0)
       .gt("wall_texels_per_m", wall_texels_per_m, 0.0);
@@ -194,8 +195,9 @@ void SceneOptions::validate() const {
                   room.wall_height_m * wall_texels_per_m, std::max(dx, dy) * ceiling_texels_per_m,
                   2.0 * kPi * target.radius_m * target_texels_per_m});
     c.require(largest <= kMaxTextureSide, "texels_per_m",
-              "a texture would be " + std::to_string(static_cast<long>(largest)) +
-                  " texels wide (max 32000)");
+              "must keep every texture within " + std::to_string(static_cast<long>(kMaxTextureSide)) +
+                  " texels",
+              "one would be " + std::to_string(static_cast<long>(largest)) + " wide");
   }
   std::set<int> ids;
   for (std::size_t i = 0; i < markers.size(); ++i) {
@@ -208,7 +210,8 @@ void SceneOptions::validate() const {
     c.require(m.centre_height_m >= 0.0, f.c_str(), "centre_height_m must be >= 0");
     c.require(!m.removed_at || *m.removed_at > m.visible_from, f.c_str(),
               "removed_at must be after visible_from");
-    c.require(ids.insert(m.id).second, f.c_str(), "id " + std::to_string(m.id) + " is used twice");
+    c.require(ids.insert(m.id).second, f.c_str(), "id must differ from every other marker's",
+              "id " + std::to_string(m.id) + " is used twice");
   }
   c.throw_if_any();
 }

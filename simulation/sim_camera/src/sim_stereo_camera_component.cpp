@@ -131,35 +131,35 @@ struct Params {
     // A ball a pair of cameras can resolve and a post can hold (table tennis: 0.04).
     c.in("ball_diameter_m", ball_diameter_m, 0.005, 0.5);
     // Each rule's text is the same whatever the values (`encircle components` documents it);
-    // the values are said only when the rule is broken.
+    // the values are said, as the rule's detail, only when the rule is broken.
     const auto counts = [&](std::size_t n, const char* what) {
-      return n >= balls.size() ? std::string()
-                               : " (" + std::to_string(n) + " " + what + " for " +
-                                     std::to_string(balls.size()) + " balls)";
+      return std::to_string(n) + " " + what + " for " + std::to_string(balls.size()) + " balls";
     };
-    c.require(ball_ids.size() >= balls.size(), "ball_ids",
-              "one id per ball" + counts(ball_ids.size(), "ids"));
-    c.require(ball_bgr.size() >= balls.size(), "ball_bgr",
-              "one [b, g, r] per ball" + counts(ball_bgr.size(), "colours"));
+    c.require(ball_ids.size() >= balls.size(), "ball_ids", "one id per ball",
+              counts(ball_ids.size(), "ids"));
+    c.require(ball_bgr.size() >= balls.size(), "ball_bgr", "one [b, g, r] per ball",
+              counts(ball_bgr.size(), "colours"));
     const auto broken = [](const std::vector<std::vector<double>>& rows, auto ok) {
       std::string bad;
       for (std::size_t i = 0; i < rows.size(); ++i) {
         if (!ok(rows[i])) bad += (bad.empty() ? "" : ", ") + std::to_string(i);
       }
-      return bad.empty() ? bad : " (not entry " + bad + ")";
+      return bad;
     };
     const std::string bad_balls = broken(balls, [](const std::vector<double>& b) {
       bool ok = b.size() == 3;
       for (double v : b) ok = ok && std::isfinite(v);
       return ok;
     });
-    c.require(bad_balls.empty(), "balls", "each must be a finite [x_m, y_m, z_m]" + bad_balls);
+    c.require(bad_balls.empty(), "balls", "each must be a finite [x_m, y_m, z_m]",
+              "not entry " + bad_balls);
     const std::string bad_bgr = broken(ball_bgr, [](const std::vector<double>& b) {
       bool ok = b.size() == 3;
       for (double v : b) ok = ok && v >= 0.0 && v <= 255.0;
       return ok;
     });
-    c.require(bad_bgr.empty(), "ball_bgr", "each must be [b, g, r] in 0..255" + bad_bgr);
+    c.require(bad_bgr.empty(), "ball_bgr", "each must be [b, g, r] in 0..255",
+              "not entry " + bad_bgr);
     for (const auto& m : markers) {
       c.require(m.size() == 6, "markers",
                 "each marker is [id, x_m, y_m, centre_height_m, yaw_deg, side_m]");

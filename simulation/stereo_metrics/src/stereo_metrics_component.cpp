@@ -46,7 +46,7 @@ struct Params {
     c.require(!rig.empty(), "rig", "must name the stereo rig");
     c.require(truth == "params" || truth == "topic", "truth", "must be params or topic");
     c.require(goals == "realistic" || goals == "quantization", "goals",
-              "must be realistic or quantization");
+              "must be realistic or quantization", "not \"" + goals + "\"");
     c.require(truth == "topic" || !targets.empty(), "targets",
               "needs at least one [x, y, z] (m, world) with truth: params");
     c.require(targets.size() == target_ids.size(), "target_ids", "needs one id per target");

@@ -16,7 +16,7 @@ void ProjectorOptions::validate(const std::string& scope) const {
   c.ge("detection_sigma_px", detection_sigma_px, 0.0)
       .finite("detection_sigma_px", detection_sigma_px);
   c.gt("min_depth_m", min_depth_m, 0.0);
-  c.gt("max_depth_m", max_depth_m, min_depth_m);
+  c.gt("max_depth_m", max_depth_m, bound(min_depth_m, "min_depth_m"));
   c.ge("min_disparity_px", min_disparity_px, 0.0);
   c.throw_if_any();
 }

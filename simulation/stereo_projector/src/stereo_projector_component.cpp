@@ -35,25 +35,36 @@ struct Params {
     OptionChecker c("stereo_projector");
     c.require(!rig.empty(), "rig", "must not be empty");
     c.require(!targets.empty(), "targets", "needs at least one [x, y, z] (m, world)");
+    std::string bad_targets;
     for (std::size_t i = 0; i < targets.size(); ++i) {
       bool finite = targets[i].size() == 3;
       for (double v : targets[i]) finite = finite && std::isfinite(v);
-      c.require(finite, "targets",
-                "entry " + std::to_string(i) + " must be [x, y, z] of finite values (m, world)");
+      if (!finite) bad_targets += (bad_targets.empty() ? "" : ", ") + std::to_string(i);
     }
+    c.require(bad_targets.empty(), "targets",
+              "each entry must be [x, y, z] of finite values (m, world)",
+              "not entry " + bad_targets);
     c.require(target_ids.empty() || target_ids.size() == targets.size(), "target_ids",
-              "has " + std::to_string(target_ids.size()) + " ids for " +
-                  std::to_string(targets.size()) + " targets (empty: target/<i>)");
+              "must be empty (target/<i>) or give one id per target",
+              std::to_string(target_ids.size()) + " ids for " + std::to_string(targets.size()) +
+                  " targets");
+    std::string empty_ids, repeated_ids;
     for (std::size_t i = 0; i < target_ids.size(); ++i) {
-      c.require(!target_ids[i].empty(), "target_ids", "element " + std::to_string(i) + " is empty");
+      if (target_ids[i].empty()) empty_ids += (empty_ids.empty() ? "" : ", ") + std::to_string(i);
       for (std::size_t j = 0; j < i; ++j) {
-        c.require(target_ids[i] != target_ids[j], "target_ids",
-                  "\"" + target_ids[i] + "\" appears twice");
+        if (!target_ids[i].empty() && target_ids[i] == target_ids[j]) {
+          repeated_ids += (repeated_ids.empty() ? "\"" : ", \"") + target_ids[i] + "\"";
+          break;
+        }
       }
     }
+    c.require(empty_ids.empty(), "target_ids", "no id may be empty",
+              "element " + empty_ids + " is");
+    c.require(repeated_ids.empty(), "target_ids", "no id may appear twice",
+              "repeated: " + repeated_ids);
     c.require(rig_offset.empty() || rig_offset.size() == 6, "rig_offset",
-              "has " + std::to_string(rig_offset.size()) +
-                  " values: [x, y, z, roll, pitch, yaw] (m, rad)");
+              "must be empty or [x, y, z, roll, pitch, yaw] (m, rad)",
+              "has " + std::to_string(rig_offset.size()) + " values");
     for (double v : rig_offset) c.require(std::isfinite(v), "rig_offset", "values must be finite");
     c.ge("period_s", period_s, 0.0);
     c.ge("seed", seed, std::int64_t{0});

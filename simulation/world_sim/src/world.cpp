@@ -17,7 +17,7 @@ void PlacementOptions::validate() const {
   }
   if (look_at) c.finite("look_at.x", look_at->x()).finite("look_at.y", look_at->y());
   c.gt("desired_ratio", desired_ratio, 0.0).le("desired_ratio", desired_ratio, 1.0);
-  c.gt("neighbour_angle_rad", neighbour_angle_rad, 0.0).lt("neighbour_angle_rad", neighbour_angle_rad, kPi);
+  c.gt("neighbour_angle_rad", neighbour_angle_rad, 0.0).lt("neighbour_angle_rad", neighbour_angle_rad, bound(kPi, "pi"));
   if (standoff_m) c.gt("standoff_m", *standoff_m, 0.0).finite("standoff_m", *standoff_m);
   if (spacing_m) c.gt("spacing_m", *spacing_m, 0.0).finite("spacing_m", *spacing_m);
   c.finite("line_heading_rad", line_heading_rad);
@@ -28,10 +28,14 @@ void WorldOptions::validate() const {
   OptionChecker c("world_sim");
   c.require(!robot_names.empty(), "robot_names", "must name at least one robot");
   std::set<std::string> seen;
+  std::string repeated;
+  bool empty_name = false;
   for (const auto& n : robot_names) {
-    c.require(!n.empty(), "robot_names", "names must not be empty");
-    c.require(seen.insert(n).second, "robot_names", "duplicate name '" + n + "'");
+    empty_name = empty_name || n.empty();
+    if (!seen.insert(n).second) repeated += (repeated.empty() ? "'" : ", '") + n + "'";
   }
+  c.require(!empty_name, "robot_names", "names must not be empty");
+  c.require(repeated.empty(), "robot_names", "no name may appear twice", "repeated: " + repeated);
   // (0, 0.1 s]: the step must resolve the 20 Hz commands and the 0.5 m/s^2 acceleration limits.
   c.in_open_closed("step_s", step_s, 0.0, 0.1);
   c.gt("command_timeout_s", command_timeout_s, 0.0).finite("command_timeout_s", command_timeout_s);
@@ -49,14 +53,16 @@ void WorldOptions::validate() const {
   c.gt("target_model.radius_m", target_model.radius_m, 0.0).finite("target_model.radius_m", target_model.radius_m);
   c.ge("target_model.faces", target_model.faces, 3);
   c.require(placement.explicit_poses.empty() || placement.explicit_poses.size() == robot_names.size(),
-            "placement.explicit_poses",
-            "has " + std::to_string(placement.explicit_poses.size()) + " poses for " +
-                std::to_string(robot_names.size()) + " robots");
+            "placement.explicit_poses", "must be empty or give one pose per robot",
+            std::to_string(placement.explicit_poses.size()) + " poses for " + std::to_string(robot_names.size()) +
+                " robots");
   for (const auto* list : {&holonomic_robots, &pan_robots}) {
+    std::string unknown;
     for (const auto& n : *list) {
-      c.require(seen.count(n) == 1, list == &holonomic_robots ? "holonomic_robots" : "pan_robots",
-                "'" + n + "' is not one of robot_names");
+      if (seen.count(n) == 0) unknown += (unknown.empty() ? "'" : ", '") + n + "'";
     }
+    c.require(unknown.empty(), list == &holonomic_robots ? "holonomic_robots" : "pan_robots",
+              "each must be one of robot_names", "not " + unknown);
   }
   c.nested([&] { camera.validate("world_sim.camera"); });
   c.nested([&] { limits.validate(); });

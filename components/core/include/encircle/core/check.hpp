@@ -98,6 +98,20 @@ class RuleRecording {
   std::vector<OptionRule>* previous_;
 };
 
+/// A bound that is not a constant — another option or a quantity derived from the options — with
+/// the name the rule is stated by: `c.lt("fov_margin_rad", m, bound(half_fov, "half the field of
+/// view"))` records "< half the field of view" and, when broken, says "must be < half the field of
+/// view (0.4618)". A rule's text then does not depend on the values it was recorded with.
+template <class T>
+struct NamedBound {
+  T value;
+  std::string name;
+};
+template <class T>
+NamedBound<T> bound(T value, std::string name) {
+  return {value, std::move(name)};
+}
+
 /// Collects broken rules of one options struct; throw_if_any() reports them all at once.
 class OptionChecker {
  public:
@@ -118,6 +132,24 @@ class OptionChecker {
   template <class T>
   OptionChecker& lt(const std::string& field, T v, T hi) {
     return check(field, v, v < hi, "< " + str(hi));
+  }
+  /// The same against a named bound (see NamedBound): the rule names the bound, the message of a
+  /// broken rule adds its value.
+  template <class T>
+  OptionChecker& ge(const std::string& field, T v, const NamedBound<T>& lo) {
+    return check_named(field, v, v >= lo.value, ">= ", lo);
+  }
+  template <class T>
+  OptionChecker& gt(const std::string& field, T v, const NamedBound<T>& lo) {
+    return check_named(field, v, v > lo.value, "> ", lo);
+  }
+  template <class T>
+  OptionChecker& le(const std::string& field, T v, const NamedBound<T>& hi) {
+    return check_named(field, v, v <= hi.value, "<= ", hi);
+  }
+  template <class T>
+  OptionChecker& lt(const std::string& field, T v, const NamedBound<T>& hi) {
+    return check_named(field, v, v < hi.value, "< ", hi);
   }
   /// lo <= v <= hi
   template <class T>
@@ -175,10 +207,22 @@ class OptionChecker {
     if (!std::isfinite(v)) fail(field, v, "must be finite");
     return *this;
   }
-  /// A rule in words ("must name the robot", "must be > stop_radius_m").
+  /// A rule in words ("must name the robot", "must be > stop_radius_m"). The words are what
+  /// `encircle components` prints, so they must not depend on the values: what the values were
+  /// goes into the overload's detail.
   OptionChecker& require(bool ok, const std::string& field, const std::string& rule) {
     record(field, rule);
     if (!ok) issues_.push_back({scope_, field, scope_ + "." + field + ": " + rule});
+    return *this;
+  }
+  /// A rule in words and what broke it: `rule` is recorded and printed ("must be empty or one of
+  /// neighbours"); `detail` ("'r3' is not", "not entry 2") is added only to the message of a
+  /// broken rule: "orbit_controller.neighbour: must be empty or one of neighbours ('r3' is not)".
+  OptionChecker& require(bool ok, const std::string& field, const std::string& rule,
+                         const std::string& detail) {
+    record(field, rule);
+    if (!ok)
+      issues_.push_back({scope_, field, scope_ + "." + field + ": " + rule + " (" + detail + ")"});
     return *this;
   }
 
@@ -220,6 +264,13 @@ class OptionChecker {
   OptionChecker& check(const std::string& field, T v, bool ok, const std::string& rule) {
     record(field, rule);
     if (!ok) fail(field, v, "must be " + rule);
+    return *this;
+  }
+  template <class T>
+  OptionChecker& check_named(const std::string& field, T v, bool ok, const char* op,
+                             const NamedBound<T>& b) {
+    record(field, op + b.name);
+    if (!ok) fail(field, v, "must be " + (op + b.name) + " (" + str(b.value) + ")");
     return *this;
   }
   void record(const std::string& field, const std::string& rule) const {
