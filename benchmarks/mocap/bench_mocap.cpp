@@ -18,24 +18,19 @@
 #include "encircle/natnet_fake/fake_server.hpp"
 #include "encircle/runtime/container.hpp"
 #include "encircle/runtime/registry.hpp"
+#include "encircle/test/domain.hpp"
 
 void encircle_register_component_mocap(encircle::runtime::Registry&);
 
 using namespace encircle;
 using namespace std::chrono_literals;
 
-namespace {
-/// Nearest-rank quantile of sorted values (q in [0, 1]).
-double quantile(const std::vector<double>& sorted, double q) {
-  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(sorted.size())));
-  return sorted[std::min(sorted.size() - 1, i == 0 ? 0 : i - 1)];
-}
-}  // namespace
-
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 2000;
   const double rate_hz = argc > 2 ? std::atof(argv[2]) : 120.0;
-  const int domain = 199;
+  // A domain no test or other run holds (the tests' lock files), as bench_pan_servo does.
+  const test::DomainLease lease = test::acquire_domain();
+  const int domain = lease.id();
   runtime::Registry reg;
   encircle_register_component_mocap(reg);
 
@@ -112,7 +107,6 @@ int main(int argc, char** argv) {
                        1e-3);
     }
   }
-  std::sort(lat_us.begin(), lat_us.end());
   std::printf(
       "bench_mocap: NatNet 4.1 packet -> PoseStamped on loopback, %d frames at %.0f Hz, 1 body\n",
       frames, rate_hz);
@@ -126,6 +120,7 @@ int main(int argc, char** argv) {
       "latency us: p50 %.0f  p90 %.0f  p99 %.0f  max %.0f  (baseline: Motive frame period at 120 "
       "Hz = "
       "8333 us)\n",
-      quantile(lat_us, 0.5), quantile(lat_us, 0.9), quantile(lat_us, 0.99), quantile(lat_us, 1.0));
+      bench::percentile(lat_us, 0.5), bench::percentile(lat_us, 0.9),
+      bench::percentile(lat_us, 0.99), bench::percentile(lat_us, 1.0));
   return 0;
 }
