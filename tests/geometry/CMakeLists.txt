@@ -4,4 +4,4 @@ encircle_add_test(NAME test_geometry
   DEPS encircle::geometry encircle::test_common opencv_core opencv_calib3d)
 encircle_add_test(NAME test_camera_info_msg
   SOURCES test_camera_info_msg.cpp
-  DEPS encircle::dds_geometry)
+  DEPS encircle::dds_geometry encircle::test_common)

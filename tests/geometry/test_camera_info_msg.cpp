@@ -11,6 +11,7 @@
 #include "encircle/core/check.hpp"
 #include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
+#include "encircle/test/errors.hpp"
 
 using namespace encircle;
 using encircle::geometry::CameraModel;
@@ -19,12 +20,8 @@ using encircle::geometry::DistortionModel;
 namespace {
 
 std::string error_of(const ros_msg::CameraInfo& m) {
-  try {
-    dds::camera_model_from(m, "coslam: camera_info[r1]");
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return test::error_of<InvalidArgument>(
+      [&] { dds::camera_model_from(m, "coslam: camera_info[r1]"); });
 }
 
 // What an uncalibrated-looking publisher sends: size and K only (R, P zero, D empty).

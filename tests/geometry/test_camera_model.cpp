@@ -12,6 +12,7 @@
 
 #include "encircle/core/check.hpp"
 #include "encircle/geometry/camera_model.hpp"
+#include "encircle/test/errors.hpp"
 
 using namespace encircle;
 using namespace encircle::geometry;
@@ -23,12 +24,7 @@ constexpr double kProjectTolPx = 1e-9;    // our forward model vs OpenCV's (same
 constexpr double kRoundTripTolPx = 1e-6;  // undistortion is iterative (converged to ~1e-9)
 
 std::string error_of(const CameraModel& c) {
-  try {
-    c.validate();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return test::error_of<InvalidArgument>([&] { c.validate(); });
 }
 
 // A realistic lens of each model (coefficients of the size calibrations give).
