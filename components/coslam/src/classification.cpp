@@ -7,6 +7,9 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <utility>
+
+#include "encircle/core/quantile.hpp"
 
 namespace encircle::coslam {
 
@@ -141,14 +144,6 @@ std::optional<Eigen::Vector2d> fix_velocity(std::span<const DynamicFix> fixes) {
   return Eigen::Vector2d(stp / stt);
 }
 
-double median_of(std::vector<double>& v) {
-  const std::size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h), v.end());
-  const double hi = v[h];
-  if (v.size() % 2 == 1) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h)));
-}
-
 }  // namespace
 
 DynamicMotionStats check_dynamic_motion(Map& map, const ViewsByPoint& views, std::uint64_t frame,
@@ -190,12 +185,16 @@ DynamicMotionStats check_dynamic_motion(Map& map, const ViewsByPoint& views, std
   if (st.with_velocity >= o.min_points_for_consensus) {
     std::vector<double> vx, vy;
     for (const auto& [p, vel] : fitted) {
-      if (!vel) continue;
+      if (!vel || !vel->allFinite()) continue;  // the median refuses a NaN
       vx.push_back(vel->x());
       vy.push_back(vel->y());
     }
-    st.consensus = true;
-    st.consensus_velocity_mps = Eigen::Vector2d(median_of(vx), median_of(vy));
+    if (!vx.empty()) {
+      st.consensus = true;
+      st.consensus_velocity_mps =
+          Eigen::Vector2d(median(std::move(vx), QuantileRule::kInterpolated),
+                          median(std::move(vy), QuantileRule::kInterpolated));
+    }
   }
   std::vector<std::uint64_t> discard;
   for (auto& [p, vel] : fitted) {
