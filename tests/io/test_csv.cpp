@@ -35,6 +35,31 @@ TEST(CsvNumber, ShortestRoundTripAndNaN) {
   }
 }
 
+TEST(CsvField, QuotedOnlyWhenItMustBeAndAppended) {
+  std::string out = "x,";
+  append_field(out, "plain text; with spaces");
+  EXPECT_EQ(out, "x,plain text; with spaces");
+  for (const char* v : {"a,b", "say \"no\"", "two\nlines", "cr\r"}) {
+    std::string q;
+    append_field(q, v);
+    ASSERT_EQ(q.front(), '"') << v;
+    ASSERT_EQ(q.back(), '"') << v;
+    // Inside the quotes every '"' is doubled; undoubling gives the field back.
+    std::string back;
+    for (std::size_t i = 1; i + 1 < q.size(); ++i) {
+      if (q[i] == '"') {
+        ASSERT_EQ(q[i + 1], '"') << q;
+        ++i;
+      }
+      back += q[i];
+    }
+    EXPECT_EQ(back, v);
+  }
+  std::string empty;
+  append_field(empty, "");
+  EXPECT_EQ(empty, "");
+}
+
 TEST(CsvWriter, WritesHeaderAndRowsByteForByte) {
   Scratch dir("csv");
   {

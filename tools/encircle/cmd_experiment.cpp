@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <thread>
 
 #include "cli.hpp"
@@ -142,13 +143,28 @@ int run_plan(const ex::RunPlan& plan, double timeout_s, const Progress& bar, std
   }
 }
 
+/// Replaces `path` by `text` through a temporary file, so an interrupted or failed write (a full
+/// disk) leaves the previous complete file, never a truncated one. Throws std::runtime_error naming
+/// the file.
+void replace_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot open '" + tmp + "' for writing");
+    f << text;
+    f.close();
+    if (!f) throw std::runtime_error("failed writing '" + tmp + "'");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec)
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+}
+
 void write_outputs(const ex::ExperimentSpec& spec, const std::vector<ex::RunRecord>& runs,
                    const std::string& out) {
-  const std::string csv = out + "/results.csv", html = out + "/index.html";
-  std::ofstream(csv + ".tmp") << ex::results_csv(runs);
-  fs::rename(csv + ".tmp", csv);
-  std::ofstream(html + ".tmp") << ex::index_html(spec, runs);
-  fs::rename(html + ".tmp", html);
+  replace_file(out + "/results.csv", ex::results_csv(runs));
+  replace_file(out + "/index.html", ex::index_html(spec, runs));
 }
 
 int run_experiment(const ExperimentArgs& a) {
@@ -234,13 +250,27 @@ int run_experiment(const ExperimentArgs& a) {
     if (rec.criteria_pass) ++bar.passed;
     if (rec.criteria.empty()) ++unjudged;
     runs.push_back(std::move(rec));
-    write_outputs(spec, runs, a.out);
+    try {
+      write_outputs(spec, runs, a.out);
+    } catch (const std::exception& e) {
+      // The sweep stops: runs whose results cannot be kept are not worth the time.
+      std::cerr << "\nexperiment: " << e.what() << "; stopped after " << runs.size()
+                << " run(s)\n";
+      return 1;
+    }
     bar.show(i + 1,
              what + ": " + (runs.back().criteria_pass ? "pass" : "FAIL") +
                  (runs.back().error.empty() ? "" : " (" + runs.back().error + ")"),
              i + 1 == points.size());
   }
-  if (runs.empty()) write_outputs(spec, runs, a.out);
+  if (runs.empty()) {
+    try {
+      write_outputs(spec, runs, a.out);
+    } catch (const std::exception& e) {
+      std::cerr << "experiment: " << e.what() << "\n";
+      return 1;
+    }
+  }
   std::cout << "experiment " << spec.name << ": " << runs.size() << " of " << points.size()
             << " run(s), " << bar.passed << " passing every criterion; " << a.out
             << "/results.csv, " << a.out << "/index.html\n";

@@ -21,6 +21,19 @@ void append_number(std::string& out, double v) {
   out.append(buf, res.ptr);
 }
 
+void append_field(std::string& out, std::string_view v) {
+  if (v.find_first_of(",\"\r\n") == std::string_view::npos) {
+    out += v;
+    return;
+  }
+  out += '"';
+  for (const char c : v) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+}
+
 std::string format_number(double v) {
   std::string s;
   append_number(s, v);
@@ -92,16 +105,7 @@ CsvWriter& CsvWriter::integer(std::int64_t v) {
 
 CsvWriter& CsvWriter::text(std::string_view v) {
   separator();
-  if (v.find_first_of(",\"\r\n") == std::string_view::npos) {
-    buffer_ += v;
-    return *this;
-  }
-  buffer_ += '"';
-  for (const char c : v) {
-    if (c == '"') buffer_ += '"';
-    buffer_ += c;
-  }
-  buffer_ += '"';
+  append_field(buffer_, v);
   return *this;
 }
 

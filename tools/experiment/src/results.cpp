@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "encircle/io/csv.hpp"
 #include "encircle/io/json.hpp"
 #include "encircle/metrics/criteria.hpp"
 #include "encircle/metrics/files.hpp"
@@ -124,19 +125,15 @@ void read_launch(const fs::path& file, RunRecord& r) {
   }
 }
 
-std::string cell(double v) {
-  if (std::isnan(v)) return "";
-  std::ostringstream o;
-  o.precision(10);
-  o << v;
-  return o.str();
-}
+/// A number cell: empty for a value the run lacks (NaN), else io's shortest round-trip form, so
+/// results.csv reads back the doubles the runs wrote.
+std::string cell(double v) { return std::isnan(v) ? std::string() : io::format_number(v); }
 
+/// A text cell, quoted by io's CSV rule (RFC 4180) where it needs it.
 std::string quote(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
+  std::string out;
+  io::append_field(out, s);
+  return out;
 }
 
 std::string variant_of(const RunRecord& r) {

@@ -21,6 +21,9 @@ namespace encircle::io {
 void append_number(std::string& out, double v);
 /// `v` in shortest round-trip form (see append_number).
 std::string format_number(double v);
+/// Appends the text field `v`, quoted (RFC 4180: '"' doubled) when it holds ',', '"', '\r' or
+/// '\n' — the rule CsvWriter::text applies, for tables built in memory (experiment's results).
+void append_field(std::string& out, std::string_view v);
 
 /// Writes one CSV file. Fields are appended to the current row; end_row() closes it. Output is
 /// buffered and written in blocks; close() (or the destructor, which cannot report) flushes.
