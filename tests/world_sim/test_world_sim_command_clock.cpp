@@ -12,6 +12,7 @@
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/writer.hpp"
 #include "encircle/test/harness.hpp"
+#include "encircle/test/wait.hpp"
 
 void encircle_register_component_world_sim(encircle::runtime::Registry&);
 
@@ -77,11 +78,16 @@ TEST(WorldSimCommandClock, FutureStampedCommandStopsHalfASecondAfterReception) {
                                  std::chrono::system_clock::now().time_since_epoch())
                                  .count()) +
                    10s);
-  std::this_thread::sleep_for(300ms);
-  EXPECT_GT(r1_speed(truth), 0.05) << "the command is executed while fresh";
-  // 0.5 s timeout + deceleration from ≤ 0.3 m/s at 0.5 m/s² (0.6 s) + margin.
-  std::this_thread::sleep_for(1500ms);
-  EXPECT_NEAR(r1_speed(truth), 0.0, 1e-9) << "a future source stamp kept the robot going";
+  // Bounded waits rather than a sample after a fixed sleep, so a loaded machine delays them
+  // instead of failing them. The robot moves while the command is fresh (0.5 s of reception)...
+  double v = 0.0;
+  const auto seen = [&v] { return "r1 speed " + std::to_string(v) + " m/s"; };
+  EXPECT_TRUE(test::wait_until([&] { return (v = r1_speed(truth)) > 0.05; },
+                               "r1 to move on the fresh command", 5s, seen));
+  // ... and stops by itself after 0.5 s + deceleration from <= 0.3 m/s at 0.5 m/s^2 (0.6 s).
+  // The bound (5 s) can fail: a command trusted for its 10.5 s stamp would keep r1 going.
+  EXPECT_TRUE(test::wait_until([&] { return (v = r1_speed(truth)) == 0.0; },
+                               "r1 to stop despite the command's future stamp", 5s, seen));
 }
 
 TEST(WorldSimCommandClock, PastStampedCommandStillDrives) {

@@ -254,8 +254,7 @@ int run_experiment(const ExperimentArgs& a) {
       write_outputs(spec, runs, a.out);
     } catch (const std::exception& e) {
       // The sweep stops: runs whose results cannot be kept are not worth the time.
-      std::cerr << "\nexperiment: " << e.what() << "; stopped after " << runs.size()
-                << " run(s)\n";
+      std::cerr << "\nexperiment: " << e.what() << "; stopped after " << runs.size() << " run(s)\n";
       return 1;
     }
     bar.show(i + 1,

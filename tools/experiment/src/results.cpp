@@ -127,7 +127,9 @@ void read_launch(const fs::path& file, RunRecord& r) {
 
 /// A number cell: empty for a value the run lacks (NaN), else io's shortest round-trip form, so
 /// results.csv reads back the doubles the runs wrote.
-std::string cell(double v) { return std::isnan(v) ? std::string() : io::format_number(v); }
+std::string cell(double v) {
+  return std::isnan(v) ? std::string() : io::format_number(v);
+}
 
 /// A text cell, quoted by io's CSV rule (RFC 4180) where it needs it.
 std::string quote(const std::string& s) {
