@@ -245,7 +245,8 @@ TEST(Detector, OptionsNameEveryBrokenRule) {
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
     const std::string m = e.what();
-    EXPECT_NE(m.find("stereo_target.balls[1].id: \"ball/red\" is also balls[0].id"),
+    EXPECT_NE(m.find("stereo_target.balls[1].id: must differ from every other ball's id "
+                     "(\"ball/red\" is also balls[0].id)"),
               std::string::npos)
         << m;
     EXPECT_NE(m.find("stereo_target.balls[2].hsv"), std::string::npos) << m;
