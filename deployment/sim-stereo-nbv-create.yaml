@@ -24,7 +24,7 @@
 # (docs/results.md "The realistic run on the Create").
 # Projected targets instead of images: deployment/sim-stereo-nbv-create-projected.yaml.
 system: sim-stereo-nbv-create
-domain: 22
+domain: 25                          # its own: stereo-rig.yaml (the real rig) is on 22
 clock:
   mode: lockstep
   step: 10ms

@@ -3,7 +3,7 @@
 # gives the component's ball_/marker_detection_* defaults. Run: stereo_detection_noise.
 find_package(benchmark REQUIRED)
 add_executable(bench_stereo_target bench_stereo_target.cpp)
-target_link_libraries(bench_stereo_target PRIVATE encircle::stereo_target_core encircle::camera_core encircle::test_common
+target_link_libraries(bench_stereo_target PRIVATE encircle::stereo_target_core encircle::camera_core encircle::sim_camera_core encircle::test_common
   opencv_imgproc opencv_imgcodecs opencv_aruco benchmark::benchmark)
 encircle_set_warnings(bench_stereo_target)
 

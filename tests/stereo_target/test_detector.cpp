@@ -147,6 +147,36 @@ TEST(Detector, MarkerCentresAreTheImagesOfTheSquaresCentres) {
   std::printf("markers 1-4 m: worst centre error %.3f px\n", worst);
 }
 
+// One adaptive-threshold window (5 px, the default) finds markers from 0.8 m (70 px per side at
+// f = 700 px, 12 px per cell) to 3 m (23 px, 4 px per cell), turned up to ±0.8 rad, at 4 DN of
+// sensor noise, in both images.
+TEST(Detector, MarkersAreFoundFromNearToFarWithOneThresholdWindow) {
+  RenderedPairOptions ro;
+  ro.noise_sigma_dn = 4.0;
+  DetectorOptions o;
+  o.marker_ids = {3, 7};
+  StereoDetector det(o);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> yaw(-0.8, 0.8);
+  for (const double z : {0.8, 1.5, 3.0}) {
+    for (int trial = 0; trial < 4; ++trial) {
+      ro.seed = 300 + static_cast<std::uint64_t>(trial);
+      const std::vector<RenderMarker> markers = {
+          {3, Eigen::Vector3d(-0.12 * z - 0.05, 0.05 * z, z), yaw(rng), 0.10},
+          {7, Eigen::Vector3d(0.12 * z + 0.05, -0.05 * z, 1.05 * z), yaw(rng), 0.10}};
+      const auto pair = test::render_pair(ro, {}, markers);
+      const PairResult r = det.detect(pair.left, pair.right, pp_of(ro));
+      EXPECT_EQ(r.matched.size(), 2u) << "z " << z << " m, trial " << trial;
+      for (const auto& mk : markers) {
+        const auto* m = find(r, "aruco/" + std::to_string(mk.id));
+        if (m == nullptr) continue;
+        EXPECT_LT((m->left_px - test::project_left(ro, mk.centre_rig_m)).norm(), kMarkerCentreTolPx)
+            << "z " << z << " m, trial " << trial;
+      }
+    }
+  }
+}
+
 // Seed 001's abstract: a single view locates a target within 1 cm at 3 m (the issue's
 // single_view_error_at_3m_m: the mean error). A 40 mm ball and a 0.2 m marker (sim_camera's
 // default side) 3 m ahead, triangulated from the detected pixels (stereo::triangulate), 40 pairs.
@@ -240,6 +270,8 @@ TEST(Detector, OptionsNameEveryBrokenRule) {
   o.balls[2].hsv.saturation_low = 300;
   o.marker_dictionary = "DICT_9X9";
   o.max_radius_px = 1.0;
+  o.marker_threshold_window_min_px = 7;
+  o.marker_threshold_window_max_px = 5;
   try {
     o.validate();
     FAIL() << "expected InvalidArgument";
@@ -252,7 +284,11 @@ TEST(Detector, OptionsNameEveryBrokenRule) {
     EXPECT_NE(m.find("stereo_target.balls[2].hsv"), std::string::npos) << m;
     EXPECT_NE(m.find("stereo_target.marker_dictionary"), std::string::npos) << m;
     EXPECT_NE(m.find("stereo_target.max_radius_px"), std::string::npos) << m;
+    EXPECT_NE(m.find("stereo_target.marker_threshold_window_max_px"), std::string::npos) << m;
   }
+  DetectorOptions window;
+  window.marker_threshold_window_min_px = 1;  // adaptiveThreshold needs a 3 px block at least
+  EXPECT_THROW(window.validate(), InvalidArgument);
   DetectorOptions ids;
   ids.marker_ids = {50};
   EXPECT_THROW(ids.validate(), InvalidArgument);  // DICT_4X4_50 holds 0..49

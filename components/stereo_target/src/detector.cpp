@@ -82,6 +82,12 @@ void DetectorOptions::validate(const std::string& scope) const {
   c.gt("radius_tolerance", radius_tolerance, 1.0);
   c.ge("max_blobs_per_colour", max_blobs_per_colour, 1);
   c.gt("marker_side_m", marker_side_m, 0.0);
+  c.gt("marker_min_side_px", marker_min_side_px, 0.0);
+  c.ge("marker_search_margin_px", marker_search_margin_px, 0.0);
+  c.ge("marker_threshold_window_min_px", marker_threshold_window_min_px, 3);
+  c.ge("marker_threshold_window_max_px", marker_threshold_window_max_px,
+       marker_threshold_window_min_px);
+  c.ge("marker_threshold_window_step_px", marker_threshold_window_step_px, 1);
   c.ge("row_tolerance_px", row_tolerance_px, 0.0);
   c.ge("min_disparity_px", min_disparity_px, 0.0);
   c.gt("max_disparity_px", max_disparity_px, bound(min_disparity_px, "min_disparity_px"));
@@ -129,6 +135,9 @@ StereoDetector::StereoDetector(DetectorOptions options) : options_(std::move(opt
   aruco_params_ = cv::aruco::DetectorParameters::create();
   // Corners are refined per marker below, with a window scaled to the marker's cells.
   aruco_params_->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;
+  aruco_params_->adaptiveThreshWinSizeMin = options_.marker_threshold_window_min_px;
+  aruco_params_->adaptiveThreshWinSizeMax = options_.marker_threshold_window_max_px;
+  aruco_params_->adaptiveThreshWinSizeStep = options_.marker_threshold_window_step_px;
 }
 
 StereoDetector::~StereoDetector() = default;
@@ -147,49 +156,64 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
                 cv::Scalar(h.hue_high, h.saturation_high, h.value_high), mask2_);
     cv::bitwise_or(mask_, mask2_, mask_);
   }
-  // Connected components of the mask's non-zero bounding box only (a full-image pass is 2 ms per
-  // colour at 640×480; a colour that is not in view costs a boundingRect).
+  // The blobs: the outer boundaries of the mask's components (cv::findContours, RETR_CCOMP: a
+  // component inside another's hole is still top level), each labelled exactly in its own
+  // bounding box. A full-image connected-components pass is 2 ms per colour at 640×480, and
+  // over the mask's bounding box still 0.3–1.5 ms in the textured room, where stray JPEG pixels
+  // of the colour spread that box over most of the image; the contour scan skips background.
   const cv::Rect box = cv::boundingRect(mask_);
   if (box.area() == 0) return false;
-  const int n =
-      cv::connectedComponentsWithStats(mask_(box), labels_, stats_, centroids_, 8, CV_32S);
+  contours_.clear();
+  hierarchy_.clear();
+  cv::findContours(mask_(box), contours_, hierarchy_, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE);
   struct Candidate {
-    int label;
-    int area;
+    cv::Rect rect;   // the blob's bounding box, in `box`
+    cv::Mat labels;  // connected components of rect
+    int label = 0;   // the blob's
+    int area = 0;
+    cv::Point
+        first;  // its first pixel in raster order (the tie-break: connected components' order)
   };
   std::vector<Candidate> cands;
-  for (int i = 1; i < n; ++i) {
-    const int area = stats_.at<int>(i, cv::CC_STAT_AREA);
-    if (area < options_.min_area_px) continue;
-    const double cy = centroids_.at<double>(i, 1) + row0 + box.y;
-    const double cx = centroids_.at<double>(i, 0) + box.x;
-    const double r_eq = std::sqrt(area / CV_PI);
+  for (std::size_t k = 0; k < contours_.size(); ++k) {
+    if (hierarchy_[k][3] >= 0) continue;  // a hole's boundary
+    const cv::Rect rect = cv::boundingRect(contours_[k]);
+    if (rect.area() < options_.min_area_px) continue;  // cannot hold min_area_px pixels
+    Candidate cand;
+    cand.rect = rect;
+    const int n = cv::connectedComponentsWithStats(mask_(box)(rect), cand.labels, stats_,
+                                                   centroids_, 8, CV_32S);
+    // The outer boundary starts at the component's top-left pixel (findContours' raster scan).
+    cand.first = contours_[k][0];
+    cand.label = cand.labels.at<int>(cand.first.y - rect.y, cand.first.x - rect.x);
+    if (cand.label <= 0 || cand.label >= n) continue;
+    cand.area = stats_.at<int>(cand.label, cv::CC_STAT_AREA);
+    if (cand.area < options_.min_area_px) continue;
+    const double cy = centroids_.at<double>(cand.label, 1) + rect.y + row0 + box.y;
+    const double cx = centroids_.at<double>(cand.label, 0) + rect.x + box.x;
+    const double r_eq = std::sqrt(cand.area / CV_PI);
     if (r_eq < 0.5 * options_.min_radius_px || r_eq > options_.max_radius_px) continue;
     // Row constraint (right image): the centroid within the tolerance plus the perspective shift.
     if (std::isfinite(expect_row) && std::abs(cy - expect_row) > row_tol + 0.5 + 0.1 * r_eq)
       continue;
     if (cx > expect_col_max + 0.5 + 0.1 * r_eq) continue;
-    cands.push_back({i, area});
+    cands.push_back(std::move(cand));
   }
   std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
-    return a.area > b.area || (a.area == b.area && a.label < b.label);
+    if (a.area != b.area) return a.area > b.area;
+    return a.first.y != b.first.y ? a.first.y < b.first.y : a.first.x < b.first.x;
   });
   if (cands.size() > static_cast<std::size_t>(options_.max_blobs_per_colour)) {
     cands.resize(static_cast<std::size_t>(options_.max_blobs_per_colour));
   }
   for (const auto& cand : cands) {
-    const int x0 = stats_.at<int>(cand.label, cv::CC_STAT_LEFT);
-    const int y0 = stats_.at<int>(cand.label, cv::CC_STAT_TOP);
-    const int w = stats_.at<int>(cand.label, cv::CC_STAT_WIDTH);
-    const int hh = stats_.at<int>(cand.label, cv::CC_STAT_HEIGHT);
+    const int x0 = cand.rect.x, y0 = cand.rect.y, w = cand.rect.width, hh = cand.rect.height;
     const int pad = 4 + static_cast<int>(std::sqrt(cand.area / CV_PI));
     // The blob with `pad` px of background all round (also where it touches the box's edge).
     const cv::Rect want(x0 - pad, y0 - pad, w + 2 * pad, hh + 2 * pad);
-    const cv::Rect roi = want & cv::Rect(0, 0, labels_.cols, labels_.rows);
     cv::Mat blob = cv::Mat::zeros(want.size(), CV_8UC1);
-    cv::Mat inner = blob(cv::Rect(roi.x - want.x, roi.y - want.y, roi.width, roi.height));
-    cv::Mat part = (labels_(roi) == cand.label);  // 8U 0/255
-    part.copyTo(inner);                           // same size and type: written in place
+    cv::Mat part = (cand.labels == cand.label);  // 8U 0/255, the blob's pixels only
+    part.copyTo(blob(cv::Rect(pad, pad, w, hh)));
     const double r_eq = std::sqrt(cand.area / CV_PI);
     const cv::Moments m = cv::moments(blob, true);
     if (m.m00 <= 0.0) continue;
@@ -250,12 +274,15 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
   return false;
 }
 
-std::vector<ImageDetection> StereoDetector::find_markers(const cv::Mat& bgr, int row0, int row1) {
+std::vector<ImageDetection> StereoDetector::find_markers(const cv::Mat& bgr, cv::Rect roi) {
   std::vector<ImageDetection> out;
-  if (row1 <= row0) return out;
-  cv::cvtColor(bgr.rowRange(row0, row1), grey_, cv::COLOR_BGR2GRAY);
+  roi &= cv::Rect(0, 0, bgr.cols, bgr.rows);
+  if (roi.area() <= 0) return out;
+  cv::cvtColor(bgr(roi), grey_, cv::COLOR_BGR2GRAY);
   std::vector<std::vector<cv::Point2f>> corners;
   std::vector<int> ids;
+  aruco_params_->minMarkerPerimeterRate =
+      std::min(4.0, 4.0 * options_.marker_min_side_px / std::max(grey_.cols, grey_.rows));
   cv::aruco::detectMarkers(grey_, dictionary_, corners, ids, aruco_params_);
   const int cells = dictionary_->markerSize + 2;  // the bits and the black border
   for (std::size_t i = 0; i < ids.size(); ++i) {
@@ -272,7 +299,7 @@ std::vector<ImageDetection> StereoDetector::find_markers(const cv::Mat& bgr, int
     cv::cornerSubPix(
         grey_, q, cv::Size(win, win), cv::Size(-1, -1),
         cv::TermCriteria(cv::TermCriteria::MAX_ITER | cv::TermCriteria::EPS, 30, 0.01));
-    for (auto& p : q) p.y += static_cast<float>(row0);
+    for (auto& p : q) p += cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y));
     ImageDetection d;
     d.id = "aruco/" + std::to_string(ids[i]);
     d.kind = stereo::TargetKind::kMarker;
@@ -297,7 +324,8 @@ std::vector<ImageDetection> StereoDetector::detect_image(const cv::Mat& bgr,
     if (find_ball(hsv_, 0, b, pp, NAN, 0.0, INFINITY, d)) out.push_back(d);
   }
   if (options_.markers) {
-    for (auto& m : find_markers(bgr, 0, bgr.rows)) out.push_back(std::move(m));
+    for (auto& m : find_markers(bgr, cv::Rect(0, 0, bgr.cols, bgr.rows)))
+      out.push_back(std::move(m));
   }
   return out;
 }
@@ -343,9 +371,46 @@ PairResult StereoDetector::detect(const cv::Mat& left, const cv::Mat& right,
       r.not_detected.push_back(l.id);
     }
   }
-  // Markers: whole left image, then the rows the left markers span in the right image.
+  // Markers: in the left image around where they were in the previous pair when every expected
+  // marker is found there, else in the whole left image; then on the rows the left markers span
+  // in the right image.
   if (options_.markers) {
-    const auto left_markers = find_markers(left, 0, left.rows);
+    const auto expected = [&](const std::string& id) {
+      return options_.marker_ids.empty() ||
+             std::any_of(options_.marker_ids.begin(), options_.marker_ids.end(),
+                         [&](int k) { return id == "aruco/" + std::to_string(k); });
+    };
+    const auto all_expected_found = [&](const std::vector<ImageDetection>& dets) {
+      if (options_.marker_ids.empty()) return false;  // any id: nothing says the search is done
+      return std::all_of(options_.marker_ids.begin(), options_.marker_ids.end(), [&](int k) {
+        const std::string id = "aruco/" + std::to_string(k);
+        return std::any_of(dets.begin(), dets.end(),
+                           [&](const ImageDetection& d) { return d.id == id; });
+      });
+    };
+    std::vector<ImageDetection> left_markers;
+    bool found_in_roi = false;
+    if (marker_roi_ && marker_roi_size_ == left.size()) {
+      left_markers = find_markers(left, *marker_roi_);
+      found_in_roi = all_expected_found(left_markers);
+    }
+    if (!found_in_roi) left_markers = find_markers(left, cv::Rect(0, 0, left.cols, left.rows));
+    r.markers_searched_near_previous = found_in_roi;
+    marker_roi_.reset();
+    if (options_.marker_search_margin_px > 0 && all_expected_found(left_markers)) {
+      double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
+      for (const auto& m : left_markers) {
+        if (!expected(m.id)) continue;
+        const double reach = m.size_px + options_.marker_search_margin_px;
+        u0 = std::min(u0, m.uv_px.x() - reach), u1 = std::max(u1, m.uv_px.x() + reach);
+        v0 = std::min(v0, m.uv_px.y() - reach), v1 = std::max(v1, m.uv_px.y() + reach);
+      }
+      const int x0 = static_cast<int>(std::floor(u0)), y0 = static_cast<int>(std::floor(v0));
+      marker_roi_ = cv::Rect(x0, y0, static_cast<int>(std::ceil(u1)) - x0 + 1,
+                             static_cast<int>(std::ceil(v1)) - y0 + 1) &
+                    cv::Rect(0, 0, left.cols, left.rows);
+      marker_roi_size_ = left.size();
+    }
     std::vector<ImageDetection> right_markers;
     if (!left_markers.empty()) {
       double lo = INFINITY, hi = -INFINITY;
@@ -355,7 +420,7 @@ PairResult StereoDetector::detect(const cv::Mat& left, const cv::Mat& right,
       }
       const int row0 = std::clamp(static_cast<int>(std::floor(lo - tol - 8.0)), 0, right.rows);
       const int row1 = std::clamp(static_cast<int>(std::ceil(hi + tol + 8.0)), 0, right.rows);
-      right_markers = find_markers(right, row0, row1);
+      right_markers = find_markers(right, cv::Rect(0, row0, right.cols, row1 - row0));
     }
     std::vector<bool> used(right_markers.size(), false);
     std::vector<std::string> matched_ids;
@@ -380,11 +445,7 @@ PairResult StereoDetector::detect(const cv::Mat& left, const cv::Mat& right,
         continue;
       }
       used[static_cast<std::size_t>(best)] = true;
-      const bool expected =
-          options_.marker_ids.empty() ||
-          std::any_of(options_.marker_ids.begin(), options_.marker_ids.end(),
-                      [&](int id) { return l.id == "aruco/" + std::to_string(id); });
-      if (!expected) continue;  // a marker of the dictionary that is not one of ours
+      if (!expected(l.id)) continue;  // a marker of the dictionary that is not one of ours
       r.matched.push_back(
           {l.id, l.kind, l.uv_px, right_markers[static_cast<std::size_t>(best)].uv_px, l.size_px});
       matched_ids.push_back(l.id);

@@ -17,7 +17,9 @@
 // undecodable images, pairs before a valid camera_info, pairs without a pose within
 // pose_max_gap_s, non-finite poses, observations that triangulate to no target (by reason).
 // No detection is a status: the observations list not_detected, the targets come out empty.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <deque>
 #include <optional>
 #include <string>
@@ -214,6 +216,21 @@ class StereoTargetComponent : public runtime::Component {
     d.param("marker_ids", &Params::marker_ids, "", "expected marker ids (empty: any)");
     d.param("marker_side_m", &Params::det, &DetectorOptions::marker_side_m, "m",
             "printed side of the black square");
+    d.param("marker_min_side_px", &Params::det, &DetectorOptions::marker_min_side_px, "px",
+            "smallest marker side looked for (a 4x4 marker needs ~2 px per cell)");
+    d.param("marker_search_margin_px", &Params::det, &DetectorOptions::marker_search_margin_px,
+            "px",
+            "with marker_ids: search the left image first around the previous pair's markers, "
+            "grown by their side and this (0: always the whole image)");
+    d.param("marker_threshold_window_min_px", &Params::det,
+            &DetectorOptions::marker_threshold_window_min_px, "px",
+            "smallest cv::aruco adaptive-threshold window (adaptiveThreshWinSizeMin)");
+    d.param("marker_threshold_window_max_px", &Params::det,
+            &DetectorOptions::marker_threshold_window_max_px, "px",
+            "largest window (adaptiveThreshWinSizeMax; = min: one pass, the fastest)");
+    d.param("marker_threshold_window_step_px", &Params::det,
+            &DetectorOptions::marker_threshold_window_step_px, "px",
+            "window step (adaptiveThreshWinSizeStep)");
     d.param("min_area_px", &Params::det, &DetectorOptions::min_area_px, "px", "smallest ball blob");
     d.param("hough_perfectness", &Params::det, &DetectorOptions::hough_perfectness, "1",
             "Hough votes the centre needs, fraction of the circle's 2 pi r");
@@ -460,6 +477,12 @@ class StereoTargetComponent : public runtime::Component {
     s->processing_ms = res.processing_ms;
     obs_pub_->publish(*s);
     ctx_.counter("detect_ms") = res.processing_ms;
+    // Over the run: the mean and the worst pair (detect_ms is the last one).
+    ++detected_pairs_;
+    detect_ms_sum_ += res.processing_ms;
+    ctx_.counter("detect_ms_mean") = detect_ms_sum_ / static_cast<double>(detected_pairs_);
+    double& worst = ctx_.counter("detect_ms_max");
+    worst = std::max(worst, res.processing_ms);
     ctx_.counter("not_detected") += static_cast<double>(res.not_detected.size());
     ctx_.counter("unmatched") += res.unmatched;
     triangulate(*s);
@@ -590,6 +613,8 @@ class StereoTargetComponent : public runtime::Component {
   std::optional<geometry::CameraModel> left_info_, right_info_;
   std::optional<PairIntrinsics> intrinsics_;
   bool warned_info_ = false;
+  std::uint64_t detected_pairs_ = 0;  // detect_ms_mean
+  double detect_ms_sum_ = 0.0;
   std::optional<Image> left_, right_;
   static constexpr std::size_t kMaxPending = 16;  // pairs waiting for their pose
   std::deque<PendingPair> pending_;

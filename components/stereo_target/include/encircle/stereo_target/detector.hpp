@@ -22,7 +22,8 @@
 /// radial plane make equal angles with the ray to the centre).
 ///
 /// Markers: cv::aruco::detectMarkers, then cv::cornerSubPix with a window of one marker cell, in
-/// the left image, then in the right image on the rows the left markers span; the centre is the
+/// the left image (first near where the previous pair's markers were: marker_search_margin_px),
+/// then in the right image on the rows the left markers span; the centre is the
 /// intersection of the two diagonals — the exact image of the square's centre under perspective
 /// (the mean of the corners is not).
 ///
@@ -35,6 +36,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -82,7 +84,30 @@ struct DetectorOptions {
   std::string marker_dictionary = "DICT_4X4_50";  ///< cv::aruco predefined dictionary name
   std::vector<int>
       marker_ids;  ///< expected marker ids (not_detected lists the missing); empty: any
-  double marker_side_m = 0.10;    ///< printed side of the black square (apparent size, noise model)
+  double marker_side_m = 0.10;  ///< printed side of the black square (apparent size, noise model)
+  /// cv::aruco's adaptive-threshold windows (adaptiveThreshWinSize{Min,Max,Step}): one pass of
+  /// threshold + contours per window min, min + step, ... ≤ max. Default one 5 px window:
+  /// OpenCV's 3, 13, 23 (three passes) cost 7.3 ms per 640×480 pair and found no more markers
+  /// 0.6–7 m (sensor noise 1.5 and 4 DN, blur σ 1.2 and 2 px) than 5 px alone at 1.1 ms
+  /// (docs/results.md "stereo_target speed").
+  /// Contours shorter than 4 × this are no marker candidates (cv::aruco's minMarkerPerimeterRate
+  /// = 4 × this / the image's larger side; OpenCV's default 0.03 is a 4.8 px side at 640 px).
+  /// 8 px: markers of 0.10 m at 0.6–7 m (f = 700 px, turned up to ±0.8 rad) were found as often
+  /// as with 4.8 px, 10 px lost a fifth of them at 6 m and all at 7 m; the textured room's
+  /// shorter contours cost 0.3 ms a pair.
+  double marker_min_side_px = 8.0;
+  /// With marker_ids set: the left image is searched first around where the previous pair's
+  /// markers were (their box grown by their side and this), and only when an expected marker is
+  /// not found there, whole (0: always whole). The markers found are the same (the threshold and
+  /// contours of a marker well inside the region do not depend on what is outside it); a marker
+  /// of another id outside the region is not seen (nor counted as unmatched). In the textured
+  /// room (bench_stereo_target) the markers of a pair cost 3.2 ms searched whole, 1.75 ms near
+  /// the previous pair's. 64 px: the pan's fast slews (90°/s, 110 px per frame at 10 Hz) fall
+  /// back to the whole image.
+  double marker_search_margin_px = 64.0;
+  int marker_threshold_window_min_px = 5;
+  int marker_threshold_window_max_px = 5;
+  int marker_threshold_window_step_px = 10;
   double row_tolerance_px = 2.0;  ///< |y_L − y_R| allowed (from the calibration's row alignment)
   double min_disparity_px = 0.5;  ///< nearer-than-infinity bound
   double max_disparity_px = 400.0;     ///< farther-than-the-near-limit bound
@@ -118,6 +143,8 @@ struct PairResult {
   std::vector<std::string> not_detected;  ///< configured balls and expected markers not matched
   int unmatched = 0;                      ///< detections without a partner in the other image
   double processing_ms = 0.0;             ///< CPU time of the calling thread
+  bool markers_searched_near_previous =
+      false;  ///< every expected marker found near the last pair's
 };
 
 /// The rectified intrinsics the perspective correction needs (px).
@@ -150,12 +177,16 @@ class StereoDetector {
   // finite expect_row (the right image) only at that row (± row_tol) and left of expect_col_max.
   bool find_ball(const cv::Mat& hsv, int row0, const BallTarget& ball, const PrincipalPoint& pp,
                  double expect_row, double row_tol, double expect_col_max, ImageDetection& out);
-  std::vector<ImageDetection> find_markers(const cv::Mat& bgr, int row0, int row1);
+  std::vector<ImageDetection> find_markers(const cv::Mat& bgr, cv::Rect roi);
 
   DetectorOptions options_;
   cv::Ptr<cv::aruco::Dictionary> dictionary_;
   cv::Ptr<cv::aruco::DetectorParameters> aruco_params_;
-  cv::Mat hsv_, hsv_band_, mask_, mask2_, labels_, stats_, centroids_, grey_;
+  cv::Mat hsv_, hsv_band_, mask_, mask2_, stats_, centroids_, grey_;
+  std::optional<cv::Rect> marker_roi_;  // where the previous pair's markers were (left image)
+  cv::Size marker_roi_size_;
+  std::vector<std::vector<cv::Point>> contours_;
+  std::vector<cv::Vec4i> hierarchy_;
 };
 
 }  // namespace encircle::stereo_target
