@@ -12,9 +12,9 @@
 # in that body, `rig_offset` of encircle calibrate hand-eye). Without poses nothing moves.
 #
 # Site specifics go in an overlay or --set at launch (docs/hardware.md "stereo_camera"): camera
-# and serial device names, the calibration folder, the Motive host, the hand-eye offset, and the
-# rectified intrinsics of the calibration for the planner (stereo.yaml / right.yaml: f_px, cx_px,
-# cy_px, baseline_m), e.g.
+# and serial device names, the calibration folder, the Motive host and the hand-eye offset (the
+# planner takes the rectified intrinsics from the rig's camera_info, which stereo_camera
+# publishes from the calibration), e.g.
 #   encircle launch deployment/stereo-rig.yaml --host r1 --overlay site.yaml
 #   encircle launch deployment/stereo-rig.yaml --host r1 --set r1.rig.calibration_dir=/etc/encircle/rig1
 system: stereo-rig
@@ -58,7 +58,7 @@ hosts:
           rig: rig1
           robot: r1
           base: create_pan
-          f_px: 700                              # the calibration's rectified f, cx, cy, b
+          f_px: 700                              # until the rig's camera_info arrives
           cx_px: 319.5
           cy_px: 239.5
           baseline_m: 0.2

@@ -7,4 +7,4 @@ encircle_add_library(NAME nbv_core
 
 # The binding on the stereo topics (StereoTargets in; fused estimates, base goal, pan command out).
 encircle_add_component(NAME nbv_planner SOURCES src/nbv_planner_component.cpp
-  DEPS encircle::nbv_core)
+  DEPS encircle::nbv_core encircle::dds_geometry)

@@ -124,8 +124,9 @@ TEST(Fusion, ConsistentWithTheStatedCovariances) {
   EXPECT_LE(beyond_gate, 45);
 }
 
-// An observation 10σ away (d² = 100 > 16.27) is refused and the estimate kept; the third in a row
-// restarts the filter from it (reinit_after_gated = 3).
+// An observation 10σ away (d² = 100 > 16.27) is refused and the estimate kept; the third that
+// agrees with the refused ones before it restarts the filter from their fusion
+// (reinit_after_gated = 3): three alike observations, the covariance R/3.
 TEST(Fusion, GatesOutliersThenReinitialises) {
   const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 1e-6;  // σ = 1 mm
   TargetFilter f;
@@ -135,15 +136,43 @@ TEST(Fusion, GatesOutliersThenReinitialises) {
   EXPECT_NEAR(f.last_mahalanobis_sq(), 100.0, 1e-6);
   EXPECT_EQ(f.position(), Eigen::Vector3d(0.0, 0.0, 2.0));
   EXPECT_EQ(f.update(far, R, kT0), UpdateResult::kGated);
+  EXPECT_EQ(f.gated_in_a_row(), 2);
   EXPECT_EQ(f.update(far, R, kT0), UpdateResult::kReinitialised);
-  EXPECT_EQ(f.position(), far);
-  EXPECT_EQ(f.covariance(), R);
+  EXPECT_NEAR((f.position() - far).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((f.covariance() - R / 3.0).norm(), 0.0, 1e-15);
+  EXPECT_EQ(f.gated_in_a_row(), 0);
   // gate off: fused instead
   FusionOptions o;
   o.gate = false;
   TargetFilter g(o);
   g.update({0.0, 0.0, 2.0}, R, kT0);
   EXPECT_EQ(g.update(far, R, kT0), UpdateResult::kFused);
+}
+
+// Outliers that do not agree with each other (10σ off the estimate, 10–14σ off one another, in
+// different directions) are refused and never restart the filter; three that agree (within 1σ
+// of each other) after them do, from their fusion.
+TEST(Fusion, ScatteredOutliersNeverRestartTheFilter) {
+  const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 1e-6;  // σ = 1 mm
+  const double k = 10.0 * std::sqrt(2e-6);                       // 10σ of S = 2R
+  TargetFilter f;
+  const Eigen::Vector3d x0(0.0, 0.0, 2.0);
+  f.update(x0, R, kT0);
+  const Eigen::Vector3d scattered[] = {{k, 0, 0}, {-k, 0, 0}, {0, k, 0}, {0, -k, 0}, {0, 0, k}};
+  for (const auto& d : scattered) {
+    EXPECT_EQ(f.update(x0 + d, R, kT0), UpdateResult::kGated);
+    EXPECT_EQ(f.gated_in_a_row(), 1);  // each starts the run again
+  }
+  EXPECT_EQ(f.position(), x0);
+  EXPECT_EQ(f.covariance(), R);
+  const Eigen::Vector3d a = x0 + Eigen::Vector3d(0, 0, -k);
+  const Eigen::Vector3d e(0.0005, 0.0, 0.0);  // 0.5 mm apart
+  EXPECT_EQ(f.update(a + e, R, kT0), UpdateResult::kGated);
+  EXPECT_EQ(f.update(a - e, R, kT0), UpdateResult::kGated);
+  EXPECT_EQ(f.gated_in_a_row(), 2);
+  EXPECT_EQ(f.update(a, R, kT0), UpdateResult::kReinitialised);
+  EXPECT_NEAR((f.position() - a).norm(), 0.0, 1e-12);  // the mean of the three
+  EXPECT_NEAR((f.covariance() - R / 3.0).norm(), 0.0, 1e-15);
 }
 
 // Random walk q = 1e-4 m²/s: 2 s after an update with P = 1e-4·I the prediction is 3e-4·I; fusing

@@ -2,7 +2,8 @@
 // and rt/stereo/s1/fused out. The goal is the core loop's next view realised for the body
 // (holonomic_goal), computed here with the same core on the same input; bad input (a NaN
 // target, a singular covariance, a NaN rig pose) is counted, listed as rejected, and never gives
-// a goal that is not finite.
+// a goal that is not finite. The rig's camera_info gives the planner its intrinsics; a bad one is
+// refused by name and counted.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <thread>
 
 #include "encircle/core/angles.hpp"
+#include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
@@ -89,6 +91,60 @@ class NbvPlannerOnTopics : public ::testing::Test {
   dds::Writer<msg::StereoTargets> targets_{p_, "rt/stereo/s1/targets", test::profile("state")};
   dds::Reader<ros_msg::PoseStamped> goal_{p_, "rt/cam/goal_pose", test::observer_of("state")};
   dds::Reader<msg::StereoTargets> fused_{p_, "rt/stereo/s1/fused", test::observer_of("state")};
+};
+
+/// The goal the core sends for one view of kBall from kRig (cov) with the rig's intrinsics.
+nbv::BodyGoal core_goal(const nbv::StereoRig& rig, const Eigen::Matrix3d& cov) {
+  nbv::PlannerOptions o;
+  o.nbv.mobility = nbv::Mobility::kHolonomic3D;
+  o.nbv.max_yaw_step_rad = deg_to_rad(30.0);
+  o.arrive_position_m = 0.02;
+  o.arrive_yaw_rad = deg_to_rad(2.0);
+  nbv::Planner core(o, nbv::stereo_rig_model(rig));
+  const auto it = core.on_view({{"ball/red", 0, kBall, cov}}, kRig, Time::from_seconds(1.0));
+  EXPECT_TRUE(it && it->step && !it->step->converged);
+  const Eigen::Isometry3d& v = it->step->next_view;
+  return nbv::holonomic_goal(v.translation().x(), v.translation().y(), v.translation().z(),
+                             nbv::look_yaw(v), kPi / 2, 0.45);
+}
+
+/// camera_info of one side of a rectified pair (ROS: the right P[3] = -f b).
+dds::Sample<ros_msg::CameraInfo> camera_info(const nbv::StereoRig& r, bool right) {
+  geometry::CameraModel m =
+      geometry::CameraModel::pinhole(r.width_px, r.height_px, r.f_px, r.f_px, r.cx_px, r.cy_px);
+  m.p = {r.f_px, 0.0, r.cx_px, right ? -r.f_px * r.baseline_m : 0.0, 0.0, r.f_px, r.cy_px, 0.0, 0.0,
+         0.0,    1.0, 0.0};
+  dds::Sample<ros_msg::CameraInfo> s;
+  dds::fill_header(s->header, Time::from_seconds(0.5), right ? "s1/right" : "s1/left");
+  dds::to_camera_info(m, *s);
+  return s;
+}
+
+class NbvPlannerWithCameraInfo : public NbvPlannerOnTopics {
+ protected:
+  void SetUp() override {
+    NbvPlannerOnTopics::SetUp();
+    ASSERT_TRUE(test::readers_matched(left_info_));
+    ASSERT_TRUE(test::readers_matched(right_info_));
+  }
+  void publish(const nbv::StereoRig& r) {
+    left_info_.write(*camera_info(r, false));
+    right_info_.write(*camera_info(r, true));
+  }
+  std::optional<ros_msg::PoseStamped> wait_goal() {
+    std::optional<ros_msg::PoseStamped> goal;
+    EXPECT_TRUE(test::wait_until(
+        [&] {
+          test::drain(goal_, [&](const auto& s) { goal = s.data; });
+          return goal.has_value();
+        },
+        "a goal"));
+    return goal;
+  }
+  dds::Writer<ros_msg::CameraInfo> left_info_{p_, "rt/s1/left/camera_info",
+                                              test::profile("latched")};
+  dds::Writer<ros_msg::CameraInfo> right_info_{p_, "rt/s1/right/camera_info",
+                                               test::profile("latched")};
 };
 
 }  // namespace
@@ -180,5 +236,58 @@ TEST_F(NbvPlannerOnTopics, BadInputIsCountedAndNeverCommanded) {
   std::this_thread::sleep_for(200ms);
   test::drain(goal_, [&](const auto&) { ++goals; });
   EXPECT_EQ(goals, 1);
+  EXPECT_EQ(status_.last().last_error, "");
+}
+
+// The rig's camera_info (f 650 px, cx 310, cy 245, b 0.25 m) replaces the parameters' 700 px /
+// 0.20 m: the goal is the core's with those intrinsics, not with the parameters'.
+TEST_F(NbvPlannerWithCameraInfo, PlansWithTheRigsCameraInfo) {
+  nbv::StereoRig info;
+  info.f_px = 650.0;
+  info.cx_px = 310.0;
+  info.cy_px = 245.0;
+  info.baseline_m = 0.25;
+  publish(info);
+  ASSERT_TRUE(status_.wait_for_counter("camera_info_applied", 1));
+  EXPECT_NEAR(status_.last().counter("intrinsics_f_px"), 650.0, 1e-9);
+  EXPECT_NEAR(status_.last().counter("intrinsics_baseline_m"), 0.25, 1e-12);
+  const Eigen::Matrix3d cov = view_covariance();
+  view({{"ball/red", kBall, cov}}, kRig, 1.0);
+  const nbv::BodyGoal expected = core_goal(info, cov);
+  const nbv::BodyGoal with_parameters = core_goal(nbv::StereoRig{}, cov);
+  ASSERT_GT(std::hypot(expected.x_m - with_parameters.x_m, expected.y_m - with_parameters.y_m),
+            1e-4);  // the intrinsics change the plan: the test can tell them apart
+  const auto goal = wait_goal();
+  ASSERT_TRUE(goal);
+  EXPECT_NEAR(goal->pose.position.x, expected.x_m, 1e-9);
+  EXPECT_NEAR(goal->pose.position.y, expected.y_m, 1e-9);
+  EXPECT_NEAR(goal->pose.position.z, expected.lift_m, 1e-9);
+  EXPECT_EQ(status_.last().counter("camera_info_invalid"), 0.0);
+}
+
+// A camera_info pair without a baseline (right P[3] = 0), then a right side with a NaN focal
+// length, then a left side with f = 0: each refused and counted, none applied; the planner keeps
+// the parameters' intrinsics (the goal is the core's with the default rig).
+TEST_F(NbvPlannerWithCameraInfo, BadCameraInfoIsRefusedByNameAndCounted) {
+  nbv::StereoRig no_baseline;
+  no_baseline.baseline_m = 0.0;
+  publish(no_baseline);
+  ASSERT_TRUE(status_.wait_for_counter("camera_info_invalid", 1));
+  nbv::StereoRig nan_f;
+  nan_f.f_px = kNaN;
+  right_info_.write(*camera_info(nan_f, true));
+  ASSERT_TRUE(status_.wait_for_counter("camera_info_invalid", 2));
+  nbv::StereoRig zero_f;
+  zero_f.f_px = 0.0;
+  left_info_.write(*camera_info(zero_f, false));
+  ASSERT_TRUE(status_.wait_for_counter("camera_info_invalid", 3));
+  const Eigen::Matrix3d cov = view_covariance();
+  view({{"ball/red", kBall, cov}}, kRig, 1.0);
+  const nbv::BodyGoal expected = core_goal(nbv::StereoRig{}, cov);
+  const auto goal = wait_goal();
+  ASSERT_TRUE(goal);
+  EXPECT_NEAR(goal->pose.position.x, expected.x_m, 1e-9);
+  EXPECT_NEAR(goal->pose.position.y, expected.y_m, 1e-9);
+  EXPECT_EQ(status_.last().counter("camera_info_applied"), 0.0);
   EXPECT_EQ(status_.last().last_error, "");
 }

@@ -85,6 +85,36 @@ void TargetFilter::reset_to(const Eigen::Vector3d& z, const Eigen::Matrix3d& R,
   stamp_ = stamp;
   ++updates_;
   gated_in_a_row_ = 0;
+  refused_.clear();
+}
+
+bool TargetFilter::refused_observation(const Eigen::Vector3d& z, const Eigen::Matrix3d& R,
+                                       const ConsiderSensitivity& L, Time stamp) {
+  refused_.push_back({z, R, L, stamp});
+  // The run's fusion, in order, each gated against the ones before it (the same gate); one that
+  // does not agree starts the run again from itself.
+  FusionOptions o = o_;
+  o.reinit_after_gated = 0;
+  TargetFilter run(o);
+  for (const auto& r : refused_) {
+    if (run.update(r.z, r.R, r.stamp, r.L) == UpdateResult::kGated) {
+      refused_.erase(refused_.begin(), refused_.end() - 1);
+      run = TargetFilter(o);
+      run.update(z, R, stamp, L);
+      break;
+    }
+  }
+  gated_in_a_row_ = static_cast<int>(refused_.size());
+  if (gated_in_a_row_ < o_.reinit_after_gated) return false;
+  x_ = run.x_;
+  P_ = run.P_;
+  Y_ = run.Y_;
+  C_ = run.C_;
+  stamp_ = run.stamp_;
+  ++updates_;
+  gated_in_a_row_ = 0;
+  refused_.clear();
+  return true;
 }
 
 UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, Time stamp) {
@@ -123,12 +153,11 @@ UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3
   const Eigen::LDLT<Eigen::Matrix3d> S_ldlt(S);
   last_d2_ = nu.dot(S_ldlt.solve(nu));
   if (o_.gate && !(last_d2_ <= o_.gate_chi2)) {
-    ++gated_in_a_row_;
-    if (o_.reinit_after_gated > 0 && gated_in_a_row_ >= o_.reinit_after_gated) {
-      reset_to(z, R, L, stamp);
-      return UpdateResult::kReinitialised;
-    }
-    return UpdateResult::kGated;
+    if (o_.reinit_after_gated <= 0) return UpdateResult::kGated;
+    const double d2 = last_d2_;
+    const bool restarted = refused_observation(z, R, L, stamp);
+    last_d2_ = d2;  // against the estimate refused
+    return restarted ? UpdateResult::kReinitialised : UpdateResult::kGated;
   }
   if (consider) {
     // Schmidt-Kalman update (file brief): K = (P − C Lᵀ) S⁻¹, x⁺ = x + K ν, P⁺ = P − K S Kᵀ,
@@ -147,6 +176,7 @@ UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3
     stamp_ = stamp;
     ++updates_;
     gated_in_a_row_ = 0;
+    refused_.clear();
     return UpdateResult::kFused;
   }
   // Information form: Y⁺ = P⁻⁻¹ + R⁻¹, y⁺ = P⁻⁻¹x + R⁻¹z.
@@ -164,6 +194,7 @@ UpdateResult TargetFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3
   stamp_ = stamp;
   ++updates_;
   gated_in_a_row_ = 0;
+  refused_.clear();
   return UpdateResult::kFused;
 }
 

@@ -9,6 +9,11 @@
 //                                    position (goto_controller drives there); create: position
 //                                    and the heading that points the fixed rig (rotate–translate–
 //                                    rotate in goto_controller)
+//   reads  rt/<rig>/left/camera_info, rt/<rig>/right/camera_info  CameraInfo (latched) — with
+//                                    intrinsics: camera_info (the default), the rectified pair's
+//                                    f, cx, cy, size and baseline (the P matrices) replace the
+//                                    f_px ... baseline_m parameters once a valid pair arrived;
+//                                    an invalid one is refused (camera_info_invalid, logged)
 //   reads  rt/<robot>/pose           PoseWithCovarianceStamped (state) — create_pan: base heading
 //   reads  rt/<robot>/pan/state      encircle::msg::PanState (state)    — create_pan
 //   writes rt/<robot>/pan/command    encircle::msg::PanCommand (command) — create_pan: the pan
@@ -26,9 +31,11 @@
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
+#include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/geometry/stereo_pair.hpp"
 #include "encircle/nbv/planner.hpp"
 #include "encircle/nbv/realise.hpp"
 #include "encircle/nbv/stereo_rig.hpp"
@@ -42,7 +49,9 @@ struct Params {
   std::string robot;
   std::string base = "holonomic";
   bool end_run = true;
-  // the rig (rectified pair) and where it sits on the base
+  // the rig (rectified pair) and where it sits on the base; f_px ... baseline_m are used until
+  // the rig's camera_info arrives (intrinsics: camera_info) or always (intrinsics: parameters)
+  std::string intrinsics = "camera_info";
   double f_px = 700.0;
   double cx_px = 319.5;
   double cy_px = 239.5;
@@ -102,6 +111,7 @@ struct Params {
   double pan_rate_hz = 20.0;
 
   bool holonomic() const { return base == "holonomic"; }
+  bool from_camera_info() const { return intrinsics == "camera_info"; }
   bool with_pan() const { return base == "create_pan"; }
 
   StereoRig stereo_rig() const {
@@ -168,6 +178,8 @@ struct Params {
       c.require(ob.size() == 3, "obstacles", "each entry is [x_m, y_m, radius_m]");
     }
     c.require(pan_max_deg > pan_min_deg, "pan_max_deg", "must be > pan_min_deg");
+    c.require(intrinsics == "camera_info" || intrinsics == "parameters", "intrinsics",
+              "must be camera_info or parameters");
     c.require(calibration_fusion == "consider" || calibration_fusion == "independent",
               "calibration_fusion", "must be consider or independent");
     c.ge("pan_speed_deg_s", pan_speed_deg_s, 0.0);
@@ -205,12 +217,18 @@ class NbvPlannerComponent : public runtime::Component {
     d.param("base", &Params::base, "", "how views are realised (seed 001 §11-12)")
         .choices({"holonomic", "create_pan", "create"});
     d.param("end_run", &Params::end_run, "", "end the run when the loop finishes");
-    d.param("f_px", &Params::f_px, "px", "rectified focal length");
-    d.param("cx_px", &Params::cx_px, "px", "rectified principal point x");
-    d.param("cy_px", &Params::cy_px, "px", "rectified principal point y");
-    d.param("width_px", &Params::width_px, "px", "rectified image width");
-    d.param("height_px", &Params::height_px, "px", "rectified image height");
-    d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline");
+    d.param("intrinsics", &Params::intrinsics, "",
+            "camera_info: the rectified pair's f, cx, cy, size and baseline from the rig's "
+            "camera_info (P) once it arrives, the f_px ... baseline_m parameters until then; "
+            "parameters: always the parameters")
+        .choices({"camera_info", "parameters"});
+    d.param("f_px", &Params::f_px, "px",
+            "rectified focal length (until camera_info arrives, or with intrinsics: parameters)");
+    d.param("cx_px", &Params::cx_px, "px", "rectified principal point x (likewise)");
+    d.param("cy_px", &Params::cy_px, "px", "rectified principal point y (likewise)");
+    d.param("width_px", &Params::width_px, "px", "rectified image width (likewise)");
+    d.param("height_px", &Params::height_px, "px", "rectified image height (likewise)");
+    d.param("baseline_m", &Params::baseline_m, "m", "stereo baseline (likewise)");
     d.param("margin_px", &Params::margin_px, "px", "targets stay this far inside both images");
     d.param("mount_yaw_deg", &Params::mount_yaw_deg, "deg",
             "rig look direction from the base heading (at pan 0)");
@@ -298,6 +316,12 @@ class NbvPlannerComponent : public runtime::Component {
                                    "fused estimates per taken view");
       p.writes<ros_msg::PoseStamped>("goal", "rt/" + o.robot + "/goal_pose", "state",
                                      "the next view for the base");
+      if (o.from_camera_info()) {
+        p.reads<ros_msg::CameraInfo>("left_info", "rt/" + o.rig + "/left/camera_info", "latched",
+                                     "left rectified calibration (the planner's intrinsics)");
+        p.reads<ros_msg::CameraInfo>("right_info", "rt/" + o.rig + "/right/camera_info", "latched",
+                                     "right rectified calibration (P[3] = -f b)");
+      }
       if (o.with_pan()) {
         p.reads<ros_msg::PoseWithCovarianceStamped>("pose", "rt/" + o.robot + "/pose", "state",
                                                     "base pose (heading for the pan)");
@@ -314,12 +338,22 @@ class NbvPlannerComponent : public runtime::Component {
         p_(ctx.options<Options>()),
         planner_(p_.planner(), stereo_rig_model(p_.stereo_rig())),
         calibration_(p_.calibration()),
-        rig_geometry_(p_.stereo_rig()),
+        rig_(p_.stereo_rig()),
         fused_(ctx.publisher<msg::StereoTargets>("fused")),
         goal_(ctx.publisher<ros_msg::PoseStamped>("goal")) {
     ctx.subscribe<msg::StereoTargets>(
         "targets",
         [this](const msg::StereoTargets& m, const runtime::SampleMeta&) { on_targets(m); });
+    if (p_.from_camera_info()) {
+      ctx.subscribe<ros_msg::CameraInfo>(
+          "left_info", [this](const ros_msg::CameraInfo& m, const runtime::SampleMeta&) {
+            on_camera_info(m, false);
+          });
+      ctx.subscribe<ros_msg::CameraInfo>(
+          "right_info", [this](const ros_msg::CameraInfo& m, const runtime::SampleMeta&) {
+            on_camera_info(m, true);
+          });
+    }
     ctx.every(
         seconds_to_duration(0.05),
         [this] {
@@ -361,8 +395,8 @@ class NbvPlannerComponent : public runtime::Component {
                      matrix3(t.covariance)};
       // The view's sensitivity to the common calibration error, from where the target was in
       // the rig (position_rig) and the rig's rotation; zero when no calibration σ is set.
-      if (const auto l = stereo::calibration_sensitivity(dds::to_eigen(t.position_rig), p_.f_px,
-                                                         p_.baseline_m, calibration_);
+      if (const auto l = stereo::calibration_sensitivity(dds::to_eigen(t.position_rig), rig_.f_px,
+                                                         rig_.baseline_m, calibration_);
           l) {
         v.calibration_world = T.linear() * l.value;
       } else {
@@ -374,6 +408,7 @@ class NbvPlannerComponent : public runtime::Component {
     const auto it = planner_.on_view(seen, T, stamp);
     ctx_.counter("views_in_transit") = static_cast<double>(planner_.views_in_transit());
     ctx_.counter("views_skipped") = static_cast<double>(planner_.views_skipped());
+    ctx_.counter("reinitialised") = static_cast<double>(planner_.reinitialised());
     for (const auto& [reason, n] : planner_.refused()) {
       ctx_.counter("refused_" + reason) = static_cast<double>(n);
       if (warned_.insert(reason).second) {
@@ -401,6 +436,57 @@ class NbvPlannerComponent : public runtime::Component {
     }
   }
 
+  /// One side's camera_info, converted at once (dds::camera_model_from: the one conversion,
+  /// validated). Both sides valid and a rectified pair (geometry::StereoPair, the ROS convention:
+  /// the same f, cx, cy and size, right P[3] = -f b < 0) replace the rig's intrinsics; a side that
+  /// is no camera model, or a pair that is no rectified pair, is refused (counted
+  /// camera_info_invalid, its rules logged once per message text) and the intrinsics stay what
+  /// they were.
+  void on_camera_info(const ros_msg::CameraInfo& m, bool right) {
+    const std::string scope = "nbv_planner." + p_.rig + ".camera_info";
+    auto& slot = right ? right_info_ : left_info_;
+    try {
+      slot = dds::camera_model_from(m, scope + (right ? ".right" : ".left"));
+    } catch (const std::exception& e) {
+      slot.reset();
+      refuse_camera_info(e.what());
+      return;
+    }
+    if (!left_info_ || !right_info_) return;
+    StereoRig next = rig_;
+    try {
+      geometry::StereoPair pair{*left_info_, *right_info_, std::nullopt};
+      pair.validate(scope);
+      const geometry::RectifiedStereo r = pair.rectified();
+      next.f_px = r.f_px;
+      next.cx_px = r.cx_px;
+      next.cy_px = r.cy_px;
+      next.width_px = r.width_px;
+      next.height_px = r.height_px;
+      next.baseline_m = r.baseline_m;
+      next.validate();
+      planner_.set_model(stereo_rig_model(next));
+    } catch (const std::exception& e) {
+      refuse_camera_info(e.what());
+      return;
+    }
+    rig_ = std::move(next);
+    ++ctx_.counter("camera_info_applied");
+    ctx_.counter("intrinsics_f_px") = rig_.f_px;
+    ctx_.counter("intrinsics_baseline_m") = rig_.baseline_m;
+    ctx_.log().info(
+        "intrinsics from camera_info: f {:.3f} px, cx {:.3f}, cy {:.3f}, {}x{}, b {:.5f} m",
+        rig_.f_px, rig_.cx_px, rig_.cy_px, rig_.width_px, rig_.height_px, rig_.baseline_m);
+  }
+
+  void refuse_camera_info(const std::string& why) {
+    ++ctx_.counter("camera_info_invalid");
+    if (warned_info_.insert(why).second) {
+      ctx_.log().warn("camera_info refused, the planner keeps its intrinsics (f {} px, b {} m): {}",
+                      rig_.f_px, rig_.baseline_m, why);
+    }
+  }
+
   /// One line per taken view: where it was taken, what was fused, and the step planned from it.
   void log_iteration(const Iteration& it) {
     int fused = 0;
@@ -418,9 +504,17 @@ class NbvPlannerComponent : public runtime::Component {
                        it.step->objective_before_m2, it.step->objective_after_m2,
                        it.step->step_fraction);
     }
-    ctx_.log().info("view {} at ({:.3f}, {:.3f}, {:.3f}) m look {:.1f} deg{}: fused {} of {}; {}",
+    // The targets not simply fused: refused (reason, d² against the estimate) or restarted.
+    std::string others;
+    for (const auto& t : it.targets) {
+      if (t.result == UpdateResult::kFused || t.result == UpdateResult::kInitialised) continue;
+      others += fmt::format("{}{} {} (d2 {:.1f})", others.empty() ? " [" : ", ", t.id,
+                            to_string(t.result), t.mahalanobis_sq);
+    }
+    if (!others.empty()) others += "]";
+    ctx_.log().info("view {} at ({:.3f}, {:.3f}, {:.3f}) m look {:.1f} deg{}: fused {} of {}{}; {}",
                     it.number, c.x(), c.y(), c.z(), rad_to_deg(look_yaw(it.T_world_rig)),
-                    it.arrived ? "" : " (arrive timeout)", fused, it.targets.size(), plan);
+                    it.arrived ? "" : " (arrive timeout)", fused, it.targets.size(), others, plan);
   }
 
   void publish_fused(const Iteration& it, const msg::StereoTargets& in) {
@@ -478,7 +572,7 @@ class NbvPlannerComponent : public runtime::Component {
     const auto planned = planner_.planned_targets();
     if (planned.empty()) return;
     const Eigen::Vector3d rig(base_->x(), base_->y(), p_.mount_height_m);
-    double look = image_centring_yaw(rig_geometry_, planned, rig);
+    double look = image_centring_yaw(rig_, planned, rig);
     if (const auto& v = planner_.planned_view();
         v && (v->translation().head<2>() - rig.head<2>()).norm() <= p_.arrive_position_m) {
       look = look_yaw(*v);
@@ -500,8 +594,10 @@ class NbvPlannerComponent : public runtime::Component {
   const Options& p_;
   Planner planner_;
   stereo::CalibrationUncertainty calibration_;
-  StereoRig rig_geometry_;        // image_centring_yaw for the pan on the way
-  std::set<std::string> warned_;  // refusal reasons already logged
+  StereoRig rig_;  // the intrinsics in use (parameters, then camera_info), and the pan's centring
+  std::optional<geometry::CameraModel> left_info_, right_info_;  // the latest valid of each side
+  std::set<std::string> warned_info_;  // camera_info refusals already logged
+  std::set<std::string> warned_;       // refusal reasons already logged
   runtime::Publisher<msg::StereoTargets>& fused_;
   runtime::Publisher<ros_msg::PoseStamped>& goal_;
   runtime::Publisher<msg::PanCommand>* pan_ = nullptr;

@@ -29,6 +29,13 @@ Planner::Planner(PlannerOptions options, RigModel model)
   }
 }
 
+void Planner::set_model(RigModel model) {
+  if (!model.covariance || !model.in_view) {
+    throw InvalidArgument("nbv_planner: the rig model needs a covariance and a view test");
+  }
+  model_ = std::move(model);
+}
+
 bool Planner::at_planned_view(const Eigen::Isometry3d& T) const {
   if (!planned_) return true;
   const double d = (T.translation() - planned_->translation()).norm();
@@ -73,6 +80,7 @@ std::optional<Iteration> Planner::on_view(const std::vector<ViewedTarget>& targe
     TargetFilter& f = pos->second;
     const UpdateResult r = f.update(v.p_world_m, v.covariance_world_m2, stamp, v.calibration_world);
     if (!accepted(r)) ++refused_[to_string(r)];
+    if (r == UpdateResult::kReinitialised) ++reinitialised_;
     TargetOutcome out;
     out.id = v.id;
     out.kind = v.kind;
@@ -81,7 +89,8 @@ std::optional<Iteration> Planner::on_view(const std::vector<ViewedTarget>& targe
     if (f.initialised()) {
       out.fused_world_m = f.position();
       out.fused_covariance_m2 = f.covariance();
-      if (r == UpdateResult::kFused || r == UpdateResult::kGated) {
+      if (r == UpdateResult::kFused || r == UpdateResult::kGated ||
+          r == UpdateResult::kReinitialised) {
         out.mahalanobis_sq = f.last_mahalanobis_sq();
       }
     } else {

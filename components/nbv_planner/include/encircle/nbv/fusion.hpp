@@ -11,8 +11,12 @@
 /// process noise intensity in m²/s (0: a static target, the seed's case).
 /// Gating: the innovation ν = z − x with S = P + R gives d² = νᵀS⁻¹ν (Mahalanobis, χ²₃ for a
 /// consistent filter); an observation with d² above the gate is refused (counted), and after
-/// `reinit_after_gated` refusals in a row the filter restarts from the observation (the old
-/// estimate was the outlier, e.g. a first view that matched the wrong ball).
+/// `reinit_after_gated` refusals in a row that agree with each other the filter restarts from
+/// their fusion (the old estimate was the outlier, e.g. a first view that matched the wrong ball,
+/// or the target moved). They agree when each is within the gate of the fusion of the refused
+/// ones before it; one that is not starts the run again from itself. Scattered outliers no
+/// longer restart it (session 5's no-pan run restarted the blue ball's filter from a single
+/// 24.7 mm observation, NEES 164 after it; docs/results.md).
 /// Bad input — a non-finite observation or covariance, a covariance that is not symmetric
 /// positive definite (singular), a stamp before the last update — is refused with a reason and
 /// never changes the estimate, so no NaN can leave the filter.
@@ -44,6 +48,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "encircle/core/time.hpp"
 
@@ -60,7 +65,7 @@ struct FusionOptions {
   double process_noise_m2_per_s = 0.0;  ///< q: random-walk intensity (0: static target)
   bool gate = true;                     ///< refuse observations beyond gate_chi2
   double gate_chi2 = 16.27;             ///< d² limit: χ²₃ quantile 0.999
-  int reinit_after_gated = 3;           ///< refusals in a row that restart the filter (0: never)
+  int reinit_after_gated = 3;  ///< agreeing refusals in a row that restart the filter (0: never)
   /// A covariance whose smallest eigenvalue is below this (m²), or whose condition number
   /// exceeds max_condition, is singular for the filter.
   double min_eigenvalue_m2 = 1e-14;
@@ -75,13 +80,13 @@ struct FusionOptions {
 
 /// What became of an observation handed to TargetFilter::update().
 enum class UpdateResult : std::uint8_t {
-  kInitialised,                   ///< first observation: the estimate is the observation
-  kFused,                         ///< fused
-  kGated,                         ///< refused: d² above the gate (estimate unchanged)
-  kReinitialised,                 ///< refused reinit_after_gated times in a row: restarted from it
-  kNotFinite,                     ///< refused: NaN or infinite position or covariance
-  kSingularCovariance,            ///< refused: covariance not symmetric positive definite
-  kOutOfOrder,                    ///< refused: stamped before the last update
+  kInitialised,         ///< first observation: the estimate is the observation
+  kFused,               ///< fused
+  kGated,               ///< refused: d² above the gate (estimate unchanged)
+  kReinitialised,       ///< the reinit_after_gated-th agreeing refusal: restarted from their fusion
+  kNotFinite,           ///< refused: NaN or infinite position or covariance
+  kSingularCovariance,  ///< refused: covariance not symmetric positive definite
+  kOutOfOrder,          ///< refused: stamped before the last update
   kCalibrationExceedsCovariance,  ///< refused: R − L Lᵀ not positive definite (the calibration
                                   ///< σ's given exceed those the covariance was made with)
 };
@@ -128,12 +133,25 @@ class TargetFilter {
   Time last_update() const { return stamp_; }
   /// Observations that changed the estimate (initialisation, fusion, reinitialisation).
   std::uint32_t updates() const { return updates_; }
+  /// Refused observations in a row that agree with each other (the run that restarts the filter
+  /// when it reaches reinit_after_gated).
   int gated_in_a_row() const { return gated_in_a_row_; }
   const FusionOptions& options() const { return o_; }
 
  private:
   void reset_to(const Eigen::Vector3d& z, const Eigen::Matrix3d& R, const ConsiderSensitivity& L,
                 Time stamp);
+  /// A refused observation joins the run of agreeing refusals (or starts it again); true when the
+  /// run is long enough and the filter restarted from its fusion.
+  bool refused_observation(const Eigen::Vector3d& z, const Eigen::Matrix3d& R,
+                           const ConsiderSensitivity& L, Time stamp);
+  struct Refused {
+    Eigen::Vector3d z;
+    Eigen::Matrix3d R;
+    ConsiderSensitivity L;
+    Time stamp;
+  };
+  std::vector<Refused> refused_;  // the current run of agreeing refusals
   FusionOptions o_;
   bool initialised_ = false;
   Eigen::Vector3d x_ = Eigen::Vector3d::Zero();

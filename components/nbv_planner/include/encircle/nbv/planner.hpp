@@ -91,6 +91,10 @@ class Planner {
   std::optional<Iteration> on_view(const std::vector<ViewedTarget>& targets,
                                    const Eigen::Isometry3d& T_world_rig, Time stamp);
 
+  /// Replaces the rig model (new intrinsics from the rig's camera_info): the views planned
+  /// from now on use it; the filters are kept. Throws InvalidArgument like the constructor.
+  void set_model(RigModel model);
+
   /// Whether T is at the planned view (true when none is planned).
   bool at_planned_view(const Eigen::Isometry3d& T_world_rig) const;
 
@@ -106,6 +110,8 @@ class Planner {
   /// Refused observations by UpdateResult name ("not_finite", "singular_covariance", "gated"),
   /// and "too_many_targets" (a new id beyond max_targets: no outcome in its iteration).
   const std::map<std::string, std::uint64_t>& refused() const { return refused_; }
+  /// Filters restarted from agreeing refused observations (fusion.hpp, reinit_after_gated).
+  std::uint64_t reinitialised() const { return reinitialised_; }
   const PlannerOptions& options() const { return o_; }
 
  private:
@@ -121,6 +127,7 @@ class Planner {
   std::uint64_t in_transit_ = 0;
   std::uint64_t skipped_ = 0;
   std::map<std::string, std::uint64_t> refused_;
+  std::uint64_t reinitialised_ = 0;
 };
 
 }  // namespace encircle::nbv
