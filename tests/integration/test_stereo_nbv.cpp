@@ -127,13 +127,13 @@ TEST(StereoNbv, CreateWithPanServoRealisesTheViews) {
 // is scripts/demo deployment/sim-stereo-nbv-create.yaml, figures in docs/results.md): the
 // rendered pair (sim_stereo_camera), the detector on its pixels, mocap pose noise and a
 // perturbed camera_info. Every one of the five true targets is detected and fused, the single
-// views at ~3 m are within seed 001's 1 cm on average (measured 9.2 mm), the fused error after 7
-// views is a few millimetres (2.8 mm) and at most a little above the mean single-view error
-// (0.99), the NEES is inside its 95 % χ² band (3.55 in 2.19–3.81: the calibration part fused as
+// views at ~3 m are within seed 001's 1 cm on average (measured 8.7 mm), the fused error after 7
+// views is a few millimetres (2.1 mm) and at most a little above the mean single-view error
+// (0.99), the NEES is inside its 95 % χ² band (3.56 in 2.19–3.81: the calibration part fused as
 // one error common to the views; the quantization-only covariance gives 14.2 and a ratio of 5.9
 // in the full run), every target stays in both images, and two runs are identical. Seven views,
-// not six (until session 6): after six the NEES is 3.91, just above its band (2.12–3.88; 3.84
-// with session 5's marker detection), ball/blue's early detection bias (NEES 8–21 in views 1–5,
+// not six (until session 6): after six the NEES is 3.97, just above its band (2.12–3.88; 3.84
+// with session 5's marker detection and the planner on its parameters), ball/blue's early detection bias (NEES 8–21 in views 1–5,
 // 0.3 px of disparity in the textured room) outweighing the rest; the seventh view brings it in.
 TEST(StereoNbv, RenderedCreateRunDetectsFusesAndStaysInView) {
   const std::vector<std::string> cut = {"--set", "sim.nbv.max_iterations=7"};
