@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -18,6 +19,9 @@
 #include "encircle/metrics/criteria.hpp"
 #include "encircle/metrics/files.hpp"
 #include "encircle/metrics/summary.hpp"
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/dds/reader.hpp"
 #include "encircle/test/dds_test.hpp"
 #include "encircle/test/status.hpp"
 
@@ -154,6 +158,91 @@ TEST(ClosedLoop, SameSeedGivesTheSameSummary) {
 TEST(ClosedLoop, ThreeRobotsMeetTheSuccessCriteria) {
   const auto dir = launch(kDeploy + "sim-three-robots.yaml", "a");
   expect_paper_criteria(metrics::read_summary_json(dir + "/summary.json"));
+}
+
+// Dropout (issue 13), deterministic in lockstep: r3's host leaves at 40 s and its base stops where
+// it is. Before the re-pairing, r1 and r2 kept pairing with the parked r3 and drove into it
+// (0.06 m). Now, read from their own rt/<r>/orbit/state: within 1.1 s both have dropped r3 from
+// the team, neither pairs with it again, and r2 is paired with r1; the metrics mark the dropout
+// (r3, host r3, 40 s) and no robot comes within 0.5 m of another, r3's parked base included.
+TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "dropout_run";
+  fs::remove_all(dir);
+  const int domain = test::unique_domain();
+  dds::Participant observer(test::loopback(domain));
+  dds::QosProfile q;
+  q.reliability = dds::Reliability::kReliable;
+  q.history = dds::HistoryKind::kKeepAll;
+  dds::Reader<msg::OrbitState> r1_state(observer, "rt/r1/orbit/state", q);
+  dds::Reader<msg::OrbitState> r2_state(observer, "rt/r2/orbit/state", q);
+  std::vector<std::string> args = {ENCIRCLE_EXE, "--log-level", "warn", "launch",
+                                   kDeploy + "sim-three-robots-dropout.yaml", "--all", "--run-dir", dir.string(),
+                                   "--domain", std::to_string(domain)};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, ENCIRCLE_EXE, nullptr, nullptr, argv.data(), environ), 0);
+  struct Said {
+    double t;
+    std::string neighbour;
+    std::vector<std::string> dropped;
+  };
+  std::map<std::string, std::vector<Said>> said;
+  auto drain = [&](dds::Reader<msg::OrbitState>& rd, const std::string& robot) {
+    for (bool more = true; more;) {
+      const auto taken = rd.take();
+      more = taken.raw_count() == static_cast<std::int32_t>(dds::LoanedSamples<msg::OrbitState>::kMax);
+      for (const auto& smp : taken) {
+        if (dds::view(smp.data.reason) == "deactivated") continue;  // the run's end, not a step
+        Said x{dds::from_msg_time(smp.data.header.stamp).seconds(), std::string(dds::view(smp.data.neighbour)), {}};
+        for (const char* d : dds::as_span(smp.data.dropped)) x.dropped.emplace_back(dds::view(d));
+        said[robot].push_back(std::move(x));
+      }
+    }
+  };
+  int st = 0;
+  while (waitpid(pid, &st, WNOHANG) == 0) {
+    r1_state.wait_for_data(std::chrono::milliseconds(50));
+    drain(r1_state, "r1");
+    drain(r2_state, "r2");
+  }
+  drain(r1_state, "r1");
+  drain(r2_state, "r2");
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "launch exit status " << st;
+
+  for (const std::string robot : {"r1", "r2"}) {
+    const auto& v = said[robot];
+    ASSERT_GT(v.size(), 2000u) << robot;  // 20 Hz over the 135 s run
+    int before = 0, after = 0;
+    for (const auto& x : v) {
+      const bool r3_dropped = std::find(x.dropped.begin(), x.dropped.end(), "r3") != x.dropped.end();
+      if (x.t < 40.0) {
+        EXPECT_FALSE(r3_dropped) << robot << " at " << x.t;
+        ++before;
+      } else if (x.t > 41.1) {
+        EXPECT_TRUE(r3_dropped) << robot << " at " << x.t;
+        EXPECT_NE(x.neighbour, "r3") << robot << " at " << x.t;
+        if (robot == "r2") {
+          EXPECT_EQ(x.neighbour, "r1") << "at " << x.t;
+        }
+        ++after;
+      }
+    }
+    EXPECT_GT(before, 700) << robot;
+    EXPECT_GT(after, 1800) << robot;
+  }
+
+  const auto s = metrics::read_summary_json((dir / "summary.json").string());
+  ASSERT_EQ(s.dropouts.size(), 1u);
+  EXPECT_EQ(s.dropouts[0].robot, "r3");
+  EXPECT_EQ(s.dropouts[0].host, "r3");
+  EXPECT_NEAR(s.dropouts[0].time_s, 40.0, 0.06);
+  EXPECT_TRUE(std::isnan(s.dropouts[0].rejoined_s));
+  ASSERT_TRUE(s.team);
+  EXPECT_GE(s.min_robot_robot_distance_m, 0.5);  // whole team: r3's parked base included
+  EXPECT_GE(s.min_robot_target_distance_m, 0.5);
+  EXPECT_TRUE(s.target_path_completed);
 }
 
 TEST(ClosedLoop, FigureEightPathMeetsTheSuccessCriteria) {

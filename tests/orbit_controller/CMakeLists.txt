@@ -1,5 +1,5 @@
 encircle_add_test(NAME test_orbit_controller
-  SOURCES test_pid.cpp test_orbit_law.cpp test_orbit_controller.cpp
+  SOURCES test_pid.cpp test_orbit_law.cpp test_keep_off.cpp test_orbit_controller.cpp
   DEPS encircle::orbit_controller_core)
 
 # Closed-loop kinematic simulation of the default gains (unicycles at 100 Hz, controllers at 20 Hz),

@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
@@ -386,6 +387,190 @@ TEST(OrbitControllerTime, RepeatedStampIntegratesNothing) {
   const auto b = c.step(on_axis(2.5, at(1.05)), at(1.05));
   EXPECT_NEAR(a.diag.yaw_pid.i, b.diag.yaw_pid.i, 1e-15);
   EXPECT_NEAR(a.v_mps, b.v_mps, 1e-15);
+}
+
+// ---- dropout: team membership (neighbour_timeout_s) and keep-off ----
+NeighbourState said(OrbitMode mode, double t, std::string reason = "orbiting") {
+  return NeighbourState{mode, std::move(reason), at(t)};
+}
+
+// r1 at (0, −d̂) heading +x; r2 1.0 m and r3 1.8 m behind it on the same line, both poses fresh;
+// r2's state last said at r2_said (ORBITING unless told), r3's now.
+OrbitInputs team_at(double t, double r2_said, OrbitMode r2_mode = OrbitMode::kOrbiting) {
+  OrbitInputs in = on_axis(d_hat(), at(t));
+  in.neighbours["r2"] = StampedPose2D{{-1.0, -d_hat(), 0.0}, at(t)};
+  in.neighbours["r3"] = StampedPose2D{{-1.8, -d_hat(), 0.0}, at(t)};
+  in.neighbour_states["r2"] = said(r2_mode, r2_said, r2_mode == OrbitMode::kStopped ? "own_pose_stale" : "orbiting");
+  in.neighbour_states["r3"] = said(OrbitMode::kOrbiting, t);
+  return in;
+}
+
+OrbitOptions as_r1() {
+  OrbitOptions o;
+  o.self_name = "r1";
+  return o;
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(OrbitControllerTeam, ASilentNeighbourIsDroppedAfterTheTimeoutAndPairedAgainWhenHeard) {
+  OrbitController c(as_r1());
+  EXPECT_EQ(c.step(team_at(1.0, 1.0), at(1.0)).diag.neighbour.name, "r2");  // closest
+  // Silent 0.95 s (< 1 s): still in the team, still paired.
+  const auto kept = c.step(team_at(1.95, 1.0), at(1.95));
+  EXPECT_EQ(kept.diag.neighbour.name, "r2");
+  EXPECT_TRUE(kept.diag.team.dropped.empty());
+  // Silent 1.05 s: dropped; Table I's closest-neighbour rule pairs with r3; r2 is kept off.
+  const auto cmd = c.step(team_at(2.05, 1.0), at(2.05));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r3");
+  EXPECT_EQ(cmd.diag.team.dropped, std::vector<std::string>{"r2"});
+  EXPECT_EQ(cmd.diag.team.obstacles, std::vector<std::string>{"r2"});
+  EXPECT_TRUE(contains(cmd.diag.team.note, "r2: silent for 1.05 s (timeout 1.00 s)")) << cmd.diag.team.note;
+  EXPECT_TRUE(contains(cmd.detail, "dropped r2")) << cmd.detail;
+  EXPECT_TRUE(c.dropped("r2"));
+  EXPECT_EQ(cmd.mode, OrbitMode::kOrbiting);  // the rest of the team goes on
+  // Heard again: back in the team and, being clearly the closest (0.8 m closer), paired again.
+  const auto back = c.step(team_at(2.1, 2.1), at(2.1));
+  EXPECT_EQ(back.diag.neighbour.name, "r2");
+  EXPECT_TRUE(back.diag.team.dropped.empty());
+  EXPECT_TRUE(back.diag.team.obstacles.empty());
+  EXPECT_FALSE(c.dropped("r2"));
+}
+
+TEST(OrbitControllerTeam, ANeighbourStoppedAfterOrbitingIsDroppedAfterTheTimeout) {
+  OrbitController c(as_r1());
+  c.step(team_at(1.0, 1.0), at(1.0));  // r2 orbiting
+  for (double t = 1.1; t < 2.06; t += 0.05) {  // r2 says STOPPED from 1.1 s on, every step
+    const auto cmd = c.step(team_at(t, t, OrbitMode::kStopped), at(t));
+    EXPECT_EQ(cmd.diag.neighbour.name, "r2") << t;
+  }
+  const auto cmd = c.step(team_at(2.15, 2.15, OrbitMode::kStopped), at(2.15));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r3");
+  EXPECT_TRUE(contains(cmd.diag.team.note, "r2: stopped for 1.05 s (own_pose_stale)")) << cmd.diag.team.note;
+  // Orbiting again: back.
+  EXPECT_EQ(c.step(team_at(2.2, 2.2), at(2.2)).diag.neighbour.name, "r2");
+}
+
+TEST(OrbitControllerTeam, ANeighbourThatHasNotStartedYetIsNotDropped) {
+  // At start-up every robot is STOPPED (target never seen) until the estimate arrives; a robot
+  // that never moved is not dropped for it, however long — only for silence.
+  OrbitController c(as_r1());
+  for (double t = 1.0; t < 6.0; t += 0.5) {
+    EXPECT_EQ(c.step(team_at(t, t, OrbitMode::kStopped), at(t)).diag.neighbour.name, "r2") << t;
+  }
+  EXPECT_EQ(c.step(team_at(7.1, 6.0, OrbitMode::kStopped), at(7.1)).diag.neighbour.name, "r3");  // silent 1.1 s
+}
+
+TEST(OrbitControllerTeam, NeverHeardFromIsPairedOnItsPoseAloneAndFutureStatesAreNotHeard) {
+  OrbitController c(as_r1());
+  OrbitInputs in = team_at(1.0, 1.0);
+  in.neighbour_states.clear();
+  EXPECT_EQ(c.step(in, at(1.0)).diag.neighbour.name, "r2");
+  in = team_at(9.0, 9.0);
+  in.neighbour_states.clear();
+  EXPECT_EQ(c.step(in, at(9.0)).diag.neighbour.name, "r2");  // never dropped: seed 000's behaviour
+  // A state stamped 0.5 s ahead (> 0.2 s tolerance) is not taken: r2 stays "never heard" and is
+  // not dropped 1.5 s later for a silence it never began.
+  in = team_at(10.0, 10.5);
+  EXPECT_EQ(c.step(in, at(10.0)).diag.neighbour.name, "r2");
+  in = team_at(11.5, 10.5);
+  in.neighbour_states.erase("r2");
+  const auto cmd = c.step(in, at(11.5));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r2");
+  EXPECT_TRUE(cmd.diag.team.dropped.empty());
+}
+
+TEST(OrbitControllerTeam, ADroppedAPrioriNeighbourFallsBackToTheClosest) {
+  OrbitOptions o = as_r1();
+  o.neighbour_name = "r2";
+  OrbitController c(o);
+  EXPECT_EQ(c.step(team_at(1.0, 1.0), at(1.0)).diag.neighbour.name, "r2");
+  const auto cmd = c.step(team_at(2.5, 1.0), at(2.5));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r3");
+  EXPECT_TRUE(contains(cmd.diag.neighbour.note, "a priori neighbour \"r2\" dropped; closest")) << cmd.diag.neighbour.note;
+}
+
+TEST(OrbitControllerTeam, AStalePoseIsAnObstacleWhenItsRobotSaysStoppedOrNothing) {
+  OrbitController c(as_r1());
+  OrbitInputs in = team_at(5.0, 5.0, OrbitMode::kStopped);
+  in.neighbours["r2"].stamp = at(3.0);  // 2 s old: not usable for pairing
+  auto cmd = c.step(in, at(5.0));
+  EXPECT_EQ(cmd.diag.neighbour.name, "r3");
+  EXPECT_EQ(cmd.diag.team.obstacles, std::vector<std::string>{"r2"});
+  EXPECT_TRUE(cmd.diag.team.dropped.empty());
+  in.neighbour_states["r2"] = said(OrbitMode::kOrbiting, 5.05);  // moving: its old position is not where it is
+  EXPECT_TRUE(c.step(in, at(5.05)).diag.team.obstacles.empty());
+  in.neighbour_states.erase("r2");
+  OrbitController fresh(as_r1());
+  EXPECT_EQ(fresh.step(in, at(5.05)).diag.team.obstacles, std::vector<std::string>{"r2"});
+}
+
+TEST(OrbitControllerTeam, ADroppedRobotAheadOnTheOrbitIsPassedOutside) {
+  // r2 on the orbit circle 45° ahead (polar −45°), silent since 1.0 s: at 2.1 s it is dropped and
+  // the orbit is raised to its distance from the target (d̂) plus 0.7 m; eq. 2 with d_T = d̂ and
+  // d̂' = d̂ + 0.7: ρ = 2·(1 − (d̂ + 0.7)/d̂) = −0.729 — the robot heads outward (clamped to the FOV).
+  OrbitController c(as_r1());
+  const double a = deg_to_rad(-45.0);
+  auto in = [&](double t, double r2_said) {
+    OrbitInputs x = on_axis(d_hat(), at(t));
+    x.neighbours["r2"] = StampedPose2D{{d_hat() * std::cos(a), d_hat() * std::sin(a), a + kPi / 2}, at(t)};
+    x.neighbour_states["r2"] = said(OrbitMode::kOrbiting, r2_said);
+    return x;
+  };
+  const auto live = c.step(in(1.0, 1.0), at(1.0));
+  EXPECT_NEAR(live.diag.rho, 0.0, 1e-9);
+  EXPECT_TRUE(live.diag.team.shifted_by.empty());
+  const auto cmd = c.step(in(2.1, 1.0), at(2.1));
+  EXPECT_EQ(cmd.diag.team.shifted_by, "r2");
+  EXPECT_NEAR(cmd.diag.team.orbit_shift_m, 0.7, 1e-9);
+  EXPECT_NEAR(cmd.diag.desired_distance_m, d_hat(), 1e-9);  // eq. 3 itself is unchanged
+  EXPECT_NEAR(cmd.diag.rho, 2.0 * (1.0 - (d_hat() + 0.7) / d_hat()), 1e-9);
+  EXPECT_EQ(cmd.diag.clamp, FovClamp::kLower);  // outward, as far as keeps the target in view
+  EXPECT_EQ(cmd.diag.neighbour.name, "");       // nobody left to pair with: nominal speed
+  EXPECT_TRUE(contains(cmd.detail, "passing r2 outside (+0.70 m)")) << cmd.detail;
+}
+
+TEST(OrbitControllerTeam, BrakesForARobotInThePathAndStopsAtTheStopDistance) {
+  // A robot straight ahead at 0.65 m never lets the command exceed 0.5 · 0.05/0.25 = 0.1 m/s (Table
+  // I alone would give 0.2: too close behind it); at 0.6 m the robot stays stopped; at 1.2 m it
+  // does not brake (Table I speeds it up to 0.4 m/s).
+  auto run = [](double ahead_m) {
+    OrbitController c(as_r1());
+    OrbitCommand cmd;
+    for (int k = 0; k <= 60; ++k) {  // 3 s at 20 Hz
+      const double t = 1.0 + 0.05 * k;
+      OrbitInputs in = on_axis(d_hat(), at(t));
+      in.neighbours["r2"] = StampedPose2D{{ahead_m, -d_hat(), 0.0}, at(t)};
+      in.neighbour_states["r2"] = said(OrbitMode::kOrbiting, t);
+      cmd = c.step(in, at(t));
+      EXPECT_LE(cmd.v_mps, ahead_m < 1.0 ? 0.5 * std::max(0.0, ahead_m - 0.6) / 0.25 + 1e-12 : 0.5) << k;
+    }
+    return cmd;
+  };
+  const auto near = run(0.65);
+  EXPECT_NEAR(near.v_mps, 0.1, 1e-9);
+  EXPECT_EQ(near.diag.team.limited_by, "r2");
+  EXPECT_TRUE(contains(near.detail, "braking for r2 (0.10 m/s)")) << near.detail;
+  EXPECT_EQ(run(0.6).v_mps, 0.0);
+  const auto far = run(1.2);
+  EXPECT_TRUE(far.diag.team.limited_by.empty());
+  EXPECT_GT(far.v_mps, 0.35);
+}
+
+TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
+  OrbitOptions o;
+  o.neighbour_timeout_s = 0.0;
+  o.obstacle_stop_m = -1.0;
+  o.obstacle_lookahead_rad = 4.0;
+  try {
+    o.validate();
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(contains(what, "orbit_controller.neighbour_timeout_s = 0: must be > 0")) << what;
+    EXPECT_TRUE(contains(what, "orbit_controller.obstacle_stop_m = -1: must be > 0")) << what;
+    EXPECT_TRUE(contains(what, "orbit_controller.obstacle_lookahead_rad = 4")) << what;
+  }
 }
 
 // ---- options ----

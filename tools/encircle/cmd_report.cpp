@@ -1,6 +1,7 @@
 // encircle report RUN_DIR: writes RUN_DIR/report.html from metrics.csv and summary.json and prints
 // the summary with the paper's success criteria (seed 000 §IV-C), pass/fail per criterion. A stereo
 // NBV run (RUN_DIR/stereo_metrics.csv, whose report stereo_metrics wrote): issue 11's goals.
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -37,6 +38,15 @@ void setup(CLI::App& root, int& exit_code) {
       const auto path = encircle::metrics::write_report(*dir);
       const auto summary = encircle::metrics::read_summary_json(*dir + "/summary.json");
       const auto results = encircle::metrics::evaluate_success(summary, encircle::metrics::SuccessCriteria{});
+      for (const auto& e : summary.dropouts) {
+        std::cout << "dropout: " << e.robot << " (host " << e.host << ") silent from " << e.time_s << " s"
+                  << (std::isnan(e.rejoined_s) ? std::string(", never back")
+                                               : ", back at " + std::to_string(e.rejoined_s) + " s")
+                  << ": criteria judged on the remaining team (whole team: min robot-robot "
+                  << summary.min_robot_robot_distance_m << " m, mean |ratio error| " << summary.errors.ratio.mean
+                  << ", max |neighbour error| " << encircle::rad_to_deg(summary.errors.neighbour_rad.max)
+                  << " deg, >= 2 cameras " << 100.0 * summary.frac_time_target_seen_by_2plus << " %)\n";
+      }
       std::cout << encircle::metrics::format_criteria_table(results);
       std::cout << "duration " << summary.duration_s << " s simulated, " << summary.realtime_factor
                 << "x real time\nreport: " << path << "\n";

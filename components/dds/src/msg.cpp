@@ -5,7 +5,7 @@
 
 namespace encircle::dds {
 namespace {
-const std::array<const dds_topic_descriptor_t*, 44> kAll = {
+const std::array<const dds_topic_descriptor_t*, 45> kAll = {
     &builtin_interfaces_msg_dds__Time__desc, &builtin_interfaces_msg_dds__Duration__desc,
     &std_msgs_msg_dds__Header__desc, &geometry_msgs_msg_dds__Point__desc,
     &geometry_msgs_msg_dds__Vector3__desc, &geometry_msgs_msg_dds__Quaternion__desc,
@@ -20,7 +20,7 @@ const std::array<const dds_topic_descriptor_t*, 44> kAll = {
     &encircle_msg_MapPoints_desc, &encircle_msg_DynamicPoints_desc, &encircle_msg_TargetEstimate_desc,
     &encircle_msg_CameraSlamState_desc, &encircle_msg_SlamStatus_desc, &encircle_msg_StereoTarget_desc,
     &encircle_msg_StereoObservation_desc, &encircle_msg_StereoObservations_desc, &encircle_msg_StereoTargets_desc,
-    &encircle_msg_PanCommand_desc, &encircle_msg_PanState_desc, &encircle_msg_BaseState_desc, &encircle_msg_Counter_desc,
+    &encircle_msg_PanCommand_desc, &encircle_msg_PanState_desc, &encircle_msg_BaseState_desc, &encircle_msg_OrbitState_desc, &encircle_msg_Counter_desc,
     &encircle_msg_ComponentStatus_desc, &encircle_msg_RobotTruth_desc, &encircle_msg_GroundTruth_desc,
     &encircle_msg_FrameTruth_desc, &encircle_msg_ClockAck_desc, &encircle_msg_TopicCount_desc,
     &encircle_msg_LockstepTick_desc};

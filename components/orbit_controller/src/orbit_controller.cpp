@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "encircle/core/check.hpp"
+#include "encircle/orbit_controller/keep_off.hpp"
 
 namespace encircle::orbit_controller {
 
@@ -74,6 +75,13 @@ void OrbitOptions::validate() const {
   c.gt("target_deadline_s", target_deadline_s, 0.0).finite("target_deadline_s", target_deadline_s);
   c.gt("neighbour_deadline_s", neighbour_deadline_s, 0.0).finite("neighbour_deadline_s", neighbour_deadline_s);
   c.ge("future_tolerance_s", future_tolerance_s, 0.0).finite("future_tolerance_s", future_tolerance_s);
+  c.gt("neighbour_timeout_s", neighbour_timeout_s, 0.0).finite("neighbour_timeout_s", neighbour_timeout_s);
+  c.ge("obstacle_clearance_m", obstacle_clearance_m, 0.0).finite("obstacle_clearance_m", obstacle_clearance_m);
+  c.ge("obstacle_lookahead_rad", obstacle_lookahead_rad, 0.0)
+      .le("obstacle_lookahead_rad", obstacle_lookahead_rad, bound(kPi, "pi"));
+  c.ge("obstacle_behind_rad", obstacle_behind_rad, 0.0).le("obstacle_behind_rad", obstacle_behind_rad, bound(kPi, "pi"));
+  c.gt("obstacle_stop_m", obstacle_stop_m, 0.0).finite("obstacle_stop_m", obstacle_stop_m);
+  c.ge("obstacle_slow_m", obstacle_slow_m, 0.0).finite("obstacle_slow_m", obstacle_slow_m);
   c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name", "must not be self_name",
             "both are \"" + neighbour_name + "\"");
   c.nested([&] { camera.validate("orbit_controller.camera"); });
@@ -112,6 +120,59 @@ void OrbitController::reset() {
   v_command_mps_ = 0.0;
   omega_command_rad_s_ = 0.0;
   current_neighbour_.clear();
+  team_.clear();
+  dropped_.clear();
+}
+
+bool OrbitController::pose_fresh(const StampedPose2D& sp, Time now) const {
+  const double age_s = to_seconds(now - sp.stamp);
+  return finite_pose(sp.pose) && age_s <= options_.neighbour_deadline_s && age_s >= -options_.future_tolerance_s;
+}
+
+void OrbitController::update_team(const OrbitInputs& inputs, Time now, TeamDiagnostics& team) {
+  const double timeout_s = options_.neighbour_timeout_s;
+  for (const auto& [name, st] : inputs.neighbour_states) {
+    if (name == options_.self_name) continue;
+    if (to_seconds(st.stamp - now) > options_.future_tolerance_s) continue;  // from the future: not heard
+    auto [it, first] = team_.try_emplace(name);
+    Member& m = it->second;
+    if (!first && st.stamp <= m.last_stamp) continue;  // nothing new
+    m.last_stamp = st.stamp;
+    if (st.mode != OrbitMode::kStopped) {
+      m.moved = true;
+      m.stopped_since.reset();
+    } else if (m.moved && !m.stopped_since) {
+      m.stopped_since = st.stamp;
+    }
+  }
+  dropped_.clear();
+  for (const auto& [name, m] : team_) {
+    const double silent_s = to_seconds(now - m.last_stamp);
+    std::string why;
+    if (silent_s > timeout_s) {
+      why = fmt::format("{}: silent for {:.2f} s (timeout {:.2f} s)", name, silent_s, timeout_s);
+    } else if (m.stopped_since && to_seconds(now - *m.stopped_since) > timeout_s) {
+      const auto st = inputs.neighbour_states.find(name);
+      why = fmt::format("{}: stopped for {:.2f} s ({})", name, to_seconds(now - *m.stopped_since),
+                        st == inputs.neighbour_states.end() ? "" : st->second.reason);
+    }
+    if (why.empty()) continue;
+    dropped_.insert(name);
+    team.dropped.push_back(name);
+    if (!team.note.empty()) team.note += "; ";
+    team.note += why;
+  }
+  // Obstacles: every dropped robot, and a robot whose pose went stale while it said STOPPED (or
+  // never said anything): both may still be physically where they were last seen.
+  for (const auto& [name, sp] : inputs.neighbours) {
+    if (name == options_.self_name || !finite_pose(sp.pose)) continue;
+    bool obstacle = dropped_.count(name) > 0;
+    if (!obstacle && !pose_fresh(sp, now)) {
+      const auto st = inputs.neighbour_states.find(name);
+      obstacle = st == inputs.neighbour_states.end() || st->second.mode == OrbitMode::kStopped;
+    }
+    if (obstacle) team.obstacles.push_back(name);
+  }
 }
 
 OrbitCommand OrbitController::stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag) {
@@ -153,7 +214,9 @@ void OrbitController::choose_neighbour(const OrbitInputs& inputs, const geometry
 
   const StampedPose2D* chosen = nullptr;
   std::string why;
-  if (!options_.neighbour_name.empty()) {
+  // An a priori neighbour that has dropped out of the team: the closest of the others instead.
+  const bool a_priori_dropped = !options_.neighbour_name.empty() && dropped_.count(options_.neighbour_name) > 0;
+  if (!options_.neighbour_name.empty() && !a_priori_dropped) {
     const auto it = inputs.neighbours.find(options_.neighbour_name);
     if (it == inputs.neighbours.end()) {
       nd.note = "a priori neighbour \"" + options_.neighbour_name + "\" not received";
@@ -170,7 +233,7 @@ void OrbitController::choose_neighbour(const OrbitInputs& inputs, const geometry
     double closest_m = std::numeric_limits<double>::infinity();
     const StampedPose2D* current = nullptr;
     for (const auto& [name, sp] : inputs.neighbours) {
-      if (name == options_.self_name || !usable(sp, why)) continue;
+      if (name == options_.self_name || dropped_.count(name) > 0 || !usable(sp, why)) continue;
       const double d = distance(sp);
       if (d < closest_m) {
         closest_m = d;
@@ -190,6 +253,7 @@ void OrbitController::choose_neighbour(const OrbitInputs& inputs, const geometry
       current_neighbour_ = closest_name;
       nd.note = "closest";
     }
+    if (a_priori_dropped) nd.note = "a priori neighbour \"" + options_.neighbour_name + "\" dropped; " + nd.note;
   }
   if (chosen == nullptr) return;
 
@@ -219,6 +283,7 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
     }
   }
   previous_now_ = now;
+  update_team(inputs, now, diag.team);
 
   // ---- freshness: STOP on anything missing, non-finite or stale ----
   if (!inputs.own) return stop(OrbitReason::kNoOwnPose, "no own pose received", diag);
@@ -287,9 +352,27 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
     diag.height_from_estimate = true;
   }
   diag.desired_distance_m = options_.desired_distance_m(diag.target_height_used_m);            // eq. 3
+  // Keep off a dropped robot (keep_off.hpp): pass it outside the orbit.
+  std::vector<Eigen::Vector2d> obstacles_m;
+  for (const auto& name : diag.team.obstacles) {
+    const auto& p = inputs.neighbours.at(name).pose;
+    obstacles_m.emplace_back(p.x_m, p.y_m);
+  }
+  double orbit_distance_m = diag.desired_distance_m;
+  if (!obstacles_m.empty()) {
+    const KeepOffShift shift = keep_off_desired_distance(
+        Eigen::Vector2d(own.x_m, own.y_m), target.position_world_m, obstacles_m, diag.desired_distance_m,
+        options_.obstacle_clearance_m, options_.obstacle_lookahead_rad, options_.obstacle_behind_rad,
+        options_.mount.yaw_offset_rad > 0.0 ? 1 : -1);
+    if (shift.obstacle >= 0) {
+      orbit_distance_m = shift.desired_distance_m;
+      diag.team.shifted_by = diag.team.obstacles[static_cast<std::size_t>(shift.obstacle)];
+      diag.team.orbit_shift_m = orbit_distance_m - diag.desired_distance_m;
+    }
+  }
   diag.predicted_ratio = options_.camera.fy_px() * diag.target_height_used_m /
                          (diag.distance_optical_m * options_.camera.height_px);
-  diag.rho = blend_weight(diag.desired_distance_m, diag.distance_optical_m, options_.rho_min, options_.rho_gain);  // eq. 2
+  diag.rho = blend_weight(orbit_distance_m, diag.distance_optical_m, options_.rho_min, options_.rho_gain);  // eq. 2
   diag.theta_desired_unclamped_rad = desired_yaw_rad(diag.theta_target_rad, diag.theta_orbit_rad, diag.rho);  // eq. 1
   const double half_width = 0.5 * options_.camera.horizontal_fov_rad() - options_.fov_margin_rad;
   const FovClampResult clamped = clamp_to_fov(diag.theta_desired_unclamped_rad, diag.theta_orbit_rad, half_width);
@@ -327,6 +410,25 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
   diag.speed_pid = speed_pid_.update(v_desired - v_command_mps_, dt_s);
   if (!diag.speed_pid.reset && dt_s > 0.0) v_command_mps_ += diag.speed_pid.output * dt_s;
   v_command_mps_ = std::clamp(v_command_mps_, options_.min_speed_mps, options_.max_speed_mps);
+  // Safety (keep_off.hpp): brake for any robot in the path — obstacles and live neighbours alike.
+  // Applied to the command itself, not through the speed smoothing: braking must not lag.
+  {
+    std::vector<Eigen::Vector2d> others_m = obstacles_m;
+    std::vector<std::string> names = diag.team.obstacles;
+    for (const auto& [name, sp] : inputs.neighbours) {
+      if (name == options_.self_name || dropped_.count(name) > 0 || !pose_fresh(sp, now)) continue;
+      if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+      others_m.emplace_back(sp.pose.x_m, sp.pose.y_m);
+      names.push_back(name);
+    }
+    const PathLimit limit =
+        path_speed_limit(own, others_m, options_.obstacle_stop_m, options_.obstacle_slow_m, options_.max_speed_mps);
+    if (limit.obstacle >= 0 && limit.speed_limit_mps < v_command_mps_) {
+      v_command_mps_ = limit.speed_limit_mps;  // below min_speed_mps too: braking wins
+      diag.team.limited_by = names[static_cast<std::size_t>(limit.obstacle)];
+      diag.team.speed_limit_mps = limit.speed_limit_mps;
+    }
+  }
   omega_command_rad_s_ = omega;
 
   OrbitCommand cmd;
@@ -338,6 +440,13 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
                                         target.position_world_m.x(), target.position_world_m.y())
                           : fmt::format("orbiting: d_T {:.2f} m (desired {:.2f} m), rule {}", diag.distance_optical_m,
                                         diag.desired_distance_m, to_string(diag.rule));
+  if (!diag.team.dropped.empty()) cmd.detail += "; dropped " + diag.team.note;
+  if (!diag.team.shifted_by.empty()) {
+    cmd.detail += fmt::format("; passing {} outside (+{:.2f} m)", diag.team.shifted_by, diag.team.orbit_shift_m);
+  }
+  if (!diag.team.limited_by.empty()) {
+    cmd.detail += fmt::format("; braking for {} ({:.2f} m/s)", diag.team.limited_by, diag.team.speed_limit_mps);
+  }
   cmd.diag = std::move(diag);
   return cmd;
 }

@@ -3,8 +3,16 @@
 //   reads  rt/<n>/pose           PoseWithCovarianceStamped (state) — each listed neighbour
 //   reads  rt/target/estimate    encircle::msg::TargetEstimate (state)
 //   writes rt/<robot>/cmd_vel    geometry_msgs/Twist (command)
+//   writes rt/<robot>/orbit/state encircle::msg::OrbitState (state) — every step, to the team
+//   reads  rt/<n>/orbit/state    encircle::msg::OrbitState (state) — each listed neighbour
 // Steps at rate_hz on the system clock; stale or missing inputs stop the robot (the core says why;
 // counted per reason as stopped_<reason>), and deactivation or an error publishes a zero command.
+// A neighbour silent or stopped for longer than neighbour_timeout_s is dropped from the pairing
+// and kept off (the core's team rules); the log says when, the counters team_dropped / obstacles
+// say how many, and rt/<robot>/orbit/state says which.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <map>
 
 #include "encircle/dds/convert.hpp"
@@ -96,6 +104,12 @@ class OrbitControllerComponent : public runtime::Component {
     d.param("pose_deadline_s", &Params::core, &OrbitOptions::pose_deadline_s, "s", "own pose older than this: stop");
     d.param("target_deadline_s", &Params::core, &OrbitOptions::target_deadline_s, "s", "target older than this: stop");
     d.param("neighbour_deadline_s", &Params::core, &OrbitOptions::neighbour_deadline_s, "s", "older neighbour poses unused");
+    d.param("neighbour_timeout_s", &Params::core, &OrbitOptions::neighbour_timeout_s, "s",
+            "a neighbour silent, or stopped after orbiting, longer than this leaves the team: not paired, kept off");
+    d.param("obstacle_clearance_m", &Params::core, &OrbitOptions::obstacle_clearance_m, "m",
+            "pass a dropped robot's last position this far outside (centre to centre)");
+    d.param("obstacle_stop_m", &Params::core, &OrbitOptions::obstacle_stop_m, "m",
+            "brake to stop this far (centre to centre) from any robot in the path");
     d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").validated_as("yaw_pid.kp");
     d.param_at<double>("yaw_ki", [](Params& p) -> double& { return p.core.yaw_pid.ki; }, "1/s^2", "yaw PID I").validated_as("yaw_pid.ki");
     d.param_at<double>("yaw_kd", [](Params& p) -> double& { return p.core.yaw_pid.kd; }, "1", "yaw PID D").validated_as("yaw_pid.kd");
@@ -109,11 +123,21 @@ class OrbitControllerComponent : public runtime::Component {
       }
       p.reads<msg::TargetEstimate>("target", o.target_topic, "state", "target estimate");
       p.writes<ros_msg::Twist>("cmd_vel", "rt/" + o.robot + "/cmd_vel", "command", "velocity command");
+      p.writes<msg::OrbitState>("orbit_state", "rt/" + o.robot + "/orbit/state", "state",
+                                "this controller's mode, neighbour and dropped robots, to its team");
+      for (const auto& n : o.neighbours) {
+        p.reads<msg::OrbitState>("orbit_state_" + n, "rt/" + n + "/orbit/state", "state",
+                                 "the state of " + n + "'s controller (team membership)");
+      }
     });
   }
 
   explicit OrbitControllerComponent(runtime::Context& ctx)
-      : ctx_(ctx), controller_(ctx.options<Options>().options()), cmd_(ctx.publisher<ros_msg::Twist>("cmd_vel")) {
+      : ctx_(ctx),
+        controller_(ctx.options<Options>().options()),
+        cmd_(ctx.publisher<ros_msg::Twist>("cmd_vel")),
+        state_(ctx.publisher<msg::OrbitState>("orbit_state")),
+        robot_(ctx.options<Options>().robot) {
     const auto& p = ctx.options<Options>();
     ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
         "pose", [this](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
@@ -124,6 +148,16 @@ class OrbitControllerComponent : public runtime::Component {
           "neighbour_" + n, [this, n](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
             inputs_.neighbours[n] = StampedPose2D{planar(m), dds::from_msg_time(m.header.stamp)};
           });
+      ctx.subscribe<msg::OrbitState>("orbit_state_" + n, [this, n](const msg::OrbitState& m,
+                                                                   const runtime::SampleMeta&) {
+        NeighbourState st;
+        st.mode = m.mode == encircle_msg_ORBIT_ORBITING     ? OrbitMode::kOrbiting
+                  : m.mode == encircle_msg_ORBIT_RECOVERING ? OrbitMode::kRecovering
+                                                            : OrbitMode::kStopped;
+        st.reason = std::string(dds::view(m.reason));
+        st.stamp = dds::from_msg_time(m.header.stamp);
+        inputs_.neighbour_states[n] = st;
+      });
     }
     ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
       TargetObservation t;
@@ -136,7 +170,10 @@ class OrbitControllerComponent : public runtime::Component {
     ctx.every(seconds_to_duration(1.0 / p.rate_hz), [this] { step(); }, "control");
   }
 
-  void on_deactivate() override { publish(0.0, 0.0); }
+  void on_deactivate() override {
+    publish(0.0, 0.0);
+    publish_state(OrbitMode::kStopped, "deactivated", {}, 0.0, 0.0);
+  }
   void on_error(const std::string&) override {
     try {
       publish(0.0, 0.0);
@@ -146,8 +183,23 @@ class OrbitControllerComponent : public runtime::Component {
 
  private:
   void step() {
-    const OrbitCommand c = controller_.step(inputs_, ctx_.clock().now());
+    const Time now = ctx_.clock().now();
+    const OrbitCommand c = controller_.step(inputs_, now);
     publish(c.v_mps, c.omega_rad_s);
+    publish_state(c.mode, to_string(c.reason), c, c.v_mps, c.omega_rad_s);
+    const TeamDiagnostics& team = c.diag.team;
+    if (team.dropped != last_dropped_) {
+      if (team.dropped.empty()) {
+        ctx_.log().info("team: every neighbour is back ({})", fmt::join(last_dropped_, ", "));
+      } else {
+        ctx_.log().info("team: dropped {}", team.note);
+      }
+      last_dropped_ = team.dropped;
+    }
+    ctx_.counter("team_dropped") = static_cast<double>(team.dropped.size());
+    ctx_.counter("obstacles") = static_cast<double>(team.obstacles.size());
+    if (!team.shifted_by.empty()) ++ctx_.counter("steps_passing_obstacle");
+    if (!team.limited_by.empty()) ++ctx_.counter("steps_braking");
     if (c.mode != last_mode_ || c.reason != last_reason_) {
       ctx_.log().info("{} ({}): {}", to_string(c.mode), to_string(c.reason), c.detail);
       last_mode_ = c.mode;
@@ -161,6 +213,27 @@ class OrbitControllerComponent : public runtime::Component {
     ctx_.counter("d_T_m") = c.diag.distance_optical_m;
   }
 
+  void publish_state(OrbitMode mode, std::string_view reason, const OrbitCommand& c, double v, double w) {
+    dds::Sample<msg::OrbitState> s;
+    dds::fill_header(s->header, ctx_.clock().now(), state_.next_seq(), "world");
+    dds::set_string(s->robot, robot_);
+    dds::set_string(s->host, ctx_.host());
+    s->mode = mode == OrbitMode::kOrbiting     ? encircle_msg_ORBIT_ORBITING
+              : mode == OrbitMode::kRecovering ? encircle_msg_ORBIT_RECOVERING
+                                               : encircle_msg_ORBIT_STOPPED;
+    dds::set_string(s->reason, reason);
+    dds::set_string(s->neighbour, c.diag.neighbour.name);
+    auto fill = [](auto& seq, const std::vector<std::string>& names) {
+      auto* buf = dds::resize_sequence(seq, static_cast<std::uint32_t>(names.size()));
+      for (std::size_t i = 0; i < names.size(); ++i) dds::set_string(buf[i], names[i]);
+    };
+    fill(s->dropped, c.diag.team.dropped);
+    fill(s->obstacles, c.diag.team.obstacles);
+    s->v_mps = v;
+    s->omega_rad_s = w;
+    state_.publish(*s);
+  }
+
   void publish(double v, double w) {
     ros_msg::Twist t{};
     t.linear.x = v;
@@ -171,7 +244,10 @@ class OrbitControllerComponent : public runtime::Component {
   runtime::Context& ctx_;
   OrbitController controller_;
   runtime::Publisher<ros_msg::Twist>& cmd_;
+  runtime::Publisher<msg::OrbitState>& state_;
+  std::string robot_;
   OrbitInputs inputs_;
+  std::vector<std::string> last_dropped_;
   OrbitMode last_mode_ = OrbitMode::kStopped;
   OrbitReason last_reason_ = OrbitReason::kNoOwnPose;
 };

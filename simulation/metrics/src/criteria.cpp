@@ -22,8 +22,10 @@ void SuccessCriteria::validate() const {
   c.throw_if_any();
 }
 
-std::vector<CriterionResult> evaluate_success(const Summary& s, const SuccessCriteria& c) {
+std::vector<CriterionResult> evaluate_success(const Summary& whole, const SuccessCriteria& c) {
   c.validate();
+  // After a dropout the criteria judge the team that remained (summary.hpp, Summary::team).
+  const Summary& s = whole.team ? *whole.team : whole;
   std::vector<CriterionResult> out;
   {
     // Never surrounded: the target was never seen by two cameras, the criterion fails.

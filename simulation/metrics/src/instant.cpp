@@ -163,7 +163,7 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
     const Eigen::Isometry3d T_world_camera = geometry::camera_pose_in_world(r.base_truth, o.mount);
     m.sees_whole_target =
         geometry::sees_whole_target(o.camera, T_world_camera, s.target_truth, o.target);
-    if (m.sees_whole_target) ++out.cameras_seeing_target;
+    if (m.sees_whole_target && r.in_team) ++out.cameras_seeing_target;
     m.yaw_error_rad = yaw_error_rad(T_world_camera, target_centre);
     m.ratio = geometry::target_image_height_px(o.camera, T_world_camera, s.target_truth, o.target) /
               o.camera.height_px;
@@ -171,6 +171,11 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
     m.target_distance_m = (xy(r.base_truth) - target_xy).norm();
     if (o.room) m.wall_distance_m = o.room->distance_to_walls_m(r.base_truth.x_m, r.base_truth.y_m);
 
+    if (!r.in_team) {  // out of the team: not judged (instant.hpp, RobotSnapshot::in_team)
+      m.yaw_error_rad = m.ratio = m.ratio_error = kNaN;
+      if (r.base_estimate) m.base_estimate = *r.base_estimate;
+      continue;
+    }
     // The system's belief: seed 000 Figs. 7-8 blue curves.
     if (r.base_estimate) {
       m.base_estimate = *r.base_estimate;
@@ -185,17 +190,28 @@ InstantMetrics compute_instant(const Snapshot& s, const MetricsOptions& o) {
   }
 
   // Neighbours: a priori assignment, else the closest robot by ground truth (seed 000 §III-B.3).
+  // A robot out of the team has none and is nobody's: an a priori neighbour that dropped out falls
+  // back to the closest robot of the team (as the controllers re-pair).
   for (std::size_t i = 0; i < n; ++i) {
     RobotMetrics& m = out.robots[i];
+    if (!s.robots[i].in_team) continue;
     std::size_t j = n;
-    if (auto it = o.neighbour_of.find(m.name); it != o.neighbour_of.end()) {
+    bool a_priori_out = false;
+    const auto it = o.neighbour_of.find(m.name);
+    if (it != o.neighbour_of.end()) {
       for (std::size_t k = 0; k < n; ++k) {
-        if (out.robots[k].name == it->second) j = k;
+        if (out.robots[k].name != it->second) continue;
+        if (s.robots[k].in_team) {
+          j = k;
+        } else {
+          a_priori_out = true;
+        }
       }
-    } else if (o.closest_neighbour_fallback) {
+    }
+    if (a_priori_out || (it == o.neighbour_of.end() && o.closest_neighbour_fallback)) {
       double best = std::numeric_limits<double>::infinity();
       for (std::size_t k = 0; k < n; ++k) {
-        if (k == i) continue;
+        if (k == i || !s.robots[k].in_team) continue;
         const double d = (xy(out.robots[k].base_truth) - xy(m.base_truth)).norm();
         if (d < best) best = d, j = k;
       }

@@ -6,8 +6,13 @@
 //         nor reference source in the manifest — the SLAM part of the summary is simply absent)
 // The SLAM's outputs are judged against the truth at their own stamps (slam.hpp, README-slam.md).
 // At the end of the run (deactivate) it writes run_dir/metrics.csv, summary.json and report.html.
+// reads rt/<r>/orbit/state for every robot (state; optional): a robot whose controller was heard
+// and then went silent has dropped out — summary.json marks it ("dropouts") and the criteria judge
+// the remaining team ("team"; recorder.hpp).
 // Bad input is counted on the status and skipped: poses_rejected (non-finite), truth_rejected
 // (a malformed ground-truth sample), truth_out_of_order (a stamp not after the previous one).
+#include <fmt/format.h>
+
 #include <cmath>
 #include <map>
 #include <optional>
@@ -96,6 +101,10 @@ class MetricsComponent : public runtime::Component {
         p.reads<ros_msg::PoseWithCovarianceStamped>("pose_" + r, "rt/" + r + "/pose", "state", "estimated pose of " + r);
       }
       p.reads<msg::TargetEstimate>("target", o.target_topic, "state", "target estimate");
+      for (const auto& r : o.robots) {
+        p.reads<msg::OrbitState>("orbit_state_" + r, "rt/" + r + "/orbit/state", "state",
+                                 "the orbit controller of " + r + " (optional: dropouts)");
+      }
       p.reads<msg::DynamicPoints>("dynamic_points", "rt/slam/dynamic_points", "state",
                                   "SLAM dynamic points (optional: judged against the target)");
       p.reads<msg::MapPoints>("map_points", "rt/slam/map_points", "state",
@@ -119,6 +128,11 @@ class MetricsComponent : public runtime::Component {
             poses_[r] = pose;
             recorder_.add_slam_pose(r, dds::from_msg_time(m.header.stamp), pose);
           });
+    }
+    for (const auto& r : ctx.options<Options>().robots) {
+      ctx.subscribe<msg::OrbitState>("orbit_state_" + r, [this, r](const msg::OrbitState& m, const runtime::SampleMeta&) {
+        recorder_.add_orbit_state(r, std::string(dds::view(m.host)), dds::from_msg_time(m.header.stamp));
+      });
     }
     ctx.subscribe<msg::DynamicPoints>("dynamic_points", [this](const msg::DynamicPoints& m, const runtime::SampleMeta&) {
       recorder_.add_dynamic_points(dds::from_msg_time(m.header.stamp), positions(m.points));
@@ -167,7 +181,13 @@ class MetricsComponent : public runtime::Component {
     // A malformed truth sample (non-finite pose, a robot set other than the first sample's, a
     // bad name) is counted and skipped, never fatal: the run's metrics go on from the good ones.
     try {
+      const std::size_t dropouts = recorder_.dropouts().size();
       if (recorder_.add(s)) {
+        for (std::size_t i = dropouts; i < recorder_.dropouts().size(); ++i) {
+          const auto& e = recorder_.dropouts()[i];
+          ctx_.log().info("dropout: {} (host {}) silent since {:.2f} s", e.robot, e.host, e.time_s);
+          ++ctx_.counter("dropouts");
+        }
         if (!first_sim_) {
           first_sim_ = s.stamp;
           first_wall_ = wall;
@@ -192,6 +212,10 @@ class MetricsComponent : public runtime::Component {
     const Summary summary = recorder_.write(ctx_.run_dir(), rtf);
     ctx_.log().info("wrote {}/metrics.csv and summary.json ({} samples, {:.1f} s simulated, {:.1f}x real time)",
                     ctx_.run_dir(), recorder_.samples().size(), sim, rtf);
+    for (const auto& e : summary.dropouts) {
+      ctx_.log().info("dropout of {} (host {}) at {:.2f} s{}: criteria judged on the remaining team", e.robot, e.host,
+                      e.time_s, std::isnan(e.rejoined_s) ? "" : fmt::format(", rejoined at {:.2f} s", e.rejoined_s));
+    }
     if (summary.slam.evaluated) {
       ctx_.log().info("SLAM vs ground truth: ATE {:.3f} m, max |scale ratio - 1| {:.4f}, dynamic precision {:.3f}, "
                       "recall {:.3f} ({} poses, {} point frames, {} unmatched samples)",

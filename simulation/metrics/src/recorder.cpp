@@ -1,5 +1,6 @@
 #include "encircle/metrics/recorder.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "encircle/core/check.hpp"
@@ -38,8 +39,61 @@ bool MetricsRecorder::add(const Snapshot& snapshot) {
     }
   }
   samples_.push_back(std::move(m));
+  snapshots_.push_back(snapshot);
   slam_.add_truth(snapshot);
+  for (auto& [robot, h] : heard_) {
+    if (h.out || !(to_seconds(snapshot.stamp - h.last) > summary_options_.dropout_timeout_s))
+      continue;
+    h.out = true;
+    dropouts_.push_back({robot, h.host, h.last.seconds(), snapshot.stamp.seconds(), kNaN});
+  }
   return true;
+}
+
+void MetricsRecorder::add_orbit_state(const std::string& robot, const std::string& host,
+                                      Time stamp) {
+  auto [it, first] = heard_.try_emplace(robot, Heard{host, stamp, false});
+  Heard& h = it->second;
+  if (first) return;
+  if (h.out) {  // back: the open dropout of this robot ends here
+    for (auto e = dropouts_.rbegin(); e != dropouts_.rend(); ++e) {
+      if (e->robot == robot && std::isnan(e->rejoined_s)) {
+        e->rejoined_s = stamp.seconds();
+        break;
+      }
+    }
+    h.out = false;
+  }
+  if (stamp > h.last) h.last = stamp;
+  h.host = host;
+}
+
+void MetricsRecorder::summarize_team(Summary& s) const {
+  s.dropouts.clear();
+  s.team.reset();
+  if (snapshots_.empty()) return;
+  const double end_s = snapshots_.back().stamp.seconds();
+  for (const auto& e : dropouts_) {
+    if (std::isnan(e.rejoined_s) && end_s - e.time_s <= 2.0 * summary_options_.dropout_timeout_s)
+      continue;
+    s.dropouts.push_back(e);
+  }
+  if (s.dropouts.empty()) return;
+  std::vector<InstantMetrics> team;
+  team.reserve(snapshots_.size());
+  for (Snapshot snap : snapshots_) {
+    const double t = snap.stamp.seconds();
+    for (auto& r : snap.robots) {
+      for (const auto& e : s.dropouts) {
+        if (e.robot == r.name && t >= e.time_s && (std::isnan(e.rejoined_s) || t < e.rejoined_s))
+          r.in_team = false;
+      }
+    }
+    team.push_back(compute_instant(snap, metrics_));
+  }
+  auto t = std::make_shared<Summary>(
+      summarize(make_table(team), metrics_, summary_options_, s.realtime_factor));
+  s.team = std::move(t);
 }
 
 const InstantMetrics& MetricsRecorder::last() const {
@@ -54,6 +108,7 @@ MetricsTable MetricsRecorder::table() const {
 Summary MetricsRecorder::summary(double realtime_factor) const {
   Summary s = summarize(table(), metrics_, summary_options_, realtime_factor);
   s.slam = summarize_slam(slam_, s.robots, s.settle_time_s);
+  summarize_team(s);
   return s;
 }
 
@@ -61,6 +116,7 @@ Summary MetricsRecorder::write(const std::string& run_dir, double realtime_facto
   const MetricsTable t = table();
   Summary s = summarize(t, metrics_, summary_options_, realtime_factor);
   s.slam = summarize_slam(slam_, s.robots, s.settle_time_s);
+  summarize_team(s);
   write_metrics_csv(run_dir + "/metrics.csv", t);
   write_summary_json(run_dir + "/summary.json", s);
   return s;

@@ -402,6 +402,14 @@ std::string render_report_html(const MetricsTable& table, const Summary& s, cons
                     : std::to_string(failed) + " of " + std::to_string(results.size()) +
                           " success criteria not met") +
        "</div>\n";
+  for (const auto& e : s.dropouts) {  // issue 13: the criteria above judge the remaining team
+    h += "<p class=\"sub\">dropout: <b>" + svg::escape(e.robot) + "</b> (host " +
+         svg::escape(e.host) + ") silent from " + svg::escape(fixed(e.time_s, 2, " s")) +
+         (std::isnan(e.rejoined_s) ? std::string(", never back")
+                                   : ", back at " + svg::escape(fixed(e.rejoined_s, 2, " s"))) +
+         " — the success criteria judge the remaining team; the summary below is the whole "
+         "team's</p>\n";
+  }
 
   // Criteria and headline numbers side by side.
   h += "<div class=\"row\"><div class=\"col\">" + section("Success criteria", "") +

@@ -86,7 +86,9 @@ void SummaryOptions::validate() const {
       .ge("surround_hold_s", surround_hold_s, 0.0)
       .finite("surround_hold_s", surround_hold_s)
       .gt("neighbour_band_rad", neighbour_band_rad, 0.0)
-      .lt("neighbour_band_rad", neighbour_band_rad, bound(kPi, "pi"));
+      .lt("neighbour_band_rad", neighbour_band_rad, bound(kPi, "pi"))
+      .gt("dropout_timeout_s", dropout_timeout_s, 0.0)
+      .finite("dropout_timeout_s", dropout_timeout_s);
   c.throw_if_any();
 }
 

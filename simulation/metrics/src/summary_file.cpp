@@ -1,7 +1,9 @@
 // summary.json: write and read (files.hpp). The key lists below are the file's schema: one
 // visitor per object lists its numeric keys in file order, used by the writer and the reader.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "encircle/io/json.hpp"
@@ -35,6 +37,14 @@ constexpr const char* kSlamRule =
     "slam_floor_margin_m, "
     "summed over dynamic-point samples while the target moves (null without rt/slam/map_points); "
     "see simulation/metrics/README-slam.md";
+
+constexpr const char* kDropoutRule =
+    "a robot whose orbit controller (rt/<r>/orbit/state) was heard and then silent for longer than "
+    "dropout_timeout_s dropped out at its last state (time_s) until heard again (rejoined_s); one "
+    "within 2 x dropout_timeout_s of the end is the run's shutdown, not reported. The top-level "
+    "figures are the whole team's; 'team' has the same figures with each dropped robot out from "
+    "time_s to rejoined_s: not a camera seeing the target, nobody's neighbour, its own errors not "
+    "judged, but still in the closest approaches. The success criteria judge 'team'";
 
 // Each visitor calls f(key, value, required) for every numeric field of one object, in file
 // order; S is const for the writer. `required` keys must be present in a file.
@@ -248,6 +258,36 @@ std::string summary_to_json(const Summary& s) {
     per_robot[r.name] = std::move(jr);
   }
   doc["per_robot"] = std::move(per_robot);
+  if (!s.dropouts.empty()) {
+    Json events = Json::array();
+    for (const auto& e : s.dropouts) {
+      Json je = Json::object();
+      je["robot"] = e.robot;
+      je["host"] = e.host;
+      je["time_s"] = io::json_number(e.time_s);
+      je["detected_s"] = io::json_number(e.detected_s);
+      je["rejoined_s"] = io::json_number(e.rejoined_s);
+      events.push_back(std::move(je));
+    }
+    doc["dropouts"] = std::move(events);
+    doc["dropout_rule"] = kDropoutRule;
+    if (s.team) {
+      const Summary& t = *s.team;
+      Json team = Json::object();
+      team["num_samples"] = t.num_samples;
+      team["target_path_completed"] = t.target_path_completed;
+      summary_numbers(t, Put{team});
+      Json team_robots = Json::object();
+      for (const auto& r : t.per_robot) {
+        Json jr = Json::object();
+        jr["neighbour"] = r.neighbour;
+        robot_numbers(r, Put{jr});
+        team_robots[r.name] = std::move(jr);
+      }
+      team["per_robot"] = std::move(team_robots);
+      doc["team"] = std::move(team);
+    }
+  }
   return io::to_text(doc);
 }
 
@@ -330,6 +370,51 @@ Summary parse_summary_json(std::string_view text, const std::string& source) {
       slam_robot_numbers(sr, rd.numbers(r, where));
       s.slam.per_robot.push_back(std::move(sr));
     }
+  }
+  if (const Json* events = rd.member(doc, "dropouts", false, "summary")) {
+    if (!events->is_array())
+      rd.fail("'dropouts' must be an array, not " + std::string(events->type_name()));
+    for (const auto& je : *events) {
+      rd.object(je, "'dropouts[]'");
+      DropoutEvent e;
+      e.robot = rd.string(*rd.member(je, "robot", true, "dropouts[]"), "dropouts[].robot");
+      e.host = rd.string(*rd.member(je, "host", true, "dropouts[]"), "dropouts[].host");
+      e.time_s = rd.number(*rd.member(je, "time_s", true, "dropouts[]"), "dropouts[].time_s");
+      if (const Json* v = rd.member(je, "detected_s", false, "dropouts[]"))
+        e.detected_s = rd.number(*v, "dropouts[].detected_s");
+      if (const Json* v = rd.member(je, "rejoined_s", false, "dropouts[]"))
+        e.rejoined_s = rd.number(*v, "dropouts[].rejoined_s");
+      s.dropouts.push_back(std::move(e));
+    }
+  }
+  if (const Json* jt = rd.member(doc, "team", false, "summary")) {
+    rd.object(*jt, "'team'");
+    auto t = std::make_shared<Summary>();
+    t->robots = s.robots;
+    t->config = s.config;
+    if (const Json* v = rd.member(*jt, "num_samples", false, "team")) {
+      t->num_samples = static_cast<std::size_t>(std::max(0.0, rd.number(*v, "team.num_samples")));
+    }
+    if (const Json* v = rd.member(*jt, "target_path_completed", false, "team")) {
+      t->target_path_completed = rd.boolean(*v, "team.target_path_completed");
+    }
+    summary_numbers(*t, rd.numbers(*jt, "team"));
+    if (const Json* pr = rd.member(*jt, "per_robot", false, "team")) {
+      rd.object(*pr, "'team.per_robot'");
+      for (const auto& name : s.robots) {
+        const std::string where = "team.per_robot." + name;
+        const Json* r = rd.member(*pr, name, false, "team.per_robot");
+        if (r == nullptr) continue;
+        rd.object(*r, "'" + where + "'");
+        RobotSummary rs;
+        rs.name = name;
+        if (const Json* nb = rd.member(*r, "neighbour", false, where))
+          rs.neighbour = rd.string(*nb, where + ".neighbour");
+        robot_numbers(rs, rd.numbers(*r, where));
+        t->per_robot.push_back(std::move(rs));
+      }
+    }
+    s.team = std::move(t);
   }
   return s;
 }

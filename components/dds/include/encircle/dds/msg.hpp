@@ -56,6 +56,7 @@ using StereoTargets = encircle_msg_StereoTargets;
 using PanCommand = encircle_msg_PanCommand;
 using PanState = encircle_msg_PanState;
 using BaseState = encircle_msg_BaseState;
+using OrbitState = encircle_msg_OrbitState;
 using Counter = encircle_msg_Counter;
 using ComponentStatus = encircle_msg_ComponentStatus;
 using RobotTruth = encircle_msg_RobotTruth;
@@ -102,6 +103,7 @@ ENCIRCLE_DDS_TYPE(encircle_msg_StereoTargets)
 ENCIRCLE_DDS_TYPE(encircle_msg_PanCommand)
 ENCIRCLE_DDS_TYPE(encircle_msg_PanState)
 ENCIRCLE_DDS_TYPE(encircle_msg_BaseState)
+ENCIRCLE_DDS_TYPE(encircle_msg_OrbitState)
 ENCIRCLE_DDS_TYPE(encircle_msg_Counter)
 ENCIRCLE_DDS_TYPE(encircle_msg_ComponentStatus)
 ENCIRCLE_DDS_TYPE(encircle_msg_RobotTruth)

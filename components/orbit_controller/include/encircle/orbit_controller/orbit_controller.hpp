@@ -40,6 +40,12 @@
 ///  non-finite,
 ///    older than its deadline or stamped in the future beyond future_tolerance_s, or the target was
 ///    never seen. `reason` and `detail` say which.
+/// Team (issue 13; not in seed 000, whose robots never drop out): each step first judges the
+/// neighbours from their own states (OrbitInputs::neighbour_states): one silent, or STOPPED after
+/// it had orbited, for longer than neighbour_timeout_s is out of the team — not paired by Table I
+/// (the closest-neighbour rule chooses among the others), and kept off as an obstacle at its last
+/// known position (keep_off.hpp: d̂_T raised to pass it outside; a path check brakes for any robot
+/// in the way). Heard and moving again, it is paired again. Said in TeamDiagnostics and `detail`.
 /// Time: Δt = now − previous step's now. Δt ≤ 0 integrates nothing; a step back in time or a gap
 /// longer than the PIDs' max_dt_s resets their memory.
 #include <Eigen/Core>
@@ -47,7 +53,9 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/time.hpp"
@@ -76,11 +84,26 @@ struct TargetObservation {
   Time stamp;  ///< when the estimate was produced (its header stamp), not when the target was last seen
 };
 
+/// Controller mode.
+enum class OrbitMode : std::uint8_t { kOrbiting, kRecovering, kStopped };
+/// "ORBITING", "RECOVERING", "STOPPED".
+const char* to_string(OrbitMode m);
+
+/// What a neighbour's orbit controller last said about itself (rt/<n>/orbit/state, every step).
+struct NeighbourState {
+  OrbitMode mode = OrbitMode::kStopped;
+  std::string reason;  ///< its OrbitReason as text ("own_pose_stale"), for the diagnostics
+  Time stamp;          ///< the time of its control step
+};
+
 /// Everything one step() reads.
 struct OrbitInputs {
   std::optional<StampedPose2D> own;                  ///< this robot's pose (nullopt: none received yet)
   std::optional<TargetObservation> target;           ///< latest target estimate (nullopt: none received)
   std::map<std::string, StampedPose2D> neighbours;   ///< other robots by name (self is skipped by self_name)
+  /// The neighbours' own states by name. A neighbour that never appears here (a robot without
+  /// this controller, a test that feeds poses only) is paired on its pose alone, as in seed 000.
+  std::map<std::string, NeighbourState> neighbour_states;
 };
 
 /// Options of OrbitController; units in the names. Defaults reproduce the SFU experiment (seed 000
@@ -131,6 +154,33 @@ struct OrbitOptions {
   double neighbour_deadband_m = 0.05;
   double neighbour_ramp_m = 0.15;                 ///< full ±speed_adjust this far beyond the deadband
   double neighbour_switch_hysteresis_m = 0.1;     ///< closest mode: switch only to a robot closer by this
+  // ---- dropout: team membership and keep-off (not in seed 000, whose robots never drop out) ----
+  /// A neighbour whose state (OrbitInputs::neighbour_states) has not been heard for longer than
+  /// this (its host gone, its link cut), or that has said STOPPED for longer than this after it
+  /// had been orbiting, is dropped from the team: Table I's closest-neighbour rule (seed 000
+  /// §III-B.3) pairs among the others only (an a priori neighbour that is dropped falls back to
+  /// the closest), and its last known position becomes an obstacle. Fresh and moving again: it is
+  /// back in the team and paired again. 1 s: 20 control steps of silence, twice the `state` QoS
+  /// deadline (500 ms), so one late or lost sample never drops a robot.
+  double neighbour_timeout_s = 1.0;
+  /// Obstacles (dropped robots, and robots whose pose is older than neighbour_deadline_s while
+  /// they say STOPPED or were never heard from: they may still be physically there) are passed on
+  /// the outside: while one lies within obstacle_lookahead_rad ahead on the orbit (angle about the
+  /// target, in the direction of travel) or obstacle_behind_rad behind, and within
+  /// obstacle_clearance_m of the orbit circle, d̂_T is raised to its distance from the target plus
+  /// this clearance (centre to centre). Outside, because inside the target's image would outgrow
+  /// the frame (ratio 0.6·1.92/1.2 ≈ 0.96 at 0.7 m in).
+  double obstacle_clearance_m = 0.7;
+  /// 100° ≈ 3.4 m of orbit ≈ 11 s at 0.3 m/s: the FOV clamp limits the radial speed to
+  /// v·sin(16.5°) ≈ 0.085 m/s, so the robot needs ≈ 8 s to move out by obstacle_clearance_m.
+  double obstacle_lookahead_rad = deg_to_rad(100.0);
+  double obstacle_behind_rad = deg_to_rad(25.0);   ///< keep the shifted orbit until this far past it
+  /// Safety, against every robot's last known position (obstacles and live neighbours): the
+  /// forward speed is limited so that the robot stops with its path obstacle_stop_m (centre to
+  /// centre) from a robot in its way, ramping down over obstacle_slow_m before that. It never
+  /// binds in the paper's orbits (robots ≥ 0.88 m apart: path gap ≥ 0.28 m > obstacle_slow_m).
+  double obstacle_stop_m = 0.6;
+  double obstacle_slow_m = 0.25;
   // ---- freshness ----
   double pose_deadline_s = 0.5;                   ///< own pose older than this: STOP
   double target_deadline_s = 1.0;                 ///< target estimate older than this: STOP
@@ -157,11 +207,6 @@ struct OrbitOptions {
   /// d̂_T for target height `height_m` (eq. 3).
   double desired_distance_m(double height_m) const;
 };
-
-/// Controller mode.
-enum class OrbitMode : std::uint8_t { kOrbiting, kRecovering, kStopped };
-/// "ORBITING", "RECOVERING", "STOPPED".
-const char* to_string(OrbitMode m);
 
 /// Why the controller is in its mode.
 enum class OrbitReason : std::uint8_t {
@@ -193,6 +238,18 @@ struct NeighbourDiagnostics {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// The team part of the diagnostics: who is out and what is kept off.
+struct TeamDiagnostics {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> dropped;    ///< neighbours out of the team now, by name
+  std::vector<std::string> obstacles;  ///< robots kept off (their last known positions)
+  std::string note;                    ///< why each is dropped ("r3: silent for 1.05 s")
+  std::string shifted_by;              ///< obstacle that raised d̂_T ("" none)
+  double orbit_shift_m = 0.0;          ///< d̂_T raised by this for the obstacle
+  std::string limited_by;              ///< robot in the path that limits the speed ("" none)
+  double speed_limit_mps = std::numeric_limits<double>::infinity();  ///< from the path check
+};
+
 /// Everything step() computed (NaN where not computed, e.g. when STOPPED early).
 struct OrbitDiagnostics {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -216,6 +273,7 @@ struct OrbitDiagnostics {
   double speed_desired_mps = kNaN;           ///< before smoothing
   TableIRule rule = TableIRule::kNoNeighbour;
   NeighbourDiagnostics neighbour;
+  TeamDiagnostics team;
   PidOutput yaw_pid;
   PidOutput speed_pid;
 };
@@ -238,14 +296,25 @@ class OrbitController {
 
   /// One control step at time `now` (the same clock as the input stamps).
   OrbitCommand step(const OrbitInputs& inputs, Time now);
-  /// Forgets the PIDs, the commanded speed and the chosen neighbour.
+  /// Forgets the PIDs, the commanded speed, the chosen neighbour and what it knew of its team.
   void reset();
   const OrbitOptions& options() const { return options_; }
+  /// True when `name` is out of the team as of the last step (OrbitOptions::neighbour_timeout_s).
+  bool dropped(const std::string& name) const { return dropped_.count(name) > 0; }
 
  private:
+  /// What the controller remembers of one neighbour's states.
+  struct Member {
+    Time last_stamp;                    ///< the newest state's stamp
+    bool moved = false;                 ///< it has been ORBITING or RECOVERING
+    std::optional<Time> stopped_since;  ///< first STOPPED state after it moved
+  };
+
   OrbitCommand stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag);
+  void update_team(const OrbitInputs& inputs, Time now, TeamDiagnostics& team);
   void choose_neighbour(const OrbitInputs& inputs, const geometry::Pose2D& own, Time now,
                         OrbitDiagnostics& diag);
+  bool pose_fresh(const StampedPose2D& sp, Time now) const;
 
   OrbitOptions options_;
   Pid yaw_pid_;
@@ -254,6 +323,8 @@ class OrbitController {
   double v_command_mps_ = 0.0;
   double omega_command_rad_s_ = 0.0;
   std::string current_neighbour_;
+  std::map<std::string, Member> team_;
+  std::set<std::string> dropped_;
 };
 
 }  // namespace encircle::orbit_controller

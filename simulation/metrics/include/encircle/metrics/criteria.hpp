@@ -32,7 +32,9 @@ struct CriterionResult {
   bool pass = false;
 };
 
-/// Evaluates every criterion, in a fixed order. A NaN measurement fails its criterion.
+/// Evaluates every criterion, in a fixed order. A NaN measurement fails its criterion. A run with
+/// dropouts is judged on its remaining team (Summary::team): every criterion is then about the
+/// robots still in the team, collisions with a dropped robot included.
 std::vector<CriterionResult> evaluate_success(const Summary& summary,
                                               const SuccessCriteria& criteria = {});
 /// True when every criterion passes (and there is at least one).

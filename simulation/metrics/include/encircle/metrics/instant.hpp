@@ -66,6 +66,11 @@ struct RobotSnapshot {
   std::optional<geometry::Pose2D>
       base_estimate;  ///< base pose as the robot believes it (rt/<r>/pose)
   std::optional<ControllerDiagnostics> controller;  ///< what its orbit controller reported
+  /// False: the robot has dropped out of the team (issue 13; summary.hpp "dropouts"). It still
+  /// counts in the closest approaches (it may be parked on the orbit: driving into it is a
+  /// collision), but not as a camera seeing the target nor as anyone's neighbour, and its own
+  /// orbit errors are NaN (not judged).
+  bool in_team = true;
 };
 
 /// Everything the metrics need at one instant.

@@ -7,6 +7,7 @@
 ///
 /// Threading: not thread-safe; call from one thread (the component's executor).
 #include <cstddef>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -44,6 +45,15 @@ class MetricsRecorder {
     slam_.add_static_map(stamp, std::move(points_in_world));
   }
   const SlamEvaluator& slam() const { return slam_; }
+  /// `robot`'s orbit controller said its state at `stamp` (rt/<r>/orbit/state), from `host`: the
+  /// robot is in the team. Heard once and then silent for longer than
+  /// SummaryOptions::dropout_timeout_s at a later snapshot, it has dropped out (a DropoutEvent
+  /// from its last stamp; heard again, it rejoined). A robot never heard from never drops out.
+  /// A dropout within 2 × dropout_timeout_s of the last snapshot is the run's own shutdown (hosts
+  /// stop one after another at the end of a wall-clock run) and is not reported.
+  void add_orbit_state(const std::string& robot, const std::string& host, Time stamp);
+  /// The dropouts seen so far (the shutdown rule applied at summary time only).
+  const std::vector<DropoutEvent>& dropouts() const { return dropouts_; }
 
   /// The most recent metrics; throws std::logic_error before the first add().
   const InstantMetrics& last() const;
@@ -63,7 +73,18 @@ class MetricsRecorder {
   MetricsOptions metrics_;
   SummaryOptions summary_options_;
   SlamEvaluator slam_;
+  /// The dropouts to report and the team's summary (Summary::team) from the stored snapshots.
+  void summarize_team(Summary& s) const;
+
+  struct Heard {
+    std::string host;
+    Time last;
+    bool out = false;
+  };
   std::vector<InstantMetrics> samples_;
+  std::vector<Snapshot> snapshots_;  ///< kept to judge the remaining team after a dropout
+  std::map<std::string, Heard> heard_;
+  std::vector<DropoutEvent> dropouts_;
   std::vector<std::string> robots_;
   std::size_t dropped_ = 0;
 };

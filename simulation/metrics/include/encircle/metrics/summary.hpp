@@ -23,6 +23,7 @@
 /// NaN statistics (nothing to average) are written as JSON null and read back as NaN.
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,9 @@ struct SummaryOptions {
   /// raise it if a brief two-camera glimpse during the approach should not start the clock).
   double surround_hold_s = 0.0;
   double neighbour_band_rad = deg_to_rad(10.0);  ///< band for neighbour_error_settle_time_s
+  /// A robot whose orbit controller (rt/<r>/orbit/state) has been heard and then is silent for
+  /// longer than this has dropped out (MetricsRecorder; the controllers' neighbour_timeout_s).
+  double dropout_timeout_s = 1.0;
   /// Throws InvalidArgument naming every broken field.
   void validate() const;
 };
@@ -129,6 +133,17 @@ struct RunConfig {
   bool closest_neighbour_fallback = true;
 };
 
+/// A robot that dropped out of the run: its orbit controller went silent (its host killed or
+/// left, its link cut; issue 13). Written into summary.json only when a run has one.
+struct DropoutEvent {
+  std::string robot;
+  std::string host;          ///< the manifest host its controller ran on
+  double time_s = kNaN;      ///< its last orbit state: when it left
+  double detected_s = kNaN;  ///< when it had been silent for SummaryOptions::dropout_timeout_s
+  double rejoined_s = kNaN;  ///< its first orbit state after it (NaN: it never came back)
+};
+
+struct Summary;
 /// summary.json.
 struct Summary {
   std::vector<std::string> robots;
@@ -152,6 +167,13 @@ struct Summary {
   SlamSummary slam;  ///< filled by summarize_slam() (MetricsRecorder does); summarize() leaves it
   RunConfig config;
   std::vector<RobotSummary> per_robot;  ///< in `robots` order
+  /// Dropouts, in time order; empty in a run where every robot stayed (summary.json then has
+  /// neither "dropouts" nor "team").
+  std::vector<DropoutEvent> dropouts;
+  /// With dropouts: the same summary of the team that remained — each dropped robot is out
+  /// (RobotSnapshot::in_team) from its time_s until it rejoined — which the success criteria judge
+  /// (criteria.hpp); the fields above stay the whole team's. Null without dropouts.
+  std::shared_ptr<const Summary> team;
 };
 
 /// Summarizes a metrics table. Throws InvalidArgument when the table has no rows or lacks a
