@@ -245,10 +245,12 @@ TEST(SecurityInit, WritesSignedCredentialsWhoseGrantsAreTheHostsPorts) {
   EXPECT_NEAR(days, 365.0, 0.1);
   // r1's grants are exactly its orbit controller's ports plus status and lockstep answers.
   const auto g = security::grants(deployment(kDeploy + "sim-two-robots.yaml"));
-  EXPECT_EQ(g.at("r1").publish, (std::set<std::string>{"rt/encircle/clock_ack",
-                                                       "rt/encircle/status", "rt/r1/cmd_vel"}));
-  EXPECT_EQ(g.at("r1").subscribe, (std::set<std::string>{"rt/encircle/lockstep", "rt/r1/pose",
-                                                         "rt/r2/pose", "rt/target/estimate"}));
+  EXPECT_EQ(g.at("r1").publish,
+            (std::set<std::string>{"rt/encircle/clock_ack", "rt/encircle/status", "rt/r1/cmd_vel",
+                                   "rt/r1/orbit/state"}));
+  EXPECT_EQ(g.at("r1").subscribe,
+            (std::set<std::string>{"rt/encircle/lockstep", "rt/r1/pose", "rt/r2/orbit/state",
+                                   "rt/r2/pose", "rt/target/estimate"}));
   // The clock master publishes the ticks and rt/clock and reads the answers.
   EXPECT_TRUE(g.at("sim").publish.count("rt/encircle/lockstep"));
   EXPECT_TRUE(g.at("sim").publish.count("rt/clock"));
@@ -261,7 +263,7 @@ TEST(SecurityInit, WritesSignedCredentialsWhoseGrantsAreTheHostsPorts) {
   EXPECT_NE(
       p.find("<publish>\n          <topics>\n            <topic>rt/encircle/clock_ack</topic>\n"
              "            <topic>rt/encircle/status</topic>\n            "
-             "<topic>rt/r1/cmd_vel</topic>\n"
+             "<topic>rt/r1/cmd_vel</topic>\n            <topic>rt/r1/orbit/state</topic>\n"
              "          </topics>\n        </publish>"),
       std::string::npos)
       << p;
