@@ -23,4 +23,4 @@ encircle_add_library(NAME coslam_core
 # Component binding (DDS). The evaluation against ground truth (world_sim + sim_camera) is
 # evaluation/coslam_eval: robot-side code does not depend on the simulation.
 encircle_add_component(NAME coslam SOURCES src/coslam_component.cpp
-  DEPS encircle::coslam_core encircle::dds_geometry encircle::image_decode)
+  DEPS encircle::coslam_core encircle::dds_geometry encircle::image_decode encircle::feature_tracker_msg)

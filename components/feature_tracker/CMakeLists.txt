@@ -21,8 +21,9 @@ encircle_add_library(NAME feature_tracker_eval LAYER evaluation
     src/offline.cpp
   PUBLIC_DEPS encircle::feature_tracker_core opencv_core
   PRIVATE_DEPS encircle::io opencv_imgproc opencv_imgcodecs opencv_videoio)
-# TrackerFrame -> msg::FeatureTracks (DDS side), for the component and the bandwidth figures.
-encircle_add_library(NAME feature_tracker_msg SOURCES src/to_msg.cpp
+# TrackerFrame -> msg::FeatureTracks (DDS side), for the component and the bandwidth figures;
+# the packed msg::TrackSet codec (track_set.hpp) shared by feature_tracker, sync and coslam.
+encircle_add_library(NAME feature_tracker_msg SOURCES src/to_msg.cpp src/track_set.cpp
   PUBLIC_DEPS encircle::feature_tracker_core encircle::dds)
 # Component binding (DDS).
-encircle_add_component(NAME feature_tracker SOURCES src/feature_tracker_component.cpp DEPS encircle::feature_tracker_msg encircle::image_decode)
+encircle_add_component(NAME feature_tracker SOURCES src/feature_tracker_component.cpp DEPS encircle::feature_tracker_msg encircle::image_decode encircle::coslam_core)

@@ -8,4 +8,4 @@ encircle_add_library(NAME sync_core
   PUBLIC_DEPS encircle::core)
 
 # Component binding (DDS) is added below by the runtime integration.
-encircle_add_component(NAME sync SOURCES src/sync_component.cpp DEPS encircle::sync_core)
+encircle_add_component(NAME sync SOURCES src/sync_component.cpp DEPS encircle::sync_core encircle::feature_tracker_msg)

@@ -30,5 +30,6 @@ encircle_add_test(NAME test_coslam_sim
   SOURCES
     test_pipeline.cpp
     test_evaluation.cpp
-  DEPS encircle::coslam_eval encircle::sim_camera_core encircle::world_sim_core opencv_core
+  DEPS encircle::coslam_eval encircle::sim_camera_core encircle::world_sim_core
+    encircle::feature_tracker_msg opencv_core
   TIMEOUT 600)

@@ -1,14 +1,19 @@
 // The CoSlam pipeline on rendered frames (sim_camera + world_sim, no DDS): option and input
 // validation, initialisation from the tags at the first frame set, the external-tracks path
-// agreeing with the internal one, lens distortion handled at the input.
+// agreeing with the internal one, the track-set path (distributed CoSLAM, issue 16: no image at
+// the base) following the image path and taking lost sets as gaps, lens distortion handled at
+// the input.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <vector>
 
 #include "encircle/core/check.hpp"
 #include "encircle/coslam/coslam.hpp"
+#include "encircle/dds/convert.hpp"
+#include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
 #include "encircle/world_sim/world.hpp"
@@ -203,8 +208,12 @@ TEST(CoSlam, ExternalTracksGiveTheSameResult) {
     for (int c = 0; c < 2; ++c) {
       auto tf = trackers[static_cast<std::size_t>(c)]->process(
           set.cameras[static_cast<std::size_t>(c)].image, set.stamp);
-      in[static_cast<std::size_t>(c)] = TrackedCameraInput{
-          true, set.stamp, tf.tracks, tf.lost, set.cameras[static_cast<std::size_t>(c)].image};
+      TrackedCameraInput& tc = in[static_cast<std::size_t>(c)];
+      tc.present = true;
+      tc.stamp = set.stamp;
+      tc.tracks = tf.tracks;
+      tc.lost = tf.lost;
+      tc.grey = set.cameras[static_cast<std::size_t>(c)].image;
     }
     const FrameResult rb = b.process_tracked(set.stamp, in);
     ASSERT_EQ(ra.initialized, rb.initialized);
@@ -215,6 +224,161 @@ TEST(CoSlam, ExternalTracksGiveTheSameResult) {
     }
     EXPECT_EQ(ra.counts.num_static, rb.counts.num_static);
   }
+}
+
+// The robots' half of distributed CoSLAM (issue 16): per camera the tracker, the AR tags
+// detected on the robot, the set packed into a TrackSet and decoded as the base receives it.
+// The base gets no image.
+struct RobotFrontEnds {
+  std::vector<std::unique_ptr<feature_tracker::FeatureTracker>> trackers;
+  std::vector<std::string> names;
+  std::uint32_t seq = 0;
+  explicit RobotFrontEnds(const CoSlamOptions& o) : names(o.camera_names) {
+    for (std::size_t c = 0; c < names.size(); ++c)
+      trackers.push_back(std::make_unique<feature_tracker::FeatureTracker>(o.tracker));
+  }
+  std::vector<TrackedCameraInput> sets(const FrameSetInput& set, bool markers) {
+    std::vector<TrackedCameraInput> in(names.size());
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const cv::Mat& img = set.cameras[c].image;
+      feature_tracker::TrackSetData d = feature_tracker::make_track_set(
+          trackers[c]->process(img, set.stamp), names[c], names[c] + "/camera");
+      d.markers_detected = markers;
+      if (markers) {
+        for (const MarkerObservation& m : detect_markers(img)) {
+          feature_tracker::MarkerCornersPx mc;
+          mc.id = m.id;
+          for (std::size_t k = 0; k < 4; ++k) {
+            mc.corners[2 * k] = static_cast<float>(m.corners_px[k].x());
+            mc.corners[2 * k + 1] = static_cast<float>(m.corners_px[k].y());
+          }
+          d.markers.push_back(mc);
+        }
+      }
+      dds::Sample<msg::TrackSet> s;
+      feature_tracker::to_msg(d, seq++, *s);
+      feature_tracker::TrackSetData r = feature_tracker::from_msg(*s, "test");
+      TrackedCameraInput& t = in[c];
+      t.present = true;
+      t.stamp = r.stamp;
+      t.tracks = std::move(r.tracks);
+      t.descriptors = std::move(r.descriptors);
+      if (r.markers_detected) {
+        t.markers.emplace();
+        for (const auto& mc : r.markers) {
+          MarkerObservation m;
+          m.id = mc.id;
+          for (std::size_t k = 0; k < 4; ++k)
+            m.corners_px[k] = Eigen::Vector2d(mc.corners[2 * k], mc.corners[2 * k + 1]);
+          t.markers->push_back(m);
+        }
+      }
+    }
+    return in;
+  }
+};
+
+// The robots drive (r1 forward at 0.1 m/s, r2 turning at 0.1 rad/s) so that both paths map.
+void drive(Rig& rig) {
+  rig.world->set_command("r1", 0.1, 0.0, rig.world->now());
+  rig.world->set_command("r2", 0.0, 0.1, rig.world->now());
+}
+
+TEST(CoSlam, TrackSetsWithoutImagesFollowTheImagePath) {
+  // 3 s, both robots moving: the base fed packed track sets (positions at 1/64 px, descriptors
+  // from births and re-checks only, tags detected on the robots) against the base tracking the
+  // images itself. Both initialise at the first set at the same pose; then they differ only by
+  // the quantisation and the descriptors' age (at most one re-check interval, 10 frames).
+  Rig rig;
+  CoSlam a(rig.options()), b(rig.options());
+  RobotFrontEnds robots(rig.options());
+  double worst_between = 0.0, worst_a = 0.0, worst_b = 0.0;
+  int static_a = 0, static_b = 0, new_a = 0, new_b = 0, reg_a = 0, reg_b = 0;
+  for (int k = 0; k < 90; ++k) {
+    drive(rig);
+    const FrameSetInput set = rig.frame_set(k / 30.0);
+    const FrameResult ra = a.process(set);
+    const FrameResult rb = b.process_tracked(set.stamp, robots.sets(set, !b.initialized()));
+    ASSERT_TRUE(ra.initialized);
+    ASSERT_TRUE(rb.initialized) << rb.init_failure;
+    for (int c = 0; c < 2; ++c) {
+      const auto& ca = ra.cameras[static_cast<std::size_t>(c)];
+      const auto& cb = rb.cameras[static_cast<std::size_t>(c)];
+      ASSERT_EQ(cb.state, CameraState::kTracking) << "set " << k << " camera " << c;
+      const Eigen::Vector3d truth = rig.true_pose(c).translation();
+      worst_between = std::max(worst_between,
+                               (ca.T_world_camera.translation() - cb.T_world_camera.translation()).norm());
+      worst_a = std::max(worst_a, (ca.T_world_camera.translation() - truth).norm());
+      worst_b = std::max(worst_b, (cb.T_world_camera.translation() - truth).norm());
+      if (k == 0) {
+        EXPECT_LT((ca.T_world_camera.translation() - cb.T_world_camera.translation()).norm(), 1e-3);
+      }
+    }
+    static_a = ra.counts.num_static;
+    static_b = rb.counts.num_static;
+    new_a += ra.new_points;
+    new_b += rb.new_points;
+    reg_a += ra.registered_points;
+    reg_b += rb.registered_points;
+  }
+  std::printf("track sets vs images over 3 s: |Δp| max %.4f m; error max %.4f (images) %.4f (sets) m;"
+              " static %d / %d; new points %d / %d; registered %d / %d\n",
+              worst_between, worst_a, worst_b, static_a, static_b, new_a, new_b, reg_a, reg_b);
+  // Measured: |Δp| max 1.9 mm; error max 6.9 (images) / 7.0 (sets) mm; static 541 / 535; new
+  // points 666 / 607; registered 140 / 113 (a descriptor up to 10 frames old matches a little
+  // less often than one computed on the frame). Bounds with margin.
+  EXPECT_LT(worst_b, 1.1 * worst_a + 0.005);
+  EXPECT_LT(worst_between, 0.01);
+  EXPECT_NEAR(static_b, static_a, 0.1 * static_a);
+  EXPECT_NEAR(new_b, new_a, 0.15 * new_a);
+  EXPECT_GT(reg_b, reg_a / 2);
+}
+
+TEST(CoSlam, ALostTrackSetIsAGapInATrackNotALostMap) {
+  // Track-set path, robots moving: r2's sets are lost for 5 frames (30-34; tracks born in them
+  // arrive without their birth descriptor) and r1's set at 45. Each camera keeps its tracks and
+  // map links through the gap, tracks again in the first set after it, and the map is not lost:
+  // the run stays within a few mm of the same run without losses.
+  Rig rig_full, rig_gap;
+  CoSlam full(rig_full.options()), gap(rig_gap.options());
+  RobotFrontEnds robots_full(rig_full.options()), robots_gap(rig_gap.options());
+  int static_before = 0;
+  double worst_vs_full = 0.0;
+  for (int k = 0; k < 75; ++k) {
+    drive(rig_full);
+    drive(rig_gap);
+    const FrameSetInput sf = rig_full.frame_set(k / 30.0), sg = rig_gap.frame_set(k / 30.0);
+    const FrameResult rf = full.process_tracked(sf.stamp, robots_full.sets(sf, !full.initialized()));
+    // The robot tracks every frame; the network loses some of its sets.
+    std::vector<TrackedCameraInput> in = robots_gap.sets(sg, !gap.initialized());
+    const bool r2_lost = k >= 30 && k < 35, r1_lost = k == 45;
+    if (r2_lost) in[1] = TrackedCameraInput{};
+    if (r1_lost) in[0] = TrackedCameraInput{};
+    const FrameResult rg = gap.process_tracked(sg.stamp, in);
+    ASSERT_TRUE(rg.initialized);
+    if (k == 29) static_before = rg.counts.num_static;
+    for (int c = 0; c < 2; ++c) {
+      const CameraOutput& co = rg.cameras[static_cast<std::size_t>(c)];
+      const bool lost_now = c == 1 ? r2_lost : r1_lost;
+      EXPECT_EQ(co.has_frame, !lost_now) << "set " << k << " camera " << c;
+      EXPECT_EQ(co.state, CameraState::kTracking) << "set " << k << " camera " << c;
+      if (lost_now) continue;
+      worst_vs_full = std::max(worst_vs_full, (co.T_world_camera.translation() -
+                                               rf.cameras[static_cast<std::size_t>(c)].T_world_camera.translation())
+                                                  .norm());
+      EXPECT_LT((co.T_world_camera.translation() - rig_gap.true_pose(c).translation()).norm(), 0.05)
+          << "set " << k << " camera " << c;
+    }
+    if (k == 35) {
+      // r2's first set after the gap: most of its tracks are the ones it had (a gap, not a reset).
+      EXPECT_GT(rg.cameras[1].num_registered, 25);
+      EXPECT_GE(rg.counts.num_static, static_before * 9 / 10);
+    }
+  }
+  std::printf("lost sets: max |p(gap) - p(no loss)| %.4f m; static points before the gap %d\n",
+              worst_vs_full, static_before);
+  // Measured: 1.1 mm.
+  EXPECT_LT(worst_vs_full, 0.01);
 }
 
 TEST(CoSlam, AMissingFrameLeavesThatCameraAsItWas) {

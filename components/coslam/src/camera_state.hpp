@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -33,6 +34,7 @@ struct TrackInfo {
   std::vector<TrackSample> samples;
   PointDescriptor descriptor{};
   std::uint64_t descriptor_frame = std::numeric_limits<std::uint64_t>::max();
+  bool received_descriptor = false;  // track-set path: `descriptor` came with a set
 };
 
 /// Per-camera runtime state.
@@ -43,7 +45,8 @@ struct CameraRuntime {
   std::unique_ptr<feature_tracker::FeatureTracker> tracker;
   std::unique_ptr<feature_tracker::BriefExtractor> brief;
   std::uint64_t brief_frame = std::numeric_limits<std::uint64_t>::max();
-  cv::Mat grey;  // this frame's image (valid during the call)
+  cv::Mat grey;  // this frame's image (valid during the call); empty on the track-set path
+  std::optional<std::vector<MarkerObservation>> markers;  // track-set path: sent by the robot
   bool present = false;
   Time stamp;
   CameraState state = CameraState::kUninitialized;
@@ -64,10 +67,19 @@ struct CameraRuntime {
   bool usable() const { return present && state == CameraState::kTracking; }
   /// A view of this camera at its current pose.
   View view_of(const Eigen::Vector2d& uv) const { return View{T_cw, &ideal, uv}; }
+  /// A descriptor of the track is available: always with an image; on the track-set path once
+  /// one was received for it.
+  bool has_descriptor(std::uint64_t track_id) const {
+    if (!grey.empty()) return true;
+    const auto it = tracks.find(track_id);
+    return it != tracks.end() && it->second.received_descriptor;
+  }
   /// BRIEF descriptor of a live track on this frame's image, computed once per frame (the
-  /// extractor's integral image too).
+  /// extractor's integral image too). On the track-set path (no image) the last one received
+  /// (computed by the robot's tracker at the track's birth or last re-check: has_descriptor()).
   const PointDescriptor& descriptor(std::uint64_t track_id, std::uint64_t frame) {
     TrackInfo& t = tracks[track_id];
+    if (grey.empty()) return t.descriptor;
     if (t.descriptor_frame != frame) {
       if (brief_frame != frame) {
         brief->set_image(grey);

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <unordered_set>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -140,14 +141,23 @@ FrameResult CoSlam::process_tracked(Time stamp, std::span<const TrackedCameraInp
                           " cameras, configured " + std::to_string(I.nc));
   }
   for (std::size_t c = 0; c < cameras.size(); ++c) {
-    if (cameras[c].present && (cameras[c].grey.empty() || cameras[c].grey.type() != CV_8UC1)) {
+    if (cameras[c].present && !cameras[c].grey.empty() && cameras[c].grey.type() != CV_8UC1) {
       throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name +
-                            " needs its grey (CV_8UC1) image");
+                            " grey image must be CV_8UC1 (or empty: descriptors sent)");
     }
+    std::unordered_set<std::uint64_t> live;
     for (const auto& t : cameras[c].tracks) {
       if (!std::isfinite(t.x_px) || !std::isfinite(t.y_px)) {
         throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name + " track " +
                               std::to_string(t.id) + " is not finite");
+      }
+      live.insert(t.id);
+    }
+    for (const auto& d : cameras[c].descriptors) {
+      if (live.find(d.id) == live.end()) {
+        throw InvalidArgument("coslam.process_tracked: camera " + I.cams[c].name +
+                              " descriptor of track " + std::to_string(d.id) +
+                              ", which is not among its tracks");
       }
     }
   }
@@ -243,13 +253,18 @@ bool CoSlam::Impl::try_initialize(FrameResult& r) {
     InitCamera& cam = ic[static_cast<std::size_t>(c)];
     cam.camera = cr.ideal;
     for (std::uint64_t id : cr.order) {
+      if (!cr.has_descriptor(id)) continue;  // matched by descriptor: none yet (track-set path)
       InitFeature f;
       f.track_id = id;
       f.uv_px = cr.tracks[id].uv_px;
       f.descriptor = cr.descriptor(id, frame);
       cam.features.push_back(f);
     }
-    for (MarkerObservation m : detect_markers(cr.grey, opt.marker_detector)) {
+    // Markers detected on the image, or (track-set path) by the front-end that sent the set.
+    const std::vector<MarkerObservation> seen =
+        !cr.grey.empty() ? detect_markers(cr.grey, opt.marker_detector)
+                         : cr.markers.value_or(std::vector<MarkerObservation>{});
+    for (MarkerObservation m : seen) {
       // Corners into the ideal model like the tracks; a marker with a corner the lens model
       // cannot invert is left out.
       bool ok = true;

@@ -5,6 +5,10 @@
 //   writes rt/slam/dynamic_points        encircle::msg::DynamicPoints (state)
 //   writes rt/slam/map_points            encircle::msg::MapPoints (state), every map_period_s
 //   writes rt/slam/status                encircle::msg::SlamStatus (state)
+// With input: track_sets (issue 16, the front-end on the robots) it maps from track sets instead:
+//   reads  rt/slam/track_set             encircle::msg::TrackFrameSet (sensor_stream)
+// (sync with input: tracks pairs the robots' feature_tracker track sets). No image is decoded:
+// descriptors and AR-tag corners come in the sets (feature_tracker/track_set.hpp).
 // The back-end is built once every camera's calibration has arrived; frame sets before that are
 // counted and skipped. Robot base poses are the camera poses composed with the known mount.
 // Bad input is counted and skipped, never fatal: an invalid camera_info is refused (CoSLAM waits
@@ -24,6 +28,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
+#include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/geometry/camera_mount.hpp"
 #include "encircle/geometry/pose.hpp"
@@ -36,6 +41,9 @@ namespace {
 struct Params {
   std::vector<std::string> cameras{"r1", "r2"};
   std::string frame_set = "rt/slam/frame_set";
+  std::string input = "frame_sets";  // or "track_sets" (issue 16)
+  std::string track_set = "rt/slam/track_set";
+  bool track_sets() const { return input == "track_sets"; }
   std::vector<std::vector<double>>
       markers;  // [id, x, y, centre_height, yaw_deg, side]; empty: defaults
   double camera_yaw_offset_deg = 90.0;
@@ -60,6 +68,8 @@ struct Params {
   void validate() const {
     OptionChecker c("coslam");
     c.require(cameras.size() >= 2, "cameras", "CoSLAM needs at least two cameras");
+    c.require(input == "frame_sets" || input == "track_sets", "input",
+              "must be frame_sets or track_sets");
     c.gt("map_period_s", map_period_s, 0.0);
     CoSlamOptions o;
     try {
@@ -92,6 +102,11 @@ class CoSlamComponent : public runtime::Component {
         "points from synchronized frame sets; world frame and scale from AR tags");
     d.param("cameras", &Params::cameras, "", "camera (robot) names, in frame-set order");
     d.param("frame_set", &Params::frame_set, "", "frame set topic");
+    d.param("input", &Params::input, "",
+            "frame_sets: images, tracked here; track_sets: tracks from feature_tracker on the "
+            "robots (distributed front-end)")
+        .choices({"frame_sets", "track_sets"});
+    d.param("track_set", &Params::track_set, "", "track set topic (input: track_sets)");
     d.param("markers", &Params::markers, "1, m, m, m, deg, m",
             "AR tags [id, x, y, centre height, facing yaw, side] with known world coordinates "
             "(default: the lab's four)");
@@ -127,7 +142,12 @@ class CoSlamComponent : public runtime::Component {
         "motion_check", [](Params& p) -> bool& { return p.core.dynamic_motion.enabled; }, "",
         "report a dynamic point only when its motion agrees with the moving object's (issue 15)");
     d.ports([](const Options& o, runtime::PortSet& p) {
-      p.reads<msg::FrameSet>("frame_set", o.frame_set, "sensor_stream", "synchronised images");
+      if (o.track_sets()) {
+        p.reads<msg::TrackFrameSet>("track_set", o.track_set, "sensor_stream",
+                                    "synchronised track sets");
+      } else {
+        p.reads<msg::FrameSet>("frame_set", o.frame_set, "sensor_stream", "synchronised images");
+      }
       for (const auto& c : o.cameras) {
         p.reads<ros_msg::CameraInfo>("camera_info_" + c, "rt/" + c + "/camera/camera_info",
                                      "latched", "calibration of " + c);
@@ -155,8 +175,14 @@ class CoSlamComponent : public runtime::Component {
           "camera_info_" + c,
           [this, i](const ros_msg::CameraInfo& m, const runtime::SampleMeta&) { on_info(i, m); });
     }
-    ctx.subscribe<msg::FrameSet>(
-        "frame_set", [this](const msg::FrameSet& m, const runtime::SampleMeta&) { on_set(m); });
+    if (p_.track_sets()) {
+      ctx.subscribe<msg::TrackFrameSet>(
+          "track_set",
+          [this](const msg::TrackFrameSet& m, const runtime::SampleMeta&) { on_track_set(m); });
+    } else {
+      ctx.subscribe<msg::FrameSet>(
+          "frame_set", [this](const msg::FrameSet& m, const runtime::SampleMeta&) { on_set(m); });
+    }
     ctx.every(
         seconds_to_duration(p_.map_period_s), [this] { publish_map(); }, "map");
   }
@@ -237,7 +263,66 @@ class CoSlamComponent : public runtime::Component {
       ++ctx_.counter("sets_without_images");
       return;
     }
-    const FrameResult r = slam_->process(in);
+    publish(slam_->process(in));
+  }
+
+  // A track set per camera: decoded and checked (a set that does not decode, or whose image size
+  // disagrees with the camera_info, leaves that camera out of the set), then the back-end.
+  void on_track_set(const msg::TrackFrameSet& m) {
+    if (!slam_) {
+      ++ctx_.counter("sets_before_calibration");
+      return;
+    }
+    std::vector<TrackedCameraInput> in(p_.cameras.size());
+    bool any = false;
+    for (const auto& ts : dds::as_span(m.sets)) {
+      for (std::size_t i = 0; i < p_.cameras.size(); ++i) {
+        if (dds::view(ts.camera) != p_.cameras[i]) continue;
+        feature_tracker::TrackSetData d;
+        try {
+          d = feature_tracker::from_msg(ts, "coslam: track set of " + p_.cameras[i]);
+        } catch (const InvalidArgument& e) {
+          ++ctx_.counter("bad_track_sets");
+          warn_once(i, "bad_track_set", std::string(e.what()) + ": camera skipped in that set");
+          continue;
+        }
+        const geometry::CameraModel& K = calibrations_.at(i);
+        if (static_cast<int>(d.width) != K.width_px || static_cast<int>(d.height) != K.height_px) {
+          ++ctx_.counter("image_size_mismatches");
+          warn_once(i, "size",
+                    "a track set of " + p_.cameras[i] + " is for a " + std::to_string(d.width) +
+                        "x" + std::to_string(d.height) + " image, its camera_info says " +
+                        std::to_string(K.width_px) + "x" + std::to_string(K.height_px) +
+                        ": camera skipped in that set");
+          continue;
+        }
+        TrackedCameraInput& c = in[i];
+        c.present = true;
+        c.stamp = d.stamp;
+        c.tracks = std::move(d.tracks);
+        c.descriptors = std::move(d.descriptors);
+        if (d.markers_detected) {
+          std::vector<MarkerObservation> obs;
+          for (const auto& mk : d.markers) {
+            MarkerObservation o;
+            o.id = mk.id;
+            for (std::size_t k = 0; k < 4; ++k)
+              o.corners_px[k] = Eigen::Vector2d(mk.corners[2 * k], mk.corners[2 * k + 1]);
+            obs.push_back(o);
+          }
+          c.markers = std::move(obs);
+        }
+        any = true;
+      }
+    }
+    if (!any) {
+      ++ctx_.counter("sets_without_tracks");
+      return;
+    }
+    publish(slam_->process_tracked(dds::from_msg_time(m.header.stamp), in));
+  }
+
+  void publish(const FrameResult& r) {
     ++ctx_.counter("sets");
     if (r.initialized_now)
       ctx_.log().info("initialised: world frame and scale from the AR tags (scale {:.4f})",

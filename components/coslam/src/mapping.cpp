@@ -31,11 +31,12 @@ void CoSlam::Impl::map_inter_camera(FrameResult& r) {
                             zj = cj.T_cw.linear().row(2).transpose();
       if (ci.group != cj.group && zi.dot(zj) < mo.min_inter_camera_axis_cosine) continue;
       std::vector<std::uint64_t> a, b;
+      // Unmapped tracks with a descriptor (on the track-set path, one received).
       for (std::uint64_t id : ci.order) {
-        if (map.point_of_track(i, id) == nullptr) a.push_back(id);
+        if (map.point_of_track(i, id) == nullptr && ci.has_descriptor(id)) a.push_back(id);
       }
       for (std::uint64_t id : cj.order) {
-        if (map.point_of_track(j, id) == nullptr) b.push_back(id);
+        if (map.point_of_track(j, id) == nullptr && cj.has_descriptor(id)) b.push_back(id);
       }
       if (a.empty() || b.empty()) continue;
       std::vector<const PointDescriptor*> da(a.size()), db(b.size());
@@ -117,7 +118,7 @@ void CoSlam::Impl::register_points(FrameResult& r) {
     const int gw = K.width_px / kCell + 1, gh = K.height_px / kCell + 1;
     std::vector<std::vector<std::uint64_t>> grid(static_cast<std::size_t>(gw * gh));
     for (std::uint64_t id : cr.order) {
-      if (map.point_of_track(c, id) != nullptr) continue;
+      if (map.point_of_track(c, id) != nullptr || !cr.has_descriptor(id)) continue;
       const Eigen::Vector2d& uv = cr.tracks[id].uv_px;
       const int gx = std::clamp(static_cast<int>(uv.x()) / kCell, 0, gw - 1),
                 gy = std::clamp(static_cast<int>(uv.y()) / kCell, 0, gh - 1);
@@ -235,8 +236,12 @@ void CoSlam::Impl::map_intra_camera(FrameResult& r) {
       MapPoint* p = map.find(pid);
       p->motion_verified =
           (T_wc0.translation() - T_wc.translation()).norm() >= opt.classifier.confirm_baseline_m;
-      p->descriptor = descriptor(c, id);
-      p->has_descriptor = true;
+      // Track-set path: a track whose descriptor has not arrived yet gives a point that is
+      // tracked but not re-registered or relocalised against until it has one.
+      if (cr.has_descriptor(id)) {
+        p->descriptor = descriptor(c, id);
+        p->has_descriptor = true;
+      }
       views_by_point[pid] = cv;
       ++made;
       ++r.new_points;

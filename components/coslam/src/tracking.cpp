@@ -13,6 +13,8 @@ void ingest_tracks(CameraRuntime& cr, int camera, const TrackedCameraInput& in, 
   if (!in.present) return;
   cr.stamp = in.stamp;
   cr.grey = in.grey;
+  cr.markers.reset();
+  if (in.grey.empty()) cr.markers = in.markers;
   for (const auto& l : in.lost) {
     cr.tracks.erase(l.id);
     map.on_track_lost(camera, l.id);
@@ -39,6 +41,20 @@ void ingest_tracks(CameraRuntime& cr, int camera, const TrackedCameraInput& in, 
     info.age = t.age_frames;
     next.emplace(t.id, std::move(info));
     cr.order.push_back(t.id);
+  }
+  // Track-set path: the descriptors computed by the front-end in this frame.
+  if (in.grey.empty()) {
+    for (const auto& d : in.descriptors) {
+      const auto it = next.find(d.id);
+      if (it == next.end()) continue;  // its position did not undistort: dropped above
+      it->second.descriptor = d.descriptor;
+      it->second.received_descriptor = true;
+      // A point made from this track before its descriptor arrived takes this one.
+      if (MapPoint* p = map.point_of_track(camera, d.id); p != nullptr && !p->has_descriptor) {
+        p->descriptor = d.descriptor;
+        p->has_descriptor = true;
+      }
+    }
   }
   // Tracks that disappeared without a loss record (another tracker's convention): unlink.
   for (const auto& [id, info] : cr.tracks) {
@@ -181,14 +197,19 @@ bool relocalize(CameraRuntime& cr, int camera, Map& map, std::uint64_t frame,
     cand.resize(static_cast<std::size_t>(ro.max_candidates));
   std::vector<PointDescriptor> pd, td;
   for (const MapPoint* p : cand) pd.push_back(p->descriptor);
-  for (std::uint64_t id : cr.order) td.push_back(cr.descriptor(id, frame));
+  std::vector<std::uint64_t> tid;  // the tracks matched: those with a descriptor
+  for (std::uint64_t id : cr.order) {
+    if (!cr.has_descriptor(id)) continue;
+    tid.push_back(id);
+    td.push_back(cr.descriptor(id, frame));
+  }
   const auto m = match_descriptors(td, pd, max_hamming, ro.ratio);
   if (static_cast<int>(m.size()) < min_inliers) return false;
   std::vector<Eigen::Vector3d> P;
   std::vector<Eigen::Vector2d> uv;
   for (const auto& [ti, pi] : m) {
     P.push_back(cand[static_cast<std::size_t>(pi)]->p_world);
-    uv.push_back(cr.tracks[cr.order[static_cast<std::size_t>(ti)]].uv_px);
+    uv.push_back(cr.tracks[tid[static_cast<std::size_t>(ti)]].uv_px);
   }
   PnpOptions po = pnp;
   po.ransac_iterations = ro.ransac_iterations;

@@ -5,7 +5,7 @@
 
 namespace encircle::dds {
 namespace {
-const std::array<const dds_topic_descriptor_t*, 45> kAll = {
+const std::array<const dds_topic_descriptor_t*, 48> kAll = {
     &builtin_interfaces_msg_dds__Time__desc, &builtin_interfaces_msg_dds__Duration__desc,
     &std_msgs_msg_dds__Header__desc, &geometry_msgs_msg_dds__Point__desc,
     &geometry_msgs_msg_dds__Vector3__desc, &geometry_msgs_msg_dds__Quaternion__desc,
@@ -16,7 +16,8 @@ const std::array<const dds_topic_descriptor_t*, 45> kAll = {
     &sensor_msgs_msg_dds__CompressedImage__desc, &sensor_msgs_msg_dds__CameraInfo__desc,
     &sensor_msgs_msg_dds__RegionOfInterest__desc, &rosgraph_msgs_msg_dds__Clock__desc,
     &encircle_msg_Header_desc, &encircle_msg_CameraFrame_desc, &encircle_msg_FrameSet_desc,
-    &encircle_msg_Feature_desc, &encircle_msg_FeatureTracks_desc, &encircle_msg_MapPoint_desc,
+    &encircle_msg_Feature_desc, &encircle_msg_FeatureTracks_desc,
+    &encircle_msg_MarkerCorners_desc, &encircle_msg_TrackSet_desc, &encircle_msg_TrackFrameSet_desc, &encircle_msg_MapPoint_desc,
     &encircle_msg_MapPoints_desc, &encircle_msg_DynamicPoints_desc, &encircle_msg_TargetEstimate_desc,
     &encircle_msg_CameraSlamState_desc, &encircle_msg_SlamStatus_desc, &encircle_msg_StereoTarget_desc,
     &encircle_msg_StereoObservation_desc, &encircle_msg_StereoObservations_desc, &encircle_msg_StereoTargets_desc,

@@ -138,6 +138,7 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
                               cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
   out.times.pyramid_ms = ms_since(t);
 
+  std::vector<TrackDescriptor> rechecked;  // re-checks passed in this frame (reported after births)
   if (!first && !tracks_.empty()) {
     const std::size_t n = tracks_.size();
     prev_pts_.resize(n);
@@ -221,6 +222,7 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
             reason = LossReason::kBrief;
           } else if (options_.brief_refresh_on_pass) {
             tr.reference = now;
+            rechecked.push_back(TrackDescriptor{tr.id, now});
           }
           brief_ms += ms_since(tb);
         }
@@ -260,11 +262,14 @@ TrackerFrame FeatureTracker::process(const cv::Mat& image, Time stamp) {
     if (options_.recheck_interval_frames > 0 && tracks_.size() > survivors) {
       const auto tb = Clock::now();
       ensure_brief_image(gray_);
-      for (std::size_t i = survivors; i < tracks_.size(); ++i)
+      for (std::size_t i = survivors; i < tracks_.size(); ++i) {
         tracks_[i].reference = brief_.compute(tracks_[i].p);
+        out.descriptors.push_back(TrackDescriptor{tracks_[i].id, tracks_[i].reference});
+      }
       out.times.brief_ms += ms_since(tb);
     }
   }
+  out.descriptors.insert(out.descriptors.end(), rechecked.begin(), rechecked.end());
   out.counters.born = tracks_.size() - survivors;
   totals_ += out.counters;
 

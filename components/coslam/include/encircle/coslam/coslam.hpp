@@ -62,7 +62,18 @@ struct TrackedCameraInput {
   Time stamp;
   std::vector<feature_tracker::Track> tracks;    ///< live tracks, image (distorted) pixels
   std::vector<feature_tracker::LostTrack> lost;  ///< tracks that ended
-  cv::Mat grey;  ///< the image (CV_8UC1): descriptors for matching, markers at initialisation
+  /// The image (CV_8UC1): descriptors for matching, markers at initialisation. Empty when the
+  /// tracks came from a front-end elsewhere (issue 16, the track-set path): then `descriptors`
+  /// and `markers` stand for it.
+  cv::Mat grey;
+  /// Without grey: BRIEF descriptors the front-end computed in this frame (births, re-checks
+  /// passed; feature_tracker::TrackerFrame::descriptors). A track keeps the last one received;
+  /// a track without one yet (its birth set was lost) is left out of descriptor matching until
+  /// its next re-check brings one. Ignored when grey is given.
+  std::vector<feature_tracker::TrackDescriptor> descriptors;
+  /// Without grey: the AR tags the front-end detected (image pixels); nullopt = none detected.
+  /// Ignored when grey is given (markers are detected on it).
+  std::optional<std::vector<MarkerObservation>> markers;
 };
 
 /// Mapping settings.
@@ -317,7 +328,10 @@ class CoSlam {
   /// Tracks every camera's image and runs the back-end. Throws InvalidArgument when the set
   /// has the wrong number of cameras, an image of the wrong type or size, or no frame at all.
   FrameResult process(const FrameSetInput& set);
-  /// The back-end on tracks computed elsewhere (one entry per camera).
+  /// The back-end on tracks computed elsewhere (one entry per camera), each with its grey image
+  /// or, without it, with the descriptors and markers the front-end sent (TrackedCameraInput).
+  /// Throws InvalidArgument on a wrong camera count, a grey image not CV_8UC1, a track position
+  /// not finite, or a descriptor of a track not in the camera's set.
   FrameResult process_tracked(Time stamp, std::span<const TrackedCameraInput> cameras);
 
   /// Map points of one class (static: the map published on rt/slam/map_points).

@@ -43,6 +43,9 @@ using CameraFrame = encircle_msg_CameraFrame;
 using FrameSet = encircle_msg_FrameSet;
 using Feature = encircle_msg_Feature;
 using FeatureTracks = encircle_msg_FeatureTracks;
+using MarkerCorners = encircle_msg_MarkerCorners;
+using TrackSet = encircle_msg_TrackSet;
+using TrackFrameSet = encircle_msg_TrackFrameSet;
 using MapPoint = encircle_msg_MapPoint;
 using MapPoints = encircle_msg_MapPoints;
 using DynamicPoints = encircle_msg_DynamicPoints;
@@ -90,6 +93,9 @@ ENCIRCLE_DDS_TYPE(encircle_msg_CameraFrame)
 ENCIRCLE_DDS_TYPE(encircle_msg_FrameSet)
 ENCIRCLE_DDS_TYPE(encircle_msg_Feature)
 ENCIRCLE_DDS_TYPE(encircle_msg_FeatureTracks)
+ENCIRCLE_DDS_TYPE(encircle_msg_MarkerCorners)
+ENCIRCLE_DDS_TYPE(encircle_msg_TrackSet)
+ENCIRCLE_DDS_TYPE(encircle_msg_TrackFrameSet)
 ENCIRCLE_DDS_TYPE(encircle_msg_MapPoint)
 ENCIRCLE_DDS_TYPE(encircle_msg_MapPoints)
 ENCIRCLE_DDS_TYPE(encircle_msg_DynamicPoints)

@@ -64,6 +64,15 @@ struct LostTrack {
   LossReason reason = LossReason::kLk;
 };
 
+/// A track's BRIEF descriptor as the tracker holds it (its re-check reference), computed on this
+/// frame: at the track's birth and at every re-check it passed (when the reference is refreshed).
+/// What a back-end elsewhere needs to match the track (issue 16: the robot sends these, not the
+/// image).
+struct TrackDescriptor {
+  std::uint64_t id = 0;
+  BriefDescriptor descriptor{};
+};
+
 /// Tracks born and lost, by reason (per frame or accumulated).
 struct TrackCounters {
   std::uint64_t born = 0;
@@ -103,6 +112,9 @@ struct TrackerFrame {
   int height_px = 0;
   std::vector<Track> tracks;    ///< live tracks: survivors in their previous order, then births
   std::vector<LostTrack> lost;  ///< tracks that ended in this frame
+  /// Descriptors computed in this frame: births (in birth order), then re-checks passed, by
+  /// track order. Empty when recheck_interval_frames is 0 (no descriptor is computed at all).
+  std::vector<TrackDescriptor> descriptors;
   TrackCounters counters;       ///< this frame's births and losses
   bool detected = false;        ///< FAST detection ran in this frame
   StageTimes times;
