@@ -19,7 +19,8 @@ endif()
 # The component on topics (bad input paths).
 if(TARGET encircle_coslam_component)
   encircle_add_test(NAME test_coslam_component SOURCES test_coslam_component.cpp
-    DEPS encircle::coslam_component encircle::test_harness opencv_core opencv_imgcodecs)
+    DEPS encircle::coslam_component encircle::feature_tracker_msg encircle::test_harness opencv_core
+    opencv_imgcodecs)
 endif()
 
 # The pipeline on rendered frames and the evaluation against ground truth (simulation in the loop).

@@ -1,7 +1,8 @@
 // The coslam component on topics, fed bad input: an invalid camera_info is refused and CoSLAM
 // waits for a valid one; an image whose size disagrees with its camera_info, or that does not
 // decode, leaves that camera out of the set; a set with no usable image is dropped. Each is
-// counted on rt/encircle/status and none of them puts the component into ERROR.
+// counted on rt/encircle/status and none of them puts the component into ERROR. The same for
+// track sets (input: track_sets, issue 16).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/writer.hpp"
+#include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/test/harness.hpp"
 
 void encircle_register_component_coslam(encircle::runtime::Registry&);
@@ -120,6 +122,88 @@ TEST(CoSlamComponent, BadInputsAreCountedAndSkippedNeverFatal) {
   EXPECT_GE(status.last().counter("undecodable_images"), undecodable_before + 2.0);
 
   // Still running, no error.
+  EXPECT_EQ(status.last().state, encircle_msg_STATE_ACTIVE);
+  EXPECT_EQ(status.last().last_error, "");
+  const auto& res = host.stop();
+  EXPECT_EQ(res.exit_code, 0) << res.reason;
+}
+
+namespace {
+
+// A track set of camera `cam`: 60 tracks on a 640 x 480 (or w x h) image, one descriptor.
+void add_track_set(msg::TrackSet& out, const std::string& cam, Time stamp, std::uint32_t w,
+                   std::uint32_t h) {
+  feature_tracker::TrackSetData d;
+  d.stamp = stamp;
+  d.camera = cam;
+  d.frame_id = cam + "/camera";
+  d.width = w;
+  d.height = h;
+  for (std::uint64_t i = 1; i <= 60; ++i) {
+    feature_tracker::Track t;
+    t.id = i;
+    t.x_px = static_cast<float>(5 * i);
+    t.y_px = static_cast<float>(3 * i);
+    d.tracks.push_back(t);
+  }
+  d.descriptors.push_back(feature_tracker::TrackDescriptor{1, {}});
+  feature_tracker::to_msg(d, 0, out);
+}
+
+void send_track_set(dds::Writer<msg::TrackFrameSet>& w, Time stamp, std::uint32_t seq,
+                    std::uint32_t width_b, bool break_a) {
+  dds::Sample<msg::TrackFrameSet> s;
+  dds::fill_header(s->header, stamp, seq, "");
+  auto* sets = dds::resize_sequence(s->sets, 2);
+  add_track_set(sets[0], "a", stamp, 640, 480);
+  add_track_set(sets[1], "b", stamp, width_b, 480);
+  if (break_a) dds::resize_sequence(sets[0].age, 3);  // arrays of different lengths
+  w.write(*s);
+}
+
+}  // namespace
+
+TEST(CoSlamComponent, TrackSetInputCountsBadSetsAndNeverDecodesAnImage) {
+  // input: track_sets (distributed CoSLAM, issue 16): sets are read from rt/slam/track_set; a
+  // camera's set that does not decode, or is for another image size than its camera_info, leaves
+  // that camera out; a set with neither camera usable is dropped. Never fatal.
+  const auto reg = test::registry_with({encircle_register_component_coslam});
+  const int domain = test::unique_domain();
+  test::ComponentHost host(reg, domain,
+                           "- type: coslam\n"
+                           "  name: coslam\n"
+                           "  params: {cameras: [a, b], synchronous_ba: true, input: track_sets}\n",
+                           test::wall_clock(60s));
+  dds::Participant p(test::loopback(domain));
+  test::StatusMonitor status(p, "coslam");
+  host.start();
+  dds::Writer<ros_msg::CameraInfo> info_a(p, "rt/a/camera/camera_info", test::profile("latched"));
+  dds::Writer<ros_msg::CameraInfo> info_b(p, "rt/b/camera/camera_info", test::profile("latched"));
+  dds::Writer<msg::TrackFrameSet> sets(p, "rt/slam/track_set", test::profile("sensor_stream"));
+  dds::Reader<msg::SlamStatus> slam_status(p, "rt/slam/status", test::observer_of("state"));
+  ASSERT_TRUE(test::readers_matched(sets));
+  ASSERT_TRUE(test::readers_matched(info_a));
+  ASSERT_TRUE(test::readers_matched(info_b));
+  send_info(info_a, "a", 643.0);
+  send_info(info_b, "b", 643.0);
+  std::uint32_t seq = 0;
+  double t = 10.0;
+  // Camera b's set says 320 px wide: b is left out, a's set is processed (not initialised: no
+  // tags, no second camera).
+  ASSERT_TRUE(test::wait_until(
+      [&] {
+        t += 1.0 / 30.0;
+        send_track_set(sets, Time::from_seconds(t), seq++, 320, false);
+        slam_status.wait_for_data(300ms);
+        return slam_status.take().raw_count() > 0;
+      },
+      "rt/slam/status after the calibrations"));
+  ASSERT_TRUE(status.wait_for_counter("image_size_mismatches", 1));
+  // Camera a's set is damaged and b's is for the wrong size: nothing usable, dropped.
+  t += 1.0 / 30.0;
+  send_track_set(sets, Time::from_seconds(t), seq++, 320, true);
+  ASSERT_TRUE(status.wait_for_counter("bad_track_sets", 1));
+  ASSERT_TRUE(status.wait_for_counter("sets_without_tracks", 1));
   EXPECT_EQ(status.last().state, encircle_msg_STATE_ACTIVE);
   EXPECT_EQ(status.last().last_error, "");
   const auto& res = host.stop();

@@ -306,8 +306,9 @@ TEST(CoSlam, TrackSetsWithoutImagesFollowTheImagePath) {
       const auto& cb = rb.cameras[static_cast<std::size_t>(c)];
       ASSERT_EQ(cb.state, CameraState::kTracking) << "set " << k << " camera " << c;
       const Eigen::Vector3d truth = rig.true_pose(c).translation();
-      worst_between = std::max(worst_between,
-                               (ca.T_world_camera.translation() - cb.T_world_camera.translation()).norm());
+      worst_between =
+          std::max(worst_between,
+                   (ca.T_world_camera.translation() - cb.T_world_camera.translation()).norm());
       worst_a = std::max(worst_a, (ca.T_world_camera.translation() - truth).norm());
       worst_b = std::max(worst_b, (cb.T_world_camera.translation() - truth).norm());
       if (k == 0) {
@@ -321,9 +322,10 @@ TEST(CoSlam, TrackSetsWithoutImagesFollowTheImagePath) {
     reg_a += ra.registered_points;
     reg_b += rb.registered_points;
   }
-  std::printf("track sets vs images over 3 s: |Δp| max %.4f m; error max %.4f (images) %.4f (sets) m;"
-              " static %d / %d; new points %d / %d; registered %d / %d\n",
-              worst_between, worst_a, worst_b, static_a, static_b, new_a, new_b, reg_a, reg_b);
+  std::printf(
+      "track sets vs images over 3 s: |Δp| max %.4f m; error max %.4f (images) %.4f (sets) m;"
+      " static %d / %d; new points %d / %d; registered %d / %d\n",
+      worst_between, worst_a, worst_b, static_a, static_b, new_a, new_b, reg_a, reg_b);
   // Measured: |Δp| max 1.9 mm; error max 6.9 (images) / 7.0 (sets) mm; static 541 / 535; new
   // points 666 / 607; registered 140 / 113 (a descriptor up to 10 frames old matches a little
   // less often than one computed on the frame). Bounds with margin.
@@ -348,7 +350,8 @@ TEST(CoSlam, ALostTrackSetIsAGapInATrackNotALostMap) {
     drive(rig_full);
     drive(rig_gap);
     const FrameSetInput sf = rig_full.frame_set(k / 30.0), sg = rig_gap.frame_set(k / 30.0);
-    const FrameResult rf = full.process_tracked(sf.stamp, robots_full.sets(sf, !full.initialized()));
+    const FrameResult rf =
+        full.process_tracked(sf.stamp, robots_full.sets(sf, !full.initialized()));
     // The robot tracks every frame; the network loses some of its sets.
     std::vector<TrackedCameraInput> in = robots_gap.sets(sg, !gap.initialized());
     const bool r2_lost = k >= 30 && k < 35, r1_lost = k == 45;
@@ -363,9 +366,10 @@ TEST(CoSlam, ALostTrackSetIsAGapInATrackNotALostMap) {
       EXPECT_EQ(co.has_frame, !lost_now) << "set " << k << " camera " << c;
       EXPECT_EQ(co.state, CameraState::kTracking) << "set " << k << " camera " << c;
       if (lost_now) continue;
-      worst_vs_full = std::max(worst_vs_full, (co.T_world_camera.translation() -
-                                               rf.cameras[static_cast<std::size_t>(c)].T_world_camera.translation())
-                                                  .norm());
+      worst_vs_full = std::max(
+          worst_vs_full, (co.T_world_camera.translation() -
+                          rf.cameras[static_cast<std::size_t>(c)].T_world_camera.translation())
+                             .norm());
       EXPECT_LT((co.T_world_camera.translation() - rig_gap.true_pose(c).translation()).norm(), 0.05)
           << "set " << k << " camera " << c;
     }

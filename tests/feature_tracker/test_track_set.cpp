@@ -76,7 +76,8 @@ TEST(TrackerDescriptors, NoneWithoutTheRecheck) {
   TrackerOptions o;
   o.recheck_interval_frames = 0;
   FeatureTracker tr(o);
-  for (int k = 0; k <= 5; ++k) EXPECT_TRUE(tr.process(scene.render(k), stamp_of(k)).descriptors.empty());
+  for (int k = 0; k <= 5; ++k)
+    EXPECT_TRUE(tr.process(scene.render(k), stamp_of(k)).descriptors.empty());
 }
 
 TrackSetData some_set(int n) {
@@ -170,7 +171,7 @@ TEST(TrackSetCodec, TenBytesATrackAndThirtySixADescriptor) {
 
 TEST(TrackSetCodec, PositionScaleFitsTheImage) {
   EXPECT_EQ(position_scale_for(640, 480), 64);
-  EXPECT_EQ(position_scale_for(1024, 768), 64);   // 1023 * 64 = 65472
+  EXPECT_EQ(position_scale_for(1024, 768), 64);  // 1023 * 64 = 65472
   EXPECT_EQ(position_scale_for(1025, 768), 32);
   EXPECT_EQ(position_scale_for(8192, 4320), 8);
   EXPECT_EQ(position_scale_for(16, 16), 1024);
@@ -193,7 +194,8 @@ TEST(TrackSetCodec, EncodingRefusesWhatCannotBeSent) {
 
 TEST(TrackSetCodec, DecodingRefusesABadSetNamingTheField) {
   const TrackSetData d = some_set(20);
-  const auto broken = [&](const std::function<void(msg::TrackSet&)>& damage, const std::string& what) {
+  const auto broken = [&](const std::function<void(msg::TrackSet&)>& damage,
+                          const std::string& what) {
     dds::Sample<msg::TrackSet> s;
     to_msg(d, 0, *s);
     damage(*s);

@@ -9,9 +9,9 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <unordered_set>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <unordered_set>
 
 #include "coslam_impl.hpp"
 #include "encircle/core/check.hpp"

@@ -12,10 +12,10 @@
 
 #include <chrono>
 
+#include "encircle/coslam/initializer.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
-#include "encircle/coslam/initializer.hpp"
 #include "encircle/feature_tracker/to_msg.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
@@ -27,8 +27,8 @@ namespace {
 
 struct Params {
   std::string camera;
-  std::string input;   // default rt/<camera>/camera/image/compressed
-  std::string output;  // default rt/<camera>/camera/tracks (packed: rt/<camera>/camera/track_set)
+  std::string input;     // default rt/<camera>/camera/image/compressed
+  std::string output;    // default rt/<camera>/camera/tracks (packed: rt/<camera>/camera/track_set)
   bool packed = false;   // the packed TrackSet for distributed CoSLAM instead of FeatureTracks
   bool markers = false;  // packed: AR-tag corners until rt/slam/status says initialised
   std::string status = "rt/slam/status";
@@ -70,8 +70,9 @@ class FeatureTrackerComponent : public runtime::Component {
     d.param("camera", &Params::camera, "", "camera (robot) name").required();
     d.param("input", &Params::input, "",
             "image topic (default rt/<camera>/camera/image/compressed)");
-    d.param("output", &Params::output, "",
-            "tracks topic (default rt/<camera>/camera/tracks; packed: rt/<camera>/camera/track_set)");
+    d.param(
+        "output", &Params::output, "",
+        "tracks topic (default rt/<camera>/camera/tracks; packed: rt/<camera>/camera/track_set)");
     d.param("packed", &Params::packed, "",
             "publish the packed TrackSet (ids, 1/64 px positions, ages, new descriptors) for "
             "distributed CoSLAM instead of FeatureTracks");
@@ -117,13 +118,13 @@ class FeatureTrackerComponent : public runtime::Component {
       pub_ = &ctx.publisher<msg::FeatureTracks>("tracks");
     }
     if (p_.markers) {
-      ctx.subscribe<msg::SlamStatus>("status", [this](const msg::SlamStatus& m,
-                                                      const runtime::SampleMeta&) {
-        if (m.initialized && !base_initialized_) {
-          base_initialized_ = true;
-          ctx_.log().info("CoSLAM reports initialised: marker detection stops");
-        }
-      });
+      ctx.subscribe<msg::SlamStatus>(
+          "status", [this](const msg::SlamStatus& m, const runtime::SampleMeta&) {
+            if (m.initialized && !base_initialized_) {
+              base_initialized_ = true;
+              ctx_.log().info("CoSLAM reports initialised: marker detection stops");
+            }
+          });
     }
     ctx.subscribe<ros_msg::CompressedImage>(
         "image",
@@ -186,6 +187,10 @@ class FeatureTrackerComponent : public runtime::Component {
     ctx_.counter("track_ms") = f.times.total_ms;
     ctx_.counter("image_bytes_per_frame") = static_cast<double>(data.size());
     ctx_.counter("tracks_bytes_per_frame") = bytes;
+    // Totals (a run's means: total / frames), for the bandwidth and robot-side cost figures.
+    ctx_.counter("image_bytes_total") += static_cast<double>(data.size());
+    ctx_.counter("tracks_bytes_total") += bytes;
+    ctx_.counter("track_ms_total") += f.times.total_ms;
   }
 
   runtime::Context& ctx_;

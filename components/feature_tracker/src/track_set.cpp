@@ -78,7 +78,8 @@ void to_msg(const TrackSetData& d, std::uint32_t seq, msg::TrackSet& out) {
   }
   const auto nd = static_cast<std::uint32_t>(d.descriptors.size());
   auto* dids = dds::resize_sequence(out.descriptor_ids, nd);
-  auto* bytes = dds::resize_sequence(out.descriptors, static_cast<std::uint32_t>(nd * kDescriptorBytes));
+  auto* bytes =
+      dds::resize_sequence(out.descriptors, static_cast<std::uint32_t>(nd * kDescriptorBytes));
   for (std::uint32_t i = 0; i < nd; ++i) {
     const TrackDescriptor& td = d.descriptors[i];
     if (live.find(td.id) == live.end()) {

@@ -115,8 +115,8 @@ struct TrackerFrame {
   /// Descriptors computed in this frame: births (in birth order), then re-checks passed, by
   /// track order. Empty when recheck_interval_frames is 0 (no descriptor is computed at all).
   std::vector<TrackDescriptor> descriptors;
-  TrackCounters counters;       ///< this frame's births and losses
-  bool detected = false;        ///< FAST detection ran in this frame
+  TrackCounters counters;  ///< this frame's births and losses
+  bool detected = false;   ///< FAST detection ran in this frame
   StageTimes times;
 };
 
