@@ -13,7 +13,7 @@
 # half-width at 1.45 m (8°) plus the SLAM estimate's error there (0.1 m, 4°); with 10° only one
 # camera saw the whole target from 9.53 to 10.90 s (docs/results.md, issue 15).
 system: sim-three-robots-coslam-distributed
-domain: 25
+domain: 27
 clock:
   mode: lockstep
   step: 10ms

@@ -8,7 +8,7 @@
 # world_sim's reference source is off; only sim_camera (to render) and metrics (to judge) read
 # ground truth. The AR tags stand until t = 8 s (initialisation), then they are removed.
 system: sim-two-robots-coslam-distributed
-domain: 24
+domain: 26
 clock:
   mode: lockstep
   step: 10ms

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <string>
 
 #include "encircle/runtime/manifest.hpp"
 #include "encircle/runtime/registry.hpp"
@@ -28,6 +30,20 @@ TEST(ShippedManifests, EveryManifestValidates) {
     ++n;
   }
   EXPECT_GE(n, 3);
+}
+
+// Two shipped systems on one domain would join each other's topics when both run on one machine
+// or one LAN (a demo beside a real rig, two sweeps): each manifest has its own domain id.
+TEST(ShippedManifests, EveryManifestHasItsOwnDomain) {
+  std::map<int, std::string> owner;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(ENCIRCLE_SOURCE_DIR) + "/deployment")) {
+    if (e.path().extension() != ".yaml") continue;
+    const int domain = load_manifest(e.path().string()).domain;
+    const auto [it, fresh] = owner.emplace(domain, e.path().filename().string());
+    EXPECT_TRUE(fresh) << e.path().filename().string() << " uses domain " << domain << ", as "
+                       << it->second << " does";
+  }
+  EXPECT_GE(owner.size(), 3u);
 }
 
 TEST(ShippedManifests, EveryComponentTypeDocumentsItsParameters) {
