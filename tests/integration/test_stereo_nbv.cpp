@@ -133,8 +133,9 @@ TEST(StereoNbv, CreateWithPanServoRealisesTheViews) {
 // one error common to the views; the quantization-only covariance gives 14.2 and a ratio of 5.9
 // in the full run), every target stays in both images, and two runs are identical. Seven views,
 // not six (until session 6): after six the NEES is 3.97, just above its band (2.12–3.88; 3.84
-// with session 5's marker detection and the planner on its parameters), ball/blue's early detection bias (NEES 8–21 in views 1–5,
-// 0.3 px of disparity in the textured room) outweighing the rest; the seventh view brings it in.
+// with session 5's marker detection and the planner on its parameters), ball/blue's early detection
+// bias (NEES 8–21 in views 1–5, 0.3 px of disparity in the textured room) outweighing the rest; the
+// seventh view brings it in.
 TEST(StereoNbv, RenderedCreateRunDetectsFusesAndStaysInView) {
   const std::vector<std::string> cut = {"--set", "sim.nbv.max_iterations=7"};
   const std::string a = launch("sim-stereo-nbv-create.yaml", "rendered_a", 0, cut);
