@@ -126,7 +126,7 @@ TEST(OptionRules, ABrokenRuleIsReportedAtItsKeysLine) {
   const std::vector<Case> cases = {
       {"goto_controller", "speed_mps", "-1", "goto_controller.speed_mps = -1: must be > 0"},
       {"goto_controller", "align_tolerance_rad", "2",
-       "goto_controller.align_tolerance_rad = 2: must be in"},
+       "goto_controller.align_tolerance_rad = 2: must be <= pi/2 (1.5"},
       {"camera", "jpeg_quality", "0", "camera.jpeg_quality = 0: must be in [1, 100]"},
       {"camera", "fps", "2000", "camera.source.fps = 2000: must be in [0, 1000]"},
       {"sync", "queue_size", "0", "sync.queue_size = 0: must be in [1, 1000]"},
@@ -231,6 +231,28 @@ TEST(OptionRules, ADefaultThatBreaksARuleIsReportedAtTheParamsBlock) {
   EXPECT_NE(d[0].message.find("the default of 'resume_radius_m', not given here"),
             std::string::npos)
       << all(d);
+}
+
+TEST(OptionRules, FeatureTrackerPackedSetsNeedReChecksAndMarkersNeedPacked) {
+  // The packed track set carries the descriptors of re-checks (issue 16): without re-checks a
+  // track whose birth set was lost would never get a descriptor back.
+  auto d = problems("feature_tracker",
+                    {{"camera", "r1"}, {"packed", "true"}, {"recheck_interval_frames", "0"}});
+  ASSERT_EQ(d.size(), 1u) << all(d);
+  EXPECT_EQ(d[0].line, kFirstParamLine + 2) << all(d);
+  EXPECT_NE(d[0].message.find("feature_tracker.recheck_interval_frames: must be > 0 with packed"),
+            std::string::npos)
+      << all(d);
+  // AR-tag corners travel only in packed sets.
+  d = problems("feature_tracker", {{"camera", "r1"}, {"markers", "true"}});
+  ASSERT_EQ(d.size(), 1u) << all(d);
+  EXPECT_EQ(d[0].line, kFirstParamLine + 1) << all(d);
+  EXPECT_NE(d[0].message.find("feature_tracker.markers: needs packed: true"), std::string::npos)
+      << all(d);
+  // Both together are fine.
+  EXPECT_TRUE(
+      problems("feature_tracker", {{"camera", "r1"}, {"packed", "true"}, {"markers", "true"}})
+          .empty());
 }
 
 TEST(OptionRules, ParsingAndValidateProblemsAreReportedTogether) {

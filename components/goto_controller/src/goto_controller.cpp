@@ -46,8 +46,11 @@ void GotoOptions::validate() const {
   c.gt("slow_radius_m", slow_radius_m, 0.0);
   c.gt("max_speed_mps", max_speed_mps, 0.0);
   c.gt("max_omega_rad_s", max_omega_rad_s, 0.0);
-  c.in("align_tolerance_rad", align_tolerance_rad, 1e-4, kPi / 2);
-  c.in("yaw_tolerance_rad", yaw_tolerance_rad, 1e-4, kPi / 2);
+  // Named bound: the rule `encircle components` prints reads "<= pi/2", not "1.5708".
+  c.ge("align_tolerance_rad", align_tolerance_rad, 1e-4)
+      .le("align_tolerance_rad", align_tolerance_rad, bound(kPi / 2, "pi/2"));
+  c.ge("yaw_tolerance_rad", yaw_tolerance_rad, 1e-4)
+      .le("yaw_tolerance_rad", yaw_tolerance_rad, bound(kPi / 2, "pi/2"));
   c.throw_if_any();
 }
 
