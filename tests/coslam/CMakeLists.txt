@@ -32,5 +32,5 @@ encircle_add_test(NAME test_coslam_sim
     test_pipeline.cpp
     test_evaluation.cpp
   DEPS encircle::coslam_eval encircle::sim_camera_core encircle::world_sim_core
-    encircle::feature_tracker_msg opencv_core
+    encircle::feature_tracker_msg encircle::test_common opencv_core
   TIMEOUT 600)

@@ -3,6 +3,7 @@
 // agreeing with the internal one, the track-set path (distributed CoSLAM, issue 16: no image at
 // the base) following the image path and taking lost sets as gaps, lens distortion handled at
 // the input.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
+#include "encircle/test/errors.hpp"
 #include "encircle/world_sim/world.hpp"
 
 namespace encircle::coslam {
@@ -89,13 +91,9 @@ struct Rig {
   }
 };
 
+/// The message of the InvalidArgument `f` throws must name `what` (tests/support's error_of).
 void expect_throws_naming(const std::function<void()>& f, const std::string& what) {
-  try {
-    f();
-    FAIL() << "expected InvalidArgument mentioning " << what;
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(test::error_of<InvalidArgument>(f), ::testing::HasSubstr(what));
 }
 
 TEST(CoSlamOptions, ValidationNamesTheField) {

@@ -13,4 +13,4 @@ encircle_add_test(NAME test_feature_tracker_component SOURCES test_component.cpp
     opencv_imgcodecs opencv_aruco)
 # The packed track set of distributed CoSLAM (issue 16): tracker descriptors and the codec.
 encircle_add_test(NAME test_feature_tracker_track_set SOURCES test_track_set.cpp
-  DEPS encircle::feature_tracker_msg encircle::feature_tracker_eval)
+  DEPS encircle::feature_tracker_msg encircle::feature_tracker_eval encircle::test_common)

@@ -1,6 +1,7 @@
 // The packed track set (issue 16): the tracker's descriptors (births and re-checks, equal to a
 // BRIEF computed on that frame, which is what CoSLAM computes from the image), the codec's round
 // trip and quantisation, its size per track, and every refusal of a bad set.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,7 @@
 #include "encircle/feature_tracker/occlusion_scene.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
+#include "encircle/test/errors.hpp"
 
 namespace encircle::feature_tracker {
 namespace {
@@ -22,13 +24,9 @@ Time stamp_of(int k) {
   return Time::from_seconds(k / 30.0);
 }
 
+/// The message of the InvalidArgument `f` throws must name `what` (tests/support's error_of).
 void expect_throws_naming(const std::function<void()>& f, const std::string& what) {
-  try {
-    f();
-    FAIL() << "expected InvalidArgument mentioning " << what;
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(test::error_of<InvalidArgument>(f), ::testing::HasSubstr(what));
 }
 
 TEST(TrackerDescriptors, BirthsAndRechecksCarryTheDescriptorOfThatFrame) {
