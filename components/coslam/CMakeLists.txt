@@ -18,8 +18,9 @@ encircle_add_library(NAME coslam_core
     src/mapping.cpp
     src/outputs.cpp
     src/coslam.cpp
-  PUBLIC_DEPS encircle::core encircle::geometry encircle::feature_tracker_core Eigen3::Eigen opencv_core
-  PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco Ceres::ceres)
+  PUBLIC_DEPS encircle::core encircle::geometry encircle::feature_tracker_core encircle::marker_detector
+    Eigen3::Eigen opencv_core
+  PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d Ceres::ceres)
 # Component binding (DDS). The evaluation against ground truth (world_sim + sim_camera) is
 # evaluation/coslam_eval: robot-side code does not depend on the simulation.
 encircle_add_component(NAME coslam SOURCES src/coslam_component.cpp

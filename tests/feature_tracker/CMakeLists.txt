@@ -14,3 +14,6 @@ encircle_add_test(NAME test_feature_tracker_component SOURCES test_component.cpp
 # The packed track set of distributed CoSLAM (issue 16): tracker descriptors and the codec.
 encircle_add_test(NAME test_feature_tracker_track_set SOURCES test_track_set.cpp
   DEPS encircle::feature_tracker_msg encircle::feature_tracker_eval encircle::test_common)
+# The AR-tag detector's own library (robot-side, no back-end).
+encircle_add_test(NAME test_marker_detector SOURCES test_markers.cpp
+  DEPS encircle::marker_detector encircle::test_common opencv_imgproc opencv_aruco)

@@ -12,10 +12,10 @@
 
 #include <chrono>
 
-#include "encircle/coslam/initializer.hpp"
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/feature_tracker/markers.hpp"
 #include "encircle/feature_tracker/to_msg.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
@@ -157,7 +157,7 @@ class FeatureTrackerComponent : public runtime::Component {
       if (p_.markers && !base_initialized_) {
         const auto t0 = std::chrono::steady_clock::now();
         ts.markers_detected = true;
-        for (const auto& mk : coslam::detect_markers(grey)) {
+        for (const auto& mk : detect_markers(grey)) {
           MarkerCornersPx c;
           c.id = mk.id;
           for (std::size_t k = 0; k < 4; ++k) {

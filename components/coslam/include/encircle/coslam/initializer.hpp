@@ -26,6 +26,7 @@
 #include "encircle/coslam/bundle_adjustment.hpp"
 #include "encircle/coslam/geometry.hpp"
 #include "encircle/coslam/map.hpp"
+#include "encircle/feature_tracker/markers.hpp"
 
 namespace cv {
 class Mat;
@@ -40,24 +41,11 @@ struct KnownMarker {
   std::array<Eigen::Vector3d, 4> corners_world{};
 };
 
-/// A marker detected in one image: id and undistorted corner pixels (cv::aruco order).
-struct MarkerObservation {
-  int id = 0;
-  std::array<Eigen::Vector2d, 4> corners_px{};
-};
-
-/// ArUco detection settings.
-struct MarkerDetectorOptions {
-  int dictionary = 0;            ///< cv::aruco::PREDEFINED_DICTIONARY_NAME (0 = DICT_4X4_50)
-  bool subpixel_corners = true;  ///< CORNER_REFINE_SUBPIX
-  /// Throws InvalidArgument naming the field (scope "coslam.markers").
-  void validate() const;
-};
-
-/// Detects ArUco markers in a grey (CV_8UC1) or BGR image; corners in image pixels
-/// (not undistorted). Throws InvalidArgument on an empty or unsupported image.
-std::vector<MarkerObservation> detect_markers(const cv::Mat& image,
-                                              const MarkerDetectorOptions& options = {});
+/// The AR-tag detector and its observations: the front-end's library (encircle::marker_detector,
+/// feature_tracker/markers.hpp), shared with the robots' feature_tracker.
+using feature_tracker::detect_markers;
+using feature_tracker::MarkerDetectorOptions;
+using feature_tracker::MarkerObservation;
 
 /// One feature of one camera at the initialisation instant.
 struct InitFeature {
