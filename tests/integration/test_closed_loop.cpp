@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -128,6 +129,14 @@ TEST(LaunchAll, SigtermStopsEveryHostCleanly) {
   const std::string launch = read_file((dir / "launch.json").string());
   for (const char* h : {"\"sim\": 0", "\"base\": 0", "\"r1\": 0", "\"r2\": 0"}) {
     EXPECT_NE(launch.find(h), std::string::npos) << h << " in " << launch;
+  }
+  // launch.json's "cpu": each host process's CPU seconds and peak resident set (wait4's rusage).
+  const auto j = nlohmann::json::parse(launch);
+  for (const char* h : {"sim", "base", "r1", "r2"}) {
+    ASSERT_TRUE(j.contains("cpu") && j["cpu"].contains(h)) << h << " in " << launch;
+    const auto& c = j["cpu"][h];
+    EXPECT_GT(c.at("user_s").get<double>() + c.at("system_s").get<double>(), 0.0) << h;
+    EXPECT_GT(c.at("max_rss_kb").get<long>(), 1000) << h;  // a DDS participant alone is more
   }
   // metrics wrote its outputs on deactivation, and covered a few seconds of the run.
   const auto s = metrics::read_summary_json((dir / "summary.json").string());

@@ -4,6 +4,7 @@
 // (docs/network.md).
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -286,14 +287,17 @@ int run_all(const LaunchArgs& a) {
   const bool lockstep = d->manifest.clock.mode == encircle::runtime::ClockMode::kLockstep;
   const std::string master = d->manifest.clock.master;
   std::map<std::string, int> codes;
+  std::map<std::string, rusage> usage;  // each host process's CPU, from wait4 (launch.json "cpu")
   std::optional<std::chrono::steady_clock::time_point> grace_until;
   bool terminated = false, killed = false;
   while (!children.empty()) {
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    rusage ru{};
+    const pid_t pid = wait4(-1, &status, WNOHANG, &ru);
     if (pid > 0) {
       const std::string host = children[pid];
       children.erase(pid);
+      usage[host] = ru;
       const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       codes[host] = code;
       if ((code != 0 || (lockstep && host == master) || !lockstep) && !grace_until) {
@@ -340,6 +344,19 @@ int run_all(const LaunchArgs& a) {
     j["hosts"][h] = c;
     worst = std::max(worst, c);
     if (c != 0) std::cerr << "launch: host " << h << " exited with " << c << "\n";
+  }
+  // CPU time of each host's process (its threads; children it waited for), and its peak resident
+  // set: what a robot's or the base station's computer spends on its components (issue 16).
+  j["cpu"] = nlohmann::ordered_json::object();
+  for (const auto& [h, ru] : usage) {
+    const auto seconds = [](const timeval& t) {
+      return double(t.tv_sec) + double(t.tv_usec) * 1e-6;
+    };
+    nlohmann::ordered_json c;
+    c["user_s"] = seconds(ru.ru_utime);
+    c["system_s"] = seconds(ru.ru_stime);
+    c["max_rss_kb"] = ru.ru_maxrss;
+    j["cpu"][h] = c;
   }
   if (net.bed) j["network"] = network_json(a, net);
   std::ofstream(a.run_dir + "/launch.json") << j.dump(2) << "\n";
