@@ -383,6 +383,49 @@ TEST(CoSlam, ALostTrackSetIsAGapInATrackNotALostMap) {
   EXPECT_LT(worst_vs_full, 0.01);
 }
 
+TEST(CoSlam, AWiFiOutageWhileMovingResumesAtTheFirstSetAfterIt) {
+  // Issue 16, per-robot pose tracking through an outage: is it needed for the map to survive?
+  // r2's link is down for 1 s and for 3 s (30 / 90 sets lost) while both robots keep moving —
+  // the worst case: the orbit controller stops a robot whose pose is 0.5 s old
+  // (pose_deadline_s), so a robot moves at most 0.5 s into an outage. The robot tracks every
+  // frame through it (its tracker runs on board); the base maps from r1 alone meanwhile. At the
+  // first set after the outage r2's surviving tracks still link to their map points: r2 is
+  // tracking again in that set, posed by PnP on them, within a centimetre of the truth.
+  for (const int outage : {30, 90}) {
+    Rig rig;
+    CoSlam slam(rig.options());
+    RobotFrontEnds robots(rig.options());
+    const int from = 20, to = from + outage, frames = to + 10;
+    int registered_after = -1;
+    double error_after = 0.0, worst_after = 0.0;
+    for (int k = 0; k < frames; ++k) {
+      drive(rig);
+      const FrameSetInput set = rig.frame_set(k / 30.0);
+      std::vector<TrackedCameraInput> in = robots.sets(set, !slam.initialized());
+      if (k >= from && k < to) in[1] = TrackedCameraInput{};
+      const FrameResult r = slam.process_tracked(set.stamp, in);
+      ASSERT_TRUE(r.initialized);
+      ASSERT_EQ(r.cameras[0].state, CameraState::kTracking) << "set " << k;
+      if (k < to) continue;
+      const CameraOutput& c2 = r.cameras[1];
+      ASSERT_EQ(c2.state, CameraState::kTracking) << outage << "-set outage, set " << k;
+      const double e = (c2.T_world_camera.translation() - rig.true_pose(1).translation()).norm();
+      if (k == to) {
+        registered_after = c2.num_registered;
+        error_after = e;
+      }
+      worst_after = std::max(worst_after, e);
+    }
+    std::printf(
+        "outage of %d sets (%.1f s) while moving: first set after it: %d tracks posed by PnP, "
+        "position error %.4f m; worst of the next 10 sets %.4f m\n",
+        outage, outage / 30.0, registered_after, error_after, worst_after);
+    // Measured: 1 s: 139 tracks posed, 5.6 mm (worst 7.1 mm); 3 s: 83 tracks, 7.1 mm (8.0 mm).
+    EXPECT_GT(registered_after, 25) << outage;
+    EXPECT_LT(worst_after, 0.05) << outage;
+  }
+}
+
 TEST(CoSlam, AMissingFrameLeavesThatCameraAsItWas) {
   // Camera 2 has no image in sets 3–5: it is reported without a frame and keeps its pose;
   // camera 1 goes on; when camera 2's frames return it tracks again.
