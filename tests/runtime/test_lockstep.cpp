@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <regex>
 #include <set>
 #include <thread>
 
@@ -137,6 +138,27 @@ TEST(AckLedger, AHostThatMayLeaveIsDroppedNotTheEndOfTheRun) {
   EXPECT_EQ(l.leaving_reason(), "c left: failed");
 }
 
+// Peer mode is announced in READY: the master stops ticking after the first tick only when every
+// host (of those still in the run) is in peer mode.
+TEST(AckLedger, AllPeerOnlyWhenEveryHostSaidSoInItsReady) {
+  AckLedger l({"a", "b"});
+  EXPECT_FALSE(l.all_peer());
+  Ack ready_a{"a", Ack::State::kReady, 0, Time{0}, "", {}};
+  ready_a.peer = true;
+  l.record(ready_a);
+  EXPECT_FALSE(l.all_peer());  // b has not said it
+  l.record(Ack{"b", Ack::State::kReady, 0, Time{0}, "", {}});
+  EXPECT_FALSE(l.all_peer());  // b is ready, not in peer mode
+  Ack ready_b = ready_a;
+  ready_b.client = "b";
+  l.record(ready_b);  // a READY again (re-sent until the first tick) may carry it
+  EXPECT_TRUE(l.all_peer());
+  Ack ready_x = ready_a;
+  ready_x.client = "intruder";
+  l.record(ready_x);
+  EXPECT_TRUE(l.all_peer());  // not a host: ignored
+}
+
 namespace {
 
 /// An executor without components: writes one sample per tick on rt/x (host "w"), or reads rt/x
@@ -182,10 +204,17 @@ struct Outcome {
   std::string master_error;
 };
 
-void run(Outcome& out, FakeHost& w, FakeHost& r, const ClockSpec& s, int domain) {
+/// Which clients get the deployment's hosts (and so may go into peer mode).
+struct Peers {
+  bool w = false, r = false;
+};
+
+void run(Outcome& out, FakeHost& w, FakeHost& r, const ClockSpec& s, int domain, Peers peers = {}) {
   dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)),
       pr(test::loopback(domain));
-  LockstepClient cw(pw, "w", s), cr(pr, "r", s);
+  const std::set<std::string> hosts = {"w", "r"};
+  LockstepClient cw(pw, "w", s, peers.w ? hosts : std::set<std::string>{}),
+      cr(pr, "r", s, peers.r ? hosts : std::set<std::string>{});
   std::thread tw([&] { out.w = cw.run(w, out.stop_w); });
   std::thread tr([&] { out.r = cr.run(r, out.stop_r); });
   {
@@ -261,6 +290,167 @@ TEST(ClockMaster, AHostThatMayLeaveLeavesAtItsTimeAndTheRunGoesOn) {
   to100.insert(to100.begin(), to50.begin(), to50.end());
   EXPECT_EQ(r.ticks_ms, to50);
   EXPECT_EQ(w.ticks_ms, to100);
+  EXPECT_EQ(out.stop_r.reason(), "clock.leave_at 0.05 s reached");
+  EXPECT_EQ(out.stop_w.reason(), "duration reached");
+}
+
+// Peer mode (both hosts read each other's acks): the same ticks in the same order as with the
+// master's ticks, every tick after the first started from the acks (the master, seeing both hosts
+// in peer mode, sent only the first), the reader never lacking an input, and the reader ending
+// at the writer's last tick because it read the writer's LEAVING ack.
+TEST(PeerMode, BothHostsTickEachOtherFromTheirAcks) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{100 * kMs};
+  r.name = "r", r.shared = &written;
+  ClockSpec s = spec(20s);
+  s.peer_acks = true;  // two hosts: off by default
+  Outcome out;
+  run(out, w, r, s, test::unique_domain(), Peers{true, true});
+  EXPECT_EQ(out.master_error, "");
+  EXPECT_FALSE(out.w.failed);
+  EXPECT_FALSE(out.r.failed);
+  EXPECT_TRUE(out.w.peer_mode);
+  EXPECT_TRUE(out.r.peer_mode);
+  std::vector<std::int64_t> expected;
+  for (int k = 0; k <= 10; ++k) expected.push_back(10 * k);
+  EXPECT_EQ(w.ticks_ms, expected);
+  EXPECT_EQ(r.ticks_ms, expected);
+  EXPECT_EQ(out.w.peer_ticks, 10u);  // ticks 10 ... 100 ms
+  EXPECT_EQ(out.r.peer_ticks, 10u);
+  EXPECT_EQ(out.stop_w.reason(), "duration reached");
+  EXPECT_EQ(out.stop_r.reason(), "w left: duration reached");
+  EXPECT_EQ(written.load(), 11u);
+}
+
+// A host whose acks cannot reach every host (here w reads none: e.g. a secured deployment that
+// grants it no subscription to the acks) keeps r out of peer mode too (r's writer does not match
+// every host's reader within the wait): both follow the master's ticks and run the same ticks.
+TEST(PeerMode, AHostWhoseAcksCannotReachEveryHostFallsBackToTheMastersTicks) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{100 * kMs};
+  r.name = "r", r.shared = &written;
+  ClockSpec s = spec(20s);
+  s.peer_acks = true;
+  Outcome out;
+  run(out, w, r, s, test::unique_domain(), Peers{false, true});
+  EXPECT_EQ(out.master_error, "");
+  EXPECT_FALSE(out.w.failed);
+  EXPECT_FALSE(out.r.failed);
+  EXPECT_FALSE(out.w.peer_mode);
+  EXPECT_FALSE(out.r.peer_mode);
+  EXPECT_EQ(out.r.peer_ticks, 0u);
+  std::vector<std::int64_t> expected;
+  for (int k = 0; k <= 10; ++k) expected.push_back(10 * k);
+  EXPECT_EQ(w.ticks_ms, expected);
+  EXPECT_EQ(r.ticks_ms, expected);
+  EXPECT_EQ(out.stop_r.reason(), "clock master left");
+}
+
+// clock.peer_acks unset with two hosts, or false: the master's ticks only, even with the hosts
+// given.
+TEST(PeerMode, PeerAcksFalseTurnsItOff) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{50 * kMs};
+  r.name = "r", r.shared = &written;
+  for (const std::optional<bool> setting : {std::optional<bool>{}, std::optional<bool>{false}}) {
+    written = 0;
+    w.ticks_ms.clear(), r.ticks_ms.clear();
+    ClockSpec s = spec(20s);
+    s.peer_acks = setting;
+    Outcome out;
+    run(out, w, r, s, test::unique_domain(), Peers{true, true});
+    EXPECT_FALSE(out.w.peer_mode);
+    EXPECT_FALSE(out.r.peer_mode);
+    EXPECT_EQ(out.r.peer_ticks, 0u);
+    EXPECT_EQ(r.ticks_ms, (std::vector<std::int64_t>{0, 10, 20, 30, 40, 50}));
+    EXPECT_EQ(out.stop_r.reason(), "clock master left");
+  }
+}
+
+// One host (a deployment merged into one process): peer mode by default, the host's own ack
+// starts its next tick; the master, seeing it in peer mode, sends only the first tick.
+TEST(PeerMode, IsTheDefaultForADeploymentOfOneHost) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{100 * kMs};
+  const int domain = test::unique_domain();
+  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain));
+  const ClockSpec s = spec(20s);
+  LockstepClient cw(pw, "w", s, {"w"});
+  ClientResult res;
+  StopRequest stop_w, stop_m;
+  std::thread tw([&] { res = cw.run(w, stop_w); });
+  std::string master_error;
+  {
+    ClockMaster m(pm, s, {"w"});
+    try {
+      m.run(stop_m);
+    } catch (const std::exception& e) {
+      master_error = e.what();
+    }
+  }
+  tw.join();
+  EXPECT_EQ(master_error, "");
+  EXPECT_FALSE(res.failed);
+  EXPECT_TRUE(res.peer_mode);
+  EXPECT_EQ(res.peer_ticks, 10u);
+  std::vector<std::int64_t> expected;
+  for (int k = 0; k <= 10; ++k) expected.push_back(10 * k);
+  EXPECT_EQ(w.ticks_ms, expected);
+  EXPECT_EQ(stop_w.reason(), "duration reached");
+}
+
+// In peer mode a starved input is still named, and the other host learns of the failure from the
+// LEAVING ack.
+TEST(PeerMode, InputsThatDoNotArriveAreNamed) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true;
+  r.name = "r", r.shared = &written, r.starve = true;
+  ClockSpec s = spec(1s);
+  s.peer_acks = true;
+  Outcome out;
+  run(out, w, r, s, test::unique_domain(), Peers{true, true});
+  EXPECT_TRUE(out.r.failed);
+  EXPECT_NE(out.stop_r.reason().find("tick 1: inputs written at the previous tick did not arrive"),
+            std::string::npos)
+      << out.stop_r.reason();
+  // 0/1, or 0/2 when w's ack of tick 1 (it had r's ack of tick 0) was in first: a count may
+  // include what was written during the tick itself, held back by its timestamp anyway.
+  EXPECT_TRUE(std::regex_search(out.stop_r.reason(), std::regex("rt/x 0/[12]$")))
+      << out.stop_r.reason();
+  EXPECT_EQ(r.ticks_ms, std::vector<std::int64_t>{0});
+  // w had r's ack of tick 0, so it ran tick 1; r's LEAVING (instead of its ack of tick 1) ended
+  // w's run there.
+  EXPECT_EQ(w.ticks_ms, (std::vector<std::int64_t>{0, 10}));
+  EXPECT_EQ(out.stop_w.reason().rfind("r left: tick 1: inputs", 0), 0u) << out.stop_w.reason();
+}
+
+// A host of may_leave leaving at its time is dropped by the other host's own ledger: it goes on
+// alone, from its own acks, until its own end.
+TEST(PeerMode, AHostThatMayLeaveIsDroppedByThePeers) {
+  std::atomic<std::uint64_t> written{0};
+  FakeHost w, r;
+  w.name = "w", w.shared = &written, w.writes = true, w.end_at = Time{100 * kMs};
+  r.name = "r", r.shared = &written;
+  ClockSpec s = spec(20s);
+  s.peer_acks = true;
+  s.may_leave = {"r"};
+  s.leave_at = {{"r", 50ms}};
+  Outcome out;
+  run(out, w, r, s, test::unique_domain(), Peers{true, true});
+  EXPECT_EQ(out.master_error, "");
+  EXPECT_FALSE(out.w.failed);
+  EXPECT_FALSE(out.r.failed);
+  EXPECT_TRUE(out.w.peer_mode);
+  std::vector<std::int64_t> all;
+  for (int k = 0; k <= 10; ++k) all.push_back(10 * k);
+  EXPECT_EQ(r.ticks_ms, (std::vector<std::int64_t>{0, 10, 20, 30, 40, 50}));
+  EXPECT_EQ(w.ticks_ms, all);
+  EXPECT_EQ(out.w.peer_ticks, 10u);
   EXPECT_EQ(out.stop_r.reason(), "clock.leave_at 0.05 s reached");
   EXPECT_EQ(out.stop_w.reason(), "duration reached");
 }

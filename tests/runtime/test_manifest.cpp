@@ -52,6 +52,17 @@ TEST(Manifests, BadCorpusReportsEveryExpectedErrorWithItsLine) {
   EXPECT_GE(files, 15);
 }
 
+// clock.peer_acks: unset unless the manifest says true or false (docs/architecture.md, "Time").
+TEST(Manifests, PeerAcksIsUnsetTrueOrFalse) {
+  const std::string base = "system: t\ndomain: 3\nclock:\n  mode: lockstep\n  master: a\n";
+  const std::string hosts = "hosts:\n  a:\n    components: []\n";
+  EXPECT_EQ(load_manifest_string(base + hosts, "unset.yaml").clock.peer_acks, std::nullopt);
+  EXPECT_EQ(load_manifest_string(base + "  peer_acks: false\n" + hosts, "off.yaml").clock.peer_acks,
+            std::optional<bool>(false));
+  EXPECT_EQ(load_manifest_string(base + "  peer_acks: true\n" + hosts, "on.yaml").clock.peer_acks,
+            std::optional<bool>(true));
+}
+
 TEST(Manifests, ValidDeploymentResolvesPortsAndExpectedMatches) {
   const auto reg = test::test_registry();
   auto d = validate(load_manifest_string(R"(system: t

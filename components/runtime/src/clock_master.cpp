@@ -18,6 +18,9 @@ constexpr Duration kJoinPoll = std::chrono::milliseconds(50);
 // While a tick runs the master waits for acks in slices this long, to notice a stop request or a
 // host leaving without waiting for the whole tick timeout.
 constexpr Duration kTickPoll = std::chrono::milliseconds(20);
+// When every host is in peer mode the master only follows the acks (for rt/clock, a host leaving,
+// the tick timeout): it takes them at this period instead of waking for each one.
+constexpr Duration kPeerFollowPoll = std::chrono::milliseconds(5);
 // After the last tick: time for the clients to receive it before the master's writer goes away.
 constexpr Duration kLastTickDelivery = std::chrono::seconds(1);
 
@@ -35,6 +38,7 @@ void AckLedger::record(const Ack& a) {
   if (!hosts_.count(a.client)) return;
   if (a.state == Ack::State::kReady) {
     done_.emplace(a.client, -1);
+    if (a.peer) peer_.insert(a.client);
     return;
   }
   done_[a.client] = a.time.ns;
@@ -49,6 +53,7 @@ void AckLedger::record(const Ack& a) {
   }
   if (a.state == Ack::State::kLeaving && leaving_reason_.empty()) {
     leaving_reason_ = a.client + " left: " + a.detail;
+    leaving_time_ = a.time;
   }
 }
 
@@ -63,6 +68,12 @@ std::string AckLedger::missing(std::int64_t at_least) const {
 
 std::string AckLedger::not_ready() const {
   return missing(-1);
+}
+bool AckLedger::all_peer() const {
+  for (const auto& h : hosts_) {
+    if (!peer_.count(h)) return false;
+  }
+  return true;
 }
 std::string AckLedger::not_done(Time t) const {
   return missing(t.ns);
@@ -128,9 +139,13 @@ void ClockMaster::run(const StopRequest& stop) {
   if (!ep_->ticks.wait_for_readers(static_cast<int>(hosts.size()), spec_.join_timeout)) {
     throw std::runtime_error("not every host's tick reader matched");
   }
-  log().info("clock master: {} hosts joined; step {} ms, rate {}", hosts.size(),
+  // Every host in peer mode: after the first tick they tick each other (their acks); the master
+  // follows the acks only.
+  const bool follow = ledger_.all_peer();
+  log().info("clock master: {} hosts joined; step {} ms, rate {}{}", hosts.size(),
              to_seconds(spec_.step) * 1e3,
-             spec_.rate == 0 ? std::string("max") : std::to_string(spec_.rate));
+             spec_.rate == 0 ? std::string("max") : std::to_string(spec_.rate),
+             follow ? "; every host in peer mode, the acks drive the ticks" : "");
   // Ticks.
   std::string leaving_reason;
   const Time wall_start = steady_now();
@@ -141,12 +156,12 @@ void ClockMaster::run(const StopRequest& stop) {
       const Duration wait = due - steady_now();
       if (wait.count() > 0) std::this_thread::sleep_for(wait);
     }
+    const Time tick_start = steady_now();
     dds::Sample<msg::LockstepTick> tick;
     to_msg(Tick{static_cast<std::uint64_t>(k), t, ledger_.totals()}, *tick);
-    ep_->ticks.write(*tick);
+    if (k == 0 || !follow) ep_->ticks.write(*tick);
     ep_->ros_clock.write(ros_msg::Clock{dds::to_msg_time(t)});
     ++ticks_;
-    const Time tick_start = steady_now();
     while (!ledger_.not_done(t).empty()) {
       if (stop.requested() && leaving_reason.empty()) leaving_reason = stop.reason();
       if (steady_now() - tick_start > spec_.tick_timeout) {
@@ -154,13 +169,18 @@ void ClockMaster::run(const StopRequest& stop) {
             "tick at t = " + std::to_string(t.seconds()) + " s: no answer within " +
             std::to_string(to_seconds(spec_.tick_timeout)) + " s from " + ledger_.not_done(t));
       }
-      ep_->acks.wait_for_data(kTickPoll);
+      if (follow) {
+        std::this_thread::sleep_for(kPeerFollowPoll);
+      } else {
+        ep_->acks.wait_for_data(kTickPoll);
+      }
       pump();
       if (leaving_reason.empty()) leaving_reason = ledger_.leaving_reason();
       if (!leaving_reason.empty() &&
           ep_->acks.matched().current_count < static_cast<int>(ledger_.hosts().size()))
         break;
     }
+    tick_seconds_ += to_seconds(steady_now() - tick_start);
     if (leaving_reason.empty()) leaving_reason = ledger_.leaving_reason();
     if (!leaving_reason.empty()) {
       log().info("clock master: ending the run at t = {:.3f} s ({})", t.seconds(), leaving_reason);

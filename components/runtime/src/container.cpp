@@ -79,6 +79,11 @@ struct Container::Impl final : lockstep::LockstepHost {
   std::atomic<bool> coordinator_failed{false};
   std::string coordinator_error;
   RunResult result;
+  lockstep::TickProfile tick_profile;  // the client's
+  bool peer_mode = false;
+  std::uint64_t peer_ticks = 0;
+  std::uint64_t master_ticks = 0;  // the clock master's (its host only)
+  double master_tick_s = 0;
 
   Impl(const Deployment& d, std::string h, RunOptions o)
       : dep(d), host(std::move(h)), opt(std::move(o)) {
@@ -196,8 +201,12 @@ struct Container::Impl final : lockstep::LockstepHost {
     status_writer = std::make_unique<dds::Writer<msg::ComponentStatus>>(*participant, kStatusTopic,
                                                                         status_qos(dep.profiles));
     const bool lockstep = m.clock.mode == ClockMode::kLockstep;
-    if (lockstep)
-      lockstep_client = std::make_unique<lockstep::LockstepClient>(*participant, host, m.clock);
+    if (lockstep) {
+      std::set<std::string> hosts;
+      for (const auto& h : m.hosts) hosts.insert(h.name);
+      lockstep_client =
+          std::make_unique<lockstep::LockstepClient>(*participant, host, m.clock, std::move(hosts));
+    }
     auto it = dep.components.find(host);
     if (it == dep.components.end())
       throw std::runtime_error("host '" + host + "' is not in the manifest");
@@ -276,6 +285,22 @@ struct Container::Impl final : lockstep::LockstepHost {
     j["host"] = host;
     j["clock"] = dep.manifest.clock.mode == ClockMode::kLockstep ? "lockstep" : "wall";
     j["sim_seconds"] = result.sim_seconds;
+    if (dep.manifest.clock.mode == ClockMode::kLockstep) {
+      // Where the ticks' wall time went (seconds summed over the ticks; bench_lockstep's profile).
+      nlohmann::ordered_json l;
+      l["ticks"] = result.ticks;
+      l["wait_tick_s"] = tick_profile.wait_tick_s;
+      l["wait_inputs_s"] = tick_profile.wait_inputs_s;
+      l["run_tick_s"] = tick_profile.run_tick_s;
+      l["ack_s"] = tick_profile.ack_s;
+      l["peer_mode"] = peer_mode;
+      l["peer_ticks"] = peer_ticks;
+      if (dep.manifest.clock.master == host) {
+        l["master_ticks"] = master_ticks;
+        l["master_tick_s"] = master_tick_s;
+      }
+      j["lockstep"] = l;
+    }
     j["components"] = nlohmann::ordered_json::object();
     j["ports"] = nlohmann::ordered_json::array();
     for (const auto& in : instances) {
@@ -561,6 +586,9 @@ struct Container::Impl final : lockstep::LockstepHost {
     if (r.failed) result.exit_code = 2;
     result.ticks = r.ticks;
     result.sim_seconds = r.last.seconds();
+    tick_profile = r.profile;
+    peer_mode = r.peer_mode;
+    peer_ticks = r.peer_ticks;
   }
 
   // ------------------------------------------------------------------- lockstep coordinator
@@ -570,13 +598,18 @@ struct Container::Impl final : lockstep::LockstepHost {
       for (const auto& h : dep.manifest.hosts) hosts.insert(h.name);
       lockstep::ClockMaster master(*participant, dep.manifest.clock, std::move(hosts));
       master.run(stop);
+      master_ticks = master.ticks();
+      master_tick_s = master.tick_seconds();
     } catch (const std::exception& e) {
       coordinator_failed = true;
       coordinator_error = e.what();
       log().error("clock master: {}", e.what());
     }
-    request_stop(coordinator_failed ? "clock master failed: " + coordinator_error
-                                    : "clock master ended the run");
+    // A client in peer mode ends by the acks it reads, at the same tick as every other host; a
+    // stop request here could end it a tick early (the master lags behind the acks).
+    if (coordinator_failed || !lockstep_client->peer_mode())
+      request_stop(coordinator_failed ? "clock master failed: " + coordinator_error
+                                      : "clock master ended the run");
   }
 };
 

@@ -1,5 +1,6 @@
 #include "encircle/runtime/lockstep_client.hpp"
 
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -8,6 +9,7 @@
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/waitset.hpp"
 #include "encircle/dds/writer.hpp"
+#include "encircle/runtime/clock_master.hpp"
 #include "encircle/runtime/log.hpp"
 #include "lockstep_msg.hpp"
 
@@ -20,6 +22,9 @@ constexpr Duration kJoinPoll = std::chrono::milliseconds(5);
 constexpr Duration kTickWait = std::chrono::milliseconds(200);
 // While inputs of a tick are still in flight the client waits for data in slices this long.
 constexpr Duration kInputPoll = std::chrono::milliseconds(5);
+// After joining, how long a host waits for its ack reader to match every host's ack writer
+// before it follows the master's ticks only (peer mode off).
+constexpr Duration kPeerMatchWait = std::chrono::seconds(1);
 
 const Logger& log() {
   static const Logger l("container");
@@ -31,16 +36,29 @@ const Logger& log() {
 struct LockstepClient::Endpoints {
   dds::Reader<msg::LockstepTick> ticks;
   dds::Writer<msg::ClockAck> acks;
-  explicit Endpoints(dds::Participant& p)
-      : ticks(p, kTickTopic, protocol_qos()), acks(p, kAckTopic, protocol_qos()) {}
+  std::unique_ptr<dds::Reader<msg::ClockAck>> peer_acks;  // peer mode; null when not permitted
+  Endpoints(dds::Participant& p, bool peer, const std::string& host)
+      : ticks(p, kTickTopic, protocol_qos()), acks(p, kAckTopic, protocol_qos()) {
+    if (!peer) return;
+    try {
+      peer_acks = std::make_unique<dds::Reader<msg::ClockAck>>(p, kAckTopic, protocol_qos());
+    } catch (const std::exception& e) {
+      // E.g. DDS Security's access control grants this host no subscription to the acks.
+      log().info("{}: cannot read the other hosts' acks ({}): ticks from the master only", host,
+                 e.what());
+    }
+  }
 };
 
 LockstepClient::LockstepClient(dds::Participant& participant, std::string host,
-                               const ClockSpec& spec)
+                               const ClockSpec& spec, std::set<std::string> hosts)
     : host_(std::move(host)),
       spec_(spec),
+      hosts_(std::move(hosts)),
       participant_(participant),
-      ep_(std::make_unique<Endpoints>(participant)) {}
+      ep_(std::make_unique<Endpoints>(
+          participant, spec_.peer_acks.value_or(hosts_.size() == 1) && hosts_.count(host_) > 0,
+          host_)) {}
 
 LockstepClient::~LockstepClient() = default;
 
@@ -48,15 +66,18 @@ std::string LockstepClient::unmatched(LockstepHost& host) const {
   std::string out = host.unmatched_ports();
   if (ep_->ticks.matched().current_count < 1)
     out += std::string(out.empty() ? "" : "; ") + "clock master";
-  if (ep_->acks.matched().current_count < 1)
+  // The ack writer matches the master's reader, and this host's own peer reader when it has one.
+  if (ep_->acks.matched().current_count < (ep_->peer_acks ? 2 : 1))
     out += std::string(out.empty() ? "" : "; ") + "clock master (acks)";
   return out;
 }
 
 void LockstepClient::ack(Ack::State state, std::uint64_t tick, Time t, const std::string& detail,
-                         LockstepHost& host) {
+                         LockstepHost& host, bool peer) {
   dds::Sample<msg::ClockAck> a;
-  to_msg(Ack{host_, state, tick, t, detail, host.written()}, *a);
+  Ack x{host_, state, tick, t, detail, host.written()};
+  x.peer = peer;
+  to_msg(x, *a);
   ep_->acks.write(*a);
 }
 
@@ -102,28 +123,100 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
     }
     std::this_thread::sleep_for(kJoinPoll);
   }
-  log().info("{}: all endpoints matched; ready for the clock", host_);
-  ack(Ack::State::kReady, 0, Time{0}, "", host);
+  // Peer mode: this host also reads every host's acks, so it starts a tick as soon as the last
+  // ack of the previous one is in — one message after the slowest host instead of two (its ack
+  // to the master, the master's tick). Only when every host's ack writer matched this host's
+  // reader and this host's writer matched every host's reader and the master's (so no ack from
+  // tick 0 on can miss a host; a secured deployment may not grant the readers), and when the run
+  // is not paced (rate 0). The READY ack tells the master, which stops ticking once every host is
+  // in peer mode.
+  std::optional<AckLedger> peers;
+  if (ep_->peer_acks && spec_.rate == 0) {
+    const int n = static_cast<int>(hosts_.size());
+    auto all_matched = [&] {
+      return ep_->peer_acks->matched().current_count >= n &&
+             ep_->acks.matched().current_count >= n + 1;
+    };
+    const Time until = steady_now() + kPeerMatchWait;
+    while (!all_matched() && steady_now() < until && !stop.requested())
+      std::this_thread::sleep_for(kJoinPoll);
+    if (all_matched()) {
+      peers.emplace(hosts_, spec_.may_leave);
+    } else {
+      log().info(
+          "{}: the other hosts' acks do not all reach this host (readers {}/{}, writer {}/{}): "
+          "ticks from the master only",
+          host_, ep_->peer_acks->matched().current_count, n, ep_->acks.matched().current_count,
+          n + 1);
+      ep_->peer_acks.reset();  // unread, it would hold every ack of the run
+    }
+  }
+  log().info("{}: all endpoints matched; ready for the clock{}", host_,
+             peers ? " (peer mode)" : "");
+  ack(Ack::State::kReady, 0, Time{0}, "", host, peers.has_value());
 
   // 2. Ticks.
   dds::WaitSet tick_ws(participant_);
   tick_ws.attach(ep_->ticks.read_condition(), 1);
+  if (peers) tick_ws.attach(ep_->peer_acks->read_condition(), 2);
   dds::WaitSet data_ws(participant_);
   dds_attach_t token = 0;
   for (const auto* r : host.readers()) data_ws.attach(r->read_condition(), token++);
+  result.peer_mode = peers.has_value();
+  peer_mode_ = result.peer_mode;
+  std::uint64_t next_k = 0;  // the tick to run next
+  Time last_ready = steady_now();
   Time last_tick_wall = steady_now();
   Time t{0};
   bool leaving = false;
+  TickProfile& prof = result.profile;
+  Time mark = steady_now();  // start of the phase being timed
+  auto lap = [&mark](double& into) {
+    const Time now = steady_now();
+    into += to_seconds(now - mark);
+    mark = now;
+  };
   while (!leaving) {
     if (stop.requested()) {
       ack(Ack::State::kLeaving, result.ticks, t, stop.reason(), host);
       break;
     }
     tick_ws.wait(kTickWait);
+    // The next tick: the master's, or (peer mode) as soon as every host's ack of the previous
+    // tick is in, whichever comes first. Both announce the same tick at the same time; the
+    // written counts may differ only by samples written during the tick itself (a host ahead by
+    // a tick), which are held back by their timestamps anyway (HeldSamples).
     std::vector<Tick> pending;
-    for (const auto& s : ep_->ticks.take()) pending.push_back(from_msg(s.data));
+    for (const auto& s : ep_->ticks.take()) {
+      Tick tk = from_msg(s.data);
+      if (tk.k >= next_k) pending.push_back(std::move(tk));  // else run already, from peers
+    }
+    std::string peer_leaving;
+    if (peers && pending.empty()) {
+      for (const auto& s : ep_->peer_acks->take()) peers->record(from_msg(s.data));
+      // A host that left after its tick at time L: every other host still runs the ticks up to
+      // L (as the master's ticks would have it), then ends.
+      const bool left = !peers->leaving_reason().empty();
+      if (left && t >= peers->leaving_time()) {
+        peer_leaving = peers->leaving_reason();
+      } else if (next_k > 0 && peers->not_done(t).empty()) {
+        pending.push_back(Tick{next_k, Time{static_cast<std::int64_t>(next_k) * spec_.step.count()},
+                               peers->totals()});
+        ++result.peer_ticks;
+      }
+    }
+    lap(prof.wait_tick_s);
     if (pending.empty()) {
-      if (ep_->ticks.matched().current_count == 0) {
+      if (!peer_leaving.empty()) {
+        stop.request(peer_leaving);
+        break;
+      }
+      // In peer mode the master may end its run a little before this host has seen the last
+      // acks (it ends when it sees a host leave): the acks decide, unless a host is gone without
+      // a word (its writer unmatched, no LEAVING ack).
+      if (ep_->ticks.matched().current_count == 0 &&
+          (!peers || next_k == 0 ||
+           ep_->peer_acks->matched().current_count < static_cast<int>(peers->hosts().size()))) {
         stop.request("clock master left");
         break;
       }
@@ -133,12 +226,20 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
                      std::to_string(to_seconds(steady_now() - last_tick_wall)) + " s");
         break;
       }
+      if (next_k == 0 && steady_now() - last_ready >= kTickWait) {
+        // Until the first tick, READY again: the first one may have gone out before the master's
+        // reader matched this writer (the match count also counts the other hosts' readers).
+        ack(Ack::State::kReady, 0, Time{0}, "", host, peers.has_value());
+        last_ready = steady_now();
+      }
       continue;
     }
     last_tick_wall = steady_now();
     for (const auto& tk : pending) {
       std::string missing;
-      if (!await_inputs(tk.written, host, data_ws, stop, missing)) {
+      const bool arrived = await_inputs(tk.written, host, data_ws, stop, missing);
+      lap(prof.wait_inputs_s);
+      if (!arrived) {
         result.failed = true;
         stop.request("tick " + std::to_string(tk.k) +
                      ": inputs written at the previous tick did not arrive within " +
@@ -149,8 +250,10 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
         break;
       }
       t = tk.time;
+      next_k = tk.k + 1;
       host.run_tick(t);
       ++result.ticks;
+      lap(prof.run_tick_s);
       std::string reason = host.end_of_run(t);
       if (reason.empty() && stop.requested()) reason = stop.reason();
       if (const auto at = spec_.leave_at.find(host_);
@@ -166,8 +269,10 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
         break;
       }
       ack(Ack::State::kTickDone, result.ticks, t, "", host);
+      lap(prof.ack_s);
     }
     host.idle();
+    mark = steady_now();
   }
   result.last = t;
   return result;

@@ -25,6 +25,10 @@ inline Ack from_msg(const msg::ClockAck& m) {
   a.tick = m.tick;
   a.time = dds::from_msg_time(m.time);
   a.detail = std::string(dds::view(m.detail));
+  if (a.state == Ack::State::kReady && a.detail == kPeerModeDetail) {
+    a.peer = true;
+    a.detail.clear();
+  }
   for (const auto& tc : dds::as_span(m.written))
     a.written[std::string(dds::view(tc.topic))] = tc.count;
   return a;
@@ -49,7 +53,7 @@ inline void to_msg(const Ack& a, msg::ClockAck& m) {
   m.tick = a.tick;
   m.time = dds::to_msg_time(a.time);
   m.state = to_msg(a.state);
-  dds::set_string(m.detail, a.detail);
+  dds::set_string(m.detail, a.state == Ack::State::kReady && a.peer ? kPeerModeDetail : a.detail);
   auto* buf = dds::resize_sequence(m.written, static_cast<std::uint32_t>(a.written.size()));
   std::size_t i = 0;
   for (const auto& [topic, n] : a.written) {

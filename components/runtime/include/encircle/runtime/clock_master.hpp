@@ -29,6 +29,9 @@ class AckLedger {
   void record(const Ack& ack);
   /// Hosts not ready yet, comma-separated ("" when every host is ready).
   std::string not_ready() const;
+  /// Every host said READY in peer mode (Ack::peer): the hosts start their ticks from each
+  /// other's acks and need no tick from the master after the first.
+  bool all_peer() const;
   /// Hosts that have not finished the tick at time t ("" when all have).
   std::string not_done(Time t) const;
   /// Samples written by all hosts together, per topic (what the next tick announces).
@@ -36,6 +39,8 @@ class AckLedger {
   /// "<host> left: <detail>" for the first host that left, "" while none has (hosts of
   /// may_leave are dropped instead: no longer waited for, listed in dropped()).
   const std::string& leaving_reason() const { return leaving_reason_; }
+  /// The simulation time of that host's last tick (its LEAVING ack's time).
+  Time leaving_time() const { return leaving_time_; }
   const std::set<std::string>& hosts() const { return hosts_; }
   const std::vector<Dropped>& dropped() const { return dropped_; }
 
@@ -46,7 +51,9 @@ class AckLedger {
   std::vector<Dropped> dropped_;
   std::map<std::string, std::int64_t> done_;    // host -> last finished tick time (ns), -1 = ready
   std::map<std::string, TopicCounts> written_;  // host -> topic -> count
+  std::set<std::string> peer_;                  // hosts whose READY said peer mode
   std::string leaving_reason_;
+  Time leaving_time_{0};
 };
 
 /// Drives the simulation clock of one deployment. Owns the tick and ROS clock writers and the ack
@@ -63,6 +70,8 @@ class ClockMaster {
   void run(const StopRequest& stop);
   /// Ticks published so far.
   std::uint64_t ticks() const { return ticks_; }
+  /// Wall time from publishing a tick until every host had answered it, summed over the ticks.
+  double tick_seconds() const { return tick_seconds_; }
 
  private:
   struct Endpoints;
@@ -71,6 +80,7 @@ class ClockMaster {
   AckLedger ledger_;
   std::unique_ptr<Endpoints> ep_;
   std::uint64_t ticks_ = 0;
+  double tick_seconds_ = 0;
   std::size_t reported_drops_ = 0;
 };
 

@@ -54,7 +54,11 @@ struct Ack {
   Time time{0};            ///< simulation time of the last finished tick
   std::string detail;      ///< why it leaves
   TopicCounts written;     ///< cumulative written counts of that host
+  /// READY: the host is in peer mode (it reads every host's acks and starts each tick from them;
+  /// docs/architecture.md, "Time"). On the wire: READY with detail kPeerModeDetail.
+  bool peer = false;
 };
+inline constexpr const char* kPeerModeDetail = "peer acks";
 
 /// Why a run ends, shared by the container, its lockstep client and the clock master; the first
 /// reason given wins. Thread-safe.

@@ -5,6 +5,7 @@
 /// is validated whole before anything is created; every problem is reported with file:line.
 #include <any>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -50,6 +51,13 @@ struct ClockSpec {
   /// Lockstep: simulation time at which a host leaves by itself after its tick — a deterministic
   /// dropout (issue 13). Each host here is in may_leave. Manifest key clock.leave_at.
   std::map<std::string, Duration> leave_at;
+  /// Lockstep peer mode (docs/architecture.md, "Time"): every host also reads every host's acks
+  /// and starts a tick as soon as the last ack of the previous one is in, instead of waiting for
+  /// the master's tick — the same ticks. Unset (the default): on when the deployment has one host
+  /// (its own ack starts its next tick: no hand-over to the master's thread), off otherwise (on
+  /// the 2-vCPU machine of docs/results.md the acks to every host cost more than the hop they
+  /// save). Manifest key clock.peer_acks.
+  std::optional<bool> peer_acks;
 };
 
 struct Manifest {
