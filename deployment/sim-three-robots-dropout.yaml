@@ -3,8 +3,9 @@
 # clock master drops the host and the run goes on, deterministically (lockstep). r1 and r2 drop r3
 # from their team 1 s later (orbit_controller neighbour_timeout_s: r3's rt/r3/orbit/state went
 # silent), re-pair by Table I's closest-neighbour rule (seed 000 §III-B.3), and keep off r3's
-# parked base; the metrics mark the dropout and judge the criteria on r1 and r2 after it
-# (docs/results.md "Dropout in lockstep"). The paper's run itself is sim-three-robots.yaml.
+# parked base: r2, 0.9 m behind it, backs up (r1 with it) until it can pass it outside, then both
+# pass; the metrics mark the dropout and judge the criteria on r1 and r2 after it
+# (docs/results.md "Dropout in lockstep", "Backing up"). The paper's run is sim-three-robots.yaml.
 system: sim-three-robots-dropout
 domain: 24
 clock:

@@ -9,14 +9,17 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <regex>
 #include <sstream>
 #include <thread>
 
 #include <signal.h>
 
+#include "encircle/core/angles.hpp"
 #include "encircle/metrics/criteria.hpp"
 #include "encircle/metrics/files.hpp"
 #include "encircle/metrics/summary.hpp"
@@ -196,6 +199,7 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
     double t;
     std::string neighbour;
     std::vector<std::string> dropped;
+    double v_mps;
   };
   std::map<std::string, std::vector<Said>> said;
   auto drain = [&](dds::Reader<msg::OrbitState>& rd, const std::string& robot) {
@@ -204,7 +208,8 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
       more = taken.raw_count() == static_cast<std::int32_t>(dds::LoanedSamples<msg::OrbitState>::kMax);
       for (const auto& smp : taken) {
         if (dds::view(smp.data.reason) == "deactivated") continue;  // the run's end, not a step
-        Said x{dds::from_msg_time(smp.data.header.stamp).seconds(), std::string(dds::view(smp.data.neighbour)), {}};
+        Said x{dds::from_msg_time(smp.data.header.stamp).seconds(), std::string(dds::view(smp.data.neighbour)), {},
+               smp.data.v_mps};
         for (const char* d : dds::as_span(smp.data.dropped)) x.dropped.emplace_back(dds::view(d));
         said[robot].push_back(std::move(x));
       }
@@ -241,6 +246,17 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
     EXPECT_GT(before, 700) << robot;
     EXPECT_GT(after, 1800) << robot;
   }
+  // r2, blocked 0.6 m behind the parked r3, backs up (orbit_controller backup_speed_mps), and r1
+  // behind it with it; neither drove backwards before the dropout.
+  for (const std::string robot : {"r1", "r2"}) {
+    double min_v_before = 0.0, min_v_after = 0.0;
+    for (const auto& x : said[robot]) {
+      double& min_v = x.t < 40.0 ? min_v_before : min_v_after;
+      min_v = std::min(min_v, x.v_mps);
+    }
+    EXPECT_GE(min_v_before, 0.0) << robot;
+    EXPECT_LT(min_v_after, -0.1) << robot;
+  }
 
   const auto s = metrics::read_summary_json((dir / "summary.json").string());
   ASSERT_EQ(s.dropouts.size(), 1u);
@@ -252,6 +268,180 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
   EXPECT_GE(s.min_robot_robot_distance_m, 0.5);  // whole team: r3's parked base included
   EXPECT_GE(s.min_robot_target_distance_m, 0.5);
   EXPECT_TRUE(s.target_path_completed);
+  // The remaining team (r1 + r2 from 40 s on), as the criteria judge it: the target seen by both
+  // cameras throughout, no collision, the spacing within the criterion's 10°. Its mean ratio error
+  // is not within the criterion (0.05) yet — passing r3 outside takes the robots out to 3.2 m
+  // while the target drives away from it — : a bound on what backing up reached
+  // (docs/results.md, "Backing up": 0.062; before it 0.143, and 21.7° of spacing error).
+  const metrics::Summary& team = *s.team;
+  EXPECT_GE(team.frac_time_target_seen_by_2plus, 1.0);
+  EXPECT_GE(team.min_robot_robot_distance_m, 0.5);
+  EXPECT_GE(team.min_robot_target_distance_m, 0.5);
+  EXPECT_TRUE(team.target_path_completed);
+  EXPECT_LE(team.errors.neighbour_rad.max, deg_to_rad(10.0));
+  EXPECT_LT(team.errors.ratio.mean, 0.075);
+}
+
+/// What each robot's orbit controller said on rt/<r>/orbit/state while a launch ran.
+struct Said {
+  double t;
+  std::string mode_reason;
+  std::string neighbour;
+  std::vector<std::string> dropped;
+  bool has(const std::string& r) const { return std::find(dropped.begin(), dropped.end(), r) != dropped.end(); }
+};
+
+/// Runs `encircle launch MANIFEST --all ARGS` and collects r1-r3's orbit states meanwhile.
+struct ObservedLaunch {
+  int status = -1;
+  std::map<std::string, std::vector<Said>> said;
+};
+ObservedLaunch launch_observing(const std::string& manifest, const fs::path& dir, const std::vector<std::string>& extra,
+                                const std::vector<std::string>& robots) {
+  fs::remove_all(dir);
+  const int domain = test::unique_domain();
+  dds::Participant observer(test::loopback(domain));
+  dds::QosProfile q;  // best effort: on the wall clock `state` topics are (lockstep makes them reliable)
+  q.reliability = dds::Reliability::kBestEffort;
+  q.history = dds::HistoryKind::kKeepAll;
+  std::map<std::string, std::unique_ptr<dds::Reader<msg::OrbitState>>> readers;
+  for (const auto& r : robots)
+    readers[r] = std::make_unique<dds::Reader<msg::OrbitState>>(observer, "rt/" + r + "/orbit/state", q);
+  std::vector<std::string> args = {ENCIRCLE_EXE, "--log-level", "info",        "launch", manifest, "--all",
+                                   "--run-dir",  dir.string(),  "--domain", std::to_string(domain)};
+  args.insert(args.end(), extra.begin(), extra.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  ObservedLaunch out;
+  pid_t pid = 0;
+  if (posix_spawn(&pid, ENCIRCLE_EXE, nullptr, nullptr, argv.data(), environ) != 0) return out;
+  auto drain = [&] {
+    for (auto& [robot, rd] : readers) {
+      for (bool more = true; more;) {
+        const auto taken = rd->take();
+        more = taken.raw_count() == static_cast<std::int32_t>(dds::LoanedSamples<msg::OrbitState>::kMax);
+        for (const auto& smp : taken) {
+          Said x{dds::from_msg_time(smp.data.header.stamp).seconds(), std::string(dds::view(smp.data.reason)),
+                 std::string(dds::view(smp.data.neighbour)), {}};
+          for (const char* d : dds::as_span(smp.data.dropped)) x.dropped.emplace_back(dds::view(d));
+          out.said[robot].push_back(std::move(x));
+        }
+      }
+    }
+  };
+  int st = 0;
+  while (waitpid(pid, &st, WNOHANG) == 0) {
+    readers.begin()->second->wait_for_data(std::chrono::milliseconds(50));
+    drain();
+  }
+  drain();
+  out.status = st;
+  return out;
+}
+
+/// launch.json's process_faults event `what` ("killed", "restarted") of `host`: its Unix time.
+double process_event_time(const std::string& launch_json, const std::string& host, const std::string& what) {
+  const std::regex re("\"host\": \"" + host + "\",\\s*\"event\": \"" + what +
+                      "\",\\s*\"pid\": \\d+,\\s*\"t_s\": [-0-9.e+]+,\\s*\"unix_time_s\": ([-0-9.e+]+)");
+  std::smatch m;
+  if (!std::regex_search(launch_json, m, re)) return std::nan("");
+  return std::stod(m[1].str());
+}
+
+/// sim-three-robots.yaml on the wall clock (the reference source, loopback).
+std::string wall_clock_three_robots() {
+  std::string text = read_file(kDeploy + "sim-three-robots.yaml");
+  const auto a = text.find("clock:\n"), b = text.find("hosts:\n");
+  EXPECT_TRUE(a != std::string::npos && b != std::string::npos && a < b);
+  text.replace(a, b - a, "clock:\n  mode: wall\n");
+  const fs::path out = fs::path(::testing::TempDir()) / "sim-three-robots-wall.yaml";
+  std::ofstream(out) << text;
+  return out.string();
+}
+
+// Kill and rejoin (issue 13), on the wall clock with the reference source, over loopback: the
+// fault plan SIGKILLs r3's host (its orbit controller) at 12 s and starts it again 6 s later;
+// the launcher does not end the run for it. r1 and r2 notice from r3's silence on
+// rt/r3/orbit/state (neighbour_timeout_s 1 s) and stop pairing with it; the restarted r3 is heard
+// again, is back in their team and orbits again with a neighbour; metrics marks the dropout
+// and the rejoin. Bounds: 1 s timeout + one 50 ms step + 0.25 s of slack for a loaded machine.
+TEST(KillAndRejoin, AKilledRobotHostIsDroppedAndRejoinsWhenRestarted) {
+  const fs::path faults = fs::path(::testing::TempDir()) / "kill_r3.yaml";
+  std::ofstream(faults) << "hosts:\n  r3: {kill_at: 12s, restart_after: 6s}\n";
+  const fs::path dir = fs::path(::testing::TempDir()) / "kill_rejoin_run";
+  const auto run = launch_observing(wall_clock_three_robots(), dir,
+                                    {"--faults", faults.string(), "--duration", "32"}, {"r1", "r2", "r3"});
+  ASSERT_TRUE(WIFEXITED(run.status) && WEXITSTATUS(run.status) == 0) << "launch exit status " << run.status;
+  const std::string launch_json = read_file((dir / "launch.json").string());
+  const double killed = process_event_time(launch_json, "r3", "killed");
+  const double restarted = process_event_time(launch_json, "r3", "restarted");
+  ASSERT_FALSE(std::isnan(killed)) << launch_json;
+  ASSERT_FALSE(std::isnan(restarted)) << launch_json;
+  EXPECT_NEAR(restarted - killed, 6.0, 0.5);
+  EXPECT_NE(launch_json.find("\"r3\": 0"), std::string::npos) << launch_json;  // the restarted one ended cleanly
+
+  // r3's last state before the kill, and its first from the new process.
+  const auto& r3 = run.said.at("r3");
+  double r3_last = 0, r3_back = 0;
+  for (const auto& x : r3) {
+    if (x.t <= killed + 0.1) r3_last = std::max(r3_last, x.t);
+    if (x.t > killed + 1.0 && r3_back == 0) r3_back = x.t;
+  }
+  ASSERT_GT(r3_last, 0);
+  ASSERT_GT(r3_back, restarted - 0.1);
+  EXPECT_LT(r3_back, restarted + 3.0);  // a new process: DDS discovery and activation
+
+  for (const std::string robot : {"r1", "r2"}) {
+    const auto& v = run.said.at(robot);
+    ASSERT_GT(v.size(), 300u) << robot;
+    double first_dropped = 0, rejoined = 0;
+    for (const auto& x : v) {
+      if (x.t < killed - 0.1) {
+        EXPECT_FALSE(x.has("r3")) << robot << " at " << x.t - killed << " s from the kill";
+      }
+      if (x.t > killed && x.has("r3") && first_dropped == 0) first_dropped = x.t;
+      // Between the detection and the restart: r3 out of the team and nobody's neighbour.
+      if (x.t > r3_last + 1.3 && x.t < restarted) {
+        EXPECT_TRUE(x.has("r3")) << robot << " at " << x.t - killed << " s from the kill";
+        EXPECT_NE(x.neighbour, "r3") << robot << " at " << x.t - killed << " s from the kill";
+      }
+      if (x.t > restarted && !x.has("r3") && rejoined == 0) rejoined = x.t;
+    }
+    ASSERT_GT(first_dropped, 0) << robot << " never dropped r3";
+    EXPECT_GT(first_dropped - r3_last, 1.0) << robot;  // not before the timeout
+    EXPECT_LT(first_dropped - r3_last, 1.3) << robot;  // the timeout, a step and slack
+    ASSERT_GT(rejoined, 0) << robot << " never took r3 back";
+    std::cout << robot << ": dropped r3 " << first_dropped - r3_last << " s after its last state, took it back "
+              << rejoined - r3_back << " s after its first state from the new process (" << r3_back - restarted
+              << " s after the restart)\n";
+    EXPECT_LT(rejoined - r3_back, 8.0) << robot;
+    // From then on r3 stays in the team.
+    for (const auto& x : v) {
+      if (x.t > rejoined + 1.0) {
+        EXPECT_FALSE(x.has("r3")) << robot << " at " << x.t - restarted << " s after the restart";
+      }
+    }
+  }
+  // The restarted r3 orbits again with a neighbour (it takes a slot in the team).
+  int orbiting_late = 0, late = 0;
+  for (const auto& x : r3) {
+    if (x.t < restarted + 8.0) continue;
+    ++late;
+    if (x.mode_reason == "orbiting" && (x.neighbour == "r1" || x.neighbour == "r2")) ++orbiting_late;
+  }
+  EXPECT_GT(late, 40);
+  EXPECT_GT(orbiting_late, late * 9 / 10) << orbiting_late << " of " << late;
+
+  const auto s = metrics::read_summary_json((dir / "summary.json").string());
+  ASSERT_EQ(s.dropouts.size(), 1u);
+  EXPECT_EQ(s.dropouts[0].robot, "r3");
+  EXPECT_EQ(s.dropouts[0].host, "r3");
+  EXPECT_NEAR(s.dropouts[0].time_s, r3_last, 0.1);
+  EXPECT_GT(s.dropouts[0].detected_s - s.dropouts[0].time_s, 0.9);
+  EXPECT_LT(s.dropouts[0].detected_s - s.dropouts[0].time_s, 1.5);
+  EXPECT_NEAR(s.dropouts[0].rejoined_s, r3_back, 0.2);
+  EXPECT_GE(s.min_robot_robot_distance_m, 0.5);
 }
 
 TEST(ClosedLoop, FigureEightPathMeetsTheSuccessCriteria) {

@@ -80,7 +80,7 @@ TEST(FaultsFile, RefusesWithFileAndLine) {
                 .find("f.yaml:3: unknown key 'los_percent' in links.r1"),
             std::string::npos);
   EXPECT_NE(errors_of("link:\n  r1: {}\n")
-                .find("f.yaml:1: unknown key 'link' in faults file (allowed: links)"),
+                .find("f.yaml:1: unknown key 'link' in faults file (allowed: hosts, links)"),
             std::string::npos);
   EXPECT_NE(errors_of("links:\n  r9: {loss_percent: 5}\n")
                 .find("f.yaml:2: links: 'r9' is not a host of the manifest"),
@@ -218,7 +218,7 @@ TEST(ManifestNetwork, RefusesWithTheManifestsFileAndLine) {
             std::string::npos)
       << e;
   EXPECT_NE(e.find(path + ":9: unknown key 'colour' in links.r1"), std::string::npos) << e;
-  EXPECT_NE(e.find(path + ":10: unknown key 'extra' in network (allowed: links)"),
+  EXPECT_NE(e.find(path + ":10: unknown key 'extra' in network (allowed: hosts, links)"),
             std::string::npos)
       << e;
   const auto scalar =
@@ -230,4 +230,51 @@ TEST(ManifestNetwork, RefusesWithTheManifestsFileAndLine) {
     for (const auto& d : x.diagnostics()) e += d.str() + "\n";
   }
   EXPECT_NE(e.find(scalar + ":6: network: expected a map with 'links'"), std::string::npos) << e;
+}
+
+// Process faults (`hosts:`): a host killed at kill_at and, with restart_after, started again.
+TEST(FaultsFile, HostsAreKilledAndRestarted) {
+  const auto p = load_faults_string(
+      "hosts:\n  r1: {kill_at: 40s, restart_after: 10s}\n  base: {kill_at: 1500ms}\n", "f.yaml",
+      kHosts);
+  EXPECT_TRUE(p.links.empty());  // links may be left out with process faults
+  EXPECT_FALSE(p.empty());
+  ASSERT_EQ(p.processes.size(), 2u);
+  EXPECT_EQ(p.processes.at("r1").kill_at, 40s);
+  ASSERT_TRUE(p.processes.at("r1").restart_after);
+  EXPECT_EQ(*p.processes.at("r1").restart_after, 10s);
+  EXPECT_EQ(p.processes.at("r1").line, 2);
+  EXPECT_EQ(p.processes.at("base").kill_at, 1500ms);
+  EXPECT_FALSE(p.processes.at("base").restart_after);
+  // With links too.
+  const auto q = load_faults_string(
+      "links:\n  r2: {loss_percent: 5}\nhosts:\n  r1: {kill_at: 3s}\n", "f.yaml", kHosts);
+  EXPECT_EQ(q.links.size(), 1u);
+  EXPECT_EQ(q.processes.size(), 1u);
+}
+
+TEST(FaultsFile, BadHostFaultsAreRefusedWithFileAndLine) {
+  const std::string e = errors_of(
+      "hosts:\n"
+      "  r9: {kill_at: 1s}\n"
+      "  r1: {restart_after: 2s}\n"
+      "  r2: {kill_at: 0s, restart_after: -1s, after: 3s}\n"
+      "  base: 5\n");
+  EXPECT_NE(
+      e.find("f.yaml:2: hosts: 'r9' is not a host of the manifest (hosts: sim, base, r1, r2)"),
+      std::string::npos)
+      << e;
+  EXPECT_NE(e.find("f.yaml:3: hosts.r1: 'kill_at' is required"), std::string::npos) << e;
+  EXPECT_NE(e.find("hosts.r2.kill_at"), std::string::npos) << e;
+  EXPECT_NE(e.find("hosts.r2.restart_after"), std::string::npos) << e;
+  EXPECT_NE(e.find("'after'"), std::string::npos) << e;
+  EXPECT_NE(e.find("f.yaml:5: hosts.base: expected a map (kill_at, restart_after)"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(errors_of("hosts: [r1]\n")
+                .find("hosts: expected a map of host name -> {kill_at, restart_after}"),
+            std::string::npos);
+  // "*" names no host here: every robot killed at once is not a fault plan.
+  EXPECT_NE(errors_of("hosts:\n  \"*\": {kill_at: 1s}\n").find("'*' is not a host"),
+            std::string::npos);
 }

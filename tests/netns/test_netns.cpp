@@ -818,6 +818,73 @@ TEST_F(NetnsTest, BaseStationKilledEveryRobotStops) {
   }
 }
 
+// The base station killed and restarted by the fault plan (issue 13: "restarted: they resume"):
+// `hosts: {base: {kill_at: 15s, restart_after: 10s}}`, the launcher SIGKILLs the base host's
+// process and starts it again 10 s later without ending the run. Every robot stops (the target
+// deadline, 0.25 s here), stays at rest while the base is down, and drives again once the new
+// target estimator publishes. metrics on the sim host, as above.
+TEST_F(NetnsTest, BaseStationKilledAndRestartedTheRobotsStopThenResume) {
+  SKIP_UNLESS_ROOT();
+  std::string text = read_text(wall_clock_two_robots());
+  const auto m0 = text.find("      - type: metrics\n");
+  const auto m1 = text.find("  r1:\n");
+  ASSERT_TRUE(m0 != std::string::npos && m1 != std::string::npos && m0 < m1);
+  const std::string metrics_block = text.substr(m0, m1 - m0);
+  text.erase(m0, m1 - m0);
+  const auto base = text.find("  base:\n");
+  ASSERT_NE(base, std::string::npos);
+  text.insert(base, metrics_block);
+  const auto manifest = write_file("sim-two-robots-wall-metrics-on-sim-restart.yaml", text);
+  const auto faults =
+      write_file("kill-base.yaml", "hosts:\n  base: {kill_at: 15s, restart_after: 10s}\n");
+  const auto r = launch_netns(
+      manifest, "run",
+      {"--faults", faults, "--duration", "40", "--set", "r1.r1_controller.target_deadline_s=0.25",
+       "--set", "r2.r2_controller.target_deadline_s=0.25"},
+      240s);
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_TRUE(namespaces_with_prefix("enc-" + std::to_string(r.pid)).empty());
+  const auto j = read_json(r.dir + "/launch.json");
+  for (const char* h : {"sim", "base", "r1", "r2"})
+    EXPECT_EQ(j["hosts"][h], 0) << h;  // base: the new one
+  double killed = 0, restarted = 0;
+  for (const auto& e : j["process_faults"]) {
+    ASSERT_EQ(e["host"], "base");
+    (e["event"] == "killed" ? killed : restarted) = e["unix_time_s"].get<double>();
+  }
+  ASSERT_GT(killed, 0) << j.dump(2);
+  ASSERT_GT(restarted, killed) << j.dump(2);
+  EXPECT_NEAR(restarted - killed, 10.0, 0.5);
+  for (const char* robot : {"r1", "r2"}) {
+    const auto tr = track_of(r.dir + "/metrics.csv", robot);
+    ASSERT_GT(tr.t.size(), 100u) << robot;
+    ASSERT_GT(tr.t.back(), restarted + 8.0)
+        << robot << ": metrics ended too soon after the restart";
+    const double before = max_speed(tr, killed - 2.0, killed);
+    EXPECT_GT(before, 0.05) << robot << " was not driving before the kill";
+    const double braking = first_below(tr, killed, 0.9 * before);
+    ASSERT_GE(braking, 0) << robot << " never slowed down after the base was killed";
+    EXPECT_LT(braking - killed, 0.75)
+        << robot << " started braking " << braking - killed << " s after the kill";
+    const double stop = stopped_from(tr, killed, restarted);
+    ASSERT_GE(stop, 0) << robot << " did not come to rest (and stay) while the base was down";
+    EXPECT_LT(stop - killed, 1.5) << robot << " at rest " << stop - killed << " s after the kill";
+    // Driving again after the restart: a new process, DDS discovery, the first estimate.
+    const double after = max_speed(tr, restarted, restarted + 8.0);
+    EXPECT_GT(after, 0.1) << robot << " did not drive again within 8 s of the restart";
+    double moving = -1;  // the start of the first 0.5 s window after the restart with > 0.05 m/s
+    for (std::size_t i = 0; i < tr.t.size(); ++i) {
+      if (tr.t[i] > restarted && max_speed(tr, tr.t[i], tr.t[i] + 0.5) > 0.05) {
+        moving = tr.t[i];
+        break;
+      }
+    }
+    std::cout << robot << ": braking " << braking - killed << " s, at rest " << stop - killed
+              << " s after the kill; moving again " << moving - restarted
+              << " s after the restart\n";
+  }
+}
+
 // `encircle experiment` across namespaces (issue 13): a two-point sweep, 0 and 20 % random loss
 // on both robots' links, of the two-robot orbit on the wall clock, short runs. Each point is a
 // --netns launch of its own (its namespaces removed when it ends), nftables counted the drops of

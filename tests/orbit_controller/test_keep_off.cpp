@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "encircle/core/angles.hpp"
 #include "encircle/core/check.hpp"
@@ -75,6 +76,34 @@ TEST(KeepOffShift, TheFarthestPassWins) {
   EXPECT_NEAR(s.desired_distance_m, kD + 0.4 + kC, kTol);
 }
 
+TEST(KeepOffShift, AnObstacleOutsideTheOrbitIsPassedInsideWhenThatIsTheSmallerChange) {
+  // 0.4 m outside the orbit: outside would be d̂ + 1.1, inside d̂ − 0.3 — within max_inside 0.5.
+  const auto in = keep_off_desired_distance(kOwn, kTarget, {polar(kD + 0.4, -45.0)}, kD, kC, kAhead,
+                                            kBehind, 1, 0.5);
+  EXPECT_EQ(in.obstacle, 0);
+  EXPECT_NEAR(in.desired_distance_m, kD + 0.4 - kC, kTol);
+  // 0.1 m outside: inside would be d̂ − 0.6, beyond max_inside: outside, d̂ + 0.8.
+  const auto out = keep_off_desired_distance(kOwn, kTarget, {polar(kD + 0.1, -45.0)}, kD, kC,
+                                             kAhead, kBehind, 1, 0.5);
+  EXPECT_NEAR(out.desired_distance_m, kD + 0.1 + kC, kTol);
+  // On or inside the orbit: always outside; max_inside 0 (the default): never inside.
+  EXPECT_NEAR(keep_off_desired_distance(kOwn, kTarget, {polar(kD - 0.1, -45.0)}, kD, kC, kAhead,
+                                        kBehind, 1, 0.5)
+                  .desired_distance_m,
+              kD - 0.1 + kC, kTol);
+  EXPECT_NEAR(
+      keep_off_desired_distance(kOwn, kTarget, {polar(kD + 0.4, -45.0)}, kD, kC, kAhead, kBehind, 1)
+          .desired_distance_m,
+      kD + 0.4 + kC, kTol);
+  // A robot already outside it (2.5 m out, passing it): outside it stays, d̂ + 1.1.
+  EXPECT_NEAR(keep_off_desired_distance(polar(2.5, -90.0), kTarget, {polar(kD + 0.4, -45.0)}, kD,
+                                        kC, kAhead, kBehind, 1, 0.5)
+                  .desired_distance_m,
+              kD + 0.4 + kC, kTol);
+  EXPECT_THROW(keep_off_desired_distance(kOwn, kTarget, {}, kD, kC, kAhead, kBehind, 1, -0.1),
+               InvalidArgument);
+}
+
 TEST(KeepOffShift, BadInputIsRefusedWithTheValues) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(keep_off_desired_distance(kOwn, kTarget, {Eigen::Vector2d(nan, 0.0)}, kD, kC, kAhead,
@@ -137,6 +166,42 @@ TEST(PathLimit, TheHeadingSetsWhatIsAheadAndTheNearestLimits) {
                                   kSlow, kMax);
   EXPECT_EQ(l.obstacle, 1);
   EXPECT_NEAR(l.speed_limit_mps, 0.2, 1e-12);
+}
+
+TEST(PassRadius, TheRadiusGrowsAsALogSpiralToTheObstacle) {
+  // From (0, −1.92), counter-clockwise: an obstacle 26.9° ahead on the orbit is reached at
+  // 1.92·exp(tan 16.5°·0.4695) = 2.206 m; 60° ahead at 1.92·exp(0.2962·1.0472) = 2.618 m. The
+  // obstacle's own radius does not matter, only its angle; behind (−10°) is no growth at all.
+  const double hw = deg_to_rad(16.5);
+  EXPECT_NEAR(pass_radius_m(kOwn, kTarget, polar(kD, -90.0 + 26.9), hw, 1, true),
+              kD * std::exp(std::tan(hw) * deg_to_rad(26.9)), 1e-12);
+  EXPECT_NEAR(pass_radius_m(kOwn, kTarget, polar(kD, -90.0 + 26.9), hw, 1, true), 2.206, 1e-3);
+  EXPECT_NEAR(pass_radius_m(kOwn, kTarget, polar(3.0, -30.0), hw, 1, true), 2.618, 1e-3);
+  // Inward: the same spiral the other way, 1.92/exp(0.2962·1.0472) = 1.408 m.
+  EXPECT_NEAR(pass_radius_m(kOwn, kTarget, polar(3.0, -30.0), hw, 1, false), kD * kD / 2.618284,
+              1e-3);
+  EXPECT_NEAR(pass_radius_m(kOwn, kTarget, polar(kD, -100.0), hw, 1, true), kD, 1e-12);
+  // Clockwise (camera on the right): "ahead" is the other way round.
+  EXPECT_NEAR(pass_radius_m(kOwn, kTarget, polar(kD, -100.0), hw, -1, true),
+              kD * std::exp(std::tan(hw) * deg_to_rad(10.0)), 1e-12);
+  // The target elsewhere: angles and radii are about it.
+  const Eigen::Vector2d t(5.0, -2.0);
+  EXPECT_NEAR(pass_radius_m(kOwn + t, t, polar(kD, -30.0) + t, hw, 1, true), 2.618, 1e-3);
+}
+
+TEST(PassRadius, BadInputIsRefused) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double hw = deg_to_rad(16.5);
+  EXPECT_THROW(pass_radius_m({nan, 0.0}, kTarget, polar(kD, 0.0), hw, 1, true), InvalidArgument);
+  EXPECT_THROW(pass_radius_m(kOwn, kTarget, {0.0, nan}, hw, 1, true), InvalidArgument);
+  EXPECT_THROW(pass_radius_m(kOwn, kTarget, polar(kD, 0.0), 0.0, 1, true), InvalidArgument);
+  EXPECT_THROW(pass_radius_m(kOwn, kTarget, polar(kD, 0.0), kPi / 2, 1, true), InvalidArgument);
+  try {
+    pass_radius_m(kOwn, kTarget, polar(kD, 0.0), hw, 0, true);
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("direction = 0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PathLimit, BadInputIsRefused) {

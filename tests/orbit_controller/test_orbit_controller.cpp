@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -215,6 +217,12 @@ TEST(OrbitControllerStop, StaleTargetEstimateStops) {
   expect_stopped(
       after_driving([](OrbitInputs& in, Time& now) { in.target->stamp = now - seconds_to_duration(1.5); }),
       OrbitReason::kTargetStale);
+  // The shipped deadline is 0.25 s (the base station gone: every robot stops within 0.5 s).
+  expect_stopped(
+      after_driving([](OrbitInputs& in, Time& now) { in.target->stamp = now - seconds_to_duration(0.3); }),
+      OrbitReason::kTargetStale);
+  EXPECT_EQ(after_driving([](OrbitInputs& in, Time& now) { in.target->stamp = now - seconds_to_duration(0.2); }).mode,
+            OrbitMode::kOrbiting);
 }
 
 TEST(OrbitControllerStop, NaNTargetStops) {
@@ -557,11 +565,214 @@ TEST(OrbitControllerTeam, BrakesForARobotInThePathAndStopsAtTheStopDistance) {
   EXPECT_GT(far.v_mps, 0.35);
 }
 
+// ---- backing up (OrbitOptions::backup_speed_mps) ----
+// Robots on unicycle kinematics about a static target at the origin, each with its own
+// controller; r3 is parked on the orbit and silent since 0 s (dropped on the first step).
+struct Bot {
+  std::string name;
+  Pose2D pose;
+  OrbitController c;
+  OrbitCommand cmd;
+};
+
+Bot bot(const std::string& name, double polar_deg) {
+  OrbitOptions o;
+  o.self_name = name;
+  const double a = deg_to_rad(polar_deg);
+  return Bot{name, Pose2D{d_hat() * std::cos(a), d_hat() * std::sin(a), a + kPi / 2}, OrbitController(o), {}};
+}
+
+Eigen::Vector2d xy(const Pose2D& p) { return {p.x_m, p.y_m}; }
+
+// One 20 Hz step of every bot at time t: each hears the others' poses and states (with the speed
+// each commanded last), and r3's pose, and r3's state until r3_silent_from; then the kinematics
+// move them.
+void step_all(std::vector<Bot>& bots, const Pose2D& r3, double t, double r3_silent_from = 0.0) {
+  for (auto& b : bots) {
+    OrbitInputs in;
+    in.own = StampedPose2D{b.pose, at(t)};
+    in.target = TargetObservation{Eigen::Vector2d::Zero(), 0.86, TargetTrack::kTracking, at(t)};
+    in.neighbours["r3"] = StampedPose2D{r3, at(t)};
+    in.neighbour_states["r3"] = said(OrbitMode::kOrbiting, std::min(t, r3_silent_from));
+    for (const auto& o : bots) {
+      if (o.name == b.name) continue;
+      in.neighbours[o.name] = StampedPose2D{o.pose, at(t)};
+      in.neighbour_states[o.name] = NeighbourState{o.cmd.mode, "orbiting", at(t - 0.05), o.cmd.v_mps};
+    }
+    b.cmd = b.c.step(in, at(t));
+  }
+  for (auto& b : bots) {
+    b.pose.x_m += 0.05 * b.cmd.v_mps * std::cos(b.pose.yaw_rad);
+    b.pose.y_m += 0.05 * b.cmd.v_mps * std::sin(b.pose.yaw_rad);
+    b.pose.yaw_rad = wrap_angle(b.pose.yaw_rad + 0.05 * b.cmd.omega_rad_s);
+  }
+}
+
+double polar_of(const Pose2D& p) { return std::atan2(p.y_m, p.x_m); }
+
+TEST(OrbitControllerBackUp, ABlockedRobotBacksUpUntilItCanPassOutsideThenPasses) {
+  // r2 at rest on the orbit 0.9 m of arc behind the parked r3: too close to pass outside (the FOV
+  // clamp allows 16.5° off the tangent: ≈ 2 m of run-up to clear r3 by 0.6 m). Without backing
+  // up it brakes 0.6 m behind r3 and stays there (s6's run). With it: it drives backwards, the
+  // target in view, until the outward path clears r3, then passes r3 outside without coming
+  // within the stop distance, and returns to the orbit.
+  const double r3_deg = -90.0 + rad_to_deg(0.9 / d_hat());
+  const Pose2D r3{d_hat() * std::cos(deg_to_rad(r3_deg)), d_hat() * std::sin(deg_to_rad(r3_deg)), 0.0};
+  std::vector<Bot> bots;
+  bots.push_back(bot("r2", -90.0));
+  double min_gap = 1e9, max_off_axis = 0.0, min_v = 0.0, back_until = -1.0, passed_at = -1.0;
+  double between_passes_m = 0.0;  // |radius − d̂| closest to the orbit 60–150° past r3
+  int backing_episodes = 0;
+  bool said_backing = false, was = false;
+  for (int k = 0; k < 2400; ++k) {  // 120 s: the pass, a lap, and the next pass
+    const double t = 1.5 + 0.05 * k;
+    step_all(bots, r3, t);
+    const Bot& b = bots[0];
+    min_gap = std::min(min_gap, (xy(b.pose) - xy(r3)).norm());
+    max_off_axis = std::max(max_off_axis, std::abs(b.cmd.diag.target_bearing_in_camera_rad));
+    min_v = std::min(min_v, b.cmd.v_mps);
+    const bool backing = b.cmd.diag.team.backing_from == "r3";
+    if (backing) {
+      back_until = t;
+      said_backing = said_backing || contains(b.cmd.detail, "backing up from r3");
+      EXPECT_FALSE(b.cmd.diag.team.backing_with_neighbour);
+    }
+    if (backing && !was) ++backing_episodes;
+    was = backing;
+    const double past = angle_diff(polar_of(b.pose), deg_to_rad(r3_deg));
+    if (passed_at < 0.0 && past > deg_to_rad(30.0) && past < deg_to_rad(90.0)) passed_at = t;
+    if (passed_at > 0.0 && past > deg_to_rad(60.0) && past < deg_to_rad(150.0)) {
+      const double off = std::abs(xy(b.pose).norm() - d_hat());
+      between_passes_m = between_passes_m == 0.0 ? off : std::min(between_passes_m, off);
+    }
+  }
+  std::printf("backing until %.2f s (%d episodes), min v %.3f, passed %.1f s, min gap %.3f m, max off axis %.2f deg, "
+              "between passes %.3f m\n",
+              back_until, backing_episodes, min_v, passed_at, min_gap, rad_to_deg(max_off_axis), between_passes_m);
+  EXPECT_TRUE(said_backing);
+  EXPECT_LT(min_v, -0.15);                            // it drove backwards (backup_speed_mps 0.2)
+  EXPECT_GT(back_until, 1.5);
+  EXPECT_LT(back_until, 15.0);                        // and then forward again
+  ASSERT_GT(passed_at, 0.0) << "never passed r3";     // 30° past it on the orbit
+  EXPECT_LT(passed_at, 45.0);
+  EXPECT_GT(min_gap, 0.55);                           // never into r3 (stop distance 0.6 m)
+  EXPECT_LT(max_off_axis, deg_to_rad(26.46 - 6.0));   // the target (≈ 6° half-width) in view
+  EXPECT_LT(between_passes_m, 0.05);                  // back on the orbit (d̂_T) after the pass
+  // Coming round the orbit to r3 again, the shift (from 100° ahead) passes it outside: no backing.
+  EXPECT_EQ(backing_episodes, 1);
+}
+
+TEST(OrbitControllerBackUp, TheRobotBehindBacksUpWithItAndTheTeamPassesKeepingItsSpacing) {
+  // r1 30° behind r2 (Table I's spacing), both orbiting from rest; r3 parked 1.2 m of arc ahead
+  // of r2 and silent from 2.5 s (dropped at 3.5 s), when r2, braking for it, is blocked: r1 hears
+  // r2's speed and keeps the spacing about it — backing up with it — then both pass r3. Nobody
+  // within 0.55 m of anybody, and θ_N stays within 30° ± 12° from the dropout on (measured 10.1°:
+  // each change of direction is a turn on the spot first; the criterion's band is ±10°).
+  const double r3_deg = -90.0 + rad_to_deg(1.2 / d_hat());
+  const Pose2D r3{d_hat() * std::cos(deg_to_rad(r3_deg)), d_hat() * std::sin(deg_to_rad(r3_deg)), 0.0};
+  std::vector<Bot> bots;
+  bots.push_back(bot("r2", -90.0));
+  bots.push_back(bot("r1", -120.0));
+  double min_gap = 1e9, max_spacing_error = 0.0, r1_min_v = 0.0;
+  bool r1_backed_with_r2 = false;
+  double r1_passed = -1.0, r2_passed = -1.0;
+  for (int k = 0; k < 1600; ++k) {  // 80 s
+    const double t = 1.5 + 0.05 * k;
+    step_all(bots, r3, t, 2.5);
+    for (const auto& b : bots) min_gap = std::min(min_gap, (xy(b.pose) - xy(r3)).norm());
+    min_gap = std::min(min_gap, (xy(bots[0].pose) - xy(bots[1].pose)).norm());
+    const double spacing = std::abs(angle_diff(polar_of(bots[0].pose), polar_of(bots[1].pose)));
+    if (t > 3.5) max_spacing_error = std::max(max_spacing_error, std::abs(spacing - deg_to_rad(30.0)));
+    const Bot& r1 = bots[1];
+    r1_min_v = std::min(r1_min_v, r1.cmd.v_mps);
+    if (r1.cmd.diag.team.backing_with_neighbour && r1.cmd.diag.team.backing_from == "r2" &&
+        contains(r1.cmd.detail, "backing up with r2"))
+      r1_backed_with_r2 = true;
+    if (r2_passed < 0 && angle_diff(polar_of(bots[0].pose), deg_to_rad(r3_deg)) > deg_to_rad(30.0)) r2_passed = t;
+    if (r1_passed < 0 && angle_diff(polar_of(bots[1].pose), deg_to_rad(r3_deg)) > deg_to_rad(30.0) &&
+        angle_diff(polar_of(bots[1].pose), deg_to_rad(r3_deg)) < deg_to_rad(90.0))
+      r1_passed = t;
+  }
+  std::printf("min gap %.3f m, max spacing error %.2f deg, r1 min v %.3f, passed r2 %.1f r1 %.1f s\n", min_gap,
+              rad_to_deg(max_spacing_error), r1_min_v, r2_passed, r1_passed);
+  EXPECT_TRUE(r1_backed_with_r2);
+  EXPECT_LT(r1_min_v, -0.1);
+  EXPECT_GT(r2_passed, 0.0);
+  EXPECT_GT(r1_passed, 0.0);
+  EXPECT_GT(min_gap, 0.55);
+  EXPECT_LT(max_spacing_error, deg_to_rad(12.0));
+}
+
+TEST(OrbitControllerBackUp, OnlyANeighbourAheadThatSaysItBacksUpIsFollowedAndNothingBehindIsHit) {
+  // r2 parked 0.8 m straight ahead of r1 (too close: d̂_N 0.99 m) saying v = −0.2: r1 backs up
+  // with it (after turning on the spot to the mirrored heading), Table I about −0.2. Saying
+  // +0.3, or behind r1: r1 does not back up. Silent for 1.5 s: r2 is out of the team, an
+  // obstacle a pass outside cannot clear from 0.8 m: r1 backs up from it. 3 s, unicycle.
+  struct Run {
+    OrbitCommand last;
+    double min_v = 0.0;
+    double min_r4_m = 1e9;
+    bool backed_with = false, backed_from = false;
+  };
+  auto run = [](double r2_x, double r2_v, double said_age_s, std::optional<double> behind_x = std::nullopt) {
+    OrbitController c(as_r1());
+    Run out;
+    Pose2D own{0.0, -d_hat(), 0.0};
+    for (int k = 0; k <= 60; ++k) {
+      const double t = 2.0 + 0.05 * k;
+      OrbitInputs in = on_axis(d_hat(), at(t));
+      in.own = StampedPose2D{own, at(t)};
+      in.neighbours["r2"] = StampedPose2D{{r2_x, -d_hat(), 0.0}, at(t)};
+      in.neighbour_states["r2"] = NeighbourState{OrbitMode::kOrbiting, "orbiting", at(t - said_age_s), r2_v};
+      if (behind_x) {
+        in.neighbours["r4"] = StampedPose2D{{*behind_x, -d_hat(), 0.0}, at(t)};
+        in.neighbour_states["r4"] = said(OrbitMode::kOrbiting, t);
+        out.min_r4_m = std::min(out.min_r4_m, std::hypot(own.x_m - *behind_x, own.y_m + d_hat()));
+      }
+      out.last = c.step(in, at(t));
+      out.min_v = std::min(out.min_v, out.last.v_mps);
+      const auto& team = out.last.diag.team;
+      if (team.backing_from == "r2" && team.backing_with_neighbour && out.last.v_mps < 0.0 &&
+          contains(out.last.detail, "backing up with r2"))
+        out.backed_with = true;
+      if (team.backing_from == "r2" && !team.backing_with_neighbour && contains(out.last.detail, "backing up from r2"))
+        out.backed_from = true;
+      own.x_m += 0.05 * out.last.v_mps * std::cos(own.yaw_rad);
+      own.y_m += 0.05 * out.last.v_mps * std::sin(own.yaw_rad);
+      own.yaw_rad = wrap_angle(own.yaw_rad + 0.05 * out.last.omega_rad_s);
+    }
+    return out;
+  };
+  const Run with = run(0.8, -0.2, 0.05);
+  EXPECT_TRUE(with.backed_with);
+  EXPECT_FALSE(with.backed_from);
+  EXPECT_LT(with.min_v, -0.15);
+  const Run forward = run(0.8, 0.3, 0.05);
+  EXPECT_TRUE(forward.last.diag.team.backing_from.empty());
+  EXPECT_GE(forward.min_v, 0.0);
+  const Run behind = run(-0.8, -0.2, 0.05);  // r2 behind: not followed
+  EXPECT_TRUE(behind.last.diag.team.backing_from.empty());
+  EXPECT_GE(behind.min_v, 0.0);
+  const Run silent = run(0.8, -0.2, 1.5);
+  EXPECT_TRUE(silent.backed_from);
+  EXPECT_FALSE(silent.backed_with);
+  EXPECT_LT(silent.min_v, -0.1);
+  // A robot 0.7 m behind (r2, 0.65 m ahead, stays the closest): the path check behind stops r1
+  // before its stop disc (0.6 m) and never lets it back faster than 0.5·(0.7 − 0.6)/0.25 m/s.
+  const Run held = run(0.65, -0.2, 0.05, -0.7);
+  EXPECT_TRUE(held.backed_with);
+  EXPECT_GE(held.min_v, -0.2 - 1e-9);
+  EXPECT_GT(held.min_r4_m, 0.6 - 0.01);
+  EXPECT_EQ(held.last.diag.team.limited_by, "r4");
+}
+
 TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
   OrbitOptions o;
   o.neighbour_timeout_s = 0.0;
   o.obstacle_stop_m = -1.0;
   o.obstacle_lookahead_rad = 4.0;
+  o.backup_speed_mps = 0.6;
+  o.backup_margin_m = -0.1;
   try {
     o.validate();
     FAIL() << "no throw";
@@ -570,6 +781,8 @@ TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
     EXPECT_TRUE(contains(what, "orbit_controller.neighbour_timeout_s = 0: must be > 0")) << what;
     EXPECT_TRUE(contains(what, "orbit_controller.obstacle_stop_m = -1: must be > 0")) << what;
     EXPECT_TRUE(contains(what, "orbit_controller.obstacle_lookahead_rad = 4")) << what;
+    EXPECT_TRUE(contains(what, "orbit_controller.backup_speed_mps = 0.6: must be <= max_speed_mps")) << what;
+    EXPECT_TRUE(contains(what, "orbit_controller.backup_margin_m = -0.1: must be >= 0")) << what;
   }
 }
 

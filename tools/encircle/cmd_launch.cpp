@@ -8,6 +8,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +18,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -232,26 +236,43 @@ int run_all(const LaunchArgs& a) {
   Netns net;
   if (a.netns && !setup_netns(a, *d, net)) return 2;
   if (!a.netns) {
+    // Without namespaces only the plan's process faults (`hosts:`) can be played.
     std::vector<std::string> hosts;
     for (const auto& h : d->manifest.hosts) hosts.push_back(h.name);
-    if (!tb::load_manifest_faults(a.manifest, hosts).empty())
+    try {
+      net.plan = !a.faults.empty() ? tb::load_faults(a.faults, hosts)
+                                   : tb::load_manifest_faults(a.manifest, hosts);
+    } catch (const encircle::runtime::ConfigurationError& e) {
+      for (const auto& x : e.diagnostics()) std::cerr << x.str() << "\n";
+      return 2;
+    }
+    if (!net.plan.links.empty())
       encircle::runtime::Logger("launch").warn(
-          "the manifest's network: section applies only with --netns (docs/network.md)");
+          "{}: link faults (links:) apply only with --netns (docs/network.md)",
+          a.faults.empty() ? "the manifest's network: section" : a.faults);
+  }
+  const bool lockstep = d->manifest.clock.mode == encircle::runtime::ClockMode::kLockstep;
+  if (lockstep && !net.plan.processes.empty()) {
+    std::cerr << net.plan.file << ":" << net.plan.processes.begin()->second.line
+              << ": hosts: killing a host's process needs a wall-clock manifest (clock.mode: "
+                 "wall); in lockstep a host leaves through clock.may_leave / clock.leave_at\n";
+    if (net.bed) net.bed->teardown();
+    return 2;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  for (const auto& h : d->manifest.hosts) {
+  auto host_args = [&](const std::string& host, double duration_s) {
     std::vector<std::string> args = {self,     "--log-level", a.log_level, "launch", a.manifest,
-                                     "--host", h.name,        "--run-dir", a.run_dir};
+                                     "--host", host,          "--run-dir", a.run_dir};
     if (net.bed) {
       // ip netns exec execs the host process in place: its pid is the child's, signals reach it.
-      auto prefix = net.bed->exec_prefix(h.name);
+      auto prefix = net.bed->exec_prefix(host);
       args.insert(args.begin(), prefix.begin(), prefix.end());
       args.push_back("--dds-config");
-      args.push_back(net.configs.at(h.name));
+      args.push_back(net.configs.at(host));
     }
-    if (a.duration_s >= 0) {
+    if (duration_s >= 0) {
       args.push_back("--duration");
-      args.push_back(std::to_string(a.duration_s));
+      args.push_back(std::to_string(duration_s));
     }
     if (a.domain >= 0) {
       args.push_back("--domain");
@@ -262,14 +283,23 @@ int run_all(const LaunchArgs& a) {
       args.push_back(a.security);
     }
     for (const auto& o : a.overrides.argv()) args.push_back(o);
+    return args;
+  };
+  auto spawn = [&](std::vector<std::string> args) -> pid_t {
     std::vector<char*> argv;
     for (auto& s : args) argv.push_back(s.data());
     argv.push_back(nullptr);
     pid_t pid = 0;
-    if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
+    if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
+    return pid;
+  };
+  for (const auto& h : d->manifest.hosts) {
+    const pid_t pid = spawn(host_args(h.name, a.duration_s));
+    if (pid < 0) {
       std::cerr << "launch: cannot start host " << h.name << "\n";
       for (auto& [p, n] : children) kill(p, SIGTERM);
       for (auto& [p, n] : children) waitpid(p, nullptr, 0);
+      if (net.bed) net.bed->teardown();
       return 2;
     }
     children[pid] = h.name;
@@ -284,13 +314,50 @@ int run_all(const LaunchArgs& a) {
       g_forward = SIGTERM;
     }
   }
-  const bool lockstep = d->manifest.clock.mode == encircle::runtime::ClockMode::kLockstep;
   const std::string master = d->manifest.clock.master;
   std::map<std::string, int> codes;
   std::map<std::string, rusage> usage;  // each host process's CPU, from wait4 (launch.json "cpu")
   std::optional<std::chrono::steady_clock::time_point> grace_until;
   bool terminated = false, killed = false;
-  while (!children.empty()) {
+  // The plan's process faults (`hosts:`): SIGKILL at kill_at, a new process restart_after later.
+  // A host killed by the plan does not end the run; the run ending cancels what is still pending.
+  struct Pending {
+    std::string host;
+    std::chrono::steady_clock::time_point kill_at;
+    std::optional<std::chrono::steady_clock::time_point> restart_at;
+    pid_t killed_pid = -1;
+  };
+  std::vector<Pending> pending;
+  for (const auto& [host, f] : net.plan.processes) {
+    pending.push_back({host, t0 + f.kill_at, std::nullopt, -1});
+    encircle::runtime::Logger("launch").info(
+        "fault plan: host {} killed at {:.2f} s{}", host, encircle::to_seconds(f.kill_at),
+        f.restart_after
+            ? fmt::format(", restarted {:.2f} s later", encircle::to_seconds(*f.restart_after))
+            : std::string(", not restarted"));
+  }
+  nlohmann::ordered_json process_events = nlohmann::ordered_json::array();
+  std::map<std::string, bool> dead_by_plan;  // the host's last process was killed by the plan
+  auto process_event = [&](const std::string& host, const char* what, pid_t pid) {
+    const auto now = std::chrono::steady_clock::now();
+    nlohmann::ordered_json ev;
+    ev["host"] = host;
+    ev["event"] = what;
+    ev["pid"] = pid;
+    ev["t_s"] = std::chrono::duration<double>(now - t0).count();
+    ev["unix_time_s"] =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    process_events.push_back(ev);
+    dead_by_plan[host] = std::string(what) == "killed";
+    encircle::runtime::Logger("launch").info("fault plan: host {} {} (pid {}) at {:.2f} s", host,
+                                             what, pid, ev["t_s"].get<double>());
+  };
+  std::set<pid_t> killed_by_plan;
+  std::set<pid_t> restarted_pids;  // processes the plan started again
+  bool ended_restarted = false;
+  while (!children.empty() || std::any_of(pending.begin(), pending.end(), [&](const Pending& p) {
+    return p.restart_at.has_value();
+  })) {
     int status = 0;
     rusage ru{};
     const pid_t pid = wait4(-1, &status, WNOHANG, &ru);
@@ -300,6 +367,7 @@ int run_all(const LaunchArgs& a) {
       usage[host] = ru;
       const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       codes[host] = code;
+      if (killed_by_plan.count(pid) > 0) continue;  // the plan's own kill: the run goes on
       if ((code != 0 || (lockstep && host == master) || !lockstep) && !grace_until) {
         // The run is over (or failed): give the others time to notice and stop cleanly.
         grace_until = std::chrono::steady_clock::now() + std::chrono::seconds(code == 0 ? 30 : 5);
@@ -312,6 +380,66 @@ int run_all(const LaunchArgs& a) {
       grace_until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     }
     const auto now = std::chrono::steady_clock::now();
+    if (grace_until) {
+      pending.clear();  // the run is ending: no more kills or restarts
+    }
+    for (auto it = pending.begin(); it != pending.end();) {
+      if (it->killed_pid < 0 && now >= it->kill_at) {
+        for (auto& [p, n] : children) {
+          if (n != it->host) continue;
+          kill(p, SIGKILL);
+          killed_by_plan.insert(p);
+          it->killed_pid = p;
+          process_event(it->host, "killed", p);
+          break;
+        }
+        const auto& f = net.plan.processes.at(it->host);
+        if (it->killed_pid < 0) {
+          encircle::runtime::Logger("launch").warn("fault plan: host {} already ended: not killed",
+                                                   it->host);
+          it = pending.erase(it);
+          continue;
+        }
+        if (f.restart_after) it->restart_at = now + *f.restart_after;
+      }
+      if (it->killed_pid >= 0 && !it->restart_at) {
+        it = pending.erase(it);
+        continue;
+      }
+      // Restarted once the killed process is reaped (its DDS participant gone with it).
+      if (it->restart_at && now >= *it->restart_at && killed_by_plan.count(it->killed_pid) > 0 &&
+          std::none_of(children.begin(), children.end(),
+                       [&](const auto& c) { return c.first == it->killed_pid; })) {
+        // The whole --duration again: the host's own clock starts with its new process, and a
+        // host that ends before the others would look like a second dropout to them. It ends
+        // with the run instead: SIGTERM once every host started with the run has ended (below).
+        const double left_s = a.duration_s;
+        const pid_t p = spawn(host_args(it->host, left_s));
+        if (p < 0) {
+          std::cerr << "launch: cannot restart host " << it->host << "\n";
+          grace_until = now + std::chrono::seconds(5);
+        } else {
+          children[p] = it->host;
+          restarted_pids.insert(p);
+          process_event(it->host, "restarted", p);
+        }
+        it = pending.erase(it);
+        continue;
+      }
+      ++it;
+    }
+    // Only restarted hosts left (the run's own hosts have ended): they end with the run.
+    if (!ended_restarted && !children.empty() && pending.empty() &&
+        std::all_of(children.begin(), children.end(),
+                    [&](const auto& c) { return restarted_pids.count(c.first) > 0; })) {
+      for (auto& [p, n] : children) {
+        encircle::runtime::Logger("launch").info(
+            "host {} (restarted by the fault plan) ends with the run: SIGTERM", n);
+        kill(p, SIGTERM);
+      }
+      ended_restarted = true;
+      grace_until = now + std::chrono::seconds(10);
+    }
     if (grace_until && now > *grace_until && !terminated) {
       for (auto& [p, n] : children) {
         std::cerr << "launch: host " << n << " did not end by itself: SIGTERM\n";
@@ -342,6 +470,8 @@ int run_all(const LaunchArgs& a) {
   j["hosts"] = nlohmann::ordered_json::object();
   for (const auto& [h, c] : codes) {
     j["hosts"][h] = c;
+    // A host the plan killed (and did not restart): its SIGKILL is the plan's, not a failure.
+    if (dead_by_plan[h] && c == 128 + SIGKILL) continue;
     worst = std::max(worst, c);
     if (c != 0) std::cerr << "launch: host " << h << " exited with " << c << "\n";
   }
@@ -358,6 +488,7 @@ int run_all(const LaunchArgs& a) {
     c["max_rss_kb"] = ru.ru_maxrss;
     j["cpu"][h] = c;
   }
+  if (!net.plan.processes.empty()) j["process_faults"] = process_events;
   if (net.bed) j["network"] = network_json(a, net);
   std::ofstream(a.run_dir + "/launch.json") << j.dump(2) << "\n";
   net.faults.reset();
@@ -385,9 +516,11 @@ void setup(CLI::App& root, int& exit_code) {
                               "with --all: every host in a network namespace of its own on a LAN "
                               "(needs root; docs/network.md)");
   netns->needs(all);
-  cmd->add_option("--faults", a->faults, "with --netns: per-link faults (YAML, docs/network.md)")
+  cmd->add_option("--faults", a->faults,
+                  "with --all: a fault plan (YAML, docs/network.md): hosts killed and restarted "
+                  "(hosts:); with --netns also per-link faults (links:)")
       ->check(CLI::ExistingFile)
-      ->needs(netns);
+      ->needs(all);
   cmd->add_option("--netns-config", a->netns_template,
                   "with --netns: the Cyclone config each host's is derived from (default: "
                   "qos/cyclonedds-wifi.xml)")

@@ -14,18 +14,17 @@ KeepOffShift keep_off_desired_distance(const Eigen::Vector2d& own_m,
                                        const Eigen::Vector2d& target_m,
                                        const std::vector<Eigen::Vector2d>& obstacles_m,
                                        double desired_m, double clearance_m, double ahead_rad,
-                                       double behind_rad, int direction) {
+                                       double behind_rad, int direction, double max_inside_m) {
   if (!own_m.allFinite() || !target_m.allFinite() || !std::isfinite(desired_m) ||
       !(clearance_m >= 0.0) || !(ahead_rad >= 0.0) || !(behind_rad >= 0.0) ||
-      (direction != 1 && direction != -1)) {
+      (direction != 1 && direction != -1) || !(max_inside_m >= 0.0)) {
     throw InvalidArgument(
         fmt::format("keep_off_desired_distance: own ({}, {}), target ({}, {}), desired_m = {}, "
                     "clearance_m = {}, ahead_rad = {}, "
-                    "behind_rad = {}, direction = {}: positions and desired_m must be finite, "
-                    "clearance and angles >= 0, "
-                    "direction +1 or -1",
+                    "behind_rad = {}, direction = {}, max_inside_m = {}: positions and desired_m "
+                    "must be finite, clearance, angles and max_inside_m >= 0, direction +1 or -1",
                     own_m.x(), own_m.y(), target_m.x(), target_m.y(), desired_m, clearance_m,
-                    ahead_rad, behind_rad, direction));
+                    ahead_rad, behind_rad, direction, max_inside_m));
   }
   KeepOffShift out{desired_m, -1};
   const Eigen::Vector2d self = own_m - target_m;
@@ -41,10 +40,35 @@ KeepOffShift keep_off_desired_distance(const Eigen::Vector2d& own_m,
     const double ahead = direction * angle_diff(std::atan2(rel.y(), rel.x()), phi_self);
     if (ahead < -behind_rad || ahead > ahead_rad) continue;
     if (!(std::abs(r_o - desired_m) < clearance_m)) continue;
-    const double pass_m = r_o + clearance_m;
-    if (pass_m > out.desired_distance_m) out = {pass_m, static_cast<int>(i)};
+    // Inside only from inside: a robot never crosses the obstacle's radius next to it, so the
+    // side does not flip mid-pass as the target (and with it r_o) moves.
+    const double outside_m = r_o + clearance_m, inside_m = r_o - clearance_m;
+    const bool inside = self.norm() < r_o && desired_m - inside_m < outside_m - desired_m &&
+                        desired_m - inside_m <= max_inside_m;
+    const double pass_m = inside ? inside_m : outside_m;
+    if (std::abs(pass_m - desired_m) > std::abs(out.desired_distance_m - desired_m))
+      out = {pass_m, static_cast<int>(i)};
   }
   return out;
+}
+
+double pass_radius_m(const Eigen::Vector2d& own_m, const Eigen::Vector2d& target_m,
+                     const Eigen::Vector2d& obstacle_m, double half_width_rad, int direction,
+                     bool outward) {
+  if (!own_m.allFinite() || !target_m.allFinite() || !obstacle_m.allFinite() ||
+      !(half_width_rad > 0.0 && half_width_rad < 0.5 * kPi) ||
+      (direction != 1 && direction != -1)) {
+    throw InvalidArgument(fmt::format(
+        "pass_radius_m: own ({}, {}), target ({}, {}), obstacle ({}, {}), "
+        "half_width_rad = {}, direction = {}: positions must be finite, half_width_rad in "
+        "(0, pi/2), direction +1 or -1",
+        own_m.x(), own_m.y(), target_m.x(), target_m.y(), obstacle_m.x(), obstacle_m.y(),
+        half_width_rad, direction));
+  }
+  const Eigen::Vector2d self = own_m - target_m, rel = obstacle_m - target_m;
+  const double ahead = std::max(
+      0.0, direction * angle_diff(std::atan2(rel.y(), rel.x()), std::atan2(self.y(), self.x())));
+  return self.norm() * std::exp((outward ? 1.0 : -1.0) * std::tan(half_width_rad) * ahead);
 }
 
 PathLimit path_speed_limit(const geometry::Pose2D& own,

@@ -82,6 +82,10 @@ void OrbitOptions::validate() const {
   c.ge("obstacle_behind_rad", obstacle_behind_rad, 0.0).le("obstacle_behind_rad", obstacle_behind_rad, bound(kPi, "pi"));
   c.gt("obstacle_stop_m", obstacle_stop_m, 0.0).finite("obstacle_stop_m", obstacle_stop_m);
   c.ge("obstacle_slow_m", obstacle_slow_m, 0.0).finite("obstacle_slow_m", obstacle_slow_m);
+  c.gt("backup_speed_mps", backup_speed_mps, 0.0)
+      .le("backup_speed_mps", backup_speed_mps, bound(max_speed_mps, "max_speed_mps"));
+  c.ge("backup_margin_m", backup_margin_m, 0.0).finite("backup_margin_m", backup_margin_m);
+  c.ge("obstacle_max_inside_m", obstacle_max_inside_m, 0.0).finite("obstacle_max_inside_m", obstacle_max_inside_m);
   c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name", "must not be self_name",
             "both are \"" + neighbour_name + "\"");
   c.nested([&] { camera.validate("orbit_controller.camera"); });
@@ -96,6 +100,11 @@ double OrbitOptions::desired_distance_m(double height_m) const {
 }
 
 namespace {
+
+/// After starting or ending a back-up, the robot turns on the spot until its heading is this
+/// close to θ_D, then drives.
+constexpr double kAlignedRad = 2.0 * kPi / 180.0;
+constexpr double kReverseHysteresisMps = 0.02;
 
 PidGains with_output_limit(PidGains g, double limit) {
   g.output_limit = limit;
@@ -122,6 +131,9 @@ void OrbitController::reset() {
   current_neighbour_.clear();
   team_.clear();
   dropped_.clear();
+  backing_from_.clear();
+  was_backing_ = false;
+  aligning_ = false;
 }
 
 bool OrbitController::pose_fresh(const StampedPose2D& sp, Time now) const {
@@ -264,10 +276,70 @@ void OrbitController::choose_neighbour(const OrbitInputs& inputs, const geometry
   nd.bearing_rad = angle_diff(std::atan2(to_n.y(), to_n.x()), own.yaw_rad);
   nd.ahead = std::abs(nd.bearing_rad) < 0.5 * kPi;
   nd.desired_distance_m = desired_neighbour_distance_m(diag.desired_distance_m, options_.neighbour_angle_rad);
+  if (!diag.team.obstacles.empty()) {
+    // Keeping off an obstacle the team leaves the circle of eq. 4 (passing outside, backing up
+    // with the spiral out): the chord that puts the neighbour θ̂_N away about the target at the
+    // radii the two robots are at, so that θ_N, not the chord, stays at θ̂_N.
+    const double ra = (p_own - diag.target_world_m).norm(), rb = (p_n - diag.target_world_m).norm();
+    nd.desired_distance_m =
+        std::sqrt(std::max(0.0, ra * ra + rb * rb - 2.0 * ra * rb * std::cos(options_.neighbour_angle_rad)));
+  }
   const Eigen::Vector2d a = p_own - diag.target_world_m;
   const Eigen::Vector2d b = p_n - diag.target_world_m;
   nd.angle_about_target_rad = std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b));
   nd.angle_error_rad = nd.angle_about_target_rad - options_.neighbour_angle_rad;
+}
+
+void OrbitController::update_backing(const OrbitInputs& inputs, const geometry::Pose2D& own, Time now,
+                                     double half_width_rad, bool recovering,
+                                     const std::vector<Eigen::Vector2d>& obstacles_m, const PathLimit& ahead,
+                                     double& leader_v_mps, OrbitDiagnostics& diag) {
+  TeamDiagnostics& team = diag.team;
+  if (recovering) {
+    backing_from_.clear();
+    return;
+  }
+  // How far out a pass at the FOV clamp's outward bound gets by the obstacle (keep_off.hpp); it
+  // must clear the obstacle by obstacle_clearance_m (the keep-off shift) to start, and by
+  // backup_margin_m more to stop backing up (the law relaxes off the clamp as it nears d̂_T).
+  const int direction = options_.mount.yaw_offset_rad > 0.0 ? 1 : -1;
+  const Eigen::Vector2d own_m(own.x_m, own.y_m);
+  // On the side the keep-off shift passes it (inside only when it chose to: keep_off.hpp).
+  const bool inward = diag.team.orbit_shift_m < 0.0;
+  auto clears = [&](const Eigen::Vector2d& o, double by_m) {
+    const double r_pass = pass_radius_m(own_m, diag.target_world_m, o, half_width_rad, direction, !inward);
+    const double r_o = (o - diag.target_world_m).norm();
+    return inward ? r_pass <= r_o - by_m : r_pass >= r_o + by_m;
+  };
+  if (!backing_from_.empty()) {
+    const auto it = std::find(team.obstacles.begin(), team.obstacles.end(), backing_from_);
+    if (it == team.obstacles.end() ||
+        clears(obstacles_m[static_cast<std::size_t>(it - team.obstacles.begin())],
+               options_.obstacle_clearance_m + options_.backup_margin_m)) {
+      backing_from_.clear();  // heard again, or a pass outside clears it now
+    }
+  }
+  if (backing_from_.empty() && ahead.obstacle >= 0 && static_cast<std::size_t>(ahead.obstacle) < obstacles_m.size() &&
+      ahead.gap_m <= options_.obstacle_slow_m &&
+      !clears(obstacles_m[static_cast<std::size_t>(ahead.obstacle)], options_.obstacle_clearance_m)) {
+    backing_from_ = team.obstacles[static_cast<std::size_t>(ahead.obstacle)];
+  }
+  if (!backing_from_.empty()) {
+    team.backing_from = backing_from_;
+    return;
+  }
+  // The neighbour ahead backs up (its own state says so), or — with an obstacle about — is
+  // below half Table I's slowest speed (braking for it, or turning on the spot to back up):
+  // keep the spacing about its speed, backing up with it when that is negative.
+  if (diag.neighbour.name.empty() || !diag.neighbour.ahead) return;
+  const auto st = inputs.neighbour_states.find(diag.neighbour.name);
+  if (st == inputs.neighbour_states.end() || to_seconds(now - st->second.stamp) > options_.neighbour_timeout_s) return;
+  const double v = st->second.v_mps;
+  const bool blocked = !obstacles_m.empty() && v < 0.5 * (options_.nominal_speed_mps - options_.speed_adjust_mps);
+  if (!(v < 0.0) && !blocked) return;
+  team.backing_from = diag.neighbour.name;
+  team.backing_with_neighbour = true;
+  leader_v_mps = st->second.v_mps;
 }
 
 OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
@@ -363,7 +435,7 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
     const KeepOffShift shift = keep_off_desired_distance(
         Eigen::Vector2d(own.x_m, own.y_m), target.position_world_m, obstacles_m, diag.desired_distance_m,
         options_.obstacle_clearance_m, options_.obstacle_lookahead_rad, options_.obstacle_behind_rad,
-        options_.mount.yaw_offset_rad > 0.0 ? 1 : -1);
+        options_.mount.yaw_offset_rad > 0.0 ? 1 : -1, options_.obstacle_max_inside_m);
     if (shift.obstacle >= 0) {
       orbit_distance_m = shift.desired_distance_m;
       diag.team.shifted_by = diag.team.obstacles[static_cast<std::size_t>(shift.obstacle)];
@@ -375,12 +447,60 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
   diag.rho = blend_weight(orbit_distance_m, diag.distance_optical_m, options_.rho_min, options_.rho_gain);  // eq. 2
   diag.theta_desired_unclamped_rad = desired_yaw_rad(diag.theta_target_rad, diag.theta_orbit_rad, diag.rho);  // eq. 1
   const double half_width = 0.5 * options_.camera.horizontal_fov_rad() - options_.fov_margin_rad;
-  const FovClampResult clamped = clamp_to_fov(diag.theta_desired_unclamped_rad, diag.theta_orbit_rad, half_width);
+  if (!recovering) choose_neighbour(inputs, own, now, diag);
+
+  // ---- the robots around (keep_off.hpp): what is in the path, and whether to back up ----
+  std::vector<Eigen::Vector2d> others_m = obstacles_m;  // obstacles first: index < size() is one
+  std::vector<std::string> names = diag.team.obstacles;
+  for (const auto& [name, sp] : inputs.neighbours) {
+    if (name == options_.self_name || dropped_.count(name) > 0 || !pose_fresh(sp, now)) continue;
+    if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+    others_m.emplace_back(sp.pose.x_m, sp.pose.y_m);
+    names.push_back(name);
+  }
+  const PathLimit ahead =
+      path_speed_limit(own, others_m, options_.obstacle_stop_m, options_.obstacle_slow_m, options_.max_speed_mps);
+  double leader_v_mps = 0.0;
+  update_backing(inputs, own, now, half_width, recovering, obstacles_m, ahead, leader_v_mps, diag);
+  // Driving backwards: away from an obstacle, or with the neighbour ahead when Table I about its
+  // speed is negative (a 0.02 m/s hysteresis, so a leader at rest does not flip the heading).
+  bool backing = !diag.team.backing_from.empty() && !diag.team.backing_with_neighbour;
+  if (diag.team.backing_with_neighbour) {
+    const double follow_mps =
+        table_one_speed(diag.neighbour.distance_m, diag.neighbour.desired_distance_m, diag.neighbour.ahead,
+                        leader_v_mps, options_.speed_adjust_mps, options_.neighbour_deadband_m,
+                        options_.neighbour_ramp_m)
+            .speed_mps;
+    backing = follow_mps < (was_backing_ ? kReverseHysteresisMps : -kReverseHysteresisMps);
+  }
+  // The yaw PID's integral holds the orbit's turn rate, whose sign flips with the direction of
+  // travel: forget it when the robot starts or stops backing up (it overshoots the FOV clamp else).
+  // Turning to the new heading (up to 2·half width away) is done first, on the spot: driving
+  // while the heading swings moves θ_O with it and the yaw PID overshoots the FOV clamp.
+  // A robot backing up with its neighbour does not stop to turn: it would lose the spacing.
+  if (backing != was_backing_) {
+    yaw_pid_.reset();
+    aligning_ = !diag.team.backing_with_neighbour;
+  }
+  was_backing_ = backing;
+
+  // Backing up, the velocity points the other way: eq. 1's θ_D mirrored about θ_O keeps the same
+  // radial correction (and the same FOV clamp keeps the target in view).
+  // Backing up with the neighbour ahead, without the turn on the spot that would lose the
+  // spacing: along the tangent (θ_O), so the heading swings at most half the clamp's width.
+  const double theta_d = !backing ? diag.theta_desired_unclamped_rad
+                         : diag.team.backing_with_neighbour
+                             ? diag.theta_orbit_rad
+                             : wrap_angle(2.0 * diag.theta_orbit_rad - diag.theta_desired_unclamped_rad);
+  const FovClampResult clamped = clamp_to_fov(theta_d, diag.theta_orbit_rad, half_width);
   diag.theta_desired_rad = clamped.yaw_rad;
   diag.clamp = clamped.side;
   diag.yaw_error_rad = angle_diff(diag.theta_desired_rad, own.yaw_rad);
 
   // ---- yaw rate: PID toward θ_D ----
+  // Turning on the spot (aligning_): P only, so the step of up to 2·half width does not wind the
+  // integral up into an overshoot past the clamp.
+  if (aligning_) yaw_pid_.reset();
   diag.yaw_pid = yaw_pid_.update(diag.yaw_error_rad, dt_s);
   double omega = diag.yaw_pid.output;
   if (options_.max_angular_accel_rad_s2 > 0.0 && dt_s > 0.0) {
@@ -392,41 +512,44 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
   // ---- forward speed: Table I (seed 000 §III-B.3), smoothed ----
   double v_desired = options_.recovery_speed_mps;
   if (!recovering) {
-    choose_neighbour(inputs, own, now, diag);
     TableISpeed rule{TableIRule::kNoNeighbour, options_.nominal_speed_mps};
     if (!diag.neighbour.name.empty()) {
+      // Backing up with the neighbour ahead: Table I about its (negative) speed instead of the
+      // nominal one, so the spacing is kept while both back up.
       rule = table_one_speed(diag.neighbour.distance_m, diag.neighbour.desired_distance_m, diag.neighbour.ahead,
-                             options_.nominal_speed_mps, options_.speed_adjust_mps, options_.neighbour_deadband_m,
-                             options_.neighbour_ramp_m);
+                             diag.team.backing_with_neighbour ? leader_v_mps : options_.nominal_speed_mps,
+                             options_.speed_adjust_mps, options_.neighbour_deadband_m, options_.neighbour_ramp_m);
     }
     diag.rule = rule.rule;
-    v_desired = rule.speed_mps;
+    v_desired = backing && !diag.team.backing_with_neighbour ? -options_.backup_speed_mps : rule.speed_mps;
   } else {
     diag.neighbour.note = "not used while recovering";
   }
+  if (aligning_ && std::abs(diag.yaw_error_rad) < kAlignedRad) aligning_ = false;
+  if (aligning_) v_desired = 0.0;
   if (options_.slow_down_with_yaw_error) v_desired *= std::max(0.0, std::cos(diag.yaw_error_rad));
-  v_desired = std::clamp(v_desired, options_.min_speed_mps, options_.max_speed_mps);
+  const double v_min = backing ? -options_.max_speed_mps : options_.min_speed_mps;
+  v_desired = std::clamp(v_desired, v_min, options_.max_speed_mps);
   diag.speed_desired_mps = v_desired;
   diag.speed_pid = speed_pid_.update(v_desired - v_command_mps_, dt_s);
   if (!diag.speed_pid.reset && dt_s > 0.0) v_command_mps_ += diag.speed_pid.output * dt_s;
-  v_command_mps_ = std::clamp(v_command_mps_, options_.min_speed_mps, options_.max_speed_mps);
-  // Safety (keep_off.hpp): brake for any robot in the path — obstacles and live neighbours alike.
-  // Applied to the command itself, not through the speed smoothing: braking must not lag.
-  {
-    std::vector<Eigen::Vector2d> others_m = obstacles_m;
-    std::vector<std::string> names = diag.team.obstacles;
-    for (const auto& [name, sp] : inputs.neighbours) {
-      if (name == options_.self_name || dropped_.count(name) > 0 || !pose_fresh(sp, now)) continue;
-      if (std::find(names.begin(), names.end(), name) != names.end()) continue;
-      others_m.emplace_back(sp.pose.x_m, sp.pose.y_m);
-      names.push_back(name);
-    }
-    const PathLimit limit =
-        path_speed_limit(own, others_m, options_.obstacle_stop_m, options_.obstacle_slow_m, options_.max_speed_mps);
-    if (limit.obstacle >= 0 && limit.speed_limit_mps < v_command_mps_) {
-      v_command_mps_ = limit.speed_limit_mps;  // below min_speed_mps too: braking wins
-      diag.team.limited_by = names[static_cast<std::size_t>(limit.obstacle)];
-      diag.team.speed_limit_mps = limit.speed_limit_mps;
+  v_command_mps_ = std::clamp(v_command_mps_, v_min, options_.max_speed_mps);
+  // Safety (keep_off.hpp): brake for any robot in the path — obstacles and live neighbours alike;
+  // backwards, for any robot behind. Applied to the command itself, not through the speed
+  // smoothing: braking must not lag.
+  if (ahead.obstacle >= 0 && ahead.speed_limit_mps < v_command_mps_) {
+    v_command_mps_ = ahead.speed_limit_mps;  // below min_speed_mps too: braking wins
+    diag.team.limited_by = names[static_cast<std::size_t>(ahead.obstacle)];
+    diag.team.speed_limit_mps = ahead.speed_limit_mps;
+  }
+  if (v_command_mps_ < 0.0) {
+    const geometry::Pose2D reversed{own.x_m, own.y_m, wrap_angle(own.yaw_rad + kPi)};
+    const PathLimit behind = path_speed_limit(reversed, others_m, options_.obstacle_stop_m, options_.obstacle_slow_m,
+                                              options_.max_speed_mps);
+    if (behind.obstacle >= 0 && behind.speed_limit_mps < -v_command_mps_) {
+      v_command_mps_ = -behind.speed_limit_mps;
+      diag.team.limited_by = names[static_cast<std::size_t>(behind.obstacle)];
+      diag.team.speed_limit_mps = behind.speed_limit_mps;
     }
   }
   omega_command_rad_s_ = omega;
@@ -442,7 +565,15 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
                                         diag.desired_distance_m, to_string(diag.rule));
   if (!diag.team.dropped.empty()) cmd.detail += "; dropped " + diag.team.note;
   if (!diag.team.shifted_by.empty()) {
-    cmd.detail += fmt::format("; passing {} outside (+{:.2f} m)", diag.team.shifted_by, diag.team.orbit_shift_m);
+    cmd.detail += fmt::format("; passing {} {} ({:+.2f} m)", diag.team.shifted_by,
+                              diag.team.orbit_shift_m < 0.0 ? "inside" : "outside", diag.team.orbit_shift_m);
+  }
+  if (!diag.team.backing_from.empty()) {
+    cmd.detail += !diag.team.backing_with_neighbour
+                      ? fmt::format("; backing up from {} ({:.2f} m/s)", diag.team.backing_from, cmd.v_mps)
+                  : cmd.v_mps < 0.0 ? fmt::format("; backing up with {} ({:.2f} m/s)", diag.team.backing_from, cmd.v_mps)
+                                    : fmt::format("; pacing {}, which is blocked ({:.2f} m/s)", diag.team.backing_from,
+                                                  cmd.v_mps);
   }
   if (!diag.team.limited_by.empty()) {
     cmd.detail += fmt::format("; braking for {} ({:.2f} m/s)", diag.team.limited_by, diag.team.speed_limit_mps);

@@ -9,7 +9,9 @@
 // counted per reason as stopped_<reason>), and deactivation or an error publishes a zero command.
 // A neighbour silent or stopped for longer than neighbour_timeout_s is dropped from the pairing
 // and kept off (the core's team rules); the log says when, the counters team_dropped / obstacles
-// say how many, and rt/<robot>/orbit/state says which.
+// say how many, and rt/<robot>/orbit/state says which. A robot blocked by a dropped one backs up
+// (its orbit/state says v_mps < 0) until it can pass it outside, and the neighbour behind it backs
+// up with it (counter steps_backing).
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -108,8 +110,12 @@ class OrbitControllerComponent : public runtime::Component {
             "a neighbour silent, or stopped after orbiting, longer than this leaves the team: not paired, kept off");
     d.param("obstacle_clearance_m", &Params::core, &OrbitOptions::obstacle_clearance_m, "m",
             "pass a dropped robot's last position this far outside (centre to centre)");
+    d.param("obstacle_max_inside_m", &Params::core, &OrbitOptions::obstacle_max_inside_m, "m",
+            "pass a dropped robot outside the orbit inside instead when that changes d̂_T less, by at most this");
     d.param("obstacle_stop_m", &Params::core, &OrbitOptions::obstacle_stop_m, "m",
             "brake to stop this far (centre to centre) from any robot in the path");
+    d.param("backup_speed_mps", &Params::core, &OrbitOptions::backup_speed_mps, "m/s",
+            "back up at this speed when an obstacle blocks the way and a pass outside cannot clear it");
     d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").validated_as("yaw_pid.kp");
     d.param_at<double>("yaw_ki", [](Params& p) -> double& { return p.core.yaw_pid.ki; }, "1/s^2", "yaw PID I").validated_as("yaw_pid.ki");
     d.param_at<double>("yaw_kd", [](Params& p) -> double& { return p.core.yaw_pid.kd; }, "1", "yaw PID D").validated_as("yaw_pid.kd");
@@ -156,6 +162,7 @@ class OrbitControllerComponent : public runtime::Component {
                                                             : OrbitMode::kStopped;
         st.reason = std::string(dds::view(m.reason));
         st.stamp = dds::from_msg_time(m.header.stamp);
+        st.v_mps = m.v_mps;
         inputs_.neighbour_states[n] = st;
       });
     }
@@ -200,6 +207,17 @@ class OrbitControllerComponent : public runtime::Component {
     ctx_.counter("obstacles") = static_cast<double>(team.obstacles.size());
     if (!team.shifted_by.empty()) ++ctx_.counter("steps_passing_obstacle");
     if (!team.limited_by.empty()) ++ctx_.counter("steps_braking");
+    if (!team.backing_from.empty()) ++ctx_.counter("steps_backing");
+    if (team.backing_from != last_backing_) {
+      if (team.backing_from.empty()) {
+        ctx_.log().info("team: forward again (was backing up {} {})", last_backing_with_ ? "with" : "from",
+                        last_backing_);
+      } else {
+        ctx_.log().info("team: {}", c.detail);
+      }
+      last_backing_ = team.backing_from;
+      last_backing_with_ = team.backing_with_neighbour;
+    }
     if (c.mode != last_mode_ || c.reason != last_reason_) {
       ctx_.log().info("{} ({}): {}", to_string(c.mode), to_string(c.reason), c.detail);
       last_mode_ = c.mode;
@@ -248,6 +266,8 @@ class OrbitControllerComponent : public runtime::Component {
   std::string robot_;
   OrbitInputs inputs_;
   std::vector<std::string> last_dropped_;
+  std::string last_backing_;
+  bool last_backing_with_ = false;
   OrbitMode last_mode_ = OrbitMode::kStopped;
   OrbitReason last_reason_ = OrbitReason::kNoOwnPose;
 };

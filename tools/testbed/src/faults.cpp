@@ -131,6 +131,33 @@ struct Loader : YamlDiagnostics {
     }
     return f;
   }
+
+  std::optional<ProcessFault> process(const YAML::Node& n, const std::string& where) {
+    if (!n.IsMap()) {
+      err(n, where + ": expected a map (kill_at, restart_after)");
+      return std::nullopt;
+    }
+    check_keys(n, {"kill_at", "restart_after"}, where);
+    ProcessFault f;
+    f.line = yline(n);
+    bool ok = true;
+    if (!n["kill_at"]) {
+      err(n, where + ": 'kill_at' is required (when the host's process is killed)");
+      ok = false;
+    } else if (auto d = duration(n["kill_at"], where + ".kill_at", true)) {
+      f.kill_at = *d;
+    } else {
+      ok = false;
+    }
+    if (auto v = n["restart_after"]) {
+      if (auto d = duration(v, where + ".restart_after", true))
+        f.restart_after = *d;
+      else
+        ok = false;
+    }
+    if (!ok) return std::nullopt;
+    return f;
+  }
 };
 
 }  // namespace
@@ -192,8 +219,27 @@ FaultPlan parse_plan(Loader& L, const YAML::Node& root, const std::string& what,
                      const std::vector<std::string>& hosts) {
   FaultPlan plan;
   plan.file = L.file;
-  L.check_keys(root, {"links"}, what);
+  L.check_keys(root, {"links", "hosts"}, what);
   const auto links = root["links"];
+  const auto procs = root["hosts"];
+  std::string known;
+  for (const auto& h : hosts) known += (known.empty() ? "" : ", ") + h;
+  if (procs) {
+    if (!procs.IsMap()) {
+      L.err(procs, "hosts: expected a map of host name -> {kill_at, restart_after}");
+    } else {
+      for (const auto& kv : procs) {
+        const std::string host = kv.first.as<std::string>();
+        if (std::find(hosts.begin(), hosts.end(), host) == hosts.end()) {
+          L.err(kv.first,
+                "hosts: '" + host + "' is not a host of the manifest (hosts: " + known + ")");
+          continue;
+        }
+        if (auto f = L.process(kv.second, "hosts." + host)) plan.processes[host] = *f;
+      }
+    }
+  }
+  if (!links && procs) return plan;  // process faults alone: every link clean
   if (!links || !links.IsMap()) {
     L.err(links ? links : root,
           "links: expected a map of host name (or \"*\" for every host) -> faults");
@@ -201,8 +247,6 @@ FaultPlan parse_plan(Loader& L, const YAML::Node& root, const std::string& what,
     for (const auto& kv : links) {
       const std::string host = kv.first.as<std::string>();
       if (host != "*" && std::find(hosts.begin(), hosts.end(), host) == hosts.end()) {
-        std::string known;
-        for (const auto& h : hosts) known += (known.empty() ? "" : ", ") + h;
         L.err(kv.first, "links: '" + host + "' is not a host of the manifest (hosts: " + known +
                             "; \"*\": every host)");
         continue;
@@ -220,7 +264,10 @@ FaultPlan load_faults_string(const std::string& text, const std::string& origin,
   Loader L(origin);
   const YAML::Node root = L.parse(text);
   if (!root.IsMap()) {
-    L.errors.push_back({origin, 1, "a faults file is a map with 'links' (host -> faults)"});
+    L.errors.push_back(
+        {origin, 1,
+         "a faults file is a map with 'links' (host -> faults) and/or 'hosts' (host -> "
+         "{kill_at, restart_after})"});
     throw runtime::ConfigurationError(L.errors);
   }
   FaultPlan plan = parse_plan(L, root, "faults file", hosts);

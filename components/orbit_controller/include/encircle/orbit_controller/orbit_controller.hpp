@@ -45,7 +45,9 @@
 /// it had orbited, for longer than neighbour_timeout_s is out of the team — not paired by Table I
 /// (the closest-neighbour rule chooses among the others), and kept off as an obstacle at its last
 /// known position (keep_off.hpp: d̂_T raised to pass it outside; a path check brakes for any robot
-/// in the way). Heard and moving again, it is paired again. Said in TeamDiagnostics and `detail`.
+/// in the way; blocked too close behind it, the robot backs up first — OrbitOptions::
+/// backup_speed_mps — and the robot behind backs up with it). Heard and moving again, it is
+/// paired again. Said in TeamDiagnostics and `detail`.
 /// Time: Δt = now − previous step's now. Δt ≤ 0 integrates nothing; a step back in time or a gap
 /// longer than the PIDs' max_dt_s resets their memory.
 #include <Eigen/Core>
@@ -62,6 +64,7 @@
 #include "encircle/geometry/camera_model.hpp"
 #include "encircle/geometry/camera_mount.hpp"
 #include "encircle/geometry/pose.hpp"
+#include "encircle/orbit_controller/keep_off.hpp"
 #include "encircle/orbit_controller/orbit_law.hpp"
 #include "encircle/orbit_controller/pid.hpp"
 
@@ -94,6 +97,7 @@ struct NeighbourState {
   OrbitMode mode = OrbitMode::kStopped;
   std::string reason;  ///< its OrbitReason as text ("own_pose_stale"), for the diagnostics
   Time stamp;          ///< the time of its control step
+  double v_mps = 0.0;  ///< the forward speed it commanded (< 0: backing up)
 };
 
 /// Everything one step() reads.
@@ -171,19 +175,40 @@ struct OrbitOptions {
   /// this clearance (centre to centre). Outside, because inside the target's image would outgrow
   /// the frame (ratio 0.6·1.92/1.2 ≈ 0.96 at 0.7 m in).
   double obstacle_clearance_m = 0.7;
+  /// An obstacle outside the orbit (the target drove away from a parked robot) is passed inside
+  /// instead, at its distance minus the clearance, when the robot is inside it, that is the
+  /// smaller change of d̂_T and within this of d̂_T: 0.5 m keeps the ratio ≤ 0.6·1.92/1.42 ≈ 0.81,
+  /// the whole target in the frame. 0: always outside.
+  double obstacle_max_inside_m = 0.5;
   /// 100° ≈ 3.4 m of orbit ≈ 11 s at 0.3 m/s: the FOV clamp limits the radial speed to
   /// v·sin(16.5°) ≈ 0.085 m/s, so the robot needs ≈ 8 s to move out by obstacle_clearance_m.
-  double obstacle_lookahead_rad = deg_to_rad(100.0);
-  double obstacle_behind_rad = deg_to_rad(25.0);   ///< keep the shifted orbit until this far past it
+  double obstacle_lookahead_rad = deg_to_rad(70.0);
+  double obstacle_behind_rad = deg_to_rad(10.0);   ///< keep the shifted orbit until this far past it
   /// Safety, against every robot's last known position (obstacles and live neighbours): the
   /// forward speed is limited so that the robot stops with its path obstacle_stop_m (centre to
   /// centre) from a robot in its way, ramping down over obstacle_slow_m before that. It never
   /// binds in the paper's orbits (robots ≥ 0.88 m apart: path gap ≥ 0.28 m > obstacle_slow_m).
   double obstacle_stop_m = 0.6;
   double obstacle_slow_m = 0.25;
+  /// Backing up (issue 13): a pass outside at the FOV clamp is a log spiral out,
+  /// r(φ) = r·exp(tan(θ_FOV/2 − margin)·Δφ) (keep_off.hpp pass_radius_m): from 0.9 m behind a
+  /// robot parked on the orbit it gets only 0.29 m outside it. A robot braked by an obstacle
+  /// (path gap ≤ obstacle_slow_m) whose spiral would not clear it by obstacle_clearance_m turns on
+  /// the spot and drives backwards at this speed, the camera still on the target (eq. 1 mirrored
+  /// about θ_O, so the raised d̂_T still moves it outward: backwards that is clockwise along the
+  /// orbit and out), until the spiral clears it by obstacle_clearance_m + backup_margin_m; then
+  /// it turns on the spot again and passes. The robot behind it, paired with it by Table I and
+  /// hearing its negative speed (rt/<r>/orbit/state) — or, with an obstacle about, a speed below
+  /// half Table I's slowest — applies Table I about that speed: it backs up with it. Backwards, a path
+  /// check behind brakes for any robot there, as the forward one does ahead.
+  double backup_speed_mps = 0.2;
+  double backup_margin_m = 0.1;
   // ---- freshness ----
   double pose_deadline_s = 0.5;                   ///< own pose older than this: STOP
-  double target_deadline_s = 1.0;                 ///< target estimate older than this: STOP
+  /// Target estimate older than this: STOP. 0.25 s (was 1.0 s): the base station killed, every
+  /// robot commands its stop 0.27–0.32 s later and is at rest by 0.55 s (issue 13: "within
+  /// 0.5 s"; docs/results.md); 5 estimates at 20 Hz. The paper's runs are byte-identical with it.
+  double target_deadline_s = 0.25;
   double neighbour_deadline_s = 1.0;              ///< neighbour pose older than this: not used
   double future_tolerance_s = 0.2;                ///< stamps ahead of now by more than this are rejected
   // ---- PIDs (tuned in tests/orbit_controller/test_orbit_closed_loop.cpp) ----
@@ -248,6 +273,10 @@ struct TeamDiagnostics {
   double orbit_shift_m = 0.0;          ///< d̂_T raised by this for the obstacle
   std::string limited_by;              ///< robot in the path that limits the speed ("" none)
   double speed_limit_mps = std::numeric_limits<double>::infinity();  ///< from the path check
+  /// Backing up (OrbitOptions::backup_speed_mps): the obstacle it backs away from, or the
+  /// neighbour ahead it backs up with; "" when driving forward.
+  std::string backing_from;
+  bool backing_with_neighbour = false;  ///< backing_from is a neighbour backing up, not an obstacle
 };
 
 /// Everything step() computed (NaN where not computed, e.g. when STOPPED early).
@@ -315,6 +344,12 @@ class OrbitController {
   void choose_neighbour(const OrbitInputs& inputs, const geometry::Pose2D& own, Time now,
                         OrbitDiagnostics& diag);
   bool pose_fresh(const StampedPose2D& sp, Time now) const;
+  /// Backing up (OrbitOptions::backup_speed_mps): away from the obstacle `ahead` is braked by when
+  /// a pass outside cannot clear it, until it can; or with the Table I neighbour ahead when it
+  /// says it backs up (leader_v_mps = its speed). Fills diag.team.backing_*.
+  void update_backing(const OrbitInputs& inputs, const geometry::Pose2D& own, Time now, double half_width_rad,
+                      bool recovering, const std::vector<Eigen::Vector2d>& obstacles_m, const PathLimit& ahead,
+                      double& leader_v_mps, OrbitDiagnostics& diag);
 
   OrbitOptions options_;
   Pid yaw_pid_;
@@ -325,6 +360,9 @@ class OrbitController {
   std::string current_neighbour_;
   std::map<std::string, Member> team_;
   std::set<std::string> dropped_;
+  std::string backing_from_;  ///< obstacle this robot is backing away from ("" none)
+  bool was_backing_ = false;  ///< the previous step backed up (away from an obstacle or with a neighbour)
+  bool aligning_ = false;     ///< turning on the spot after a change of direction
 };
 
 }  // namespace encircle::orbit_controller

@@ -49,12 +49,22 @@ struct LinkState {
   bool operator==(const LinkState&) const = default;
 };
 
+/// A host's process killed (SIGKILL, as a crash or a power cut would) `kill_at` after the run's
+/// start and, with restart_after, started again that long after the kill (issue 13: dropout and
+/// rejoin). `encircle launch --all` plays it; a host the plan kills does not end the run.
+struct ProcessFault {
+  Duration kill_at{0};
+  std::optional<Duration> restart_after;  ///< nullopt: it stays dead
+  int line = 0;                           ///< where it was defined in the file
+};
+
 struct FaultPlan {
-  std::string file;                         ///< where it was loaded from
-  std::map<std::string, LinkFaults> links;  ///< by host; hosts not listed are clean
+  std::string file;                               ///< where it was loaded from
+  std::map<std::string, LinkFaults> links;        ///< by host; hosts not listed are clean
+  std::map<std::string, ProcessFault> processes;  ///< by host (`hosts:`); not "*"
   /// The link faults of `host` (the host's own entry, else the "*" entry, else none).
   const LinkFaults* link(const std::string& host) const;
-  bool empty() const { return links.empty(); }
+  bool empty() const { return links.empty() && processes.empty(); }
 };
 
 /// The state of a link `t` after the run's start.
@@ -67,8 +77,8 @@ std::optional<Duration> next_change(const LinkFaults& f, Duration t);
 FaultPlan load_faults(const std::string& path, const std::vector<std::string>& hosts);
 FaultPlan load_faults_string(const std::string& text, const std::string& origin,
                              const std::vector<std::string>& hosts);
-/// The faults of a manifest's own `network:` section (the same `links` as a faults file),
-/// validated with the manifest's file:line; an empty plan when it has none. Throws
+/// The faults of a manifest's own `network:` section (the same `links` and `hosts` as a faults
+/// file), validated with the manifest's file:line; an empty plan when it has none. Throws
 /// runtime::ConfigurationError listing every problem.
 FaultPlan load_manifest_faults(const std::string& manifest_path,
                                const std::vector<std::string>& hosts);
