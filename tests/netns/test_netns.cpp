@@ -819,10 +819,12 @@ TEST_F(NetnsTest, BaseStationKilledEveryRobotStops) {
 }
 
 // The base station killed and restarted by the fault plan (issue 13: "restarted: they resume"):
-// `hosts: {base: {kill_at: 15s, restart_after: 10s}}`, the launcher SIGKILLs the base host's
-// process and starts it again 10 s later without ending the run. Every robot stops (the target
-// deadline, 0.25 s here), stays at rest while the base is down, and drives again once the new
-// target estimator publishes. metrics on the sim host, as above.
+// `hosts: {base: {kill_at: 15s, restart_after: 5s}}`, the launcher SIGKILLs the base host's
+// process and starts it again 5 s later without ending the run. Every robot stops (the target
+// deadline, 0.25 s), stays at rest while the base is down, and drives again once the new target
+// estimator has acquired the target — which it must see again: the target drives on while the
+// robots wait (0.3 m in 5 s; after 10 s it had left the stopped cameras' view in one of three
+// runs, and nothing moved again: the robots do not search for it). metrics on the sim host.
 TEST_F(NetnsTest, BaseStationKilledAndRestartedTheRobotsStopThenResume) {
   SKIP_UNLESS_ROOT();
   std::string text = read_text(wall_clock_two_robots());
@@ -836,7 +838,7 @@ TEST_F(NetnsTest, BaseStationKilledAndRestartedTheRobotsStopThenResume) {
   text.insert(base, metrics_block);
   const auto manifest = write_file("sim-two-robots-wall-metrics-on-sim-restart.yaml", text);
   const auto faults =
-      write_file("kill-base.yaml", "hosts:\n  base: {kill_at: 15s, restart_after: 10s}\n");
+      write_file("kill-base.yaml", "hosts:\n  base: {kill_at: 15s, restart_after: 5s}\n");
   const auto r = launch_netns(
       manifest, "run",
       {"--faults", faults, "--duration", "40", "--set", "r1.r1_controller.target_deadline_s=0.25",
@@ -854,7 +856,7 @@ TEST_F(NetnsTest, BaseStationKilledAndRestartedTheRobotsStopThenResume) {
   }
   ASSERT_GT(killed, 0) << j.dump(2);
   ASSERT_GT(restarted, killed) << j.dump(2);
-  EXPECT_NEAR(restarted - killed, 10.0, 0.5);
+  EXPECT_NEAR(restarted - killed, 5.0, 0.5);
   for (const char* robot : {"r1", "r2"}) {
     const auto tr = track_of(r.dir + "/metrics.csv", robot);
     ASSERT_GT(tr.t.size(), 100u) << robot;
