@@ -176,7 +176,9 @@ void BM_MarkersOnly(benchmark::State& state) {
   detect_only(state, o, 2, scene());
 }
 BENCHMARK(BM_MarkersOnly)->Unit(benchmark::kMillisecond);
-void BM_MarkersOnlyOpenCvDefaultWindows(benchmark::State& state) {
+// Markers only with OpenCV's default threshold windows (3, 13, 23), minimum side and a whole-image
+// search: the detector as it was before issue 11's speed-up.
+st::DetectorOptions markers_only_opencv_defaults() {
   auto o = options();
   o.balls.clear();
   o.marker_threshold_window_min_px = 3;
@@ -184,7 +186,10 @@ void BM_MarkersOnlyOpenCvDefaultWindows(benchmark::State& state) {
   o.marker_threshold_window_step_px = 10;
   o.marker_min_side_px = 4.8;
   o.marker_search_margin_px = 0.0;
-  detect_only(state, o, 2, scene());
+  return o;
+}
+void BM_MarkersOnlyOpenCvDefaultWindows(benchmark::State& state) {
+  detect_only(state, markers_only_opencv_defaults(), 2, scene());
 }
 BENCHMARK(BM_MarkersOnlyOpenCvDefaultWindows)->Unit(benchmark::kMillisecond);
 
@@ -201,14 +206,7 @@ void BM_RoomMarkersOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_RoomMarkersOnly)->Unit(benchmark::kMillisecond);
 void BM_RoomMarkersOnlyOpenCvDefaults(benchmark::State& state) {
-  auto o = options();
-  o.balls.clear();
-  o.marker_threshold_window_min_px = 3;
-  o.marker_threshold_window_max_px = 23;
-  o.marker_threshold_window_step_px = 10;
-  o.marker_min_side_px = 4.8;
-  o.marker_search_margin_px = 0.0;
-  detect_only(state, o, 2, room_scene());
+  detect_only(state, markers_only_opencv_defaults(), 2, room_scene());
 }
 BENCHMARK(BM_RoomMarkersOnlyOpenCvDefaults)->Unit(benchmark::kMillisecond);
 

@@ -25,16 +25,9 @@ extern char** environ;
 using namespace encircle;
 using namespace encircle::dds;
 using namespace std::chrono_literals;
+using test::reliable_keep_all;
 
 namespace {
-
-QosProfile reliable_keep_all() {
-  QosProfile q;
-  q.reliability = Reliability::kReliable;
-  q.max_blocking_time = std::chrono::seconds(5);  // 40 KB samples fill the writer history quickly
-  q.history = HistoryKind::kKeepAll;
-  return q;
-}
 
 const std::string kConfig = std::string(ENCIRCLE_SOURCE_DIR) + "/qos/cyclonedds-loopback.xml";
 

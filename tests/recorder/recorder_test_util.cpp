@@ -53,14 +53,6 @@ std::vector<std::uint8_t> truth_bytes(std::uint32_t n) {
   return dds::serialize(dds::TypeSupport<msg::GroundTruth>::descriptor(), &*s);
 }
 
-dds::QosProfile reliable_keep_all() {
-  dds::QosProfile q;
-  q.reliability = dds::Reliability::kReliable;
-  q.max_blocking_time = std::chrono::seconds(5);
-  q.history = dds::HistoryKind::kKeepAll;
-  return q;
-}
-
 std::filesystem::path temp_bag(const std::string& suffix) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   const std::string name =

@@ -10,6 +10,7 @@
 #include "encircle/core/time.hpp"
 #include "encircle/dds/qos.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/test/dds_test.hpp"  // reliable_keep_all
 
 namespace encircle::test {
 
@@ -21,9 +22,6 @@ inline const std::string kTruthType = "encircle::msg::GroundTruth";
 std::vector<std::uint8_t> image_bytes(std::uint32_t n, std::size_t data_bytes = 40'000);
 std::vector<std::uint8_t> estimate_bytes(std::uint32_t n);
 std::vector<std::uint8_t> truth_bytes(std::uint32_t n);
-
-/// Reliable keep-all (bounded blocking), for writers and readers that must lose nothing.
-dds::QosProfile reliable_keep_all();
 
 /// A file path unique to the running test, in the system temp dir (removed first if present).
 std::filesystem::path temp_bag(const std::string& suffix);

@@ -47,6 +47,14 @@ inline dds::QosProfile keep_all(dds::Reliability reliability = dds::Reliability:
   return q;
 }
 
+/// Reliable keep-all with writers blocking up to 5 s on a full history (40 KB samples fill it
+/// quickly): for writers and readers that must lose nothing.
+inline dds::QosProfile reliable_keep_all() {
+  dds::QosProfile q = keep_all(dds::Reliability::kReliable);
+  q.max_blocking_time = std::chrono::seconds(5);
+  return q;
+}
+
 /// A test reader of a port whose writer uses profile `name`: the profile's reliability and
 /// durability (so it matches), keep-all and no deadline (it sees everything, late or not).
 inline dds::QosProfile observer_of(const std::string& name) {
