@@ -116,6 +116,33 @@ TEST(Detector, NearBallsAreFoundAllOverTheImage) {
   }
 }
 
+// Balls at 1.5 m (9.3 px radius) on raw images (no JPEG, a camera delivering BGR) at 40 sub-pixel
+// phases of their centre: found in both images every time, at the centre. A disc centred between
+// HoughCircles' accumulator cells splits its votes between them; before the retry on a grid moved
+// by half a cell, 7 of these 80 images had no ball (and 9 of 80 without sensor noise).
+TEST(Detector, BallsAreFoundAtEverySubPixelPhaseOfTheirCentre) {
+  RenderedPairOptions ro;
+  ro.jpeg_quality = 0;
+  DetectorOptions o = three_balls();
+  o.markers = false;
+  StereoDetector det(o);
+  for (const double noise : {1.5, 0.0}) {
+    ro.noise_sigma_dn = noise;
+    for (int i = 0; i < 40; ++i) {
+      ro.seed = 100 + static_cast<std::uint64_t>(i);
+      const double z = 1.5;
+      // The left image centre steps by 0.025 px in x and 0.013 px in y.
+      const Eigen::Vector3d c((0.025 * i) * z / ro.f_px - 0.05 * z, 0.013 * i * z / ro.f_px, z);
+      const auto pair = test::render_pair(ro, {{c, 0.02, kRed}});
+      const PairResult r = det.detect(pair.left, pair.right, pp_of(ro));
+      const auto* m = find(r, "ball/red");
+      ASSERT_NE(m, nullptr) << "phase " << i << ", noise " << noise;
+      EXPECT_LT((m->left_px - test::project_left(ro, c)).norm(), kBallCentreTolPx) << i;
+      EXPECT_LT((m->right_px - test::project_right(ro, c)).norm(), kBallCentreTolPx) << i;
+    }
+  }
+}
+
 TEST(Detector, MarkerCentresAreTheImagesOfTheSquaresCentres) {
   RenderedPairOptions ro;
   DetectorOptions o;

@@ -221,26 +221,38 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
     // Hough verification (seed 001 §8) where the blob is large enough for a circle to be
     // measured; small blobs must be compact (the disc's fill of its bounding box is π/4).
     if (r_eq >= 3.0) {
-      std::vector<cv::Vec3f> circles;
       cv::GaussianBlur(blob, blob, cv::Size(3, 3), 0.0);
       // Classic HOUGH_GRADIENT: HOUGH_GRADIENT_ALT finds no circle in blobs under ~15 px across.
       // The centre needs hough_perfectness of a perfect circle's 2πr edge votes.
       const double votes = std::max(4.0, options_.hough_perfectness * 2.0 * CV_PI * r_eq);
-      cv::HoughCircles(blob, circles, cv::HOUGH_GRADIENT,
-                       r_eq < 10.0 ? options_.hough_dp : 2.0 * options_.hough_dp,
-                       std::max(2.0, r_eq), options_.hough_canny_high, votes,
-                       static_cast<int>(std::floor(
-                           std::max(options_.min_radius_px, r_eq / options_.radius_tolerance))),
-                       static_cast<int>(std::ceil(
-                           std::min(options_.max_radius_px, r_eq * options_.radius_tolerance))));
-      bool ok = false;
-      for (const auto& c : circles) {
-        const double off = std::hypot(c[0] - bx, c[1] - by);
-        if (off <= options_.max_centre_offset * r_eq && c[2] >= r_eq / options_.radius_tolerance &&
-            c[2] <= r_eq * options_.radius_tolerance) {
-          ok = true;
-          break;
+      const double dp = r_eq < 10.0 ? options_.hough_dp : 2.0 * options_.hough_dp;
+      std::vector<cv::Vec3f> circles;
+      const auto verified = [&](const cv::Mat& img, double dx, double dy) {
+        cv::HoughCircles(img, circles, cv::HOUGH_GRADIENT, dp, std::max(2.0, r_eq),
+                         options_.hough_canny_high, votes,
+                         static_cast<int>(std::floor(
+                             std::max(options_.min_radius_px, r_eq / options_.radius_tolerance))),
+                         static_cast<int>(std::ceil(
+                             std::min(options_.max_radius_px, r_eq * options_.radius_tolerance))));
+        for (const auto& c : circles) {
+          const double off = std::hypot(c[0] - dx - bx, c[1] - dy - by);
+          if (off <= options_.max_centre_offset * r_eq && c[2] >= r_eq / options_.radius_tolerance &&
+              c[2] <= r_eq * options_.radius_tolerance) {
+            return true;
+          }
         }
+        return false;
+      };
+      // A disc centred between accumulator cells splits its votes between them and can miss the
+      // threshold in both: raw 9 px-radius discs at sub-pixel phases failed 7 of 80 (a blob
+      // missed, not a wrong centre). So a blob that fails is tried once more with the grid
+      // moved by half a cell (the blob shifted by dp/2 in x and y); the cost is paid only then.
+      bool ok = verified(blob, 0.0, 0.0);
+      if (!ok) {
+        const double half = 0.5 * dp;
+        const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, half, 0, 1, half);
+        cv::warpAffine(blob, shifted_, shift, blob.size(), cv::INTER_LINEAR);
+        ok = verified(shifted_, half, half);
       }
       if (!ok) continue;
     } else {

@@ -9,7 +9,9 @@
 ///
 /// Balls, per colour, in the left image: HSV threshold (cv::inRange; a hue range with
 /// hue_low > hue_high wraps through 0, for red) → connected blobs of at least min_area_px →
-/// cv::HoughCircles (HOUGH_GRADIENT) on each blob's mask (blobs of 6 px or more across;
+/// cv::HoughCircles (HOUGH_GRADIENT) on each blob's mask (blobs of 6 px or more across; once more
+/// with the accumulator grid moved by half a cell when none is found, so a disc centred between
+/// cells is not missed;
 /// smaller ones must be compact: fill of the bounding box ≥ 0.55, aspect ≤ 1.6): a blob is a ball
 /// when a circle is found within max_centre_offset radii of the blob's centroid with a radius
 /// within [1/radius_tolerance, radius_tolerance] of the blob's equivalent radius √(area/π); the
@@ -182,7 +184,7 @@ class StereoDetector {
   DetectorOptions options_;
   cv::Ptr<cv::aruco::Dictionary> dictionary_;
   cv::Ptr<cv::aruco::DetectorParameters> aruco_params_;
-  cv::Mat hsv_, hsv_band_, mask_, mask2_, stats_, centroids_, grey_;
+  cv::Mat hsv_, hsv_band_, mask_, mask2_, stats_, centroids_, grey_, shifted_;
   std::optional<cv::Rect> marker_roi_;  // where the previous pair's markers were (left image)
   cv::Size marker_roi_size_;
   std::vector<std::vector<cv::Point>> contours_;
