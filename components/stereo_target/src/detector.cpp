@@ -236,7 +236,8 @@ bool StereoDetector::find_ball(const cv::Mat& hsv, int row0, const BallTarget& b
                              std::min(options_.max_radius_px, r_eq * options_.radius_tolerance))));
         for (const auto& c : circles) {
           const double off = std::hypot(c[0] - dx - bx, c[1] - dy - by);
-          if (off <= options_.max_centre_offset * r_eq && c[2] >= r_eq / options_.radius_tolerance &&
+          if (off <= options_.max_centre_offset * r_eq &&
+              c[2] >= r_eq / options_.radius_tolerance &&
               c[2] <= r_eq * options_.radius_tolerance) {
             return true;
           }
