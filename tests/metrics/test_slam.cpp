@@ -89,6 +89,47 @@ void add_truth(SlamEvaluator& e, const World& w, double from_s, double to_s) {
   }
 }
 
+// Estimates that are the truth moved by one rigid motion of the floor (0.3 rad about the origin,
+// then (0.5, −0.2) m) plus known residuals: the unaligned ATE sees the motion, the aligned one only
+// the residuals, and the alignment recovers the motion.
+TEST(SlamEvaluator, AlignedAteRemovesOneRigidMotionOfTheWholeTeam) {
+  World w;
+  w.v1_mps = 0.5;  // r1 drives along x, r2 stands at (1, 0): a non-degenerate pair of tracks
+  SlamEvaluator e({}, geometry::TargetModel{});
+  add_truth(e, w, 0.0, 2.0);
+  const double yaw = 0.3, tx = 0.5, ty = -0.2;
+  const auto moved = [&](double x, double y) {
+    return geometry::Pose2D{std::cos(yaw) * x - std::sin(yaw) * y + tx,
+                            std::sin(yaw) * x + std::cos(yaw) * y + ty, yaw};
+  };
+  // Residuals ±0.01 m across the tracks (centred and uncorrelated with the positions, so the
+  // minimising motion is exactly the one applied): RMS 0.01 m.
+  const double res[4] = {0.01, -0.01, -0.01, 0.01};
+  for (int i = 0; i < 4; ++i) {
+    const double t = 0.2 + 0.4 * i;
+    const auto a = moved(w.r1(t).x_m, res[i]);
+    const auto b = moved(1.0, -res[i]);
+    e.add_pose("r1", at_s(t), a);
+    e.add_pose("r2", at_s(t), b);
+  }
+  e.add_dynamic_points(at_s(1.8), {});
+  const SlamSummary s = summarize_slam(e, {"r1", "r2"}, 0.0);
+  ASSERT_TRUE(s.evaluated);
+  EXPECT_GT(s.ate_m, 0.3);  // the motion itself
+  EXPECT_NEAR(s.ate_aligned_m, 0.01, 1e-9);
+  EXPECT_NEAR(s.alignment_yaw_rad, -yaw, 1e-9);  // estimates → truth undoes the motion
+  EXPECT_GT(s.alignment_offset_m, 0.3);
+  // Already aligned: nothing to remove.
+  SlamEvaluator same({}, geometry::TargetModel{});
+  add_truth(same, w, 0.0, 2.0);
+  same.add_pose("r1", at_s(0.2), {0.1 + 0.03, 0.0, 0.0});
+  same.add_pose("r1", at_s(0.6), {0.3 - 0.03, 0.0, 0.0});
+  same.add_pose("r2", at_s(0.2), {1.0, 0.0, 0.0});
+  same.add_dynamic_points(at_s(0.6), {});
+  const SlamSummary t = summarize_slam(same, {"r1", "r2"}, 0.0);
+  EXPECT_LE(t.ate_aligned_m, t.ate_m + 1e-12);  // never more than the unaligned ATE
+}
+
 TEST(SlamEvaluator, AteIsTheRmsOfKnownOffsets) {
   // r1 errors 0.03 (x) and 0.04 (y): ATE = √((0.03² + 0.04²)/2) = √0.00125 = 0.035355;
   // r2 0.05 twice: ATE 0.05; pooled √((0.0009 + 0.0016 + 0.0025 + 0.0025)/4) = √0.001875.

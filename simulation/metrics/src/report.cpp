@@ -267,6 +267,9 @@ std::string slam_section(const Columns& c, const Summary& s,
   h += key_table({
       {"ATE (RMS base position error), all robots", fixed(sl.ate_m, 3, " m")},
       {"ATE per robot", per_robot_ate.empty() ? "—" : per_robot_ate + " m"},
+      {"ATE after one rigid alignment of the team's frame (rotation, shift)",
+       fixed(sl.ate_aligned_m, 3, " m") + " (" + deg(sl.alignment_yaw_rad) + " deg, " +
+           fixed(sl.alignment_offset_m, 3, " m") + ")"},
       {"max position error / mean |yaw error|",
        fixed(sl.max_position_error_m, 3, " m") + " / " + deg(sl.mean_abs_yaw_error_rad) + " deg"},
       {"max / mean |scale ratio − 1| after settling, final ratio",

@@ -290,6 +290,52 @@ void SlamEvaluator::evaluate_map(StaticMap& map) const {
 
 // ---- summary -----------------------------------------------------------------------------
 
+namespace {
+
+// The rigid motion of the plane (R, t) minimising Σ|R·e_i + t − g_i|² over the robots' pose
+// samples (estimate e_i, truth g_i), in closed form (Horn 1987, in 2-D: the rotation angle is
+// atan2 of the centred cross terms; t maps the estimates' centroid onto the truths'), and the RMS
+// of what remains. Written out rather than taken from a library: six sums and one atan2.
+void align_trajectories(const SlamEvaluator& e, const std::vector<std::string>& robots,
+                        SlamSummary& s) {
+  const auto used = [&](const SlamPoseRecord& p) {
+    return std::find(robots.begin(), robots.end(), p.robot) != robots.end();
+  };
+  double ex = 0, ey = 0, gx = 0, gy = 0;
+  std::size_t n = 0;
+  for (const auto& p : e.poses()) {
+    if (!used(p)) continue;
+    ex += p.estimate.x_m, ey += p.estimate.y_m, gx += p.truth.x_m, gy += p.truth.y_m;
+    ++n;
+  }
+  if (n == 0) return;
+  const double k = static_cast<double>(n);
+  ex /= k, ey /= k, gx /= k, gy /= k;
+  double dot = 0, cross = 0;
+  for (const auto& p : e.poses()) {
+    if (!used(p)) continue;
+    const double ax = p.estimate.x_m - ex, ay = p.estimate.y_m - ey;
+    const double bx = p.truth.x_m - gx, by = p.truth.y_m - gy;
+    dot += ax * bx + ay * by;
+    cross += ax * by - ay * bx;
+  }
+  const double yaw = std::atan2(cross, dot);
+  const double c = std::cos(yaw), si = std::sin(yaw);
+  double sq = 0;
+  for (const auto& p : e.poses()) {
+    if (!used(p)) continue;
+    const double ax = p.estimate.x_m - ex, ay = p.estimate.y_m - ey;
+    const double dx = c * ax - si * ay + gx - p.truth.x_m;
+    const double dy = si * ax + c * ay + gy - p.truth.y_m;
+    sq += dx * dx + dy * dy;
+  }
+  s.ate_aligned_m = std::sqrt(sq / k);
+  s.alignment_offset_m = std::hypot(gx - ex, gy - ey);
+  s.alignment_yaw_rad = yaw;
+}
+
+}  // namespace
+
 SlamSummary summarize_slam(const SlamEvaluator& e, const std::vector<std::string>& robots,
                            double settle_time_s) {
   SlamSummary s;
@@ -330,6 +376,7 @@ SlamSummary summarize_slam(const SlamEvaluator& e, const std::vector<std::string
   if (n > 0) {
     s.ate_m = std::sqrt(sum_sq / static_cast<double>(n));
     s.mean_abs_yaw_error_rad = sum_yaw / static_cast<double>(n);
+    align_trajectories(e, robots, s);
   }
 
   double scale_sum = 0.0;

@@ -28,6 +28,8 @@ constexpr const char* kSlamRule =
     "SLAM samples are compared with ground truth interpolated at their own stamps. "
     "slam_ate_m: RMS of |estimated - true base position| (floor plane) of every rt/<r>/pose sample "
     "from the first on, all robots pooled (per_robot: each robot), no re-alignment; "
+    "slam_ate_aligned_m: the same after the one rigid motion of the floor plane that minimises it "
+    "(all robots together; slam_alignment_offset_m, slam_alignment_yaw_rad: that motion); "
     "slam_scale_error_max: max |estimated / true distance between the first two robots - 1| from "
     "settle_time_s on; target region: within slam_target_margin_m of the solid cylinder "
     "circumscribing the target prism; dynamic_precision: dynamic points in the target region / all "
@@ -109,6 +111,9 @@ void robot_numbers(R& r, F&& f) {
 template <class S, class F>
 void slam_numbers(S& s, F&& f) {
   f("slam_ate_m", s.ate_m, false);
+  f("slam_ate_aligned_m", s.ate_aligned_m, false);
+  f("slam_alignment_offset_m", s.alignment_offset_m, false);
+  f("slam_alignment_yaw_rad", s.alignment_yaw_rad, false);
   f("slam_max_position_error_m", s.max_position_error_m, false);
   f("slam_mean_abs_yaw_error_rad", s.mean_abs_yaw_error_rad, false);
   f("slam_scale_error_max", s.scale_error_max, false);

@@ -97,6 +97,12 @@ struct SlamSummary {
   double point_frames = 0.0;       ///< dynamic-point samples taken while the target moved
   double unmatched_samples = 0.0;  ///< SLAM samples no ground truth covered
   double ate_m = kNaN;             ///< all robots' pose errors pooled (RMS)
+  /// ate_m after the one rigid motion of the floor plane (rotation and translation, the same for
+  /// every robot: one world frame) that minimises it, in closed form (Horn): TUM's ATE. What is
+  /// left is the trajectories' shape error; ate_m − this is the world frame's drift from the tags.
+  double ate_aligned_m = kNaN;
+  double alignment_offset_m = kNaN;  ///< that motion's shift of the estimates' centroid, m
+  double alignment_yaw_rad = kNaN;   ///< that motion's rotation, rad
   double max_position_error_m = kNaN;
   double mean_abs_yaw_error_rad = kNaN;
   double scale_error_max = kNaN;   ///< max |ratio − 1| from settle_time_s on
