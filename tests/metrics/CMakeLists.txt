@@ -21,3 +21,10 @@ endif()
 # The binding on topics, through the harness: a hand-worked formation, malformed input counted.
 encircle_add_test(NAME test_metrics_component SOURCES test_metrics_component.cpp
   DEPS encircle::metrics_component encircle::test_harness)
+# scripts/slam-drift (the per-window frame drift of a SLAM run) on made-up runs and bad input.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME SlamDrift.RecoversAKnownRotationPerWindowAndRefusesBadInput
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_slam_drift.py
+            ${PROJECT_SOURCE_DIR}/scripts/slam-drift)
+endif()
