@@ -483,9 +483,10 @@ TEST(SecuredRun, CmdVelWithoutCredentialsNeverMovesTheRobot) {
   std::this_thread::sleep_for(1s);
   EXPECT_EQ(status.poll().counter("commands"), 0)
       << status.last().describe() << "\nintruder: " << intruder.out;
-  // The reference pose carries CoSLAM-like noise (millimetres); 40 commands at 0.3 m/s would
-  // have moved it decimetres.
-  EXPECT_NEAR(latest_x(), x0, 0.02);
+  // The reference pose carries CoSLAM-like white noise, 1 cm per axis, so two single samples
+  // differ by 1.4 cm RMS: the old 2 cm bound failed about one run in six. 0.1 m is 7 sigma of
+  // that, and 40 commands at 0.3 m/s (2 s) would have moved the robot 0.6 m.
+  EXPECT_NEAR(latest_x(), x0, 0.1);
   auto with_r1 = pub;
   with_r1.insert(with_r1.end(), {"--security", dir.string(), "--identity", "r1"});
   const auto robot = run(with_r1);
