@@ -1,0 +1,422 @@
+// The same recorded run through CoSLAM's input paths (issue 16, distributed CoSLAM): a recording
+// of a distributed run (`encircle record`: the robots' images, camera_info, rt/sim/ground_truth
+// and rt/slam/track_set) replayed offline, open loop, with the back-end as the coslam component
+// builds it (synchronous BA, camera_height scale signal, the default tags):
+//   images    the images tracked at the base (CoSlam::process: the centralised layout);
+//   recorded  the track sets the base received in the run (rt/slam/track_set: process_tracked);
+//   robots    the images through one FeatureTracker per camera, packed and unpacked as the
+//             robots' feature_tracker does (positions at 1/64 px, descriptors of births and
+//             re-checks, AR tags until initialised): what `recorded` should equal;
+//   fresh-K   as robots, plus each track's descriptor computed on the current image every K
+//             frames (phase-shifted by track id; K = 1: every track every frame).
+// Per camera it prints the camera-centre error in the floor plane against the ground truth at
+// the set's stamp: RMS and max from --from on, and the first time it exceeds 0.1 m; with
+// --residuals CAM, per 0.1 s the median reprojection error of CAM's linked static / uncertain
+// points at the estimated and at the true pose. Figures, not a test: docs/results.md
+// ("Distributed CoSLAM", three robots).
+// Usage: bench_trackset_replay REC.mcap [--cameras r1 r2 r3] [--until S] [--from S]
+//        [--paths images,recorded,robots,fresh-1,fresh-5] [--residuals r1]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "encircle/bag/bag_reader.hpp"
+#include "encircle/coslam/coslam.hpp"
+#include "encircle/dds/camera_info.hpp"
+#include "encircle/dds/convert.hpp"
+#include "encircle/dds/eigen.hpp"
+#include "encircle/dds/msg.hpp"
+#include "encircle/dds/serialized.hpp"
+#include "encircle/feature_tracker/brief.hpp"
+#include "encircle/feature_tracker/track_set.hpp"
+#include "encircle/geometry/ar_tag.hpp"
+#include "encircle/io/image_decode.hpp"
+
+namespace {
+
+using namespace encircle;
+using namespace encircle::coslam;
+
+struct Args {
+  std::string recording;
+  std::vector<std::string> cameras{"r1", "r2", "r3"};
+  double until_s = 1e9;
+  double from_s = 0.0;
+  std::vector<std::string> paths{"images", "recorded", "robots", "fresh-1"};
+  std::string residuals;
+};
+
+[[noreturn]] void usage_error(const std::string& what) {
+  std::fprintf(stderr,
+               "bench_trackset_replay: %s\nusage: bench_trackset_replay REC.mcap [--cameras r1 r2 "
+               "r3] [--until S] [--from S] [--paths images,recorded,robots,fresh-K] "
+               "[--residuals CAM]\n",
+               what.c_str());
+  std::exit(2);
+}
+
+double number(const std::string& flag, const char* v) {
+  char* end = nullptr;
+  const double x = std::strtod(v, &end);
+  if (end == v || *end != '\0' || !std::isfinite(x))
+    usage_error(flag + ": '" + v + "' is not a number");
+  return x;
+}
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string f = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) usage_error(f + " needs a value");
+      return argv[++i];
+    };
+    if (f == "--cameras") {
+      a.cameras.clear();
+      while (i + 1 < argc && argv[i + 1][0] != '-') a.cameras.emplace_back(argv[++i]);
+      if (a.cameras.size() < 2) usage_error("--cameras needs at least two names");
+    } else if (f == "--until") {
+      a.until_s = number(f, value());
+    } else if (f == "--from") {
+      a.from_s = number(f, value());
+    } else if (f == "--paths") {
+      a.paths.clear();
+      std::stringstream ss(value());
+      for (std::string p; std::getline(ss, p, ',');) a.paths.push_back(p);
+    } else if (f == "--residuals") {
+      a.residuals = value();
+    } else if (!f.empty() && f[0] == '-') {
+      usage_error("unknown option " + f);
+    } else if (a.recording.empty()) {
+      a.recording = f;
+    } else {
+      usage_error("one recording only, got '" + a.recording + "' and '" + f + "'");
+    }
+  }
+  if (a.recording.empty()) usage_error("no recording given");
+  for (const auto& p : a.paths) {
+    const bool fresh = p.rfind("fresh-", 0) == 0 && std::atoi(p.c_str() + 6) >= 1;
+    if (p != "images" && p != "recorded" && p != "robots" && !fresh)
+      usage_error("--paths: '" + p + "' is not images, recorded, robots or fresh-K (K >= 1)");
+  }
+  if (!a.residuals.empty() &&
+      std::find(a.cameras.begin(), a.cameras.end(), a.residuals) == a.cameras.end())
+    usage_error("--residuals: '" + a.residuals + "' is not one of --cameras");
+  return a;
+}
+
+template <class T>
+bool decode(const bag::BagMessage& m, dds::Sample<T>& out) {
+  try {
+    dds::deserialize(dds::TypeSupport<T>::descriptor(), m.data, &out.get());
+    return true;
+  } catch (const std::invalid_argument&) {
+    return false;
+  }
+}
+
+/// What the replay needs of the recording, read once.
+struct Recording {
+  std::vector<geometry::CameraModel> calibrations;
+  std::map<std::int64_t, std::vector<Eigen::Isometry3d>> truth;  // stamp -> T_world_camera
+  std::map<std::int64_t, std::vector<std::vector<std::uint8_t>>>
+      images;  // stamp -> JPEG per camera
+  std::vector<dds::Sample<msg::TrackFrameSet>> track_sets;
+};
+
+Recording read(const Args& a) {
+  const std::size_t nc = a.cameras.size();
+  bag::BagReader reader(a.recording);
+  Recording rec;
+  std::vector<std::optional<geometry::CameraModel>> cal(nc);
+  std::map<std::string, std::size_t> image_of, info_of;
+  for (std::size_t i = 0; i < nc; ++i) {
+    image_of["rt/" + a.cameras[i] + "/camera/image/compressed"] = i;
+    info_of["rt/" + a.cameras[i] + "/camera/camera_info"] = i;
+  }
+  std::vector<std::string> truth_names;
+  auto cur = reader.messages();
+  while (auto m = cur.next()) {
+    const bag::ChannelInfo* ch = reader.channel(m->channel_id);
+    if (ch == nullptr) continue;
+    const std::string& topic = ch->topic;
+    if (topic == "rt/sim/ground_truth") {
+      dds::Sample<msg::GroundTruth> g;
+      if (!decode(*m, g)) continue;
+      std::vector<Eigen::Isometry3d> T(nc);
+      std::vector<bool> seen(nc, false);
+      for (const auto& r : dds::as_span(g->robots)) {
+        const auto it =
+            std::find(a.cameras.begin(), a.cameras.end(), std::string(dds::view(r.name)));
+        if (it == a.cameras.end()) continue;
+        const auto k = static_cast<std::size_t>(it - a.cameras.begin());
+        T[k] = dds::to_eigen(r.camera_pose);
+        seen[k] = true;
+      }
+      if (std::all_of(seen.begin(), seen.end(), [](bool b) { return b; }))
+        rec.truth[dds::from_msg_time(g->header.stamp).ns] = std::move(T);
+    } else if (auto ii = info_of.find(topic); ii != info_of.end()) {
+      dds::Sample<ros_msg::CameraInfo> info;
+      if (!cal[ii->second] && decode(*m, info))
+        cal[ii->second] = dds::camera_model_from(*info, topic);
+    } else if (auto im = image_of.find(topic); im != image_of.end()) {
+      dds::Sample<ros_msg::CompressedImage> s;
+      if (!decode(*m, s)) continue;
+      auto& v = rec.images[dds::from_msg_time(s->header.stamp).ns];
+      v.resize(nc);
+      const auto d = dds::as_span(s->data);
+      v[im->second].assign(d.begin(), d.end());
+    } else if (topic == "rt/slam/track_set") {
+      dds::Sample<msg::TrackFrameSet> s;
+      if (decode(*m, s)) rec.track_sets.push_back(std::move(s));
+    }
+  }
+  for (std::size_t i = 0; i < nc; ++i) {
+    if (!cal[i])
+      throw std::runtime_error(a.recording + ": no readable rt/" + a.cameras[i] +
+                               "/camera/camera_info");
+    rec.calibrations.push_back(*cal[i]);
+  }
+  if (rec.truth.empty())
+    throw std::runtime_error(a.recording + ": no rt/sim/ground_truth with every camera's robot");
+  if (rec.images.empty()) throw std::runtime_error(a.recording + ": no images of the cameras");
+  return rec;
+}
+
+CoSlamOptions slam_options(const Args& a, const Recording& rec) {
+  CoSlamOptions o;  // the coslam component's defaults, as the distributed manifests run it
+  o.camera_names = a.cameras;
+  o.calibrations = rec.calibrations;
+  for (const auto& t : geometry::default_ar_tags())
+    o.init.markers.push_back({t.id, geometry::ar_tag_corners_in_world(t)});
+  o.synchronous_ba = true;
+  o.scale.signal = ScaleSignal::kCameraHeight;
+  return o;
+}
+
+TrackedCameraInput to_input(const feature_tracker::TrackSetData& d) {
+  TrackedCameraInput c;
+  c.present = true;
+  c.stamp = d.stamp;
+  c.tracks = d.tracks;
+  c.descriptors = d.descriptors;
+  if (d.markers_detected) {
+    c.markers.emplace();
+    for (const auto& mk : d.markers) {
+      MarkerObservation o;
+      o.id = mk.id;
+      for (std::size_t k = 0; k < 4; ++k)
+        o.corners_px[k] = Eigen::Vector2d(mk.corners[2 * k], mk.corners[2 * k + 1]);
+      c.markers->push_back(o);
+    }
+  }
+  return c;
+}
+
+/// Per-camera error statistics of one path.
+struct Errors {
+  std::vector<double> sum2, max;
+  std::vector<int> n;
+  std::vector<double> first_over;  // first stamp with error > 0.1 m (NaN: never)
+  explicit Errors(std::size_t nc)
+      : sum2(nc, 0.0), max(nc, 0.0), n(nc, 0), first_over(nc, std::nan("")) {}
+};
+
+class Replay {
+ public:
+  Replay(const Args& a, const Recording& rec) : a_(a), rec_(rec), o_(slam_options(a, rec)) {}
+
+  Errors run(const std::string& path) {
+    const std::size_t nc = a_.cameras.size();
+    CoSlam slam(o_);
+    Errors e(nc);
+    if (path == "recorded") {
+      if (rec_.track_sets.empty())
+        throw std::runtime_error(a_.recording + ": no rt/slam/track_set");
+      for (const auto& s : rec_.track_sets) {
+        const Time stamp = dds::from_msg_time(s->header.stamp);
+        if (stamp.seconds() > a_.until_s) break;
+        std::vector<TrackedCameraInput> in(nc);
+        for (const auto& ts : dds::as_span(s->sets)) {
+          const auto d = feature_tracker::from_msg(ts, "recorded track set");
+          for (std::size_t i = 0; i < nc; ++i)
+            if (d.camera == a_.cameras[i]) in[i] = to_input(d);
+        }
+        note(in);
+        score(slam, slam.process_tracked(stamp, in), e, path);
+      }
+      return e;
+    }
+    const int fresh_every = path.rfind("fresh-", 0) == 0 ? std::atoi(path.c_str() + 6) : 0;
+    std::vector<std::unique_ptr<feature_tracker::FeatureTracker>> trackers;
+    for (std::size_t i = 0; i < nc; ++i)
+      trackers.push_back(std::make_unique<feature_tracker::FeatureTracker>(o_.tracker));
+    feature_tracker::BriefExtractor brief(o_.tracker.brief);
+    std::uint64_t k = 0;
+    for (const auto& [ns, jpeg] : rec_.images) {
+      const Time stamp{ns};
+      if (stamp.seconds() > a_.until_s) break;
+      std::vector<cv::Mat> grey(nc);
+      for (std::size_t i = 0; i < nc; ++i) {
+        if (jpeg[i].empty()) continue;
+        grey[i] =
+            io::decode_compressed_image(jpeg[i],
+                                        io::ImageExpectation{rec_.calibrations[i].width_px,
+                                                             rec_.calibrations[i].height_px, 0},
+                                        io::ImageColour::grey)
+                .image;
+      }
+      if (path == "images") {
+        FrameSetInput set;
+        set.stamp = stamp;
+        for (std::size_t i = 0; i < nc; ++i)
+          set.cameras.push_back(CameraFrameInput{grey[i], stamp});
+        std::vector<TrackedCameraInput> none;
+        note(none);
+        score(slam, slam.process(set), e, path);
+        ++k;
+        continue;
+      }
+      std::vector<TrackedCameraInput> in(nc);
+      for (std::size_t i = 0; i < nc; ++i) {
+        if (grey[i].empty()) continue;
+        feature_tracker::TrackSetData d = feature_tracker::make_track_set(
+            trackers[i]->process(grey[i], stamp), a_.cameras[i], a_.cameras[i] + "/camera");
+        if (!slam.initialized()) {
+          d.markers_detected = true;
+          for (const MarkerObservation& m : detect_markers(grey[i])) {
+            feature_tracker::MarkerCornersPx mc;
+            mc.id = m.id;
+            for (std::size_t q = 0; q < 4; ++q) {
+              mc.corners[2 * q] = static_cast<float>(m.corners_px[q].x());
+              mc.corners[2 * q + 1] = static_cast<float>(m.corners_px[q].y());
+            }
+            d.markers.push_back(mc);
+          }
+        }
+        if (fresh_every > 0) {
+          brief.set_image(grey[i]);
+          std::vector<bool> has(d.tracks.size(), false);
+          std::map<std::uint64_t, std::size_t> index;
+          for (std::size_t t = 0; t < d.tracks.size(); ++t) index[d.tracks[t].id] = t;
+          for (const auto& td : d.descriptors) has[index.at(td.id)] = true;
+          for (std::size_t t = 0; t < d.tracks.size(); ++t) {
+            const auto& tr = d.tracks[t];
+            if (has[t] || (tr.id + k) % static_cast<std::uint64_t>(fresh_every) != 0) continue;
+            d.descriptors.push_back({tr.id, brief.compute(cv::Point2f(tr.x_px, tr.y_px))});
+          }
+        }
+        dds::Sample<msg::TrackSet> s;
+        feature_tracker::to_msg(d, static_cast<std::uint32_t>(k), *s);
+        in[i] = to_input(feature_tracker::from_msg(*s, "robot track set"));
+      }
+      note(in);
+      score(slam, slam.process_tracked(stamp, in), e, path);
+      ++k;
+    }
+    return e;
+  }
+
+ private:
+  // The tracks' current pixels (for --residuals; the image path's are not exposed: none).
+  void note(const std::vector<TrackedCameraInput>& in) {
+    uv_.assign(a_.cameras.size(), {});
+    for (std::size_t i = 0; i < in.size(); ++i)
+      for (const auto& t : in[i].tracks) uv_[i][t.id] = Eigen::Vector2d(t.x_px, t.y_px);
+  }
+
+  void score(const CoSlam& slam, const FrameResult& r, Errors& e, const std::string& path) {
+    if (!r.initialized) return;
+    const auto it = rec_.truth.lower_bound(r.stamp.ns);
+    if (it == rec_.truth.end() || it->first - r.stamp.ns > 5'000'000)
+      return;  // no truth within 5 ms
+    for (std::size_t c = 0; c < r.cameras.size(); ++c) {
+      const CameraOutput& co = r.cameras[c];
+      if (!co.has_frame || co.state != CameraState::kTracking) continue;
+      const double err =
+          (co.T_world_camera.translation() - it->second[c].translation()).head<2>().norm();
+      if (r.stamp.seconds() >= a_.from_s) {
+        e.sum2[c] += err * err;
+        e.max[c] = std::max(e.max[c], err);
+        ++e.n[c];
+      }
+      if (err > 0.1 && std::isnan(e.first_over[c])) e.first_over[c] = r.stamp.seconds();
+    }
+    if (a_.residuals.empty() || path == "images") return;
+    const auto c = static_cast<std::size_t>(
+        std::find(a_.cameras.begin(), a_.cameras.end(), a_.residuals) - a_.cameras.begin());
+    if (r.frame_index % 3 != 0) return;
+    const Eigen::Isometry3d T_est = r.cameras[c].T_world_camera.inverse(),
+                            T_true = it->second[c].inverse();
+    std::vector<double> res[2][2];
+    for (const auto& [id, p] : slam.map().points()) {
+      const std::uint64_t tid = p.track_id[c];
+      const int cls = p.point_class == PointClass::kStatic      ? 0
+                      : p.point_class == PointClass::kUncertain ? 1
+                                                                : -1;
+      const auto uv = uv_[c].find(tid);
+      if (tid == 0 || cls < 0 || uv == uv_[c].end()) continue;
+      for (int w = 0; w < 2; ++w) {
+        const Eigen::Vector3d pc = (w == 0 ? T_est : T_true) * p.p_world;
+        if (pc.z() > 0.0)
+          res[cls][w].push_back((rec_.calibrations[c].project_ideal(pc) - uv->second).norm());
+      }
+    }
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return std::nan("");
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    std::printf(
+        "  %s %.2f s %s: static %zu median %.2f px at the estimate, %.2f at the truth; uncertain "
+        "%zu median %.2f / %.2f px; error %.3f m\n",
+        path.c_str(), r.stamp.seconds(), a_.residuals.c_str(), res[0][0].size(), median(res[0][0]),
+        median(res[0][1]), res[1][0].size(), median(res[1][0]), median(res[1][1]),
+        (r.cameras[c].T_world_camera.translation() - it->second[c].translation()).head<2>().norm());
+  }
+
+  const Args& a_;
+  const Recording& rec_;
+  CoSlamOptions o_;
+  std::vector<std::map<std::uint64_t, Eigen::Vector2d>> uv_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  try {
+    const Recording rec = read(a);
+    std::printf(
+        "%s: %zu image stamps, %zu recorded track sets, %zu truth samples; error of the "
+        "camera centre in the floor plane from %.1f s to %.1f s\n",
+        a.recording.c_str(), rec.images.size(), rec.track_sets.size(), rec.truth.size(), a.from_s,
+        std::min(a.until_s, Time{rec.images.rbegin()->first}.seconds()));
+    std::printf(
+        "| path | camera | RMS (m) | max (m) | first > 0.1 m (s) |\n|---|---|---|---|---|\n");
+    Replay replay(a, rec);
+    for (const auto& path : a.paths) {
+      const Errors e = replay.run(path);
+      for (std::size_t c = 0; c < a.cameras.size(); ++c) {
+        const double rms = e.n[c] > 0 ? std::sqrt(e.sum2[c] / e.n[c]) : std::nan("");
+        std::printf(
+            "| %s | %s | %.3f | %.3f | %s |\n", path.c_str(), a.cameras[c].c_str(), rms, e.max[c],
+            std::isnan(e.first_over[c]) ? "never"
+                                        : std::to_string(e.first_over[c]).substr(0, 6).c_str());
+      }
+      std::fflush(stdout);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_trackset_replay: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
