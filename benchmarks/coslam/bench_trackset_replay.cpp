@@ -15,7 +15,8 @@
 // points at the estimated and at the true pose. Figures, not a test: docs/results.md
 // ("Distributed CoSLAM", three robots).
 // Usage: bench_trackset_replay REC.mcap [--cameras r1 r2 r3] [--until S] [--from S]
-//        [--paths images,recorded,robots,fresh-1,fresh-5] [--residuals r1]
+//        [--paths images,recorded,robots,fresh-1,fresh-5] [--residuals r1] [--no-ba]
+// (--no-ba: without the windowed bundle adjustment of key frames.)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -52,13 +53,14 @@ struct Args {
   double from_s = 0.0;
   std::vector<std::string> paths{"images", "recorded", "robots", "fresh-1"};
   std::string residuals;
+  bool bundle_adjust = true;
 };
 
 [[noreturn]] void usage_error(const std::string& what) {
   std::fprintf(stderr,
                "bench_trackset_replay: %s\nusage: bench_trackset_replay REC.mcap [--cameras r1 r2 "
                "r3] [--until S] [--from S] [--paths images,recorded,robots,fresh-K] "
-               "[--residuals CAM]\n",
+               "[--residuals CAM] [--no-ba]\n",
                what.c_str());
   std::exit(2);
 }
@@ -91,6 +93,8 @@ Args parse(int argc, char** argv) {
       a.paths.clear();
       std::stringstream ss(value());
       for (std::string p; std::getline(ss, p, ',');) a.paths.push_back(p);
+    } else if (f == "--no-ba") {
+      a.bundle_adjust = false;
     } else if (f == "--residuals") {
       a.residuals = value();
     } else if (!f.empty() && f[0] == '-') {
@@ -199,6 +203,7 @@ CoSlamOptions slam_options(const Args& a, const Recording& rec) {
     o.init.markers.push_back({t.id, geometry::ar_tag_corners_in_world(t)});
   o.synchronous_ba = true;
   o.scale.signal = ScaleSignal::kCameraHeight;
+  o.key_frames.bundle_adjust = a.bundle_adjust;
   return o;
 }
 
