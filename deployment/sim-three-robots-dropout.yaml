@@ -1,11 +1,12 @@
 # Dropout (issue 13): the three-robot orbit of sim-three-robots.yaml, and r3's host leaves at
 # 40 s (its controller stops; its base stops where it is, 0.5 s after the last command). The
 # clock master drops the host and the run goes on, deterministically (lockstep). r1 and r2 drop r3
-# from their team 1 s later (orbit_controller neighbour_timeout_s: r3's rt/r3/orbit/state went
-# silent), re-pair by Table I's closest-neighbour rule (seed 000 §III-B.3), and keep off r3's
+# from their team 0.85 s later (orbit_controller neighbour_timeout_s 0.8 s: r3's rt/r3/orbit/state
+# went silent), re-pair by Table I's closest-neighbour rule (seed 000 §III-B.3), and keep off r3's
 # parked base: r2, 0.9 m behind it, backs up (r1 with it) until it can pass it outside, then both
-# pass; the metrics mark the dropout and judge the criteria on r1 and r2 after it
-# (docs/results.md "Dropout in lockstep", "Backing up"). The paper's run is sim-three-robots.yaml.
+# pass at the pass speed (pass_speed_mps); the metrics mark the dropout and judge the criteria on
+# r1 and r2 after it (docs/results.md "Dropout in lockstep", "Backing up", "Pace while passing").
+# The paper's run is sim-three-robots.yaml.
 system: sim-three-robots-dropout
 domain: 24
 clock:

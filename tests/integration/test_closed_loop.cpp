@@ -174,7 +174,7 @@ TEST(ClosedLoop, ThreeRobotsMeetTheSuccessCriteria) {
 
 // Dropout (issue 13), deterministic in lockstep: r3's host leaves at 40 s and its base stops where
 // it is. Before the re-pairing, r1 and r2 kept pairing with the parked r3 and drove into it
-// (0.06 m). Now, read from their own rt/<r>/orbit/state: within 1.1 s both have dropped r3 from
+// (0.06 m). Now, read from their own rt/<r>/orbit/state: within 0.9 s both have dropped r3 from
 // the team, neither pairs with it again, and r2 is paired with r1; the metrics mark the dropout
 // (r3, host r3, 40 s) and no robot comes within 0.5 m of another, r3's parked base included.
 TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
@@ -234,7 +234,7 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
       if (x.t < 40.0) {
         EXPECT_FALSE(r3_dropped) << robot << " at " << x.t;
         ++before;
-      } else if (x.t > 41.1) {
+      } else if (x.t > 40.9) {  // neighbour_timeout_s 0.8 s and a control step: 40.85 s
         EXPECT_TRUE(r3_dropped) << robot << " at " << x.t;
         EXPECT_NE(x.neighbour, "r3") << robot << " at " << x.t;
         if (robot == "r2") {
@@ -269,17 +269,16 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
   EXPECT_GE(s.min_robot_target_distance_m, 0.5);
   EXPECT_TRUE(s.target_path_completed);
   // The remaining team (r1 + r2 from 40 s on), as the criteria judge it: the target seen by both
-  // cameras throughout, no collision, the spacing within the criterion's 10°. Its mean ratio error
-  // is not within the criterion (0.05) yet — passing r3 outside takes the robots out to 3.2 m
-  // while the target drives away from it — : a bound on what backing up reached
-  // (docs/results.md, "Backing up": 0.062; before it 0.143, and 21.7° of spacing error).
+  // cameras throughout, no collision, the spacing within the criterion's 10°, and the mean ratio
+  // error within the criterion's 0.05 (docs/results.md, "Pace while passing": 0.043; 0.062 before
+  // the pass speed, 0.143 before backing up).
   const metrics::Summary& team = *s.team;
   EXPECT_GE(team.frac_time_target_seen_by_2plus, 1.0);
   EXPECT_GE(team.min_robot_robot_distance_m, 0.5);
   EXPECT_GE(team.min_robot_target_distance_m, 0.5);
   EXPECT_TRUE(team.target_path_completed);
   EXPECT_LE(team.errors.neighbour_rad.max, deg_to_rad(10.0));
-  EXPECT_LT(team.errors.ratio.mean, 0.075);
+  EXPECT_LT(team.errors.ratio.mean, 0.05);
 }
 
 /// What each robot's orbit controller said on rt/<r>/orbit/state while a launch ran.
@@ -363,9 +362,10 @@ std::string wall_clock_three_robots() {
 // Kill and rejoin (issue 13), on the wall clock with the reference source, over loopback: the
 // fault plan SIGKILLs r3's host (its orbit controller) at 12 s and starts it again 6 s later;
 // the launcher does not end the run for it. r1 and r2 notice from r3's silence on
-// rt/r3/orbit/state (neighbour_timeout_s 1 s) and stop pairing with it; the restarted r3 is heard
-// again, is back in their team and orbits again with a neighbour; metrics marks the dropout
-// and the rejoin. Bounds: 1 s timeout + one 50 ms step + 0.25 s of slack for a loaded machine.
+// rt/r3/orbit/state (neighbour_timeout_s 0.8 s) and stop pairing with it; the restarted r3 is heard
+// again, is back in their team and orbits again with a neighbour; metrics marks the dropout (its own
+// 1 s timeout) and the rejoin. Detection bounds: the 0.8 s timeout + one 50 ms step + 0.15 s of
+// slack for a loaded machine — within a second of r3's last state, as issue 13 asks.
 TEST(KillAndRejoin, AKilledRobotHostIsDroppedAndRejoinsWhenRestarted) {
   const fs::path faults = fs::path(::testing::TempDir()) / "kill_r3.yaml";
   std::ofstream(faults) << "hosts:\n  r3: {kill_at: 12s, restart_after: 6s}\n";
@@ -409,8 +409,8 @@ TEST(KillAndRejoin, AKilledRobotHostIsDroppedAndRejoinsWhenRestarted) {
       if (x.t > restarted && !x.has("r3") && rejoined == 0) rejoined = x.t;
     }
     ASSERT_GT(first_dropped, 0) << robot << " never dropped r3";
-    EXPECT_GT(first_dropped - r3_last, 1.0) << robot;  // not before the timeout
-    EXPECT_LT(first_dropped - r3_last, 1.3) << robot;  // the timeout, a step and slack
+    EXPECT_GT(first_dropped - r3_last, 0.8) << robot;  // not before the timeout
+    EXPECT_LT(first_dropped - r3_last, 1.0) << robot;  // the timeout, a step and slack: within a second
     ASSERT_GT(rejoined, 0) << robot << " never took r3 back";
     std::cout << robot << ": dropped r3 " << first_dropped - r3_last << " s after its last state, took it back "
               << rejoined - r3_back << " s after its first state from the new process (" << r3_back - restarted

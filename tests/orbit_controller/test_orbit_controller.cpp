@@ -424,21 +424,21 @@ bool contains(const std::string& s, const std::string& part) { return s.find(par
 TEST(OrbitControllerTeam, ASilentNeighbourIsDroppedAfterTheTimeoutAndPairedAgainWhenHeard) {
   OrbitController c(as_r1());
   EXPECT_EQ(c.step(team_at(1.0, 1.0), at(1.0)).diag.neighbour.name, "r2");  // closest
-  // Silent 0.95 s (< 1 s): still in the team, still paired.
-  const auto kept = c.step(team_at(1.95, 1.0), at(1.95));
+  // Silent 0.75 s (< 0.8 s): still in the team, still paired.
+  const auto kept = c.step(team_at(1.75, 1.0), at(1.75));
   EXPECT_EQ(kept.diag.neighbour.name, "r2");
   EXPECT_TRUE(kept.diag.team.dropped.empty());
-  // Silent 1.05 s: dropped; Table I's closest-neighbour rule pairs with r3; r2 is kept off.
-  const auto cmd = c.step(team_at(2.05, 1.0), at(2.05));
+  // Silent 0.85 s: dropped; Table I's closest-neighbour rule pairs with r3; r2 is kept off.
+  const auto cmd = c.step(team_at(1.85, 1.0), at(1.85));
   EXPECT_EQ(cmd.diag.neighbour.name, "r3");
   EXPECT_EQ(cmd.diag.team.dropped, std::vector<std::string>{"r2"});
   EXPECT_EQ(cmd.diag.team.obstacles, std::vector<std::string>{"r2"});
-  EXPECT_TRUE(contains(cmd.diag.team.note, "r2: silent for 1.05 s (timeout 1.00 s)")) << cmd.diag.team.note;
+  EXPECT_TRUE(contains(cmd.diag.team.note, "r2: silent for 0.85 s (timeout 0.80 s)")) << cmd.diag.team.note;
   EXPECT_TRUE(contains(cmd.detail, "dropped r2")) << cmd.detail;
   EXPECT_TRUE(c.dropped("r2"));
   EXPECT_EQ(cmd.mode, OrbitMode::kOrbiting);  // the rest of the team goes on
   // Heard again: back in the team and, being clearly the closest (0.8 m closer), paired again.
-  const auto back = c.step(team_at(2.1, 2.1), at(2.1));
+  const auto back = c.step(team_at(1.9, 1.9), at(1.9));
   EXPECT_EQ(back.diag.neighbour.name, "r2");
   EXPECT_TRUE(back.diag.team.dropped.empty());
   EXPECT_TRUE(back.diag.team.obstacles.empty());
@@ -448,15 +448,15 @@ TEST(OrbitControllerTeam, ASilentNeighbourIsDroppedAfterTheTimeoutAndPairedAgain
 TEST(OrbitControllerTeam, ANeighbourStoppedAfterOrbitingIsDroppedAfterTheTimeout) {
   OrbitController c(as_r1());
   c.step(team_at(1.0, 1.0), at(1.0));  // r2 orbiting
-  for (double t = 1.1; t < 2.06; t += 0.05) {  // r2 says STOPPED from 1.1 s on, every step
+  for (double t = 1.1; t < 1.86; t += 0.05) {  // r2 says STOPPED from 1.1 s on, every step
     const auto cmd = c.step(team_at(t, t, OrbitMode::kStopped), at(t));
     EXPECT_EQ(cmd.diag.neighbour.name, "r2") << t;
   }
-  const auto cmd = c.step(team_at(2.15, 2.15, OrbitMode::kStopped), at(2.15));
+  const auto cmd = c.step(team_at(1.95, 1.95, OrbitMode::kStopped), at(1.95));
   EXPECT_EQ(cmd.diag.neighbour.name, "r3");
-  EXPECT_TRUE(contains(cmd.diag.team.note, "r2: stopped for 1.05 s (own_pose_stale)")) << cmd.diag.team.note;
+  EXPECT_TRUE(contains(cmd.diag.team.note, "r2: stopped for 0.85 s (own_pose_stale)")) << cmd.diag.team.note;
   // Orbiting again: back.
-  EXPECT_EQ(c.step(team_at(2.2, 2.2), at(2.2)).diag.neighbour.name, "r2");
+  EXPECT_EQ(c.step(team_at(2.0, 2.0), at(2.0)).diag.neighbour.name, "r2");
 }
 
 TEST(OrbitControllerTeam, ANeighbourThatHasNotStartedYetIsNotDropped) {
@@ -515,8 +515,8 @@ TEST(OrbitControllerTeam, AStalePoseIsAnObstacleWhenItsRobotSaysStoppedOrNothing
 
 TEST(OrbitControllerTeam, ADroppedRobotAheadOnTheOrbitIsPassedOutside) {
   // r2 on the orbit circle 45° ahead (polar −45°), silent since 1.0 s: at 2.1 s it is dropped and
-  // the orbit is raised to its distance from the target (d̂) plus 0.7 m; eq. 2 with d_T = d̂ and
-  // d̂' = d̂ + 0.7: ρ = 2·(1 − (d̂ + 0.7)/d̂) = −0.729 — the robot heads outward (clamped to the FOV).
+  // the orbit is raised to its distance from the target (d̂) plus 0.65 m; eq. 2 with d_T = d̂ and
+  // d̂' = d̂ + 0.65: ρ = 2·(1 − (d̂ + 0.65)/d̂) = −0.677 — the robot heads outward (clamped to the FOV).
   OrbitController c(as_r1());
   const double a = deg_to_rad(-45.0);
   auto in = [&](double t, double r2_said) {
@@ -530,12 +530,12 @@ TEST(OrbitControllerTeam, ADroppedRobotAheadOnTheOrbitIsPassedOutside) {
   EXPECT_TRUE(live.diag.team.shifted_by.empty());
   const auto cmd = c.step(in(2.1, 1.0), at(2.1));
   EXPECT_EQ(cmd.diag.team.shifted_by, "r2");
-  EXPECT_NEAR(cmd.diag.team.orbit_shift_m, 0.7, 1e-9);
+  EXPECT_NEAR(cmd.diag.team.orbit_shift_m, 0.65, 1e-9);
   EXPECT_NEAR(cmd.diag.desired_distance_m, d_hat(), 1e-9);  // eq. 3 itself is unchanged
-  EXPECT_NEAR(cmd.diag.rho, 2.0 * (1.0 - (d_hat() + 0.7) / d_hat()), 1e-9);
+  EXPECT_NEAR(cmd.diag.rho, 2.0 * (1.0 - (d_hat() + 0.65) / d_hat()), 1e-9);
   EXPECT_EQ(cmd.diag.clamp, FovClamp::kLower);  // outward, as far as keeps the target in view
   EXPECT_EQ(cmd.diag.neighbour.name, "");       // nobody left to pair with: nominal speed
-  EXPECT_TRUE(contains(cmd.detail, "passing r2 outside (+0.70 m)")) << cmd.detail;
+  EXPECT_TRUE(contains(cmd.detail, "passing r2 outside (+0.65 m)")) << cmd.detail;
 }
 
 TEST(OrbitControllerTeam, BrakesForARobotInThePathAndStopsAtTheStopDistance) {
@@ -766,6 +766,72 @@ TEST(OrbitControllerBackUp, OnlyANeighbourAheadThatSaysItBacksUpIsFollowedAndNot
   EXPECT_EQ(held.last.diag.team.limited_by, "r4");
 }
 
+// ---- pace while keeping off a dropped robot (pass_speed_mps) ----
+// r1 on the orbit at radius r (polar −90°, heading +x, counter-clockwise); r3 dropped (silent since
+// 1.0 s) at polar `r3_deg` on the circle d̂; optionally r2, live, 30° ahead on r1's circle, saying
+// v = r2_v. Returns the command of the step at 2.0 s (r3 silent 1 s > 0.8 s: dropped).
+OrbitCommand pace_step(double r, double r3_deg, std::optional<double> r2_v = std::nullopt) {
+  OrbitOptions o = as_r1();
+  o.slow_down_with_yaw_error = false;  // speed_desired_mps is Table I's speed itself
+  OrbitController c(o);
+  OrbitCommand cmd;
+  for (const double t : {1.0, 2.0}) {
+    OrbitInputs in = on_axis(r, at(t));
+    const double a3 = deg_to_rad(r3_deg);
+    in.neighbours["r3"] = StampedPose2D{{d_hat() * std::cos(a3), d_hat() * std::sin(a3), a3 + kPi / 2}, at(t)};
+    in.neighbour_states["r3"] = said(OrbitMode::kOrbiting, 1.0);
+    if (r2_v) {
+      const double a2 = deg_to_rad(-60.0);
+      in.neighbours["r2"] = StampedPose2D{{r * std::cos(a2), r * std::sin(a2), a2 + kPi / 2}, at(t)};
+      NeighbourState st = said(OrbitMode::kOrbiting, t);
+      st.v_mps = *r2_v;
+      in.neighbour_states["r2"] = st;
+    }
+    cmd = c.step(in, at(t));
+  }
+  return cmd;
+}
+
+TEST(OrbitControllerPace, PassingADroppedRobotOrComingBackFromOutsideIsAtThePassSpeed) {
+  // r3 dropped 45° ahead on the orbit: d̂_T is shifted for it, Table I's nominal speed is 0.4 m/s.
+  const auto passing = pace_step(d_hat(), -45.0);
+  EXPECT_EQ(passing.diag.team.shifted_by, "r3");
+  EXPECT_TRUE(passing.diag.team.pass_pace);
+  EXPECT_NEAR(passing.diag.speed_desired_mps, 0.4, kTol);
+  // r3 dropped on the far side (180° away: no shift), r1 0.2 m outside d̂_T: coming back in, 0.4.
+  const auto outside = pace_step(d_hat() + 0.2, 90.0);
+  EXPECT_TRUE(outside.diag.team.shifted_by.empty());
+  EXPECT_TRUE(outside.diag.team.pass_pace);
+  EXPECT_NEAR(outside.diag.speed_desired_mps, 0.4, kTol);
+  // Within pass_return_m (0.05 m) of d̂_T, or inside it: the nominal 0.3 m/s.
+  for (const double r : {d_hat() + 0.04, d_hat() - 0.2}) {
+    const auto near = pace_step(r, 90.0);
+    EXPECT_FALSE(near.diag.team.pass_pace) << r;
+    EXPECT_NEAR(near.diag.speed_desired_mps, 0.3, kTol) << r;
+  }
+}
+
+TEST(OrbitControllerPace, NoDroppedRobotNoPaceAndTheRobotBehindNeverOutrunsItsNeighbour) {
+  // The paper's case: nobody dropped, 0.2 m outside: seed 000's nominal speed.
+  OrbitOptions o = as_r1();
+  o.slow_down_with_yaw_error = false;
+  OrbitController c(o);
+  const auto paper = c.step(on_axis(d_hat() + 0.2, at(1.0)), at(1.0));
+  EXPECT_FALSE(paper.diag.team.pass_pace);
+  EXPECT_NEAR(paper.diag.speed_desired_mps, 0.3, kTol);
+  // r2 30° ahead on r1's circle (Table I's deadband: the speed is the nominal one), r3 dropped 45°
+  // ahead: r1 paces at r2's heard speed, clamped to [0.3, 0.4] — never faster than r2 is going
+  // (r2 braking at 0.2: 0.3, as without the pace), never more than the pass speed.
+  for (const auto& [r2_v, expected] : std::vector<std::pair<double, double>>{{0.2, 0.3}, {0.35, 0.35}, {0.6, 0.4}}) {
+    const auto cmd = pace_step(d_hat(), -45.0, r2_v);
+    EXPECT_EQ(cmd.diag.neighbour.name, "r2") << r2_v;
+    EXPECT_TRUE(cmd.diag.neighbour.ahead) << r2_v;
+    EXPECT_EQ(cmd.diag.rule, TableIRule::kInDeadband) << r2_v;
+    EXPECT_TRUE(cmd.diag.team.pass_pace) << r2_v;
+    EXPECT_NEAR(cmd.diag.speed_desired_mps, expected, kTol) << r2_v;
+  }
+}
+
 TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
   OrbitOptions o;
   o.neighbour_timeout_s = 0.0;
@@ -773,6 +839,7 @@ TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
   o.obstacle_lookahead_rad = 4.0;
   o.backup_speed_mps = 0.6;
   o.backup_margin_m = -0.1;
+  o.pass_return_m = -0.05;
   try {
     o.validate();
     FAIL() << "no throw";
@@ -783,6 +850,22 @@ TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
     EXPECT_TRUE(contains(what, "orbit_controller.obstacle_lookahead_rad = 4")) << what;
     EXPECT_TRUE(contains(what, "orbit_controller.backup_speed_mps = 0.6: must be <= max_speed_mps")) << what;
     EXPECT_TRUE(contains(what, "orbit_controller.backup_margin_m = -0.1: must be >= 0")) << what;
+    EXPECT_TRUE(contains(what, "orbit_controller.pass_return_m = -0.05: must be >= 0")) << what;
+  }
+  OrbitOptions slow;
+  slow.pass_speed_mps = 0.25;  // below the nominal 0.3
+  OrbitOptions fast;
+  fast.pass_speed_mps = 0.45;  // + speed_adjust 0.1 > max 0.5
+  for (const auto& [bad, expected] :
+       std::vector<std::pair<OrbitOptions, std::string>>{
+           {slow, "orbit_controller.pass_speed_mps = 0.25: must be >= nominal_speed_mps"},
+           {fast, "orbit_controller.pass_speed_mps + speed_adjust_mps = 0.55: must be <= max_speed_mps"}}) {
+    try {
+      bad.validate();
+      ADD_FAILURE() << "no throw: " << expected;
+    } catch (const InvalidArgument& e) {
+      EXPECT_TRUE(contains(e.what(), expected)) << e.what();
+    }
   }
 }
 

@@ -85,6 +85,9 @@ void OrbitOptions::validate() const {
   c.gt("backup_speed_mps", backup_speed_mps, 0.0)
       .le("backup_speed_mps", backup_speed_mps, bound(max_speed_mps, "max_speed_mps"));
   c.ge("backup_margin_m", backup_margin_m, 0.0).finite("backup_margin_m", backup_margin_m);
+  c.ge("pass_speed_mps", pass_speed_mps, bound(nominal_speed_mps, "nominal_speed_mps"))
+      .le("pass_speed_mps + speed_adjust_mps", pass_speed_mps + speed_adjust_mps, bound(max_speed_mps, "max_speed_mps"));
+  c.ge("pass_return_m", pass_return_m, 0.0).finite("pass_return_m", pass_return_m);
   c.ge("obstacle_max_inside_m", obstacle_max_inside_m, 0.0).finite("obstacle_max_inside_m", obstacle_max_inside_m);
   c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name", "must not be self_name",
             "both are \"" + neighbour_name + "\"");
@@ -512,12 +515,24 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
   // ---- forward speed: Table I (seed 000 §III-B.3), smoothed ----
   double v_desired = options_.recovery_speed_mps;
   if (!recovering) {
-    TableISpeed rule{TableIRule::kNoNeighbour, options_.nominal_speed_mps};
+    // Passing an obstacle, and coming back in after it (or whenever the robot is outside d̂_T with
+    // a dropped robot about): pass_speed_mps, so the excursion lasts less time (OrbitOptions).
+    const bool shifted = !diag.team.shifted_by.empty();
+    const bool outside = diag.distance_optical_m > diag.desired_distance_m + options_.pass_return_m;
+    const bool pace = diag.team.backing_from.empty() && !diag.team.obstacles.empty() && (shifted || outside);
+    diag.team.pass_pace = pace;
+    double nominal_mps = pace ? options_.pass_speed_mps : options_.nominal_speed_mps;
+    if (pace && !diag.neighbour.name.empty() && diag.neighbour.ahead) {
+      const auto st = inputs.neighbour_states.find(diag.neighbour.name);
+      if (st != inputs.neighbour_states.end() && to_seconds(now - st->second.stamp) <= options_.neighbour_timeout_s)
+        nominal_mps = std::clamp(st->second.v_mps, options_.nominal_speed_mps, options_.pass_speed_mps);
+    }
+    TableISpeed rule{TableIRule::kNoNeighbour, nominal_mps};
     if (!diag.neighbour.name.empty()) {
       // Backing up with the neighbour ahead: Table I about its (negative) speed instead of the
       // nominal one, so the spacing is kept while both back up.
       rule = table_one_speed(diag.neighbour.distance_m, diag.neighbour.desired_distance_m, diag.neighbour.ahead,
-                             diag.team.backing_with_neighbour ? leader_v_mps : options_.nominal_speed_mps,
+                             diag.team.backing_with_neighbour ? leader_v_mps : nominal_mps,
                              options_.speed_adjust_mps, options_.neighbour_deadband_m, options_.neighbour_ramp_m);
     }
     diag.rule = rule.rule;

@@ -114,6 +114,8 @@ class OrbitControllerComponent : public runtime::Component {
             "pass a dropped robot outside the orbit inside instead when that changes d̂_T less, by at most this");
     d.param("obstacle_stop_m", &Params::core, &OrbitOptions::obstacle_stop_m, "m",
             "brake to stop this far (centre to centre) from any robot in the path");
+    d.param("pass_speed_mps", &Params::core, &OrbitOptions::pass_speed_mps, "m/s", "with a dropped robot about: nominal speed while passing it or outside d̂_T by more than pass_return_m");
+    d.param("pass_return_m", &Params::core, &OrbitOptions::pass_return_m, "m", "outside d̂_T by more than this with a dropped robot about: pass_speed_mps");
     d.param("backup_speed_mps", &Params::core, &OrbitOptions::backup_speed_mps, "m/s",
             "back up at this speed when an obstacle blocks the way and a pass outside cannot clear it");
     d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").validated_as("yaw_pid.kp");

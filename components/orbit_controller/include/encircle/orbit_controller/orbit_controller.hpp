@@ -164,17 +164,21 @@ struct OrbitOptions {
   /// had been orbiting, is dropped from the team: Table I's closest-neighbour rule (seed 000
   /// §III-B.3) pairs among the others only (an a priori neighbour that is dropped falls back to
   /// the closest), and its last known position becomes an obstacle. Fresh and moving again: it is
-  /// back in the team and paired again. 1 s: 20 control steps of silence, twice the `state` QoS
-  /// deadline (500 ms), so one late or lost sample never drops a robot.
-  double neighbour_timeout_s = 1.0;
+  /// back in the team and paired again. 0.8 s (was 1 s until session 8): 16 control steps of
+  /// silence, 1.6× the `state` QoS deadline (500 ms), so one late or lost sample never drops a
+  /// robot, and a killed host is noticed within a second of its last state (issue 13; 1 s gave
+  /// 1.00–1.05 s). At 20 % random loss 16 consecutive losses have probability 0.2^16 ≈ 7·10⁻¹².
+  double neighbour_timeout_s = 0.8;
   /// Obstacles (dropped robots, and robots whose pose is older than neighbour_deadline_s while
   /// they say STOPPED or were never heard from: they may still be physically there) are passed on
   /// the outside: while one lies within obstacle_lookahead_rad ahead on the orbit (angle about the
   /// target, in the direction of travel) or obstacle_behind_rad behind, and within
   /// obstacle_clearance_m of the orbit circle, d̂_T is raised to its distance from the target plus
   /// this clearance (centre to centre). Outside, because inside the target's image would outgrow
-  /// the frame (ratio 0.6·1.92/1.2 ≈ 0.96 at 0.7 m in).
-  double obstacle_clearance_m = 0.7;
+  /// the frame (ratio 0.6·1.92/1.2 ≈ 0.96 at 0.7 m in). 0.65 m (was 0.7 m until session 8): the
+  /// closest pass of the parked r3 in sim-three-robots-dropout.yaml is 0.67 m; 0.6 m broke the
+  /// pass there (the team split up: max neighbour error 31°).
+  double obstacle_clearance_m = 0.65;
   /// An obstacle outside the orbit (the target drove away from a parked robot) is passed inside
   /// instead, at its distance minus the clearance, when the robot is inside it, that is the
   /// smaller change of d̂_T and within this of d̂_T: 0.5 m keeps the ratio ≤ 0.6·1.92/1.42 ≈ 0.81,
@@ -203,6 +207,19 @@ struct OrbitOptions {
   /// check behind brakes for any robot there, as the forward one does ahead.
   double backup_speed_mps = 0.2;
   double backup_margin_m = 0.1;
+  /// Pace while keeping off a dropped robot (issue 13): a pass outside is long at the FOV clamp
+  /// (the spiral above), and the robot comes back in at v·sin(16.5°) less the target's own speed
+  /// (0.085 − 0.06 m/s at 0.3 m/s when the target drives away from it). With an obstacle about, a
+  /// robot whose d̂_T is shifted for it, or that is outside d̂_T by more than pass_return_m, takes
+  /// pass_speed_mps as Table I's nominal speed (the radius changes with the angle travelled, so
+  /// the same excursion takes less time); the robot behind its neighbour takes the neighbour's
+  /// heard speed clamped to [nominal_speed_mps, pass_speed_mps], so it never runs up on a
+  /// neighbour that is still braking. Not while backing up (or pacing a blocked neighbour). The
+  /// paper's runs have no obstacle and never use it. sim-three-robots-dropout.yaml, remaining team:
+  /// mean ratio error 0.062 → 0.043 (docs/results.md "Pace while passing").
+  /// pass_speed_mps + speed_adjust_mps ≤ max_speed_mps.
+  double pass_speed_mps = 0.4;
+  double pass_return_m = 0.05;
   // ---- freshness ----
   double pose_deadline_s = 0.5;                   ///< own pose older than this: STOP
   /// Target estimate older than this: STOP. 0.25 s (was 1.0 s): the base station killed, every
@@ -277,6 +294,7 @@ struct TeamDiagnostics {
   /// neighbour ahead it backs up with; "" when driving forward.
   std::string backing_from;
   bool backing_with_neighbour = false;  ///< backing_from is a neighbour backing up, not an obstacle
+  bool pass_pace = false;               ///< Table I's nominal speed is pass_speed_mps this step
 };
 
 /// Everything step() computed (NaN where not computed, e.g. when STOPPED early).
