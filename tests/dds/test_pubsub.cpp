@@ -122,6 +122,32 @@ TEST(TypedPubSub, WaitForAcksReturnsOnceReliableReadersHaveEverything) {
   EXPECT_EQ(n, 100);
 }
 
+// A deployment tags its port endpoints (USER_DATA) so that a host's join counts only the
+// deployment's matches: an observer's untagged reader, or one tagged otherwise, must not count.
+TEST(TypedPubSub, MatchedEndpointsAreCountedByTheirUserDataPrefix) {
+  const int domain = test::unique_domain();
+  Participant a(test::loopback(domain));
+  Participant b(test::loopback(domain));
+  const auto topic = test::unique_topic("tagged");
+  const auto* desc = TypeSupport<msg::Header>::descriptor();
+  WriterCore w(a, desc, topic, reliable_keep_all(), "encircle:port;host=a;src");
+  ReaderCore tagged(b, desc, topic, reliable_keep_all(), "encircle:port;host=b;dst");
+  ReaderCore observer(b, desc, topic, reliable_keep_all());
+  ReaderCore other(b, desc, topic, reliable_keep_all(), "encircle:other");
+  ReaderCore short_tag(b, desc, topic, reliable_keep_all(), "encircle:");
+  ASSERT_TRUE(test::wait_until([&] { return w.matched().current_count == 4; }, "4 readers matched"));
+  EXPECT_EQ(w.matched_with_user_data("encircle:port;"), 1);
+  EXPECT_EQ(w.matched_with_user_data("encircle:"), 4 - 1);  // all but the untagged observer
+  EXPECT_EQ(w.matched_with_user_data(""), 3);               // an empty prefix: any USER_DATA
+  EXPECT_EQ(w.matched_with_user_data("encircle:port;host=b;dst-and-more"), 0);
+  ASSERT_TRUE(test::wait_until([&] { return tagged.matched().current_count == 1; }, "writer matched"));
+  EXPECT_EQ(tagged.matched_with_user_data("encircle:port;host=a"), 1);
+  EXPECT_EQ(tagged.matched_with_user_data("encircle:port;host=c"), 0);
+  WriterCore untagged(b, desc, topic, reliable_keep_all());
+  ASSERT_TRUE(test::wait_until([&] { return tagged.matched().current_count == 2; }, "2 writers matched"));
+  EXPECT_EQ(tagged.matched_with_user_data("encircle:port;"), 1);
+}
+
 TEST(Serialization, RoundTripIsByteIdenticalAndRejectsTruncation) {
   auto img = make_image(3, 1000);
   const auto bytes = serialize(&sensor_msgs_msg_dds__CompressedImage__desc, &*img);

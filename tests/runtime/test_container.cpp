@@ -154,3 +154,31 @@ TEST(Lockstep, OneTickVisibilityAcrossContainersIsDeterministic) {
   const auto b = run_once(test::unique_domain(1));
   EXPECT_EQ(a, b);
 }
+
+// The join counts only the deployment's own endpoints (their USER_DATA tag). Host b (the relay,
+// the only reader of the ticker's topic) never starts; an observer's reader on that topic matches
+// the ticker's writer instead. Counted by number, the observer stood in for b: the master's
+// writer looked matched and, in a full run, wrote tick 0 before b's reader had matched it, so b
+// waited for a volatile sample that was never sent to it (seen once in CI). Now the join still
+// names the ticker's port as unmatched, 0 of 1 readers, when it times out.
+TEST(Lockstep, AnObserversReaderDoesNotStandInForAHostThatHasNotJoined) {
+  const int domain = test::unique_domain();
+  const auto in = test::unique_topic("in");
+  const auto out = test::unique_topic("out");
+  auto d = deploy(header(domain) + "clock: {mode: lockstep, step: 10ms, master: sim, join_timeout: 3s}\n" +
+                  "hosts:\n  sim:\n    components:\n      - {type: ticker, params: {period_s: 0.01, topic: " + in +
+                  "}}\n  b:\n    components:\n      - {type: relay, params: {in: " + in + ", out: " + out + "}}\n");
+  dds::Participant obs(test::loopback(domain));
+  dds::Reader<msg::Header> observer(obs, in, test::keep_all());
+  Container master(d, "sim", quiet(0.5));
+  RunResult r;
+  std::thread run([&] { r = master.run(); });
+  // The ports exist once the run has set up; the join waits 3 s for b.
+  const bool matched = static_cast<bool>(test::wait_until(
+      [&] { return observer.matched().current_count == 1; }, "the observer matched the ticker's writer"));
+  run.join();
+  ASSERT_TRUE(matched) << "the join's outcome says nothing if the observer never matched";
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.reason.find("join timeout"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("(" + in + "): 0/1 readers"), std::string::npos) << r.reason;
+}

@@ -1,6 +1,7 @@
 #include "encircle/dds/endpoint.hpp"
 
 #include <thread>
+#include <vector>
 
 #include "encircle/dds/error.hpp"
 
@@ -24,12 +25,49 @@ bool poll_until(Duration timeout, F&& done) {
   return true;
 }
 
+void set_user_data(const Qos& q, std::string_view user_data) {
+  if (!user_data.empty()) dds_qset_userdata(q.get(), user_data.data(), user_data.size());
+}
+
+// Counts the matched remote endpoints whose USER_DATA begins with `prefix`. `list` is
+// dds_get_matched_subscriptions or _publications, `data` the matching *_data call. An endpoint
+// that unmatches between the two calls is skipped (its data is null).
+template <class List, class Data>
+int count_matched_with_user_data(dds_entity_t e, std::string_view prefix, const std::string& topic,
+                                 List list, Data data) {
+  std::vector<dds_instance_handle_t> handles(8);
+  for (;;) {
+    const dds_return_t n = list(e, handles.data(), handles.size());
+    check(n, "dds_get_matched_endpoints", topic);
+    if (static_cast<std::size_t>(n) <= handles.size()) {
+      handles.resize(static_cast<std::size_t>(n));
+      break;
+    }
+    handles.resize(static_cast<std::size_t>(n));
+  }
+  int count = 0;
+  for (const dds_instance_handle_t ih : handles) {
+    dds_builtintopic_endpoint_t* ep = data(e, ih);
+    if (ep == nullptr) continue;
+    void* value = nullptr;
+    size_t size = 0;
+    if (ep->qos != nullptr && dds_qget_userdata(ep->qos, &value, &size) && value != nullptr) {
+      const std::string_view ud(static_cast<const char*>(value), size);
+      if (ud.substr(0, prefix.size()) == prefix) ++count;
+      dds_free(value);
+    }
+    dds_builtintopic_free_endpoint(ep);
+  }
+  return count;
+}
+
 }  // namespace
 
 WriterCore::WriterCore(Participant& p, const dds_topic_descriptor_t* desc, std::string topic,
-                       const QosProfile& qos)
+                       const QosProfile& qos, std::string_view user_data)
     : topic_name_(std::move(topic)), qos_(qos), topic_(make_topic(p, desc, topic_name_)) {
   Qos q(qos);
+  set_user_data(q, user_data);
   const dds_entity_t w = dds_create_writer(p.handle(), topic_.get(), q.get(), nullptr);
   check(w, "dds_create_writer", topic_name_);
   writer_ = Entity(w);
@@ -49,6 +87,11 @@ bool WriterCore::wait_for_readers(int n, Duration timeout) const {
   return poll_until(timeout, [&] { return matched().current_count >= n; });
 }
 
+int WriterCore::matched_with_user_data(std::string_view prefix) const {
+  return count_matched_with_user_data(writer_.get(), prefix, topic_name_, dds_get_matched_subscriptions,
+                                      dds_get_matched_subscription_data);
+}
+
 bool WriterCore::wait_for_acks(Duration timeout) const {
   const dds_return_t rc = dds_wait_for_acks(writer_.get(), timeout.count());
   if (rc == DDS_RETCODE_TIMEOUT) return false;
@@ -57,9 +100,10 @@ bool WriterCore::wait_for_acks(Duration timeout) const {
 }
 
 ReaderCore::ReaderCore(Participant& p, const dds_topic_descriptor_t* desc, std::string topic,
-                       const QosProfile& qos)
+                       const QosProfile& qos, std::string_view user_data)
     : topic_name_(std::move(topic)), qos_(qos), topic_(make_topic(p, desc, topic_name_)) {
   Qos q(qos);
+  set_user_data(q, user_data);
   const dds_entity_t r = dds_create_reader(p.handle(), topic_.get(), q.get(), nullptr);
   check(r, "dds_create_reader", topic_name_);
   reader_ = Entity(r);
@@ -74,6 +118,11 @@ ReaderCore::ReaderCore(Participant& p, const dds_topic_descriptor_t* desc, std::
 
 bool ReaderCore::wait_for_writers(int n, Duration timeout) const {
   return poll_until(timeout, [&] { return matched().current_count >= n; });
+}
+
+int ReaderCore::matched_with_user_data(std::string_view prefix) const {
+  return count_matched_with_user_data(reader_.get(), prefix, topic_name_, dds_get_matched_publications,
+                                      dds_get_matched_publication_data);
 }
 
 bool ReaderCore::wait_for_data(Duration timeout) const {

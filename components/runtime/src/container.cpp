@@ -9,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string_view>
 #include <thread>
 
 #include "encircle/dds/convert.hpp"
@@ -25,6 +26,9 @@ namespace encircle::runtime {
 namespace {
 
 constexpr const char* kStatusTopic = "rt/encircle/status";
+// USER_DATA of every port endpoint a container creates, followed by "<host>;<instance>": other
+// hosts tell the deployment's endpoints from observers by it (docs/architecture.md "Time").
+constexpr std::string_view kPortUserData = "encircle:port;host=";
 
 // Every component's status goes out at this period (and on every change of state).
 constexpr Duration kStatusPeriod = std::chrono::seconds(1);
@@ -222,12 +226,14 @@ struct Container::Impl final : lockstep::LockstepHost {
         in.ctx->add_port(decls[i], rp.topic, rp.qos);
         auto& pr = *in.ctx->ports().back();
         pr.wire_qos = lockstep ? lockstep_qos(rp.qos) : rp.qos;
+        // Tagged as this deployment's (kPortUserData): the join counts only tagged matches.
+        const std::string tag = std::string(kPortUserData) + host + ";" + rc.spec->name;
         if (rp.direction == PortDirection::kWrite) {
-          pr.writer =
-              std::make_unique<dds::WriterCore>(*participant, rp.descriptor, rp.topic, pr.wire_qos);
+          pr.writer = std::make_unique<dds::WriterCore>(*participant, rp.descriptor, rp.topic,
+                                                        pr.wire_qos, tag);
         } else {
-          pr.reader =
-              std::make_unique<dds::ReaderCore>(*participant, rp.descriptor, rp.topic, pr.wire_qos);
+          pr.reader = std::make_unique<dds::ReaderCore>(*participant, rp.descriptor, rp.topic,
+                                                        pr.wire_qos, tag);
         }
       }
       instances.push_back(std::move(in));
@@ -515,8 +521,13 @@ struct Container::Impl final : lockstep::LockstepHost {
       for (const auto& p : in.ctx->ports()) {
         const auto& rp = in.rc->ports[k++];
         const int want = dep.expected_matches(rp);
-        const int have =
-            p->writer ? p->writer->matched().current_count : p->reader->matched().current_count;
+        // Only the deployment's own endpoints count: an observer's reader (a test's, `encircle
+        // echo`) would otherwise fill a slot, and a writer would write tick 0 before a
+        // deployment reader matched it; a volatile sample is never delivered to a reader that
+        // matches after the write (the lockstep hang "inputs ... did not arrive": r2's orbit
+        // state at tick 0, seen once in CI with the dropout test's observer).
+        const int have = p->writer ? p->writer->matched_with_user_data(kPortUserData)
+                                   : p->reader->matched_with_user_data(kPortUserData);
         if (have < want) {
           out += (out.empty() ? "" : "; ") + in.ctx->name() + "." + p->decl.port + " (" + p->topic +
                  "): " + std::to_string(have) + "/" + std::to_string(want) +

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "encircle/core/time.hpp"
 #include "encircle/dds/entity.hpp"
@@ -16,16 +17,22 @@
 namespace encircle::dds {
 
 /// Owns a topic and one writer on it.
+///
+/// `user_data` (optional) goes into the endpoint's USER_DATA QoS, which discovery carries to every
+/// remote participant: a deployment tags its own endpoints so that a peer can count which of its
+/// matches are the deployment's and which are observers (`encircle echo`, a test's reader).
 class WriterCore {
  public:
   WriterCore(Participant& p, const dds_topic_descriptor_t* desc, std::string topic,
-             const QosProfile& qos);
+             const QosProfile& qos, std::string_view user_data = {});
   /// Writes with Cyclone's wall-clock source timestamp.
   void write_raw(const void* sample);
   /// Writes with an explicit source timestamp (simulation time in lockstep runs).
   void write_raw(const void* sample, Time source_timestamp);
 
   MatchedStatus matched() const { return publication_matched(writer_.get()); }
+  /// How many currently matched readers carry USER_DATA beginning with `prefix`.
+  int matched_with_user_data(std::string_view prefix) const;
   IncompatibleQosStatus incompatible_qos() const { return offered_incompatible_qos(writer_.get()); }
   DeadlineMissedStatus deadline_missed() const { return offered_deadline_missed(writer_.get()); }
   /// Blocks until at least n readers are matched or the timeout passes; true if matched.
@@ -47,12 +54,15 @@ class WriterCore {
 };
 
 /// Owns a topic, one reader on it and a read condition (triggers while any sample is present).
+/// `user_data` as for WriterCore.
 class ReaderCore {
  public:
   ReaderCore(Participant& p, const dds_topic_descriptor_t* desc, std::string topic,
-             const QosProfile& qos);
+             const QosProfile& qos, std::string_view user_data = {});
 
   MatchedStatus matched() const { return subscription_matched(reader_.get()); }
+  /// How many currently matched writers carry USER_DATA beginning with `prefix`.
+  int matched_with_user_data(std::string_view prefix) const;
   IncompatibleQosStatus incompatible_qos() const {
     return requested_incompatible_qos(reader_.get());
   }
