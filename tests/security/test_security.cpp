@@ -256,6 +256,19 @@ TEST(SecurityInit, WritesSignedCredentialsWhoseGrantsAreTheHostsPorts) {
   EXPECT_TRUE(g.at("sim").publish.count("rt/clock"));
   EXPECT_TRUE(g.at("sim").subscribe.count("rt/encircle/clock_ack"));
   EXPECT_FALSE(g.at("r1").publish.count("rt/encircle/lockstep"));
+  EXPECT_FALSE(g.at("r1").subscribe.count("rt/encircle/clock_ack"));  // not in peer mode
+  {
+    // In peer mode (clock.peer_acks) every host reads every host's acks, so each is granted them;
+    // still only the master publishes the ticks.
+    auto m = runtime::load_manifest(kDeploy + "sim-two-robots.yaml");
+    m.clock.peer_acks = true;
+    const auto gp = security::grants(runtime::validate(m, runtime::component_registry()));
+    for (const std::string h : {"sim", "base", "r1", "r2"}) {
+      EXPECT_TRUE(gp.at(h).subscribe.count("rt/encircle/clock_ack")) << h;
+      EXPECT_TRUE(gp.at(h).publish.count("rt/encircle/clock_ack")) << h;
+    }
+    EXPECT_FALSE(gp.at("r1").publish.count("rt/encircle/lockstep"));
+  }
   // The operator reads everything and publishes nothing.
   EXPECT_TRUE(g.at("operator").publish.empty());
   EXPECT_TRUE(g.at("operator").subscribe.count("rt/r2/cmd_vel"));

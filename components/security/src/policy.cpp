@@ -45,6 +45,9 @@ std::map<std::string, Grant> grants(const runtime::Deployment& d) {
   std::map<std::string, Grant> out;
   Grant op{kOperatorIdentity, {}, {}};
   const bool lockstep = d.manifest.clock.mode == runtime::ClockMode::kLockstep;
+  // Peer mode (clock.peer_acks; docs/architecture.md "Time"): every host reads every host's acks
+  // and starts the next tick itself. Its default is the lockstep client's: on for one host.
+  const bool peer_acks = d.manifest.clock.peer_acks.value_or(d.manifest.hosts.size() == 1);
   for (const auto& h : d.manifest.hosts) {
     if (h.name == kOperatorIdentity)
       throw SecurityError(d.manifest.file + ":" + std::to_string(h.line) + ": host name '" +
@@ -54,6 +57,7 @@ std::map<std::string, Grant> grants(const runtime::Deployment& d) {
     if (lockstep) {
       g.subscribe.insert(runtime::lockstep::kTickTopic);
       g.publish.insert(runtime::lockstep::kAckTopic);
+      if (peer_acks) g.subscribe.insert(runtime::lockstep::kAckTopic);
       if (h.name == d.manifest.clock.master) {
         g.publish.insert(runtime::lockstep::kTickTopic);
         g.publish.insert(runtime::lockstep::kClockTopic);
