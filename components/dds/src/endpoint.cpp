@@ -88,7 +88,8 @@ bool WriterCore::wait_for_readers(int n, Duration timeout) const {
 }
 
 int WriterCore::matched_with_user_data(std::string_view prefix) const {
-  return count_matched_with_user_data(writer_.get(), prefix, topic_name_, dds_get_matched_subscriptions,
+  return count_matched_with_user_data(writer_.get(), prefix, topic_name_,
+                                      dds_get_matched_subscriptions,
                                       dds_get_matched_subscription_data);
 }
 
@@ -121,7 +122,8 @@ bool ReaderCore::wait_for_writers(int n, Duration timeout) const {
 }
 
 int ReaderCore::matched_with_user_data(std::string_view prefix) const {
-  return count_matched_with_user_data(reader_.get(), prefix, topic_name_, dds_get_matched_publications,
+  return count_matched_with_user_data(reader_.get(), prefix, topic_name_,
+                                      dds_get_matched_publications,
                                       dds_get_matched_publication_data);
 }
 
