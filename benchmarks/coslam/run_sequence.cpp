@@ -2,6 +2,7 @@
 // the summary; optional per-frame CSV. Usage:
 //   coslam_sequence [--robots N] [--duration S] [--scale none|camera_height|target_height]
 //                   [--sync] [--csv FILE] [--points-csv FILE] [--no-motion-check]
+//                   [--unify | --no-unify] [--forget-after FRAMES]
 //                   [--verbose]
 #include <cstdio>
 #include <cstdlib>
@@ -57,6 +58,12 @@ int main(int argc, char** argv) {
       csv = argv[++i];
     else if (a == "--no-motion-check")
       slam.dynamic_motion.enabled = false;
+    else if (a == "--unify")
+      slam.unify.enabled = true;
+    else if (a == "--no-unify")
+      slam.unify.enabled = false;
+    else if (a == "--forget-after" && i + 1 < argc)
+      slam.mapping.forget_after_frames = std::atoi(argv[++i]);
     else if (a == "--points-csv" && i + 1 < argc)
       points_csv = argv[++i];
     else if (a == "--verbose")
@@ -70,7 +77,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
                    "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] "
-                   "[--points-csv FILE] [--no-motion-check] "
+                   "[--points-csv FILE] [--no-motion-check] [--unify|--no-unify] [--forget-after FRAMES] "
                    "[--verbose]\n",
                    argv[0]);
       return 2;
@@ -88,7 +95,9 @@ int main(int argc, char** argv) {
     }
     std::fprintf(points, "t_s,id,x_m,y_m,z_m,radial_m,num_views,target_x_m,target_y_m\n");
   }
+  long merged = 0;
   auto on_frame = [&](const FrameResult& r, const FrameEvaluation& e) {
+    merged += r.merged_points;
     if (points != nullptr && e.target_moving) {
       for (const PointOutput& p : r.dynamic_points) {
         std::fprintf(points, "%.4f,%llu,%.4f,%.4f,%.4f,%.4f,%d,%.4f,%.4f\n", e.t_s,
@@ -106,16 +115,18 @@ int main(int argc, char** argv) {
                   r.cameras[c].reprojection_rms_px, e.position_error_m[c]);
     }
     std::printf(
-        " | S %d D %d U %d F %d new %d reg %d dyn %d/%d tgt %d(s%d u%d d%d) base %.3f scale %.3f "
+        " | S %d D %d U %d F %d new %d reg %d merged %d dyn %d/%d tgt %d(s%d u%d d%d) base %.3f scale %.3f "
         "%s %.1f ms%s\n",
         r.counts.num_static, r.counts.num_dynamic, r.counts.num_uncertain, r.counts.num_false,
-        r.new_points, r.registered_points, e.dynamic_on_target, e.dynamic_reported, e.target_points,
+        r.new_points, r.registered_points, r.merged_points, e.dynamic_on_target, e.dynamic_reported, e.target_points,
         e.target_static, e.target_uncertain, e.target_dynamic, e.baseline_ratio, r.scale,
         r.ba_applied ? "BA" : "  ", r.times.total_ms,
         r.init_failure.empty() ? "" : (" init: " + r.init_failure).c_str());
   };
   const EvaluationReport rep = run_evaluation(seq, slam, on_frame);
   std::printf("%s", rep.summary().c_str());
+  std::printf("duplicate points merged: %ld (unify %s)\n", merged,
+              slam.unify.enabled ? "on" : "off");
   if (!csv.empty()) rep.write_csv(csv);
   if (points != nullptr) std::fclose(points);
   return 0;

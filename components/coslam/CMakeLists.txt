@@ -16,6 +16,7 @@ encircle_add_library(NAME coslam_core
     src/classification.cpp
     src/local_mapping.cpp
     src/mapping.cpp
+    src/unify.cpp
     src/outputs.cpp
     src/coslam.cpp
   PUBLIC_DEPS encircle::core encircle::geometry encircle::feature_tracker_core encircle::marker_detector

@@ -9,6 +9,7 @@ encircle_add_test(NAME test_coslam
     test_tracking.cpp
     test_classification.cpp
     test_local_mapping.cpp
+    test_unify.cpp
   DEPS encircle::coslam_core Ceres::ceres opencv_core opencv_aruco)
 # The BA Jacobian tests check the private cost function directly; the tracking, classification
 # and local-mapping tests the private modules of the pipeline.

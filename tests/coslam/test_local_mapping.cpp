@@ -4,6 +4,7 @@
 // window holds more than the fixed key frames, a rescale making a BA in flight stale).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <random>
 #include <stdexcept>
@@ -240,6 +241,42 @@ TEST(LocalMapping, KeyFramesOnMotionAndTheWindowedBundleAdjustment) {
   EXPECT_EQ(r15.ba_points, static_cast<int>(s.points.size()));
   EXPECT_LT(r15.ba_rms_px, 1e-3);
   EXPECT_LT((s.cams[1].T_cw.translation() - before.translation()).norm(), 1e-6);
+}
+
+TEST(LocalMapping, AMergedPointsKeyFrameObservationsBecomeTheKeptPoints) {
+  Scene s;
+  LocalMapping lm(KeyFrameOptions{}, /*synchronous=*/true, 2);
+  FrameResult r0;
+  lm.update(0, s.cams, s.map, r0);
+  ASSERT_EQ(lm.key_frames().size(), 1u);
+  const auto count = [&](std::uint64_t id, int c) {
+    const auto& obs = lm.key_frames()[0].observations[static_cast<std::size_t>(c)];
+    return std::count_if(obs.begin(), obs.end(), [&](const auto& o) { return o.first == id; });
+  };
+  ASSERT_EQ(count(1, 0), 1);
+  ASSERT_EQ(count(2, 0), 1);
+  // Into a point the key frame also observes: the duplicate's observations are dropped.
+  lm.rename_point(1, 2);
+  EXPECT_EQ(count(1, 0), 0);
+  EXPECT_EQ(count(1, 1), 0);
+  EXPECT_EQ(count(2, 0), 1);
+  EXPECT_EQ(count(2, 1), 1);
+  EXPECT_EQ(lm.key_frames()[0].observations[0].size(), s.points.size() - 1);
+  // Into a point it does not observe: renamed, pixel kept.
+  const Eigen::Vector2d uv3 = [&] {
+    for (const auto& o : lm.key_frames()[0].observations[1]) {
+      if (o.first == 3) return o.second;
+    }
+    return Eigen::Vector2d(-1, -1);
+  }();
+  lm.rename_point(3, 999);
+  EXPECT_EQ(count(3, 1), 0);
+  ASSERT_EQ(count(999, 1), 1);
+  for (const auto& o : lm.key_frames()[0].observations[1]) {
+    if (o.first == 999) {
+      EXPECT_EQ(o.second, uv3);
+    }
+  }
 }
 
 TEST(LocalMapping, ARescaleMakesTheBundleAdjustmentInFlightStale) {

@@ -216,6 +216,8 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
     map_inter_camera(r);
   if (opt.mapping.register_points) register_points(r);
   map_intra_camera(r);
+  if (opt.unify.enabled && frame % static_cast<std::uint64_t>(opt.unify.interval_frames) == 0)
+    unify_duplicates(r);
   forget_old_points();
   r.times.mapping_ms = ms_since(t0);
 
@@ -336,6 +338,21 @@ void CoSlam::Impl::group_cameras() {
       camera_groups(views_by_point, map, cams, opt.mapping.min_shared_points);
   for (int c = 0; c < nc; ++c)
     cams[static_cast<std::size_t>(c)].group = groups[static_cast<std::size_t>(c)];
+}
+
+void CoSlam::Impl::unify_duplicates(FrameResult& r) {
+  std::vector<UnifyCamera> uc(static_cast<std::size_t>(nc));
+  for (int c = 0; c < nc; ++c) {
+    const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
+    uc[static_cast<std::size_t>(c)] = UnifyCamera{usable(c), cr.T_cw, &cr.ideal};
+  }
+  const UnifyStats st =
+      unify_points(map, uc, views_by_point, frame, opt.unify,
+                   static_cast<std::size_t>(opt.mapping.max_point_samples));
+  // The key frames' observations of a merged point are the kept point's (the next BA sees both
+  // histories as one point).
+  for (const auto& [kept, dropped] : st.merges) local_mapping.rename_point(dropped, kept);
+  r.merged_points = st.merged;
 }
 
 void CoSlam::Impl::forget_old_points() {

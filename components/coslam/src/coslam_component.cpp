@@ -141,6 +141,9 @@ class CoSlamComponent : public runtime::Component {
     d.param_at<bool>(
         "motion_check", [](Params& p) -> bool& { return p.core.dynamic_motion.enabled; }, "",
         "report a dynamic point only when its motion agrees with the moving object's (issue 15)");
+    d.param_at<bool>(
+        "unify", [](Params& p) -> bool& { return p.core.unify.enabled; }, "",
+        "merge duplicate static map points (the original's checkUnify; issue 15)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       if (o.track_sets()) {
         p.reads<msg::TrackFrameSet>("track_set", o.track_set, "sensor_stream",
@@ -419,6 +422,7 @@ class CoSlamComponent : public runtime::Component {
     status_pub_.publish(*s);
     ctx_.counter("processing_ms") = r.times.total_ms;
     ctx_.counter("static_points") = r.counts.num_static;
+    ctx_.counter("merged_points") += r.merged_points;
     ctx_.counter("initialized") = r.initialized ? 1 : 0;
   }
 

@@ -29,6 +29,7 @@ struct CoSlam::Impl {
   void map_inter_camera(FrameResult& r);
   void register_points(FrameResult& r);
   void map_intra_camera(FrameResult& r);
+  void unify_duplicates(FrameResult& r);
   void forget_old_points();
   void correct_scale(FrameResult& r);
   void update_moving_region(Time stamp);

@@ -1,6 +1,7 @@
 // Key frames and the windowed bundle adjustment (local_mapping.hpp).
 #include "local_mapping.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <unordered_map>
@@ -203,6 +204,21 @@ void LocalMapping::poll(std::vector<CameraRuntime>& cams, Map& map, FrameResult&
   r.ba_solve_ms = out->result.solve_ms;
   r.ba_cameras = static_cast<int>(out->snapshot.camera_of.size());
   r.ba_points = static_cast<int>(out->snapshot.point_of.size());
+}
+
+void LocalMapping::rename_point(std::uint64_t from, std::uint64_t to) {
+  for (KeyFrame& kf : key_frames_) {
+    for (auto& obs : kf.observations) {
+      const auto has_to = std::any_of(obs.begin(), obs.end(), [&](const auto& o) { return o.first == to; });
+      if (has_to) {
+        std::erase_if(obs, [&](const auto& o) { return o.first == from; });
+      } else {
+        for (auto& o : obs) {
+          if (o.first == from) o.first = to;
+        }
+      }
+    }
+  }
 }
 
 void LocalMapping::rescale(

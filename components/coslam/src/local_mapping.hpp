@@ -91,6 +91,9 @@ class LocalMapping {
   /// The map and the poses were rescaled by `scale_pose`: key-frame poses follow, and a BA in
   /// flight (solved on the old scale) is stale.
   void rescale(const std::function<Eigen::Isometry3d(const Eigen::Isometry3d&)>& scale_pose);
+  /// Point `from` was merged into `to` (unify_points): the key frames' observations of `from`
+  /// become `to`'s, except in a key frame and camera that already observe `to` (dropped there).
+  void rename_point(std::uint64_t from, std::uint64_t to);
   /// Stops a running BA (shutdown: its result would be dropped anyway).
   void cancel() { job_.cancel(); }
 

@@ -365,6 +365,43 @@ void Map::erase(std::uint64_t point_id) {
   points_.erase(point_id);
 }
 
+void Map::merge(std::uint64_t keep, std::uint64_t drop, const Eigen::Vector3d& p_world,
+                const Eigen::Matrix3d& covariance_m2, std::size_t max_samples) {
+  if (keep == drop)
+    throw InvalidArgument("coslam.map.merge: point " + std::to_string(keep) + " into itself");
+  MapPoint* k = find(keep);
+  MapPoint* d = find(drop);
+  if (k == nullptr || d == nullptr) {
+    throw InvalidArgument("coslam.map.merge: unknown point " +
+                          std::to_string(k == nullptr ? keep : drop));
+  }
+  if (!p_world.allFinite() || !covariance_m2.allFinite())
+    throw InvalidArgument("coslam.map.merge: non-finite point");
+  for (int c = 0; c < num_cameras_; ++c) {
+    const std::uint64_t t = d->track_id[static_cast<std::size_t>(c)];
+    if (t != 0 && k->track_id[static_cast<std::size_t>(c)] == 0) link(keep, c, t);
+  }
+  std::vector<PointSample> samples = std::move(k->samples);
+  samples.insert(samples.end(), d->samples.begin(), d->samples.end());
+  std::stable_sort(samples.begin(), samples.end(),
+                   [](const PointSample& a, const PointSample& b) { return a.frame < b.frame; });
+  if (max_samples >= 2 && samples.size() > max_samples)
+    samples.erase(samples.begin() + 1, samples.end() - static_cast<std::ptrdiff_t>(max_samples - 1));
+  k->samples = std::move(samples);
+  k->p_world = p_world;
+  k->covariance_m2 = covariance_m2;
+  k->last_seen_frame = std::max(k->last_seen_frame, d->last_seen_frame);
+  k->consistent_frames = std::max(k->consistent_frames, d->consistent_frames);
+  k->motion_verified = k->motion_verified || d->motion_verified;
+  k->refined_frame = std::max(k->refined_frame, d->refined_frame);
+  if (!k->has_descriptor && d->has_descriptor) {
+    k->descriptor = d->descriptor;
+    k->has_descriptor = true;
+  }
+  k->last_decision = "merged";
+  erase(drop);
+}
+
 void Map::on_track_lost(int camera, std::uint64_t track_id) {
   if (camera < 0 || camera >= num_cameras_) return;
   auto& table = track_to_point_[static_cast<std::size_t>(camera)];

@@ -89,6 +89,7 @@ void CoSlamOptions::validate_settings() const {
   c.nested([&] { scale.validate(); });
   c.nested([&] { moving_object.validate(); });
   c.nested([&] { dynamic_motion.validate(); });
+  c.nested([&] { unify.validate(); });
   // The tracker's own range is TrackerOptions::validate()'s; CoSLAM's need on top: a camera
   // given fewer tracks than a pose or a relocalisation needs inliers is lost for good.
   // (Neither minimum is a manifest parameter: the bound is a constant to a manifest's reader.)

@@ -214,6 +214,7 @@ struct CoSlamOptions {
   MovingObjectOptions moving_object;
   DynamicMotionOptions
       dynamic_motion;  ///< dynamic points reported once their motion agrees (issue 15)
+  UnifyOptions unify;  ///< duplicate static points merged (checkUnify; map.hpp, issue 15)
   int min_dynamic_frames_to_report = 2;  ///< a dynamic point is output after this many fits
   int relocalize_min_inliers = 30;       ///< PnP inliers (and matches) a relocalisation needs
   RelocalizationOptions relocalization;
@@ -302,6 +303,7 @@ struct FrameResult {
   ClassCounts counts;
   int new_points = 0;
   int registered_points = 0;  ///< links made by projection into other cameras
+  int merged_points = 0;      ///< duplicate points merged into older ones (UnifyOptions)
   bool ba_started = false;
   bool ba_applied = false;
   double ba_rms_px = 0.0;    ///< of the BA applied in this set

@@ -34,6 +34,7 @@
 #include <span>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "encircle/core/time.hpp"
@@ -213,6 +214,15 @@ class Map {
   void add_sample(MapPoint& point, int camera, std::uint64_t frame, const View& view,
                   int interval_frames, std::size_t max_samples, double min_baseline_m = 0.0);
 
+  /// Merges point `drop` into point `keep` (the older one; duplicate points, unify_points):
+  /// `drop`'s camera links move to `keep` where `keep` has none (a camera holding both keeps
+  /// `keep`'s), the two sample histories are joined in frame order (the first kept, then the
+  /// newest up to `max_samples`), `keep` takes the joint position and covariance and the later
+  /// last-seen frame, and `drop` is erased. Throws InvalidArgument when either id is unknown or
+  /// they are equal.
+  void merge(std::uint64_t keep, std::uint64_t drop, const Eigen::Vector3d& p_world,
+             const Eigen::Matrix3d& covariance_m2, std::size_t max_samples);
+
   /// Runs classify_point on every point with current views and applies the decisions.
   /// `views_by_point` maps point id → its current views. Returns the counts after the frame.
   /// `on_moving_object` (optional): a dynamic point that stopped moving where it returns true
@@ -234,5 +244,56 @@ class Map {
   std::uint64_t next_id_ = 1;
   int discarded_total_ = 0;
 };
+
+/// Duplicate map points merged (the original CoSLAM's checkUnify, run from its
+/// currentMapPointsRegister every 50th frame; research/slam_anchors.md §1.3 "Map point
+/// registration"). A world point gets a second map point when its feature is re-detected and
+/// the new track is mapped anew instead of re-registered to the old point: a track lost and
+/// found again after the active window (MappingOptions::active_window_frames), a descriptor that
+/// missed the registration's ratio test, a cross-camera match made before registration ran. The
+/// old point then stays unseen and the map holds the place twice, the old copy no longer
+/// anchoring the poses. Per camera, every older static point the camera does not observe is
+/// projected into it; a newer static point the camera observes within the χ² radius of that
+/// projection (σ² plus the old point's projected covariance, χ²₂(1 − α)) whose descriptor is
+/// within max_hamming bits — the best of the candidates on both sides by `ratio` — and that no
+/// camera observes together with the old one (two live tracks in one image are two points) is
+/// a candidate pair. The pair is merged only when one point fits all views of both: the two
+/// sample histories and their current views re-triangulated together, every view within
+/// χ²₂(1 − α) and the whole fit within χ²_{2n−3}(1 − α) (the original: every view within
+/// Mahalanobis² 1 at its pixel variance). The older id is kept (Map::merge).
+struct UnifyOptions {
+  bool enabled = false;  ///< off by default until measured on the closed loop (docs/results.md)
+  int interval_frames = 10;  ///< run every this many frame sets (original: 50)
+  int max_hamming = 50;      ///< descriptor bits of 256 the two points may differ by
+  double ratio = 0.8;        ///< best / second-best descriptor distance, on both sides
+  /// Throws InvalidArgument naming the field (scope "coslam.unify").
+  void validate() const;
+};
+
+/// A camera as unify_points sees it: usable (present and tracking), its pose and ideal model.
+struct UnifyCamera {
+  bool usable = false;
+  Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
+  const geometry::CameraModel* camera = nullptr;
+};
+
+/// What one unify_points pass did.
+struct UnifyStats {
+  int candidates = 0;    ///< pairs that passed projection, descriptor and camera tests
+  int rejected_fit = 0;  ///< of those, refused by the joint re-triangulation
+  int merged = 0;
+  /// (kept, dropped) ids, in the order merged (the caller renames `dropped` elsewhere).
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> merges;
+};
+
+/// Finds and merges duplicate static points (UnifyOptions). `views_by_point`: this frame set's
+/// current views of every linked point (point id → views); a merged point's views move to the
+/// kept id. The gates use the map's ClassifierOptions (σ, α). `max_samples` bounds the joined
+/// sample history. Deterministic: cameras in order, pairs in order of descriptor distance then
+/// ids. Throws InvalidArgument when `cameras` has not one entry per map camera or a usable one
+/// has no model.
+UnifyStats unify_points(Map& map, std::span<const UnifyCamera> cameras,
+                        std::unordered_map<std::uint64_t, std::vector<CurrentView>>& views_by_point,
+                        std::uint64_t frame, const UnifyOptions& options, std::size_t max_samples);
 
 }  // namespace encircle::coslam
