@@ -95,9 +95,10 @@ int main(int argc, char** argv) {
     }
     std::fprintf(points, "t_s,id,x_m,y_m,z_m,radial_m,num_views,target_x_m,target_y_m\n");
   }
-  long merged = 0;
+  long merged = 0, revisits = 0;
   auto on_frame = [&](const FrameResult& r, const FrameEvaluation& e) {
     merged += r.merged_points;
+    revisits += r.merged_revisits;
     if (points != nullptr && e.target_moving) {
       for (const PointOutput& p : r.dynamic_points) {
         std::fprintf(points, "%.4f,%llu,%.4f,%.4f,%.4f,%.4f,%d,%.4f,%.4f\n", e.t_s,
@@ -125,7 +126,8 @@ int main(int argc, char** argv) {
   };
   const EvaluationReport rep = run_evaluation(seq, slam, on_frame);
   std::printf("%s", rep.summary().c_str());
-  std::printf("duplicate points merged: %ld (unify %s)\n", merged,
+  std::printf("duplicate points merged: %ld, %ld of them into points unseen > %d frames (unify %s)\n",
+              merged, revisits, slam.mapping.active_window_frames,
               slam.unify.enabled ? "on" : "off");
   if (!csv.empty()) rep.write_csv(csv);
   if (points != nullptr) std::fclose(points);

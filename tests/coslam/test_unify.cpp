@@ -116,6 +116,8 @@ TEST(UnifyPoints, DuplicatesAreMergedIntoTheOlderPoint) {
   EXPECT_EQ(st.rejected_fit, 0);
   EXPECT_EQ(st.merged, 25);
   ASSERT_EQ(st.merges.size(), 25u);
+  ASSERT_EQ(st.unseen_frames.size(), 25u);
+  for (const std::uint64_t u : st.unseen_frames) EXPECT_EQ(u, 70u);  // last seen at frame 30
   EXPECT_EQ(s.map.size(), 25u);
   for (std::size_t i = 0; i < xs.size(); ++i) {
     const MapPoint* kept = s.map.find(old_ids[i]);

@@ -353,6 +353,8 @@ void CoSlam::Impl::unify_duplicates(FrameResult& r) {
   // histories as one point).
   for (const auto& [kept, dropped] : st.merges) local_mapping.rename_point(dropped, kept);
   r.merged_points = st.merged;
+  for (const std::uint64_t u : st.unseen_frames)
+    r.merged_revisits += u > static_cast<std::uint64_t>(opt.mapping.active_window_frames) ? 1 : 0;
 }
 
 void CoSlam::Impl::forget_old_points() {

@@ -423,6 +423,7 @@ class CoSlamComponent : public runtime::Component {
     ctx_.counter("processing_ms") = r.times.total_ms;
     ctx_.counter("static_points") = r.counts.num_static;
     ctx_.counter("merged_points") += r.merged_points;
+    ctx_.counter("merged_revisits") += r.merged_revisits;
     ctx_.counter("initialized") = r.initialized ? 1 : 0;
   }
 

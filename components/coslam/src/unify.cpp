@@ -179,6 +179,7 @@ UnifyStats unify_points(Map& map, std::span<const UnifyCamera> cameras,
         ++st.rejected_fit;
         continue;
       }
+      const std::uint64_t unseen = frame > p->last_seen_frame ? frame - p->last_seen_frame : 0;
       std::vector<CurrentView> moved;
       if (vq != views_by_point.end()) moved = std::move(vq->second);
       map.merge(pr.old_id, pr.new_id, t.p_world, t.covariance_m2, max_samples);
@@ -191,6 +192,7 @@ UnifyStats unify_points(Map& map, std::span<const UnifyCamera> cameras,
       if (kept.empty()) views_by_point.erase(pr.old_id);
       ++st.merged;
       st.merges.emplace_back(pr.old_id, pr.new_id);
+      st.unseen_frames.push_back(unseen);
     }
   }
   return st;

@@ -304,6 +304,9 @@ struct FrameResult {
   int new_points = 0;
   int registered_points = 0;  ///< links made by projection into other cameras
   int merged_points = 0;      ///< duplicate points merged into older ones (UnifyOptions)
+  /// … of which the older had been unseen longer than MappingOptions::active_window_frames
+  /// (beyond the registration's reach: a place revisited).
+  int merged_revisits = 0;
   bool ba_started = false;
   bool ba_applied = false;
   double ba_rms_px = 0.0;    ///< of the BA applied in this set

@@ -284,6 +284,8 @@ struct UnifyStats {
   int merged = 0;
   /// (kept, dropped) ids, in the order merged (the caller renames `dropped` elsewhere).
   std::vector<std::pair<std::uint64_t, std::uint64_t>> merges;
+  /// Per merge: frames the kept point had gone unseen (frame − its last_seen_frame before).
+  std::vector<std::uint64_t> unseen_frames;
 };
 
 /// Finds and merges duplicate static points (UnifyOptions). `views_by_point`: this frame set's
