@@ -7,9 +7,10 @@
 // 2 cores, and the 30 Hz frame period (33.3 ms).
 //
 // Usage: bench_coslam [--seconds S] [--robots 2,3] [--threads T] [--camera-threads C]
-//                     [--features N] [--sync]
+//                     [--features N] [--sync] [--unify]
 //   --threads: cv::setNumThreads (OpenCV's pool, used inside LK); --camera-threads: cameras
-//   tracked/posed in parallel (1 = one after the other, each using OpenCV's pool)
+//   tracked/posed in parallel (1 = one after the other, each using OpenCV's pool); --unify:
+//   duplicate map points merged (UnifyOptions; its pass runs inside the mapping stage)
 //   wall time per frame set (what real time needs) and process CPU time (all threads,
 //   including the BA worker: what the cores pay). The machine may be shared: the load average
 //   is printed.
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
   int camera_threads = -1;  // default: = threads
   int features = 1000;
   bool sync = false;
+  bool unify = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--seconds" && i + 1 < argc)
@@ -60,6 +62,8 @@ int main(int argc, char** argv) {
       threads = std::atoi(argv[++i]);
     else if (a == "--sync")
       sync = true;
+    else if (a == "--unify")
+      unify = true;
     else if (a == "--camera-threads" && i + 1 < argc)
       camera_threads = std::atoi(argv[++i]);
     else if (a == "--features" && i + 1 < argc)
@@ -73,7 +77,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--seconds S] [--robots 2,3] [--threads T] [--camera-threads C] "
-                   "[--features N] [--sync]\n",
+                   "[--features N] [--sync] [--unify]\n",
                    argv[0]);
       return 2;
     }
@@ -88,11 +92,12 @@ int main(int argc, char** argv) {
   std::printf(
       "coslam benchmark: 640x480, scripted sequence %.0f s at 30 Hz (robots orbit from 4 s, target "
       "moves from 2 s),\n"
-      "cv::setNumThreads %d, cameras in parallel on %d threads, %d features per camera, BA %s; "
-      "load average at start: %s\n"
+      "cv::setNumThreads %d, cameras in parallel on %d threads, %d features per camera, BA %s, "
+      "duplicate points %s; load average at start: %s\n"
       "goal: <= 20 ms per 3-camera frame set on 2 cores; frame period 33.3 ms\n\n",
       seconds, threads, camera_threads, features,
-      sync ? "inline (synchronous)" : "on its worker thread", load.c_str());
+      sync ? "inline (synchronous)" : "on its worker thread", unify ? "merged" : "not merged",
+      load.c_str());
   for (int nr : robots) {
     SequenceOptions seq;
     seq.num_robots = nr;
@@ -104,6 +109,7 @@ int main(int argc, char** argv) {
     o.num_threads = camera_threads;
     o.tracker.max_features = features;
     o.synchronous_ba = sync;
+    o.unify.enabled = unify;
     sim.configure(o);
     CoSlam slam(o);
     Series wall, cpu, trk, pose, cls, map, kf, scale;

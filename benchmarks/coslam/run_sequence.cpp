@@ -74,12 +74,13 @@ int main(int argc, char** argv) {
                           : s == "target_height" ? ScaleSignal::kTargetHeight
                                                  : ScaleSignal::kNone;
     } else {
-      std::fprintf(stderr,
-                   "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
-                   "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] "
-                   "[--points-csv FILE] [--no-motion-check] [--unify|--no-unify] [--forget-after FRAMES] "
-                   "[--verbose]\n",
-                   argv[0]);
+      std::fprintf(
+          stderr,
+          "usage: %s [--robots N] [--duration S] [--seed K] [--sigma PX] [--speed MPS] "
+          "[--scale none|camera_height|target_height] [--sync] [--no-ba] [--csv FILE] "
+          "[--points-csv FILE] [--no-motion-check] [--unify|--no-unify] [--forget-after FRAMES] "
+          "[--verbose]\n",
+          argv[0]);
       return 2;
     }
   }
@@ -116,19 +117,20 @@ int main(int argc, char** argv) {
                   r.cameras[c].reprojection_rms_px, e.position_error_m[c]);
     }
     std::printf(
-        " | S %d D %d U %d F %d new %d reg %d merged %d dyn %d/%d tgt %d(s%d u%d d%d) base %.3f scale %.3f "
+        " | S %d D %d U %d F %d new %d reg %d merged %d dyn %d/%d tgt %d(s%d u%d d%d) base %.3f "
+        "scale %.3f "
         "%s %.1f ms%s\n",
         r.counts.num_static, r.counts.num_dynamic, r.counts.num_uncertain, r.counts.num_false,
-        r.new_points, r.registered_points, r.merged_points, e.dynamic_on_target, e.dynamic_reported, e.target_points,
-        e.target_static, e.target_uncertain, e.target_dynamic, e.baseline_ratio, r.scale,
-        r.ba_applied ? "BA" : "  ", r.times.total_ms,
+        r.new_points, r.registered_points, r.merged_points, e.dynamic_on_target, e.dynamic_reported,
+        e.target_points, e.target_static, e.target_uncertain, e.target_dynamic, e.baseline_ratio,
+        r.scale, r.ba_applied ? "BA" : "  ", r.times.total_ms,
         r.init_failure.empty() ? "" : (" init: " + r.init_failure).c_str());
   };
   const EvaluationReport rep = run_evaluation(seq, slam, on_frame);
   std::printf("%s", rep.summary().c_str());
-  std::printf("duplicate points merged: %ld, %ld of them into points unseen > %d frames (unify %s)\n",
-              merged, revisits, slam.mapping.active_window_frames,
-              slam.unify.enabled ? "on" : "off");
+  std::printf(
+      "duplicate points merged: %ld, %ld of them into points unseen > %d frames (unify %s)\n",
+      merged, revisits, slam.mapping.active_window_frames, slam.unify.enabled ? "on" : "off");
   if (!csv.empty()) rep.write_csv(csv);
   if (points != nullptr) std::fclose(points);
   return 0;

@@ -66,6 +66,34 @@ TEST(Evaluation, MotionCheckRaisesDynamicPrecisionAboveNinetyPercent) {
   }
 }
 
+TEST(Evaluation, DuplicatePointsAreMergedWithoutLosingTheBounds) {
+  // Duplicate points merged (UnifyOptions, off by default) on the rendered sequence: merges
+  // happen — the pipeline's path through unify_points, Map::merge and the key frames' renaming —
+  // and the run stays within the bounds of the run without (docs/results.md: on the 20 s
+  // sequence 74 merges, ATE and precision unchanged).
+  SequenceOptions seq;
+  seq.duration_s = 10.0;
+  CoSlamOptions on = deterministic();
+  on.unify.enabled = true;
+  int merged = 0, frames_with_merges = 0;
+  const EvaluationReport with =
+      run_evaluation(seq, on, [&](const FrameResult& r, const FrameEvaluation&) {
+        merged += r.merged_points;
+        frames_with_merges += r.merged_points > 0;
+        EXPECT_LE(r.merged_revisits, r.merged_points);
+      });
+  const EvaluationReport without = run_evaluation(seq, deterministic());
+  SCOPED_TRACE("with:\n" + with.summary() + "without:\n" + without.summary());
+  EXPECT_GT(merged, 0);
+  EXPECT_GT(frames_with_merges, 0);
+  EXPECT_GT(with.dynamic_precision, 0.90);
+  EXPECT_GT(with.dynamic_recall_labels, without.dynamic_recall_labels - 0.02);
+  for (std::size_t r = 0; r < with.ate_rmse_m.size(); ++r) {
+    EXPECT_LT(with.ate_rmse_m[r], without.ate_rmse_m[r] + 0.005) << "robot " << r + 1;
+    EXPECT_EQ(with.lost_frames[r], 0) << "robot " << r + 1;
+  }
+}
+
 TEST(Evaluation, MovingObjectRegionFollowsTheTarget) {
   // The region (MovingObjectOptions) is the median of the dynamic points: once the target has
   // moved for a second it is held in every frame set and its centre lies within 0.25 m of the

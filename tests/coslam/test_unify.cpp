@@ -231,8 +231,7 @@ TEST(UnifyPoints, BadInputIsRefusedByName) {
     unify_points(s.map, no_model, s.views, 0, UnifyOptions{}, 12);
     FAIL() << "a usable camera without a model accepted";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("camera 1 is usable but has no model"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("camera 1 is usable but has no model"), std::string::npos)
         << e.what();
   }
   for (const UnifyOptions& bad : {UnifyOptions{.interval_frames = 0},
@@ -276,8 +275,7 @@ TEST(MapMerge, LinksSamplesAndPositionMoveToTheKeptPoint) {
   EXPECT_EQ(k.samples[4].frame, 65u);
   EXPECT_DOUBLE_EQ(k.p_world.z(), 3.05);
   EXPECT_EQ(k.last_seen_frame, 40u);
-  EXPECT_THROW(map.merge(keep, keep, {0, 0, 3}, Eigen::Matrix3d::Identity(), 5),
-               InvalidArgument);
+  EXPECT_THROW(map.merge(keep, keep, {0, 0, 3}, Eigen::Matrix3d::Identity(), 5), InvalidArgument);
   EXPECT_THROW(map.merge(keep, 999, {0, 0, 3}, Eigen::Matrix3d::Identity(), 5), InvalidArgument);
   EXPECT_THROW(map.merge(keep, drop, {0, 0, 3}, Eigen::Matrix3d::Identity(), 5), InvalidArgument);
 }

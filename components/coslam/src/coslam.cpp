@@ -346,9 +346,8 @@ void CoSlam::Impl::unify_duplicates(FrameResult& r) {
     const CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
     uc[static_cast<std::size_t>(c)] = UnifyCamera{usable(c), cr.T_cw, &cr.ideal};
   }
-  const UnifyStats st =
-      unify_points(map, uc, views_by_point, frame, opt.unify,
-                   static_cast<std::size_t>(opt.mapping.max_point_samples));
+  const UnifyStats st = unify_points(map, uc, views_by_point, frame, opt.unify,
+                                     static_cast<std::size_t>(opt.mapping.max_point_samples));
   // The key frames' observations of a merged point are the kept point's (the next BA sees both
   // histories as one point).
   for (const auto& [kept, dropped] : st.merges) local_mapping.rename_point(dropped, kept);

@@ -209,7 +209,8 @@ void LocalMapping::poll(std::vector<CameraRuntime>& cams, Map& map, FrameResult&
 void LocalMapping::rename_point(std::uint64_t from, std::uint64_t to) {
   for (KeyFrame& kf : key_frames_) {
     for (auto& obs : kf.observations) {
-      const auto has_to = std::any_of(obs.begin(), obs.end(), [&](const auto& o) { return o.first == to; });
+      const auto has_to =
+          std::any_of(obs.begin(), obs.end(), [&](const auto& o) { return o.first == to; });
       if (has_to) {
         std::erase_if(obs, [&](const auto& o) { return o.first == from; });
       } else {

@@ -386,7 +386,8 @@ void Map::merge(std::uint64_t keep, std::uint64_t drop, const Eigen::Vector3d& p
   std::stable_sort(samples.begin(), samples.end(),
                    [](const PointSample& a, const PointSample& b) { return a.frame < b.frame; });
   if (max_samples >= 2 && samples.size() > max_samples)
-    samples.erase(samples.begin() + 1, samples.end() - static_cast<std::ptrdiff_t>(max_samples - 1));
+    samples.erase(samples.begin() + 1,
+                  samples.end() - static_cast<std::ptrdiff_t>(max_samples - 1));
   k->samples = std::move(samples);
   k->p_world = p_world;
   k->covariance_m2 = covariance_m2;

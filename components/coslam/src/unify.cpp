@@ -157,7 +157,9 @@ UnifyStats unify_points(Map& map, std::span<const UnifyCamera> cameras,
       pairs.push_back(Pair{b.best, pid, b.best_id});
     }
     std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
-      return a.d != b.d ? a.d < b.d : a.old_id != b.old_id ? a.old_id < b.old_id : a.new_id < b.new_id;
+      return a.d != b.d             ? a.d < b.d
+             : a.old_id != b.old_id ? a.old_id < b.old_id
+                                    : a.new_id < b.new_id;
     });
     for (const Pair& pr : pairs) {
       MapPoint* p = map.find(pr.old_id);

@@ -262,7 +262,7 @@ class Map {
 /// χ²₂(1 − α) and the whole fit within χ²_{2n−3}(1 − α) (the original: every view within
 /// Mahalanobis² 1 at its pixel variance). The older id is kept (Map::merge).
 struct UnifyOptions {
-  bool enabled = false;  ///< off by default until measured on the closed loop (docs/results.md)
+  bool enabled = false;      ///< off by default until measured on the closed loop (docs/results.md)
   int interval_frames = 10;  ///< run every this many frame sets (original: 50)
   int max_hamming = 50;      ///< descriptor bits of 256 the two points may differ by
   double ratio = 0.8;        ///< best / second-best descriptor distance, on both sides
