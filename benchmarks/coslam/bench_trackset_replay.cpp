@@ -29,6 +29,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "encircle/bag/bag_reader.hpp"
 #include "encircle/coslam/coslam.hpp"
 #include "encircle/dds/camera_info.hpp"
@@ -380,12 +382,20 @@ class Replay {
       std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
       return v[v.size() / 2];
     };
+    // The pose's uncertainty: the largest position σ, and the largest σ of the 6-D covariance
+    // (m and rad mixed: the translation-rotation ambiguity shows as one large eigenvalue).
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pos(
+        r.cameras[c].covariance.topLeftCorner<3, 3>());
+    const Eigen::SelfAdjointEigenSolver<Matrix6d> all(r.cameras[c].covariance);
     std::printf(
         "  %s %.2f s %s: static %zu median %.2f px at the estimate, %.2f at the truth; uncertain "
-        "%zu median %.2f / %.2f px; error %.3f m\n",
+        "%zu median %.2f / %.2f px; error %.3f m; PnP inliers %d, largest position sigma %.4f m, "
+        "6-D %.4f\n",
         path.c_str(), r.stamp.seconds(), a_.residuals.c_str(), res[0][0].size(), median(res[0][0]),
         median(res[0][1]), res[1][0].size(), median(res[1][0]), median(res[1][1]),
-        (r.cameras[c].T_world_camera.translation() - it->second[c].translation()).head<2>().norm());
+        (r.cameras[c].T_world_camera.translation() - it->second[c].translation()).head<2>().norm(),
+        r.cameras[c].num_registered, std::sqrt(std::max(0.0, pos.eigenvalues()(2))),
+        std::sqrt(std::max(0.0, all.eigenvalues()(5))));
   }
 
   const Args& a_;
