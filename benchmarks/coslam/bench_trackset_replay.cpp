@@ -39,6 +39,7 @@
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
 #include "encircle/feature_tracker/brief.hpp"
+#include "encircle/feature_tracker/marker_corners.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/geometry/ar_tag.hpp"
 #include "encircle/io/image_decode.hpp"
@@ -299,15 +300,7 @@ class Replay {
             trackers[i]->process(grey[i], stamp), a_.cameras[i], a_.cameras[i] + "/camera");
         if (!slam.initialized()) {
           d.markers_detected = true;
-          for (const MarkerObservation& m : detect_markers(grey[i])) {
-            feature_tracker::MarkerCornersPx mc;
-            mc.id = m.id;
-            for (std::size_t q = 0; q < 4; ++q) {
-              mc.corners[2 * q] = static_cast<float>(m.corners_px[q].x());
-              mc.corners[2 * q + 1] = static_cast<float>(m.corners_px[q].y());
-            }
-            d.markers.push_back(mc);
-          }
+          feature_tracker::append_markers(detect_markers(grey[i]), d);
         }
         if (fresh_every > 0) {
           brief.set_image(grey[i]);

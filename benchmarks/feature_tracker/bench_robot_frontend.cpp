@@ -34,6 +34,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/feature_tracker/marker_corners.hpp"
 #include "encircle/feature_tracker/markers.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/feature_tracker/tracker.hpp"
@@ -205,15 +206,7 @@ int main(int argc, char** argv) {
       timed(pack, [&] {
         ft::TrackSetData ts = ft::make_track_set(f, name, name + "/camera");
         ts.markers_detected = tags_up[k];
-        for (const auto& mk : seen) {
-          ft::MarkerCornersPx m;
-          m.id = mk.id;
-          for (std::size_t i = 0; i < 4; ++i) {
-            m.corners[2 * i] = static_cast<float>(mk.corners_px[i].x());
-            m.corners[2 * i + 1] = static_cast<float>(mk.corners_px[i].y());
-          }
-          ts.markers.push_back(m);
-        }
+        ft::append_markers(seen, ts);
         tracks_total += ts.tracks.size();
         descriptors_total += ts.descriptors.size();
         encircle::dds::Sample<encircle::msg::TrackSet> s;

@@ -14,6 +14,7 @@
 #include "encircle/core/check.hpp"
 #include "encircle/coslam/coslam.hpp"
 #include "encircle/dds/convert.hpp"
+#include "encircle/feature_tracker/marker_corners.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
 #include "encircle/sim_camera/renderer.hpp"
 #include "encircle/sim_camera/scene.hpp"
@@ -243,15 +244,7 @@ struct RobotFrontEnds {
           trackers[c]->process(img, set.stamp), names[c], names[c] + "/camera");
       d.markers_detected = markers;
       if (markers) {
-        for (const MarkerObservation& m : detect_markers(img)) {
-          feature_tracker::MarkerCornersPx mc;
-          mc.id = m.id;
-          for (std::size_t k = 0; k < 4; ++k) {
-            mc.corners[2 * k] = static_cast<float>(m.corners_px[k].x());
-            mc.corners[2 * k + 1] = static_cast<float>(m.corners_px[k].y());
-          }
-          d.markers.push_back(mc);
-        }
+        feature_tracker::append_markers(detect_markers(img), d);
       }
       dds::Sample<msg::TrackSet> s;
       feature_tracker::to_msg(d, seq++, *s);

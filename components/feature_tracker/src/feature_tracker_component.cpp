@@ -15,6 +15,7 @@
 #include "encircle/dds/convert.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
+#include "encircle/feature_tracker/marker_corners.hpp"
 #include "encircle/feature_tracker/markers.hpp"
 #include "encircle/feature_tracker/to_msg.hpp"
 #include "encircle/feature_tracker/track_set.hpp"
@@ -157,15 +158,7 @@ class FeatureTrackerComponent : public runtime::Component {
       if (p_.markers && !base_initialized_) {
         const auto t0 = std::chrono::steady_clock::now();
         ts.markers_detected = true;
-        for (const auto& mk : detect_markers(grey)) {
-          MarkerCornersPx c;
-          c.id = mk.id;
-          for (std::size_t k = 0; k < 4; ++k) {
-            c.corners[2 * k] = static_cast<float>(mk.corners_px[k].x());
-            c.corners[2 * k + 1] = static_cast<float>(mk.corners_px[k].y());
-          }
-          ts.markers.push_back(c);
-        }
+        append_markers(detect_markers(grey), ts);
         ctx_.counter("marker_ms") =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                 .count();
