@@ -593,6 +593,21 @@ std::string wall_clock_two_robots() {
   return write_file("sim-two-robots-wall.yaml", text);
 }
 
+/// The wall-clock two-robot manifest with metrics moved from the base host to sim, so that it
+/// outlives a killed base station; written as `name`.
+std::string wall_clock_two_robots_metrics_on_sim(const std::string& name) {
+  std::string text = read_text(wall_clock_two_robots());
+  const auto m0 = text.find("      - type: metrics\n");
+  const auto m1 = text.find("  r1:\n");
+  EXPECT_TRUE(m0 != std::string::npos && m1 != std::string::npos && m0 < m1);
+  const std::string metrics_block = text.substr(m0, m1 - m0);
+  text.erase(m0, m1 - m0);
+  const auto base = text.find("  base:\n");
+  EXPECT_NE(base, std::string::npos);
+  text.insert(base, metrics_block);
+  return write_file(name, text);
+}
+
 struct Track {
   std::vector<double> t, x, y;
 };
@@ -733,17 +748,8 @@ double stopped_from(const Track& tr, double from, double to) {
 // docs/results.md).
 TEST_F(NetnsTest, BaseStationKilledEveryRobotStops) {
   SKIP_UNLESS_ROOT();
-  // metrics moved from base to sim.
-  std::string text = read_text(wall_clock_two_robots());
-  const auto m0 = text.find("      - type: metrics\n");
-  const auto m1 = text.find("  r1:\n");
-  ASSERT_TRUE(m0 != std::string::npos && m1 != std::string::npos && m0 < m1);
-  const std::string metrics_block = text.substr(m0, m1 - m0);
-  text.erase(m0, m1 - m0);
-  const auto base = text.find("  base:\n");
-  ASSERT_NE(base, std::string::npos);
-  text.insert(base, metrics_block);
-  const auto manifest = write_file("sim-two-robots-wall-metrics-on-sim.yaml", text);
+  const auto manifest =
+      wall_clock_two_robots_metrics_on_sim("sim-two-robots-wall-metrics-on-sim.yaml");
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   const std::string dir = (scratch() / (std::string(info->name()) + "_run")).string();
   fs::remove_all(dir);
@@ -827,16 +833,8 @@ TEST_F(NetnsTest, BaseStationKilledEveryRobotStops) {
 // runs, and nothing moved again: the robots do not search for it). metrics on the sim host.
 TEST_F(NetnsTest, BaseStationKilledAndRestartedTheRobotsStopThenResume) {
   SKIP_UNLESS_ROOT();
-  std::string text = read_text(wall_clock_two_robots());
-  const auto m0 = text.find("      - type: metrics\n");
-  const auto m1 = text.find("  r1:\n");
-  ASSERT_TRUE(m0 != std::string::npos && m1 != std::string::npos && m0 < m1);
-  const std::string metrics_block = text.substr(m0, m1 - m0);
-  text.erase(m0, m1 - m0);
-  const auto base = text.find("  base:\n");
-  ASSERT_NE(base, std::string::npos);
-  text.insert(base, metrics_block);
-  const auto manifest = write_file("sim-two-robots-wall-metrics-on-sim-restart.yaml", text);
+  const auto manifest =
+      wall_clock_two_robots_metrics_on_sim("sim-two-robots-wall-metrics-on-sim-restart.yaml");
   const auto faults =
       write_file("kill-base.yaml", "hosts:\n  base: {kill_at: 15s, restart_after: 5s}\n");
   const auto r = launch_netns(
