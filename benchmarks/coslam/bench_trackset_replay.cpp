@@ -35,6 +35,7 @@
 #include "encircle/coslam/coslam.hpp"
 #include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
+#include "encircle/dds/decode_sample.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
@@ -120,16 +121,6 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-template <class T>
-bool decode(const bag::BagMessage& m, dds::Sample<T>& out) {
-  try {
-    dds::deserialize(dds::TypeSupport<T>::descriptor(), m.data, &out.get());
-    return true;
-  } catch (const std::invalid_argument&) {
-    return false;
-  }
-}
-
 /// What the replay needs of the recording, read once.
 struct Recording {
   std::vector<geometry::CameraModel> calibrations;
@@ -157,7 +148,7 @@ Recording read(const Args& a) {
     const std::string& topic = ch->topic;
     if (topic == "rt/sim/ground_truth") {
       dds::Sample<msg::GroundTruth> g;
-      if (!decode(*m, g)) continue;
+      if (!dds::try_decode(m->data, g)) continue;
       std::vector<Eigen::Isometry3d> T(nc);
       std::vector<bool> seen(nc, false);
       for (const auto& r : dds::as_span(g->robots)) {
@@ -172,18 +163,18 @@ Recording read(const Args& a) {
         rec.truth[dds::from_msg_time(g->header.stamp).ns] = std::move(T);
     } else if (auto ii = info_of.find(topic); ii != info_of.end()) {
       dds::Sample<ros_msg::CameraInfo> info;
-      if (!cal[ii->second] && decode(*m, info))
+      if (!cal[ii->second] && dds::try_decode(m->data, info))
         cal[ii->second] = dds::camera_model_from(*info, topic);
     } else if (auto im = image_of.find(topic); im != image_of.end()) {
       dds::Sample<ros_msg::CompressedImage> s;
-      if (!decode(*m, s)) continue;
+      if (!dds::try_decode(m->data, s)) continue;
       auto& v = rec.images[dds::from_msg_time(s->header.stamp).ns];
       v.resize(nc);
       const auto d = dds::as_span(s->data);
       v[im->second].assign(d.begin(), d.end());
     } else if (topic == "rt/slam/track_set") {
       dds::Sample<msg::TrackFrameSet> s;
-      if (decode(*m, s)) rec.track_sets.push_back(std::move(s));
+      if (dds::try_decode(m->data, s)) rec.track_sets.push_back(std::move(s));
     }
   }
   for (std::size_t i = 0; i < nc; ++i) {

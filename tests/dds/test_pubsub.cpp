@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "encircle/dds/convert.hpp"
+#include "encircle/dds/decode_sample.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/reader.hpp"
 #include "encircle/dds/serialized.hpp"
@@ -165,6 +166,18 @@ TEST(Serialization, RoundTripIsByteIdenticalAndRejectsTruncation) {
                  std::invalid_argument)
         << "cut at " << cut;
   }
+}
+
+// try_decode (what the recording tools use to skip a damaged sample): a whole sample decodes to
+// the same bytes, a truncated one is refused, and a refused decode leaves the next one intact.
+TEST(Serialization, TryDecodeAcceptsWholeSamplesAndRefusesTruncatedOnes) {
+  auto img = make_image(5, 300);
+  const auto bytes = serialize(&sensor_msgs_msg_dds__CompressedImage__desc, &*img);
+  Sample<ros_msg::CompressedImage> s;
+  EXPECT_FALSE(try_decode(std::span<const std::uint8_t>(bytes.data(), bytes.size() / 2), s));
+  EXPECT_FALSE(try_decode(std::span<const std::uint8_t>(bytes.data(), 3), s));
+  ASSERT_TRUE(try_decode(bytes, s));
+  EXPECT_EQ(serialize(&sensor_msgs_msg_dds__CompressedImage__desc, &*s), bytes);
 }
 
 // The serialized bytes the recorder takes are exactly what serialize() produces for the sample.

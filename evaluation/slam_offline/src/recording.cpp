@@ -8,6 +8,7 @@
 #include "encircle/core/check.hpp"
 #include "encircle/dds/camera_info.hpp"
 #include "encircle/dds/convert.hpp"
+#include "encircle/dds/decode_sample.hpp"
 #include "encircle/dds/eigen.hpp"
 #include "encircle/dds/msg.hpp"
 #include "encircle/dds/serialized.hpp"
@@ -23,17 +24,6 @@ std::string info_topic(const std::string& camera) {
 }
 std::string frame_truth_topic(const std::string& camera) {
   return "rt/sim/" + camera + "/frame_truth";
-}
-
-/// Deserializes a recorded sample; false when the bytes are not a valid T.
-template <dds::DdsType T>
-bool decode(const bag::BagMessage& m, dds::Sample<T>& out) {
-  try {
-    dds::deserialize(dds::TypeSupport<T>::descriptor(), m.data, &out.get());
-    return true;
-  } catch (const std::invalid_argument&) {
-    return false;
-  }
 }
 
 std::vector<std::uint8_t> bytes_of(const dds_sequence_uint8& seq) {
@@ -112,7 +102,7 @@ void Recording::find_topics(const OfflineSlamOptions& o) {
       auto cur = reader_->messages(f);
       while (auto m = cur.next()) {
         dds::Sample<msg::FrameSet> s;
-        if (!decode(*m, s)) continue;
+        if (!dds::try_decode(m->data, s)) continue;
         for (const auto& fr : dds::as_span(s->frames)) cameras_.emplace_back(dds::view(fr.camera));
         if (!cameras_.empty()) break;
       }
@@ -201,7 +191,7 @@ void Recording::first_pass(const OfflineSlamOptions& o) {
     const std::string& topic = ch->topic;
     if (topic == o.ground_truth_topic) {
       dds::Sample<msg::GroundTruth> g;
-      if (!decode(*m, g)) {
+      if (!dds::try_decode(m->data, g)) {
         warn_once(topic, topic + ": a sample that does not decode was skipped");
         continue;
       }
@@ -220,7 +210,7 @@ void Recording::first_pass(const OfflineSlamOptions& o) {
     } else if (auto ii = info_index.find(topic); ii != info_index.end()) {
       if (calibrations_[ii->second]) continue;  // the first one counts
       dds::Sample<ros_msg::CameraInfo> info;
-      if (!decode(*m, info)) {
+      if (!dds::try_decode(m->data, info)) {
         warn_once(topic, topic + ": a sample that does not decode was skipped");
         continue;
       }
@@ -232,7 +222,7 @@ void Recording::first_pass(const OfflineSlamOptions& o) {
       }
     } else if (auto ti = truth_camera.find(topic); ti != truth_camera.end()) {
       dds::Sample<msg::FrameTruth> ft;
-      if (!decode(*m, ft)) {
+      if (!dds::try_decode(m->data, ft)) {
         warn_once(topic, topic + ": a sample that does not decode was skipped");
         continue;
       }
@@ -276,7 +266,7 @@ std::optional<RawFrameSet> Recording::next() {
 std::optional<RawFrameSet> Recording::next_frame_set() {
   while (auto m = cursor_->next()) {
     dds::Sample<msg::FrameSet> s;
-    if (!decode(*m, s)) {
+    if (!dds::try_decode(m->data, s)) {
       warn_once("frame_set_decode",
                 frame_set_topic_ + ": samples that do not decode were skipped (first at log time " +
                     std::to_string(m->log_time.seconds()) + " s)");
@@ -322,7 +312,7 @@ std::optional<RawFrameSet> Recording::next_synchronised() {
       }
       if (i == n) continue;
       dds::Sample<ros_msg::CompressedImage> img;
-      if (!decode(*m, img)) {
+      if (!dds::try_decode(m->data, img)) {
         warn_once(ch->topic, ch->topic + ": samples that do not decode were skipped");
         continue;
       }
