@@ -1,7 +1,7 @@
 // sync component: approximate-time frame sets of N camera streams for CoSLAM (seed 000 §III-A.1,
 // ROS message_filters' ApproximateTime policy plus a silence timeout).
-//   reads  rt/<camera>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream), per camera
-//   writes rt/slam/frame_set                    encircle::msg::FrameSet (sensor_stream)
+//   reads  rt/<camera>/camera/image/compressed  sensor_msgs/CompressedImage (sensor_stream), per
+//   camera writes rt/slam/frame_set                    encircle::msg::FrameSet (sensor_stream)
 // With input: tracks (issue 16, the front-end on the robots), the same policy pairs track sets:
 //   reads  rt/<camera>/camera/track_set         encircle::msg::TrackSet (sensor_stream), per camera
 //   writes rt/slam/track_set                    encircle::msg::TrackFrameSet (sensor_stream)
@@ -29,9 +29,9 @@ struct Params {
   std::string input = "images";  // or "tracks": track sets from feature_tracker (issue 16)
   std::string output;            // default rt/slam/frame_set (images), rt/slam/track_set (tracks)
   SyncOptions core;
-  double max_interval_s = 0.0;             // 0: unbounded
+  double max_interval_s = 0.0;  // 0: unbounded
   double inter_message_lower_bound_s = 0.0;
-  double silence_timeout_s = 1.0;          // 0: wait for ever (message_filters)
+  double silence_timeout_s = 1.0;  // 0: wait for ever (message_filters)
   double tick_period_s = 0.01;
 
   bool tracks() const { return input == "tracks"; }
@@ -41,15 +41,18 @@ struct Params {
   SyncOptions options() const {
     SyncOptions o = core;
     if (max_interval_s > 0) o.max_interval_duration = seconds_to_duration(max_interval_s);
-    if (inter_message_lower_bound_s > 0) o.inter_message_lower_bounds = {seconds_to_duration(inter_message_lower_bound_s)};
-    o.silence_timeout = silence_timeout_s > 0 ? seconds_to_duration(silence_timeout_s) : Duration::max();
+    if (inter_message_lower_bound_s > 0)
+      o.inter_message_lower_bounds = {seconds_to_duration(inter_message_lower_bound_s)};
+    o.silence_timeout =
+        silence_timeout_s > 0 ? seconds_to_duration(silence_timeout_s) : Duration::max();
     return o;
   }
   void validate() const {
     OptionChecker c("sync");
     c.require(input == "images" || input == "tracks", "input", "must be images or tracks");
     c.ge("max_interval_s", max_interval_s, 0.0);
-    c.in("inter_message_lower_bound_s", inter_message_lower_bound_s, 0.0, 3600.0);  // the core's [0, 1 h]
+    c.in("inter_message_lower_bound_s", inter_message_lower_bound_s, 0.0,
+         3600.0);  // the core's [0, 1 h]
     c.ge("silence_timeout_s", silence_timeout_s, 0.0);
     c.gt("tick_period_s", tick_period_s, 0.0);
     c.throw_if_any();  // the durations below need these
@@ -68,17 +71,25 @@ class SyncComponent : public runtime::Component {
   using Options = Params;
 
   static void declare(runtime::ComponentDecl<Options>& d) {
-    d.doc("approximate-time synchronisation of N camera streams into frame sets (ROS message_filters' "
-          "ApproximateTime policy, plus a silence timeout so one silent camera does not stall the others)");
+    d.doc(
+        "approximate-time synchronisation of N camera streams into frame sets (ROS "
+        "message_filters' "
+        "ApproximateTime policy, plus a silence timeout so one silent camera does not stall the "
+        "others)");
     d.param("cameras", &Params::cameras, "", "camera (robot) names, in frame-set order");
-    d.param("input", &Params::input, "", "what is paired: camera images, or track sets (feature_tracker on the robots)")
+    d.param("input", &Params::input, "",
+            "what is paired: camera images, or track sets (feature_tracker on the robots)")
         .choices({"images", "tracks"});
-    d.param("output", &Params::output, "", "set topic (default rt/slam/frame_set; tracks: rt/slam/track_set)");
+    d.param("output", &Params::output, "",
+            "set topic (default rt/slam/frame_set; tracks: rt/slam/track_set)");
     d.param("queue_size", &Params::core, &SyncOptions::queue_size, "1", "messages held per stream");
-    d.param("age_penalty", &Params::core, &SyncOptions::age_penalty, "1", "penalty on later candidate sets (code default 0.1)");
-    d.param("max_interval_s", &Params::max_interval_s, "s", "largest spread of a set (0: unbounded)");
+    d.param("age_penalty", &Params::core, &SyncOptions::age_penalty, "1",
+            "penalty on later candidate sets (code default 0.1)");
+    d.param("max_interval_s", &Params::max_interval_s, "s",
+            "largest spread of a set (0: unbounded)");
     d.param("inter_message_lower_bound_s", &Params::inter_message_lower_bound_s, "s",
-            "lower bound of the gap between frames of a stream (~0.8 frame period) for early publication");
+            "lower bound of the gap between frames of a stream (~0.8 frame period) for early "
+            "publication");
     d.param("silence_timeout_s", &Params::silence_timeout_s, "s",
             "a camera silent this long is left out of sets (0: wait for ever)");
     d.param("tick_period_s", &Params::tick_period_s, "s", "period of the timeout check");
@@ -88,61 +99,70 @@ class SyncComponent : public runtime::Component {
           p.reads<msg::TrackSet>("tracks_" + c, "rt/" + c + "/camera/track_set", "sensor_stream",
                                  "track sets of camera " + c);
         } else {
-          p.reads<ros_msg::CompressedImage>("image_" + c, "rt/" + c + "/camera/image/compressed", "sensor_stream",
-                                            "images of camera " + c);
+          p.reads<ros_msg::CompressedImage>("image_" + c, "rt/" + c + "/camera/image/compressed",
+                                            "sensor_stream", "images of camera " + c);
         }
       }
       if (o.tracks()) {
-        p.writes<msg::TrackFrameSet>("track_set", o.output_topic(), "sensor_stream", "synchronised track sets");
+        p.writes<msg::TrackFrameSet>("track_set", o.output_topic(), "sensor_stream",
+                                     "synchronised track sets");
       } else {
-        p.writes<msg::FrameSet>("frame_set", o.output_topic(), "sensor_stream", "synchronised frame sets");
+        p.writes<msg::FrameSet>("frame_set", o.output_topic(), "sensor_stream",
+                                "synchronised frame sets");
       }
     });
   }
 
-  explicit SyncComponent(runtime::Context& ctx) : ctx_(ctx), cameras_(ctx.options<Options>().cameras) {
+  explicit SyncComponent(runtime::Context& ctx)
+      : ctx_(ctx), cameras_(ctx.options<Options>().cameras) {
     const Params& p = ctx.options<Options>();
     if (p.tracks()) {
       tracks_.emplace(p.options(), cameras_);
       track_pub_ = &ctx.publisher<msg::TrackFrameSet>("track_set");
       for (std::size_t i = 0; i < cameras_.size(); ++i) {
-        ctx.subscribe<msg::TrackSet>("tracks_" + cameras_[i], [this, i](const msg::TrackSet& m, const runtime::SampleMeta&) {
-          feature_tracker::TrackSetData d;
-          try {
-            d = feature_tracker::from_msg(m, "sync: track set of " + cameras_[i]);
-          } catch (const InvalidArgument& e) {
-            ++ctx_.counter("bad_track_sets");
-            if (warned_bad_.insert(i).second) ctx_.log().warn("{} (dropped)", e.what());
-            return;
-          }
-          const Time stamp = d.stamp;
-          tracks_->add(i, stamp, std::move(d), ctx_.clock().now());
-          drain(*tracks_);
-        });
+        ctx.subscribe<msg::TrackSet>(
+            "tracks_" + cameras_[i], [this, i](const msg::TrackSet& m, const runtime::SampleMeta&) {
+              feature_tracker::TrackSetData d;
+              try {
+                d = feature_tracker::from_msg(m, "sync: track set of " + cameras_[i]);
+              } catch (const InvalidArgument& e) {
+                ++ctx_.counter("bad_track_sets");
+                if (warned_bad_.insert(i).second) ctx_.log().warn("{} (dropped)", e.what());
+                return;
+              }
+              const Time stamp = d.stamp;
+              tracks_->add(i, stamp, std::move(d), ctx_.clock().now());
+              drain(*tracks_);
+            });
       }
     } else {
       images_.emplace(p.options(), cameras_);
       frame_pub_ = &ctx.publisher<msg::FrameSet>("frame_set");
       for (std::size_t i = 0; i < cameras_.size(); ++i) {
         ctx.subscribe<ros_msg::CompressedImage>(
-            "image_" + cameras_[i], [this, i](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) {
+            "image_" + cameras_[i],
+            [this, i](const ros_msg::CompressedImage& m, const runtime::SampleMeta&) {
               const auto data = dds::as_span(m.data);
               Image img{std::string(dds::view(m.header.frame_id)), std::string(dds::view(m.format)),
                         std::vector<std::uint8_t>(data.begin(), data.end())};
-              images_->add(i, dds::from_msg_time(m.header.stamp), std::move(img), ctx_.clock().now());
+              images_->add(i, dds::from_msg_time(m.header.stamp), std::move(img),
+                           ctx_.clock().now());
               drain(*images_);
             });
       }
     }
-    ctx.every(seconds_to_duration(p.tick_period_s), [this] {
-      if (images_) {
-        images_->tick(ctx_.clock().now());
-        drain(*images_);
-      } else {
-        tracks_->tick(ctx_.clock().now());
-        drain(*tracks_);
-      }
-    }, "silence check");
+    ctx.every(
+        seconds_to_duration(p.tick_period_s),
+        [this] {
+          if (images_) {
+            images_->tick(ctx_.clock().now());
+            drain(*images_);
+          } else {
+            tracks_->tick(ctx_.clock().now());
+            drain(*tracks_);
+          }
+        },
+        "silence check");
   }
 
  private:
@@ -160,8 +180,9 @@ class SyncComponent : public runtime::Component {
     ctx_.counter("sets") = static_cast<double>(st.sets_emitted);
     ctx_.counter("incomplete_sets") = static_cast<double>(st.incomplete_sets);
     for (const auto& s : st.streams) {
-      ctx_.counter(s.name + ".dropped") = static_cast<double>(s.dropped_queue_overflow + s.dropped_unmatched +
-                                                              s.rejected_out_of_order + s.dropped_late);
+      ctx_.counter(s.name + ".dropped") =
+          static_cast<double>(s.dropped_queue_overflow + s.dropped_unmatched +
+                              s.rejected_out_of_order + s.dropped_late);
     }
   }
 
@@ -176,45 +197,43 @@ class SyncComponent : public runtime::Component {
     for (std::size_t i = 0; i < silent.size(); ++i) dds::set_string(names[i], silent[i]);
   }
 
-  void publish(SyncedSet<Image>& set) {
-    dds::Sample<msg::FrameSet> s;
-    dds::fill_header(s->header, set.max_stamp, frame_pub_->next_seq(), "");
+  // One set on the wire: header stamped with the set's latest stamp, one entry per present
+  // message in configured camera order (fill_entry(camera index, message, entry)), the silent
+  // cameras and the spread.
+  template <class Msg, class Payload, class Entries, class Fill>
+  void publish_set(SyncedSet<Payload>& set, runtime::Publisher<Msg>& pub, Entries Msg::*entries,
+                   Fill&& fill_entry) {
+    dds::Sample<Msg> s;
+    dds::fill_header(s->header, set.max_stamp, pub.next_seq(), "");
     std::uint32_t present = 0;
     for (const auto& m : set.messages) present += m ? 1 : 0;
-    auto* frames = dds::resize_sequence(s->frames, present);
+    auto* out = dds::resize_sequence((*s).*entries, present);
     std::uint32_t k = 0;
     for (std::size_t i = 0; i < set.messages.size(); ++i) {
-      if (!set.messages[i]) continue;
-      auto& m = *set.messages[i];
-      dds::set_string(frames[k].camera, cameras_[i]);
-      dds::fill_header(frames[k].header, m.stamp, m.payload.frame_id);
-      dds::set_string(frames[k].format, m.payload.format);
-      dds::borrow_sequence(frames[k].data, std::span<const std::uint8_t>(m.payload.data));
-      ++k;
+      if (set.messages[i]) fill_entry(i, *set.messages[i], out[k++]);
     }
     fill_silent(set, s->silent_cameras);
     s->spread_s = to_seconds(set.spread());
-    frame_pub_->publish(*s);
+    pub.publish(*s);
+  }
+
+  void publish(SyncedSet<Image>& set) {
+    publish_set(set, *frame_pub_, &msg::FrameSet::frames,
+                [this](std::size_t i, const auto& m, auto& frame) {
+                  dds::set_string(frame.camera, cameras_[i]);
+                  dds::fill_header(frame.header, m.stamp, m.payload.frame_id);
+                  dds::set_string(frame.format, m.payload.format);
+                  dds::borrow_sequence(frame.data, std::span<const std::uint8_t>(m.payload.data));
+                });
   }
 
   // Each track set re-encoded as it was received (the codec is exact for decoded sets), with its
   // writer's seq.
   void publish(SyncedSet<feature_tracker::TrackSetData>& set) {
-    dds::Sample<msg::TrackFrameSet> s;
-    dds::fill_header(s->header, set.max_stamp, track_pub_->next_seq(), "");
-    std::uint32_t present = 0;
-    for (const auto& m : set.messages) present += m ? 1 : 0;
-    auto* sets = dds::resize_sequence(s->sets, present);
-    std::uint32_t k = 0;
-    for (std::size_t i = 0; i < set.messages.size(); ++i) {
-      if (!set.messages[i]) continue;
-      const auto& d = set.messages[i]->payload;
-      feature_tracker::to_msg(d, d.seq, sets[k]);
-      ++k;
-    }
-    fill_silent(set, s->silent_cameras);
-    s->spread_s = to_seconds(set.spread());
-    track_pub_->publish(*s);
+    publish_set(set, *track_pub_, &msg::TrackFrameSet::sets,
+                [](std::size_t, const auto& m, auto& entry) {
+                  feature_tracker::to_msg(m.payload, m.payload.seq, entry);
+                });
   }
 
   runtime::Context& ctx_;
