@@ -84,8 +84,9 @@ struct Scene {
   std::vector<UnifyCamera> cameras() const {
     return {UnifyCamera{true, B, &kCamera}, UnifyCamera{true, E, &kCamera}};
   }
-  UnifyStats unify() {
-    return unify_points(map, cameras(), views, kNow, UnifyOptions{.enabled = true}, 12);
+  UnifyStats unify(bool refit = false) {
+    return unify_points(map, cameras(), views, kNow, UnifyOptions{.enabled = true, .refit = refit},
+                        12);
   }
 };
 
@@ -97,7 +98,10 @@ std::vector<Eigen::Vector3d> wall_points(int n) {
   return out;
 }
 
-TEST(UnifyPoints, DuplicatesAreMergedIntoTheOlderPoint) {
+class UnifyDuplicates : public ::testing::TestWithParam<bool> {};
+
+TEST_P(UnifyDuplicates, AreMergedIntoTheOlderPoint) {
+  const bool refit = GetParam();
   Scene s;
   const auto xs = wall_points(25);
   std::vector<std::uint64_t> old_ids, new_ids;
@@ -111,7 +115,13 @@ TEST(UnifyPoints, DuplicatesAreMergedIntoTheOlderPoint) {
     new_ids.push_back(s.add(1, s.C, 70, s.E, Scene::kNow, xs[i], 200 + i, d, false));
   }
   ASSERT_EQ(s.map.size(), 50u);
-  const UnifyStats st = s.unify();
+  std::vector<Eigen::Vector3d> old_p;
+  std::vector<Eigen::Matrix3d> old_cov;
+  for (const std::uint64_t id : old_ids) {
+    old_p.push_back(s.map.find(id)->p_world);
+    old_cov.push_back(s.map.find(id)->covariance_m2);
+  }
+  const UnifyStats st = s.unify(refit);
   EXPECT_EQ(st.candidates, 25);
   EXPECT_EQ(st.rejected_fit, 0);
   EXPECT_EQ(st.merged, 25);
@@ -130,20 +140,33 @@ TEST(UnifyPoints, DuplicatesAreMergedIntoTheOlderPoint) {
     ASSERT_EQ(s.views.count(old_ids[i]), 1u);
     EXPECT_EQ(s.views.count(new_ids[i]), 0u);
     EXPECT_EQ(s.views[old_ids[i]].size(), 1u);
-    // Both histories, in frame order, and the joint position: better than either alone.
+    // Both histories, in frame order; the older position kept, or (refit) the joint one, more
+    // certain than either alone.
     ASSERT_EQ(kept->samples.size(), 4u);
+    if (refit) {
+      EXPECT_LT((kept->p_world - xs[i]).norm(), 0.03) << i;
+      EXPECT_NE(kept->p_world, old_p[i]) << i;
+      EXPECT_LT(kept->covariance_m2.trace(), old_cov[i].trace()) << i;
+    } else {
+      EXPECT_EQ(kept->p_world, old_p[i]) << i;
+      EXPECT_EQ(kept->covariance_m2, old_cov[i]) << i;
+    }
     EXPECT_EQ(kept->samples.front().frame, 0u);
     EXPECT_EQ(kept->samples.back().frame, Scene::kNow);
     EXPECT_EQ(kept->last_seen_frame, Scene::kNow);
-    EXPECT_LT((kept->p_world - xs[i]).norm(), 0.03) << i;
     EXPECT_STREQ(kept->last_decision, "merged");
     EXPECT_EQ(kept->point_class, PointClass::kStatic);
   }
   // A second pass finds nothing left to merge.
-  const UnifyStats again = s.unify();
+  const UnifyStats again = s.unify(refit);
   EXPECT_EQ(again.candidates, 0);
   EXPECT_EQ(again.merged, 0);
 }
+
+INSTANTIATE_TEST_SUITE_P(KeepOlderOrRefit, UnifyDuplicates, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& i) {
+                           return i.param ? "Refit" : "KeepOlder";
+                         });
 
 TEST(UnifyPoints, TheSameDescriptorAtAnotherDepthOnTheSameRayIsNotMerged) {
   Scene s;

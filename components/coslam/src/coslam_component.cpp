@@ -144,6 +144,10 @@ class CoSlamComponent : public runtime::Component {
     d.param_at<bool>(
         "unify", [](Params& p) -> bool& { return p.core.unify.enabled; }, "",
         "merge duplicate static map points (the original's checkUnify; issue 15)");
+    d.param_at<bool>(
+        "unify_refit", [](Params& p) -> bool& { return p.core.unify.refit; }, "",
+        "a merged point takes the joint re-triangulation of both histories (false: keeps the older "
+        "point's position)");
     d.ports([](const Options& o, runtime::PortSet& p) {
       if (o.track_sets()) {
         p.reads<msg::TrackFrameSet>("track_set", o.track_set, "sensor_stream",

@@ -184,7 +184,10 @@ UnifyStats unify_points(Map& map, std::span<const UnifyCamera> cameras,
       const std::uint64_t unseen = frame > p->last_seen_frame ? frame - p->last_seen_frame : 0;
       std::vector<CurrentView> moved;
       if (vq != views_by_point.end()) moved = std::move(vq->second);
-      map.merge(pr.old_id, pr.new_id, t.p_world, t.covariance_m2, max_samples);
+      // Copies: merge() writes the kept point's position.
+      const Eigen::Vector3d p_kept = options.refit ? t.p_world : p->p_world;
+      const Eigen::Matrix3d cov_kept = options.refit ? t.covariance_m2 : p->covariance_m2;
+      map.merge(pr.old_id, pr.new_id, p_kept, cov_kept, max_samples);
       views_by_point.erase(pr.new_id);
       p = map.find(pr.old_id);
       std::vector<CurrentView>& kept = views_by_point[pr.old_id];

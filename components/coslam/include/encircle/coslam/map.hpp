@@ -260,12 +260,20 @@ class Map {
 /// a candidate pair. The pair is merged only when one point fits all views of both: the two
 /// sample histories and their current views re-triangulated together, every view within
 /// χ²₂(1 − α) and the whole fit within χ²_{2n−3}(1 − α) (the original: every view within
-/// Mahalanobis² 1 at its pixel variance). The older id is kept (Map::merge).
+/// Mahalanobis² 1 at its pixel variance). The older id is kept (Map::merge), with the older
+/// position unless `refit`.
 struct UnifyOptions {
   bool enabled = false;      ///< off by default until measured on the closed loop (docs/results.md)
   int interval_frames = 10;  ///< run every this many frame sets (original: 50)
   int max_hamming = 50;      ///< descriptor bits of 256 the two points may differ by
   double ratio = 0.8;        ///< best / second-best descriptor distance, on both sides
+  /// The merged point's position and covariance: false keeps the older point's (the histories
+  /// and links are joined either way); true takes the joint re-triangulation of both histories.
+  /// The joint fit uses each sample's stored pose, which predates the bundle adjustments since,
+  /// so it averages an old and a newer frame into one over-confident point: on the closed loop
+  /// (2 robots, 140 s) refitting gave ATE 0.247 / 0.182 m on seeds 1 / 3 against 0.151 / 0.123 m
+  /// keeping the older point (docs/results.md, "Duplicate points merged").
+  bool refit = false;
   /// Throws InvalidArgument naming the field (scope "coslam.unify").
   void validate() const;
 };
