@@ -13,8 +13,9 @@
 
 namespace encircle::sim_camera {
 
-/// jpeg_quality, colour, noise_sigma_dn, exposure_time_s, timestamp_jitter_sigma_s, bound into
-/// the RendererOptions `renderer` returns.
+/// jpeg_quality, colour, noise_sigma_dn, exposure_time_s, max_blur_px, psf_sigma_px, the exposure
+/// drift (exposure_gain_amplitude, exposure_offset_amplitude_dn, exposure_period_s) and
+/// timestamp_jitter_sigma_s, bound into the RendererOptions `renderer` returns.
 template <class P>
 void declare_rendering(runtime::ParamDecl<P>& d, std::function<RendererOptions&(P&)> renderer) {
   d.template param_at<int>(
@@ -29,6 +30,23 @@ void declare_rendering(runtime::ParamDecl<P>& d, std::function<RendererOptions&(
   d.template param_at<double>(
       "exposure_time_s", [renderer](P& p) -> double& { return renderer(p).exposure_time_s; }, "s",
       "motion blur exposure (0: none)");
+  d.template param_at<double>(
+      "max_blur_px", [renderer](P& p) -> double& { return renderer(p).max_blur_px; }, "px",
+      "cap on the motion blur length");
+  d.template param_at<double>(
+      "psf_sigma_px", [renderer](P& p) -> double& { return renderer(p).psf_sigma_px; }, "px",
+      "optical (Gaussian) blur σ (0: none)");
+  d.template param_at<double>(
+      "exposure_gain_amplitude",
+      [renderer](P& p) -> double& { return renderer(p).exposure_gain_amplitude; }, "1",
+      "auto-exposure drift: gain(t) = 1 + a·sin(2πt/T + φ), a as a fraction (0: constant)");
+  d.template param_at<double>(
+      "exposure_offset_amplitude_dn",
+      [renderer](P& p) -> double& { return renderer(p).exposure_offset_amplitude_dn; },
+      "grey levels", "auto-exposure drift: offset(t) = b·sin(2πt/(1.618·T) + φ'), b (0: none)");
+  d.template param_at<double>(
+      "exposure_period_s", [renderer](P& p) -> double& { return renderer(p).exposure_period_s; },
+      "s", "T of the exposure drift");
   d.template param_at<double>(
       "timestamp_jitter_sigma_s",
       [renderer](P& p) -> double& { return renderer(p).timestamp_jitter_sigma_s; }, "s",
