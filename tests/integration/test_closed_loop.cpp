@@ -359,6 +359,72 @@ std::string wall_clock_three_robots() {
   return out.string();
 }
 
+// The base station down for 15 s (issue 13, "restarted: they resume"), on the wall clock over
+// loopback, the two-robot orbit: the fault plan SIGKILLs the base host (target estimator, metrics)
+// at 10 s and starts it again 15 s later. Every robot stops on the stale estimate and stays
+// stopped while the base is down; meanwhile the target drives on (0.9 m in 15 s), out of the
+// parked cameras' view in most runs — after 10 s it had left it in 2 of 5 runs and nothing moved
+// again. Now a robot that had tracked the target and hears the new estimator's NEVER_SEEN turns in
+// place toward where the target should be (orbit_controller search_timeout_s: RECOVERING,
+// target_search) until a camera sees it; then it orbits again.
+TEST(BaseOutage, AfterFifteenSecondsDownTheRobotsSearchForTheTargetAndResume) {
+  const fs::path faults = fs::path(::testing::TempDir()) / "kill_base.yaml";
+  std::ofstream(faults) << "hosts:\n  base: {kill_at: 10s, restart_after: 15s}\n";
+  const fs::path dir = fs::path(::testing::TempDir()) / "base_outage_run";
+  std::string text = read_file(kDeploy + "sim-two-robots.yaml");
+  const auto a = text.find("clock:\n"), b = text.find("hosts:\n");
+  ASSERT_TRUE(a != std::string::npos && b != std::string::npos && a < b);
+  text.replace(a, b - a, "clock:\n  mode: wall\n");
+  const fs::path manifest = fs::path(::testing::TempDir()) / "sim-two-robots-wall.yaml";
+  std::ofstream(manifest) << text;
+  const auto run = launch_observing(manifest.string(), dir, {"--faults", faults.string(), "--duration", "42"},
+                                    {"r1", "r2"});
+  ASSERT_TRUE(WIFEXITED(run.status) && WEXITSTATUS(run.status) == 0) << "launch exit status " << run.status;
+  const std::string launch_json = read_file((dir / "launch.json").string());
+  const double killed = process_event_time(launch_json, "base", "killed");
+  const double restarted = process_event_time(launch_json, "base", "restarted");
+  ASSERT_FALSE(std::isnan(killed)) << launch_json;
+  ASSERT_FALSE(std::isnan(restarted)) << launch_json;
+  EXPECT_NEAR(restarted - killed, 15.0, 0.5);
+  for (const std::string robot : {"r1", "r2"}) {
+    const auto& v = run.said.at(robot);
+    ASSERT_GT(v.size(), 300u) << robot;
+    int orbiting_before = 0, before = 0, searching = 0;
+    double first_search = 0, resumed = 0;
+    for (const auto& x : v) {
+      if (x.t > killed - 3.0 && x.t < killed) {
+        ++before;
+        if (x.mode_reason == "orbiting") ++orbiting_before;
+      }
+      // Down: stopped on the stale estimate, never searching (nothing says where to look yet).
+      if (x.t > killed + 1.0 && x.t < restarted) {
+        EXPECT_EQ(x.mode_reason, "target_stale") << robot << " at " << x.t - killed << " s from the kill";
+      }
+      if (x.t > restarted && x.mode_reason == "target_search") {
+        ++searching;
+        if (first_search == 0) first_search = x.t;
+      }
+      if (x.t > restarted && x.mode_reason == "orbiting" && resumed == 0) resumed = x.t;
+    }
+    EXPECT_GT(orbiting_before, before * 9 / 10) << robot << ": " << orbiting_before << " of " << before;
+    ASSERT_GT(resumed, 0) << robot << " never orbited again after the restart (" << searching
+                          << " search steps)";
+    std::cout << robot << ": " << searching << " search steps"
+              << (first_search > 0 ? " from " + std::to_string(first_search - restarted) + " s after the restart" : "")
+              << ", orbiting again " << resumed - restarted << " s after the restart\n";
+    EXPECT_LT(resumed - restarted, 12.0) << robot;  // a new process, discovery, the search, acquisition
+    // From then on it keeps orbiting (the target in view, tracked).
+    int late = 0, orbiting_late = 0;
+    for (const auto& x : v) {
+      if (x.t < resumed + 3.0) continue;
+      ++late;
+      if (x.mode_reason == "orbiting") ++orbiting_late;
+    }
+    EXPECT_GT(late, 40) << robot;
+    EXPECT_GT(orbiting_late, late * 9 / 10) << robot << ": " << orbiting_late << " of " << late;
+  }
+}
+
 // Kill and rejoin (issue 13), on the wall clock with the reference source, over loopback: the
 // fault plan SIGKILLs r3's host (its orbit controller) at 12 s and starts it again 6 s later;
 // the launcher does not end the run for it. r1 and r2 notice from r3's silence on

@@ -231,9 +231,14 @@ TEST(OrbitControllerStop, NaNTargetStops) {
 }
 
 TEST(OrbitControllerStop, NeverSeenOrMissingTargetStops) {
-  expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.target->state = TargetTrack::kNeverSeen; }),
-                 OrbitReason::kTargetNeverSeen);
+  OrbitController c;
+  expect_stopped(c.step(on_axis(2.5, at(1.0), TargetTrack::kNeverSeen), at(1.0)), OrbitReason::kTargetNeverSeen);
   expect_stopped(after_driving([](OrbitInputs& in, Time&) { in.target.reset(); }), OrbitReason::kNoTarget);
+  // NEVER_SEEN after the target was tracked: the estimator restarted; the robot searches in place
+  // (OrbitControllerSearch), v = 0 at once.
+  const auto search = after_driving([](OrbitInputs& in, Time&) { in.target->state = TargetTrack::kNeverSeen; });
+  EXPECT_EQ(search.reason, OrbitReason::kTargetSearch) << search.detail;
+  EXPECT_EQ(search.v_mps, 0.0);
 }
 
 TEST(OrbitControllerStop, ResumesFromRestAfterAStop) {
@@ -832,6 +837,88 @@ TEST(OrbitControllerPace, NoDroppedRobotNoPaceAndTheRobotBehindNeverOutrunsItsNe
   }
 }
 
+// ---- the search after a restarted estimator (search_timeout_s) ----
+// The target tracked at the origin moving +x at 0.06 m/s until 10 s; then the base is down (no new
+// estimate: the old one goes stale) until 20 s; from 21 s a new estimator says NEVER_SEEN.
+OrbitInputs tracked_then(double t, TargetTrack state) {
+  OrbitInputs in = on_axis(d_hat(), at(t), state);
+  if (state == TargetTrack::kTracking) in.target->velocity_world_mps = {0.06, 0.0};
+  return in;
+}
+
+TEST(OrbitControllerSearch, AfterTheEstimatorRestartsTheRobotTurnsInPlaceTowardThePrediction) {
+  OrbitController c;
+  EXPECT_EQ(c.step(tracked_then(10.0, TargetTrack::kTracking), at(10.0)).mode, OrbitMode::kOrbiting);
+  // The base down: the 10 s estimate goes stale; the robot stops and stays stopped.
+  for (const double t : {10.3, 15.0, 20.9}) {
+    OrbitInputs in = tracked_then(10.0, TargetTrack::kTracking);
+    in.own->stamp = at(t);
+    const auto cmd = c.step(in, at(t));
+    EXPECT_EQ(cmd.mode, OrbitMode::kStopped) << t;
+    EXPECT_EQ(cmd.reason, OrbitReason::kTargetStale) << t;
+  }
+  // The new estimator, NEVER_SEEN, fresh: search. Predicted: (0.06·11, 0) = (0.66, 0); the robot at
+  // (0, −d̂) heading +x has its camera (90° left) on the origin, so it must turn right (clockwise)
+  // by atan(0.66/d̂) = 18.97° to bring the prediction onto the optical axis; v = 0.
+  const auto cmd = c.step(tracked_then(21.0, TargetTrack::kNeverSeen), at(21.0));
+  EXPECT_EQ(cmd.mode, OrbitMode::kRecovering);
+  EXPECT_EQ(cmd.reason, OrbitReason::kTargetSearch);
+  EXPECT_STREQ(to_string(cmd.reason), "target_search");
+  EXPECT_NEAR(cmd.diag.target_world_m.x(), 0.66, kTol);
+  EXPECT_NEAR(cmd.diag.target_world_m.y(), 0.0, kTol);
+  EXPECT_NEAR(cmd.diag.yaw_error_rad, -std::atan(0.66 / d_hat()), kTol);
+  EXPECT_LT(cmd.omega_rad_s, -0.1);  // clockwise
+  EXPECT_EQ(cmd.v_mps, 0.0);
+  EXPECT_TRUE(contains(cmd.detail, "turning toward (0.66, 0.00)")) << cmd.detail;
+  // Turned onto it: ω = 0 (P only: 2 · error); the prediction is made once, when the search starts.
+  OrbitInputs turned = tracked_then(21.05, TargetTrack::kNeverSeen);
+  turned.own->pose.yaw_rad = -std::atan(0.66 / d_hat());
+  const auto aligned = c.step(turned, at(21.05));
+  EXPECT_NEAR(aligned.diag.target_world_m.x(), 0.66, kTol);
+  EXPECT_NEAR(aligned.omega_rad_s, 0.0, 1e-9);
+  EXPECT_EQ(aligned.v_mps, 0.0);
+  // Not seen there within search_point_s (3 s): it sweeps, counter-clockwise at 0.5 rad/s.
+  turned.own->stamp = turned.target->stamp = at(24.1);
+  const auto sweep = c.step(turned, at(24.1));
+  EXPECT_EQ(sweep.reason, OrbitReason::kTargetSearch);
+  EXPECT_NEAR(sweep.omega_rad_s, 0.5, kTol);
+  EXPECT_EQ(sweep.v_mps, 0.0);
+  EXPECT_TRUE(contains(sweep.detail, "sweeping at 0.50 rad/s")) << sweep.detail;
+  // Seen again: orbiting as before; a later search starts afresh (points first).
+  EXPECT_EQ(c.step(tracked_then(24.2, TargetTrack::kTracking), at(24.2)).mode, OrbitMode::kOrbiting);
+  const auto again = c.step(tracked_then(24.3, TargetTrack::kNeverSeen), at(24.3));
+  EXPECT_EQ(again.reason, OrbitReason::kTargetSearch);
+  EXPECT_FALSE(contains(again.detail, "sweeping")) << again.detail;
+}
+
+TEST(OrbitControllerSearch, TheSearchIsBoundedAndNeedsATrackedTargetAndAFreshEstimate) {
+  // Never tracked (start-up): NEVER_SEEN stops, as in seed 000.
+  OrbitController fresh;
+  EXPECT_EQ(fresh.step(tracked_then(5.0, TargetTrack::kNeverSeen), at(5.0)).reason, OrbitReason::kTargetNeverSeen);
+  // Tracked until 10 s: a NEVER_SEEN 29.9 s later is still searched, 30.1 s later it is not.
+  OrbitController c;
+  c.step(tracked_then(10.0, TargetTrack::kTracking), at(10.0));
+  EXPECT_EQ(c.step(tracked_then(39.9, TargetTrack::kNeverSeen), at(39.9)).reason, OrbitReason::kTargetSearch);
+  const auto over = c.step(tracked_then(40.1, TargetTrack::kNeverSeen), at(40.1));
+  EXPECT_EQ(over.mode, OrbitMode::kStopped);
+  EXPECT_EQ(over.reason, OrbitReason::kTargetNeverSeen);
+  EXPECT_TRUE(contains(over.detail, "the search ended 30.1 s after it was last tracked")) << over.detail;
+  // A stale NEVER_SEEN is not a restarted estimator: stopped.
+  OrbitController d;
+  d.step(tracked_then(10.0, TargetTrack::kTracking), at(10.0));
+  OrbitInputs stale = tracked_then(10.5, TargetTrack::kNeverSeen);
+  stale.own->stamp = at(11.0);
+  EXPECT_EQ(d.step(stale, at(11.0)).reason, OrbitReason::kTargetNeverSeen);
+  // search_timeout_s 0: never searches; reset() forgets the tracked target.
+  OrbitOptions off;
+  off.search_timeout_s = 0.0;
+  OrbitController e(off);
+  e.step(tracked_then(10.0, TargetTrack::kTracking), at(10.0));
+  EXPECT_EQ(e.step(tracked_then(10.1, TargetTrack::kNeverSeen), at(10.1)).reason, OrbitReason::kTargetNeverSeen);
+  c.reset();
+  EXPECT_EQ(c.step(tracked_then(41.0, TargetTrack::kNeverSeen), at(41.0)).reason, OrbitReason::kTargetNeverSeen);
+}
+
 TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
   OrbitOptions o;
   o.neighbour_timeout_s = 0.0;
@@ -840,6 +927,7 @@ TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
   o.backup_speed_mps = 0.6;
   o.backup_margin_m = -0.1;
   o.pass_return_m = -0.05;
+  o.search_timeout_s = -1.0;
   try {
     o.validate();
     FAIL() << "no throw";
@@ -851,6 +939,7 @@ TEST(OrbitOptions, TheDropoutOptionsAreChecked) {
     EXPECT_TRUE(contains(what, "orbit_controller.backup_speed_mps = 0.6: must be <= max_speed_mps")) << what;
     EXPECT_TRUE(contains(what, "orbit_controller.backup_margin_m = -0.1: must be >= 0")) << what;
     EXPECT_TRUE(contains(what, "orbit_controller.pass_return_m = -0.05: must be >= 0")) << what;
+    EXPECT_TRUE(contains(what, "orbit_controller.search_timeout_s = -1: must be >= 0")) << what;
   }
   OrbitOptions slow;
   slow.pass_speed_mps = 0.25;  // below the nominal 0.3

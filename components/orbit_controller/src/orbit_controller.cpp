@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "encircle/core/check.hpp"
 #include "encircle/orbit_controller/keep_off.hpp"
@@ -32,6 +33,7 @@ const char* to_string(OrbitReason r) {
     case OrbitReason::kTargetNotFinite: return "target_not_finite";
     case OrbitReason::kTargetStale: return "target_stale";
     case OrbitReason::kTargetFromFuture: return "target_from_future";
+    case OrbitReason::kTargetSearch: return "target_search";
   }
   return "?";
 }
@@ -88,6 +90,9 @@ void OrbitOptions::validate() const {
   c.ge("pass_speed_mps", pass_speed_mps, bound(nominal_speed_mps, "nominal_speed_mps"))
       .le("pass_speed_mps + speed_adjust_mps", pass_speed_mps + speed_adjust_mps, bound(max_speed_mps, "max_speed_mps"));
   c.ge("pass_return_m", pass_return_m, 0.0).finite("pass_return_m", pass_return_m);
+  c.ge("search_timeout_s", search_timeout_s, 0.0).finite("search_timeout_s", search_timeout_s);
+  c.ge("search_point_s", search_point_s, 0.0).finite("search_point_s", search_point_s);
+  c.gt("search_sweep_rad_s", search_sweep_rad_s, 0.0).finite("search_sweep_rad_s", search_sweep_rad_s);
   c.ge("obstacle_max_inside_m", obstacle_max_inside_m, 0.0).finite("obstacle_max_inside_m", obstacle_max_inside_m);
   c.require(self_name.empty() || self_name != neighbour_name, "neighbour_name", "must not be self_name",
             "both are \"" + neighbour_name + "\"");
@@ -137,6 +142,8 @@ void OrbitController::reset() {
   backing_from_.clear();
   was_backing_ = false;
   aligning_ = false;
+  last_tracked_.reset();
+  search_since_.reset();
 }
 
 bool OrbitController::pose_fresh(const StampedPose2D& sp, Time now) const {
@@ -188,6 +195,60 @@ void OrbitController::update_team(const OrbitInputs& inputs, Time now, TeamDiagn
     }
     if (obstacle) team.obstacles.push_back(name);
   }
+}
+
+OrbitCommand OrbitController::search(const geometry::Pose2D& own, Time now, double dt_s,
+                                     std::optional<Time> searching_since, OrbitDiagnostics diag) {
+  if (!searching_since) {  // a new search: predict once, from the last tracked estimate to now
+    searching_since = now;
+    search_point_m = last_tracked_->position_m + to_seconds(now - last_tracked_->stamp) * last_tracked_->velocity_mps;
+  }
+  search_since_ = searching_since;
+  const double since_s = to_seconds(now - last_tracked_->stamp);
+  const double searching_s = to_seconds(now - *searching_since);
+  const bool sweeping = searching_s > options_.search_point_s;
+  const Eigen::Vector2d predicted = search_point_m;
+  // The yaw that puts the predicted position on the optical axis (camera at its mount offset).
+  const double c = std::cos(own.yaw_rad), s = std::sin(own.yaw_rad);
+  const Eigen::Vector2d camera_m(own.x_m + c * options_.mount.forward_m - s * options_.mount.left_m,
+                                 own.y_m + s * options_.mount.forward_m + c * options_.mount.left_m);
+  const Eigen::Vector2d to_target = predicted - camera_m;
+  diag.target_world_m = predicted;
+  diag.distance_planar_m = to_target.norm();
+  diag.theta_target_rad = std::atan2(to_target.y(), to_target.x());
+  diag.theta_desired_rad = wrap_angle(diag.theta_target_rad - options_.mount.yaw_offset_rad);
+  diag.yaw_error_rad = angle_diff(diag.theta_desired_rad, own.yaw_rad);
+  // In place: P only (as when turning on the spot to back up), the angular limits as orbiting.
+  yaw_pid_.reset();
+  speed_pid_.reset();
+  diag.yaw_pid = yaw_pid_.update(diag.yaw_error_rad, dt_s);
+  double omega = sweeping ? options_.search_sweep_rad_s : diag.yaw_pid.output;
+  if (options_.max_angular_accel_rad_s2 > 0.0 && dt_s > 0.0) {
+    const double step_rad_s = options_.max_angular_accel_rad_s2 * dt_s;
+    omega = std::clamp(omega, omega_command_rad_s_ - step_rad_s, omega_command_rad_s_ + step_rad_s);
+  }
+  omega = std::clamp(omega, -options_.max_omega_rad_s, options_.max_omega_rad_s);
+  v_command_mps_ = 0.0;
+  omega_command_rad_s_ = omega;
+  OrbitCommand cmd;
+  cmd.v_mps = 0.0;
+  cmd.omega_rad_s = omega;
+  cmd.mode = OrbitMode::kRecovering;
+  cmd.reason = OrbitReason::kTargetSearch;
+  cmd.detail =
+      sweeping
+          ? fmt::format("searching: the target estimator restarted and has not seen the target; not at ({:.2f}, "
+                        "{:.2f}) after {:.1f} s: sweeping at {:.2f} rad/s ({:.1f} s since last tracked; the search "
+                        "ends at {:.1f} s)",
+                        predicted.x(), predicted.y(), options_.search_point_s, options_.search_sweep_rad_s, since_s,
+                        options_.search_timeout_s)
+          : fmt::format("searching: the target estimator restarted and has not seen the target; turning toward "
+                        "({:.2f}, {:.2f}), its last tracked position moved on to then (yaw error {:.1f} deg; {:.1f} s "
+                        "since last tracked; the search ends at {:.1f} s)",
+                        predicted.x(), predicted.y(), rad_to_deg(diag.yaw_error_rad), since_s,
+                        options_.search_timeout_s);
+  cmd.diag = std::move(diag);
+  return cmd;
 }
 
 OrbitCommand OrbitController::stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag) {
@@ -358,6 +419,7 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
     }
   }
   previous_now_ = now;
+  const std::optional<Time> searching_since = std::exchange(search_since_, std::nullopt);  // kept by search()
   update_team(inputs, now, diag.team);
 
   // ---- freshness: STOP on anything missing, non-finite or stale ----
@@ -382,6 +444,19 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
   if (!inputs.target) return stop(OrbitReason::kNoTarget, "no target estimate received", diag);
   const TargetObservation& target = *inputs.target;
   if (target.state == TargetTrack::kNeverSeen) {
+    // A fresh NEVER_SEEN after the target had been tracked: the estimator restarted. Search for it
+    // (OrbitOptions::search_timeout_s), bounded in time; a stale one stops the robot below.
+    const double age_s = to_seconds(now - target.stamp);
+    const bool fresh = age_s <= options_.target_deadline_s && age_s >= -options_.future_tolerance_s;
+    if (last_tracked_ && fresh && options_.search_timeout_s > 0.0) {
+      const double since_s = to_seconds(now - last_tracked_->stamp);
+      if (since_s <= options_.search_timeout_s) return search(own, now, dt_s, searching_since, diag);
+      return stop(OrbitReason::kTargetNeverSeen,
+                  fmt::format("the target estimator has not seen the target since it restarted; the search "
+                              "ended {:.1f} s after it was last tracked (search_timeout_s {:.1f} s)",
+                              since_s, options_.search_timeout_s),
+                  diag);
+    }
     return stop(OrbitReason::kTargetNeverSeen, "the target estimator has not seen the target yet", diag);
   }
   if (!target.position_world_m.allFinite()) {
@@ -404,6 +479,11 @@ OrbitCommand OrbitController::step(const OrbitInputs& inputs, Time now) {
                 diag);
   }
   const bool recovering = target.state == TargetTrack::kLost;
+  if (target.state == TargetTrack::kTracking)
+    last_tracked_ = Tracked{target.position_world_m, target.velocity_world_mps.allFinite()
+                                                         ? target.velocity_world_mps
+                                                         : Eigen::Vector2d::Zero().eval(),
+                            target.stamp};
 
   // ---- seed 000 §III-B.1-2: desired yaw ----
   const double c = std::cos(own.yaw_rad), s = std::sin(own.yaw_rad);

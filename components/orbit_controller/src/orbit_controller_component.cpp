@@ -116,6 +116,13 @@ class OrbitControllerComponent : public runtime::Component {
             "brake to stop this far (centre to centre) from any robot in the path");
     d.param("pass_speed_mps", &Params::core, &OrbitOptions::pass_speed_mps, "m/s", "with a dropped robot about: nominal speed while passing it or outside d̂_T by more than pass_return_m");
     d.param("pass_return_m", &Params::core, &OrbitOptions::pass_return_m, "m", "outside d̂_T by more than this with a dropped robot about: pass_speed_mps");
+    d.param("search_timeout_s", &Params::core, &OrbitOptions::search_timeout_s, "s",
+            "after the estimator restarted: turn toward the predicted target for up to this long after it was last "
+            "tracked (0: never)");
+    d.param("search_point_s", &Params::core, &OrbitOptions::search_point_s, "s",
+            "searching: point the camera at the predicted target this long, then sweep");
+    d.param("search_sweep_rad_s", &Params::core, &OrbitOptions::search_sweep_rad_s, "rad/s",
+            "searching: turn in place at this rate after search_point_s");
     d.param("backup_speed_mps", &Params::core, &OrbitOptions::backup_speed_mps, "m/s",
             "back up at this speed when an obstacle blocks the way and a pass outside cannot clear it");
     d.param_at<double>("yaw_kp", [](Params& p) -> double& { return p.core.yaw_pid.kp; }, "1/s", "yaw PID P").validated_as("yaw_pid.kp");
@@ -171,6 +178,7 @@ class OrbitControllerComponent : public runtime::Component {
     ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
       TargetObservation t;
       t.position_world_m = {m.position.x, m.position.y};
+      t.velocity_world_mps = {m.velocity.x, m.velocity.y};
       t.height_m = m.height_m;
       t.state = static_cast<TargetTrack>(m.state);
       t.stamp = dds::from_msg_time(m.header.stamp);

@@ -85,6 +85,9 @@ struct TargetObservation {
   double height_m = std::numeric_limits<double>::quiet_NaN();  ///< estimated height (NaN: unknown)
   TargetTrack state = TargetTrack::kNeverSeen;
   Time stamp;  ///< when the estimate was produced (its header stamp), not when the target was last seen
+  /// The estimator's velocity on the floor plane (m/s; zero when it has none): the search after a
+  /// restarted estimator (OrbitOptions::search_timeout_s) points the camera where it predicts.
+  Eigen::Vector2d velocity_world_mps = Eigen::Vector2d::Zero();
 };
 
 /// Controller mode.
@@ -220,6 +223,22 @@ struct OrbitOptions {
   /// pass_speed_mps + speed_adjust_mps ≤ max_speed_mps.
   double pass_speed_mps = 0.4;
   double pass_return_m = 0.05;
+  // ---- search after a restarted estimator (issue 13; not in seed 000) ----
+  /// The base station (its target estimator) killed and restarted: meanwhile the stale estimate
+  /// stops every robot (target_deadline_s) and the target drives on; the new estimator says
+  /// NEVER_SEEN until a camera sees it again — after a 10 s outage it had left the parked cameras'
+  /// view in 2 of 5 runs and nothing moved again. A robot that had tracked the target, receiving
+  /// fresh NEVER_SEEN estimates, searches instead of standing still: it turns in place (v = 0: it
+  /// cannot drive into anything) until the camera's optical axis points at the target's last
+  /// tracked position moved on at its last estimated velocity for the time from then to the
+  /// search's start (RECOVERING, reason target_search); after search_point_s without the target it
+  /// sweeps, turning in place at search_sweep_rad_s (counter-clockwise), so the camera looks all
+  /// round (the velocity is wrong when the target turned a corner meanwhile). Bounded: only within
+  /// this long of the last tracked estimate; later it stays STOPPED (target_never_seen). 0: never
+  /// search (seed 000's behaviour).
+  double search_timeout_s = 30.0;
+  double search_point_s = 3.0;
+  double search_sweep_rad_s = 0.5;  ///< clamped to max_omega_rad_s
   // ---- freshness ----
   double pose_deadline_s = 0.5;                   ///< own pose older than this: STOP
   /// Target estimate older than this: STOP. 0.25 s (was 1.0 s): the base station killed, every
@@ -263,6 +282,7 @@ enum class OrbitReason : std::uint8_t {
   kTargetNotFinite,     ///< STOPPED: target position NaN/inf
   kTargetStale,         ///< STOPPED: target estimate older than target_deadline_s
   kTargetFromFuture,    ///< STOPPED: target estimate stamped ahead of now
+  kTargetSearch,        ///< RECOVERING: turning in place toward where the target should be (search_timeout_s)
 };
 /// "orbiting", "target_lost", "no_own_pose", ...
 const char* to_string(OrbitReason r);
@@ -358,6 +378,9 @@ class OrbitController {
   };
 
   OrbitCommand stop(OrbitReason reason, std::string detail, OrbitDiagnostics diag);
+  /// The search (OrbitOptions::search_timeout_s): turn in place toward the predicted position.
+  OrbitCommand search(const geometry::Pose2D& own, Time now, double dt_s, std::optional<Time> searching_since,
+                      OrbitDiagnostics diag);
   void update_team(const OrbitInputs& inputs, Time now, TeamDiagnostics& team);
   void choose_neighbour(const OrbitInputs& inputs, const geometry::Pose2D& own, Time now,
                         OrbitDiagnostics& diag);
@@ -381,6 +404,15 @@ class OrbitController {
   std::string backing_from_;  ///< obstacle this robot is backing away from ("" none)
   bool was_backing_ = false;  ///< the previous step backed up (away from an obstacle or with a neighbour)
   bool aligning_ = false;     ///< turning on the spot after a change of direction
+  /// The last TRACKING estimate used (for the search after a restarted estimator).
+  struct Tracked {
+    Eigen::Vector2d position_m;
+    Eigen::Vector2d velocity_mps;
+    Time stamp;
+  };
+  std::optional<Tracked> last_tracked_;
+  std::optional<Time> search_since_;         ///< the current search's first step
+  Eigen::Vector2d search_point_m = Eigen::Vector2d::Zero();  ///< where it predicted the target then
 };
 
 }  // namespace encircle::orbit_controller
