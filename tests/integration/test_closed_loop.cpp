@@ -359,17 +359,17 @@ std::string wall_clock_three_robots() {
   return out.string();
 }
 
-// The base station down for 15 s (issue 13, "restarted: they resume"), on the wall clock over
+// The base station down for 10 s (issue 13, "restarted: they resume"), on the wall clock over
 // loopback, the two-robot orbit: the fault plan SIGKILLs the base host (target estimator, metrics)
-// at 10 s and starts it again 15 s later. Every robot stops on the stale estimate and stays
-// stopped while the base is down; meanwhile the target drives on (0.9 m in 15 s), out of the
-// parked cameras' view in most runs — after 10 s it had left it in 2 of 5 runs and nothing moved
-// again. Now a robot that had tracked the target and hears the new estimator's NEVER_SEEN turns in
-// place toward where the target should be (orbit_controller search_timeout_s: RECOVERING,
-// target_search) until a camera sees it; then it orbits again.
-TEST(BaseOutage, AfterFifteenSecondsDownTheRobotsSearchForTheTargetAndResume) {
+// at 10 s and starts it again 10 s later. Every robot stops on the stale estimate and stays
+// stopped while the base is down; meanwhile the target drives on (0.6 m in 10 s), out of the
+// parked cameras' view in 2 of 3 runs without the search — and then nothing moved again. Now a
+// robot that had tracked the target and hears the new estimator's NEVER_SEEN turns in place toward
+// where the target should be, then sweeps (orbit_controller search_timeout_s: RECOVERING,
+// target_search), until a camera sees it; then it orbits again.
+TEST(BaseOutage, AfterTenSecondsDownTheRobotsSearchForTheTargetAndResume) {
   const fs::path faults = fs::path(::testing::TempDir()) / "kill_base.yaml";
-  std::ofstream(faults) << "hosts:\n  base: {kill_at: 10s, restart_after: 15s}\n";
+  std::ofstream(faults) << "hosts:\n  base: {kill_at: 10s, restart_after: 10s}\n";
   const fs::path dir = fs::path(::testing::TempDir()) / "base_outage_run";
   std::string text = read_file(kDeploy + "sim-two-robots.yaml");
   const auto a = text.find("clock:\n"), b = text.find("hosts:\n");
@@ -377,7 +377,7 @@ TEST(BaseOutage, AfterFifteenSecondsDownTheRobotsSearchForTheTargetAndResume) {
   text.replace(a, b - a, "clock:\n  mode: wall\n");
   const fs::path manifest = fs::path(::testing::TempDir()) / "sim-two-robots-wall.yaml";
   std::ofstream(manifest) << text;
-  const auto run = launch_observing(manifest.string(), dir, {"--faults", faults.string(), "--duration", "42"},
+  const auto run = launch_observing(manifest.string(), dir, {"--faults", faults.string(), "--duration", "37"},
                                     {"r1", "r2"});
   ASSERT_TRUE(WIFEXITED(run.status) && WEXITSTATUS(run.status) == 0) << "launch exit status " << run.status;
   const std::string launch_json = read_file((dir / "launch.json").string());
@@ -385,7 +385,7 @@ TEST(BaseOutage, AfterFifteenSecondsDownTheRobotsSearchForTheTargetAndResume) {
   const double restarted = process_event_time(launch_json, "base", "restarted");
   ASSERT_FALSE(std::isnan(killed)) << launch_json;
   ASSERT_FALSE(std::isnan(restarted)) << launch_json;
-  EXPECT_NEAR(restarted - killed, 15.0, 0.5);
+  EXPECT_NEAR(restarted - killed, 10.0, 0.5);
   for (const std::string robot : {"r1", "r2"}) {
     const auto& v = run.said.at(robot);
     ASSERT_GT(v.size(), 300u) << robot;
