@@ -13,8 +13,10 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include <signal.h>
@@ -287,6 +289,7 @@ struct Said {
   std::string mode_reason;
   std::string neighbour;
   std::vector<std::string> dropped;
+  double v_mps = 0;  ///< the command sent
   bool has(const std::string& r) const { return std::find(dropped.begin(), dropped.end(), r) != dropped.end(); }
 };
 
@@ -324,6 +327,7 @@ ObservedLaunch launch_observing(const std::string& manifest, const fs::path& dir
           Said x{dds::from_msg_time(smp.data.header.stamp).seconds(), std::string(dds::view(smp.data.reason)),
                  std::string(dds::view(smp.data.neighbour)), {}};
           for (const char* d : dds::as_span(smp.data.dropped)) x.dropped.emplace_back(dds::view(d));
+          x.v_mps = smp.data.v_mps;
           out.said[robot].push_back(std::move(x));
         }
       }
@@ -359,25 +363,70 @@ std::string wall_clock_three_robots() {
   return out.string();
 }
 
-// The base station down for 10 s (issue 13, "restarted: they resume"), on the wall clock over
-// loopback, the two-robot orbit: the fault plan SIGKILLs the base host (target estimator, metrics)
-// at 10 s and starts it again 10 s later. Every robot stops on the stale estimate and stays
-// stopped while the base is down; meanwhile the target drives on (0.6 m in 10 s), out of the
-// parked cameras' view in 2 of 3 runs without the search — and then nothing moved again. Now a
-// robot that had tracked the target and hears the new estimator's NEVER_SEEN turns in place toward
-// where the target should be, then sweeps (orbit_controller search_timeout_s: RECOVERING,
-// target_search), until a camera sees it; then it orbits again.
-TEST(BaseOutage, AfterTenSecondsDownTheRobotsSearchForTheTargetAndResume) {
-  const fs::path faults = fs::path(::testing::TempDir()) / "kill_base.yaml";
-  std::ofstream(faults) << "hosts:\n  base: {kill_at: 10s, restart_after: 10s}\n";
+/// metrics.csv as numbers: the header's column names and one row per sample.
+struct Csv {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  std::size_t col(const std::string& name) const {
+    const auto it = std::find(columns.begin(), columns.end(), name);
+    if (it == columns.end()) throw std::runtime_error("metrics.csv has no column " + name);
+    return static_cast<std::size_t>(it - columns.begin());
+  }
+};
+Csv read_csv(const std::string& path) {
+  std::ifstream in(path);
+  Csv out;
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    std::string c;
+    while (std::getline(ss, c, ',')) v.push_back(c);
+    return v;
+  };
+  if (!std::getline(in, line)) throw std::runtime_error("no header in " + path);
+  out.columns = split(line);
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    for (const auto& c : split(line)) row.push_back(c.empty() ? std::nan("") : std::atof(c.c_str()));
+    row.resize(out.columns.size(), std::nan(""));
+    out.rows.push_back(std::move(row));
+  }
+  return out;
+}
+
+// The base station down for 20 s with the target out of view when it comes back (issue 13,
+// "restarted: they resume"), on the wall clock over loopback: the two-robot orbit with the robots
+// starting west of the target (world_sim initial_poses), so that at the kill (about 12 s of
+// simulated time) both stand south of it while it drives on east along the rectangle's long
+// side, past their cameras and 1.9-2.7 m from them (it never comes near the parked robots, whose
+// cameras it then fills: the old 10 s test flaked there). metrics runs on the sim host, so
+// metrics.csv covers the whole run. Measured (load 7): at the restart no camera sees the target
+// (yaw errors 32-38 deg, half the field of view is 26.5), and with search_timeout_s=0 neither robot
+// moved again (target_never_seen to the end). With the search, a robot that had tracked the target
+// and hears the new estimator's fresh NEVER_SEEN turns in place toward its last tracked position
+// moved on at its estimated velocity, then sweeps (RECOVERING, target_search), until the cameras
+// see it; then it orbits again. Asserted: what the search guarantees (only after the restart, never
+// a drive: v = 0 and the base does not move while searching) and that it finds the target.
+TEST(BaseOutage, TheTargetOutOfViewAfterTheRestartTheRobotsSearchInPlaceAndResume) {
+  const fs::path faults = fs::path(::testing::TempDir()) / "kill_base_20s.yaml";
+  std::ofstream(faults) << "hosts:\n  base: {kill_at: 14s, restart_after: 20s}\n";
   const fs::path dir = fs::path(::testing::TempDir()) / "base_outage_run";
   std::string text = read_file(kDeploy + "sim-two-robots.yaml");
   const auto a = text.find("clock:\n"), b = text.find("hosts:\n");
   ASSERT_TRUE(a != std::string::npos && b != std::string::npos && a < b);
   text.replace(a, b - a, "clock:\n  mode: wall\n");
-  const fs::path manifest = fs::path(::testing::TempDir()) / "sim-two-robots-wall.yaml";
+  const auto m0 = text.find("      - type: metrics\n"), m1 = text.find("  r1:\n"), seed = text.find("          seed: 1\n");
+  ASSERT_TRUE(m0 != std::string::npos && m1 != std::string::npos && m0 < m1 && seed < m0);
+  const std::string metrics_block = text.substr(m0, m1 - m0);
+  text.erase(m0, m1 - m0);
+  text.insert(text.find("  base:\n"), metrics_block);
+  // d̂_T = 1.92 m at bearings 165° and 195° from the target's start, cameras (90° left) on it.
+  text.insert(seed + std::string("          seed: 1\n").size(),
+              "          initial_poses: [[-1.855, 0.497, -105], [-1.855, -0.497, -75]]\n");
+  const fs::path manifest = fs::path(::testing::TempDir()) / "sim-two-robots-wall-base-outage.yaml";
   std::ofstream(manifest) << text;
-  const auto run = launch_observing(manifest.string(), dir, {"--faults", faults.string(), "--duration", "37"},
+  const auto run = launch_observing(manifest.string(), dir, {"--faults", faults.string(), "--duration", "50"},
                                     {"r1", "r2"});
   ASSERT_TRUE(WIFEXITED(run.status) && WEXITSTATUS(run.status) == 0) << "launch exit status " << run.status;
   const std::string launch_json = read_file((dir / "launch.json").string());
@@ -385,10 +434,23 @@ TEST(BaseOutage, AfterTenSecondsDownTheRobotsSearchForTheTargetAndResume) {
   const double restarted = process_event_time(launch_json, "base", "restarted");
   ASSERT_FALSE(std::isnan(killed)) << launch_json;
   ASSERT_FALSE(std::isnan(restarted)) << launch_json;
-  EXPECT_NEAR(restarted - killed, 10.0, 0.5);
+  EXPECT_NEAR(restarted - killed, 20.0, 0.5);
+
+  // The ground truth (metrics on the sim host; wall clock: time_s is Unix time).
+  const Csv csv = read_csv((dir / "metrics.csv").string());
+  const std::size_t t_c = csv.col("time_s"), seeing_c = csv.col("cameras_seeing_target");
+  ASSERT_GT(csv.rows.size(), 500u);
+  ASSERT_GT(csv.rows.back()[t_c], restarted + 10.0) << "metrics ended too soon after the restart";
+  // The scenario: when the base comes back, fewer than two cameras see the target, so the new
+  // estimator cannot acquire it (it needs two views) unless the robots look for it.
+  const auto at_restart = std::find_if(csv.rows.begin(), csv.rows.end(),
+                                       [&](const std::vector<double>& r) { return r[t_c] >= restarted; });
+  ASSERT_NE(at_restart, csv.rows.end());
+  ASSERT_LT((*at_restart)[seeing_c], 2.0) << "the target is still in view at the restart: the scenario needs a search";
+
   for (const std::string robot : {"r1", "r2"}) {
     const auto& v = run.said.at(robot);
-    ASSERT_GT(v.size(), 300u) << robot;
+    ASSERT_GT(v.size(), 500u) << robot;
     int orbiting_before = 0, before = 0, searching = 0;
     double first_search = 0, resumed = 0;
     for (const auto& x : v) {
@@ -399,20 +461,37 @@ TEST(BaseOutage, AfterTenSecondsDownTheRobotsSearchForTheTargetAndResume) {
       // Down: stopped on the stale estimate, never searching (nothing says where to look yet).
       if (x.t > killed + 1.0 && x.t < restarted) {
         EXPECT_EQ(x.mode_reason, "target_stale") << robot << " at " << x.t - killed << " s from the kill";
+        EXPECT_EQ(x.v_mps, 0.0) << robot << " at " << x.t - killed << " s from the kill";
       }
-      if (x.t > restarted && x.mode_reason == "target_search") {
+      if (x.mode_reason == "target_search") {
+        EXPECT_GT(x.t, restarted) << robot << " searched before the base came back";
+        EXPECT_EQ(x.v_mps, 0.0) << robot << " drove while searching, at " << x.t - restarted << " s after the restart";
+        if (resumed > 0) ADD_FAILURE() << robot << " searched again at " << x.t - restarted << " s after the restart";
         ++searching;
         if (first_search == 0) first_search = x.t;
       }
       if (x.t > restarted && x.mode_reason == "orbiting" && resumed == 0) resumed = x.t;
     }
     EXPECT_GT(orbiting_before, before * 9 / 10) << robot << ": " << orbiting_before << " of " << before;
-    ASSERT_GT(resumed, 0) << robot << " never orbited again after the restart (" << searching
-                          << " search steps)";
-    std::cout << robot << ": " << searching << " search steps"
-              << (first_search > 0 ? " from " + std::to_string(first_search - restarted) + " s after the restart" : "")
-              << ", orbiting again " << resumed - restarted << " s after the restart\n";
-    EXPECT_LT(resumed - restarted, 12.0) << robot;  // a new process, discovery, the search, acquisition
+    ASSERT_GT(searching, 0) << robot << " never searched after the restart";
+    ASSERT_GT(resumed, 0) << robot << " never orbited again after the restart (" << searching << " search steps)";
+    std::cout << robot << ": " << searching << " search steps from " << first_search - restarted
+              << " s after the restart, orbiting again " << resumed - restarted << " s after the restart\n";
+    // A new process, discovery, the search (bounded by search_timeout_s, 30 s after the target was
+    // last tracked: about 10 s after this restart), acquisition.
+    EXPECT_LT(resumed - restarted, 10.0) << robot;
+    // The search turns in place: the robot's true base position stays put from the restart until it
+    // orbits again.
+    const std::size_t x_c = csv.col("x_m_" + robot), y_c = csv.col("y_m_" + robot);
+    std::optional<std::pair<double, double>> from;
+    double moved_m = 0;
+    for (const auto& r : csv.rows) {
+      if (r[t_c] < restarted || r[t_c] > resumed - 0.1) continue;
+      if (!from) from = {r[x_c], r[y_c]};
+      moved_m = std::max(moved_m, std::hypot(r[x_c] - from->first, r[y_c] - from->second));
+    }
+    ASSERT_TRUE(from) << robot;
+    EXPECT_LT(moved_m, 0.005) << robot << " moved while searching";
     // From then on it keeps orbiting (the target in view, tracked).
     int late = 0, orbiting_late = 0;
     for (const auto& x : v) {
@@ -423,6 +502,9 @@ TEST(BaseOutage, AfterTenSecondsDownTheRobotsSearchForTheTargetAndResume) {
     EXPECT_GT(late, 40) << robot;
     EXPECT_GT(orbiting_late, late * 9 / 10) << robot << ": " << orbiting_late << " of " << late;
   }
+  const auto s = metrics::read_summary_json((dir / "summary.json").string());
+  EXPECT_GE(s.min_robot_robot_distance_m, 0.5);
+  EXPECT_GE(s.min_robot_target_distance_m, 0.5);
 }
 
 // Kill and rejoin (issue 13), on the wall clock with the reference source, over loopback: the
