@@ -12,15 +12,22 @@
 // Per camera it prints the camera-centre error in the floor plane against the ground truth at
 // the set's stamp: RMS and max from --from on, and the first time it exceeds 0.1 m; with
 // --residuals CAM, per 0.1 s the median reprojection error of CAM's linked static / uncertain
-// points at the estimated and at the true pose. Figures, not a test: docs/results.md
-// ("Distributed CoSLAM", three robots).
+// points at the estimated and at the true pose (the truth mapped into the map's frame by the
+// offset between the two 0.3 s before --from, when the robots stand still), each bundle
+// adjustment applied with CAM's error after it, and the parallax check: over the last 30
+// frames, the share of CAM's tracks a pure rotation explains to 1 px (RANSAC) beside how far
+// the estimate and the truth moved. Figures, not a test: docs/results.md ("Distributed
+// CoSLAM", three robots).
 // Usage: bench_trackset_replay REC.mcap [--cameras r1 r2 r3] [--until S] [--from S]
 //        [--paths images,recorded,robots,fresh-1,fresh-5] [--residuals r1] [--no-ba]
-// (--no-ba: without the windowed bundle adjustment of key frames.)
+//        [--set NAME=VALUE ...]
+// (--no-ba: without the windowed bundle adjustment of key frames; --set: one of the
+// back-end options listed in set_option(), e.g. --set key_frames.translation_m=0.05.)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -58,13 +65,14 @@ struct Args {
   std::vector<std::string> paths{"images", "recorded", "robots", "fresh-1"};
   std::string residuals;
   bool bundle_adjust = true;
+  std::vector<std::pair<std::string, double>> sets;  // --set NAME=VALUE, in order
 };
 
 [[noreturn]] void usage_error(const std::string& what) {
   std::fprintf(stderr,
                "bench_trackset_replay: %s\nusage: bench_trackset_replay REC.mcap [--cameras r1 r2 "
                "r3] [--until S] [--from S] [--paths images,recorded,robots,fresh-K] "
-               "[--residuals CAM] [--no-ba]\n",
+               "[--residuals CAM] [--no-ba] [--set NAME=VALUE]\n",
                what.c_str());
   std::exit(2);
 }
@@ -99,6 +107,12 @@ Args parse(int argc, char** argv) {
       for (std::string p; std::getline(ss, p, ',');) a.paths.push_back(p);
     } else if (f == "--no-ba") {
       a.bundle_adjust = false;
+    } else if (f == "--set") {
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) usage_error("--set: '" + kv + "' is not NAME=VALUE");
+      a.sets.emplace_back(kv.substr(0, eq),
+                          number("--set " + kv.substr(0, eq), kv.c_str() + eq + 1));
     } else if (f == "--residuals") {
       a.residuals = value();
     } else if (!f.empty() && f[0] == '-') {
@@ -189,6 +203,39 @@ Recording read(const Args& a) {
   return rec;
 }
 
+// The back-end options --set can change (the ones the three-robot analysis varied).
+void set_option(CoSlamOptions& o, const std::string& name, double v) {
+  const auto integer = [&]() {
+    if (v != std::floor(v)) usage_error("--set " + name + ": needs an integer");
+    return static_cast<int>(v);
+  };
+  if (name == "key_frames.translation_m") {
+    o.key_frames.translation_m = v;
+  } else if (name == "key_frames.min_interval_frames") {
+    o.key_frames.min_interval_frames = integer();
+  } else if (name == "key_frames.fixed_key_frames") {
+    o.key_frames.fixed_key_frames = integer();
+  } else if (name == "pose.uncertain_min_frames") {
+    o.pose.uncertain_min_frames = integer();
+  } else if (name == "pose.per_block") {
+    o.pose.per_block = integer();
+  } else if (name == "pose.constant_velocity_prior") {
+    o.pose.constant_velocity_prior = v != 0.0;
+  } else if (name == "pnp.max_iterations") {
+    o.pnp.max_iterations = integer();
+  } else if (name == "mapping.refine_interval_frames") {
+    o.mapping.refine_interval_frames = integer();
+  } else if (name == "mapping.max_new_points_per_camera") {
+    o.mapping.max_new_points_per_camera = integer();
+  } else if (name == "mapping.register_points") {
+    o.mapping.register_points = v != 0.0;
+  } else if (name == "mapping.inter_camera_interval_frames") {
+    o.mapping.inter_camera_interval_frames = integer();
+  } else {
+    usage_error("--set: unknown option '" + name + "'");
+  }
+}
+
 CoSlamOptions slam_options(const Args& a, const Recording& rec) {
   CoSlamOptions o;  // the coslam component's defaults, as the distributed manifests run it
   o.camera_names = a.cameras;
@@ -198,7 +245,8 @@ CoSlamOptions slam_options(const Args& a, const Recording& rec) {
   o.synchronous_ba = true;
   o.scale.signal = ScaleSignal::kCameraHeight;
   o.key_frames.bundle_adjust = a.bundle_adjust;
-  return o;
+  for (const auto& [name, v] : a.sets) set_option(o, name, v);
+  return o;  // CoSlam's constructor validates (a value out of range is named there)
 }
 
 TrackedCameraInput to_input(const feature_tracker::TrackSetData& d) {
@@ -236,6 +284,8 @@ class Replay {
   Errors run(const std::string& path) {
     const std::size_t nc = a_.cameras.size();
     CoSlam slam(o_);
+    have_offset_ = false;
+    history_.clear();
     Errors e(nc);
     if (path == "recorded") {
       if (rec_.track_sets.empty())
@@ -341,12 +391,28 @@ class Replay {
       }
       if (err > 0.1 && std::isnan(e.first_over[c])) e.first_over[c] = r.stamp.seconds();
     }
-    if (a_.residuals.empty() || path == "images") return;
+    if (a_.residuals.empty()) return;
     const auto c = static_cast<std::size_t>(
         std::find(a_.cameras.begin(), a_.cameras.end(), a_.residuals) - a_.cameras.begin());
+    const double err_c =
+        (r.cameras[c].T_world_camera.translation() - it->second[c].translation()).head<2>().norm();
+    if (r.ba_applied) {
+      std::printf("  %s %.2f s: BA applied (%d cameras, %d points, %.2f px); %s error %.3f m\n",
+                  path.c_str(), r.stamp.seconds(), r.ba_cameras, r.ba_points, r.ba_rms_px,
+                  a_.residuals.c_str(), err_c);
+    }
+    if (path == "images") return;
+    parallax(r, it->second[c], c, path);
+    // The map's frame differs from the world's by the initialisation's error (for r1 on seed
+    // 2: 0.18° of rotation, 2 px at the truth): the truth is compared in the map's frame,
+    // through the offset estimate·truth⁻¹ taken while the robots still stand.
+    if (!have_offset_ && r.stamp.seconds() >= a_.from_s - 0.3) {
+      offset_ = r.cameras[c].T_world_camera * it->second[c].inverse();
+      have_offset_ = true;
+    }
     if (r.frame_index % 3 != 0) return;
     const Eigen::Isometry3d T_est = r.cameras[c].T_world_camera.inverse(),
-                            T_true = it->second[c].inverse();
+                            T_true = (offset_ * it->second[c]).inverse();
     std::vector<double> res[2][2];
     for (const auto& [id, p] : slam.map().points()) {
       const std::uint64_t tid = p.track_id[c];
@@ -376,16 +442,82 @@ class Replay {
         "%zu median %.2f / %.2f px; error %.3f m; PnP inliers %d, largest position sigma %.4f m, "
         "6-D %.4f\n",
         path.c_str(), r.stamp.seconds(), a_.residuals.c_str(), res[0][0].size(), median(res[0][0]),
-        median(res[0][1]), res[1][0].size(), median(res[1][0]), median(res[1][1]),
-        (r.cameras[c].T_world_camera.translation() - it->second[c].translation()).head<2>().norm(),
+        median(res[0][1]), res[1][0].size(), median(res[1][0]), median(res[1][1]), err_c,
         r.cameras[c].num_registered, std::sqrt(std::max(0.0, pos.eigenvalues()(2))),
         std::sqrt(std::max(0.0, all.eigenvalues()(5))));
   }
+
+  // The parallax check of camera c (from its tracks only, not the map): the tracks' bearings
+  // now and 30 frames ago, the rotation that explains most of them to 1 px (RANSAC over
+  // two-track Kabsch fits, a fixed sequence: deterministic), and the share it explains. A
+  // camera that translates past structure at several depths leaves a rotation fewer tracks
+  // (the moving target's tracks are never explained, hence ~0.55 while standing); a camera
+  // whose estimate does not move while that share falls is frozen.
+  void parallax(const FrameResult& r, const Eigen::Isometry3d& truth, std::size_t c,
+                const std::string& path) {
+    constexpr std::size_t kFrames = 30;
+    constexpr double kGatePx = 1.0;
+    constexpr int kIterations = 200;
+    history_.push_back(Sample{uv_[c], r.cameras[c].T_world_camera, truth});
+    if (history_.size() > kFrames + 1) history_.pop_front();
+    if (history_.size() <= kFrames || r.frame_index % 3 != 0) return;
+    const Sample& then = history_.front();
+    const geometry::CameraModel& K = rec_.calibrations[c];
+    const Eigen::Matrix3d K_inv = K.camera_matrix().inverse();
+    std::vector<Eigen::Vector3d> b0, b1;
+    for (const auto& [id, uv] : uv_[c]) {
+      const auto old = then.uv.find(id);
+      if (old == then.uv.end()) continue;
+      b0.push_back((K_inv * Eigen::Vector3d(old->second.x(), old->second.y(), 1.0)).normalized());
+      b1.push_back((K_inv * Eigen::Vector3d(uv.x(), uv.y(), 1.0)).normalized());
+    }
+    if (b0.size() < 10) return;
+    const auto kabsch = [&](const std::vector<std::size_t>& idx) {
+      Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+      for (std::size_t i : idx) M += b1[i] * b0[i].transpose();
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+      if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) D(2, 2) = -1.0;
+      return Eigen::Matrix3d(svd.matrixU() * D * svd.matrixV().transpose());
+    };
+    const auto explained = [&](const Eigen::Matrix3d& R) {
+      std::vector<std::size_t> in;
+      for (std::size_t i = 0; i < b0.size(); ++i)
+        if ((b1[i] - R * b0[i]).norm() * K.fx_px() < kGatePx) in.push_back(i);
+      return in;
+    };
+    std::uint64_t state = 12345;  // a 64-bit LCG (Knuth's MMIX constants)
+    const auto pick = [&]() {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      return static_cast<std::size_t>((state >> 33) % b0.size());
+    };
+    std::vector<std::size_t> best;
+    for (int k = 0; k < kIterations; ++k) {
+      std::vector<std::size_t> in = explained(kabsch({pick(), pick()}));
+      if (in.size() > best.size()) best = std::move(in);
+    }
+    const std::size_t n_in = best.size() >= 2 ? explained(kabsch(best)).size() : best.size();
+    std::printf(
+        "  %s %.2f s %s parallax: a rotation explains %.2f of %zu tracks over %zu frames; moved "
+        "%.3f m estimated, %.3f m true\n",
+        path.c_str(), r.stamp.seconds(), a_.residuals.c_str(),
+        static_cast<double>(n_in) / static_cast<double>(b0.size()), b0.size(), kFrames,
+        (r.cameras[c].T_world_camera.translation() - then.T_est.translation()).norm(),
+        (truth.translation() - then.T_true.translation()).norm());
+  }
+
+  struct Sample {
+    std::map<std::uint64_t, Eigen::Vector2d> uv;
+    Eigen::Isometry3d T_est, T_true;  // T_world_camera
+  };
 
   const Args& a_;
   const Recording& rec_;
   CoSlamOptions o_;
   std::vector<std::map<std::uint64_t, Eigen::Vector2d>> uv_;
+  Eigen::Isometry3d offset_ = Eigen::Isometry3d::Identity();  // map frame · world⁻¹
+  bool have_offset_ = false;
+  std::deque<Sample> history_;  // --residuals camera, the last 31 frames
 };
 
 }  // namespace
