@@ -448,8 +448,9 @@ class Replay {
   }
 
   // The parallax check of camera c (from its tracks only, not the map): the tracks' bearings
-  // now and 30 frames ago, the rotation that explains most of them to 1 px (RANSAC over
-  // two-track Kabsch fits, a fixed sequence: deterministic), and the share it explains. A
+  // now and 30 frames ago, the rotation that explains most of them to 1 px (fit_rotation), and
+  // the share it explains, beside the back-end's own check (background tracks only,
+  // CameraOutput::parallax_share; printed when it ran in this set, NaN otherwise). A
   // camera that translates past structure at several depths leaves a rotation fewer tracks
   // (the moving target's tracks are never explained, hence ~0.55 while standing); a camera
   // whose estimate does not move while that share falls is frozen.
@@ -472,38 +473,16 @@ class Replay {
       b1.push_back((K_inv * Eigen::Vector3d(uv.x(), uv.y(), 1.0)).normalized());
     }
     if (b0.size() < 10) return;
-    const auto kabsch = [&](const std::vector<std::size_t>& idx) {
-      Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-      for (std::size_t i : idx) M += b1[i] * b0[i].transpose();
-      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-      if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) D(2, 2) = -1.0;
-      return Eigen::Matrix3d(svd.matrixU() * D * svd.matrixV().transpose());
-    };
-    const auto explained = [&](const Eigen::Matrix3d& R) {
-      std::vector<std::size_t> in;
-      for (std::size_t i = 0; i < b0.size(); ++i)
-        if ((b1[i] - R * b0[i]).norm() * K.fx_px() < kGatePx) in.push_back(i);
-      return in;
-    };
-    std::uint64_t state = 12345;  // a 64-bit LCG (Knuth's MMIX constants)
-    const auto pick = [&]() {
-      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-      return static_cast<std::size_t>((state >> 33) % b0.size());
-    };
-    std::vector<std::size_t> best;
-    for (int k = 0; k < kIterations; ++k) {
-      std::vector<std::size_t> in = explained(kabsch({pick(), pick()}));
-      if (in.size() > best.size()) best = std::move(in);
-    }
-    const std::size_t n_in = best.size() >= 2 ? explained(kabsch(best)).size() : best.size();
+    const RotationFit fit = fit_rotation(b0, b1, kGatePx / K.fx_px(), kIterations);
+    const CameraOutput& co = r.cameras[c];
     std::printf(
         "  %s %.2f s %s parallax: a rotation explains %.2f of %zu tracks over %zu frames; moved "
-        "%.3f m estimated, %.3f m true\n",
-        path.c_str(), r.stamp.seconds(), a_.residuals.c_str(),
-        static_cast<double>(n_in) / static_cast<double>(b0.size()), b0.size(), kFrames,
-        (r.cameras[c].T_world_camera.translation() - then.T_est.translation()).norm(),
-        (truth.translation() - then.T_true.translation()).norm());
+        "%.3f m estimated, %.3f m true; the back-end's check: background share %.2f, needs %.3f "
+        "m, moved %.3f m, suspect %d\n",
+        path.c_str(), r.stamp.seconds(), a_.residuals.c_str(), fit.explained_share, b0.size(),
+        kFrames, (co.T_world_camera.translation() - then.T_est.translation()).norm(),
+        (truth.translation() - then.T_true.translation()).norm(), co.parallax_share,
+        co.parallax_translation_m, co.parallax_moved_m, co.translation_suspect ? 1 : 0);
   }
 
   struct Sample {

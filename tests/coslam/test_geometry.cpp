@@ -479,5 +479,39 @@ TEST(Triangulate, ViewWithoutACameraIsAnError) {
   EXPECT_THROW(triangulate(views), InvalidArgument);
 }
 
+TEST(FitRotation, PureRotationExplainedAndRecoveredDespiteOutliers) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  const Eigen::Matrix3d R = so3_exp(Eigen::Vector3d(0.01, -0.03, 0.02));
+  std::vector<Eigen::Vector3d> b0, b1;
+  for (int i = 0; i < 100; ++i) {
+    b0.emplace_back(u(rng), u(rng), 1.0);
+    b1.push_back(R * b0.back());
+  }
+  RotationFit fit = fit_rotation(b0, b1, 1e-3);
+  EXPECT_DOUBLE_EQ(fit.explained_share, 1.0);
+  EXPECT_LT(so3_log(fit.R * R.transpose()).norm(), 1e-9);
+  EXPECT_LT(fit.median_residual_rad, 1e-9);
+  // 30 tracks that moved on their own (a moving object): the rotation is still the background's.
+  for (int i = 0; i < 30; ++i) b1[static_cast<std::size_t>(i)] += Eigen::Vector3d(0.05, 0.0, 0.0);
+  fit = fit_rotation(b0, b1, 1e-3);
+  EXPECT_NEAR(fit.explained_share, 0.7, 1e-12);
+  EXPECT_LT(so3_log(fit.R * R.transpose()).norm(), 1e-9);
+  // The same seed, the same answer.
+  EXPECT_TRUE(fit_rotation(b0, b1, 1e-3).R.isApprox(fit.R, 0.0));
+}
+
+TEST(FitRotation, BadInputIsNamed) {
+  const std::vector<Eigen::Vector3d> two{{0, 0, 1}, {0.1, 0, 1}}, one{{0, 0, 1}};
+  EXPECT_THROW(fit_rotation(two, one, 1e-3), InvalidArgument);
+  EXPECT_THROW(fit_rotation(one, one, 1e-3), InvalidArgument);
+  EXPECT_THROW(fit_rotation(two, two, 0.0), InvalidArgument);
+  EXPECT_THROW(fit_rotation(two, two, 1e-3, 0), InvalidArgument);
+  const std::vector<Eigen::Vector3d> bad{{0, 0, 1}, {std::nan(""), 0, 1}};
+  EXPECT_THROW(fit_rotation(two, bad, 1e-3), InvalidArgument);
+  const std::vector<Eigen::Vector3d> zero{{0, 0, 1}, {0, 0, 0}};
+  EXPECT_THROW(fit_rotation(zero, two, 1e-3), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace encircle::coslam

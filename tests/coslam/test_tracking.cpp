@@ -4,6 +4,7 @@
 // descriptor matching on a textured image (and not with descriptors of another image).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
@@ -218,6 +219,76 @@ TEST(Tracking, NoRelocalisationOnDescriptorsOfAnotherScene) {
   RelocalizationOptions ro;
   ro.recent_frames = 10;
   EXPECT_FALSE(relocalize(cr, 0, map, 40, ro, 256, 6, PnpOptions{}));
+}
+
+// Points 2-6 m ahead of kT0 at spread depths, within the image from poses a few cm / degrees
+// away.
+std::vector<Eigen::Vector3d> deep_scene(int n) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < n; ++i) {
+    const double depth = 4.0 + 2.0 * u(rng);
+    pts.emplace_back(0.3 * depth * u(rng), depth, 1.0 + 0.2 * depth * u(rng));
+  }
+  return pts;
+}
+
+// kT0 moved `side` m along the image's x axis (sideways) and turned by `yaw` rad.
+Eigen::Isometry3d sideways(double side, double yaw) {
+  Eigen::Isometry3d T_wc = kT0.inverse();
+  T_wc.translation() += side * T_wc.linear().col(0);
+  T_wc.linear() =
+      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T_wc.linear();
+  return T_wc.inverse();
+}
+
+// The parallax check over 30 frames: `estimate` is the pose the camera holds at frame 30, `truth`
+// where its tracks were seen from.
+CameraRuntime parallax_after(const Eigen::Isometry3d& truth, const Eigen::Isometry3d& estimate,
+                             const PoseOptions& po = {}) {
+  const auto pts = deep_scene(200);
+  Map map(1);
+  CameraRuntime cr = camera_at(kT0);
+  const MovingRegion region{MovingObjectOptions{}};
+  ingest_tracks(cr, 0, frame_at(kT0, pts, 0), map);
+  add_linked(map, cr, pts);
+  check_parallax(cr, 0, 0, map, region, po);
+  EXPECT_TRUE(std::isnan(cr.parallax_share));  // nothing to compare with yet
+  ingest_tracks(cr, 0, frame_at(truth, pts, 30), map);
+  cr.T_cw = estimate;
+  check_parallax(cr, 0, 30, map, region, po);
+  return cr;
+}
+
+TEST(Tracking, ParallaxCheckFlagsAPoseThatDoesNotTranslate) {
+  // 12 cm sideways past points at 2-6 m: one rotation explains few tracks; the translation the
+  // parallax needs is close to the true one.
+  const Eigen::Isometry3d T1 = sideways(0.12, 0.01);
+  const CameraRuntime moving = parallax_after(T1, T1);
+  EXPECT_LT(moving.parallax_share, 0.3);
+  EXPECT_GT(moving.parallax_translation_m, 0.06);
+  EXPECT_LT(moving.parallax_translation_m, 0.24);
+  EXPECT_NEAR(moving.parallax_moved_m, 0.12, 1e-9);
+  EXPECT_FALSE(moving.translation_suspect);
+  // The same tracks with the pose frozen where it stood (a turn instead): flagged.
+  Eigen::Isometry3d turned = kT0.inverse();
+  turned.linear() = T1.inverse().linear();
+  const CameraRuntime frozen = parallax_after(T1, turned.inverse());
+  EXPECT_DOUBLE_EQ(frozen.parallax_share, moving.parallax_share);
+  EXPECT_LT(frozen.parallax_moved_m, 1e-9);
+  EXPECT_TRUE(frozen.translation_suspect);
+  // A pure turn needs no translation: every track is explained, nothing is flagged.
+  const Eigen::Isometry3d T2 = sideways(0.0, 0.05);
+  const CameraRuntime turning = parallax_after(T2, T2);
+  EXPECT_GT(turning.parallax_share, 0.99);
+  EXPECT_FALSE(turning.translation_suspect);
+  // Disabled: not run.
+  PoseOptions off;
+  off.parallax_window_frames = 0;
+  const CameraRuntime unchecked = parallax_after(T1, turned.inverse(), off);
+  EXPECT_TRUE(std::isnan(unchecked.parallax_share));
+  EXPECT_FALSE(unchecked.translation_suspect);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 // extractor for descriptors on demand. Shared by tracking (tracking.cpp), classification,
 // mapping and the local mapping of key frames; owned by CoSlam::Impl.
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -37,6 +38,14 @@ struct TrackInfo {
   bool received_descriptor = false;  // track-set path: `descriptor` came with a set
 };
 
+/// The camera's background tracks at one frame, for the parallax check (tracking.hpp).
+struct ParallaxSnapshot {
+  std::uint64_t frame = 0;
+  Eigen::Isometry3d T_cw = Eigen::Isometry3d::Identity();
+  /// track id → (undistorted pixel, depth of its map point at this pose)
+  std::unordered_map<std::uint64_t, std::pair<Eigen::Vector2d, double>> tracks;
+};
+
 /// Per-camera runtime state.
 struct CameraRuntime {
   std::string name;
@@ -60,6 +69,11 @@ struct CameraRuntime {
   int lost_frames = 0;
   bool stationary = false;  // held this frame: the tracks did not move
   double median_motion_px = 0.0;
+  std::deque<ParallaxSnapshot> parallax_history;  // oldest first
+  double parallax_share = std::numeric_limits<double>::quiet_NaN();
+  double parallax_translation_m = std::numeric_limits<double>::quiet_NaN();
+  double parallax_moved_m = std::numeric_limits<double>::quiet_NaN();
+  bool translation_suspect = false;
   std::unordered_map<std::uint64_t, TrackInfo> tracks;
   std::vector<std::uint64_t> order;  // live track ids in tracker order (deterministic loops)
 

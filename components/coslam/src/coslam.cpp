@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_set>
@@ -189,7 +190,16 @@ FrameResult CoSlam::Impl::run(Time stamp, std::span<const TrackedCameraInput> in
   auto t0 = Clock::now();
   parallel_for_cameras(nc, opt.num_threads, [&](int c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];
-    if (cr.usable()) update_pose(cr, c, map, region, opt.pose, opt.pnp, opt.pixel_sigma_px);
+    if (cr.usable()) {
+      update_pose(cr, c, map, region, opt.pose, opt.pnp, opt.pixel_sigma_px);
+      if (cr.usable()) check_parallax(cr, c, frame, map, region, opt.pose);
+    }
+    if (!cr.usable()) {
+      cr.parallax_history.clear();  // a pose to compare with again once it tracks
+      cr.parallax_share = cr.parallax_translation_m = cr.parallax_moved_m =
+          std::numeric_limits<double>::quiet_NaN();
+      cr.translation_suspect = false;
+    }
   });
   for (int c = 0; c < nc; ++c) {
     CameraRuntime& cr = cams[static_cast<std::size_t>(c)];

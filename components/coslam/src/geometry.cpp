@@ -499,6 +499,78 @@ PnpResult solve_pnp(std::span<const Eigen::Vector3d> p_world,
   return res;
 }
 
+RotationFit fit_rotation(std::span<const Eigen::Vector3d> b0, std::span<const Eigen::Vector3d> b1,
+                         double gate_rad, int iterations) {
+  if (b0.size() != b1.size()) {
+    throw InvalidArgument("coslam.fit_rotation: " + std::to_string(b0.size()) + " bearings then, " +
+                          std::to_string(b1.size()) + " now");
+  }
+  if (b0.size() < 2)
+    throw InvalidArgument("coslam.fit_rotation: needs 2 or more bearings, got " +
+                          std::to_string(b0.size()));
+  if (!(gate_rad > 0.0) || iterations < 1)
+    throw InvalidArgument("coslam.fit_rotation: gate_rad and iterations must be positive");
+  for (std::size_t i = 0; i < b0.size(); ++i) {
+    if (!b0[i].allFinite() || !b1[i].allFinite() || !(b0[i].norm() > 0.0) || !(b1[i].norm() > 0.0))
+      throw InvalidArgument("coslam.fit_rotation: bearing " + std::to_string(i) +
+                            " is not finite and non-zero");
+  }
+  const std::size_t n = b0.size();
+  std::vector<Eigen::Vector3d> u0(n), u1(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    u0[i] = b0[i].normalized();
+    u1[i] = b1[i].normalized();
+  }
+  // Kabsch: the rotation maximising Σ u1ᵀ·R·u0 over the chosen tracks.
+  const auto kabsch = [&](const std::vector<std::size_t>& idx) {
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    for (std::size_t i : idx) M += u1[i] * u0[i].transpose();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+    if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) D(2, 2) = -1.0;
+    return Eigen::Matrix3d(svd.matrixU() * D * svd.matrixV().transpose());
+  };
+  const auto within = [&](const Eigen::Matrix3d& R) {
+    std::vector<std::size_t> in;
+    for (std::size_t i = 0; i < n; ++i)
+      if ((u1[i] - R * u0[i]).norm() < gate_rad) in.push_back(i);
+    return in;
+  };
+  std::uint64_t state = 0x9e3779b97f4a7c15ULL;  // a 64-bit LCG (Knuth's MMIX constants)
+  const auto pick = [&]() {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<std::size_t>((state >> 33) % n);
+  };
+  RotationFit fit;  // R = identity: the first hypothesis
+  std::vector<std::size_t> best = within(fit.R);
+  for (int k = 0; k < iterations; ++k) {
+    const std::size_t i = pick(), j = pick();
+    if (i == j) continue;
+    const Eigen::Matrix3d R = kabsch({i, j});
+    std::vector<std::size_t> in = within(R);
+    if (in.size() > best.size()) {
+      best = std::move(in);
+      fit.R = R;
+    }
+  }
+  // Refitted on its inliers when that explains at least as many.
+  if (best.size() >= 2) {
+    const Eigen::Matrix3d R = kabsch(best);
+    if (within(R).size() >= best.size()) fit.R = R;
+  }
+  fit.residual_rad.resize(n);
+  std::size_t explained = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    fit.residual_rad[i] = (u1[i] - fit.R * u0[i]).norm();
+    explained += fit.residual_rad[i] < gate_rad ? 1 : 0;
+  }
+  fit.explained_share = static_cast<double>(explained) / static_cast<double>(n);
+  std::vector<double> r = fit.residual_rad;
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(n / 2), r.end());
+  fit.median_residual_rad = r[n / 2];
+  return fit;
+}
+
 Eigen::Isometry3d Similarity3::apply_to_pose(const Eigen::Isometry3d& T_src_camera) const {
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.linear() = R * T_src_camera.linear();

@@ -43,6 +43,12 @@ void PoseOptions::validate() const {
       .ge("min_static_points", min_static_points, 0);
   c.ge("stationary_median_px", stationary_median_px, 0.0).ge("min_inliers", min_inliers, 4);
   c.ge("stationary_min_tracks", stationary_min_tracks, 1);
+  c.ge("parallax_window_frames", parallax_window_frames, 0)
+      .ge("parallax_interval_frames", parallax_interval_frames, 1);
+  c.gt("parallax_gate_px", parallax_gate_px, 0.0)
+      .in("parallax_max_share", parallax_max_share, 0.0, 1.0);
+  c.ge("parallax_moved_ratio", parallax_moved_ratio, 0.0)
+      .ge("parallax_min_tracks", parallax_min_tracks, 2);
   c.throw_if_any();
 }
 

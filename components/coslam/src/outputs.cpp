@@ -41,6 +41,10 @@ void CoSlam::Impl::outputs(FrameResult& r) const {
     o.num_registered = cr.num_registered;
     o.stationary = cr.stationary;
     o.median_motion_px = cr.median_motion_px;
+    o.parallax_share = cr.parallax_share;
+    o.parallax_translation_m = cr.parallax_translation_m;
+    o.parallax_moved_m = cr.parallax_moved_m;
+    o.translation_suspect = cr.translation_suspect;
     o.reprojection_rms_px = cr.rms_px;
     o.key_frame = local_mapping.key_frame_now(c);
   }

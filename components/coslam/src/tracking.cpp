@@ -2,6 +2,8 @@
 #include "tracking.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <span>
 
 #include "encircle/core/quantile.hpp"
@@ -165,6 +167,83 @@ void update_pose(CameraRuntime& cr, int camera, const Map& map, const MovingRegi
   cr.num_registered = pr.num_inliers;
   cr.rms_px = pr.rms_px;
   cr.lost_frames = 0;
+}
+
+void check_parallax(CameraRuntime& cr, int camera, std::uint64_t frame, const Map& map,
+                    const MovingRegion& region, const PoseOptions& po) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  cr.parallax_share = cr.parallax_translation_m = cr.parallax_moved_m = kNaN;
+  cr.translation_suspect = false;
+  if (po.parallax_window_frames <= 0 ||
+      frame % static_cast<std::uint64_t>(po.parallax_interval_frames) != 0)
+    return;
+  const geometry::CameraModel& K = cr.ideal;
+  // This frame's record: background tracks with the depth of their point at this pose.
+  ParallaxSnapshot now;
+  now.frame = frame;
+  now.T_cw = cr.T_cw;
+  for (std::uint64_t id : cr.order) {
+    const MapPoint* p = map.point_of_track(camera, id);
+    if (p == nullptr ||
+        (p->point_class != PointClass::kStatic && p->point_class != PointClass::kUncertain))
+      continue;
+    if (region.contains(p->p_world)) continue;
+    const double z = (cr.T_cw * p->p_world).z();
+    if (!(z > 0.0)) continue;
+    now.tracks.emplace(id, std::make_pair(cr.tracks.find(id)->second.uv_px, z));
+  }
+  // The oldest record at least the window old is the reference; older ones are dropped.
+  const auto window = static_cast<std::uint64_t>(po.parallax_window_frames);
+  while (cr.parallax_history.size() >= 2 && cr.parallax_history[1].frame + window <= frame)
+    cr.parallax_history.pop_front();
+  const ParallaxSnapshot* then = nullptr;
+  if (!cr.parallax_history.empty() && cr.parallax_history.front().frame + window <= frame)
+    then = &cr.parallax_history.front();
+  if (then != nullptr) {
+    const Eigen::Matrix3d K_inv = K.camera_matrix().inverse();
+    std::vector<Eigen::Vector3d> b0, b1;
+    std::vector<double> inv_depth;
+    for (const auto& [id, rec] : then->tracks) {
+      const auto t = cr.tracks.find(id);
+      if (t == cr.tracks.end()) continue;
+      b0.push_back(K_inv * rec.first.homogeneous());
+      b1.push_back(K_inv * t->second.uv_px.homogeneous());
+      inv_depth.push_back(1.0 / rec.second);
+    }
+    if (static_cast<int>(b0.size()) >= po.parallax_min_tracks) {
+      // Sorted for determinism (the records are hash maps): by bearing, then inverse depth.
+      std::vector<std::size_t> order(b0.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        if (b0[a].x() != b0[b].x()) return b0[a].x() < b0[b].x();
+        if (b0[a].y() != b0[b].y()) return b0[a].y() < b0[b].y();
+        return inv_depth[a] < inv_depth[b];
+      });
+      std::vector<Eigen::Vector3d> s0, s1;
+      std::vector<double> w;
+      for (std::size_t i : order) {
+        s0.push_back(b0[i]);
+        s1.push_back(b1[i]);
+        w.push_back(inv_depth[i]);
+      }
+      const RotationFit fit = fit_rotation(s0, s1, po.parallax_gate_px / K.fx_px());
+      // Translating by t past points at inverse depths w leaves |t|·|w − c| after the best
+      // rotation (c: the inverse depth the rotation absorbs): |t| ≈ median residual / median
+      // |w − median w|.
+      std::vector<double> ws = w;
+      const double w_med = quantile_in_place(std::span<double>(ws), 0.5, QuantileRule::kSample);
+      for (double& x : ws) x = std::abs(x - w_med);
+      const double spread = quantile_in_place(std::span<double>(ws), 0.5, QuantileRule::kSample);
+      cr.parallax_share = fit.explained_share;
+      cr.parallax_translation_m = spread > 0.0 ? fit.median_residual_rad / spread : kNaN;
+      cr.parallax_moved_m =
+          (cr.T_cw.inverse().translation() - then->T_cw.inverse().translation()).norm();
+      cr.translation_suspect =
+          fit.explained_share < po.parallax_max_share && std::isfinite(cr.parallax_translation_m) &&
+          cr.parallax_moved_m < po.parallax_moved_ratio * cr.parallax_translation_m;
+    }
+  }
+  cr.parallax_history.push_back(std::move(now));
 }
 
 bool relocalize(CameraRuntime& cr, int camera, Map& map, std::uint64_t frame,

@@ -29,6 +29,14 @@ std::optional<double> median_track_motion(const CameraRuntime& cr, int min_track
 void update_pose(CameraRuntime& cr, int camera, const Map& map, const MovingRegion& region,
                  const PoseOptions& po, const PnpOptions& pnp, double pixel_sigma_px);
 
+/// The parallax check of a usable camera (PoseOptions::parallax_window_frames): records its
+/// background tracks every parallax_interval_frames, fits one rotation to their bearings
+/// against the record parallax_window_frames old, and sets the camera's parallax_share,
+/// parallax_translation_m, parallax_moved_m and translation_suspect (NaN / false when not run
+/// in this set). Reads the map only.
+void check_parallax(CameraRuntime& cr, int camera, std::uint64_t frame, const Map& map,
+                    const MovingRegion& region, const PoseOptions& po);
+
 /// A lost camera relocalises: BRIEF matches of its tracks against recent static / uncertain
 /// points in front of its last pose, then PnP RANSAC; on success it is tracking again and the
 /// inlier tracks are linked to their points. Returns whether it relocalised.

@@ -25,6 +25,7 @@
 /// its own snapshot. Deterministic when `synchronous_ba` is set.
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -174,6 +175,21 @@ struct PoseOptions {
   /// pose is estimated; a median of a handful of tracks on the moving object would hold a
   /// moving camera).
   int stationary_min_tracks = 20;
+  /// The parallax check (issue 16; docs/results.md "Detecting the frozen camera"): every
+  /// parallax_interval_frames the bearings of the camera's background tracks (linked to
+  /// static or uncertain points outside the moving-object region) now and parallax_window_frames
+  /// ago are fitted by one rotation (fit_rotation, parallax_gate_px). When it explains less than
+  /// parallax_max_share of them, the tracks need a translation of about
+  /// median residual / median |1/depth − its median| (depths from the map at the old pose); a
+  /// camera whose estimate moved less than parallax_moved_ratio of that is flagged
+  /// (CameraOutput::translation_suspect): its map points agree with the pose but its own tracks
+  /// do not. 0 frames disables.
+  int parallax_window_frames = 30;
+  int parallax_interval_frames = 3;
+  double parallax_gate_px = 1.0;
+  double parallax_max_share = 0.85;
+  double parallax_moved_ratio = 0.35;
+  int parallax_min_tracks = 30;
   /// Throws InvalidArgument naming the field (scope "coslam.pose").
   void validate() const;
 };
@@ -257,6 +273,14 @@ struct CameraOutput {
   bool stationary =
       false;  ///< the camera stood still: pose held (PoseOptions::stationary_median_px)
   double median_motion_px = 0.0;  ///< median image motion of the tracks since the last frame
+  /// The parallax check (PoseOptions::parallax_window_frames), NaN when not run in this set:
+  /// the share of background tracks one rotation explains over the window, the translation
+  /// their parallax needs (m), and how far the estimate moved over the window (m).
+  double parallax_share = std::numeric_limits<double>::quiet_NaN();
+  double parallax_translation_m = std::numeric_limits<double>::quiet_NaN();
+  double parallax_moved_m = std::numeric_limits<double>::quiet_NaN();
+  /// The tracks need translation the estimate does not have (a frozen pose).
+  bool translation_suspect = false;
   double reprojection_rms_px = 0.0;
   bool key_frame = false;
 };

@@ -48,6 +48,24 @@ Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& T);
 /// rotation is re-orthonormalised.
 Eigen::Isometry3d perturb_left(const Eigen::Isometry3d& T, const Vector6d& delta);
 
+/// How much of a camera's motion between two frames a pure rotation explains: bearings of the
+/// same tracks then (b0) and now (b1), unit vectors in the optical frame. The rotation is the
+/// one that explains the most tracks to gate_rad (RANSAC over two-track Kabsch fits from a
+/// fixed sequence, so deterministic; refitted on its inliers). Without translation, or past
+/// structure at one depth, it explains every static track; translating past structure at
+/// several depths leaves it fewer. The parallax check of a camera's pose (issue 16): tracks
+/// that need translation while the estimate does not translate mean a frozen pose.
+struct RotationFit {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  ///< b1 ≈ R·b0
+  double explained_share = 0.0;                     ///< tracks within gate_rad, of all
+  double median_residual_rad = 0.0;                 ///< |b1 − R·b0| over all tracks
+  std::vector<double> residual_rad;                 ///< per track
+};
+/// Throws InvalidArgument when the spans differ in size, hold fewer than 2 bearings or a
+/// non-finite one, or gate_rad / iterations are not positive.
+RotationFit fit_rotation(std::span<const Eigen::Vector3d> b0, std::span<const Eigen::Vector3d> b1,
+                         double gate_rad, int iterations = 200);
+
 /// One observation of a 3D point: the camera that saw it and where.
 struct View {
   Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
