@@ -146,12 +146,66 @@ class ImageSink : public runtime::Component {
   explicit ImageSink(runtime::Context&) {}
 };
 
+struct SamplerOptions {
+  std::string in = "rt/test/ticks";
+  std::string out = "rt/test/sampled";
+  double period_s = 0.05;
+  /// What the callback on `in` does beyond caching (it is declared Delivery::kNoWrite):
+  /// "nothing", "publish" (the contract broken: a write), "stop" (request_stop), "timer".
+  std::string misbehave = "nothing";
+};
+
+/// Caches the newest input header (a callback declared Delivery::kNoWrite) and writes the cached
+/// seq from a timer; never requests a stop (declared). Lockstep lookahead lets the other hosts
+/// run ahead of it between its timer ticks.
+class Sampler : public runtime::Component {
+ public:
+  using Options = SamplerOptions;
+  static void declare(runtime::ComponentDecl<Options>& d) {
+    d.doc("caches its input, writes the newest from a timer");
+    d.param("in", &Options::in, "", "input topic");
+    d.param("out", &Options::out, "", "output topic");
+    d.param("period_s", &Options::period_s, "s", "write period");
+    d.param("misbehave", &Options::misbehave, "", "what the no-write callback does wrongly")
+        .choices({"nothing", "publish", "stop", "timer"});
+    d.ports([](const Options& o, runtime::PortSet& p) {
+      p.reads<msg::Header>("in", o.in, "state");
+      p.writes<msg::Header>("out", o.out, "state");
+    });
+  }
+  explicit Sampler(runtime::Context& ctx) : ctx_(ctx), pub_(ctx.publisher<msg::Header>("out")) {
+    const auto& o = ctx.options<Options>();
+    ctx.never_requests_stop();
+    ctx.subscribe<msg::Header>(
+        "in",
+        [this](const msg::Header& h, const runtime::SampleMeta&) {
+          last_ = h.seq;
+          const std::string& m = ctx_.options<Options>().misbehave;
+          if (m == "publish") pub_.publish(h);
+          if (m == "stop") ctx_.request_stop("from a no-write callback");
+          if (m == "timer") ctx_.every(std::chrono::milliseconds(10), [] {}, "late timer");
+        },
+        runtime::Delivery::kNoWrite);
+    ctx.every(seconds_to_duration(o.period_s), [this] {
+      dds::Sample<msg::Header> h;
+      dds::fill_header(*h, ctx_.clock().now(), last_, "sampled");
+      pub_.publish(*h);
+    }, "sample");
+  }
+
+ private:
+  runtime::Context& ctx_;
+  runtime::Publisher<msg::Header>& pub_;
+  std::uint32_t last_ = UINT32_MAX;  // nothing received yet
+};
+
 inline runtime::Registry test_registry() {
   runtime::Registry r;
   r.add<Ticker>("ticker");
   r.add<Relay>("relay");
   r.add<Faulty>("faulty");
   r.add<ImageSink>("image_sink");
+  r.add<Sampler>("sampler");
   return r;
 }
 

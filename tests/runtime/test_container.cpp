@@ -3,11 +3,14 @@
 // containers.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "encircle/dds/reader.hpp"
 #include "encircle/runtime/container.hpp"
 #include "encircle/test/harness.hpp"
+#include "encircle/test/scratch_dir.hpp"
 #include "test_components.hpp"
 
 using namespace encircle;
@@ -181,4 +184,124 @@ TEST(Lockstep, AnObserversReaderDoesNotStandInForAHostThatHasNotJoined) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.reason.find("join timeout"), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("(" + in + "): 0/1 readers"), std::string::npos) << r.reason;
+}
+
+namespace {
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  return nlohmann::json::parse(in);
+}
+
+struct Sampled {
+  std::vector<Seen> seen;
+  nlohmann::json lockstep_b;  // RUN_DIR/ports/b.json "lockstep"
+};
+
+// The ticker on the master writes seq k at tick k (10 ms); the sampler on host b caches it (a
+// callback declared Delivery::kNoWrite) and writes the newest seq it was delivered every 50 ms.
+Sampled run_sampler(int domain, const std::string& lookahead) {
+  const auto in = test::unique_topic("in");
+  const auto out = test::unique_topic("out");
+  auto d = deploy(header(domain) + "clock: {mode: lockstep, step: 10ms, master: sim, join_timeout: 20s" + lookahead +
+                  "}\nhosts:\n  sim:\n    components:\n      - {type: ticker, params: {period_s: 0.01, topic: " + in +
+                  "}}\n  b:\n    components:\n      - {type: sampler, params: {in: " + in + ", out: " + out +
+                  ", period_s: 0.05}}\n");
+  dds::Participant obs(test::loopback(domain));
+  dds::Reader<msg::Header> r(obs, out, test::keep_all());
+  test::StatusMonitor sampler(obs, "sampler");
+  test::ScratchDir dir("encircle_lookahead");
+  Container master(d, "sim", test::test_run_options(500ms, dir.str()));
+  Container client(d, "b", test::test_run_options(500ms, dir.str()));
+  RunResult rm, rc;
+  std::thread tc([&] { rc = client.run(); });
+  rm = master.run();
+  tc.join();
+  EXPECT_EQ(rm.exit_code, 0) << rm.reason;
+  EXPECT_EQ(rc.exit_code, 0) << rc.reason;
+  Sampled s;
+  EXPECT_TRUE(sampler.wait_for_state(encircle_msg_STATE_FINALIZED));
+  EXPECT_TRUE(test::take_until(
+      r, static_cast<std::size_t>(sampler.last().counter("out.out")),
+      [&](const auto& x) {
+        s.seen.push_back({x.data.seq, x.info.source_timestamp.ns, dds::from_msg_time(x.data.stamp).ns});
+      },
+      "sampled headers"));
+  s.lockstep_b = read_json(dir.str("ports/b.json"))["lockstep"];
+  return s;
+}
+
+}  // namespace
+
+// Lookahead (docs/architecture.md, "Time"): host b's only callback caches (Delivery::kNoWrite)
+// and its component never ends the run, so the master's host runs ahead of b up to the run's
+// end while b follows. What b wrote is the same as without lookahead, sample for sample: at
+// t = 50·i ms the seq of the ticker's sample of the tick before (a window one tick too wide and b
+// would have written an older one; the test fails). And b acked far less than once a tick.
+TEST(Lockstep, LookaheadWritesWhatTheMastersTicksWriteWithFewerAcks) {
+  const Sampled ahead = run_sampler(test::unique_domain(0), "");
+  const Sampled ticks = run_sampler(test::unique_domain(1), ", lookahead: false");
+  ASSERT_EQ(ahead.seen.size(), 11u);  // t = 0, 50, ..., 500 ms
+  for (std::size_t i = 0; i < ahead.seen.size(); ++i) {
+    const std::int64_t t = static_cast<std::int64_t>(i) * 50'000'000;
+    EXPECT_EQ(ahead.seen[i].source_ns, t);
+    EXPECT_EQ(ahead.seen[i].seq, i == 0 ? UINT32_MAX : static_cast<std::uint32_t>(5 * i - 1)) << "at " << t;
+  }
+  EXPECT_EQ(ahead.seen, ticks.seen);
+  EXPECT_TRUE(ahead.lockstep_b.value("lookahead", false));
+  EXPECT_FALSE(ticks.lockstep_b.value("lookahead", true));
+  EXPECT_EQ(ahead.lockstep_b.value("ticks", 0), 51);
+  EXPECT_LT(ahead.lockstep_b.value("acks", 100), 25) << ahead.lockstep_b.dump();
+  EXPECT_GE(ticks.lockstep_b.value("acks", 0), 51) << ticks.lockstep_b.dump();
+}
+
+// A callback declared Delivery::kNoWrite that writes (or requests a stop, or adds a timer) is
+// refused: the component goes to ERROR naming itself, the port and what it tried; nothing is
+// written from the callback. The healthy ticker beside it keeps running.
+TEST(Lifecycle, ANoWriteCallbackThatWritesIsAnErrorNamingComponentAndPort) {
+  for (const std::string what : {"publish", "stop", "timer"}) {
+    SCOPED_TRACE(what);
+    const int domain = test::unique_domain();
+    const auto in = test::unique_topic("in_" + what);
+    const auto out = test::unique_topic("out_" + what);
+    auto d = deploy(header(domain) + "hosts:\n  a:\n    components:\n      - {type: ticker, params: {topic: " + in +
+                    "}}\n      - {type: sampler, name: cache, params: {in: " + in + ", out: " + out +
+                    ", period_s: 10, misbehave: " + what + "}}\n");
+    dds::Participant obs(test::loopback(domain));
+    test::StatusMonitor cache(obs, "cache");
+    dds::Reader<msg::Header> r(obs, out, test::keep_all(dds::Reliability::kBestEffort));
+    Container c(d, "a", quiet(0.5));
+    const auto res = c.run();
+    EXPECT_EQ(res.exit_code, 1) << res.reason;
+    ASSERT_TRUE(cache.wait_until([](const test::ComponentStatusView& v) { return v.state == encircle_msg_STATE_ERROR; },
+                                 "to report ERROR"));
+    const std::string err = cache.last().last_error;
+    EXPECT_NE(err.find("cache: "), std::string::npos) << err;
+    EXPECT_NE(err.find("from the callback on port 'in', which is declared Delivery::kNoWrite"), std::string::npos)
+        << err;
+    const char* tried = what == "publish" ? "a write on " : what == "stop" ? "request_stop" : "adding the timer";
+    EXPECT_NE(err.find(tried), std::string::npos) << err;
+    // Only the timer's sample at t = 0 (before any input) was written, none from the callback.
+    const auto seen = drain(r);
+    for (const auto& s : seen) EXPECT_EQ(s.seq, UINT32_MAX);
+  }
+}
+
+// A component that declared never_requests_stop() and requests one anyway is refused.
+TEST(Lifecycle, RequestStopAfterNeverRequestsStopIsRefused) {
+  Clock clock(ClockMode::kWall, Duration{0});
+  dds::Participant participant(test::loopback(test::unique_domain()));
+  Context ctx("h", "quiet_one", "sampler", std::any(test::SamplerOptions{}), clock, participant, "");
+  ctx.never_requests_stop();
+  try {
+    ctx.request_stop("done");
+    FAIL() << "request_stop was accepted";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("quiet_one: request_stop(\"done\") though the component declared "
+                                         "never_requests_stop()"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(ctx.stop_requested());
 }

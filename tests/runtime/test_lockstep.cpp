@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <mutex>
 #include <regex>
 #include <set>
 #include <thread>
@@ -188,6 +189,7 @@ struct FakeHost : LockstepHost {
   std::string end_of_run(Time t) override { return t >= end_at ? "duration reached" : ""; }
 };
 
+// The protocol without lookahead (the Lookahead tests below set it).
 ClockSpec spec(Duration tick_timeout) {
   ClockSpec s;
   s.mode = ClockMode::kLockstep;
@@ -195,6 +197,7 @@ ClockSpec spec(Duration tick_timeout) {
   s.master = "w";
   s.join_timeout = 20s;
   s.tick_timeout = tick_timeout;
+  s.lookahead = false;
   return s;
 }
 
@@ -453,4 +456,260 @@ TEST(PeerMode, AHostThatMayLeaveIsDroppedByThePeers) {
   EXPECT_EQ(out.w.peer_ticks, 10u);
   EXPECT_EQ(out.stop_r.reason(), "clock.leave_at 0.05 s reached");
   EXPECT_EQ(out.stop_w.reason(), "duration reached");
+}
+
+// ------------------------------------------------------------------------------- lookahead
+
+namespace {
+
+Ack ready(const std::string& host, TopicCounts written, std::set<std::string> reads,
+          std::set<std::string> writing = {}, std::set<std::string> stopping = {}) {
+  Ack a{host, Ack::State::kReady, 0, Time{0}, "", std::move(written)};
+  a.peer = true;
+  a.lookahead = true;
+  a.reads = std::move(reads);
+  a.writing_inputs = std::move(writing);
+  a.stopping_inputs = std::move(stopping);
+  return a;
+}
+
+Ack done(const std::string& host, std::int64_t tick, TopicCounts written, std::int64_t next_write,
+         std::int64_t next_stop = kNever) {
+  Ack a{host, Ack::State::kTickDone, static_cast<std::uint64_t>(tick + 1), Time{tick * 10 * kMs}, "",
+        std::move(written)};
+  a.next_write = next_write;
+  a.next_stop = next_stop;
+  return a;
+}
+
+}  // namespace
+
+// The grants, by hand. a writes rt/x at every tick; b relays it (a callback that may write) to
+// rt/z, which c reads. A tick j needs every sample written up to j-1 (visible at the tick after).
+TEST(Lookahead, GrantsFollowTheWritersNextWritesAndTheCallbacksThatMayWrite) {
+  AckLedger l({"a", "b", "c"}, {}, 10ms);
+  l.record(ready("a", {{"rt/x", 0}}, {}));
+  l.record(ready("b", {{"rt/z", 0}}, {"rt/x"}, {"rt/x"}));
+  l.record(ready("c", {}, {"rt/z"}));
+  ASSERT_TRUE(l.all_lookahead());
+  // READY: every timer starts at tick 0, so nobody runs past tick 0 on its own.
+  EXPECT_EQ(l.grant("b"), 0);
+  EXPECT_EQ(l.grant("c"), 0);
+  l.record(done("a", 3, {{"rt/x", 4}}, 4));
+  l.record(done("b", 0, {{"rt/z", 1}}, kNever));
+  l.record(done("c", 0, {}, kNever));
+  // b: a finished 3 and writes next at 4, so b has everything for ticks up to 4.
+  EXPECT_EQ(l.grant("b"), 4);
+  // c: b may still receive a's samples of ticks 0-3 and relay them from tick 1 on: c may run 1.
+  EXPECT_EQ(l.grant("c"), 1);
+  // Nobody can end the run (no stop anywhere) and a reads nothing: a runs freely.
+  EXPECT_EQ(l.grant("a"), kNever);
+  // b's ack of tick 4 lets c on (the ack is worth sending); c's lets nobody on.
+  AckLedger::HostState b4 = l.state_of("b");
+  b4.done = 4;
+  b4.horizon = {kNever, kNever};
+  EXPECT_TRUE(l.ack_unblocks("b", b4));
+  AckLedger::HostState c1 = l.state_of("c");
+  c1.done = 1;
+  EXPECT_FALSE(l.ack_unblocks("c", c1));
+  l.record(done("b", 4, {{"rt/z", 5}}, kNever));
+  // b is past a (a finished 3): b relays next when a writes at 4, delivered at 5.
+  EXPECT_EQ(l.grant("c"), 5);
+  EXPECT_EQ(l.holding_back("c"), "b (finished tick 4)");
+}
+
+// The same deployment with b's callback declared Delivery::kNoWrite: b writes only from its
+// timers (none here), so c never waits for it; and a host that may end the run holds everyone
+// back at its next stop, unless it is of may_leave.
+TEST(Lookahead, NoWriteCallbacksAndStopsBoundTheGrants) {
+  for (const bool c_may_leave : {false, true}) {
+    SCOPED_TRACE(c_may_leave);
+    AckLedger l({"a", "b", "c"}, c_may_leave ? std::set<std::string>{"c"} : std::set<std::string>{}, 10ms);
+    l.record(ready("a", {{"rt/x", 0}}, {}));
+    l.record(ready("b", {{"rt/z", 0}}, {"rt/x"}));  // no writing inputs
+    l.record(ready("c", {}, {"rt/z"}));
+    l.record(done("a", 3, {{"rt/x", 4}}, 4));
+    l.record(done("b", 0, {{"rt/z", 1}}, kNever));
+    l.record(done("c", 0, {}, kNever, 7));  // c may end the run at tick 7 (a timer, its duration)
+    EXPECT_EQ(l.grant("c"), kNever);
+    EXPECT_EQ(l.grant("a"), c_may_leave ? kNever : 7);
+    EXPECT_EQ(l.grant("b"), c_may_leave ? 4 : 4);
+  }
+}
+
+// Hosts holding each other back: after tick 0 each one's READY still bounds the others at 0.
+// No single ack lets another host on while the rest still say READY, yet each ack raises what
+// its host lets the others run — so each is sent (were they judged by the grants alone, every
+// host would wait for the others' acks for ever; seen in the paper's run).
+TEST(Lookahead, HostsHoldingEachOtherBackStillAck) {
+  AckLedger l({"a", "b", "c"}, {}, 10ms);
+  l.record(ready("a", {{"rt/x", 0}}, {"rt/y"}));
+  l.record(ready("b", {{"rt/y", 0}}, {"rt/x"}));
+  l.record(ready("c", {}, {"rt/x", "rt/y"}));
+  for (const char* h : {"a", "b", "c"}) {
+    AckLedger::HostState now = l.state_of(h);
+    now.done = 0;
+    now.horizon = {1, 1};
+    EXPECT_TRUE(l.ack_unblocks(h, now)) << h;
+    // Nothing changed since its last ack: nothing to send.
+    EXPECT_FALSE(l.ack_unblocks(h, l.state_of(h))) << h;
+  }
+  EXPECT_EQ(l.grant("c"), 0);
+  EXPECT_EQ(l.holding_back("c"), "a (finished tick -1), b (finished tick -1)");
+}
+
+// A host that ends the run (not of may_leave) left after tick 6: nobody runs past 6.
+TEST(Lookahead, AHostThatEndsTheRunCapsEveryGrantAtItsLastTick) {
+  AckLedger l({"a", "b"}, {}, 10ms);
+  l.record(ready("a", {{"rt/x", 0}}, {}));
+  l.record(ready("b", {}, {}));
+  l.record(done("b", 2, {}, kNever));
+  EXPECT_EQ(l.grant("b"), 0);  // a: READY, its timers start at 0
+  Ack leaving{"a", Ack::State::kLeaving, 7, Time{60 * kMs}, "duration reached", {{"rt/x", 7}}};
+  l.record(leaving);
+  EXPECT_EQ(l.grant("b"), 6);
+  EXPECT_EQ(l.end_tick(), 6);
+  EXPECT_EQ(l.leaving_reason(), "a left: duration reached");
+}
+
+namespace {
+
+/// Two executors sharing a log of the ticks at which each wrote (the fakes' "samples"; every
+/// sample arrives at once). "w" writes rt/x at every tick, slowly; "r" writes rt/y from a timer
+/// every 5 ticks (slowly too) and never ends the run. At every tick each records how many of the
+/// other's samples were visible (written at an earlier tick): lookahead that lets a host run a
+/// tick before every sample it should see was written shows here as a smaller count.
+struct Shared {
+  std::mutex mu;
+  std::vector<std::int64_t> x, y;  // ticks at which w / r wrote
+};
+
+struct LogHost : LockstepHost {
+  Shared* shared = nullptr;
+  bool is_w = false;
+  std::int64_t end_tick = 10;
+  std::vector<std::int64_t> seen;  // per tick: the other's samples visible
+  std::vector<std::int64_t> ticks;
+
+  std::string unmatched_ports() override { return ""; }
+  std::vector<const dds::ReaderCore*> readers() override { return {}; }
+  TopicCounts take_inputs() override {
+    std::lock_guard lk(shared->mu);
+    return is_w ? TopicCounts{{"rt/y", shared->y.size()}} : TopicCounts{{"rt/x", shared->x.size()}};
+  }
+  void run_tick(Time t) override {
+    const std::int64_t k = t.ns / (10 * kMs);
+    ticks.push_back(k);
+    {
+      std::lock_guard lk(shared->mu);
+      const auto& other = is_w ? shared->y : shared->x;
+      seen.push_back(std::count_if(other.begin(), other.end(), [k](std::int64_t i) { return i < k; }));
+    }
+    if (!is_w && k % 5 != 0) return;
+    std::this_thread::sleep_for(is_w ? 2ms : 20ms);  // the work before the write
+    std::lock_guard lk(shared->mu);
+    (is_w ? shared->x : shared->y).push_back(k);
+  }
+  TopicCounts written() override {
+    std::lock_guard lk(shared->mu);
+    return is_w ? TopicCounts{{"rt/x", shared->x.size()}} : TopicCounts{{"rt/y", shared->y.size()}};
+  }
+  std::string end_of_run(Time t) override {
+    return is_w && t.ns >= end_tick * 10 * kMs ? "duration reached" : "";
+  }
+  Upcoming upcoming(Time t) override {
+    const std::int64_t k = t.ns / (10 * kMs);
+    if (is_w) return {Time{(k + 1) * 10 * kMs}, Time{(k + 1) * 10 * kMs}};
+    return {Time{(k / 5 + 1) * 50 * kMs}, Time{INT64_MAX}};
+  }
+  std::set<std::string> writing_inputs() override { return {}; }
+  std::set<std::string> stopping_inputs() override { return {}; }
+};
+
+}  // namespace
+
+// Lookahead end to end over DDS: w runs up to r's next write (r's timer) without waiting for r,
+// r follows w tick by tick; both run ticks 0-10 and each saw at every tick exactly the other's
+// samples written before it — r: k of w's, w: those of r's ticks 0, 5, 10 before k. Far fewer
+// acks than ticks.
+TEST(Lookahead, HostsRunAheadOnlyWhereNoSampleCanBeMissed) {
+  Shared shared;
+  LogHost w, r;
+  w.shared = &shared, w.is_w = true;
+  r.shared = &shared;
+  ClockSpec s = spec(20s);
+  s.lookahead = std::nullopt;  // the default: on
+  const int domain = test::unique_domain();
+  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)), pr(test::loopback(domain));
+  const std::set<std::string> hosts = {"w", "r"};
+  LockstepClient cw(pw, "w", s, hosts), cr(pr, "r", s, hosts);
+  ClientResult rw, rr;
+  StopRequest sw, sr, sm;
+  std::thread tw([&] { rw = cw.run(w, sw); });
+  std::thread tr([&] { rr = cr.run(r, sr); });
+  std::string master_error;
+  {
+    ClockMaster m(pm, s, hosts);
+    try {
+      m.run(sm);
+    } catch (const std::exception& e) {
+      master_error = e.what();
+    }
+  }
+  tw.join();
+  tr.join();
+  EXPECT_EQ(master_error, "");
+  EXPECT_FALSE(rw.failed);
+  EXPECT_FALSE(rr.failed);
+  EXPECT_TRUE(rw.lookahead);
+  EXPECT_TRUE(rr.lookahead);
+  const std::vector<std::int64_t> all = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  EXPECT_EQ(w.ticks, all);
+  EXPECT_EQ(r.ticks, all);
+  std::vector<std::int64_t> r_sees, w_sees;
+  for (std::int64_t k = 0; k <= 10; ++k) {
+    r_sees.push_back(k);
+    w_sees.push_back((k + 4) / 5);
+  }
+  EXPECT_EQ(r.seen, r_sees);
+  EXPECT_EQ(w.seen, w_sees);
+  EXPECT_EQ(sw.reason(), "duration reached");
+  EXPECT_EQ(sr.reason(), "w left: duration reached");
+  EXPECT_LT(rw.profile.acks, 11u);
+  EXPECT_LT(rr.profile.acks, 11u);
+}
+
+// Lookahead off (clock.lookahead: false), or not every host declaring it: the peer protocol.
+TEST(Lookahead, OffWhenAHostDoesNotRunIt) {
+  Shared shared;
+  LogHost w, r;
+  w.shared = &shared, w.is_w = true;
+  r.shared = &shared;
+  ClockSpec sw_spec = spec(20s), sr_spec = spec(20s);
+  sw_spec.lookahead = std::nullopt;
+  sw_spec.peer_acks = true;
+  sr_spec.peer_acks = true;  // r: lookahead false (spec()), peer mode
+  const int domain = test::unique_domain();
+  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)), pr(test::loopback(domain));
+  const std::set<std::string> hosts = {"w", "r"};
+  LockstepClient cw(pw, "w", sw_spec, hosts), cr(pr, "r", sr_spec, hosts);
+  ClientResult rw, rr;
+  StopRequest sw, sr, sm;
+  std::thread tw([&] { rw = cw.run(w, sw); });
+  std::thread tr([&] { rr = cr.run(r, sr); });
+  {
+    ClockMaster m(pm, sw_spec, hosts);
+    try {
+      m.run(sm);
+    } catch (const std::exception&) {
+    }
+  }
+  tw.join();
+  tr.join();
+  EXPECT_FALSE(rw.lookahead);
+  EXPECT_FALSE(rr.lookahead);
+  EXPECT_TRUE(rw.peer_mode);
+  std::vector<std::int64_t> r_sees;
+  for (std::int64_t k = 0; k <= 10; ++k) r_sees.push_back(k);
+  EXPECT_EQ(r.seen, r_sees);
 }

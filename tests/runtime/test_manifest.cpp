@@ -63,6 +63,16 @@ TEST(Manifests, PeerAcksIsUnsetTrueOrFalse) {
             std::optional<bool>(true));
 }
 
+TEST(Manifests, LookaheadIsUnsetTrueOrFalse) {
+  const std::string base = "system: t\ndomain: 3\nclock:\n  mode: lockstep\n  master: a\n";
+  const std::string hosts = "hosts:\n  a:\n    components: []\n";
+  EXPECT_EQ(load_manifest_string(base + hosts, "unset.yaml").clock.lookahead, std::nullopt);
+  EXPECT_EQ(load_manifest_string(base + "  lookahead: false\n" + hosts, "off.yaml").clock.lookahead,
+            std::optional<bool>(false));
+  EXPECT_EQ(load_manifest_string(base + "  lookahead: true\n" + hosts, "on.yaml").clock.lookahead,
+            std::optional<bool>(true));
+}
+
 TEST(Manifests, ValidDeploymentResolvesPortsAndExpectedMatches) {
   const auto reg = test::test_registry();
   auto d = validate(load_manifest_string(R"(system: t

@@ -157,12 +157,12 @@ class OrbitControllerComponent : public runtime::Component {
     ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
         "pose", [this](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
           inputs_.own = StampedPose2D{planar(m), dds::from_msg_time(m.header.stamp)};
-        });
+        }, runtime::Delivery::kNoWrite);  // every input is cached; the control timer writes
     for (const auto& n : p.neighbours) {
       ctx.subscribe<ros_msg::PoseWithCovarianceStamped>(
           "neighbour_" + n, [this, n](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
             inputs_.neighbours[n] = StampedPose2D{planar(m), dds::from_msg_time(m.header.stamp)};
-          });
+          }, runtime::Delivery::kNoWrite);
       ctx.subscribe<msg::OrbitState>("orbit_state_" + n, [this, n](const msg::OrbitState& m,
                                                                    const runtime::SampleMeta&) {
         NeighbourState st;
@@ -173,7 +173,7 @@ class OrbitControllerComponent : public runtime::Component {
         st.stamp = dds::from_msg_time(m.header.stamp);
         st.v_mps = m.v_mps;
         inputs_.neighbour_states[n] = st;
-      });
+      }, runtime::Delivery::kNoWrite);
     }
     ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
       TargetObservation t;
@@ -183,7 +183,8 @@ class OrbitControllerComponent : public runtime::Component {
       t.state = static_cast<TargetTrack>(m.state);
       t.stamp = dds::from_msg_time(m.header.stamp);
       inputs_.target = t;
-    });
+    }, runtime::Delivery::kNoWrite);
+    ctx.never_requests_stop();
     ctx.every(seconds_to_duration(1.0 / p.rate_hz), [this] { step(); }, "control");
   }
 

@@ -31,15 +31,36 @@ const Logger& log() {
 
 }  // namespace
 
-AckLedger::AckLedger(std::set<std::string> hosts, std::set<std::string> may_leave)
-    : hosts_(std::move(hosts)), may_leave_(std::move(may_leave)) {}
+AckLedger::AckLedger(std::set<std::string> hosts, std::set<std::string> may_leave, Duration step)
+    : hosts_(std::move(hosts)), may_leave_(std::move(may_leave)), step_(step) {}
 
 void AckLedger::record(const Ack& a) {
   if (!hosts_.count(a.client)) return;
   if (a.state == Ack::State::kReady) {
     done_.emplace(a.client, -1);
     if (a.peer) peer_.insert(a.client);
+    auto& st = la_[a.client];
+    if (st.done < 0) {
+      st.lookahead = a.lookahead;
+      st.reads = a.reads;
+      st.writing_inputs = a.writing_inputs;
+      st.stopping_inputs = a.stopping_inputs;
+      for (const auto& [topic, n] : a.written) st.writes.insert(topic);
+    }
     return;
+  }
+  const std::int64_t tick = a.time.ns / std::max<std::int64_t>(1, step_.count());
+  auto& st = la_[a.client];
+  if (tick < st.done) return;  // an older ack (a host records its own acks as it sends them)
+  st.done = tick;
+  for (const auto& [topic, n] : a.written) st.writes.insert(topic);
+  if (a.state == Ack::State::kLeaving) {
+    st.horizon = {kNever, kNever};
+    st.left = tick;
+  } else if (a.next_write >= 0) {
+    st.horizon = {a.next_write, std::max<std::int64_t>(0, a.next_stop)};
+  } else {
+    st.horizon = {tick + 1, tick + 1};  // no lookahead: anything at the next tick
   }
   done_[a.client] = a.time.ns;
   auto& w = written_[a.client];
@@ -79,6 +100,143 @@ std::string AckLedger::not_done(Time t) const {
   return missing(t.ns);
 }
 
+bool AckLedger::all_lookahead() const {
+  for (const auto& h : hosts_) {
+    auto it = la_.find(h);
+    if (it == la_.end() || !it->second.lookahead) return false;
+  }
+  return true;
+}
+
+AckLedger::HostState AckLedger::state_of(const std::string& h) const {
+  auto it = la_.find(h);
+  return it == la_.end() ? HostState{} : it->second;
+}
+
+// Every host's state by pointer (no copies: grants are computed whenever a host waits), with
+// one host's replaced.
+AckLedger::StateView AckLedger::states(const std::string& override_host,
+                                       const HostState* override_state) const {
+  static const HostState kNotReady{};  // may do anything from tick 0 on
+  StateView st;
+  for (const auto& [h, s] : la_) st.emplace(h, &s);
+  for (const auto& h : hosts_) st.emplace(h, &kNotReady);
+  if (override_state) st[override_host] = override_state;
+  return st;
+}
+
+namespace {
+bool intersects(const std::set<std::string>& a, const std::set<std::string>& b) {
+  for (const auto& x : a) {
+    if (b.count(x)) return true;
+  }
+  return false;
+}
+std::int64_t after(std::int64_t tick) {
+  return tick >= kNever ? kNever : tick + 1;
+}
+}  // namespace
+
+// A sample written at tick i is delivered at tick i+1 (HeldSamples). Host x, having finished
+// tick d_x, has delivered everything written up to d_x - 1; from a host y that finished d_y >= d_x
+// it may still receive samples written at d_x (so it may write at d_x + 1), from one behind it
+// only what y writes from its next write on (delivered a tick later).
+std::map<std::string, std::int64_t> AckLedger::next_writes(const StateView& st) const {
+  std::map<std::string, std::int64_t> ew;
+  for (const auto& [h, s] : st) ew[h] = std::max(s->done + 1, s->horizon.write);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (const auto& [x, px] : st) {
+      const HostState& sx = *px;
+      if (sx.left) continue;  // writes no more
+      for (const auto& topic : sx.writing_inputs) {
+        for (const auto& [y, py] : st) {
+          const HostState& sy = *py;
+          if (!sy.writes.count(topic)) continue;
+          const std::int64_t trig = sy.done >= sx.done ? sx.done + 1 : after(ew[y]);
+          if (trig < ew[x]) {
+            ew[x] = trig;
+            changed = true;
+          }
+        }
+      }
+    }
+  }
+  return ew;
+}
+
+// How long host x lets host h run: the last tick h may run as far as x is concerned.
+std::int64_t AckLedger::term(const std::string& x, const std::string& h, const StateView& st,
+                             const std::map<std::string, std::int64_t>& ew) const {
+  const HostState& sx = *st.at(x);
+  if (sx.left) return *sx.left;  // it ends the run (a host of may_leave is no longer in hosts_)
+  std::int64_t g = kNever;
+  // Tick j needs x's samples written up to j-1: x finished j-1, or x writes nothing before j.
+  if (intersects(sx.writes, st.at(h)->reads)) g = std::min(g, std::max(sx.done + 1, ew.at(x)));
+  if (!may_leave_.count(x)) {
+    // ... and no host that ends the run when it leaves may leave before j.
+    std::int64_t es = std::max(sx.done + 1, sx.horizon.stop);
+    for (const auto& topic : sx.stopping_inputs) {
+      for (const auto& [y, sy] : st) {
+        if (sy->writes.count(topic))
+          es = std::min(es, sy->done >= sx.done ? sx.done + 1 : after(ew.at(y)));
+      }
+    }
+    g = std::min(g, es);
+  }
+  return g;
+}
+
+std::int64_t AckLedger::grant(const std::string& h, const std::string& override_host,
+                              const HostState* override_state) const {
+  const auto st = states(override_host, override_state);
+  const auto ew = next_writes(st);
+  std::int64_t g = kNever;
+  for (const auto& x : hosts_) {
+    if (x != h) g = std::min(g, term(x, h, st, ew));
+  }
+  return g;
+}
+
+// Its ack is worth sending when it raises what this host lets some other host run, whatever the
+// others let it: were each host to wait until its ack alone let another on, hosts holding each
+// other back would wait for ever.
+bool AckLedger::ack_unblocks(const std::string& self, const HostState& now) const {
+  const auto st = states({}, nullptr);
+  const auto ew = next_writes(st);
+  const auto st_now = states(self, &now);
+  const auto ew_now = next_writes(st_now);
+  for (const auto& o : hosts_) {
+    if (o == self) continue;
+    if (term(self, o, st_now, ew_now) > term(self, o, st, ew)) return true;
+  }
+  return false;
+}
+
+std::string AckLedger::holding_back(const std::string& h) const {
+  const auto st = states({}, nullptr);
+  const auto ew = next_writes(st);
+  const std::int64_t g = grant(h);
+  std::string out;
+  for (const auto& x : hosts_) {
+    if (x == h || term(x, h, st, ew) != g) continue;
+    const HostState& sx = *st.at(x);
+    out += (out.empty() ? "" : ", ") + x +
+           (sx.left ? " (left after tick " + std::to_string(*sx.left) + ")"
+                    : " (finished tick " + std::to_string(sx.done) + ")");
+  }
+  return out;
+}
+
+std::int64_t AckLedger::end_tick() const {
+  std::int64_t e = kNever;
+  for (const auto& h : hosts_) {
+    auto it = la_.find(h);
+    if (it != la_.end() && it->second.left && !may_leave_.count(h)) e = std::min(e, *it->second.left);
+  }
+  return e;
+}
+
 TopicCounts AckLedger::totals() const {
   TopicCounts totals;
   for (const auto& [h, w] : written_) {
@@ -101,7 +259,7 @@ struct ClockMaster::Endpoints {
 ClockMaster::ClockMaster(dds::Participant& participant, const ClockSpec& spec,
                          std::set<std::string> hosts)
     : spec_(spec),
-      ledger_(std::move(hosts), spec.may_leave),
+      ledger_(std::move(hosts), spec.may_leave, spec.step),
       ep_(std::make_unique<Endpoints>(participant)) {}
 
 ClockMaster::~ClockMaster() = default;

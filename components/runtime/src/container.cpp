@@ -86,6 +86,7 @@ struct Container::Impl final : lockstep::LockstepHost {
   lockstep::TickProfile tick_profile;  // the client's
   bool peer_mode = false;
   std::uint64_t peer_ticks = 0;
+  bool lookahead = false;
   std::uint64_t master_ticks = 0;  // the clock master's (its host only)
   double master_tick_s = 0;
 
@@ -301,6 +302,8 @@ struct Container::Impl final : lockstep::LockstepHost {
       l["ack_s"] = tick_profile.ack_s;
       l["peer_mode"] = peer_mode;
       l["peer_ticks"] = peer_ticks;
+      l["lookahead"] = lookahead;
+      l["acks"] = tick_profile.acks;
       if (dep.manifest.clock.master == host) {
         l["master_ticks"] = master_ticks;
         l["master_tick_s"] = master_tick_s;
@@ -371,8 +374,11 @@ struct Container::Impl final : lockstep::LockstepHost {
 
   // --------------------------------------------------------------------------------- delivery
   void run_callbacks(Instance& in, PortRuntime& p, const void* sample, const SampleMeta& meta) {
-    for (auto& cb : p.callbacks) {
-      guarded(in, ("callback on " + p.topic).c_str(), [&] { cb(sample, meta); });
+    for (std::size_t i = 0; i < p.callbacks.size(); ++i) {
+      const bool no_write = p.deliveries[i] == Delivery::kNoWrite;
+      if (no_write) in.ctx->set_no_write_callback(&p.decl.port);
+      guarded(in, ("callback on " + p.topic).c_str(), [&] { p.callbacks[i](sample, meta); });
+      if (no_write) in.ctx->set_no_write_callback(nullptr);
     }
     ++p.delivered;
     const double age_s = to_seconds(meta.received - meta.source_timestamp);
@@ -592,6 +598,40 @@ struct Container::Impl final : lockstep::LockstepHost {
 
   void idle() override { publish_status_if_due(); }
 
+  // Lookahead: the next due timers of the active components (for the run's end, of those that
+  // may request a stop) and the duration.
+  Upcoming upcoming(Time t) override {
+    Upcoming up;
+    for (const auto& in : instances) {
+      if (in.state != encircle_msg_STATE_ACTIVE) continue;
+      for (const auto& tm : in.ctx->timers()) {
+        const Time due = tm.next_due.ns == 0 ? t + Duration{1} : tm.next_due;
+        up.write = std::min(up.write, due);
+        if (in.ctx->may_request_stop()) up.stop = std::min(up.stop, due);
+      }
+    }
+    if (opt.duration) up.stop = std::min(up.stop, Time{0} + *opt.duration);
+    return up;
+  }
+
+  // The topics with a callback that may write (and, for stopping_inputs, of a component that may
+  // request a stop). Ports without callbacks deliver to nothing.
+  std::set<std::string> inputs_that_may(bool stopping) const {
+    std::set<std::string> out;
+    for (const auto& in : instances) {
+      if (stopping && !in.ctx->may_request_stop()) continue;
+      for (const auto& p : in.ctx->ports()) {
+        if (!p->reader) continue;
+        for (const auto d : p->deliveries) {
+          if (d == Delivery::kMayWrite) out.insert(p->topic);
+        }
+      }
+    }
+    return out;
+  }
+  std::set<std::string> writing_inputs() override { return inputs_that_may(false); }
+  std::set<std::string> stopping_inputs() override { return inputs_that_may(true); }
+
   void spin_lockstep() {
     const auto r = lockstep_client->run(*this, stop);
     if (r.failed) result.exit_code = 2;
@@ -600,6 +640,7 @@ struct Container::Impl final : lockstep::LockstepHost {
     tick_profile = r.profile;
     peer_mode = r.peer_mode;
     peer_ticks = r.peer_ticks;
+    lookahead = r.lookahead;
   }
 
   // ------------------------------------------------------------------- lockstep coordinator

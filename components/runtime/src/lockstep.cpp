@@ -13,6 +13,13 @@ dds::QosProfile protocol_qos() {
   return q;
 }
 
+std::int64_t tick_at_or_after(Time due, Duration step) {
+  if (due.ns >= INT64_MAX / 2) return kNever;
+  if (due.ns <= 0) return 0;
+  const std::int64_t s = step.count();
+  return std::min<std::int64_t>(kNever, (due.ns + s - 1) / s);
+}
+
 void StopRequest::request(const std::string& reason) {
   {
     std::lock_guard lk(mu_);

@@ -25,6 +25,13 @@ constexpr Duration kInputPoll = std::chrono::milliseconds(5);
 // After joining, how long a host waits for its ack reader to match every host's ack writer
 // before it follows the master's ticks only (peer mode off).
 constexpr Duration kPeerMatchWait = std::chrono::seconds(1);
+// Lookahead: a host that lets nobody on still acks at least this often (wall time), for the
+// master's tick timeout and rt/clock.
+constexpr Duration kLookaheadProgressAck = std::chrono::milliseconds(100);
+
+bool wants_lookahead(const ClockSpec& spec) {
+  return spec.lookahead.value_or(spec.peer_acks != false) && spec.rate == 0;
+}
 
 const Logger& log() {
   static const Logger l("container");
@@ -57,7 +64,9 @@ LockstepClient::LockstepClient(dds::Participant& participant, std::string host,
       hosts_(std::move(hosts)),
       participant_(participant),
       ep_(std::make_unique<Endpoints>(
-          participant, spec_.peer_acks.value_or(hosts_.size() == 1) && hosts_.count(host_) > 0,
+          participant,
+          (spec_.peer_acks.value_or(hosts_.size() == 1) || wants_lookahead(spec_)) &&
+              hosts_.count(host_) > 0,
           host_)) {}
 
 LockstepClient::~LockstepClient() = default;
@@ -74,11 +83,22 @@ std::string LockstepClient::unmatched(LockstepHost& host) const {
 
 void LockstepClient::ack(Ack::State state, std::uint64_t tick, Time t, const std::string& detail,
                          LockstepHost& host, bool peer) {
-  dds::Sample<msg::ClockAck> a;
   Ack x{host_, state, tick, t, detail, host.written()};
   x.peer = peer;
+  if (state == Ack::State::kReady && peer && wants_lookahead(spec_)) {
+    x.lookahead = true;
+    x.reads = host.read_topics();
+    x.writing_inputs = host.writing_inputs();
+    x.stopping_inputs = host.stopping_inputs();
+  }
+  send(x);
+}
+
+void LockstepClient::send(const Ack& x) {
+  dds::Sample<msg::ClockAck> a;
   to_msg(x, *a);
   ep_->acks.write(*a);
+  ++acks_sent_;
 }
 
 bool LockstepClient::await_inputs(const TopicCounts& expected, LockstepHost& host, dds::WaitSet& ws,
@@ -141,7 +161,7 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
     while (!all_matched() && steady_now() < until && !stop.requested())
       std::this_thread::sleep_for(kJoinPoll);
     if (all_matched()) {
-      peers.emplace(hosts_, spec_.may_leave);
+      peers.emplace(hosts_, spec_.may_leave, spec_.step);
     } else {
       log().info(
           "{}: the other hosts' acks do not all reach this host (readers {}/{}, writer {}/{}): "
@@ -206,6 +226,25 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
       }
     }
     lap(prof.wait_tick_s);
+    if (peers && next_k == 0 && !pending.empty() && pending.front().k == 0 &&
+        wants_lookahead(spec_)) {
+      // Every host is ready (the master ticked): lookahead when every READY says so. The READYs
+      // were written after every reader matched, so they all arrive.
+      const Time until = steady_now() + spec_.tick_timeout;
+      while (!peers->not_ready().empty() && steady_now() < until && !stop.requested()) {
+        tick_ws.wait(kInputPoll);
+        for (const auto& s : ep_->peer_acks->take()) peers->record(from_msg(s.data));
+      }
+      if (peers->all_lookahead()) {
+        log().info("{}: lookahead (every host declared what its callbacks write)", host_);
+        run_lookahead(host, stop, *peers, data_ws, result);
+        result.profile.acks = acks_sent_;
+        return result;
+      }
+      log().info("{}: not every host runs lookahead ({}): ticks from the acks", host_,
+                 peers->not_ready().empty() ? "a host's READY did not say so"
+                                            : "no READY from " + peers->not_ready());
+    }
     if (pending.empty()) {
       if (!peer_leaving.empty()) {
         stop.request(peer_leaving);
@@ -275,7 +314,132 @@ ClientResult LockstepClient::run(LockstepHost& host, StopRequest& stop) {
     mark = steady_now();
   }
   result.last = t;
+  result.profile.acks = acks_sent_;
   return result;
+}
+
+void LockstepClient::run_lookahead(LockstepHost& host, StopRequest& stop, AckLedger& peers,
+                                   dds::WaitSet& data_ws, ClientResult& result) {
+  result.lookahead = true;
+  dds::WaitSet ack_ws(participant_);
+  ack_ws.attach(ep_->peer_acks->read_condition(), 1);
+  const std::int64_t step = spec_.step.count();
+  std::optional<std::int64_t> leave_tick;
+  if (const auto at = spec_.leave_at.find(host_); at != spec_.leave_at.end())
+    leave_tick = tick_at_or_after(Time{at->second.count()}, spec_.step);
+  TickProfile& prof = result.profile;
+  Time mark = steady_now();
+  auto lap = [&mark](double& into) {
+    const Time now = steady_now();
+    into += to_seconds(now - mark);
+    mark = now;
+  };
+  auto take_acks = [&] {
+    for (const auto& s : ep_->peer_acks->take()) peers.record(from_msg(s.data));
+  };
+  std::int64_t next = 0;  // the tick to run next
+  Time t{0};              // the last tick run
+  Time last_ack_wall = steady_now();
+  Time last_progress = steady_now();
+  // This host's state after its last tick, as its next ack would tell it.
+  auto current = [&](std::int64_t done) {
+    AckLedger::HostState st = peers.state_of(host_);
+    st.done = done;
+    const auto up = host.upcoming(t);
+    st.horizon = {tick_at_or_after(up.write, spec_.step), tick_at_or_after(up.stop, spec_.step)};
+    if (leave_tick) st.horizon.stop = std::min(st.horizon.stop, *leave_tick);
+    return st;
+  };
+  auto ack_done = [&](const AckLedger::HostState& st) {
+    Ack x{host_, Ack::State::kTickDone, result.ticks, t, "", host.written()};
+    x.next_write = st.horizon.write;
+    x.next_stop = st.horizon.stop;
+    send(x);
+    peers.record(x);  // its own view at once (its reader gets it too)
+    last_ack_wall = steady_now();
+  };
+  auto leave = [&](const std::string& reason) {
+    stop.request(reason);
+    send(Ack{host_, Ack::State::kLeaving, result.ticks, t, reason, host.written()});
+  };
+  for (;;) {
+    if (stop.requested()) {
+      leave(stop.reason());
+      break;
+    }
+    take_acks();
+    const std::int64_t end = peers.end_tick();
+    if (next > end) {
+      // A host that ends the run left after tick `end`, which this host has run: the run ends
+      // here, as with the master's ticks.
+      stop.request(peers.leaving_reason());
+      break;
+    }
+    const std::int64_t g = std::min(peers.grant(host_), end);
+    lap(prof.wait_tick_s);
+    if (next <= g) {
+      const TopicCounts expected = peers.totals();
+      bool ended = false;
+      for (; next <= g; ++next) {
+        std::string missing;
+        const bool arrived = await_inputs(expected, host, data_ws, stop, missing);
+        lap(prof.wait_inputs_s);
+        if (!arrived) {
+          result.failed = true;
+          const std::string reason =
+              "tick " + std::to_string(next) + ": inputs written before it did not arrive within " +
+              std::to_string(to_seconds(spec_.tick_timeout)) + " s: " + missing;
+          log().error("{}", reason);
+          leave(reason);
+          ended = true;
+          break;
+        }
+        t = Time{next * step};
+        host.run_tick(t);
+        ++result.ticks;
+        lap(prof.run_tick_s);
+        std::string reason = host.end_of_run(t);
+        if (reason.empty() && stop.requested()) reason = stop.reason();
+        if (reason.empty() && leave_tick && next >= *leave_tick) {
+          std::ostringstream text;
+          text << "clock.leave_at " << to_seconds(spec_.leave_at.at(host_)) << " s reached";
+          reason = text.str();
+        }
+        if (!reason.empty()) {
+          leave(reason);
+          ended = true;
+          break;
+        }
+        host.idle();
+        if (steady_now() - last_ack_wall > kLookaheadProgressAck) ack_done(current(next));
+        lap(prof.ack_s);
+      }
+      if (ended) break;
+      last_progress = steady_now();
+      continue;  // the acks that came meanwhile may let it run further
+    }
+    // Held back: ack if that lets another host run further (it may be what they wait for).
+    if (const auto st = current(next - 1); peers.ack_unblocks(host_, st)) ack_done(st);
+    host.idle();
+    lap(prof.ack_s);
+    ack_ws.wait(kTickWait);
+    if (ep_->peer_acks->matched().current_count < static_cast<int>(peers.hosts().size()) &&
+        ep_->ticks.matched().current_count == 0) {
+      stop.request("clock master left");
+      break;
+    }
+    if (steady_now() - last_progress > spec_.tick_timeout) {
+      result.failed = true;
+      const std::string reason = "lookahead: no tick after " + std::to_string(next - 1) +
+                                 " could run within " +
+                                 std::to_string(to_seconds(spec_.tick_timeout)) +
+                                 " s, waiting for " + peers.holding_back(host_);
+      log().error("{}", reason);
+      leave(reason);
+      break;
+    }
+  }
+  result.last = t;
 }
 
 }  // namespace encircle::runtime::lockstep

@@ -189,7 +189,7 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
     if (!c.IsMap()) {
       L.err(c, "clock: expected a map");
     } else {
-      L.check_keys(c, {"mode", "step", "rate", "master", "tick_timeout", "join_timeout", "wall_offset", "may_leave", "leave_at", "peer_acks"}, "clock");
+      L.check_keys(c, {"mode", "step", "rate", "master", "tick_timeout", "join_timeout", "wall_offset", "may_leave", "leave_at", "peer_acks", "lookahead"}, "clock");
       if (auto n = c["mode"]) {
         auto s = L.str(n, "clock.mode");
         if (s && *s == "lockstep") m.clock.mode = ClockMode::kLockstep;
@@ -218,6 +218,14 @@ Manifest load_manifest_string(const std::string& text, const std::string& origin
           L.err(n, "clock.peer_acks must be true or false");
         else
           m.clock.peer_acks = n.Scalar() == "true";
+      }
+      if (auto n = c["lookahead"]) {
+        if (!n.IsScalar() || (n.Scalar() != "true" && n.Scalar() != "false"))
+          L.err(n, "clock.lookahead must be true or false");
+        else if (n.Scalar() == "true" && m.clock.peer_acks == false)
+          L.err(n, "clock.lookahead: true needs every host to read the others' acks, which clock.peer_acks: false forbids");
+        else
+          m.clock.lookahead = n.Scalar() == "true";
       }
       if (auto n = c["tick_timeout"]) {
         if (auto d = L.duration(n, "clock.tick_timeout")) m.clock.tick_timeout = *d;

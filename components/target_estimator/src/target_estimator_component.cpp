@@ -135,8 +135,9 @@ class TargetEstimatorComponent : public runtime::Component {
           "pose_" + r, [this, r](const ros_msg::PoseWithCovarianceStamped& m, const runtime::SampleMeta&) {
             robot_xy_[r] = {Eigen::Vector2d(m.pose.pose.position.x, m.pose.pose.position.y),
                             dds::from_msg_time(m.header.stamp)};
-          });
+          }, runtime::Delivery::kNoWrite);  // cached; the points callback above publishes
     }
+    ctx.never_requests_stop();
     ctx.every(period_, [this] {
       const Time now = ctx_.clock().now();
       if (now - last_publish_ >= period_) publish(estimator_.tick(now));

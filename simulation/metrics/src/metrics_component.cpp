@@ -127,31 +127,32 @@ class MetricsComponent : public runtime::Component {
             }
             poses_[r] = pose;
             recorder_.add_slam_pose(r, dds::from_msg_time(m.header.stamp), pose);
-          });
+          }, runtime::Delivery::kNoWrite);  // metrics only record: no port writes
     }
     for (const auto& r : ctx.options<Options>().robots) {
       ctx.subscribe<msg::OrbitState>("orbit_state_" + r, [this, r](const msg::OrbitState& m, const runtime::SampleMeta&) {
         recorder_.add_orbit_state(r, std::string(dds::view(m.host)), dds::from_msg_time(m.header.stamp));
-      });
+      }, runtime::Delivery::kNoWrite);
     }
     ctx.subscribe<msg::DynamicPoints>("dynamic_points", [this](const msg::DynamicPoints& m, const runtime::SampleMeta&) {
       recorder_.add_dynamic_points(dds::from_msg_time(m.header.stamp), positions(m.points));
       ++ctx_.counter("slam_point_samples");
-    });
+    }, runtime::Delivery::kNoWrite);
     ctx.subscribe<msg::MapPoints>("map_points", [this](const msg::MapPoints& m, const runtime::SampleMeta&) {
       recorder_.add_static_map(dds::from_msg_time(m.header.stamp), positions(m.points));
       ++ctx_.counter("slam_map_samples");
-    });
+    }, runtime::Delivery::kNoWrite);
     ctx.subscribe<msg::TargetEstimate>("target", [this](const msg::TargetEstimate& m, const runtime::SampleMeta&) {
       TargetEstimate e;
       e.p_target_in_world = dds::to_eigen(m.position);
       e.height_m = m.height_m;
       e.state = static_cast<TargetTrack>(m.state);
       target_ = e;
-    });
+    }, runtime::Delivery::kNoWrite);
     ctx.subscribe<msg::GroundTruth>("ground_truth", [this](const msg::GroundTruth& g, const runtime::SampleMeta&) {
       on_truth(g);
-    });
+    }, runtime::Delivery::kNoWrite);
+    ctx.never_requests_stop();
   }
 
   void on_deactivate() override { finish(); }

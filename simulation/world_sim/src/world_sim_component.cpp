@@ -293,16 +293,16 @@ class WorldSimComponent : public runtime::Component {
       if (p_.is_holonomic(r)) {
         ctx.subscribe<ros_msg::PoseStamped>("goal_pose_" + r, [this, r](const ros_msg::PoseStamped& g, const runtime::SampleMeta&) {
           on_pose_command(r, g);
-        });
+        }, runtime::Delivery::kNoWrite);  // commands are cached: the world steps in its timer
       } else {
         ctx.subscribe<ros_msg::Twist>("cmd_vel_" + r, [this, r](const ros_msg::Twist& t, const runtime::SampleMeta& m) {
           on_command(r, t, m);
-        });
+        }, runtime::Delivery::kNoWrite);
       }
       if (p_.has_pan(r)) {
         ctx.subscribe<msg::PanCommand>("pan_command_" + r, [this, r](const msg::PanCommand& c, const runtime::SampleMeta&) {
           on_pan_command(r, c);
-        });
+        }, runtime::Delivery::kNoWrite);
         pan_pubs_[r] = &ctx.publisher<msg::PanState>("pan_state_" + r);
       }
       if (p_.mocap) {

@@ -5,6 +5,8 @@
 /// every host's ack before tick k+1; a host leaving, a stop request or a timeout ends the run —
 /// except a host of clock.may_leave, which is dropped (its written counts stay in the totals, so
 /// what it wrote before leaving is still awaited and delivered) and the run goes on.
+#include <map>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -24,7 +26,9 @@ class AckLedger {
     Time time{0};
     std::string detail;
   };
-  explicit AckLedger(std::set<std::string> hosts, std::set<std::string> may_leave = {});
+  /// `step`: the tick (lookahead computes in ticks: the tick of an ack is its time / step).
+  explicit AckLedger(std::set<std::string> hosts, std::set<std::string> may_leave = {},
+                     Duration step = std::chrono::milliseconds(10));
   /// Records one ack; acks of clients that are not hosts of the deployment are ignored.
   void record(const Ack& ack);
   /// Hosts not ready yet, comma-separated ("" when every host is ready).
@@ -44,8 +48,44 @@ class AckLedger {
   const std::set<std::string>& hosts() const { return hosts_; }
   const std::vector<Dropped>& dropped() const { return dropped_; }
 
+  // ---- lookahead (docs/architecture.md, "Time") ----
+  /// What a host's acks said, for lookahead: its last finished tick (-1: only READY), its next
+  /// write / stop ticks (0 from READY: its timers start at the first tick) and what it declared.
+  struct HostState {
+    std::int64_t done = -1;
+    Horizon horizon{0, 0};
+    std::set<std::string> writes;  ///< topics it writes (the keys of its written counts)
+    std::set<std::string> reads, writing_inputs, stopping_inputs;
+    bool lookahead = false;                 ///< its READY said lookahead
+    std::optional<std::int64_t> left;       ///< the tick after which it left (LEAVING)
+  };
+  /// Every host is ready and every READY said lookahead.
+  bool all_lookahead() const;
+  /// The last tick host h may run now: every host it reads from has finished the tick before or
+  /// cannot write before it (its next write, lowered by what its writing callbacks may receive:
+  /// a sample written at tick i is delivered at i+1), and no host that can end the run (a host of
+  /// may_leave cannot) may do so before it; a host that left caps it at its last tick. kNever:
+  /// nothing holds h back. With `override_host`, that host's state is `*override_state` instead.
+  std::int64_t grant(const std::string& h, const std::string& override_host = {},
+                     const HostState* override_state = nullptr) const;
+  /// Whether host `self` in state `now` (instead of what its last ack said) lets another host run
+  /// further as far as `self` is concerned: then its ack is worth sending.
+  bool ack_unblocks(const std::string& self, const HostState& now) const;
+  /// The hosts holding h back at its grant (for the timeout's message).
+  std::string holding_back(const std::string& h) const;
+  /// The state the acks gave for host h (a default one for an unknown host).
+  HostState state_of(const std::string& h) const;
+  /// The tick after which the first host that ends the run left (kNever: none).
+  std::int64_t end_tick() const;
+
  private:
   std::string missing(std::int64_t at_least_ns) const;
+  using StateView = std::map<std::string, const HostState*>;
+  // Next write tick of every host after lowering by the writing callbacks' inputs (fixpoint).
+  std::map<std::string, std::int64_t> next_writes(const StateView& st) const;
+  StateView states(const std::string& override_host, const HostState* override_state) const;
+  std::int64_t term(const std::string& x, const std::string& h, const StateView& st,
+                    const std::map<std::string, std::int64_t>& ew) const;
   std::set<std::string> hosts_;
   std::set<std::string> may_leave_;
   std::vector<Dropped> dropped_;
@@ -54,6 +94,8 @@ class AckLedger {
   std::set<std::string> peer_;                  // hosts whose READY said peer mode
   std::string leaving_reason_;
   Time leaving_time_{0};
+  Duration step_;
+  std::map<std::string, HostState> la_;  // host -> lookahead state (dropped hosts kept)
 };
 
 /// Drives the simulation clock of one deployment. Owns the tick and ROS clock writers and the ack

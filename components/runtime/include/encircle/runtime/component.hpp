@@ -47,16 +47,28 @@ struct SampleMeta {
 struct PortRuntime;  // defined by the runtime (context.cpp)
 class Context;
 
+/// What a read port's callback may do besides updating the component's own state. Lockstep
+/// lookahead (docs/architecture.md, "Time") lets the other hosts run ahead of a host while none of
+/// its pending deliveries can make it write: most callbacks only cache the latest sample and the
+/// component writes from a timer.
+enum class Delivery {
+  kMayWrite,  ///< may publish, request a stop or add a timer (the default)
+  /// Only updates the component's state: never publishes, requests a stop nor adds a timer.
+  /// Enforced: a violation throws std::logic_error naming the component and both ports, and the
+  /// component goes to ERROR (the sample is not written).
+  kNoWrite,
+};
+
 /// Typed publisher on a declared write port. In lockstep runs samples carry the simulation time
 /// as their DDS source timestamp (the executor's visibility rule depends on it).
 template <dds::DdsType T>
 class Publisher {
  public:
-  Publisher(dds::WriterCore& w, const Clock& c) : w_(&w), clock_(&c) {}
-  void publish(const T& sample) {
-    if (clock_->simulated()) w_->write_raw(&sample, clock_->now());
-    else w_->write_raw(&sample);
-  }
+  /// `ctx` (optional): the owning component's context, which refuses writes from a callback
+  /// declared Delivery::kNoWrite.
+  Publisher(dds::WriterCore& w, const Clock& c, const Context* ctx = nullptr)
+      : w_(&w), clock_(&c), ctx_(ctx) {}
+  void publish(const T& sample);
   /// Next value for header.seq (0, 1, 2, ...): gaps seen by a reader are losses.
   std::uint32_t next_seq() { return seq_++; }
   const std::string& topic() const { return w_->topic(); }
@@ -65,6 +77,7 @@ class Publisher {
  private:
   dds::WriterCore* w_;
   const Clock* clock_;
+  const Context* ctx_;
   std::uint32_t seq_ = 0;
 };
 
@@ -101,21 +114,24 @@ class Context {
     auto& w = writer_core(port, dds::TypeSupport<T>::descriptor());
     auto it = publishers_.find(port);
     if (it == publishers_.end()) {
-      it = publishers_.emplace(port, std::make_shared<Publisher<T>>(w, clock_)).first;
+      it = publishers_.emplace(port, std::make_shared<Publisher<T>>(w, clock_, this)).first;
     }
     return *std::static_pointer_cast<Publisher<T>>(it->second);
   }
 
   /// Calls cb for every sample on a declared read port, on the container's executor thread.
+  /// `delivery`: Delivery::kNoWrite when cb only updates the component's state (enforced).
   template <dds::DdsType T>
-  void subscribe(const std::string& port, std::function<void(const T&, const SampleMeta&)> cb) {
+  void subscribe(const std::string& port, std::function<void(const T&, const SampleMeta&)> cb,
+                 Delivery delivery = Delivery::kMayWrite) {
     add_callback(port, dds::TypeSupport<T>::descriptor(),
-                 [cb = std::move(cb)](const void* s, const SampleMeta& m) { cb(*static_cast<const T*>(s), m); });
+                 [cb = std::move(cb)](const void* s, const SampleMeta& m) { cb(*static_cast<const T*>(s), m); },
+                 delivery);
   }
 
   /// For ports declared with a run-time type (PortSet::reads_type): cb gets the idlc C sample of
   /// the port's declared type, on the executor thread.
-  void subscribe_untyped(const std::string& port, UntypedCallback cb);
+  void subscribe_untyped(const std::string& port, UntypedCallback cb, Delivery delivery = Delivery::kMayWrite);
   /// For ports declared with a run-time type (PortSet::writes_type): writes an idlc C sample of
   /// the port's declared type (stamped like Publisher::publish). Thread-safe (dds_write).
   void publish_untyped(const std::string& port, const void* sample);
@@ -129,8 +145,14 @@ class Context {
   double& counter(const std::string& name) { return counters_[name]; }
   const std::map<std::string, double>& counters() const { return counters_; }
 
-  /// Asks the container to end the run (e.g. the target path is complete).
+  /// Asks the container to end the run (e.g. the target path is complete). Throws
+  /// std::logic_error after never_requests_stop() or from a callback declared Delivery::kNoWrite.
   void request_stop(const std::string& reason);
+  /// Declares that this component never calls request_stop (enforced), so that in lockstep runs
+  /// the other hosts need not wait for its timers to know that the run goes on (lookahead,
+  /// docs/architecture.md "Time"). Call from the constructor.
+  void never_requests_stop() { may_request_stop_ = false; }
+  bool may_request_stop() const { return may_request_stop_; }
 
   /// Reports a non-fatal condition (a device unplugged and being reopened, a device not
   /// answering): while active, the status shows STATE_DEGRADED with `why` as last_error, published
@@ -154,10 +176,19 @@ class Context {
   std::vector<Timer>& timers() { return timers_; }
   const std::string& stop_reason() const { return stop_reason_; }
   bool stop_requested() const { return !stop_reason_.empty(); }
+  /// The executor runs a callback declared Delivery::kNoWrite on this read port (nullptr: none).
+  void set_no_write_callback(const std::string* port) { no_write_callback_ = port; }
+  /// Throws std::logic_error when called from a callback declared Delivery::kNoWrite: `action`
+  /// on `target` ("a write", "rt/r1/cmd_vel").
+  void check_may_write(const char* action, const std::string& target) const {
+    if (no_write_callback_) refuse(action, target);
+  }
 
  private:
   dds::WriterCore& writer_core(const std::string& port, const dds_topic_descriptor_t* desc);
-  void add_callback(const std::string& port, const dds_topic_descriptor_t* desc, UntypedCallback cb);
+  void add_callback(const std::string& port, const dds_topic_descriptor_t* desc, UntypedCallback cb,
+                    Delivery delivery);
+  [[noreturn]] void refuse(const char* action, const std::string& target) const;
 
   std::string host_, name_, type_;
   std::any options_;
@@ -171,6 +202,15 @@ class Context {
   std::map<std::string, double> counters_;
   std::string stop_reason_;
   std::string degraded_;
+  bool may_request_stop_ = true;
+  const std::string* no_write_callback_ = nullptr;
 };
+
+template <dds::DdsType T>
+void Publisher<T>::publish(const T& sample) {
+  if (ctx_) ctx_->check_may_write("a write on", w_->topic());
+  if (clock_->simulated()) w_->write_raw(&sample, clock_->now());
+  else w_->write_raw(&sample);
+}
 
 }  // namespace encircle::runtime

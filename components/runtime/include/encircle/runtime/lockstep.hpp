@@ -12,6 +12,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -57,8 +58,29 @@ struct Ack {
   /// READY: the host is in peer mode (it reads every host's acks and starts each tick from them;
   /// docs/architecture.md, "Time"). On the wire: READY with detail kPeerModeDetail.
   bool peer = false;
+  /// READY in peer mode: the host runs lookahead when every host does (ClockSpec::lookahead),
+  /// with what it declared: the topics it reads, those with a callback that may write
+  /// (Delivery::kMayWrite), and those with such a callback of a component that may end the run.
+  bool lookahead = false;
+  std::set<std::string> reads{}, writing_inputs{}, stopping_inputs{};
+  /// TICK_DONE in lookahead mode: the first tick after `tick` at which this host may write a
+  /// sample / end the run by itself (its timers, duration, leave_at), not counting samples it has
+  /// not delivered yet; kNever when it cannot. -1: not given (no lookahead).
+  std::int64_t next_write = -1;
+  std::int64_t next_stop = -1;
 };
 inline constexpr const char* kPeerModeDetail = "peer acks";
+/// Lookahead: a tick that never comes.
+inline constexpr std::int64_t kNever = INT64_MAX / 4;
+
+/// What a host may do before the others hear from it again (lookahead): the first tick at which
+/// it may write, and at which it may end the run, by itself (LockstepHost::horizon).
+struct Horizon {
+  std::int64_t write = kNever;
+  std::int64_t stop = kNever;
+};
+/// The first tick (of `step`) whose time is at or after `due` (Time{INT64_MAX}: kNever).
+std::int64_t tick_at_or_after(Time due, Duration step);
 
 /// Why a run ends, shared by the container, its lockstep client and the clock master; the first
 /// reason given wins. Thread-safe.

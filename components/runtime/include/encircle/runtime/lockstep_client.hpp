@@ -12,6 +12,7 @@
 #include "encircle/dds/endpoint.hpp"
 #include "encircle/dds/participant.hpp"
 #include "encircle/dds/waitset.hpp"
+#include "encircle/runtime/clock_master.hpp"
 #include "encircle/runtime/lockstep.hpp"
 #include "encircle/runtime/manifest.hpp"
 
@@ -37,6 +38,28 @@ class LockstepHost {
   virtual std::string end_of_run(Time t) = 0;
   /// Between ticks (status publishing).
   virtual void idle() {}
+
+  // ---- lookahead (docs/architecture.md, "Time"); the defaults allow none ----
+  /// After the tick at time t: the first time at which this host may write a sample, and at
+  /// which it may end the run, by itself — its components' next due timers (for the end: of
+  /// those that may request a stop) and its duration; not counting samples it has not delivered
+  /// yet (writing_inputs() covers those). Time{INT64_MAX}: never.
+  struct Upcoming {
+    Time write{INT64_MAX};
+    Time stop{INT64_MAX};
+  };
+  virtual Upcoming upcoming(Time t) { return {t + Duration{1}, t + Duration{1}}; }
+  /// The topics whose delivery may make this host write (a callback not declared
+  /// Delivery::kNoWrite), and the subset that may make it end the run (such a callback of a
+  /// component that may request a stop). The default: every topic it reads.
+  virtual std::set<std::string> writing_inputs() { return read_topics(); }
+  virtual std::set<std::string> stopping_inputs() { return read_topics(); }
+  /// The topics this host reads (the keys of take_inputs()).
+  std::set<std::string> read_topics() {
+    std::set<std::string> out;
+    for (const auto& [topic, n] : take_inputs()) out.insert(topic);
+    return out;
+  }
 };
 
 /// Where a client's wall time went over its ticks (seconds, summed over the ticks; the
@@ -46,6 +69,7 @@ struct TickProfile {
   double wait_inputs_s = 0;  ///< until the samples the tick announces had arrived (and were taken)
   double run_tick_s = 0;     ///< the host's tick: delivery, callbacks, timers
   double ack_s = 0;          ///< writing the ack
+  std::uint64_t acks = 0;    ///< acks written (lookahead: only those that let another host on)
 };
 
 /// How a lockstep client's run ended.
@@ -56,6 +80,7 @@ struct ClientResult {
   TickProfile profile;           ///< wall time per phase over the ticks run
   bool peer_mode = false;        ///< ticks also started from the other hosts' acks
   std::uint64_t peer_ticks = 0;  ///< ticks started from the acks before the master's tick came
+  bool lookahead = false;        ///< every host ran lookahead (ClockSpec::lookahead)
 };
 
 /// Owns the tick reader and the ack writer of one host.
@@ -84,12 +109,17 @@ class LockstepClient {
   struct Endpoints;
   void ack(Ack::State state, std::uint64_t tick, Time t, const std::string& detail,
            LockstepHost& host, bool peer = false);
+  void send(const Ack& a);
   bool await_inputs(const TopicCounts& expected, LockstepHost& host, dds::WaitSet& ws,
                     const StopRequest& stop, std::string& missing);
+  // The ticks under lookahead, from tick 0 (once every host said READY with lookahead).
+  void run_lookahead(LockstepHost& host, StopRequest& stop, AckLedger& peers, dds::WaitSet& data_ws,
+                     ClientResult& result);
   std::string host_;
   ClockSpec spec_;
   std::set<std::string> hosts_;
   std::atomic<bool> peer_mode_{false};
+  std::uint64_t acks_sent_ = 0;
   dds::Participant& participant_;
   std::unique_ptr<Endpoints> ep_;
 };

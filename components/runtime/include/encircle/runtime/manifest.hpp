@@ -58,6 +58,13 @@ struct ClockSpec {
   /// the 2-vCPU machine of docs/results.md the acks to every host cost more than the hop they
   /// save). Manifest key clock.peer_acks.
   std::optional<bool> peer_acks;
+  /// Lockstep lookahead (docs/architecture.md, "Time"): every host reads every host's acks and
+  /// runs tick j as soon as every host it reads from has finished tick j-1 or cannot write before
+  /// tick j (and no host can end the run before it), from the hosts' next due timers and what
+  /// their callbacks declare (Delivery::kNoWrite, never_requests_stop) — the same ticks, fewer
+  /// round trips. Only unpaced (rate 0) and when every host's acks reach every host. Unset (the
+  /// default): on unless clock.peer_acks is false. Manifest key clock.lookahead.
+  std::optional<bool> lookahead;
 };
 
 struct Manifest {
