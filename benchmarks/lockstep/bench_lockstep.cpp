@@ -365,18 +365,21 @@ int main(int argc, char** argv) {
           1e6 * med(layout, &Run::cpu_s) / ticks, med(layout, &Run::switches) / ticks);
     }
     auto ratio = [&](const char* a, const char* b) {
-      const bool have_a = std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.layout == a; });
-      const bool have_b = std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.layout == b; });
+      const bool have_a =
+          std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.layout == a; });
+      const bool have_b =
+          std::any_of(runs.begin(), runs.end(), [&](const Run& r) { return r.layout == b; });
       if (!have_a || !have_b) return;
-      std::printf("ratio     speed of %s / %s: %.2f\n", a, b, med(a, &Run::rtf) / med(b, &Run::rtf));
+      std::printf("ratio     speed of %s / %s: %.2f\n", a, b,
+                  med(a, &Run::rtf) / med(b, &Run::rtf));
     };
     std::printf("%zu hosts as %zu processes vs one process:\n", m.hosts.size(), m.hosts.size());
-    ratio("processes", "one");         // as shipped, both
-    ratio("processes", "one-peer");    // against one process without lookahead
-    ratio("master", "one-peer");       // the protocols before lookahead
+    ratio("processes", "one");       // as shipped, both
+    ratio("processes", "one-peer");  // against one process without lookahead
+    ratio("master", "one-peer");     // the protocols before lookahead
     ratio("peers", "one-peer");
-    ratio("processes", "master");      // what lookahead gained across processes
-    ratio("one", "one-peer");          // and in one process
+    ratio("processes", "master");  // what lookahead gained across processes
+    ratio("one", "one-peer");      // and in one process
     std::printf("load average after: %s\n\n", loadavg().c_str());
     for (const auto& r : runs) {
       if (r.round == rounds - 1) print_profile(r);

@@ -475,8 +475,8 @@ Ack ready(const std::string& host, TopicCounts written, std::set<std::string> re
 
 Ack done(const std::string& host, std::int64_t tick, TopicCounts written, std::int64_t next_write,
          std::int64_t next_stop = kNever) {
-  Ack a{host, Ack::State::kTickDone, static_cast<std::uint64_t>(tick + 1), Time{tick * 10 * kMs}, "",
-        std::move(written)};
+  Ack a{host, Ack::State::kTickDone, static_cast<std::uint64_t>(tick + 1), Time{tick * 10 * kMs},
+        "",   std::move(written)};
   a.next_write = next_write;
   a.next_stop = next_stop;
   return a;
@@ -524,7 +524,8 @@ TEST(Lookahead, GrantsFollowTheWritersNextWritesAndTheCallbacksThatMayWrite) {
 TEST(Lookahead, NoWriteCallbacksAndStopsBoundTheGrants) {
   for (const bool c_may_leave : {false, true}) {
     SCOPED_TRACE(c_may_leave);
-    AckLedger l({"a", "b", "c"}, c_may_leave ? std::set<std::string>{"c"} : std::set<std::string>{}, 10ms);
+    AckLedger l({"a", "b", "c"}, c_may_leave ? std::set<std::string>{"c"} : std::set<std::string>{},
+                10ms);
     l.record(ready("a", {{"rt/x", 0}}, {}));
     l.record(ready("b", {{"rt/z", 0}}, {"rt/x"}));  // no writing inputs
     l.record(ready("c", {}, {"rt/z"}));
@@ -603,7 +604,8 @@ struct LogHost : LockstepHost {
     {
       std::lock_guard lk(shared->mu);
       const auto& other = is_w ? shared->y : shared->x;
-      seen.push_back(std::count_if(other.begin(), other.end(), [k](std::int64_t i) { return i < k; }));
+      seen.push_back(
+          std::count_if(other.begin(), other.end(), [k](std::int64_t i) { return i < k; }));
     }
     if (!is_w && k % 5 != 0) return;
     std::this_thread::sleep_for(is_w ? 2ms : 20ms);  // the work before the write
@@ -640,7 +642,8 @@ TEST(Lookahead, HostsRunAheadOnlyWhereNoSampleCanBeMissed) {
   ClockSpec s = spec(20s);
   s.lookahead = std::nullopt;  // the default: on
   const int domain = test::unique_domain();
-  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)), pr(test::loopback(domain));
+  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)),
+      pr(test::loopback(domain));
   const std::set<std::string> hosts = {"w", "r"};
   LockstepClient cw(pw, "w", s, hosts), cr(pr, "r", s, hosts);
   ClientResult rw, rr;
@@ -690,7 +693,8 @@ TEST(Lookahead, OffWhenAHostDoesNotRunIt) {
   sw_spec.peer_acks = true;
   sr_spec.peer_acks = true;  // r: lookahead false (spec()), peer mode
   const int domain = test::unique_domain();
-  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)), pr(test::loopback(domain));
+  dds::Participant pm(test::loopback(domain)), pw(test::loopback(domain)),
+      pr(test::loopback(domain));
   const std::set<std::string> hosts = {"w", "r"};
   LockstepClient cw(pw, "w", sw_spec, hosts), cr(pr, "r", sr_spec, hosts);
   ClientResult rw, rr;

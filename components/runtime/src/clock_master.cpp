@@ -232,7 +232,8 @@ std::int64_t AckLedger::end_tick() const {
   std::int64_t e = kNever;
   for (const auto& h : hosts_) {
     auto it = la_.find(h);
-    if (it != la_.end() && it->second.left && !may_leave_.count(h)) e = std::min(e, *it->second.left);
+    if (it != la_.end() && it->second.left && !may_leave_.count(h))
+      e = std::min(e, *it->second.left);
   }
   return e;
 }

@@ -19,7 +19,7 @@ struct PortRuntime {
   std::unique_ptr<dds::ReaderCore> reader;
   std::vector<UntypedCallback> callbacks;
   std::vector<Delivery> deliveries;  ///< per callback: what it may do (Context::subscribe)
-  lockstep::HeldSamples held;  ///< lockstep: taken, not yet visible
+  lockstep::HeldSamples held;        ///< lockstep: taken, not yet visible
   std::uint64_t received = 0;
   std::uint64_t delivered = 0;
   // Age of the samples delivered (this host's clock at delivery - the writer's source timestamp;

@@ -56,8 +56,8 @@ class AckLedger {
     Horizon horizon{0, 0};
     std::set<std::string> writes;  ///< topics it writes (the keys of its written counts)
     std::set<std::string> reads, writing_inputs, stopping_inputs;
-    bool lookahead = false;                 ///< its READY said lookahead
-    std::optional<std::int64_t> left;       ///< the tick after which it left (LEAVING)
+    bool lookahead = false;            ///< its READY said lookahead
+    std::optional<std::int64_t> left;  ///< the tick after which it left (LEAVING)
   };
   /// Every host is ready and every READY said lookahead.
   bool all_lookahead() const;
