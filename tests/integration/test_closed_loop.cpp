@@ -265,6 +265,8 @@ TEST(ClosedLoop, ThreeRobotsRePairAndKeepOffARobotThatDropsOut) {
   EXPECT_EQ(s.dropouts[0].robot, "r3");
   EXPECT_EQ(s.dropouts[0].host, "r3");
   EXPECT_NEAR(s.dropouts[0].time_s, 40.0, 0.06);
+  // Detected when the controllers drop it (their neighbour_timeout_s, 0.8 s): 40.85 s.
+  EXPECT_NEAR(s.dropouts[0].detected_s, 40.85, 0.03);
   EXPECT_TRUE(std::isnan(s.dropouts[0].rejoined_s));
   ASSERT_TRUE(s.team);
   EXPECT_GE(s.min_robot_robot_distance_m, 0.5);  // whole team: r3's parked base included
@@ -511,8 +513,8 @@ TEST(BaseOutage, TheTargetOutOfViewAfterTheRestartTheRobotsSearchInPlaceAndResum
 // fault plan SIGKILLs r3's host (its orbit controller) at 12 s and starts it again 6 s later;
 // the launcher does not end the run for it. r1 and r2 notice from r3's silence on
 // rt/r3/orbit/state (neighbour_timeout_s 0.8 s) and stop pairing with it; the restarted r3 is heard
-// again, is back in their team and orbits again with a neighbour; metrics marks the dropout (its own
-// 1 s timeout) and the rejoin. Detection bounds: the 0.8 s timeout + one 50 ms step + 0.15 s of
+// again, is back in their team and orbits again with a neighbour; metrics marks the dropout (the
+// same 0.8 s timeout) and the rejoin. Detection bounds: the 0.8 s timeout + one 50 ms step + 0.15 s of
 // slack for a loaded machine — within a second of r3's last state, as issue 13 asks.
 TEST(KillAndRejoin, AKilledRobotHostIsDroppedAndRejoinsWhenRestarted) {
   const fs::path faults = fs::path(::testing::TempDir()) / "kill_r3.yaml";
@@ -586,8 +588,11 @@ TEST(KillAndRejoin, AKilledRobotHostIsDroppedAndRejoinsWhenRestarted) {
   EXPECT_EQ(s.dropouts[0].robot, "r3");
   EXPECT_EQ(s.dropouts[0].host, "r3");
   EXPECT_NEAR(s.dropouts[0].time_s, r3_last, 0.1);
-  EXPECT_GT(s.dropouts[0].detected_s - s.dropouts[0].time_s, 0.9);
-  EXPECT_LT(s.dropouts[0].detected_s - s.dropouts[0].time_s, 1.5);
+  // The metrics' dropout_timeout_s is the controllers' neighbour_timeout_s (0.8 s), checked at
+  // each 20 Hz ground-truth sample, with slack for a loaded machine.
+  EXPECT_GT(s.dropouts[0].detected_s - s.dropouts[0].time_s, 0.8);
+  EXPECT_LT(s.dropouts[0].detected_s - s.dropouts[0].time_s, 1.1);
+  EXPECT_EQ(s.dropout_timeout_s, 0.8);
   EXPECT_NEAR(s.dropouts[0].rejoined_s, r3_back, 0.2);
   EXPECT_GE(s.min_robot_robot_distance_m, 0.5);
 }

@@ -8,7 +8,7 @@ encircle_add_test(NAME test_metrics
     test_report.cpp
     test_slam.cpp
     test_dropout.cpp
-  DEPS encircle::metrics_core encircle::test_common)
+  DEPS encircle::metrics_core encircle::orbit_controller_core encircle::test_common)
 # Renders a generated report with headless chromium (skipped when chromium is not installed).
 encircle_add_test(NAME test_metrics_render
   SOURCES test_render.cpp

@@ -11,6 +11,7 @@
 #include "encircle/metrics/criteria.hpp"
 #include "encircle/metrics/files.hpp"
 #include "encircle/metrics/recorder.hpp"
+#include "encircle/orbit_controller/orbit_controller.hpp"
 #include "synthetic_run.hpp"
 
 namespace encircle::metrics {
@@ -72,15 +73,18 @@ TEST(DropoutRecorder, ASilentRobotIsMarkedAndTheRemainingTeamIsJudged) {
   EXPECT_EQ(s.dropouts[0].robot, "r3");
   EXPECT_EQ(s.dropouts[0].host, "host3");
   EXPECT_EQ(s.dropouts[0].time_s, 40.0);
-  EXPECT_EQ(s.dropouts[0].detected_s, 41.5);  // first sample more than 1 s after its last state
+  EXPECT_EQ(s.dropouts[0].detected_s, 41.0);  // first sample more than 0.8 s after its last state
+  EXPECT_EQ(s.dropout_timeout_s, 0.8);
   EXPECT_TRUE(std::isnan(s.dropouts[0].rejoined_s));
   ASSERT_TRUE(s.team);
   // The whole-team figures are those of a run without orbit states at all.
   const Summary plain = record([](int, double) { return false; }).summary(1.0);
   EXPECT_TRUE(plain.dropouts.empty());
+  EXPECT_TRUE(std::isnan(plain.dropout_timeout_s));
   EXPECT_FALSE(plain.team);
   Summary whole = s;
   whole.dropouts.clear();
+  whole.dropout_timeout_s = std::nan("");
   whole.team.reset();
   EXPECT_EQ(summary_to_json(whole), summary_to_json(plain));
   // The team: the closest approaches still include r3.
@@ -105,7 +109,7 @@ TEST(DropoutRecorder, ARobotHeardAgainRejoinsTheTeam) {
 }
 
 TEST(DropoutRecorder, SilenceAtTheEndIsTheShutdownAndNeverHeardIsNeverDropped) {
-  // Every controller stops 1.5 s before the last sample (149.5 s): within 2 × 1 s of the end.
+  // Every controller stops 1.5 s before the last sample (149.5 s): within 2 × 0.8 s of the end.
   const Summary end = record([](int, double t) { return t <= 148.0; }).summary(1.0);
   EXPECT_TRUE(end.dropouts.empty());
   EXPECT_FALSE(end.team);
@@ -121,13 +125,14 @@ TEST(DropoutRecorder, SilenceAtTheEndIsTheShutdownAndNeverHeardIsNeverDropped) {
 TEST(DropoutSummaryJson, RoundTripsAndTheCriteriaJudgeTheTeam) {
   const Summary s = record([](int k, double t) { return k != 3 || t <= 40.0; }).summary(1.0);
   const std::string j = summary_to_json(s);
-  for (const char* key :
-       {"\"dropouts\": [", "\"robot\": \"r3\"", "\"host\": \"host3\"", "\"time_s\": 40,",
-        "\"detected_s\": 41.5", "\"rejoined_s\": null", "\"dropout_rule\":", "\"team\": {"}) {
+  for (const char* key : {"\"dropouts\": [", "\"robot\": \"r3\"", "\"host\": \"host3\"",
+                          "\"time_s\": 40,", "\"detected_s\": 41,", "\"rejoined_s\": null",
+                          "\"dropout_rule\":", "\"dropout_timeout_s\": 0.8", "\"team\": {"}) {
     EXPECT_TRUE(has(j, key)) << key;
   }
   const Summary back = parse_summary_json(j, "summary.json");
   EXPECT_EQ(summary_to_json(back), j);
+  EXPECT_EQ(back.dropout_timeout_s, 0.8);
   ASSERT_TRUE(back.team);
   EXPECT_EQ(back.team->min_cameras_seeing_target_after_surround,
             s.team->min_cameras_seeing_target_after_surround);
@@ -157,6 +162,28 @@ TEST(DropoutSummaryJson, MalformedDropoutsAreNamed) {
   } catch (const FormatError& e) {
     EXPECT_TRUE(has(e.what(), "s.json: 'dropouts[].robot' must be a string")) << e.what();
   }
+}
+
+// The metrics judge a robot dropped when its own team does: the same timeout as the orbit
+// controllers' neighbour_timeout_s (issue 13; with 1 s, summary.json said detected 41.05 s while
+// the controllers had dropped r3 at 40.85 s). A timeout given to the recorder is the one used.
+TEST(DropoutOptions, TheDefaultTimeoutIsTheControllersNeighbourTimeout) {
+  EXPECT_EQ(SummaryOptions{}.dropout_timeout_s,
+            orbit_controller::OrbitOptions{}.neighbour_timeout_s);
+  SummaryOptions slow;
+  slow.dropout_timeout_s = 2.0;
+  const MetricsOptions o;
+  MetricsRecorder rec(o, slow);
+  testing::SyntheticRunOptions so;
+  so.num_samples = 300;
+  for (const auto& snap : testing::synthetic_run(so, o)) {
+    if (snap.stamp.seconds() <= 40.0) rec.add_orbit_state("r3", "host3", snap.stamp);
+    rec.add(snap);
+  }
+  const Summary s = rec.summary(1.0);
+  ASSERT_EQ(s.dropouts.size(), 1u);
+  EXPECT_EQ(s.dropouts[0].detected_s, 42.5);  // first sample more than 2 s after 40 s
+  EXPECT_EQ(s.dropout_timeout_s, 2.0);
 }
 
 TEST(DropoutOptions, TheTimeoutIsChecked) {

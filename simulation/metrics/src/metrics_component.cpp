@@ -42,6 +42,7 @@ struct Params {
   double fx_px = 643.0;
   double camera_height_m = 0.45;
   double settle_delay_s = 10.0;
+  double dropout_timeout_s = SummaryOptions{}.dropout_timeout_s;
   bool report = true;
 
   MetricsOptions metrics() const {
@@ -60,6 +61,7 @@ struct Params {
   SummaryOptions summary() const {
     SummaryOptions s;
     s.settle_delay_s = settle_delay_s;
+    s.dropout_timeout_s = dropout_timeout_s;
     return s;
   }
   void validate() const {
@@ -94,6 +96,9 @@ class MetricsComponent : public runtime::Component {
     d.param("fx_px", &Params::fx_px, "px", "camera focal length");
     d.param("camera_height_m", &Params::camera_height_m, "m", "camera height above the floor");
     d.param("settle_delay_s", &Params::settle_delay_s, "s", "errors are averaged from surround + this");
+    d.param("dropout_timeout_s", &Params::dropout_timeout_s, "s",
+            "a robot's orbit controller heard, then silent this long: dropped out (the controllers' "
+            "neighbour_timeout_s)");
     d.param("report", &Params::report, "", "write report.html at the end");
     d.ports([](const Options& o, runtime::PortSet& p) {
       p.reads<msg::GroundTruth>("ground_truth", "rt/sim/ground_truth", "truth", "simulation ground truth");

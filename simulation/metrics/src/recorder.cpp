@@ -70,6 +70,7 @@ void MetricsRecorder::add_orbit_state(const std::string& robot, const std::strin
 
 void MetricsRecorder::summarize_team(Summary& s) const {
   s.dropouts.clear();
+  s.dropout_timeout_s = kNaN;
   s.team.reset();
   if (snapshots_.empty()) return;
   const double end_s = snapshots_.back().stamp.seconds();
@@ -79,6 +80,7 @@ void MetricsRecorder::summarize_team(Summary& s) const {
     s.dropouts.push_back(e);
   }
   if (s.dropouts.empty()) return;
+  s.dropout_timeout_s = summary_options_.dropout_timeout_s;
   std::vector<InstantMetrics> team;
   team.reserve(snapshots_.size());
   for (Snapshot snap : snapshots_) {

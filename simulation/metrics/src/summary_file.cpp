@@ -276,6 +276,7 @@ std::string summary_to_json(const Summary& s) {
     }
     doc["dropouts"] = std::move(events);
     doc["dropout_rule"] = kDropoutRule;
+    doc["dropout_timeout_s"] = io::json_number(s.dropout_timeout_s);
     if (s.team) {
       const Summary& t = *s.team;
       Json team = Json::object();
@@ -392,6 +393,8 @@ Summary parse_summary_json(std::string_view text, const std::string& source) {
       s.dropouts.push_back(std::move(e));
     }
   }
+  if (const Json* v = rd.member(doc, "dropout_timeout_s", false, "summary"))
+    s.dropout_timeout_s = rd.number(*v, "dropout_timeout_s");
   if (const Json* jt = rd.member(doc, "team", false, "summary")) {
     rd.object(*jt, "'team'");
     auto t = std::make_shared<Summary>();

@@ -40,8 +40,10 @@ struct SummaryOptions {
   double surround_hold_s = 0.0;
   double neighbour_band_rad = deg_to_rad(10.0);  ///< band for neighbour_error_settle_time_s
   /// A robot whose orbit controller (rt/<r>/orbit/state) has been heard and then is silent for
-  /// longer than this has dropped out (MetricsRecorder; the controllers' neighbour_timeout_s).
-  double dropout_timeout_s = 1.0;
+  /// longer than this has dropped out (MetricsRecorder). The same as the orbit controllers'
+  /// neighbour_timeout_s (0.8 s; a test keeps the two defaults equal), so summary.json's
+  /// detected_s is when the robots themselves drop it (was 1 s: 41.05 s against their 40.85 s).
+  double dropout_timeout_s = 0.8;
   /// Throws InvalidArgument naming every broken field.
   void validate() const;
 };
@@ -176,6 +178,8 @@ struct Summary {
   /// Dropouts, in time order; empty in a run where every robot stayed (summary.json then has
   /// neither "dropouts" nor "team").
   std::vector<DropoutEvent> dropouts;
+  /// With dropouts: the SummaryOptions::dropout_timeout_s they were detected with (NaN without).
+  double dropout_timeout_s = kNaN;
   /// With dropouts: the same summary of the team that remained — each dropped robot is out
   /// (RobotSnapshot::in_team) from its time_s until it rejoined — which the success criteria judge
   /// (criteria.hpp); the fields above stay the whole team's. Null without dropouts.
