@@ -248,15 +248,24 @@ TEST(SecurityInit, WritesSignedCredentialsWhoseGrantsAreTheHostsPorts) {
   EXPECT_EQ(g.at("r1").publish,
             (std::set<std::string>{"rt/encircle/clock_ack", "rt/encircle/status", "rt/r1/cmd_vel",
                                    "rt/r1/orbit/state"}));
+  // (Lockstep lookahead, on by default, reads every host's acks: see below.)
   EXPECT_EQ(g.at("r1").subscribe,
-            (std::set<std::string>{"rt/encircle/lockstep", "rt/r1/pose", "rt/r2/orbit/state",
-                                   "rt/r2/pose", "rt/target/estimate"}));
+            (std::set<std::string>{"rt/encircle/clock_ack", "rt/encircle/lockstep", "rt/r1/pose",
+                                   "rt/r2/orbit/state", "rt/r2/pose", "rt/target/estimate"}));
   // The clock master publishes the ticks and rt/clock and reads the answers.
   EXPECT_TRUE(g.at("sim").publish.count("rt/encircle/lockstep"));
   EXPECT_TRUE(g.at("sim").publish.count("rt/clock"));
   EXPECT_TRUE(g.at("sim").subscribe.count("rt/encircle/clock_ack"));
   EXPECT_FALSE(g.at("r1").publish.count("rt/encircle/lockstep"));
-  EXPECT_FALSE(g.at("r1").subscribe.count("rt/encircle/clock_ack"));  // not in peer mode
+  {
+    // Neither peer mode nor lookahead: only the master reads the acks.
+    auto m = runtime::load_manifest(kDeploy + "sim-two-robots.yaml");
+    m.clock.lookahead = false;
+    const auto go = security::grants(runtime::validate(m, runtime::component_registry()));
+    EXPECT_TRUE(go.at("sim").subscribe.count("rt/encircle/clock_ack"));
+    for (const std::string h : {"base", "r1", "r2"})
+      EXPECT_FALSE(go.at(h).subscribe.count("rt/encircle/clock_ack")) << h;
+  }
   {
     // In peer mode (clock.peer_acks) every host reads every host's acks, so each is granted them;
     // still only the master publishes the ticks.

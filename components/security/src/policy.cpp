@@ -47,7 +47,10 @@ std::map<std::string, Grant> grants(const runtime::Deployment& d) {
   const bool lockstep = d.manifest.clock.mode == runtime::ClockMode::kLockstep;
   // Peer mode (clock.peer_acks; docs/architecture.md "Time"): every host reads every host's acks
   // and starts the next tick itself. Its default is the lockstep client's: on for one host.
+  // Lookahead (clock.lookahead, on unless clock.peer_acks is false) reads every host's acks too;
+  // without the grant a secured run falls back to the master's ticks.
   const bool peer_acks = d.manifest.clock.peer_acks.value_or(d.manifest.hosts.size() == 1);
+  const bool lookahead = d.manifest.clock.lookahead.value_or(d.manifest.clock.peer_acks != false);
   for (const auto& h : d.manifest.hosts) {
     if (h.name == kOperatorIdentity)
       throw SecurityError(d.manifest.file + ":" + std::to_string(h.line) + ": host name '" +
@@ -57,7 +60,7 @@ std::map<std::string, Grant> grants(const runtime::Deployment& d) {
     if (lockstep) {
       g.subscribe.insert(runtime::lockstep::kTickTopic);
       g.publish.insert(runtime::lockstep::kAckTopic);
-      if (peer_acks) g.subscribe.insert(runtime::lockstep::kAckTopic);
+      if (peer_acks || lookahead) g.subscribe.insert(runtime::lockstep::kAckTopic);
       if (h.name == d.manifest.clock.master) {
         g.publish.insert(runtime::lockstep::kTickTopic);
         g.publish.insert(runtime::lockstep::kClockTopic);
